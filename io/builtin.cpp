@@ -1,0 +1,124 @@
+// Built-in scenes: the paper's box on a plane, a sphere on a plane, and a lone sphere (convex, for
+// the furnace test). Coarse on purpose: refinement is what adds the detail.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+
+#include "io/mesh_io.h"
+
+namespace prt {
+namespace {
+
+using Vec3 = std::array<float, 3>;
+
+// A grid of nu x nv quads spanning origin + [0,1] u + [0,1] v with one hard normal, as object `object`.
+void AddQuadGrid(RawMesh& m, Vec3 origin, Vec3 u, Vec3 v, int nu, int nv, Vec3 normal, uint32_t object) {
+  const uint32_t base = uint32_t(m.positions.size() / 3);
+  const uint32_t normal_id = uint32_t(m.normals.size() / 3);
+  m.normals.insert(m.normals.end(), normal.begin(), normal.end());
+  for (int j = 0; j <= nv; ++j)
+    for (int i = 0; i <= nu; ++i)
+      for (int a = 0; a < 3; ++a)
+        m.positions.push_back(origin[a] + u[a] * float(i) / float(nu) + v[a] * float(j) / float(nv));
+  const Vec3 uxv = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  const bool flip = uxv[0] * normal[0] + uxv[1] * normal[1] + uxv[2] * normal[2] < 0;
+  const auto at = [&](int i, int j) { return base + uint32_t(j * (nu + 1) + i); };
+  const auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
+    if (flip) std::swap(b, c);
+    m.corner_position.insert(m.corner_position.end(), {a, b, c});
+    m.corner_normal.insert(m.corner_normal.end(), {normal_id, normal_id, normal_id});
+    m.face_object.push_back(object);
+  };
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      tri(at(i, j), at(i + 1, j), at(i + 1, j + 1));
+      tri(at(i, j), at(i + 1, j + 1), at(i, j + 1));
+    }
+}
+
+void AddGround(RawMesh& m, uint32_t object) {
+  AddQuadGrid(m, {-1, 0, -1}, {2, 0, 0}, {0, 0, 2}, 10, 10, {0, 1, 0}, object);
+}
+
+// An icosahedron subdivided `levels` times and pushed onto the sphere; normals are radial.
+void AddSphere(RawMesh& m, Vec3 centre, float radius, int levels, uint32_t object) {
+  const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
+  std::vector<Vec3> p = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                         {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<uint32_t, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                            {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                            {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                            {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (auto& q : p) {
+    const float l = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+    for (float& c : q) c /= l;
+  }
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> midpoint;
+    const auto mid = [&](uint32_t a, uint32_t b) {
+      const auto key = std::minmax(a, b);
+      auto [it, inserted] = midpoint.emplace(key, uint32_t(p.size()));
+      if (inserted) {
+        Vec3 q = {p[a][0] + p[b][0], p[a][1] + p[b][1], p[a][2] + p[b][2]};
+        const float l = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+        for (float& c : q) c /= l;
+        p.push_back(q);
+      }
+      return it->second;
+    };
+    std::vector<std::array<uint32_t, 3>> next;
+    for (const auto& tri : f) {
+      const uint32_t a = mid(tri[0], tri[1]), b = mid(tri[1], tri[2]), c = mid(tri[2], tri[0]);
+      next.push_back({tri[0], a, c});
+      next.push_back({tri[1], b, a});
+      next.push_back({tri[2], c, b});
+      next.push_back({a, b, c});
+    }
+    f = std::move(next);
+  }
+  const uint32_t base = uint32_t(m.positions.size() / 3), nbase = uint32_t(m.normals.size() / 3);
+  for (const auto& q : p) {
+    for (int a = 0; a < 3; ++a) m.positions.push_back(centre[a] + radius * q[a]);
+    m.normals.insert(m.normals.end(), q.begin(), q.end());
+  }
+  for (const auto& tri : f) {
+    for (uint32_t c : tri) {
+      m.corner_position.push_back(base + c);
+      m.corner_normal.push_back(nbase + c);
+    }
+    m.face_object.push_back(object);
+  }
+}
+
+}  // namespace
+
+Result<RawMesh> BuiltinScene(const std::string& name) {
+  RawMesh m;
+  if (name == "box-on-plane") {
+    // The paper's test scene: a box standing on a plane, 166 vertices / 240 triangles. The box is
+    // open at the bottom (that face would be hidden in the plane) and its faces are 2x2 quads with
+    // hard normals.
+    m.object_names = {"ground", "box"};
+    AddGround(m, 0);
+    const float h = 0.3f, top = 0.6f;
+    AddQuadGrid(m, {-h, top, -h}, {2 * h, 0, 0}, {0, 0, 2 * h}, 2, 2, {0, 1, 0}, 1);
+    AddQuadGrid(m, {-h, 0, h}, {2 * h, 0, 0}, {0, top, 0}, 2, 2, {0, 0, 1}, 1);
+    AddQuadGrid(m, {-h, 0, -h}, {2 * h, 0, 0}, {0, top, 0}, 2, 2, {0, 0, -1}, 1);
+    AddQuadGrid(m, {h, 0, -h}, {0, 0, 2 * h}, {0, top, 0}, 2, 2, {1, 0, 0}, 1);
+    AddQuadGrid(m, {-h, 0, -h}, {0, 0, 2 * h}, {0, top, 0}, 2, 2, {-1, 0, 0}, 1);
+  } else if (name == "sphere-on-plane") {
+    m.object_names = {"ground", "sphere"};
+    AddGround(m, 0);
+    AddSphere(m, {0, 0.35f, 0}, 0.35f, 2, 1);
+  } else if (name == "sphere") {
+    m.object_names = {"sphere"};
+    AddSphere(m, {0, 0, 0}, 1.0f, 3, 0);
+  } else {
+    return InvalidInput("builtin:" + name +
+                        ": no such built-in scene (box-on-plane, sphere-on-plane, sphere)");
+  }
+  return m;
+}
+
+}  // namespace prt

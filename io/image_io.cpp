@@ -1,0 +1,120 @@
+#include "io/image_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <png.h>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+
+#include "io/atomic_file.h"
+
+namespace prt {
+
+Result<Environment> ReadExrEnvironment(const std::string& path) {
+  if (!std::filesystem::exists(path)) return IoError(path + ": no such file");
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imath::Box2i dw = file.header().dataWindow();
+    const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
+    if (width <= 0 || height <= 0 || width > 65536 || height > 32768 || width * height > (int64_t(1) << 28))
+      return InvalidInput(path + ": absurd image size " + std::to_string(width) + "x" +
+                          std::to_string(height));
+    if (width != 2 * height)
+      return InvalidInput(path + ": " + std::to_string(width) + "x" + std::to_string(height) +
+                          " is not a 2:1 latitude-longitude map");
+    const Imf::ChannelList& channels = file.header().channels();
+    const bool rgb = channels.findChannel("R") && channels.findChannel("G") && channels.findChannel("B");
+    const bool grey = channels.findChannel("Y") != nullptr;
+    if (!rgb && !grey) return InvalidInput(path + ": no R,G,B or Y channels");
+    Environment env;
+    env.width = int(width);
+    env.height = int(height);
+    env.rgb.assign(size_t(width * height * 3), 0.0f);
+    Imf::FrameBuffer fb;
+    // The slice base points at pixel (0,0) of the window's coordinate system.
+    char* base = reinterpret_cast<char*>(env.rgb.data()) -
+                 (int64_t(dw.min.x) + int64_t(dw.min.y) * width) * 3 * int64_t(sizeof(float));
+    const char* names[3] = {"R", "G", "B"};
+    for (int c = 0; c < 3; ++c)
+      fb.insert(rgb ? names[c] : "Y", Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
+                                                 size_t(width) * 3 * sizeof(float)));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    for (float& v : env.rgb)
+      if (!(v > 0) || !std::isfinite(v)) v = std::isinf(v) && v > 0 ? 65504.0f : 0.0f;
+    return env;
+  } catch (const std::exception& e) {
+    return InvalidInput(path + ": " + e.what());
+  }
+}
+
+Result<Environment> LoadEnvironment(const std::string& spec) {
+  if (spec == "sky") return ProceduralSky();
+  if (spec.rfind("constant:", 0) == 0) {
+    const std::string number = spec.substr(9);
+    char* end = nullptr;
+    const double value = std::strtod(number.c_str(), &end);
+    if (number.empty() || *end != '\0' || !std::isfinite(value) || value < 0)
+      return InvalidInput("--env " + spec + ": expected constant:V with a finite V >= 0");
+    return ConstantEnvironment(float(value));
+  }
+  return ReadExrEnvironment(spec);
+}
+
+Status WritePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
+  AtomicFile out(path);
+  PRT_RETURN_IF_ERROR(out.Open());
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info) {
+    png_destroy_write_struct(&png, &info);
+    return Internal(path + ": libpng initialisation failed");
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return IoError(path + ": writing the PNG failed");
+  }
+  png_init_io(png, out.file());
+  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  png_write_info(png, info);
+  for (int y = 0; y < height; ++y) png_write_row(png, const_cast<png_bytep>(&rgb[size_t(y) * width * 3]));
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  return out.Commit();
+}
+
+Status WriteExr(const std::string& path, int width, int height, const std::vector<float>& rgb) {
+  // OpenEXR writes by name; write to a temporary path and rename, as AtomicFile does.
+  const std::string temp = path + ".tmp.exr";
+  try {
+    Imf::Header header(width, height);
+    const char* names[3] = {"R", "G", "B"};
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < 3; ++c) {
+      header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+      fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(rgb.data() + c), 3 * sizeof(float),
+                                     size_t(width) * 3 * sizeof(float)));
+    }
+    Imf::OutputFile file(temp.c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    std::remove(temp.c_str());
+    return IoError(path + ": " + e.what());
+  }
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    std::remove(temp.c_str());
+    return IoError(path + ": rename failed");
+  }
+  return Status::Ok();
+}
+
+}  // namespace prt

@@ -1,0 +1,204 @@
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <tuple>
+
+#include "io/mesh_io.h"
+
+namespace prt {
+namespace {
+
+bool AllFinite(const std::vector<float>& values) {
+  return std::all_of(values.begin(), values.end(), [](float v) { return std::isfinite(v); });
+}
+
+void Cross(const float* a, const float* b, const float* c, double out[3]) {
+  const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
+  const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
+  out[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  out[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  out[2] = e1[0] * e2[1] - e1[1] * e2[0];
+}
+
+}  // namespace
+
+Result<std::string> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return IoError(path + ": cannot open the file");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) return IoError(path + ": read failed");
+  return buffer.str();
+}
+
+Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOptions& options,
+                         LoadReport* report) {
+  const size_t position_count = mesh.positions.size() / 3;
+  const size_t normal_count = mesh.normals.size() / 3;
+  const size_t triangle_count = mesh.corner_position.size() / 3;
+  if (!AllFinite(mesh.positions)) return InvalidInput(source + ": a position is NaN or infinite");
+  if (!AllFinite(mesh.normals)) return InvalidInput(source + ": a normal is NaN or infinite");
+  if (!AllFinite(mesh.position_albedo) || !AllFinite(mesh.face_albedo))
+    return InvalidInput(source + ": a colour is NaN or infinite");
+  for (size_t i = 0; i < mesh.corner_position.size(); ++i) {
+    if (mesh.corner_position[i] >= position_count)
+      return InvalidInput(source + ": triangle " + std::to_string(i / 3) + " uses vertex " +
+                          std::to_string(mesh.corner_position[i]) + " of " + std::to_string(position_count));
+    if (!mesh.corner_normal.empty() && mesh.corner_normal[i] >= normal_count)
+      return InvalidInput(source + ": triangle " + std::to_string(i / 3) + " uses normal " +
+                          std::to_string(mesh.corner_normal[i]) + " of " + std::to_string(normal_count));
+  }
+
+  // Drop degenerate triangles: repeated indices, or an area negligible against the edges'.
+  std::vector<uint32_t> kept;       // triangle ids of the raw mesh
+  std::vector<double> face_normal;  // unnormalised: length = twice the area
+  kept.reserve(triangle_count);
+  face_normal.reserve(triangle_count * 3);
+  for (size_t f = 0; f < triangle_count; ++f) {
+    const uint32_t* c = &mesh.corner_position[3 * f];
+    if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
+    const float *a = &mesh.positions[3 * c[0]], *b = &mesh.positions[3 * c[1]],
+                *d = &mesh.positions[3 * c[2]];
+    double n[3];
+    Cross(a, b, d, n);
+    const double area2 = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    double longest = 0;
+    for (int e = 0; e < 3; ++e) {
+      const float *p = &mesh.positions[3 * c[e]], *q = &mesh.positions[3 * c[(e + 1) % 3]];
+      double l2 = 0;
+      for (int a2 = 0; a2 < 3; ++a2) l2 += (double(p[a2]) - q[a2]) * (double(p[a2]) - q[a2]);
+      longest = std::max(longest, l2);
+    }
+    if (!(area2 > 1e-12 * longest)) continue;
+    kept.push_back(uint32_t(f));
+    face_normal.insert(face_normal.end(), n, n + 3);
+  }
+  if (report) report->degenerate_dropped = triangle_count - kept.size();
+  if (kept.empty())
+    return InvalidInput(
+        source + ": no triangles" +
+        (triangle_count ? " (all " + std::to_string(triangle_count) + " degenerate)" : std::string()));
+
+  // Corners of faces around each position (CSR), to average normals where the file has none.
+  const bool compute_normals = mesh.corner_normal.empty();
+  if (report) report->normals_computed = compute_normals;
+  std::vector<uint32_t> start(position_count + 1, 0), incident;
+  if (compute_normals) {
+    for (uint32_t f : kept)
+      for (int k = 0; k < 3; ++k) ++start[mesh.corner_position[3 * f + k] + 1];
+    for (size_t p = 0; p < position_count; ++p) start[p + 1] += start[p];
+    incident.resize(start.back());
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (uint32_t i = 0; i < kept.size(); ++i)
+      for (int k = 0; k < 3; ++k) incident[fill[mesh.corner_position[3 * kept[i] + k]]++] = i;
+  }
+  const double crease_cos = std::cos(options.crease_degrees * std::numbers::pi / 180);
+
+  Scene scene;
+  scene.object_names = mesh.object_names;
+  if (scene.object_names.empty()) scene.object_names.push_back("object");
+  // One vertex per distinct attribute tuple; the key holds the exact bits, so equal corners merge.
+  using Key = std::tuple<uint32_t, float, float, float, float, float, float, uint32_t>;
+  std::map<Key, uint32_t> vertex_of;
+  scene.triangles.reserve(kept.size() * 3);
+  for (uint32_t i = 0; i < kept.size(); ++i) {
+    const uint32_t f = kept[i];
+    const double* fn = &face_normal[3 * i];
+    const double fl = std::sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2]);
+    const uint32_t object = mesh.face_object.empty() ? 0 : mesh.face_object[f];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t p = mesh.corner_position[3 * f + k];
+      double n[3] = {0, 0, 0};
+      if (!compute_normals) {
+        const float* given = &mesh.normals[3 * mesh.corner_normal[3 * f + k]];
+        n[0] = given[0], n[1] = given[1], n[2] = given[2];
+      }
+      double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      if (len == 0) {  // computed (or a zero normal in the file): faces within the crease angle
+        for (uint32_t j = start[p]; compute_normals && j < start[p + 1]; ++j) {
+          const double* gn = &face_normal[3 * incident[j]];
+          const double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
+          if ((fn[0] * gn[0] + fn[1] * gn[1] + fn[2] * gn[2]) >= crease_cos * fl * gl)
+            for (int a = 0; a < 3; ++a) n[a] += gn[a];  // area-weighted: |gn| = 2 * area
+        }
+        len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (len == 0) {
+          for (int a = 0; a < 3; ++a) n[a] = fn[a];
+          len = fl;
+        }
+      }
+      const float nx = float(n[0] / len), ny = float(n[1] / len), nz = float(n[2] / len);
+      const float* albedo = !mesh.face_albedo.empty()       ? &mesh.face_albedo[3 * f]
+                            : !mesh.position_albedo.empty() ? &mesh.position_albedo[3 * p]
+                                                            : options.default_albedo;
+      float rgb[3];
+      for (int a = 0; a < 3; ++a) rgb[a] = std::clamp(albedo[a], 0.0f, 1.0f);
+      const Key key{p, nx, ny, nz, rgb[0], rgb[1], rgb[2], object};
+      auto [it, inserted] = vertex_of.emplace(key, uint32_t(scene.vertex_count()));
+      if (inserted) {
+        scene.positions.insert(scene.positions.end(), &mesh.positions[3 * p], &mesh.positions[3 * p] + 3);
+        scene.normals.insert(scene.normals.end(), {nx, ny, nz});
+        scene.albedo.insert(scene.albedo.end(), rgb, rgb + 3);
+        scene.object_id.push_back(object);
+      }
+      scene.triangles.push_back(it->second);
+    }
+  }
+  return scene;
+}
+
+Result<Scene> LoadScene(const std::string& source, const LoadOptions& options, LoadReport* report) {
+  RawMesh raw;
+  const auto dot = source.find_last_of('.');
+  std::string ext = dot == std::string::npos ? "" : source.substr(dot + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (source.rfind("builtin:", 0) == 0) {
+    PRT_ASSIGN_OR_RETURN(raw, BuiltinScene(source.substr(8)));
+  } else if (ext == "gltf" || ext == "glb") {
+    PRT_ASSIGN_OR_RETURN(raw, ReadGltf(source, options));
+  } else if (ext == "obj" || ext == "ply" || ext == "off") {
+    PRT_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(source));
+    if (ext == "obj") {
+      PRT_ASSIGN_OR_RETURN(raw, ParseObj(bytes, source, options));
+    } else if (ext == "ply") {
+      PRT_ASSIGN_OR_RETURN(raw, ParsePly(bytes, source));
+    } else {
+      PRT_ASSIGN_OR_RETURN(raw, ParseOff(bytes, source));
+    }
+  } else {
+    return Unsupported(source + ": unknown mesh format '" + ext +
+                       "' (expected .obj, .ply, .off, .gltf, .glb or builtin:NAME)");
+  }
+  return BuildScene(std::move(raw), source, options, report);
+}
+
+void AddGroundPlane(Scene& scene, float scale, int cells) {
+  const Bounds b = ComputeBounds(scene.positions);
+  const float cx = 0.5f * (b.lo[0] + b.hi[0]), cz = 0.5f * (b.lo[2] + b.hi[2]);
+  const float half = 0.5f * scale * std::max(b.hi[0] - b.lo[0], b.hi[2] - b.lo[2]);
+  const uint32_t object = uint32_t(scene.object_names.size());
+  scene.object_names.push_back("ground");
+  const uint32_t base = uint32_t(scene.vertex_count());
+  for (int j = 0; j <= cells; ++j) {
+    for (int i = 0; i <= cells; ++i) {
+      scene.positions.insert(scene.positions.end(), {cx - half + 2 * half * float(i) / float(cells), b.lo[1],
+                                                     cz - half + 2 * half * float(j) / float(cells)});
+      scene.normals.insert(scene.normals.end(), {0.0f, 1.0f, 0.0f});
+      scene.albedo.insert(scene.albedo.end(), {0.8f, 0.8f, 0.8f});
+      scene.object_id.push_back(object);
+    }
+  }
+  const auto at = [&](int i, int j) { return base + uint32_t(j * (cells + 1) + i); };
+  for (int j = 0; j < cells; ++j) {
+    for (int i = 0; i < cells; ++i) {
+      // Counter-clockwise seen from +y: (i,j) -> (i,j+1) -> (i+1,j+1).
+      scene.triangles.insert(scene.triangles.end(), {at(i, j), at(i, j + 1), at(i + 1, j + 1)});
+      scene.triangles.insert(scene.triangles.end(), {at(i, j), at(i + 1, j + 1), at(i + 1, j)});
+    }
+  }
+}
+
+}  // namespace prt

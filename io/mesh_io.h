@@ -1,0 +1,65 @@
+// Reading meshes into the SoA Scene. Every reader validates before it allocates and reports the
+// first problem as a Status naming the file (and line, where there is one).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "format/status.h"
+#include "pipeline/scene.h"
+
+namespace prt {
+
+struct LoadOptions {
+  // Computed normals are smoothed across faces meeting at less than this angle; sharper edges
+  // stay split into vertex copies (same position, different normals). Normals given by the file
+  // are kept as they are.
+  float crease_degrees = 60.0f;
+  float default_albedo[3] = {0.8f, 0.8f, 0.8f};  // where the file gives no colour
+};
+
+struct LoadReport {
+  size_t degenerate_dropped = 0;  // zero-area or repeated-index triangles
+  bool normals_computed = false;
+};
+
+// Reads OBJ (+MTL Kd), PLY (ascii/binary, vertex colours), OFF, glTF 2.0 (.gltf/.glb, also with
+// KHR_draco_mesh_compression) by extension, or a built-in scene ("builtin:box-on-plane",
+// "builtin:sphere-on-plane", "builtin:sphere"). All objects of a file become one scene.
+Result<Scene> LoadScene(const std::string& source, const LoadOptions& options = {},
+                        LoadReport* report = nullptr);
+
+// A polygon soup as the parsers produce it, before vertices are made.
+struct RawMesh {
+  std::vector<float> positions;           // 3 per position
+  std::vector<float> normals;             // 3 per normal; may be empty
+  std::vector<float> position_albedo;     // 3 per position, linear; may be empty
+  std::vector<uint32_t> corner_position;  // 3 per triangle
+  std::vector<uint32_t> corner_normal;    // 3 per triangle, or empty when the file has no normals
+  std::vector<float> face_albedo;         // 3 per triangle, linear; may be empty
+  std::vector<uint32_t> face_object;      // 1 per triangle; may be empty (all object 0)
+  std::vector<std::string> object_names;
+};
+
+// Validates the soup (indices in range, finite values), drops degenerate triangles, computes the
+// missing normals and makes one vertex per distinct (position, normal, albedo, object).
+// `source` names the input in messages.
+Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOptions& options,
+                         LoadReport* report);
+
+// Parsers, one per format, from the file's bytes.
+Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const LoadOptions& options);
+Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path);
+Result<RawMesh> ParseOff(const std::string& text, const std::string& path);
+Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options);
+Result<RawMesh> BuiltinScene(const std::string& name);
+
+// Reads a whole file; fails with a message naming it.
+Result<std::string> ReadFile(const std::string& path);
+
+// Appends a square ground plane under the scene (y = min y), sized `scale` times the scene's
+// horizontal extent and tessellated `cells` x `cells`, as a new object named "ground".
+void AddGroundPlane(Scene& scene, float scale = 3.0f, int cells = 10);
+
+}  // namespace prt

@@ -1,0 +1,295 @@
+// Stanford PLY, ascii and binary (either endianness): vertex x y z, optional nx ny nz and
+// red green blue (8-bit colours are sRGB, floats linear), face vertex_indices (any polygon).
+// Other elements and properties are read past. Counts are checked against the bytes left before
+// anything is allocated, so a lying header cannot cause a huge allocation.
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#include "io/mesh_io.h"
+#include "io/text_lexer.h"
+
+namespace prt {
+namespace {
+
+enum class Type { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64, kNone };
+
+Type ParseType(std::string_view s) {
+  if (s == "char" || s == "int8") return Type::kInt8;
+  if (s == "uchar" || s == "uint8") return Type::kUint8;
+  if (s == "short" || s == "int16") return Type::kInt16;
+  if (s == "ushort" || s == "uint16") return Type::kUint16;
+  if (s == "int" || s == "int32") return Type::kInt32;
+  if (s == "uint" || s == "uint32") return Type::kUint32;
+  if (s == "float" || s == "float32") return Type::kFloat32;
+  if (s == "double" || s == "float64") return Type::kFloat64;
+  return Type::kNone;
+}
+
+size_t TypeSize(Type t) {
+  switch (t) {
+    case Type::kInt8:
+    case Type::kUint8:
+      return 1;
+    case Type::kInt16:
+    case Type::kUint16:
+      return 2;
+    case Type::kInt32:
+    case Type::kUint32:
+    case Type::kFloat32:
+      return 4;
+    case Type::kFloat64:
+      return 8;
+    case Type::kNone:
+      break;
+  }
+  return 0;
+}
+
+struct Property {
+  std::string name;
+  Type type = Type::kNone;
+  Type count_type = Type::kNone;  // kNone for a scalar property
+};
+
+struct Element {
+  std::string name;
+  uint64_t count = 0;
+  std::vector<Property> properties;
+};
+
+enum class Encoding { kAscii, kLittle, kBig };
+
+// Reads values one at a time from the body in whichever encoding; false at the end of data or on
+// a malformed ascii token.
+class BodyReader {
+ public:
+  BodyReader(std::string_view body, Encoding encoding) : body_(body), encoding_(encoding) {}
+
+  bool Read(Type type, double& value) {
+    if (encoding_ == Encoding::kAscii) {
+      while (pos_ < body_.size() && std::isspace(static_cast<unsigned char>(body_[pos_]))) ++pos_;
+      size_t end = pos_;
+      while (end < body_.size() && !std::isspace(static_cast<unsigned char>(body_[end]))) ++end;
+      if (end == pos_) return false;
+      const bool ok = TextLexer::ParseDouble(body_.substr(pos_, end - pos_), value);
+      pos_ = end;
+      return ok;
+    }
+    const size_t size = TypeSize(type);
+    if (body_.size() - pos_ < size) return false;
+    unsigned char raw[8];
+    std::memcpy(raw, body_.data() + pos_, size);
+    pos_ += size;
+    if ((encoding_ == Encoding::kBig) == (std::endian::native == std::endian::little))
+      for (size_t i = 0; i < size / 2; ++i) std::swap(raw[i], raw[size - 1 - i]);
+    switch (type) {
+      case Type::kInt8:
+        value = double(int8_t(raw[0]));
+        break;
+      case Type::kUint8:
+        value = raw[0];
+        break;
+      case Type::kInt16: {
+        int16_t v;
+        std::memcpy(&v, raw, 2);
+        value = v;
+        break;
+      }
+      case Type::kUint16: {
+        uint16_t v;
+        std::memcpy(&v, raw, 2);
+        value = v;
+        break;
+      }
+      case Type::kInt32: {
+        int32_t v;
+        std::memcpy(&v, raw, 4);
+        value = v;
+        break;
+      }
+      case Type::kUint32: {
+        uint32_t v;
+        std::memcpy(&v, raw, 4);
+        value = v;
+        break;
+      }
+      case Type::kFloat32: {
+        float v;
+        std::memcpy(&v, raw, 4);
+        value = v;
+        break;
+      }
+      case Type::kFloat64: {
+        double v;
+        std::memcpy(&v, raw, 8);
+        value = v;
+        break;
+      }
+      case Type::kNone:
+        return false;
+    }
+    return true;
+  }
+  size_t remaining() const { return body_.size() - pos_; }
+  size_t offset() const { return pos_; }
+
+ private:
+  std::string_view body_;
+  Encoding encoding_;
+  size_t pos_ = 0;
+};
+
+float SrgbToLinear(double c) { return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)); }
+
+}  // namespace
+
+Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
+  const auto fail = [&](const std::string& what) { return InvalidInput(path + ": " + what); };
+  if (bytes.rfind("ply", 0) != 0) return fail("not a PLY file (no 'ply' magic)");
+  const size_t marker = bytes.find("end_header");
+  if (marker == std::string::npos || marker > (1u << 20)) return fail("no 'end_header' in the header");
+  size_t body_start = bytes.find('\n', marker);
+  if (body_start == std::string::npos) return fail("nothing after 'end_header'");
+  ++body_start;
+
+  TextLexer lex(std::string_view(bytes).substr(0, marker));
+  lex.NextLine();  // "ply"
+  Encoding encoding = Encoding::kAscii;
+  bool have_format = false;
+  std::vector<Element> elements;
+  while (lex.NextLine('\0')) {
+    const size_t line = lex.line_number();
+    const std::string_view key = lex.Token();
+    const auto bad = [&](const std::string& what) { return InvalidInput(AtLine(path, line, what)); };
+    if (key == "format") {
+      const std::string_view f = lex.Token();
+      if (f == "ascii")
+        encoding = Encoding::kAscii;
+      else if (f == "binary_little_endian")
+        encoding = Encoding::kLittle;
+      else if (f == "binary_big_endian")
+        encoding = Encoding::kBig;
+      else
+        return bad("unknown format '" + std::string(f) + "'");
+      have_format = true;
+    } else if (key == "element") {
+      Element e;
+      e.name = std::string(lex.Token());
+      int64_t count;
+      if (!TextLexer::ParseInt(lex.Token(), count) || count < 0) return bad("bad element count");
+      e.count = uint64_t(count);
+      elements.push_back(std::move(e));
+    } else if (key == "property") {
+      if (elements.empty()) return bad("property before any element");
+      Property p;
+      std::string_view t = lex.Token();
+      if (t == "list") {
+        p.count_type = ParseType(lex.Token());
+        p.type = ParseType(lex.Token());
+        if (p.count_type == Type::kNone || p.type == Type::kNone) return bad("bad list property types");
+        if (p.count_type == Type::kFloat32 || p.count_type == Type::kFloat64)
+          return bad("list count must be an integer type");
+      } else {
+        p.type = ParseType(t);
+        if (p.type == Type::kNone) return bad("unknown property type '" + std::string(t) + "'");
+      }
+      p.name = std::string(lex.Token());
+      elements.back().properties.push_back(std::move(p));
+    } else if (key != "comment" && key != "obj_info") {
+      return bad("unknown header line '" + std::string(key) + "'");
+    }
+  }
+  if (!have_format) return fail("the header has no 'format' line");
+
+  RawMesh m;
+  BodyReader body(std::string_view(bytes).substr(body_start), encoding);
+  bool have_vertices = false;
+  for (const Element& e : elements) {
+    // The smallest number of bytes one row can take: bounds the count before we allocate.
+    size_t min_row = 0;
+    for (const Property& p : e.properties)
+      min_row +=
+          encoding == Encoding::kAscii ? 2 : TypeSize(p.count_type != Type::kNone ? p.count_type : p.type);
+    if (min_row == 0 && e.count > 0) return fail("element '" + e.name + "' has no properties");
+    if (e.count > body.remaining() / std::max<size_t>(min_row, 1))
+      return fail("element '" + e.name + "' claims " + std::to_string(e.count) +
+                  " rows but the file holds at most " + std::to_string(body.remaining() / min_row));
+    const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
+    int slot_of[9];  // x y z nx ny nz red green blue -> property index
+    const char* wanted[9] = {"x", "y", "z", "nx", "ny", "nz", "red", "green", "blue"};
+    for (int s = 0; s < 9; ++s) {
+      slot_of[s] = -1;
+      for (size_t i = 0; i < e.properties.size(); ++i)
+        if (e.properties[i].name == wanted[s] && e.properties[i].count_type == Type::kNone)
+          slot_of[s] = int(i);
+    }
+    const bool has_normals = slot_of[3] >= 0 && slot_of[4] >= 0 && slot_of[5] >= 0;
+    const bool has_colour = slot_of[6] >= 0 && slot_of[7] >= 0 && slot_of[8] >= 0;
+    int index_list = -1;
+    for (size_t i = 0; i < e.properties.size(); ++i)
+      if ((e.properties[i].name == "vertex_indices" || e.properties[i].name == "vertex_index") &&
+          e.properties[i].count_type != Type::kNone)
+        index_list = int(i);
+    if (is_vertex) {
+      if (slot_of[0] < 0 || slot_of[1] < 0 || slot_of[2] < 0) return fail("vertex element lacks x, y or z");
+      have_vertices = true;
+      m.positions.reserve(e.count * 3);
+      if (has_normals) m.normals.reserve(e.count * 3);
+      if (has_colour) m.position_albedo.reserve(e.count * 3);
+    }
+    if (is_face && index_list < 0) return fail("face element lacks a vertex_indices list");
+    std::vector<double> row(e.properties.size());
+    std::vector<uint32_t> poly;
+    for (uint64_t r = 0; r < e.count; ++r) {
+      const auto truncated = [&] {
+        return fail("element '" + e.name + "' row " + std::to_string(r) +
+                    ": truncated or malformed data near body byte " + std::to_string(body.offset()));
+      };
+      for (size_t i = 0; i < e.properties.size(); ++i) {
+        const Property& p = e.properties[i];
+        if (p.count_type == Type::kNone) {
+          if (!body.Read(p.type, row[i])) return truncated();
+          continue;
+        }
+        double n;
+        if (!body.Read(p.count_type, n) || n < 0) return truncated();
+        const size_t count = size_t(n);
+        if (count > body.remaining()) return truncated();  // every item takes at least one byte
+        const bool keep = is_face && int(i) == index_list;
+        if (keep) poly.clear();
+        for (size_t k = 0; k < count; ++k) {
+          double v;
+          if (!body.Read(p.type, v)) return truncated();
+          if (keep) {
+            if (!(v >= 0 && v < 4294967295.0))
+              return fail("face " + std::to_string(r) + ": bad vertex index");
+            poly.push_back(uint32_t(v));
+          }
+        }
+      }
+      if (is_vertex) {
+        for (int s = 0; s < 3; ++s) m.positions.push_back(float(row[slot_of[s]]));
+        if (has_normals)
+          for (int s = 3; s < 6; ++s) m.normals.push_back(float(row[slot_of[s]]));
+        if (has_colour)
+          for (int s = 6; s < 9; ++s) {
+            const Type t = e.properties[slot_of[s]].type;
+            const double c = row[slot_of[s]];
+            m.position_albedo.push_back(t == Type::kFloat32 || t == Type::kFloat64 ? float(c)
+                                        : t == Type::kUint8                        ? SrgbToLinear(c / 255.0)
+                                                            : SrgbToLinear(c / 65535.0));
+          }
+      } else if (is_face) {
+        if (poly.size() < 3) return fail("face " + std::to_string(r) + " has fewer than 3 vertices");
+        for (size_t k = 1; k + 1 < poly.size(); ++k)
+          m.corner_position.insert(m.corner_position.end(), {poly[0], poly[k], poly[k + 1]});
+      }
+    }
+  }
+  if (!have_vertices) return fail("no vertex element");
+  if (!m.normals.empty()) m.corner_normal = m.corner_position;
+  return m;
+}
+
+}  // namespace prt

@@ -1,0 +1,48 @@
+// Embree behind a small RAII wrapper: build once from the SoA scene, then cast occlusion and
+// closest-hit rays from any thread. No Embree header leaks out of raycast.cpp.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
+
+#include "format/status.h"
+
+namespace prt {
+
+struct Hit {
+  uint32_t triangle = UINT32_MAX;  // UINT32_MAX when nothing was hit
+  float u = 0, v = 0;              // barycentrics of vertices 1 and 2 of the triangle
+  float t = 0;
+  bool hit() const { return triangle != UINT32_MAX; }
+};
+
+class RayScene {
+ public:
+  // Builds a bounding volume hierarchy over the triangles (robust, watertight traversal so rays
+  // do not leak through shared edges). Positions are copied; the spans need not outlive the call.
+  static Result<std::unique_ptr<RayScene>> Build(std::span<const float> positions,
+                                                 std::span<const uint32_t> triangles);
+  ~RayScene();
+  RayScene(const RayScene&) = delete;
+  RayScene& operator=(const RayScene&) = delete;
+
+  // True when the segment origin + t dir, t in [tnear, tfar], hits any triangle.
+  bool Occluded(const float origin[3], const float dir[3], float tnear,
+                float tfar = std::numeric_limits<float>::infinity()) const;
+  // The closest triangle hit by origin + t dir, t >= tnear.
+  Hit Intersect(const float origin[3], const float dir[3], float tnear) const;
+
+  // Casts `count` occlusion rays sharing one origin, directions SoA; writes 1 to occluded[i] for
+  // each ray that hits something and 0 otherwise.
+  void OccludedFan(const float origin[3], const float* dx, const float* dy, const float* dz, size_t count,
+                   float tnear, uint8_t* occluded) const;
+
+ private:
+  RayScene() = default;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace prt

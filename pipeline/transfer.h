@@ -1,0 +1,55 @@
+// The transfer stage: per-vertex exit transfer t_p = (rho_p / pi) * integral V max(0, n.w) Y dw,
+// estimated over one shared direction set (see directions.h).
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "pipeline/directions.h"
+#include "pipeline/progress.h"
+#include "pipeline/raycast.h"
+#include "pipeline/scene.h"
+
+namespace prt {
+
+enum class TransferMode { kUnshadowed, kShadowed };
+
+struct TransferOptions {
+  int lmax = 3;
+  int rays = 1024;  // rays above the horizon per vertex; the direction set holds twice as many
+  TransferMode mode = TransferMode::kShadowed;
+  uint64_t seed = 1;
+};
+
+// Rays start at p + offset * n and are tested from t = 0 on. The offset is
+// kRayOffsetScale * (scene bounding-box diagonal): large enough to clear float rounding of the
+// vertex's own triangles (positions carry ~1e-7 relative error), small enough not to step past a
+// neighbouring surface at contact (a box standing on a plane).
+inline constexpr float kRayOffsetScale = 1e-4f;
+
+// Everything a transfer query needs, built once per bake and shared by every stage that traces
+// transfer (initial, refinement, measurement, reference renders).
+struct TransferContext {
+  TransferOptions options;
+  DirectionSet directions;
+  const RayScene* rays = nullptr;  // required in shadowed mode
+  float ray_offset = 0;
+  int channels = 1;
+};
+
+TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays);
+
+// 1 when every vertex's albedo is grey (r == g == b), else 3.
+int ChannelCount(const Scene& scene);
+
+// Exit transfer at one surface point into out[channels * coeff_count]; returns the rays cast.
+// `weights` is caller-owned scratch of directions.size() floats.
+size_t PointTransfer(const TransferContext& ctx, const float position[3], const float normal[3],
+                     const float albedo[3], float* out, std::span<float> weights);
+
+// Computes the transfer of vertices [first, scene.vertex_count()) into transfer.coeffs (resized to
+// fit), in parallel; the result is the same for any thread count. Returns the rays cast.
+size_t ComputeTransfer(const TransferContext& ctx, const Scene& scene, size_t first, Transfer& transfer,
+                       const ProgressFn& progress = {});
+
+}  // namespace prt

@@ -1,0 +1,249 @@
+// Mesh readers on small generated files, including malformed ones; built-in scenes; glTF/Draco.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "io/atomic_file.h"
+#include "io/image_io.h"
+#include "io/mesh_io.h"
+
+namespace prt {
+namespace {
+
+std::string TempPath(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("prt_io_test_" + name)).string();
+}
+
+std::string Write(const std::string& name, const std::string& bytes) {
+  const std::string path = TempPath(name);
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+const char* kCubeObj = R"(# a unit cube without normals
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+f 1 4 3 2
+f 5 6 7 8
+f 1 2 6 5
+f 2 3 7 6
+f 3 4 8 7
+f 4 1 5 8
+)";
+
+TEST(Obj, CubeWithoutNormalsKeepsHardEdgesSplit) {
+  LoadReport report;
+  Result<Scene> s = LoadScene(Write("cube.obj", kCubeObj), {}, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->triangle_count(), 12u);
+  EXPECT_EQ(s->vertex_count(), 24u);  // 8 corners x 3 faces: every edge is a 90 degree crease
+  EXPECT_TRUE(report.normals_computed);
+  // Each vertex's normal is its face's: axis-aligned, pointing out of the cube.
+  for (size_t v = 0; v < s->vertex_count(); ++v) {
+    const float* n = &s->normals[3 * v];
+    const float* p = &s->positions[3 * v];
+    int axis = -1;
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(std::abs(n[a]) - 1) < 1e-6) axis = a;
+    ASSERT_GE(axis, 0);
+    EXPECT_EQ(n[axis] > 0, p[axis] > 0.5f);
+  }
+}
+
+TEST(Obj, SmoothSurfaceSharesVertices) {
+  LoadOptions o;
+  o.crease_degrees = 180;
+  Result<Scene> s = LoadScene(Write("cube_smooth.obj", kCubeObj), o);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->vertex_count(), 8u);
+  const float* n = &s->normals[0];
+  EXPECT_NEAR(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1.0, 1e-6);
+}
+
+TEST(Obj, NormalsNegativeIndicesObjectsAndMaterials) {
+  Write("mat.mtl", "newmtl red\nKd 0.9 0.1 0.1\n");
+  const std::string obj = Write("mat.obj",
+                                "mtllib prt_io_test_mat.mtl\no first\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\n"
+                                "usemtl red\nf -3//1 -2//1 -1//1\no second\nv 0 0 1\nv 1 0 1\nv 0 1 1\n"
+                                "f 4//1 5//1 6//1\n");
+  Result<Scene> s = LoadScene(obj);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->triangle_count(), 2u);
+  EXPECT_EQ(s->object_names, (std::vector<std::string>{"first", "second"}));
+  EXPECT_EQ(s->object_id[s->triangles[0]], 0u);
+  EXPECT_EQ(s->object_id[s->triangles[3]], 1u);
+  EXPECT_FLOAT_EQ(s->albedo[3 * s->triangles[0]], 0.9f);
+  EXPECT_FLOAT_EQ(s->albedo[3 * s->triangles[0] + 1], 0.1f);
+}
+
+struct BadCase {
+  const char* name;
+  const char* text;
+  const char* message;  // a fragment the error must contain
+};
+
+class BadObj : public testing::TestWithParam<BadCase> {};
+
+TEST_P(BadObj, IsRejectedWithFileAndLine) {
+  const BadCase& c = GetParam();
+  const std::string path = Write(std::string(c.name) + ".obj", c.text);
+  Result<Scene> s = LoadScene(path);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().exit_code(), 2);
+  EXPECT_NE(s.status().message().find(path), std::string::npos) << s.status().message();
+  EXPECT_NE(s.status().message().find(c.message), std::string::npos) << s.status().message();
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadObj,
+    testing::Values(BadCase{"malformed", "v 0 0 0\nv 1 0 0\nv 1 x 0\nf 1 2 3\n", ":3: malformed number"},
+                    BadCase{"range", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 4\n", ":4: bad vertex index"},
+                    BadCase{"nan", "v 0 0 0\nv nan 0 0\nv 1 1 0\nf 1 2 3\n", ":2: NaN"},
+                    BadCase{"inf", "v 0 0 0\nv 1 0 inf\nv 1 1 0\nf 1 2 3\n", ":2: NaN"},
+                    BadCase{"empty", "v 0 0 0\n", "no triangles"},
+                    BadCase{"degenerate", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "all 1 degenerate"},
+                    BadCase{"short_face", "v 0 0 0\nv 1 0 0\nf 1 2\n", ":3: a face needs"},
+                    BadCase{"freeform", "cstype bspline\n", ":1: free-form"},
+                    BadCase{"unknown", "v 0 0 0\nbogus 1 2\n", ":2: unknown statement"}),
+    [](const testing::TestParamInfo<BadCase>& param) { return std::string(param.param.name); });
+
+TEST(Mesh, DegenerateTrianglesAreDroppedAndCounted) {
+  LoadReport report;
+  Result<Scene> s = LoadScene(
+      Write("degen.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 1 1 3\n"), {}, &report);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->triangle_count(), 1u);
+  EXPECT_EQ(report.degenerate_dropped, 2u);
+}
+
+TEST(Mesh, MissingFileAndUnknownFormat) {
+  Result<Scene> a = LoadScene("/nonexistent/mesh.obj");
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.status().message().find("/nonexistent/mesh.obj"), std::string::npos);
+  EXPECT_FALSE(LoadScene("mesh.xyz").ok());
+  EXPECT_FALSE(LoadScene("builtin:teapot").ok());
+}
+
+std::string PlyHeader(const std::string& format, int vertices, int faces, bool colour) {
+  return "ply\nformat " + format + " 1.0\ncomment test\nelement vertex " + std::to_string(vertices) +
+         "\nproperty float x\nproperty float y\nproperty float z\n" +
+         (colour ? "property uchar red\nproperty uchar green\nproperty uchar blue\n" : "") + "element face " +
+         std::to_string(faces) + "\nproperty list uchar int vertex_indices\nend_header\n";
+}
+
+std::string BinaryQuadPly() {
+  std::string bytes = PlyHeader("binary_little_endian", 4, 1, true);
+  const float p[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  for (const auto& v : p) {
+    bytes.append(reinterpret_cast<const char*>(v), 12);
+    const unsigned char rgb[3] = {255, 128, 0};
+    bytes.append(reinterpret_cast<const char*>(rgb), 3);
+  }
+  const unsigned char n = 4;
+  const int32_t idx[4] = {0, 1, 2, 3};
+  bytes.append(reinterpret_cast<const char*>(&n), 1);
+  bytes.append(reinterpret_cast<const char*>(idx), 16);
+  return bytes;
+}
+
+TEST(Ply, AsciiAndBinaryAgree) {
+  const std::string ascii = PlyHeader("ascii", 4, 1, true) +
+                            "0 0 0 255 128 0\n1 0 0 255 128 0\n1 1 0 255 128 0\n0 1 0 255 128 0\n4 0 1 2 3\n";
+  Result<Scene> a = LoadScene(Write("a.ply", ascii));
+  Result<Scene> b = LoadScene(Write("b.ply", BinaryQuadPly()));
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_EQ(a->triangle_count(), 2u);
+  EXPECT_EQ(a->positions, b->positions);
+  EXPECT_EQ(a->triangles, b->triangles);
+  EXPECT_EQ(a->albedo, b->albedo);
+  EXPECT_FLOAT_EQ(a->albedo[0], 1.0f);         // sRGB 255 -> linear 1
+  EXPECT_NEAR(a->albedo[1], 0.2158605, 1e-5);  // sRGB 128 -> linear
+  EXPECT_FLOAT_EQ(a->albedo[2], 0.0f);
+}
+
+TEST(Ply, EveryTruncationIsRejectedCleanly) {
+  const std::string full = BinaryQuadPly();
+  ASSERT_TRUE(LoadScene(Write("full.ply", full)).ok());
+  for (size_t n = 0; n < full.size(); ++n) {
+    Result<Scene> s = LoadScene(Write("trunc.ply", full.substr(0, n)));
+    EXPECT_FALSE(s.ok()) << "prefix of " << n << " bytes was accepted";
+  }
+}
+
+TEST(Ply, LyingCountsAreRejectedBeforeAllocating) {
+  std::string bytes = PlyHeader("binary_little_endian", 2000000000, 1, false);
+  bytes += std::string(64, '\0');
+  Result<Scene> s = LoadScene(Write("huge.ply", bytes));
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("claims 2000000000 rows"), std::string::npos) << s.status().message();
+}
+
+TEST(Off, ReadsAPolygonMesh) {
+  Result<Scene> s =
+      LoadScene(Write("quad.off", "OFF\n# comment\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n"));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->triangle_count(), 2u);
+  EXPECT_EQ(s->vertex_count(), 4u);
+  EXPECT_FALSE(LoadScene(Write("bad.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 9\n")).ok());
+  EXPECT_FALSE(LoadScene(Write("short.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n")).ok());
+  EXPECT_FALSE(LoadScene(Write("huge.off", "OFF\n999999999 1 0\n0 0 0\n")).ok());
+}
+
+TEST(Gltf, ReadsDracoCompressedGlb) {
+  Result<Scene> s = LoadScene(std::string(PRT_TEST_DATA) + "/suzanne-draco.glb");
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->triangle_count(), 14842u);
+  EXPECT_GE(s->vertex_count(), 7000u);
+  for (float v : s->normals) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(Gltf, GarbageIsRejected) {
+  Result<Scene> s = LoadScene(Write("garbage.glb", "glTF this is not a real file"));
+  EXPECT_FALSE(s.ok());
+}
+
+TEST(Builtin, SceneSizesAreCoarseLikeThePapers) {
+  Result<Scene> box = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(box.ok());
+  EXPECT_EQ(box->vertex_count(), 166u);
+  EXPECT_EQ(box->triangle_count(), 240u);
+  for (const char* name : {"builtin:sphere-on-plane", "builtin:sphere"}) {
+    Result<Scene> s = LoadScene(name);
+    ASSERT_TRUE(s.ok()) << name;
+    EXPECT_GT(s->triangle_count(), 100u);
+  }
+}
+
+TEST(Environment, BadSpecsAreRejected) {
+  EXPECT_FALSE(LoadEnvironment("constant:abc").ok());
+  EXPECT_FALSE(LoadEnvironment("constant:-1").ok());
+  EXPECT_FALSE(LoadEnvironment("/nonexistent.exr").ok());
+  EXPECT_FALSE(LoadEnvironment(Write("bad.exr", "not an exr")).ok());
+  EXPECT_TRUE(LoadEnvironment("constant:2.5").ok());
+}
+
+TEST(AtomicFile, NothingAppearsUnlessCommitted) {
+  const std::string path = TempPath("atomic.bin");
+  std::filesystem::remove(path);
+  {
+    AtomicFile f(path);
+    ASSERT_TRUE(f.Open().ok());
+    ASSERT_TRUE(f.Write("abc", 3).ok());
+  }  // destroyed without Commit
+  EXPECT_FALSE(std::filesystem::exists(path));
+  ASSERT_TRUE(WriteFileAtomically(path, "xyz").ok());
+  EXPECT_EQ(std::filesystem::file_size(path), 3u);
+}
+
+}  // namespace
+}  // namespace prt

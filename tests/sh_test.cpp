@@ -1,0 +1,145 @@
+// SH basis, rotation and projection against independent definitions.
+#include "pipeline/sh.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <random>
+
+#include "io/image_io.h"
+#include "pipeline/lighting.h"
+
+namespace prt {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A midpoint rule on a fine (theta, phi) grid: independent of EvalSh's own quadrature choices.
+template <typename F>
+void ForEachGridDirection(int n, F&& f) {
+  for (int j = 0; j < n; ++j) {
+    const double t0 = kPi * j / n, t1 = kPi * (j + 1) / n, theta = 0.5 * (t0 + t1);
+    const double solid = (std::cos(t0) - std::cos(t1)) * 2 * kPi / (2 * n);
+    for (int i = 0; i < 2 * n; ++i) {
+      const double phi = 2 * kPi * (i + 0.5) / (2 * n);
+      f(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta), solid);
+    }
+  }
+}
+
+TEST(Sh, OrthonormalUpToLmax7) {
+  const int lmax = 7, k = ShCoeffCount(lmax);
+  std::vector<double> gram(size_t(k) * k, 0.0), y(k);
+  ForEachGridDirection(400, [&](double x, double yy, double z, double w) {
+    EvalSh(lmax, x, yy, z, y.data());
+    for (int a = 0; a < k; ++a)
+      for (int b = 0; b < k; ++b) gram[a * k + b] += w * y[a] * y[b];
+  });
+  for (int a = 0; a < k; ++a)
+    for (int b = 0; b < k; ++b) EXPECT_NEAR(gram[a * k + b], a == b ? 1.0 : 0.0, 2e-4) << a << "," << b;
+}
+
+TEST(Sh, FirstNineMatchTheConvention) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n;
+  for (int trial = 0; trial < 50; ++trial) {
+    double x = n(rng), y = n(rng), z = n(rng);
+    const double l = std::sqrt(x * x + y * y + z * z);
+    x /= l, y /= l, z /= l;
+    double out[9];
+    EvalSh(2, x, y, z, out);
+    const double expected[9] = {0.282095,
+                                -0.488603 * y,
+                                0.488603 * z,
+                                -0.488603 * x,
+                                1.092548 * x * y,
+                                -1.092548 * y * z,
+                                0.315392 * (3 * z * z - 1),
+                                -1.092548 * x * z,
+                                0.546274 * (x * x - y * y)};
+    for (int i = 0; i < 9; ++i) EXPECT_NEAR(out[i], expected[i], 1e-6) << i;
+  }
+}
+
+// A random band-limited function f; g = rotate(f, R) must satisfy g(R w) = f(w).
+TEST(Sh, RotationMovesTheFunction) {
+  const int lmax = 6, k = ShCoeffCount(lmax);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<float> f(k), g(k);
+  for (float& c : f) c = u(rng);
+  const Mat3 r = RotationYawPitch(37, -71);
+  ShRotation(r, lmax).Apply(f.data(), g.data());
+  std::vector<double> y(k), yr(k);
+  for (int trial = 0; trial < 40; ++trial) {
+    std::array<double, 3> w = {u(rng), u(rng), u(rng)};
+    const double l = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    for (double& c : w) c /= l;
+    const std::array<double, 3> rw = Apply(r, w);
+    EvalSh(lmax, w[0], w[1], w[2], y.data());
+    EvalSh(lmax, rw[0], rw[1], rw[2], yr.data());
+    double fw = 0, grw = 0;
+    for (int i = 0; i < k; ++i) fw += f[i] * y[i], grw += g[i] * yr[i];
+    EXPECT_NEAR(fw, grw, 1e-4);
+  }
+}
+
+TEST(Sh, RotationByIdentityAndFullTurnIsIdentity) {
+  const int lmax = 7, k = ShCoeffCount(lmax);
+  std::vector<float> f(k), g(k);
+  for (int i = 0; i < k; ++i) f[i] = float(std::sin(i + 1.0));
+  for (double yaw : {0.0, 360.0}) {
+    ShRotation(RotationYawPitch(yaw, 0), lmax).Apply(f.data(), g.data());
+    for (int i = 0; i < k; ++i) EXPECT_NEAR(g[i], f[i], 1e-5);
+  }
+}
+
+// L(w) = a + b y projects onto Y0 and Y1 only: with Y0 = c0 and Y1 = -c1 y,
+// l0 = a / c0 * (c0^2 * 4 pi) ... = a sqrt(4 pi) and l1 = -b / c1 (since y = -Y1 / c1).
+TEST(Sh, ProjectionOfASyntheticExrMatchesTheKnownCoefficients) {
+  const int width = 256, height = 128;
+  const double a = 2.0, b = 0.5;
+  std::vector<float> rgb(size_t(width) * height * 3);
+  for (int j = 0; j < height; ++j) {
+    // The pixel-average of cos(theta) over the row, so the discretisation is exact.
+    const double t0 = kPi * j / height, t1 = kPi * (j + 1) / height;
+    const double mean_y =
+        (std::sin(t1) * std::sin(t1) - std::sin(t0) * std::sin(t0)) / 2 / (std::cos(t0) - std::cos(t1));
+    for (int i = 0; i < width; ++i)
+      for (int c = 0; c < 3; ++c) rgb[(size_t(j) * width + i) * 3 + c] = float((a + b * mean_y) * (c + 1));
+  }
+  const std::string path = (std::filesystem::temp_directory_path() / "prt_sh_test.exr").string();
+  ASSERT_TRUE(WriteExr(path, width, height, rgb).ok());
+  Result<Environment> env = ReadExrEnvironment(path);
+  ASSERT_TRUE(env.ok()) << env.status().message();
+  const ShLight light = ProjectEnvironment(env.value(), 2);
+  const double c1 = std::sqrt(3 / (4 * kPi));
+  for (int c = 0; c < 3; ++c) {
+    const float* l = &light.coeffs[c * 9];
+    EXPECT_NEAR(l[0], a * std::sqrt(4 * kPi) * (c + 1), 1e-3 * (c + 1));
+    EXPECT_NEAR(l[1], -b / c1 * (c + 1), 2e-3 * (c + 1));
+    for (int i = 2; i < 9; ++i) EXPECT_NEAR(l[i], 0.0, 2e-3 * (c + 1)) << i;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(Sh, NegativePixelsAreClampedBeforeProjection) {
+  Environment env = ConstantEnvironment(1.0f);
+  for (size_t i = 0; i < env.rgb.size(); i += 2) env.rgb[i] = -5.0f;  // half the samples negative
+  Environment clamped = env;
+  for (float& v : clamped.rgb) v = std::max(v, 0.0f);
+  const ShLight a = ProjectEnvironment(env, 2), b = ProjectEnvironment(clamped, 2);
+  for (size_t i = 0; i < a.coeffs.size(); ++i) EXPECT_FLOAT_EQ(a.coeffs[i], b.coeffs[i]);
+  EXPECT_GT(a.coeffs[0], 0.0f);
+}
+
+TEST(Sh, ConstantEnvironmentProjectsOntoDcOnly) {
+  const ShLight light = ProjectEnvironment(ConstantEnvironment(1.0f), 3);
+  EXPECT_NEAR(light.coeffs[0], std::sqrt(4 * kPi), 1e-5);
+  for (int i = 1; i < 16; ++i) EXPECT_NEAR(light.coeffs[i], 0.0, 1e-5);
+}
+
+}  // namespace
+}  // namespace prt

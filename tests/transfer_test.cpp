@@ -1,0 +1,205 @@
+// The transfer stage against analytic values, an independent brute-force visibility integral,
+// the furnace test, light rotation and thread-count independence.
+#include "pipeline/transfer.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+#include "pipeline/lighting.h"
+#include "pipeline/sh.h"
+
+namespace prt {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TransferContext UnshadowedContext(int lmax, int rays) {
+  TransferOptions o;
+  o.lmax = lmax;
+  o.rays = rays;
+  o.mode = TransferMode::kUnshadowed;
+  Scene empty;
+  return MakeTransferContext(o, empty, nullptr);
+}
+
+// method.md's anchors: T_0 = pi Y00, T_2 = 2 pi/3 sqrt(3/4pi), T_6 = pi/4 sqrt(5/4pi); the rest 0.
+TEST(Transfer, UnshadowedPlusZMatchesTheClampedCosineZonalCoefficients) {
+  const TransferContext ctx = UnshadowedContext(4, 1 << 15);
+  const float p[3] = {0, 0, 0}, n[3] = {0, 0, 1}, albedo[3] = {float(kPi), float(kPi), float(kPi)};
+  std::vector<float> weights(ctx.directions.size()), t(25);
+  PointTransfer(ctx, p, n, albedo, t.data(), weights);  // albedo pi: t = T
+  EXPECT_NEAR(t[0], 0.886227, 2e-3);
+  EXPECT_NEAR(t[2], 1.023327, 2e-3);
+  EXPECT_NEAR(t[6], 0.495416, 2e-3);
+  for (int i : {1, 3, 4, 5, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 21, 22, 23, 24})
+    EXPECT_NEAR(t[i], 0.0, 3e-3) << i;  // m != 0, and l = 3 (odd l >= 3 vanish)
+}
+
+Result<BakeResult> Bake(Scene scene, int lmax, int rays, TransferMode mode) {
+  BakeOptions o;
+  o.transfer.lmax = lmax;
+  o.transfer.rays = rays;
+  o.transfer.mode = mode;
+  return RunBake(std::move(scene), o);
+}
+
+TEST(Transfer, ConvexSphereShadowedEqualsUnshadowed) {
+  Result<Scene> sphere = LoadScene("builtin:sphere");
+  ASSERT_TRUE(sphere.ok());
+  auto shadowed = Bake(sphere.value(), 3, 512, TransferMode::kShadowed);
+  auto unshadowed = Bake(sphere.value(), 3, 512, TransferMode::kUnshadowed);
+  ASSERT_TRUE(shadowed.ok() && unshadowed.ok());
+  EXPECT_GT(shadowed->rays_cast, 0u);
+  double worst = 0;
+  for (size_t i = 0; i < shadowed->transfer.coeffs.size(); ++i)
+    worst = std::max(worst, double(std::abs(shadowed->transfer.coeffs[i] - unshadowed->transfer.coeffs[i])));
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(Transfer, FurnaceConvexWhiteSphereUnderUnitLightIsOne) {
+  Result<Scene> sphere = LoadScene("builtin:sphere");
+  ASSERT_TRUE(sphere.ok());
+  for (float& a : sphere->albedo) a = 1.0f;
+  auto bake = Bake(sphere.value(), 3, 1024, TransferMode::kShadowed);
+  ASSERT_TRUE(bake.ok());
+  const ShLight light = ProjectEnvironment(ConstantEnvironment(1.0f), 3);
+  for (size_t v = 0; v < bake->scene.vertex_count(); ++v) {
+    const auto l = ExitRadiance(light, bake->transfer.vertex(v), bake->transfer.channels);
+    for (float c : l) ASSERT_NEAR(c, 1.0, 5e-3) << "vertex " << v;
+  }
+}
+
+// A point at the origin (normal +y) under a floating square slab [-w,w] x [h, h+0.1] x [-w,w].
+// The reference counts occlusion by intersecting each direction with the slab's bottom face
+// analytically on a fine grid: no Embree, no direction set.
+TEST(Transfer, PointUnderABoxMatchesABruteForceVisibilityIntegral) {
+  const float w = 0.5f, h = 0.4f;
+  RawMesh m;
+  // Ground (far larger than the box) and the slab's six faces, all as simple quads.
+  const auto quad = [&](std::array<float, 12> c) {
+    const uint32_t base = uint32_t(m.positions.size() / 3);
+    m.positions.insert(m.positions.end(), c.begin(), c.end());
+    m.corner_position.insert(m.corner_position.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+  };
+  const float top = h + 0.1f;
+  quad({-5, 0, -5, -5, 0, 5, 5, 0, 5, 5, 0, -5});
+  quad({-w, h, -w, w, h, -w, w, h, w, -w, h, w});          // bottom (faces down)
+  quad({-w, top, -w, -w, top, w, w, top, w, w, top, -w});  // top
+  quad({-w, h, -w, -w, top, -w, w, top, -w, w, h, -w});
+  quad({-w, h, w, w, h, w, w, top, w, -w, top, w});
+  quad({-w, h, -w, -w, h, w, -w, top, w, -w, top, -w});
+  quad({w, h, -w, w, top, -w, w, top, w, w, h, w});
+  Result<Scene> scene = BuildScene(m, "test", {}, nullptr);
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  TransferOptions o;
+  o.lmax = 2;
+  o.rays = 1 << 14;
+  Result<std::unique_ptr<RayScene>> rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays->get());
+  const float p[3] = {0, 0, 0}, n[3] = {0, 1, 0}, albedo[3] = {float(kPi), float(kPi), float(kPi)};
+  std::vector<float> weights(ctx.directions.size()), open(9), covered(9);
+  PointTransfer(ctx, p, n, albedo, covered.data(), weights);
+  const float far_point[3] = {3, 0, 3};
+  PointTransfer(ctx, far_point, n, albedo, open.data(), weights);
+
+  double ref_open[9] = {}, ref_covered[9] = {}, y[9];
+  const int grid = 1500;
+  for (int j = 0; j < grid; ++j) {  // upper hemisphere about +y
+    const double t0 = kPi / 2 * j / grid, t1 = kPi / 2 * (j + 1) / grid, theta = 0.5 * (t0 + t1);
+    const double solid = (std::cos(t0) - std::cos(t1)) * 2 * kPi / (4 * grid);
+    for (int i = 0; i < 4 * grid; ++i) {
+      const double phi = 2 * kPi * (i + 0.5) / (4 * grid);
+      const double dx = std::sin(theta) * std::cos(phi), dy = std::cos(theta),
+                   dz = std::sin(theta) * std::sin(phi);
+      EvalSh(2, dx, dy, dz, y);
+      const double hx = dx / dy * h, hz = dz / dy * h;  // where the ray meets the plane y = h
+      const bool blocked = std::abs(hx) <= w && std::abs(hz) <= w;
+      for (int k = 0; k < 9; ++k) {
+        ref_open[k] += solid * dy * y[k];
+        if (!blocked) ref_covered[k] += solid * dy * y[k];
+      }
+    }
+  }
+  EXPECT_NEAR(open[0], ref_open[0], 3e-3);
+  EXPECT_NEAR(covered[0], ref_covered[0], 5e-3);
+  EXPECT_NEAR(covered[0] / open[0], ref_covered[0] / ref_open[0], 5e-3);
+  EXPECT_LT(covered[0], 0.6 * open[0]);  // the box really does darken it
+  for (int k = 1; k < 9; ++k) EXPECT_NEAR(covered[k], ref_covered[k], 6e-3) << k;
+}
+
+// Lighting the scene with the light turned by R equals lighting the scene turned by R^-1.
+TEST(Transfer, RotatingTheLightEqualsRotatingTheSceneInversely) {
+  Result<Scene> scene = LoadScene("builtin:sphere-on-plane");
+  ASSERT_TRUE(scene.ok());
+  const Mat3 r = RotationYawPitch(50, 20), inverse = Transpose(r);
+  Scene turned = scene.value();
+  for (size_t v = 0; v < turned.vertex_count(); ++v) {
+    for (std::vector<float>* a : {&turned.positions, &turned.normals}) {
+      const auto q = Apply(inverse, {(*a)[3 * v], (*a)[3 * v + 1], (*a)[3 * v + 2]});
+      for (int c = 0; c < 3; ++c) (*a)[3 * v + c] = float(q[c]);
+    }
+  }
+  auto base = Bake(scene.value(), 3, 4096, TransferMode::kShadowed);
+  auto moved = Bake(turned, 3, 4096, TransferMode::kShadowed);
+  ASSERT_TRUE(base.ok() && moved.ok());
+  const ShLight light = ProjectEnvironment(ProceduralSky(), 3);
+  const ShLight rotated = RotateLight(light, r);
+  double peak = 0, worst = 0;
+  for (size_t v = 0; v < base->scene.vertex_count(); ++v) {
+    const auto a = ExitRadiance(rotated, base->transfer.vertex(v), 1);
+    const auto b = ExitRadiance(light, moved->transfer.vertex(v), 1);
+    for (int c = 0; c < 3; ++c) {
+      peak = std::max(peak, double(std::abs(a[c])));
+      worst = std::max(worst, double(std::abs(a[c] - b[c])));
+    }
+  }
+  EXPECT_GT(peak, 0.1);
+  EXPECT_LT(worst, 0.02 * peak);  // Monte Carlo noise only: the direction set is fixed in the world
+}
+
+TEST(Transfer, OneAndTwoThreadsGiveIdenticalBytes) {
+  Result<Scene> scene = LoadScene("builtin:sphere-on-plane");
+  ASSERT_TRUE(scene.ok());
+  std::vector<float> results[2];
+  for (int threads : {1, 2}) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      auto bake = Bake(scene.value(), 3, 256, TransferMode::kShadowed);
+      ASSERT_TRUE(bake.ok());
+      results[threads - 1] = bake->transfer.coeffs;
+    });
+  }
+  ASSERT_EQ(results[0].size(), results[1].size());
+  EXPECT_EQ(0, std::memcmp(results[0].data(), results[1].data(), results[0].size() * sizeof(float)));
+}
+
+TEST(Transfer, OpenFlatRegionHasIdenticalTransferEverywhere) {
+  // A lone 8 x 8 grid: nothing occludes it, so the shared direction set must give every vertex the
+  // same bits (the property refinement relies on to leave open regions alone).
+  RawMesh m;
+  const int cells = 8;
+  for (int j = 0; j <= cells; ++j)
+    for (int i = 0; i <= cells; ++i) m.positions.insert(m.positions.end(), {float(i), 0.0f, float(j)});
+  for (int j = 0; j < cells; ++j)
+    for (int i = 0; i < cells; ++i) {
+      const uint32_t a = uint32_t(j * (cells + 1) + i), b = a + 1, c = a + cells + 1, d = c + 1;
+      m.corner_position.insert(m.corner_position.end(), {a, c, d, a, d, b});
+    }
+  Result<Scene> plane = BuildScene(m, "plane", {}, nullptr);
+  ASSERT_TRUE(plane.ok());
+  auto bake = Bake(plane.value(), 3, 512, TransferMode::kShadowed);
+  ASSERT_TRUE(bake.ok());
+  const Transfer& t = bake->transfer;
+  for (size_t v = 1; v < bake->scene.vertex_count(); ++v)
+    ASSERT_EQ(0, std::memcmp(t.vertex(v), t.vertex(0), t.stride() * sizeof(float))) << v;
+}
+
+}  // namespace
+}  // namespace prt

@@ -1,0 +1,8 @@
+# Thin command-line tools over pipeline/ and io/, and the renderer they share.
+add_library(prt_render STATIC render.cpp cli_common.cpp)
+target_include_directories(prt_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(prt_render PUBLIC prt_pipeline PRIVATE prtbake_warnings)
+
+add_executable(prtbake prtbake.cpp)
+target_link_libraries(prtbake PRIVATE prt_io prt_render CLI11::CLI11 nlohmann_json::nlohmann_json
+                                      prtbake_warnings)

@@ -1,0 +1,194 @@
+// prtbake: bakes per-vertex PRT transfer onto a mesh and writes what was asked for
+// (a picture, a PLY, stats). Argument parsing, orchestration and printing only: the work is in
+// pipeline/ and io/.
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "io/atomic_file.h"
+#include "io/image_io.h"
+#include "io/mesh_io.h"
+#include "io/ply_export.h"
+#include "pipeline/bake.h"
+#include "tools/cli_common.h"
+#include "tools/render.h"
+
+namespace {
+
+using prt::Status;
+
+struct Args {
+  std::string input = "builtin:box-on-plane";
+  int lmax = 3;
+  int rays = 1024;
+  std::string transfer = "shadowed";
+  std::string albedo;
+  std::string env = "sky";
+  std::string render, export_ply, stats;
+  int threads = 0;
+  uint64_t seed = 1;
+  bool quiet = false;
+  bool ground = false;
+};
+
+Status ParseAlbedo(const std::string& text, float out[3]) {
+  float v[3];
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%f,%f,%f%c", &v[0], &v[1], &v[2], &tail) != 3)
+    return prt::InvalidInput("--albedo " + text + ": expected R,G,B");
+  for (int i = 0; i < 3; ++i) {
+    if (!(v[i] >= 0 && v[i] <= 1))
+      return prt::InvalidInput("--albedo " + text + ": components must be in [0, 1]");
+    out[i] = v[i];
+  }
+  return Status::Ok();
+}
+
+double Since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+int Run(const Args& args) {
+  const auto total_start = std::chrono::steady_clock::now();
+  const prt::ProgressFn progress = prt::MakeProgressBar(!args.quiet);
+  const auto say = [&](const std::string& line) {
+    if (!args.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  };
+
+  float albedo[3] = {0, 0, 0};
+  if (!args.albedo.empty())
+    if (Status s = ParseAlbedo(args.albedo, albedo); !s.ok()) return prt::ReportError("prtbake", s);
+  const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+
+  auto start = std::chrono::steady_clock::now();
+  prt::LoadReport report;
+  prt::Result<prt::Scene> loaded = prt::LoadScene(args.input, {}, &report);
+  if (!loaded.ok()) return prt::ReportError("prtbake", loaded.status());
+  prt::Scene scene = std::move(loaded).value();
+  if (args.ground) prt::AddGroundPlane(scene);
+  if (!args.albedo.empty())
+    for (size_t v = 0; v < scene.vertex_count(); ++v)
+      for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
+  const double load_seconds = Since(start);
+  if (report.degenerate_dropped)
+    say("dropped " + std::to_string(report.degenerate_dropped) + " degenerate triangles");
+  say("loaded " + args.input + ": " + std::to_string(scene.vertex_count()) + " vertices, " +
+      std::to_string(scene.triangle_count()) + " triangles");
+
+  start = std::chrono::steady_clock::now();
+  prt::Result<prt::Environment> env = prt::LoadEnvironment(args.env);
+  if (!env.ok()) return prt::ReportError("prtbake", env.status());
+  const prt::ShLight light = prt::ProjectEnvironment(env.value(), args.lmax);
+  const double light_seconds = Since(start);
+
+  prt::BakeOptions options;
+  options.transfer.lmax = args.lmax;
+  options.transfer.rays = args.rays;
+  options.transfer.mode =
+      args.transfer == "unshadowed" ? prt::TransferMode::kUnshadowed : prt::TransferMode::kShadowed;
+  options.transfer.seed = args.seed;
+  prt::Result<prt::BakeResult> baked = prt::RunBake(std::move(scene), options, progress);
+  prt::FinishProgress();
+  if (!baked.ok()) return prt::ReportError("prtbake", baked.status());
+  prt::BakeResult& bake = baked.value();
+  const double transfer_seconds = bake.seconds["transfer"];
+  say("transfer: " + std::to_string(bake.rays_cast) + " rays in " + std::to_string(transfer_seconds) +
+      " s (" + std::to_string(transfer_seconds > 0 ? double(bake.rays_cast) / transfer_seconds / 1e6 : 0.0) +
+      " Mrays/s, " + std::to_string(threads) + " threads)");
+
+  std::map<std::string, double> seconds = bake.seconds;
+  seconds["load"] = load_seconds;
+  seconds["light"] = light_seconds;
+  const std::vector<float> radiance = prt::VertexRadiance(bake.transfer, light);
+  if (!args.render.empty()) {
+    start = std::chrono::steady_clock::now();
+    prt::RenderOptions ro;
+    const prt::Image image = prt::RenderRadiance(bake.scene, *bake.rays, radiance, &env.value(), ro);
+    const float exposure = prt::AutoExposure(image);
+    Status s = std::filesystem::path(args.render).extension() == ".exr"
+                   ? prt::WriteExr(args.render, image.width, image.height, image.rgb)
+                   : prt::WritePng(args.render, image.width, image.height, prt::ToneMap(image, exposure));
+    if (!s.ok()) return prt::ReportError("prtbake", s);
+    seconds["render"] = Since(start);
+    say("wrote " + args.render);
+  }
+  if (!args.export_ply.empty()) {
+    // Vertex colours use the exposure that puts the 95th percentile vertex radiance at 1.
+    prt::Image as_image;
+    as_image.rgb = radiance;
+    as_image.hit.assign(radiance.size() / 3, 1);
+    const std::vector<uint8_t> colours = prt::ToneMap(as_image, prt::AutoExposure(as_image));
+    if (Status s = prt::WriteBakedPly(args.export_ply, bake.scene, bake.transfer, colours); !s.ok())
+      return prt::ReportError("prtbake", s);
+    say("wrote " + args.export_ply);
+  }
+  seconds["total"] = Since(total_start);
+  if (!args.stats.empty()) {
+    nlohmann::ordered_json j;
+    j["input"] = args.input;
+    j["vertices"] = bake.scene.vertex_count();
+    j["triangles"] = bake.scene.triangle_count();
+    j["lmax"] = args.lmax;
+    j["coefficients"] = bake.transfer.coeff_count();
+    j["channels"] = bake.transfer.channels;
+    j["transfer"] = args.transfer;
+    j["rays_per_vertex"] = args.rays;
+    j["rays_cast"] = bake.rays_cast;
+    j["mrays_per_second"] = transfer_seconds > 0 ? double(bake.rays_cast) / transfer_seconds / 1e6 : 0.0;
+    j["threads"] = threads;
+    j["seed"] = args.seed;
+    j["env"] = args.env;
+    j["degenerate_dropped"] = report.degenerate_dropped;
+    j["seconds"] = seconds;
+    if (Status s = prt::WriteFileAtomically(args.stats, j.dump(2) + "\n"); !s.ok())
+      return prt::ReportError("prtbake", s);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
+  Args args;
+  app.add_option("input", args.input,
+                 "mesh file (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:sphere-on-plane | "
+                 "builtin:sphere")
+      ->capture_default_str();
+  app.add_option("--lmax", args.lmax, "highest SH band l (coefficients: (lmax+1)^2)")
+      ->check(CLI::Range(0, prt::kMaxLmax))
+      ->capture_default_str();
+  app.add_option("--rays", args.rays,
+                 "rays per vertex above its horizon (the shared direction set holds twice as many)")
+      ->check(CLI::Range(16, 1 << 20))
+      ->capture_default_str();
+  app.add_option("--transfer", args.transfer, "transfer mode")
+      ->check(CLI::IsMember({"unshadowed", "shadowed"}))
+      ->capture_default_str();
+  app.add_option("--albedo", args.albedo, "R,G,B in [0,1]: replaces the albedo of every vertex");
+  app.add_option("--env", args.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
+      ->capture_default_str();
+  app.add_flag("--ground", args.ground, "add a ground plane under the input mesh");
+  app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)");
+  app.add_option("--export-ply", args.export_ply,
+                 "write the baked mesh as binary PLY with colours and t coefficients");
+  app.add_option("--stats", args.stats, "write statistics as JSON (schema: docs/STATS.md)");
+  app.add_option("--threads", args.threads, "worker threads (0: all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  app.add_option("--seed", args.seed, "seed of the direction set's rotation")->capture_default_str();
+  app.add_flag("--quiet", args.quiet, "no progress or messages on stderr");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  return Run(args);
+}

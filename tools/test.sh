@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Builds everything in Release and runs the whole test suite.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+source "$root/tools/deps.sh"
+cd "$root/build"
+ctest --output-on-failure --parallel "$(nproc)" --timeout 600
