@@ -20,6 +20,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # TBB before CGAL: CGAL's config otherwise looks for TBB its own way.
 find_package(TBB 2021 CONFIG REQUIRED COMPONENTS tbb)
 find_package(embree 3.13 CONFIG REQUIRED)
+find_package(CGAL 5.5 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
 find_package(draco CONFIG REQUIRED)
 find_package(Imath 3.1 CONFIG REQUIRED)

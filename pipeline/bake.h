@@ -4,15 +4,18 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "pipeline/raycast.h"
+#include "pipeline/refine.h"
 #include "pipeline/transfer.h"
 
 namespace prt {
 
 struct BakeOptions {
   TransferOptions transfer;
+  std::optional<RefineOptions> refine;  // empty: keep the input mesh
 };
 
 struct BakeResult {
@@ -20,7 +23,9 @@ struct BakeResult {
   Transfer transfer;
   std::unique_ptr<RayScene> rays;  // over the final mesh, for rendering and measuring
   TransferContext context;         // what traced the transfer (direction set, offset)
-  size_t rays_cast = 0;
+  size_t rays_cast = 0;            // initial transfer plus refinement (new vertices, midpoint samples)
+  size_t initial_vertices = 0, initial_triangles = 0;
+  RefineStats refine;
   std::map<std::string, double> seconds;  // per stage
 };
 

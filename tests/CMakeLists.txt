@@ -11,6 +11,7 @@ prt_test(sh_test)
 prt_test(transfer_test)
 prt_test(io_test)
 prt_test(render_test)
+prt_test(refine_test)
 
 # The CLI's contract: help works, bad input exits 2 with a message, outputs appear.
 add_test(NAME cli.help COMMAND prtbake --help)
@@ -25,3 +26,11 @@ set_tests_properties(cli.bad_env PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.exit_code_is_2 COMMAND sh -c "$<TARGET_FILE:prtbake> /nonexistent.obj --quiet; test $? -eq 2")
 add_test(NAME cli.demo_bake
          COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 128 --quiet --render $d/a.png --export-ply $d/a.ply --stats $d/a.json && test -s $d/a.png && test -s $d/a.ply && grep -q rays_cast $d/a.json")
+add_test(NAME cli.bad_estimator COMMAND prtbake --budget 500 --estimator bogus)
+set_tests_properties(cli.bad_estimator PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.uniform_needs_budget COMMAND prtbake --uniform --quiet)
+set_tests_properties(cli.uniform_needs_budget PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.negative_tolerance COMMAND prtbake --tolerance -1)
+set_tests_properties(cli.negative_tolerance PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.refined_bake
+         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 64 --budget 1000 --measure 500 --quiet --render $d/a.png --wireframe --stats $d/a.json && grep -q transfer_rms $d/a.json && grep -q '\"rounds\"' $d/a.json")

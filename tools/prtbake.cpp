@@ -15,6 +15,7 @@
 #include "io/mesh_io.h"
 #include "io/ply_export.h"
 #include "pipeline/bake.h"
+#include "pipeline/measure.h"
 #include "tools/cli_common.h"
 #include "tools/render.h"
 
@@ -34,7 +35,21 @@ struct Args {
   uint64_t seed = 1;
   bool quiet = false;
   bool ground = false;
+  size_t budget = 0;
+  double tolerance = 0;
+  std::string estimator = "sampled";
+  bool uniform = false;
+  double min_edge = -1;  // negative: kDefaultMinEdge * scene diagonal
+  int max_depth = 16;
+  size_t measure = 0;
+  bool wireframe = false;
+  std::string priority = "error-area";
 };
+
+// Default --min-edge as a fraction of the scene's bounding-box diagonal: fine enough to follow a
+// shadow edge to a few pixels in a full-scene view, coarse enough that a hard shadow cannot
+// consume the budget at one spot.
+constexpr double kDefaultMinEdge = 1e-3;
 
 Status ParseAlbedo(const std::string& text, float out[3]) {
   float v[3];
@@ -93,6 +108,20 @@ int Run(const Args& args) {
   options.transfer.mode =
       args.transfer == "unshadowed" ? prt::TransferMode::kUnshadowed : prt::TransferMode::kShadowed;
   options.transfer.seed = args.seed;
+  if (args.budget || args.tolerance > 0) {
+    prt::RefineOptions r;
+    r.budget = args.budget;
+    r.tolerance = args.tolerance;
+    prt::ParseEstimator(args.estimator, r.estimator);
+    r.uniform = args.uniform;
+    r.min_edge =
+        args.min_edge >= 0 ? args.min_edge : kDefaultMinEdge * prt::ComputeBounds(scene.positions).diagonal();
+    r.max_depth = args.max_depth;
+    r.area_weighted = args.priority == "error-area";
+    options.refine = r;
+  } else if (args.uniform) {
+    return prt::ReportError("prtbake", prt::InvalidInput("--uniform needs --budget"));
+  }
   prt::Result<prt::BakeResult> baked = prt::RunBake(std::move(scene), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) return prt::ReportError("prtbake", baked.status());
@@ -109,6 +138,7 @@ int Run(const Args& args) {
   if (!args.render.empty()) {
     start = std::chrono::steady_clock::now();
     prt::RenderOptions ro;
+    ro.wireframe = args.wireframe;
     const prt::Image image = prt::RenderRadiance(bake.scene, *bake.rays, radiance, &env.value(), ro);
     const float exposure = prt::AutoExposure(image);
     Status s = std::filesystem::path(args.render).extension() == ".exr"
@@ -128,6 +158,19 @@ int Run(const Args& args) {
       return prt::ReportError("prtbake", s);
     say("wrote " + args.export_ply);
   }
+  prt::ErrorStats error;
+  if (args.measure) {
+    start = std::chrono::steady_clock::now();
+    error = prt::MeasureError(bake.context, bake.scene, bake.transfer, light, args.measure);
+    seconds["measure"] = Since(start);
+    say("error over " + std::to_string(args.measure) + " samples: transfer rms " +
+        std::to_string(error.transfer_rms) + " max " + std::to_string(error.transfer_max) +
+        ", radiance rms " + std::to_string(error.radiance_rms));
+  }
+  if (options.refine)
+    say("refined " + std::to_string(bake.initial_triangles) + " -> " +
+        std::to_string(bake.scene.triangle_count()) + " triangles in " + std::to_string(bake.refine.rounds) +
+        " rounds (" + (args.uniform ? std::string("uniform") : args.estimator) + ")");
   seconds["total"] = Since(total_start);
   if (!args.stats.empty()) {
     nlohmann::ordered_json j;
@@ -145,6 +188,24 @@ int Run(const Args& args) {
     j["seed"] = args.seed;
     j["env"] = args.env;
     j["degenerate_dropped"] = report.degenerate_dropped;
+    j["initial"] = {{"vertices", bake.initial_vertices}, {"triangles", bake.initial_triangles}};
+    if (options.refine) {
+      j["estimator"] = args.uniform ? "uniform" : args.estimator;
+      j["budget"] = args.budget;
+      j["tolerance"] = args.tolerance;
+      j["min_edge"] = options.refine->min_edge;
+      j["max_depth"] = args.max_depth;
+      j["priority"] = args.priority;
+      j["rounds"] = bake.refine.rounds;
+      j["splits"] = bake.refine.splits;
+      j["refused_splits"] = bake.refine.refused_splits;
+      j["midpoint_samples"] = bake.refine.midpoint_samples;
+      j["budget_overshoot"] = bake.refine.overshoot;
+    }
+    if (args.measure)
+      j["error"] = {{"samples", error.samples},           {"transfer_rms", error.transfer_rms},
+                    {"transfer_max", error.transfer_max}, {"radiance_rms", error.radiance_rms},
+                    {"radiance_max", error.radiance_max}, {"rays_cast", error.rays_cast}};
     j["seconds"] = seconds;
     if (Status s = prt::WriteFileAtomically(args.stats, j.dump(2) + "\n"); !s.ok())
       return prt::ReportError("prtbake", s);
@@ -184,6 +245,30 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", args.seed, "seed of the direction set's rotation")->capture_default_str();
   app.add_flag("--quiet", args.quiet, "no progress or messages on stderr");
+  app.add_option("--budget", args.budget, "refine until the mesh has this many triangles");
+  app.add_option("--tolerance", args.tolerance,
+                 "refine until every triangle's error (relative to the largest |t|) is at most this; with "
+                 "'sampled' it bounds the radiance error under any unit-power light")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--estimator", args.estimator, "edge error estimate")
+      ->check(CLI::IsMember({"relative", "absolute", "curvature", "sampled"}))
+      ->capture_default_str();
+  app.add_flag("--uniform", args.uniform, "refine by triangle area only (the uniform baseline)");
+  app.add_option("--min-edge", args.min_edge,
+                 "do not split triangles whose longest edge is shorter (default 1e-3 x scene diagonal)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-depth", args.max_depth, "do not split a triangle bisected this often")
+      ->check(CLI::Range(1, 60))
+      ->capture_default_str();
+  app.add_option("--measure", args.measure,
+                 "measure interpolation error at N area-distributed points (stats: error)")
+      ->check(CLI::Range(size_t(1), size_t(1) << 26));
+  app.add_option(
+         "--priority", args.priority,
+         "queue order: error-area (error x sqrt(area), lowers RMS error fastest) or error (the paper's)")
+      ->check(CLI::IsMember({"error", "error-area"}))
+      ->capture_default_str();
+  app.add_flag("--wireframe", args.wireframe, "draw the mesh's edges over --render");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,86 @@
+#include "pipeline/measure.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "pipeline/scoring.h"
+
+namespace prt {
+
+ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
+                        const ShLight& light, size_t samples) {
+  ErrorStats out;
+  out.samples = samples;
+  const size_t triangles = scene.triangle_count(), stride = transfer.stride();
+  if (samples == 0 || triangles == 0) return out;
+  std::vector<double> cumulative(triangles);
+  double total = 0;
+  for (size_t t = 0; t < triangles; ++t) {
+    const float* p[3];
+    for (int k = 0; k < 3; ++k) p[k] = &scene.positions[3 * size_t(scene.triangles[3 * t + k])];
+    double e1[3], e2[3];
+    for (int i = 0; i < 3; ++i) e1[i] = double(p[1][i]) - p[0][i], e2[i] = double(p[2][i]) - p[0][i];
+    const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
+                 z = e1[0] * e2[1] - e1[1] * e2[0];
+    total += 0.5 * std::sqrt(x * x + y * y + z * z);
+    cumulative[t] = total;
+  }
+  std::vector<double> terr(samples), rerr(samples), tnorm(samples), rnorm(samples);
+  std::vector<size_t> rays(samples);
+  tbb::parallel_for(size_t(0), samples, [&](size_t i) {
+    std::vector<float> weights(ctx.directions.size()), truth(stride), interp(stride, 0.0f);
+    const double target = (double(i) + 0.5) / double(samples) * total;
+    const size_t t = std::min<size_t>(
+        size_t(std::lower_bound(cumulative.begin(), cumulative.end(), target) - cumulative.begin()),
+        triangles - 1);
+    // R2 sequence (Roberts' generalised golden ratio) folded into the triangle.
+    double u = std::fmod(0.5 + double(i) * 0.7548776662466927, 1.0),
+           v = std::fmod(0.5 + double(i) * 0.5698402909980532, 1.0);
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    const double b[3] = {1 - u - v, u, v};
+    float p[3] = {0, 0, 0}, n[3] = {0, 0, 0}, albedo[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t vid = scene.triangles[3 * t + k];
+      for (int a = 0; a < 3; ++a) {
+        p[a] += float(b[k]) * scene.positions[3 * size_t(vid) + a];
+        n[a] += float(b[k]) * scene.normals[3 * size_t(vid) + a];
+        albedo[a] += float(b[k]) * scene.albedo[3 * size_t(vid) + a];
+      }
+      const float* tv = transfer.vertex(vid);
+      for (size_t q = 0; q < stride; ++q) interp[q] += float(b[k]) * tv[q];
+    }
+    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (float& c : n) c /= len;
+    rays[i] = PointTransfer(ctx, p, n, albedo, truth.data(), weights);
+    double d2 = 0;
+    for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - truth[q]) * (interp[q] - truth[q]);
+    terr[i] = std::sqrt(d2);
+    tnorm[i] = Norm(truth.data(), stride);
+    const auto li = ExitRadiance(light, interp.data(), transfer.channels);
+    const auto lt = ExitRadiance(light, truth.data(), transfer.channels);
+    double r2 = 0, l2 = 0;
+    for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
+    rerr[i] = std::sqrt(r2);
+    rnorm[i] = std::sqrt(l2);
+  });
+  double tscale = *std::max_element(tnorm.begin(), tnorm.end());
+  for (size_t v = 0; v < scene.vertex_count(); ++v)
+    tscale = std::max(tscale, Norm(transfer.vertex(v), stride));
+  const double rscale = std::max(*std::max_element(rnorm.begin(), rnorm.end()), 1e-30);
+  tscale = std::max(tscale, 1e-30);
+  double tsum = 0, rsum = 0;
+  for (size_t i = 0; i < samples; ++i) {  // index order: the same sums for any thread count
+    tsum += terr[i] * terr[i];
+    rsum += rerr[i] * rerr[i];
+    out.transfer_max = std::max(out.transfer_max, terr[i] / tscale);
+    out.radiance_max = std::max(out.radiance_max, rerr[i] / rscale);
+    out.rays_cast += rays[i];
+  }
+  out.transfer_rms = std::sqrt(tsum / double(samples)) / tscale;
+  out.radiance_rms = std::sqrt(rsum / double(samples)) / rscale;
+  return out;
+}
+
+}  // namespace prt

@@ -1,0 +1,429 @@
+#include "pipeline/refine.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <boost/container/small_vector.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <queue>
+#include <unordered_map>
+
+#include "pipeline/predicates.h"
+
+namespace prt {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+constexpr uint32_t kNone = UINT32_MAX;
+
+uint64_t PairKey(uint32_t a, uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (uint64_t(a) << 32) | b;
+}
+
+struct QueueEntry {
+  double score;
+  uint32_t triangle, version;
+  // Highest score first; ties go to the lower triangle id, so the order is total.
+  bool operator<(const QueueEntry& o) const {
+    return score != o.score ? score < o.score : triangle > o.triangle;
+  }
+};
+
+class Refiner {
+ public:
+  Refiner(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer)
+      : ctx_(ctx), options_(options), scene_(scene), transfer_(transfer), stride_(transfer.stride()) {}
+
+  RefineStats Run(const ProgressFn& progress);
+
+ private:
+  // --- geometry and connectivity
+  const float* Pos(uint32_t v) const { return &scene_.positions[3 * size_t(v)]; }
+  uint32_t Corner(uint32_t t, int k) const { return scene_.triangles[3 * size_t(t) + k]; }
+  uint64_t EdgeKey(uint32_t t, int k) const {
+    return PairKey(position_id_[Corner(t, k)], position_id_[Corner(t, (k + 1) % 3)]);
+  }
+  double EdgeLength2(uint32_t t, int k) const {
+    const float *a = Pos(Corner(t, k)), *b = Pos(Corner(t, (k + 1) % 3));
+    double s = 0;
+    for (int i = 0; i < 3; ++i) s += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+    return s;
+  }
+  // The local index k of t's longest edge (k -> k+1); ties go to the smaller edge key, so that
+  // neighbours agree on which of two equal edges is "the" longest.
+  int LongestEdge(uint32_t t) const {
+    int best = 0;
+    double best_len = EdgeLength2(t, 0);
+    for (int k = 1; k < 3; ++k) {
+      const double len = EdgeLength2(t, k);
+      if (len > best_len || (len == best_len && EdgeKey(t, k) < EdgeKey(t, best))) best = k, best_len = len;
+    }
+    return best;
+  }
+  void AddEdge(uint32_t t, int k) { edges_[EdgeKey(t, k)].push_back(t); }
+  void ReplaceOnEdge(uint64_t key, uint32_t from, uint32_t to) {
+    for (uint32_t& x : edges_[key])
+      if (x == from) x = to;
+  }
+
+  void BuildConnectivity();
+  // Refines along the longest-edge path until `t` itself is bisected. False if a split was
+  // refused (the triangles involved are frozen).
+  bool RefineTriangle(uint32_t t);
+  bool SplitEdge(uint64_t key);
+  uint32_t NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t position_id);
+  void Touch(uint32_t t) {
+    ++version_[t];
+    touched_.push_back(t);
+  }
+
+  // --- scoring
+  double TScale() const { return t_scale_; }
+  void TraceNewVertices(size_t first);
+  void SampleMidpoints(const std::vector<uint32_t>& triangles);
+  void MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3], float albedo[3]) const;
+  void Score(const std::vector<uint32_t>& triangles);
+  bool Splittable(uint32_t t) const;
+  double Area(uint32_t t) const {
+    const float *a = Pos(Corner(t, 0)), *b = Pos(Corner(t, 1)), *c = Pos(Corner(t, 2));
+    double e1[3], e2[3];
+    for (int j = 0; j < 3; ++j) e1[j] = double(b[j]) - a[j], e2[j] = double(c[j]) - a[j];
+    const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
+                 z = e1[0] * e2[1] - e1[1] * e2[0];
+    return 0.5 * std::sqrt(x * x + y * y + z * z);
+  }
+
+  const TransferContext& ctx_;
+  const RefineOptions& options_;
+  Scene& scene_;
+  Transfer& transfer_;
+  const size_t stride_;
+  double t_scale_ = 0;
+  double reference_area_ = 1;  // mean area of the initial triangles
+
+  std::vector<uint32_t> position_id_;  // per vertex
+  uint32_t position_count_ = 0;
+  std::unordered_map<uint64_t, boost::container::small_vector<uint32_t, 2>>
+      edges_;                      // position edge -> triangles
+  std::vector<uint32_t> version_;  // per triangle: bumped on every change
+  std::vector<uint8_t> depth_, frozen_;
+  std::vector<uint8_t> traced_;  // per vertex: transfer known (from the midpoint cache or traced)
+  std::priority_queue<QueueEntry> queue_;
+  std::vector<uint32_t> touched_;
+  // Midpoint samples by vertex pair: the traced transfer at the midpoint of edge (va, vb).
+  std::unordered_map<uint64_t, uint32_t> sample_of_;
+  std::vector<float> samples_;
+  RefineStats stats_;
+};
+
+void Refiner::BuildConnectivity() {
+  // Position ids: vertices with bit-identical positions share one.
+  std::unordered_map<uint64_t, std::vector<std::pair<std::array<float, 3>, uint32_t>>> by_hash;
+  position_id_.resize(scene_.vertex_count());
+  for (uint32_t v = 0; v < scene_.vertex_count(); ++v) {
+    const std::array<float, 3> p = {Pos(v)[0], Pos(v)[1], Pos(v)[2]};
+    uint32_t bits[3];
+    std::memcpy(bits, p.data(), 12);
+    const uint64_t h =
+        (uint64_t(bits[0]) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(bits[1]) * 0xC2B2AE3D27D4EB4Full) ^ bits[2];
+    auto& bucket = by_hash[h];
+    uint32_t id = kNone;
+    for (const auto& [q, qid] : bucket)
+      if (q == p) id = qid;
+    if (id == kNone) {
+      id = position_count_++;
+      bucket.push_back({p, id});
+    }
+    position_id_[v] = id;
+  }
+  const uint32_t triangles = uint32_t(scene_.triangle_count());
+  edges_.reserve(size_t(triangles) * 3);
+  for (uint32_t t = 0; t < triangles; ++t)
+    for (int k = 0; k < 3; ++k) AddEdge(t, k);
+  version_.assign(triangles, 0);
+  depth_.assign(triangles, 0);
+  frozen_.assign(triangles, 0);
+  traced_.assign(scene_.vertex_count(), 1);
+}
+
+void Refiner::MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3],
+                                 float albedo[3]) const {
+  const float *a = Pos(va), *b = Pos(vb);
+  const float *na = &scene_.normals[3 * size_t(va)], *nb = &scene_.normals[3 * size_t(vb)];
+  const float *ca = &scene_.albedo[3 * size_t(va)], *cb = &scene_.albedo[3 * size_t(vb)];
+  // Written symmetrically in a and b, so both orders give the same bits.
+  float n[3];
+  for (int i = 0; i < 3; ++i) {
+    pos[i] = 0.5f * (a[i] + b[i]);
+    n[i] = na[i] + nb[i];
+    albedo[i] = 0.5f * (ca[i] + cb[i]);
+  }
+  const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  for (int i = 0; i < 3; ++i) normal[i] = len > 0 ? n[i] / len : na[i];
+}
+
+uint32_t Refiner::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t position_id) {
+  float p[3], n[3], c[3];
+  MidpointAttributes(va, vb, p, n, c);
+  const uint32_t v = uint32_t(scene_.vertex_count());
+  scene_.positions.insert(scene_.positions.end(), p, p + 3);
+  scene_.normals.insert(scene_.normals.end(), n, n + 3);
+  scene_.albedo.insert(scene_.albedo.end(), c, c + 3);
+  scene_.object_id.push_back(scene_.object_id[va]);
+  position_id_.push_back(position_id);
+  transfer_.coeffs.resize(transfer_.coeffs.size() + stride_);
+  const auto it = sample_of_.find(PairKey(va, vb));
+  if (it != sample_of_.end()) {
+    std::memcpy(transfer_.vertex(v), &samples_[size_t(it->second) * stride_], stride_ * sizeof(float));
+    traced_.push_back(1);
+  } else {
+    traced_.push_back(0);
+  }
+  return v;
+}
+
+bool Refiner::SplitEdge(uint64_t key) {
+  const auto found = edges_.find(key);
+  const boost::container::small_vector<uint32_t, 2> incident = found->second;
+  // Check every child of every incident triangle first: all or nothing.
+  struct Plan {
+    uint32_t t;
+    int k;  // local index of the split edge
+  };
+  boost::container::small_vector<Plan, 2> plans;
+  for (uint32_t t : incident) {
+    int k = 0;
+    while (EdgeKey(t, k) != key) ++k;
+    plans.push_back({t, k});
+    const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3), c = Corner(t, (k + 2) % 3);
+    float m[3], n[3], al[3];
+    MidpointAttributes(a, b, m, n, al);
+    if (!SameOrientation(Pos(a), m, Pos(c), Pos(a), Pos(b), Pos(c)) ||
+        !SameOrientation(m, Pos(b), Pos(c), Pos(a), Pos(b), Pos(c))) {
+      for (uint32_t u : incident) {
+        frozen_[u] = 1;
+        ++version_[u];
+      }
+      ++stats_.refused_splits;
+      return false;
+    }
+  }
+  edges_.erase(found);
+  const uint32_t mid_position = position_count_++;
+  // One midpoint vertex per distinct vertex pair on the edge (copies along hard edges).
+  boost::container::small_vector<std::pair<uint64_t, uint32_t>, 2> mids;
+  for (const Plan& plan : plans) {
+    const uint32_t t = plan.t;
+    const int k = plan.k;
+    const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3), c = Corner(t, (k + 2) % 3);
+    const uint64_t pair = PairKey(a, b);
+    uint32_t m = kNone;
+    for (const auto& [p, v] : mids)
+      if (p == pair) m = v;
+    if (m == kNone) {
+      m = NewMidpointVertex(std::min(a, b), std::max(a, b), mid_position);
+      mids.push_back({pair, m});
+    }
+    // t = (a, b, c) becomes (a, m, c) and the new triangle u = (m, b, c), same orientation.
+    const uint32_t u = uint32_t(scene_.triangle_count());
+    const uint64_t bc = EdgeKey(t, (k + 1) % 3);
+    scene_.triangles[3 * size_t(t)] = a;
+    scene_.triangles[3 * size_t(t) + 1] = m;
+    scene_.triangles[3 * size_t(t) + 2] = c;
+    scene_.triangles.insert(scene_.triangles.end(), {m, b, c});
+    version_.push_back(0);
+    depth_.push_back(uint8_t(std::min(255, depth_[t] + 1)));
+    depth_[t] = depth_[u];
+    frozen_.push_back(0);
+    ReplaceOnEdge(bc, t, u);
+    AddEdge(t, 0);  // (a, m)
+    AddEdge(t, 1);  // (m, c), shared with u
+    AddEdge(u, 0);  // (m, b)
+    AddEdge(u, 2);  // (c, m); u's (b, c) took t's place above
+    Touch(t);
+    Touch(u);
+  }
+  ++stats_.splits;
+  return true;
+}
+
+bool Refiner::RefineTriangle(uint32_t t0) {
+  const uint32_t start_version = version_[t0];
+  for (int guard = 0; guard < 4096 && version_[t0] == start_version; ++guard) {
+    uint32_t t = t0;
+    for (int step = 0;; ++step) {
+      const uint64_t key = EdgeKey(t, LongestEdge(t));
+      const auto& incident = edges_.at(key);
+      uint32_t next = kNone;
+      for (uint32_t u : incident)
+        if (u != t && EdgeKey(u, LongestEdge(u)) != key) {
+          next = u;
+          break;
+        }
+      if (next == kNone || step > 4096) {
+        if (!SplitEdge(key)) {
+          if (!frozen_[t0]) frozen_[t0] = 1, ++version_[t0];
+          return false;
+        }
+        break;
+      }
+      t = next;
+    }
+  }
+  return true;
+}
+
+bool Refiner::Splittable(uint32_t t) const {
+  if (frozen_[t] || depth_[t] >= options_.max_depth) return false;
+  return EdgeLength2(t, LongestEdge(t)) >= options_.min_edge * options_.min_edge;
+}
+
+void Refiner::TraceNewVertices(size_t first) {
+  std::vector<uint32_t> pending;
+  for (size_t v = first; v < scene_.vertex_count(); ++v)
+    if (!traced_[v]) pending.push_back(uint32_t(v));
+  std::vector<size_t> rays(pending.size());
+  tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
+    std::vector<float> weights(ctx_.directions.size());
+    const uint32_t v = pending[i];
+    rays[i] = PointTransfer(ctx_, Pos(v), &scene_.normals[3 * size_t(v)], &scene_.albedo[3 * size_t(v)],
+                            transfer_.vertex(v), weights);
+  });
+  for (size_t i = 0; i < pending.size(); ++i) {
+    stats_.rays_cast += rays[i];
+    traced_[pending[i]] = 1;
+  }
+}
+
+void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles) {
+  std::vector<std::pair<uint32_t, uint32_t>> missing;
+  for (uint32_t t : triangles) {
+    if (!Splittable(t)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
+      const auto [it, inserted] =
+          sample_of_.emplace(PairKey(a, b), uint32_t(samples_.size() / stride_ + missing.size()));
+      if (inserted) missing.push_back({std::min(a, b), std::max(a, b)});
+    }
+  }
+  const size_t base = samples_.size() / stride_;
+  samples_.resize(samples_.size() + missing.size() * stride_);
+  std::vector<size_t> rays(missing.size());
+  tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
+    std::vector<float> weights(ctx_.directions.size());
+    float p[3], n[3], c[3];
+    MidpointAttributes(missing[i].first, missing[i].second, p, n, c);
+    rays[i] = PointTransfer(ctx_, p, n, c, &samples_[(base + i) * stride_], weights);
+  });
+  for (size_t r : rays) stats_.rays_cast += r;
+  stats_.midpoint_samples += missing.size();
+}
+
+void Refiner::Score(const std::vector<uint32_t>& triangles) {
+  std::vector<double> scores(triangles.size(), -1.0), keys(triangles.size(), 0.0);
+  tbb::parallel_for(size_t(0), triangles.size(), [&](size_t i) {
+    const uint32_t t = triangles[i];
+    if (!Splittable(t)) return;
+    const double area = Area(t);
+    if (options_.uniform) {
+      scores[i] = keys[i] = area;
+      return;
+    }
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
+      const float* mid = nullptr;
+      if (options_.estimator == Estimator::kSampled)
+        mid = &samples_[size_t(sample_of_.at(PairKey(a, b))) * stride_];
+      sum += EdgeError(options_.estimator, transfer_.vertex(a), transfer_.vertex(b), mid, stride_,
+                       &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
+    }
+    scores[i] = sum / (options_.estimator == Estimator::kRelative ? 1.0 : t_scale_);
+    keys[i] = options_.area_weighted ? scores[i] * std::sqrt(area / reference_area_) : scores[i];
+  });
+  for (size_t i = 0; i < triangles.size(); ++i)
+    if (scores[i] >= 0 && (options_.uniform || scores[i] > options_.tolerance))
+      queue_.push({keys[i], triangles[i], version_[triangles[i]]});
+}
+
+RefineStats Refiner::Run(const ProgressFn& progress) {
+  auto t = Clock::now();
+  BuildConnectivity();
+  for (size_t v = 0; v < scene_.vertex_count(); ++v)
+    t_scale_ = std::max(t_scale_, Norm(transfer_.vertex(v), stride_));
+  if (t_scale_ == 0) t_scale_ = 1;
+  double total_area = 0;
+  for (uint32_t i = 0; i < scene_.triangle_count(); ++i) total_area += Area(i);
+  if (total_area > 0) reference_area_ = total_area / double(scene_.triangle_count());
+  stats_.seconds_splitting += Since(t);
+
+  std::vector<uint32_t> all(scene_.triangle_count());
+  for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  t = Clock::now();
+  if (!options_.uniform && options_.estimator == Estimator::kSampled) SampleMidpoints(all);
+  stats_.seconds_transfer += Since(t);
+  t = Clock::now();
+  Score(all);
+  stats_.seconds_scoring += Since(t);
+
+  const size_t budget = options_.budget ? options_.budget : SIZE_MAX;
+  const size_t initial = scene_.triangle_count();
+  while (!queue_.empty() && scene_.triangle_count() < budget) {
+    ++stats_.rounds;
+    // A batch proportional to the queue, so rounds stay few while the queue is large and the
+    // order stays close to strict worst-first as it drains.
+    const size_t batch = std::clamp<size_t>(queue_.size() / 8, 16, 8192);
+    const size_t first_vertex = scene_.vertex_count();
+    touched_.clear();
+    t = Clock::now();
+    std::vector<QueueEntry> popped;
+    while (!queue_.empty() && popped.size() < batch) {
+      const QueueEntry e = queue_.top();
+      queue_.pop();
+      if (e.version == version_[e.triangle]) popped.push_back(e);
+    }
+    stats_.seconds_queue += Since(t);
+    t = Clock::now();
+    for (const QueueEntry& e : popped) {
+      if (scene_.triangle_count() >= budget) {
+        queue_.push(e);  // keep it for a later call's accounting; the loop ends below
+        break;
+      }
+      if (e.version != version_[e.triangle]) continue;  // changed earlier in this round
+      RefineTriangle(e.triangle);
+    }
+    stats_.seconds_splitting += Since(t);
+    t = Clock::now();
+    TraceNewVertices(first_vertex);
+    std::sort(touched_.begin(), touched_.end());
+    touched_.erase(std::unique(touched_.begin(), touched_.end()), touched_.end());
+    if (!options_.uniform && options_.estimator == Estimator::kSampled) SampleMidpoints(touched_);
+    stats_.seconds_transfer += Since(t);
+    t = Clock::now();
+    Score(touched_);
+    stats_.seconds_scoring += Since(t);
+    if (progress) {
+      const size_t goal =
+          options_.budget ? budget - initial : scene_.triangle_count() - initial + queue_.size();
+      progress("refine", std::min(goal, scene_.triangle_count() - initial), goal);
+    }
+  }
+  if (options_.budget && scene_.triangle_count() > options_.budget)
+    stats_.overshoot = scene_.triangle_count() - options_.budget;
+  return stats_;
+}
+
+}  // namespace
+
+RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
+                   const ProgressFn& progress) {
+  Refiner refiner(ctx, options, scene, transfer);
+  return refiner.Run(progress);
+}
+
+}  // namespace prt

@@ -1,0 +1,241 @@
+// Refinement: conforming, valid, deterministic, and better than uniform where it matters.
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+#include "pipeline/measure.h"
+#include "pipeline/predicates.h"
+
+namespace prt {
+namespace {
+
+Result<BakeResult> BakeRefined(const std::string& source, RefineOptions r, int rays = 256) {
+  Result<Scene> scene = LoadScene(source);
+  if (!scene.ok()) return scene.status();
+  BakeOptions o;
+  o.transfer.rays = rays;
+  o.refine = r;
+  return RunBake(std::move(scene).value(), o);
+}
+
+using PosKey = std::array<float, 3>;
+PosKey At(const Scene& s, uint32_t v) {
+  return {s.positions[3 * v], s.positions[3 * v + 1], s.positions[3 * v + 2]};
+}
+
+// Directed edges by position: a conforming, consistently oriented mesh uses each interior edge
+// once in each direction; boundary edges once. Returns the number of boundary edge uses.
+size_t CheckConforming(const Scene& s) {
+  std::map<std::pair<PosKey, PosKey>, int> directed;
+  for (size_t t = 0; t < s.triangle_count(); ++t)
+    for (int k = 0; k < 3; ++k)
+      ++directed[{At(s, s.triangles[3 * t + k]), At(s, s.triangles[3 * t + (k + 1) % 3])}];
+  size_t boundary = 0;
+  for (const auto& [edge, count] : directed) {
+    EXPECT_EQ(count, 1) << "an edge is used twice in one direction";
+    if (!directed.count({edge.second, edge.first})) ++boundary;
+  }
+  return boundary;
+}
+
+// Total length of boundary edges: refinement may subdivide the boundary but not add to it.
+double BoundaryLength(const Scene& s) {
+  std::map<std::pair<PosKey, PosKey>, int> directed;
+  for (size_t t = 0; t < s.triangle_count(); ++t)
+    for (int k = 0; k < 3; ++k)
+      ++directed[{At(s, s.triangles[3 * t + k]), At(s, s.triangles[3 * t + (k + 1) % 3])}];
+  double length = 0;
+  for (const auto& [edge, count] : directed)
+    if (!directed.count({edge.second, edge.first})) {
+      double d = 0;
+      for (int a = 0; a < 3; ++a)
+        d += (double(edge.first[a]) - edge.second[a]) * (double(edge.first[a]) - edge.second[a]);
+      length += std::sqrt(d);
+    }
+  return length;
+}
+
+TEST(Refine, StaysConformingAcrossHardEdgesAfterThousandsOfSplits) {
+  Result<Scene> initial = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(initial.ok());
+  const double initial_boundary = BoundaryLength(initial.value());
+  for (bool uniform : {false, true}) {
+    RefineOptions r;
+    r.budget = 8000;
+    r.uniform = uniform;
+    r.min_edge = 0;
+    auto bake = BakeRefined("builtin:box-on-plane", r, 64);
+    ASSERT_TRUE(bake.ok());
+    EXPECT_GT(bake->refine.splits, 2000u);
+    CheckConforming(bake->scene);
+    // No T-junction and no crack: the only open edges are the initial boundary, subdivided
+    // (a crack or a hanging vertex would add open length inside the surface).
+    EXPECT_NEAR(BoundaryLength(bake->scene), initial_boundary, 1e-4 * initial_boundary);
+  }
+}
+
+TEST(Refine, NoDegenerateOrFlippedTriangles) {
+  for (const char* source : {"builtin:box-on-plane", "builtin:sphere-on-plane"}) {
+    RefineOptions r;
+    r.budget = 6000;
+    auto bake = BakeRefined(source, r, 64);
+    ASSERT_TRUE(bake.ok());
+    const Scene& s = bake->scene;
+    for (size_t t = 0; t < s.triangle_count(); ++t) {
+      const float* p[3];
+      for (int k = 0; k < 3; ++k) p[k] = &s.positions[3 * size_t(s.triangles[3 * t + k])];
+      ASSERT_FALSE(IsDegenerate(p[0], p[1], p[2])) << source << " triangle " << t;
+      double e1[3], e2[3], n[3], vn[3] = {0, 0, 0};
+      for (int a = 0; a < 3; ++a) e1[a] = p[1][a] - p[0][a], e2[a] = p[2][a] - p[0][a];
+      n[0] = e1[1] * e2[2] - e1[2] * e2[1], n[1] = e1[2] * e2[0] - e1[0] * e2[2],
+      n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 3; ++a) vn[a] += s.normals[3 * size_t(s.triangles[3 * t + k]) + a];
+      ASSERT_GT(n[0] * vn[0] + n[1] * vn[1] + n[2] * vn[2], 0)
+          << source << " triangle " << t << " is flipped";
+    }
+  }
+}
+
+TEST(Refine, OpenFlatPlaneIsNeverRefined) {
+  RawMesh m;
+  for (int j = 0; j <= 4; ++j)
+    for (int i = 0; i <= 4; ++i) m.positions.insert(m.positions.end(), {float(i), 0.0f, float(j)});
+  for (uint32_t j = 0; j < 4; ++j)
+    for (uint32_t i = 0; i < 4; ++i) {
+      const uint32_t a = j * 5 + i, b = a + 1, c = a + 5, d = c + 1;
+      m.corner_position.insert(m.corner_position.end(), {a, c, d, a, d, b});
+    }
+  Result<Scene> plane = BuildScene(m, "plane", {}, nullptr);
+  ASSERT_TRUE(plane.ok());
+  for (Estimator e :
+       {Estimator::kRelative, Estimator::kAbsolute, Estimator::kCurvature, Estimator::kSampled}) {
+    BakeOptions o;
+    o.transfer.rays = 256;
+    o.refine = RefineOptions{};
+    o.refine->budget = 1000;
+    o.refine->estimator = e;
+    auto bake = RunBake(plane.value(), o);
+    ASSERT_TRUE(bake.ok());
+    EXPECT_EQ(bake->scene.triangle_count(), 32u) << EstimatorName(e);
+  }
+}
+
+// Distance in the ground plane from (x, z) to the box's footprint [-0.3, 0.3]^2.
+double FootprintDistance(float x, float z) {
+  const double dx = std::max(0.0, std::abs(x) - 0.3), dz = std::max(0.0, std::abs(z) - 0.3);
+  return std::sqrt(dx * dx + dz * dz);
+}
+
+TEST(Refine, BoxSceneConcentratesVerticesAroundTheBoxAndItsShadow) {
+  RefineOptions r;
+  r.budget = 3000;
+  auto bake = BakeRefined("builtin:box-on-plane", r);
+  ASSERT_TRUE(bake.ok());
+  size_t near = 0, far = 0;
+  for (size_t v = 0; v < bake->scene.vertex_count(); ++v) {
+    const float* p = &bake->scene.positions[3 * v];
+    if (p[1] != 0 || std::abs(p[0]) > 1 || std::abs(p[2]) > 1) continue;  // ground only
+    const double d = FootprintDistance(p[0], p[2]);
+    if (d > 0 && d < 0.25) ++near;
+    if (d > 0.6) ++far;
+  }
+  // Areas of the two regions of the 2 x 2 ground: the ring 0 < d < 0.25 around the 0.6 x 0.6
+  // footprint, and what lies beyond d = 0.6 (computed on a fine grid, independently of the mesh).
+  double near_area = 0, far_area = 0;
+  const int n = 400;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double d = FootprintDistance(float(-1 + 2 * (i + 0.5) / n), float(-1 + 2 * (j + 0.5) / n));
+      if (d > 0 && d < 0.25) near_area += 4.0 / (n * n);
+      if (d > 0.6) far_area += 4.0 / (n * n);
+    }
+  EXPECT_GT(double(near) / near_area, 4 * double(far) / far_area);
+}
+
+TEST(Refine, AdaptiveBeatsUniformOnTheBoxSceneAtTheSameBudget) {
+  const ShLight light = ProjectEnvironment(ProceduralSky(), 3);
+  double rms[2];
+  for (bool uniform : {false, true}) {
+    RefineOptions r;
+    r.budget = 3000;
+    r.uniform = uniform;
+    auto bake = BakeRefined("builtin:box-on-plane", r, 512);
+    ASSERT_TRUE(bake.ok());
+    rms[uniform] = MeasureError(bake->context, bake->scene, bake->transfer, light, 8000).transfer_rms;
+  }
+  EXPECT_LT(rms[0], 0.65 * rms[1]) << "adaptive " << rms[0] << " uniform " << rms[1];
+}
+
+TEST(Refine, BudgetIsMetWithinOneLongestEdgePath) {
+  for (size_t budget : {500u, 1234u, 4000u}) {
+    RefineOptions r;
+    r.budget = budget;
+    auto bake = BakeRefined("builtin:sphere-on-plane", r, 64);
+    ASSERT_TRUE(bake.ok());
+    EXPECT_GE(bake->scene.triangle_count(), budget);
+    EXPECT_LE(bake->scene.triangle_count(), budget + 64);
+    EXPECT_EQ(bake->refine.overshoot, bake->scene.triangle_count() - budget);
+  }
+}
+
+TEST(Refine, OneAndTwoThreadsGiveIdenticalMeshesAndTransfer) {
+  BakeResult results[2];
+  for (int threads : {1, 2}) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      RefineOptions r;
+      r.budget = 2500;
+      auto bake = BakeRefined("builtin:sphere-on-plane", r, 128);
+      ASSERT_TRUE(bake.ok());
+      results[threads - 1] = std::move(bake).value();
+    });
+  }
+  EXPECT_EQ(results[0].scene.triangles, results[1].scene.triangles);
+  ASSERT_EQ(results[0].scene.positions.size(), results[1].scene.positions.size());
+  EXPECT_EQ(0, std::memcmp(results[0].scene.positions.data(), results[1].scene.positions.data(),
+                           results[0].scene.positions.size() * sizeof(float)));
+  ASSERT_EQ(results[0].transfer.coeffs.size(), results[1].transfer.coeffs.size());
+  EXPECT_EQ(0, std::memcmp(results[0].transfer.coeffs.data(), results[1].transfer.coeffs.data(),
+                           results[0].transfer.coeffs.size() * sizeof(float)));
+}
+
+TEST(Refine, NewVerticesCarryTheirOwnTracedTransfer) {
+  for (Estimator e : {Estimator::kSampled, Estimator::kCurvature}) {
+    RefineOptions r;
+    r.budget = 1500;
+    r.estimator = e;
+    auto bake = BakeRefined("builtin:box-on-plane", r, 128);
+    ASSERT_TRUE(bake.ok());
+    const Scene& s = bake->scene;
+    std::vector<float> weights(bake->context.directions.size()), t(bake->transfer.stride());
+    for (size_t v = bake->initial_vertices; v < s.vertex_count(); v += 7) {
+      PointTransfer(bake->context, &s.positions[3 * v], &s.normals[3 * v], &s.albedo[3 * v], t.data(),
+                    weights);
+      ASSERT_EQ(0, std::memcmp(t.data(), bake->transfer.vertex(v), t.size() * sizeof(float)))
+          << EstimatorName(e) << " vertex " << v;
+    }
+  }
+}
+
+TEST(Refine, ToleranceStopsRefinementAndTighterMeansFiner) {
+  size_t triangles[2];
+  int i = 0;
+  for (double tolerance : {0.2, 0.05}) {
+    RefineOptions r;
+    r.tolerance = tolerance;
+    auto bake = BakeRefined("builtin:box-on-plane", r, 128);
+    ASSERT_TRUE(bake.ok());
+    triangles[i++] = bake->scene.triangle_count();
+  }
+  EXPECT_GT(triangles[0], 240u);
+  EXPECT_GT(triangles[1], triangles[0]);
+}
+
+}  // namespace
+}  // namespace prt
