@@ -18,13 +18,7 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
   std::vector<double> cumulative(triangles);
   double total = 0;
   for (size_t t = 0; t < triangles; ++t) {
-    const float* p[3];
-    for (int k = 0; k < 3; ++k) p[k] = &scene.positions[3 * size_t(scene.triangles[3 * t + k])];
-    double e1[3], e2[3];
-    for (int i = 0; i < 3; ++i) e1[i] = double(p[1][i]) - p[0][i], e2[i] = double(p[2][i]) - p[0][i];
-    const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
-                 z = e1[0] * e2[1] - e1[1] * e2[0];
-    total += 0.5 * std::sqrt(x * x + y * y + z * z);
+    total += TriangleArea(scene, t);
     cumulative[t] = total;
   }
   std::vector<double> terr(samples), rerr(samples), tnorm(samples), rnorm(samples);

@@ -89,14 +89,7 @@ class Refiner {
   void MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3], float albedo[3]) const;
   void Score(const std::vector<uint32_t>& triangles);
   bool Splittable(uint32_t t) const;
-  double Area(uint32_t t) const {
-    const float *a = Pos(Corner(t, 0)), *b = Pos(Corner(t, 1)), *c = Pos(Corner(t, 2));
-    double e1[3], e2[3];
-    for (int j = 0; j < 3; ++j) e1[j] = double(b[j]) - a[j], e2[j] = double(c[j]) - a[j];
-    const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2],
-                 z = e1[0] * e2[1] - e1[1] * e2[0];
-    return 0.5 * std::sqrt(x * x + y * y + z * z);
-  }
+  double Area(uint32_t t) const { return TriangleArea(scene_, t); }
 
   const TransferContext& ctx_;
   const RefineOptions& options_;

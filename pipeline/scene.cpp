@@ -23,4 +23,14 @@ Bounds ComputeBounds(const std::vector<float>& positions) {
   return b;
 }
 
+double TriangleArea(const Scene& scene, size_t t) {
+  const float* p[3];
+  for (int k = 0; k < 3; ++k) p[k] = &scene.positions[3 * size_t(scene.triangles[3 * t + k])];
+  double e1[3], e2[3];
+  for (int i = 0; i < 3; ++i) e1[i] = double(p[1][i]) - p[0][i], e2[i] = double(p[2][i]) - p[0][i];
+  const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2];
+  const double z = e1[0] * e2[1] - e1[1] * e2[0];
+  return 0.5 * std::sqrt(x * x + y * y + z * z);
+}
+
 }  // namespace prt

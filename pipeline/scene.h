@@ -45,4 +45,7 @@ struct Bounds {
 };
 Bounds ComputeBounds(const std::vector<float>& positions);
 
+// Area of triangle t of the scene, in double.
+double TriangleArea(const Scene& scene, size_t t);
+
 }  // namespace prt

@@ -28,27 +28,27 @@ PosKey At(const Scene& s, uint32_t v) {
   return {s.positions[3 * v], s.positions[3 * v + 1], s.positions[3 * v + 2]};
 }
 
-// Directed edges by position: a conforming, consistently oriented mesh uses each interior edge
-// once in each direction; boundary edges once. Returns the number of boundary edge uses.
-size_t CheckConforming(const Scene& s) {
-  std::map<std::pair<PosKey, PosKey>, int> directed;
+using DirectedEdges = std::map<std::pair<PosKey, PosKey>, int>;
+
+// How often each directed edge (by position) is used by a triangle.
+DirectedEdges CountDirectedEdges(const Scene& s) {
+  DirectedEdges directed;
   for (size_t t = 0; t < s.triangle_count(); ++t)
     for (int k = 0; k < 3; ++k)
       ++directed[{At(s, s.triangles[3 * t + k]), At(s, s.triangles[3 * t + (k + 1) % 3])}];
-  size_t boundary = 0;
-  for (const auto& [edge, count] : directed) {
+  return directed;
+}
+
+// A conforming, consistently oriented mesh uses each interior edge once in each direction and
+// each boundary edge once.
+void CheckConforming(const Scene& s) {
+  for (const auto& [edge, count] : CountDirectedEdges(s))
     EXPECT_EQ(count, 1) << "an edge is used twice in one direction";
-    if (!directed.count({edge.second, edge.first})) ++boundary;
-  }
-  return boundary;
 }
 
 // Total length of boundary edges: refinement may subdivide the boundary but not add to it.
 double BoundaryLength(const Scene& s) {
-  std::map<std::pair<PosKey, PosKey>, int> directed;
-  for (size_t t = 0; t < s.triangle_count(); ++t)
-    for (int k = 0; k < 3; ++k)
-      ++directed[{At(s, s.triangles[3 * t + k]), At(s, s.triangles[3 * t + (k + 1) % 3])}];
+  const DirectedEdges directed = CountDirectedEdges(s);
   double length = 0;
   for (const auto& [edge, count] : directed)
     if (!directed.count({edge.second, edge.first})) {
