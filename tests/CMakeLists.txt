@@ -34,3 +34,6 @@ add_test(NAME cli.negative_tolerance COMMAND prtbake --tolerance -1)
 set_tests_properties(cli.negative_tolerance PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.refined_bake
          COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 64 --budget 1000 --measure 500 --quiet --render $d/a.png --wireframe --stats $d/a.json && grep -q transfer_rms $d/a.json && grep -q '\"rounds\"' $d/a.json")
+# Byte-identical output for 1 and 2 threads, through the whole CLI (refinement included).
+add_test(NAME cli.threads_identical_output
+         COMMAND sh -c "d=$(mktemp -d) && for t in 1 2; do $<TARGET_FILE:prtbake> builtin:sphere-on-plane --rays 128 --budget 2000 --threads $t --quiet --export-ply $d/$t.ply || exit 1; done && cmp $d/1.ply $d/2.ply")

@@ -9,6 +9,7 @@
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/mesh_io.h"
+#include "io/ply_export.h"
 
 namespace prt {
 namespace {
@@ -230,6 +231,33 @@ TEST(Environment, BadSpecsAreRejected) {
   EXPECT_FALSE(LoadEnvironment("/nonexistent.exr").ok());
   EXPECT_FALSE(LoadEnvironment(Write("bad.exr", "not an exr")).ok());
   EXPECT_TRUE(LoadEnvironment("constant:2.5").ok());
+}
+
+TEST(PlyExport, RoundTripsAndNamesTheCoefficients) {
+  Result<Scene> box = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(box.ok());
+  for (int channels : {1, 3}) {
+    Transfer t;
+    t.lmax = 2;
+    t.channels = channels;
+    t.coeffs.resize(box->vertex_count() * t.stride());
+    for (size_t i = 0; i < t.coeffs.size(); ++i) t.coeffs[i] = float(i % 97) * 0.01f;
+    const std::vector<uint8_t> colours(box->vertex_count() * 3, 200);
+    const std::string path = TempPath("export.ply");
+    ASSERT_TRUE(WriteBakedPly(path, box.value(), t, colours).ok());
+    Result<std::string> bytes = ReadFile(path);
+    ASSERT_TRUE(bytes.ok());
+    const std::string header = bytes->substr(0, bytes->find("end_header"));
+    EXPECT_NE(header.find(channels == 1 ? "property float t8\n" : "property float t_b8\n"),
+              std::string::npos);
+    EXPECT_EQ(header.find(channels == 1 ? "property float t9\n" : "property float t_b9\n"),
+              std::string::npos);
+    Result<Scene> back = LoadScene(path);
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->triangles, box->triangles);
+    EXPECT_EQ(back->positions, box->positions);
+    EXPECT_EQ(back->normals, box->normals);
+  }
 }
 
 TEST(AtomicFile, NothingAppearsUnlessCommitted) {
