@@ -77,18 +77,6 @@ bool RayScene::Occluded(const float origin[3], const float dir[3], float tnear, 
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 
-void RayScene::OccludedFan(const float origin[3], const float* dx, const float* dy, const float* dz,
-                           size_t count, float tnear, uint8_t* occluded) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  for (size_t i = 0; i < count; ++i) {
-    const float dir[3] = {dx[i], dy[i], dz[i]};
-    RTCRay ray = MakeRay(origin, dir, tnear, std::numeric_limits<float>::infinity());
-    rtcOccluded1(impl_->scene, &context, &ray);
-    occluded[i] = ray.tfar < 0 ? 1 : 0;
-  }
-}
-
 Hit RayScene::Intersect(const float origin[3], const float dir[3], float tnear) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);

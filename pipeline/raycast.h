@@ -34,11 +34,6 @@ class RayScene {
   // The closest triangle hit by origin + t dir, t >= tnear.
   Hit Intersect(const float origin[3], const float dir[3], float tnear) const;
 
-  // Casts `count` occlusion rays sharing one origin, directions SoA; writes 1 to occluded[i] for
-  // each ray that hits something and 0 otherwise.
-  void OccludedFan(const float origin[3], const float* dx, const float* dy, const float* dz, size_t count,
-                   float tnear, uint8_t* occluded) const;
-
  private:
   RayScene() = default;
   struct Impl;

@@ -83,7 +83,6 @@ class Refiner {
   }
 
   // --- scoring
-  double TScale() const { return t_scale_; }
   void TraceNewVertices(size_t first);
   void SampleMidpoints(const std::vector<uint32_t>& triangles);
   void MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3], float albedo[3]) const;
