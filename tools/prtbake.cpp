@@ -127,7 +127,11 @@ int Run(const Args& args) {
   if (!baked.ok()) return prt::ReportError("prtbake", baked.status());
   prt::BakeResult& bake = baked.value();
   // All tracing: the initial transfer plus refinement's new vertices and midpoint samples.
-  const double transfer_seconds = bake.seconds["transfer"] + bake.seconds["refine_transfer"];
+  const auto stage_seconds = [&](const char* stage) {
+    const auto it = bake.seconds.find(stage);
+    return it == bake.seconds.end() ? 0.0 : it->second;
+  };
+  const double transfer_seconds = stage_seconds("transfer") + stage_seconds("refine_transfer");
   say("transfer: " + std::to_string(bake.rays_cast) + " rays in " + std::to_string(transfer_seconds) +
       " s (" + std::to_string(transfer_seconds > 0 ? double(bake.rays_cast) / transfer_seconds / 1e6 : 0.0) +
       " Mrays/s, " + std::to_string(threads) + " threads)");
