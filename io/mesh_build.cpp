@@ -15,14 +15,6 @@ bool AllFinite(const std::vector<float>& values) {
   return std::all_of(values.begin(), values.end(), [](float v) { return std::isfinite(v); });
 }
 
-void Cross(const float* a, const float* b, const float* c, double out[3]) {
-  const double e1[3] = {double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]};
-  const double e2[3] = {double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]};
-  out[0] = e1[1] * e2[2] - e1[2] * e2[1];
-  out[1] = e1[2] * e2[0] - e1[0] * e2[2];
-  out[2] = e1[0] * e2[1] - e1[1] * e2[0];
-}
-
 }  // namespace
 
 Result<std::string> ReadFile(const std::string& path) {
@@ -62,8 +54,7 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
     const float *a = &mesh.positions[3 * c[0]], *b = &mesh.positions[3 * c[1]],
                 *d = &mesh.positions[3 * c[2]];
-    double n[3];
-    Cross(a, b, d, n);
+    const std::array<double, 3> n = TriangleNormal(a, b, d);
     const double area2 = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     double longest = 0;
     for (int e = 0; e < 3; ++e) {
@@ -74,7 +65,7 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     }
     if (!(area2 > 1e-12 * longest)) continue;
     kept.push_back(uint32_t(f));
-    face_normal.insert(face_normal.end(), n, n + 3);
+    face_normal.insert(face_normal.end(), n.begin(), n.end());
   }
   if (report) report->degenerate_dropped = triangle_count - kept.size();
   if (kept.empty())

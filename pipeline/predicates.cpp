@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "pipeline/scene.h"
+
 namespace prt {
 namespace {
 
@@ -25,12 +27,7 @@ bool SameOrientation(const float a[3], const float b[3], const float c[3], const
                      const float rb[3], const float rc[3]) {
   // The dominant axis of the reference normal (computed inexactly: only the choice of plane
   // depends on it, and any axis within 55 degrees of the normal keeps triangles non-degenerate).
-  double n[3];
-  const double e1[3] = {double(rb[0]) - ra[0], double(rb[1]) - ra[1], double(rb[2]) - ra[2]};
-  const double e2[3] = {double(rc[0]) - ra[0], double(rc[1]) - ra[1], double(rc[2]) - ra[2]};
-  n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-  n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-  n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  const std::array<double, 3> n = TriangleNormal(ra, rb, rc);
   int axis = 0;
   for (int i = 1; i < 3; ++i)
     if (std::abs(n[i]) > std::abs(n[axis])) axis = i;

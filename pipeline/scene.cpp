@@ -26,11 +26,8 @@ Bounds ComputeBounds(const std::vector<float>& positions) {
 double TriangleArea(const Scene& scene, size_t t) {
   const float* p[3];
   for (int k = 0; k < 3; ++k) p[k] = &scene.positions[3 * size_t(scene.triangles[3 * t + k])];
-  double e1[3], e2[3];
-  for (int i = 0; i < 3; ++i) e1[i] = double(p[1][i]) - p[0][i], e2[i] = double(p[2][i]) - p[0][i];
-  const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2];
-  const double z = e1[0] * e2[1] - e1[1] * e2[0];
-  return 0.5 * std::sqrt(x * x + y * y + z * z);
+  const std::array<double, 3> n = TriangleNormal(p[0], p[1], p[2]);
+  return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
 }
 
 }  // namespace prt

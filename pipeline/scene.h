@@ -2,6 +2,7 @@
 // triangles as index triples. Stages take spans of these arrays; nothing holds pointers into them.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -44,6 +45,15 @@ struct Bounds {
   float diagonal() const;
 };
 Bounds ComputeBounds(const std::vector<float>& positions);
+
+// The unnormalised normal of triangle (a, b, c), (b - a) x (c - a) in double: it points to the side
+// from which the corners turn counter-clockwise, and its length is twice the area.
+// Inline so that predicates.cpp (its own library, below this one) can use it.
+inline std::array<double, 3> TriangleNormal(const float a[3], const float b[3], const float c[3]) {
+  double e1[3], e2[3];
+  for (int i = 0; i < 3; ++i) e1[i] = double(b[i]) - a[i], e2[i] = double(c[i]) - a[i];
+  return {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+}
 
 // Area of triangle t of the scene, in double.
 double TriangleArea(const Scene& scene, size_t t);
