@@ -1,4 +1,27 @@
-# The .prts format and its loader. For now only the shared error type lives here; it depends on
-# nothing so that every other module can use it.
+# The .prts format: the shared error type, the container layout, the Draco cluster codec, the
+# writer and the readers. Depends on Draco only (no Embree, CGAL or TBB), so that runtime loaders
+# can take it alone: `find_package(prts)` after `cmake --install`.
 add_library(prts_status INTERFACE)
-target_include_directories(prts_status INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_include_directories(prts_status INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                 $<INSTALL_INTERFACE:include>)
+
+add_library(prts STATIC src/crc32c.cpp src/layout.cpp src/codec.cpp src/reader.cpp src/writer.cpp)
+add_library(prts::prts ALIAS prts)
+set_target_properties(prts PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(prts PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                       $<INSTALL_INTERFACE:include>)
+target_compile_features(prts PUBLIC cxx_std_20)
+find_package(Threads REQUIRED)
+target_link_libraries(prts PUBLIC draco::draco Threads::Threads PRIVATE $<BUILD_INTERFACE:prtbake_warnings>)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS prts EXPORT prtsTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT prts)
+install(DIRECTORY include/prts DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT prts)
+install(EXPORT prtsTargets NAMESPACE prts:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/prts COMPONENT prts)
+configure_package_config_file(prtsConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/prtsConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/prts)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/prtsConfigVersion.cmake
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/prtsConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/prtsConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/prts COMPONENT prts)

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "format/status.h"
+#include "prts/status.h"
 
 namespace prt {
 

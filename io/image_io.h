@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "format/status.h"
+#include "prts/status.h"
 #include "pipeline/lighting.h"
 
 namespace prt {

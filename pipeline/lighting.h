@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "format/status.h"
+#include "prts/status.h"
 #include "pipeline/sh.h"
 
 namespace prt {

@@ -7,7 +7,7 @@
 #include <memory>
 #include <span>
 
-#include "format/status.h"
+#include "prts/status.h"
 
 namespace prt {
 

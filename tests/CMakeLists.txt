@@ -12,6 +12,7 @@ prt_test(transfer_test)
 prt_test(io_test)
 prt_test(render_test)
 prt_test(refine_test)
+prt_test(format_test)
 
 # The CLI's contract: help works, bad input exits 2 with a message, outputs appear.
 add_test(NAME cli.help COMMAND prtbake --help)

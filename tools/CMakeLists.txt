@@ -6,3 +6,8 @@ target_link_libraries(prt_render PUBLIC prt_pipeline PRIVATE prtbake_warnings)
 add_executable(prtbake prtbake.cpp)
 target_link_libraries(prtbake PRIVATE prt_io prt_render CLI11::CLI11 nlohmann_json::nlohmann_json
                                       prtbake_warnings)
+target_compile_definitions(prtbake PRIVATE PRTBAKE_VERSION="${PROJECT_VERSION}")
+
+add_executable(prts_tool prts.cpp)
+set_target_properties(prts_tool PROPERTIES OUTPUT_NAME prts)
+target_link_libraries(prts_tool PRIVATE prt_io prt_render CLI11::CLI11 nlohmann_json::nlohmann_json prtbake_warnings)

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "format/status.h"
+#include "prts/status.h"
 #include "pipeline/progress.h"
 
 namespace prt {

@@ -15,6 +15,7 @@
 #include "io/mesh_io.h"
 #include "io/ply_export.h"
 #include "pipeline/bake.h"
+#include "pipeline/compress.h"
 #include "pipeline/measure.h"
 #include "tools/cli_common.h"
 #include "tools/render.h"
@@ -44,6 +45,8 @@ struct Args {
   size_t measure = 0;
   bool wireframe = false;
   std::string priority = "error-area";
+  std::string output;  // empty: input stem + .prts
+  uint32_t sh_bits = 10, position_bits = 14, cluster_vertices = prt::kMaxClusterVertices;
 };
 
 // Default --min-edge as a fraction of the scene's bounding-box diagonal: fine enough to follow a
@@ -62,6 +65,21 @@ Status ParseAlbedo(const std::string& text, float out[3]) {
     out[i] = v[i];
   }
   return Status::Ok();
+}
+
+// The .prts name when -o is absent: the input's stem in the current directory.
+std::string DefaultOutput(const std::string& input) {
+  const std::string name = input.starts_with("builtin:") ? input.substr(8) : input;
+  return std::filesystem::path(name).stem().string() + ".prts";
+}
+
+prt::FileEstimator EstimatorCode(const Args& args) {
+  if (!args.budget && !(args.tolerance > 0)) return prt::FileEstimator::kNone;
+  if (args.uniform) return prt::FileEstimator::kUniform;
+  if (args.estimator == "relative") return prt::FileEstimator::kRelative;
+  if (args.estimator == "absolute") return prt::FileEstimator::kAbsolute;
+  if (args.estimator == "curvature") return prt::FileEstimator::kCurvature;
+  return prt::FileEstimator::kSampled;
 }
 
 double Since(std::chrono::steady_clock::time_point start) {
@@ -154,12 +172,9 @@ int Run(const Args& args) {
     say("wrote " + args.render);
   }
   if (!args.export_ply.empty()) {
-    // Vertex colours use the exposure that puts the 95th percentile vertex radiance at 1.
-    prt::Image as_image;
-    as_image.rgb = radiance;
-    as_image.hit.assign(radiance.size() / 3, 1);
-    const std::vector<uint8_t> colours = prt::ToneMap(as_image, prt::AutoExposure(as_image));
-    if (Status s = prt::WriteBakedPly(args.export_ply, bake.scene, bake.transfer, colours); !s.ok())
+    if (Status s =
+            prt::WriteBakedPly(args.export_ply, bake.scene, bake.transfer, prt::VertexColours(radiance));
+        !s.ok())
       return prt::ReportError("prtbake", s);
     say("wrote " + args.export_ply);
   }
@@ -176,41 +191,87 @@ int Run(const Args& args) {
     say("refined " + std::to_string(bake.initial_triangles) + " -> " +
         std::to_string(bake.scene.triangle_count()) + " triangles in " + std::to_string(bake.refine.rounds) +
         " rounds (" + (args.uniform ? std::string("uniform") : args.estimator) + ")");
+  // What the bake made, with nothing that depends on time or thread count: it goes into the
+  // .prts file, which must be byte-identical for any thread count.
+  nlohmann::ordered_json j;
+  j["input"] = args.input;
+  j["vertices"] = bake.scene.vertex_count();
+  j["triangles"] = bake.scene.triangle_count();
+  j["lmax"] = args.lmax;
+  j["coefficients"] = bake.transfer.coeff_count();
+  j["channels"] = bake.transfer.channels;
+  j["transfer"] = args.transfer;
+  j["rays_per_vertex"] = args.rays;
+  j["rays_cast"] = bake.rays_cast;
+  j["seed"] = args.seed;
+  j["env"] = args.env;
+  j["degenerate_dropped"] = report.degenerate_dropped;
+  j["initial"] = {{"vertices", bake.initial_vertices}, {"triangles", bake.initial_triangles}};
+  if (options.refine) {
+    j["estimator"] = args.uniform ? "uniform" : args.estimator;
+    j["budget"] = args.budget;
+    j["tolerance"] = args.tolerance;
+    j["min_edge"] = options.refine->min_edge;
+    j["max_depth"] = args.max_depth;
+    j["priority"] = args.priority;
+    j["rounds"] = bake.refine.rounds;
+    j["splits"] = bake.refine.splits;
+    j["refused_splits"] = bake.refine.refused_splits;
+    j["midpoint_samples"] = bake.refine.midpoint_samples;
+    j["budget_overshoot"] = bake.refine.overshoot;
+  }
+  if (args.measure)
+    j["error"] = {{"samples", error.samples},           {"transfer_rms", error.transfer_rms},
+                  {"transfer_max", error.transfer_max}, {"radiance_rms", error.radiance_rms},
+                  {"radiance_max", error.radiance_max}, {"rays_cast", error.rays_cast}};
+
+  start = std::chrono::steady_clock::now();
+  const std::string output = args.output.empty() ? DefaultOutput(args.input) : args.output;
+  prt::Metadata meta;
+  meta.transfer_mode = options.transfer.mode == prt::TransferMode::kShadowed
+                           ? prt::FileTransferMode::kShadowed
+                           : prt::FileTransferMode::kUnshadowed;
+  meta.rays = uint32_t(args.rays);
+  meta.seed = args.seed;
+  meta.ray_offset = bake.context.ray_offset;
+  meta.estimator = EstimatorCode(args);
+  meta.budget = args.budget;
+  meta.tolerance = float(args.tolerance);
+  meta.provenance = nlohmann::ordered_json{
+      {"tool", "prtbake"},
+      {"version", PRTBAKE_VERSION},
+      {"input", args.input},
+      {"env", args.env},
+      {"priority",
+       args.priority}}.dump();
+  prt::CompressOptions compress;
+  compress.sh_bits = args.sh_bits;
+  compress.position_bits = args.position_bits;
+  compress.cluster_vertices = args.cluster_vertices;
+  prt::AtomicFile file(output);
+  if (Status s = file.Open(); !s.ok()) return prt::ReportError("prtbake", s);
+  prt::Result<prt::CompressStats> written =
+      prt::WritePrts(bake.scene, bake.transfer, meta, compress, j.dump(), file.file(), progress);
+  prt::FinishProgress();
+  if (!written.ok()) return prt::ReportError("prtbake", written.status());
+  if (Status s = file.Commit(); !s.ok()) return prt::ReportError("prtbake", s);
+  seconds["compress"] = Since(start);
+  const prt::CompressStats& cs = written.value();
+  say("wrote " + output + ": " + std::to_string(cs.file_bytes) + " bytes, " + std::to_string(cs.clusters) +
+      " clusters, " + std::to_string(double(cs.file_bytes) / double(std::max<uint64_t>(cs.vertices, 1))) +
+      " bytes/vertex");
+
   seconds["total"] = Since(total_start);
   if (!args.stats.empty()) {
-    nlohmann::ordered_json j;
-    j["input"] = args.input;
-    j["vertices"] = bake.scene.vertex_count();
-    j["triangles"] = bake.scene.triangle_count();
-    j["lmax"] = args.lmax;
-    j["coefficients"] = bake.transfer.coeff_count();
-    j["channels"] = bake.transfer.channels;
-    j["transfer"] = args.transfer;
-    j["rays_per_vertex"] = args.rays;
-    j["rays_cast"] = bake.rays_cast;
     j["mrays_per_second"] = transfer_seconds > 0 ? double(bake.rays_cast) / transfer_seconds / 1e6 : 0.0;
     j["threads"] = threads;
-    j["seed"] = args.seed;
-    j["env"] = args.env;
-    j["degenerate_dropped"] = report.degenerate_dropped;
-    j["initial"] = {{"vertices", bake.initial_vertices}, {"triangles", bake.initial_triangles}};
-    if (options.refine) {
-      j["estimator"] = args.uniform ? "uniform" : args.estimator;
-      j["budget"] = args.budget;
-      j["tolerance"] = args.tolerance;
-      j["min_edge"] = options.refine->min_edge;
-      j["max_depth"] = args.max_depth;
-      j["priority"] = args.priority;
-      j["rounds"] = bake.refine.rounds;
-      j["splits"] = bake.refine.splits;
-      j["refused_splits"] = bake.refine.refused_splits;
-      j["midpoint_samples"] = bake.refine.midpoint_samples;
-      j["budget_overshoot"] = bake.refine.overshoot;
-    }
-    if (args.measure)
-      j["error"] = {{"samples", error.samples},           {"transfer_rms", error.transfer_rms},
-                    {"transfer_max", error.transfer_max}, {"radiance_rms", error.radiance_rms},
-                    {"radiance_max", error.radiance_max}, {"rays_cast", error.rays_cast}};
+    j["output"] = {{"path", output},
+                   {"bytes", cs.file_bytes},
+                   {"geometry_bytes", cs.geometry_bytes},
+                   {"clusters", cs.clusters},
+                   {"vertices_written", cs.vertices},
+                   {"position_error_bound", cs.position_error_bound},
+                   {"sh_error_bound", cs.sh_error_bound}};
     j["seconds"] = seconds;
     if (Status s = prt::WriteFileAtomically(args.stats, j.dump(2) + "\n"); !s.ok())
       return prt::ReportError("prtbake", s);
@@ -274,6 +335,17 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"error", "error-area"}))
       ->capture_default_str();
   app.add_flag("--wireframe", args.wireframe, "draw the mesh's edges over --render");
+  app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
+  app.add_option("--sh-bits", args.sh_bits,
+                 "bits per quantized SH coefficient (range fitted per coefficient)")
+      ->check(CLI::Range(8, 16))
+      ->capture_default_str();
+  app.add_option("--position-bits", args.position_bits, "bits per position axis on the scene's bounding cube")
+      ->check(CLI::Range(8, 24))
+      ->capture_default_str();
+  app.add_option("--cluster-vertices", args.cluster_vertices, "most vertices per cluster")
+      ->check(CLI::Range(64u, prt::kMaxClusterVertices))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

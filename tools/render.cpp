@@ -143,4 +143,11 @@ std::vector<uint8_t> ToneMap(const Image& image, float exposure) {
   return out;
 }
 
+std::vector<uint8_t> VertexColours(const std::vector<float>& radiance) {
+  Image as_image;
+  as_image.rgb = radiance;
+  as_image.hit.assign(radiance.size() / 3, 1);
+  return ToneMap(as_image, AutoExposure(as_image));
+}
+
 }  // namespace prt

@@ -50,5 +50,8 @@ float FilmicCurve(float x);
 
 // Exit radiance of every vertex under `light` (3 floats per vertex).
 std::vector<float> VertexRadiance(const Transfer& transfer, const ShLight& light);
+// 8-bit sRGB vertex colours of `radiance` (3 per vertex), exposed so that the 95th percentile
+// vertex lands where AutoExposure puts it in a picture.
+std::vector<uint8_t> VertexColours(const std::vector<float>& radiance);
 
 }  // namespace prt

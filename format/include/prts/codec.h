@@ -1,0 +1,47 @@
+// One cluster's geometry and transfer as a Draco mesh (the payload of a GEOM chunk), and back.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "prts/format.h"
+
+namespace prt {
+
+// One cluster before encoding: flat arrays with cluster-local vertex ids.
+struct ClusterGeometry {
+  std::span<const float> positions;     // 3 per vertex, inside the quantization cube
+  std::span<const float> normals;       // 3 per vertex, unit length
+  std::span<const float> albedo;        // 3 per vertex, linear RGB in [0, 1]
+  std::span<const uint32_t> triangles;  // 3 per triangle
+  std::span<const float> sh;            // meta.sh_stride() per vertex
+};
+
+struct EncodedCluster {
+  std::vector<uint8_t> bytes;  // the Draco mesh
+  ClusterInfo info;            // counts and bounds as a decoder will see them
+};
+
+// Encodes `cluster` as a Draco mesh: positions on the explicit grid of `quant` (shared by all
+// clusters, so seam vertices decode to identical bits), octahedral normals, albedo as 16-bit
+// linear colour (for reference renders; the SH already include it), and per channel one
+// integer generic attribute holding the SH coefficients quantized with quant's per-coefficient
+// ranges. Draco reorders vertices; since the SH travel as attributes of the same points, they stay
+// bound to their vertices by construction. Decodes its own output to fill `info` and to check it.
+Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
+                                     const Quantization& quant);
+
+// Decodes a GEOM payload. Validates the Draco stream against META, QUAN and the cluster's table row
+// (counts, attributes, component types, index range, values on the grid and in range) and reports
+// failures with `where` in front. Safe on arbitrary bytes.
+Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,
+                                     const Quantization& quant, const ClusterInfo& info, uint32_t index,
+                                     const std::string& where);
+
+// Quantizes one SH value on range i of `quant` (the writer's side of value = min + q * step).
+uint32_t QuantizeSh(const Quantization& quant, size_t range, float value);
+
+// Ranges for `bits`-bit SH quantization covering every value of `sh` (sh_stride per vertex).
+void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits, Quantization& quant);
+
+}  // namespace prt

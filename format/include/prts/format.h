@@ -1,0 +1,124 @@
+// The .prts container: the constants and the decoded forms of its fixed chunks. The normative
+// description is format/FORMAT.md; every number here is named there.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "prts/status.h"
+
+namespace prt {
+
+// PNG-style: a non-ASCII first byte, the name, CR LF (damaged by text-mode transfers), ^Z (stops
+// DOS `type`), LF (damaged by LF -> CR LF conversion).
+inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
+inline constexpr uint16_t kPrtsMajor = 1;
+inline constexpr uint16_t kPrtsMinor = 0;
+inline constexpr size_t kHeaderSize = 48;
+inline constexpr size_t kChunkHeaderSize = 32;
+inline constexpr size_t kDirectoryEntrySize = 32;
+inline constexpr size_t kAlignment = 16;
+// A cluster's vertex count fits 16-bit indices in a runtime's index buffer.
+inline constexpr uint32_t kMaxClusterVertices = 65535;
+inline constexpr int kMaxFileLmax = 7;
+
+// Chunk types are four ASCII bytes read as a little-endian uint32.
+constexpr uint32_t ChunkType(const char (&name)[5]) {
+  return uint32_t(uint8_t(name[0])) | uint32_t(uint8_t(name[1])) << 8 | uint32_t(uint8_t(name[2])) << 16 |
+         uint32_t(uint8_t(name[3])) << 24;
+}
+inline constexpr uint32_t kChunkDirectory = ChunkType("PDIR");
+inline constexpr uint32_t kChunkMetadata = ChunkType("META");
+inline constexpr uint32_t kChunkQuantization = ChunkType("QUAN");
+inline constexpr uint32_t kChunkClusterTable = ChunkType("CTAB");
+inline constexpr uint32_t kChunkGeometry = ChunkType("GEOM");
+inline constexpr uint32_t kChunkStats = ChunkType("STAT");
+inline constexpr uint16_t kChunkCritical = 1;  // chunk flag: a reader that does not know the type must refuse
+
+std::string ChunkTypeName(uint32_t type);
+
+// CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), continuing from `crc` (0 to start).
+uint32_t Crc32c(std::span<const uint8_t> bytes, uint32_t crc = 0);
+
+enum class FileTransferMode : uint32_t { kUnshadowed = 0, kShadowed = 1 };
+enum class FileEstimator : uint32_t { kNone = 0, kRelative, kAbsolute, kCurvature, kSampled, kUniform };
+
+// META: what the coefficients mean and how they were made.
+struct Metadata {
+  // Frame: right-handed, +y up, lengths in the input mesh's units (metres_per_unit 0: unknown).
+  float metres_per_unit = 0;
+  // SH: real, orthonormal over the sphere, Condon-Shortley phase, coefficient k = l(l+1)+m,
+  // t = exit transfer with rho/pi folded in (so L = l.t). Only convention 1 exists.
+  uint32_t sh_convention = 1;
+  uint32_t lmax = 0;
+  uint32_t channels = 0;  // 1: grey, 3: RGB (channel-major within a vertex)
+  FileTransferMode transfer_mode = FileTransferMode::kShadowed;
+  uint32_t rays = 0;  // rays above the horizon per vertex (the direction set holds 2x)
+  uint64_t seed = 0;
+  float ray_offset = 0;  // absolute, along the normal
+  FileEstimator estimator = FileEstimator::kNone;
+  uint64_t budget = 0;  // triangles, 0: none
+  float tolerance = 0;
+  uint64_t vertex_count = 0;    // sum over clusters (seam vertices count once per cluster)
+  uint64_t triangle_count = 0;  // sum over clusters
+  uint32_t cluster_count = 0;
+  float bounds_lo[3] = {0, 0, 0}, bounds_hi[3] = {0, 0, 0};
+  std::string provenance;  // UTF-8 JSON object: tool, version, input, options
+
+  uint32_t coeff_count() const { return (lmax + 1) * (lmax + 1); }
+  uint32_t sh_stride() const { return channels * coeff_count(); }
+};
+
+// QUAN: one quantization for every cluster, so that a vertex on a seam decodes to the same bits
+// on both sides.
+struct Quantization {
+  uint32_t position_bits = 14;
+  float position_origin[3] = {0, 0, 0};
+  float position_range = 1;   // cube edge; grid step = range / (2^bits - 1)
+  uint32_t normal_bits = 10;  // Draco octahedral
+  uint32_t sh_bits = 10;
+  // Per channel and coefficient (index c * coeff_count + k): value = sh_min + q * sh_step.
+  std::vector<float> sh_min, sh_step;
+
+  double position_step() const { return double(position_range) / double((1u << position_bits) - 1); }
+};
+
+// CTAB: one row per cluster.
+struct ClusterInfo {
+  uint32_t vertex_count = 0;
+  uint32_t triangle_count = 0;
+  // Informative: payload bytes spent on the SH attributes (the payload's size minus that of the
+  // same mesh encoded without them, as measured by the writer).
+  uint32_t sh_bytes = 0;
+  float bounds_lo[3] = {0, 0, 0}, bounds_hi[3] = {0, 0, 0};
+};
+
+// One entry of the chunk directory (and, with the same fields, one chunk's header).
+struct ChunkEntry {
+  uint32_t type = 0;
+  uint16_t version = 1;
+  uint16_t flags = 0;
+  uint32_t index = 0;   // cluster index for GEOM, else 0
+  uint32_t crc = 0;     // CRC-32C of the payload
+  uint64_t offset = 0;  // of the chunk header, from the start of the file
+  uint64_t size = 0;    // payload bytes, without header and padding
+};
+
+// One decoded cluster, as flat arrays in Draco's decoded vertex order.
+struct DecodedCluster {
+  uint32_t index = 0;
+  std::vector<float> positions;     // 3 per vertex
+  std::vector<float> normals;       // 3 per vertex, unit length
+  std::vector<float> albedo;        // 3 per vertex, linear RGB, on a 1/65535 grid
+  std::vector<uint32_t> triangles;  // 3 per triangle
+  std::vector<float> sh;            // sh_stride per vertex: vertex, then channel, then coefficient
+
+  size_t vertex_count() const { return positions.size() / 3; }
+  size_t triangle_count() const { return triangles.size() / 3; }
+};
+
+}  // namespace prt

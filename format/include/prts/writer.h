@@ -1,0 +1,46 @@
+// Writes a .prts file in one pass over a seekable stream: the fixed prefix (header, directory,
+// META, QUAN, CTAB) is reserved first, clusters are appended as they are encoded, and Finish()
+// writes the prefix once every size and count is known. Only one cluster's bytes are held at a
+// time. Atomicity (temporary file + rename) is the caller's: hand in the temporary's FILE*.
+#pragma once
+
+#include <cstdio>
+#include <span>
+#include <vector>
+
+#include "prts/format.h"
+
+namespace prt {
+
+class PrtsWriter {
+ public:
+  // Reserves the prefix for `cluster_count` clusters and `ancillary` ancillary chunk types (appended
+  // after the clusters, in this order). `meta` counts and `quant` are final except the per-cluster
+  // totals, which Finish() fills in from the appended clusters.
+  static Result<PrtsWriter> Begin(std::FILE* out, const Metadata& meta, const Quantization& quant,
+                                  uint32_t cluster_count, std::vector<uint32_t> ancillary = {});
+
+  // Appends cluster `index`'s GEOM chunk; clusters arrive in index order.
+  Status AppendCluster(const ClusterInfo& info, std::span<const uint8_t> draco_bytes);
+  // Appends the next declared ancillary chunk, after every cluster.
+  Status AppendAncillary(uint32_t type, std::span<const uint8_t> payload);
+  // Writes the prefix and flushes. The file is complete only after this returns Ok.
+  Status Finish();
+
+  uint64_t bytes_written() const { return offset_; }
+
+ private:
+  PrtsWriter() = default;
+  Status AppendChunk(uint32_t type, uint16_t flags, uint32_t index, std::span<const uint8_t> payload);
+
+  std::FILE* out_ = nullptr;
+  Metadata meta_;
+  Quantization quant_;
+  uint32_t cluster_count_ = 0;
+  std::vector<uint32_t> ancillary_;
+  std::vector<ClusterInfo> clusters_;
+  std::vector<ChunkEntry> entries_;
+  uint64_t offset_ = 0;
+};
+
+}  // namespace prt

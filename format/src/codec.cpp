@@ -1,0 +1,232 @@
+#include "prts/codec.h"
+
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+namespace prt {
+namespace {
+
+draco::DataType ShType(const Quantization& quant) {
+  return quant.sh_bits <= 8 ? draco::DT_UINT8 : draco::DT_UINT16;
+}
+
+uint32_t MaxQuantized(uint32_t bits) { return (1u << bits) - 1; }
+
+constexpr double kAlbedoScale = 65535.0;
+
+int AddAttribute(draco::Mesh& mesh, draco::GeometryAttribute::Type type, int components,
+                 draco::DataType data_type, size_t count) {
+  draco::GeometryAttribute ga;
+  ga.Init(type, nullptr, int8_t(components), data_type, false,
+          int64_t(components) * int64_t(draco::DataTypeLength(data_type)), 0);
+  return mesh.AddAttribute(ga, true, uint32_t(count));
+}
+
+}  // namespace
+
+uint32_t QuantizeSh(const Quantization& quant, size_t range, float value) {
+  const float step = quant.sh_step[range];
+  if (!(step > 0)) return 0;
+  const double q = std::round((double(value) - double(quant.sh_min[range])) / double(step));
+  return uint32_t(std::clamp(q, 0.0, double(MaxQuantized(quant.sh_bits))));
+}
+
+void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits, Quantization& quant) {
+  quant.sh_bits = bits;
+  quant.sh_min.assign(stride, 0.f);
+  quant.sh_step.assign(stride, 0.f);
+  const size_t vertices = stride ? sh.size() / stride : 0;
+  for (uint32_t i = 0; i < stride; ++i) {
+    float lo = INFINITY, hi = -INFINITY;
+    for (size_t v = 0; v < vertices; ++v) {
+      lo = std::min(lo, sh[v * stride + i]);
+      hi = std::max(hi, sh[v * stride + i]);
+    }
+    if (vertices == 0) lo = hi = 0;
+    quant.sh_min[i] = lo;
+    quant.sh_step[i] = float((double(hi) - double(lo)) / double(MaxQuantized(bits)));
+  }
+}
+
+Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
+                                     const Quantization& quant) {
+  const size_t n = cluster.positions.size() / 3;
+  const uint32_t coeffs = meta.coeff_count(), stride = meta.sh_stride();
+  if (n > kMaxClusterVertices || cluster.normals.size() != 3 * n || cluster.albedo.size() != 3 * n ||
+      cluster.sh.size() != n * stride)
+    return Internal("EncodeCluster: inconsistent cluster arrays");
+  draco::Mesh mesh;
+  mesh.set_num_points(uint32_t(n));
+  const size_t faces = cluster.triangles.size() / 3;
+  mesh.SetNumFaces(faces);
+  for (size_t f = 0; f < faces; ++f) {
+    draco::Mesh::Face face;
+    for (int k = 0; k < 3; ++k) face[k] = draco::PointIndex(cluster.triangles[3 * f + k]);
+    mesh.SetFace(draco::FaceIndex(uint32_t(f)), face);
+  }
+  const int position = AddAttribute(mesh, draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32, n);
+  const int normal = AddAttribute(mesh, draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32, n);
+  const int colour = AddAttribute(mesh, draco::GeometryAttribute::COLOR, 3, draco::DT_UINT16, n);
+  for (size_t v = 0; v < n; ++v) {
+    const draco::AttributeValueIndex vi{uint32_t(v)};
+    mesh.attribute(position)->SetAttributeValue(vi, &cluster.positions[3 * v]);
+    mesh.attribute(normal)->SetAttributeValue(vi, &cluster.normals[3 * v]);
+    uint16_t rgb[3];
+    for (int k = 0; k < 3; ++k)
+      rgb[k] = uint16_t(std::lround(std::clamp(double(cluster.albedo[3 * v + k]), 0.0, 1.0) * kAlbedoScale));
+    mesh.attribute(colour)->SetAttributeValue(vi, rgb);
+  }
+  draco::Encoder encoder;
+  encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, int(quant.position_bits), 3,
+                                           quant.position_origin, quant.position_range);
+  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, int(quant.normal_bits));
+  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
+  draco::EncoderBuffer buffer;
+  // Geometry alone first, to measure what the SH attributes add.
+  if (const draco::Status s = encoder.EncodeMeshToBuffer(mesh, &buffer); !s.ok())
+    return Internal(std::string("Draco encoding failed: ") + s.error_msg());
+  const size_t geometry_only = buffer.size();
+
+  std::vector<uint16_t> q16(coeffs);
+  std::vector<uint8_t> q8(coeffs);
+  for (uint32_t c = 0; c < meta.channels; ++c) {
+    const int sh = AddAttribute(mesh, draco::GeometryAttribute::GENERIC, int(coeffs), ShType(quant), n);
+    for (size_t v = 0; v < n; ++v) {
+      for (uint32_t k = 0; k < coeffs; ++k) {
+        const uint32_t q = QuantizeSh(quant, c * coeffs + k, cluster.sh[v * stride + c * coeffs + k]);
+        q16[k] = uint16_t(q);
+        q8[k] = uint8_t(q);
+      }
+      const void* value = ShType(quant) == draco::DT_UINT8 ? static_cast<const void*>(q8.data()) : q16.data();
+      mesh.attribute(sh)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), value);
+    }
+  }
+  buffer.Clear();
+  if (const draco::Status s = encoder.EncodeMeshToBuffer(mesh, &buffer); !s.ok())
+    return Internal(std::string("Draco encoding failed: ") + s.error_msg());
+
+  EncodedCluster out;
+  out.bytes.assign(reinterpret_cast<const uint8_t*>(buffer.data()),
+                   reinterpret_cast<const uint8_t*>(buffer.data()) + buffer.size());
+  // The table row a reader will check against is what Draco decodes: edgebreaker may split
+  // non-manifold vertices, so the counts can differ from the input's.
+  draco::DecoderBuffer in;
+  in.Init(buffer.data(), buffer.size());
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&in);
+  if (!decoded.ok())
+    return Internal(std::string("Draco cannot decode its own output: ") + decoded.status().error_msg());
+  const draco::Mesh& back = *decoded.value();
+  out.info.vertex_count = back.num_points();
+  out.info.triangle_count = back.num_faces();
+  out.info.sh_bytes = uint32_t(buffer.size() - std::min(buffer.size(), geometry_only));
+  if (out.info.vertex_count > kMaxClusterVertices)
+    return Internal("Draco split the cluster's vertices past 65535; use smaller clusters");
+  const draco::PointAttribute* pos = back.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  std::fill_n(out.info.bounds_lo, 3, INFINITY);
+  std::fill_n(out.info.bounds_hi, 3, -INFINITY);
+  for (uint32_t p = 0; p < back.num_points(); ++p) {
+    float xyz[3];
+    pos->ConvertValue<float>(pos->mapped_index(draco::PointIndex(p)), 3, xyz);
+    for (int k = 0; k < 3; ++k) {
+      out.info.bounds_lo[k] = std::min(out.info.bounds_lo[k], xyz[k]);
+      out.info.bounds_hi[k] = std::max(out.info.bounds_hi[k], xyz[k]);
+    }
+  }
+  return out;
+}
+
+Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,
+                                     const Quantization& quant, const ClusterInfo& info, uint32_t index,
+                                     const std::string& where) {
+  const auto bad = [&](const std::string& what) { return InvalidInput(where + what); };
+  draco::DecoderBuffer in;
+  in.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
+  const auto type = draco::Decoder::GetEncodedGeometryType(&in);
+  if (!type.ok() || type.value() != draco::TRIANGULAR_MESH) return bad("not a Draco triangle mesh");
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&in);
+  if (!decoded.ok()) return bad(std::string("Draco: ") + decoded.status().error_msg());
+  const draco::Mesh& mesh = *decoded.value();
+  if (mesh.num_points() != info.vertex_count || mesh.num_faces() != info.triangle_count)
+    return bad("Draco mesh has " + std::to_string(mesh.num_points()) + " vertices and " +
+               std::to_string(mesh.num_faces()) + " triangles; the cluster table says " +
+               std::to_string(info.vertex_count) + " and " + std::to_string(info.triangle_count));
+  const uint32_t n = mesh.num_points(), coeffs = meta.coeff_count(), stride = meta.sh_stride();
+  const draco::PointAttribute* pos = mesh.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  const draco::PointAttribute* nrm = mesh.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
+  const draco::PointAttribute* col = mesh.GetNamedAttribute(draco::GeometryAttribute::COLOR);
+  if (!pos || pos->num_components() != 3 || !nrm || nrm->num_components() != 3 || !col ||
+      col->num_components() != 3 || col->data_type() != draco::DT_UINT16)
+    return bad("Draco mesh lacks 3-component positions, normals or 16-bit albedo");
+  if (mesh.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels))
+    return bad("expected " + std::to_string(meta.channels) + " SH attributes");
+  std::vector<const draco::PointAttribute*> sh(meta.channels);
+  for (uint32_t c = 0; c < meta.channels; ++c) {
+    sh[c] = mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(c));
+    if (sh[c]->num_components() != int(coeffs) || sh[c]->data_type() != ShType(quant))
+      return bad("SH attribute " + std::to_string(c) + " has the wrong component count or type");
+  }
+  // ConvertValue does not bound-check its index; the point-to-value maps come from the payload.
+  const auto mapped = [&](const draco::PointAttribute* a, uint32_t p, draco::AttributeValueIndex& out) {
+    out = a->mapped_index(draco::PointIndex(p));
+    return out.value() < a->size();
+  };
+
+  DecodedCluster out;
+  out.index = index;
+  out.positions.resize(3 * size_t(n));
+  out.normals.resize(3 * size_t(n));
+  out.albedo.resize(3 * size_t(n));
+  out.sh.resize(size_t(n) * stride);
+  // Decoded positions lie on the grid; a value off the cube means a damaged or foreign stream.
+  const double slack = quant.position_step();
+  std::vector<uint16_t> q(coeffs);
+  const uint32_t max_q = MaxQuantized(quant.sh_bits);
+  for (uint32_t p = 0; p < n; ++p) {
+    draco::AttributeValueIndex vi;
+    if (!mapped(pos, p, vi) || !pos->ConvertValue<float>(vi, 3, &out.positions[3 * size_t(p)]))
+      return bad("vertex " + std::to_string(p) + ": bad position");
+    for (int k = 0; k < 3; ++k) {
+      const float x = out.positions[3 * size_t(p) + k];
+      if (!std::isfinite(x) || x < quant.position_origin[k] - slack ||
+          x > double(quant.position_origin[k]) + quant.position_range + slack)
+        return bad("vertex " + std::to_string(p) + ": position outside the quantization cube");
+    }
+    if (!mapped(nrm, p, vi) || !nrm->ConvertValue<float>(vi, 3, &out.normals[3 * size_t(p)]))
+      return bad("vertex " + std::to_string(p) + ": bad normal");
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(out.normals[3 * size_t(p) + k]))
+        return bad("vertex " + std::to_string(p) + ": bad normal");
+    uint16_t rgb[3];
+    if (!mapped(col, p, vi) || !col->ConvertValue<uint16_t>(vi, 3, rgb))
+      return bad("vertex " + std::to_string(p) + ": bad albedo");
+    for (int k = 0; k < 3; ++k) out.albedo[3 * size_t(p) + k] = float(rgb[k] / kAlbedoScale);
+    for (uint32_t c = 0; c < meta.channels; ++c) {
+      if (!mapped(sh[c], p, vi) || !sh[c]->ConvertValue<uint16_t>(vi, int8_t(coeffs), q.data()))
+        return bad("vertex " + std::to_string(p) + ": bad SH attribute");
+      for (uint32_t k = 0; k < coeffs; ++k) {
+        if (q[k] > max_q)
+          return bad("vertex " + std::to_string(p) + ": SH value above the quantization range");
+        const size_t r = c * coeffs + k;
+        out.sh[size_t(p) * stride + r] = quant.sh_min[r] + float(q[k]) * quant.sh_step[r];
+      }
+    }
+  }
+  out.triangles.resize(3 * size_t(mesh.num_faces()));
+  for (uint32_t f = 0; f < mesh.num_faces(); ++f) {
+    const auto& face = mesh.face(draco::FaceIndex(f));
+    for (int k = 0; k < 3; ++k) {
+      if (face[k].value() >= n) return bad("triangle " + std::to_string(f) + ": vertex index out of range");
+      out.triangles[3 * size_t(f) + k] = face[k].value();
+    }
+  }
+  return out;
+}
+
+}  // namespace prt

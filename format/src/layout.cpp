@@ -1,0 +1,355 @@
+#include "layout.h"
+
+#include <cmath>
+
+namespace prt {
+
+std::string ChunkTypeName(uint32_t type) {
+  std::string name;
+  for (int i = 0; i < 4; ++i) {
+    const char c = char((type >> (8 * i)) & 0xff);
+    name += (c >= 0x20 && c < 0x7f) ? c : '?';
+  }
+  return name;
+}
+
+namespace layout {
+namespace {
+
+bool Finite(float v) { return std::isfinite(v); }
+
+// Known chunk types and the highest version of each this reader understands.
+uint16_t KnownVersion(uint32_t type) {
+  if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
+      type == kChunkGeometry || type == kChunkStats)
+    return 1;
+  return 0;
+}
+
+Status Bad(const std::string& where, const std::string& what) { return InvalidInput(where + what); }
+
+}  // namespace
+
+std::string Where(const ChunkEntry& entry) {
+  std::string s = "chunk '" + ChunkTypeName(entry.type) + "'";
+  if (entry.type == kChunkGeometry) s += " #" + std::to_string(entry.index);
+  return s + " at byte " + std::to_string(entry.offset) + ": ";
+}
+
+std::vector<uint8_t> EncodeHeader(const Header& header) {
+  ByteWriter w;
+  w.PutBytes(kPrtsMagic);
+  w.Put<uint16_t>(header.major);
+  w.Put<uint16_t>(header.minor);
+  w.Put<uint32_t>(uint32_t(kHeaderSize));
+  w.Put<uint64_t>(header.file_size);
+  w.Put<uint64_t>(header.directory_offset);
+  w.Put<uint32_t>(header.chunk_count);
+  w.Put<uint32_t>(0);  // flags
+  w.Put<uint32_t>(0);  // reserved
+  w.Put<uint32_t>(Crc32c(w.bytes));
+  return std::move(w.bytes);
+}
+
+Result<Header> ParseHeader(std::span<const uint8_t> bytes) {
+  if (bytes.size() < kHeaderSize)
+    return InvalidInput("header: file is " + std::to_string(bytes.size()) + " bytes, shorter than the " +
+                        std::to_string(kHeaderSize) + "-byte header");
+  if (!std::equal(kPrtsMagic.begin(), kPrtsMagic.end(), bytes.begin())) {
+    if (bytes[0] == kPrtsMagic[0] && bytes[1] == 'P' && bytes[2] == 'R' && bytes[3] == 'T')
+      return InvalidInput(
+          "header: bad magic at byte 0: the line-ending bytes differ, as after a text-mode transfer");
+    return InvalidInput("header: not a .prts file (bad magic at byte 0)");
+  }
+  ByteReader r(bytes.first(kHeaderSize));
+  r.GetBytes(kPrtsMagic.size());
+  Header h;
+  h.major = r.Get<uint16_t>();
+  h.minor = r.Get<uint16_t>();
+  const uint32_t header_size = r.Get<uint32_t>();
+  h.file_size = r.Get<uint64_t>();
+  h.directory_offset = r.Get<uint64_t>();
+  h.chunk_count = r.Get<uint32_t>();
+  r.Get<uint32_t>();  // flags: none defined in 1.x, ignored so that minor versions can add some
+  r.Get<uint32_t>();
+  const uint32_t crc = r.Get<uint32_t>();
+  if (h.major != kPrtsMajor)
+    return Unsupported("header: major version " + std::to_string(h.major) + " (this reader reads version " +
+                       std::to_string(kPrtsMajor) + ")");
+  if (crc != Crc32c(bytes.first(kHeaderSize - 4)))
+    return InvalidInput("header: CRC mismatch (bytes 0-43 are damaged)");
+  if (header_size != kHeaderSize) return InvalidInput("header: header size " + std::to_string(header_size));
+  if (h.directory_offset != kHeaderSize)
+    return InvalidInput("header: directory offset " + std::to_string(h.directory_offset) + ", expected 48");
+  if (h.file_size < kHeaderSize + kChunkHeaderSize)
+    return InvalidInput("header: file size " + std::to_string(h.file_size) + " is too small");
+  if (uint64_t(h.chunk_count) * kDirectoryEntrySize > h.file_size)
+    return InvalidInput("header: " + std::to_string(h.chunk_count) + " chunks cannot fit in " +
+                        std::to_string(h.file_size) + " bytes");
+  return h;
+}
+
+std::vector<uint8_t> EncodeChunkHeader(const ChunkEntry& entry) {
+  ByteWriter w;
+  w.Put<uint32_t>(entry.type);
+  w.Put<uint16_t>(entry.version);
+  w.Put<uint16_t>(entry.flags);
+  w.Put<uint32_t>(entry.index);
+  w.Put<uint32_t>(entry.crc);
+  w.Put<uint64_t>(entry.size);
+  w.Put<uint32_t>(0);
+  w.Put<uint32_t>(Crc32c(w.bytes));
+  return std::move(w.bytes);
+}
+
+Result<ChunkEntry> ParseChunkHeader(std::span<const uint8_t> bytes, uint64_t offset) {
+  const std::string where = "chunk header at byte " + std::to_string(offset) + ": ";
+  if (bytes.size() < kChunkHeaderSize) return Bad(where, "truncated");
+  ByteReader r(bytes.first(kChunkHeaderSize));
+  ChunkEntry e;
+  e.offset = offset;
+  e.type = r.Get<uint32_t>();
+  e.version = r.Get<uint16_t>();
+  e.flags = r.Get<uint16_t>();
+  e.index = r.Get<uint32_t>();
+  e.crc = r.Get<uint32_t>();
+  e.size = r.Get<uint64_t>();
+  r.Get<uint32_t>();
+  if (r.Get<uint32_t>() != Crc32c(bytes.first(kChunkHeaderSize - 4)))
+    return Bad(where, "header CRC mismatch");
+  return e;
+}
+
+std::vector<uint8_t> EncodeDirectory(std::span<const ChunkEntry> entries) {
+  ByteWriter w;
+  for (const ChunkEntry& e : entries) {
+    w.Put<uint32_t>(e.type);
+    w.Put<uint16_t>(e.version);
+    w.Put<uint16_t>(e.flags);
+    w.Put<uint32_t>(e.index);
+    w.Put<uint32_t>(e.crc);
+    w.Put<uint64_t>(e.offset);
+    w.Put<uint64_t>(e.size);
+  }
+  return std::move(w.bytes);
+}
+
+Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload, const Header& header,
+                                               uint64_t directory_end) {
+  const std::string where = "chunk 'PDIR' at byte " + std::to_string(kHeaderSize) + ": ";
+  if (payload.size() != uint64_t(header.chunk_count) * kDirectoryEntrySize)
+    return Bad(where, "size " + std::to_string(payload.size()) + " does not hold " +
+                          std::to_string(header.chunk_count) + " entries");
+  ByteReader r(payload);
+  std::vector<ChunkEntry> entries(header.chunk_count);
+  uint64_t expected_offset = directory_end;
+  uint32_t next_cluster = 0;
+  for (size_t i = 0; i < entries.size(); ++i) {
+    ChunkEntry& e = entries[i];
+    e.type = r.Get<uint32_t>();
+    e.version = r.Get<uint16_t>();
+    e.flags = r.Get<uint16_t>();
+    e.index = r.Get<uint32_t>();
+    e.crc = r.Get<uint32_t>();
+    e.offset = r.Get<uint64_t>();
+    e.size = r.Get<uint64_t>();
+    const std::string at = where + "entry " + std::to_string(i) + " ('" + ChunkTypeName(e.type) + "'): ";
+    // Chunks tile the file in directory order with no gaps, so a stream reader never seeks and no
+    // two chunks can overlap.
+    if (e.offset != expected_offset)
+      return Bad(at, "offset " + std::to_string(e.offset) + ", expected " + std::to_string(expected_offset) +
+                         " (chunks must follow each other without gaps or overlap)");
+    if (e.size > header.file_size || e.offset + ChunkSpan(e.size) > header.file_size)
+      return Bad(at, "size " + std::to_string(e.size) + " runs past the end of the file (" +
+                         std::to_string(header.file_size) + " bytes)");
+    expected_offset = e.offset + ChunkSpan(e.size);
+    static constexpr uint32_t kRequired[3] = {kChunkMetadata, kChunkQuantization, kChunkClusterTable};
+    if (i < 3) {
+      if (e.type != kRequired[i])
+        return Bad(at, "expected '" + ChunkTypeName(kRequired[i]) + "' (the file starts META, QUAN, CTAB)");
+    } else if (e.type == kChunkMetadata || e.type == kChunkQuantization || e.type == kChunkClusterTable) {
+      return Bad(at, "a second '" + ChunkTypeName(e.type) + "' chunk");
+    }
+    const uint16_t known = KnownVersion(e.type);
+    if ((known == 0 || e.version > known) && (e.flags & kChunkCritical))
+      return Unsupported(at + (known ? "version " + std::to_string(e.version) + " of a critical chunk"
+                                     : std::string("unknown critical chunk type")));
+    if (e.type == kChunkGeometry) {
+      if (!(e.flags & kChunkCritical)) return Bad(at, "geometry chunks must be critical");
+      if (e.index != next_cluster)
+        return Bad(at,
+                   "cluster index " + std::to_string(e.index) + ", expected " + std::to_string(next_cluster));
+      ++next_cluster;
+    }
+  }
+  if (header.chunk_count < 3) return Bad(where, "the file needs META, QUAN and CTAB chunks");
+  if (expected_offset != header.file_size)
+    return Bad(where, "chunks end at byte " + std::to_string(expected_offset) + " but the file size is " +
+                          std::to_string(header.file_size));
+  return entries;
+}
+
+std::vector<uint8_t> EncodeMetadata(const Metadata& m) {
+  ByteWriter w;
+  w.Put<float>(m.metres_per_unit);
+  w.Put<uint32_t>(m.sh_convention);
+  w.Put<uint32_t>(m.lmax);
+  w.Put<uint32_t>(m.channels);
+  w.Put<uint32_t>(uint32_t(m.transfer_mode));
+  w.Put<uint32_t>(m.rays);
+  w.Put<uint64_t>(m.seed);
+  w.Put<float>(m.ray_offset);
+  w.Put<uint32_t>(uint32_t(m.estimator));
+  w.Put<uint64_t>(m.budget);
+  w.Put<float>(m.tolerance);
+  w.Put<uint32_t>(m.cluster_count);
+  w.Put<uint64_t>(m.vertex_count);
+  w.Put<uint64_t>(m.triangle_count);
+  for (float v : m.bounds_lo) w.Put<float>(v);
+  for (float v : m.bounds_hi) w.Put<float>(v);
+  w.Put<uint32_t>(uint32_t(m.provenance.size()));
+  w.PutBytes({reinterpret_cast<const uint8_t*>(m.provenance.data()), m.provenance.size()});
+  return std::move(w.bytes);
+}
+
+Result<Metadata> ParseMetadata(std::span<const uint8_t> payload, uint64_t offset) {
+  const std::string where = "chunk 'META' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  Metadata m;
+  m.metres_per_unit = r.Get<float>();
+  m.sh_convention = r.Get<uint32_t>();
+  m.lmax = r.Get<uint32_t>();
+  m.channels = r.Get<uint32_t>();
+  const uint32_t mode = r.Get<uint32_t>();
+  m.rays = r.Get<uint32_t>();
+  m.seed = r.Get<uint64_t>();
+  m.ray_offset = r.Get<float>();
+  const uint32_t estimator = r.Get<uint32_t>();
+  m.budget = r.Get<uint64_t>();
+  m.tolerance = r.Get<float>();
+  m.cluster_count = r.Get<uint32_t>();
+  m.vertex_count = r.Get<uint64_t>();
+  m.triangle_count = r.Get<uint64_t>();
+  for (float& v : m.bounds_lo) v = r.Get<float>();
+  for (float& v : m.bounds_hi) v = r.Get<float>();
+  const uint32_t text_size = r.Get<uint32_t>();
+  if (r.overrun() || r.remaining() != text_size)
+    return Bad(where, "payload of " + std::to_string(payload.size()) + " bytes does not match its fields");
+  const auto text = r.GetBytes(text_size);
+  m.provenance.assign(text.begin(), text.end());
+  if (m.sh_convention != 1) return Unsupported(where + "SH convention " + std::to_string(m.sh_convention));
+  if (m.lmax > uint32_t(kMaxFileLmax)) return Bad(where, "lmax " + std::to_string(m.lmax) + " exceeds 7");
+  if (m.channels != 1 && m.channels != 3) return Bad(where, "channels " + std::to_string(m.channels));
+  if (mode > 1) return Bad(where, "transfer mode " + std::to_string(mode));
+  if (estimator > uint32_t(FileEstimator::kUniform))
+    return Bad(where, "estimator " + std::to_string(estimator));
+  m.transfer_mode = FileTransferMode(mode);
+  m.estimator = FileEstimator(estimator);
+  if (!Finite(m.metres_per_unit) || !Finite(m.ray_offset) || !Finite(m.tolerance))
+    return Bad(where, "non-finite number");
+  for (int i = 0; i < 3; ++i)
+    if (!Finite(m.bounds_lo[i]) || !Finite(m.bounds_hi[i]) || m.bounds_lo[i] > m.bounds_hi[i])
+      return Bad(where, "invalid bounds");
+  if (m.triangle_count > 0 && m.cluster_count == 0) return Bad(where, "triangles but no clusters");
+  return m;
+}
+
+std::vector<uint8_t> EncodeQuantization(const Quantization& q) {
+  ByteWriter w;
+  w.Put<uint32_t>(q.position_bits);
+  for (float v : q.position_origin) w.Put<float>(v);
+  w.Put<float>(q.position_range);
+  w.Put<uint32_t>(q.normal_bits);
+  w.Put<uint32_t>(q.sh_bits);
+  w.Put<uint32_t>(uint32_t(q.sh_min.size()));
+  for (size_t i = 0; i < q.sh_min.size(); ++i) {
+    w.Put<float>(q.sh_min[i]);
+    w.Put<float>(q.sh_step[i]);
+  }
+  return std::move(w.bytes);
+}
+
+Result<Quantization> ParseQuantization(std::span<const uint8_t> payload, uint64_t offset,
+                                       const Metadata& meta) {
+  const std::string where = "chunk 'QUAN' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  Quantization q;
+  q.position_bits = r.Get<uint32_t>();
+  for (float& v : q.position_origin) v = r.Get<float>();
+  q.position_range = r.Get<float>();
+  q.normal_bits = r.Get<uint32_t>();
+  q.sh_bits = r.Get<uint32_t>();
+  const uint32_t count = r.Get<uint32_t>();
+  if (r.overrun() || count != meta.sh_stride() || r.remaining() != uint64_t(count) * 8)
+    return Bad(where,
+               "expected " + std::to_string(meta.sh_stride()) + " SH ranges (channels x coefficients)");
+  q.sh_min.resize(count);
+  q.sh_step.resize(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    q.sh_min[i] = r.Get<float>();
+    q.sh_step[i] = r.Get<float>();
+    if (!Finite(q.sh_min[i]) || !Finite(q.sh_step[i]) || q.sh_step[i] < 0)
+      return Bad(where, "SH range " + std::to_string(i) + " is not finite and non-negative");
+  }
+  if (q.position_bits < 1 || q.position_bits > 30)
+    return Bad(where, "position bits " + std::to_string(q.position_bits));
+  if (q.normal_bits < 1 || q.normal_bits > 30)
+    return Bad(where, "normal bits " + std::to_string(q.normal_bits));
+  if (q.sh_bits < 1 || q.sh_bits > 16) return Bad(where, "SH bits " + std::to_string(q.sh_bits));
+  if (!(q.position_range > 0) || !Finite(q.position_range))
+    return Bad(where, "position range must be positive");
+  for (float v : q.position_origin)
+    if (!Finite(v)) return Bad(where, "non-finite position origin");
+  return q;
+}
+
+std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters) {
+  ByteWriter w;
+  w.Put<uint32_t>(uint32_t(clusters.size()));
+  for (const ClusterInfo& c : clusters) {
+    w.Put<uint32_t>(c.vertex_count);
+    w.Put<uint32_t>(c.triangle_count);
+    w.Put<uint32_t>(c.sh_bytes);
+    for (float v : c.bounds_lo) w.Put<float>(v);
+    for (float v : c.bounds_hi) w.Put<float>(v);
+  }
+  return std::move(w.bytes);
+}
+
+Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,
+                                                   const Metadata& meta) {
+  const std::string where = "chunk 'CTAB' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  const uint32_t count = r.Get<uint32_t>();
+  if (r.overrun() || count != meta.cluster_count || r.remaining() != uint64_t(count) * kClusterRowSize)
+    return Bad(where, "does not hold the " + std::to_string(meta.cluster_count) + " clusters META declares");
+  std::vector<ClusterInfo> clusters(count);
+  uint64_t vertices = 0, triangles = 0;
+  for (uint32_t i = 0; i < count; ++i) {
+    ClusterInfo& c = clusters[i];
+    c.vertex_count = r.Get<uint32_t>();
+    c.triangle_count = r.Get<uint32_t>();
+    c.sh_bytes = r.Get<uint32_t>();
+    for (float& v : c.bounds_lo) v = r.Get<float>();
+    for (float& v : c.bounds_hi) v = r.Get<float>();
+    const std::string at = where + "cluster " + std::to_string(i) + ": ";
+    if (c.vertex_count < 3 || c.vertex_count > kMaxClusterVertices)
+      return Bad(at, std::to_string(c.vertex_count) + " vertices (allowed: 3 to 65535)");
+    if (c.triangle_count == 0 || c.triangle_count > 4 * uint64_t(c.vertex_count))
+      return Bad(at, std::to_string(c.triangle_count) + " triangles for " + std::to_string(c.vertex_count) +
+                         " vertices");
+    for (int k = 0; k < 3; ++k)
+      if (!Finite(c.bounds_lo[k]) || !Finite(c.bounds_hi[k]) || c.bounds_lo[k] > c.bounds_hi[k])
+        return Bad(at, "invalid bounds");
+    vertices += c.vertex_count;
+    triangles += c.triangle_count;
+  }
+  if (vertices != meta.vertex_count || triangles != meta.triangle_count)
+    return Bad(where, "cluster counts sum to " + std::to_string(vertices) + " vertices and " +
+                          std::to_string(triangles) + " triangles; META says " +
+                          std::to_string(meta.vertex_count) + " and " + std::to_string(meta.triangle_count));
+  return clusters;
+}
+
+}  // namespace layout
+}  // namespace prt

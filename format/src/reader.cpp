@@ -1,0 +1,383 @@
+#include "prts/reader.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "layout.h"
+#include "prts/codec.h"
+
+namespace prt {
+namespace {
+
+// Checks that the chunk header at the start of `framed` (the chunk's bytes, padding included)
+// repeats the directory entry, that the payload's CRC matches and that the padding is zero.
+Status CheckFramedChunk(const ChunkEntry& entry, std::span<const uint8_t> framed) {
+  PRT_ASSIGN_OR_RETURN(const ChunkEntry h, layout::ParseChunkHeader(framed, entry.offset));
+  if (h.type != entry.type || h.version != entry.version || h.flags != entry.flags ||
+      h.index != entry.index || h.crc != entry.crc || h.size != entry.size)
+    return InvalidInput(layout::Where(entry) + "chunk header disagrees with the directory");
+  if (framed.size() < layout::ChunkSpan(entry.size)) return InvalidInput(layout::Where(entry) + "truncated");
+  if (Crc32c(framed.subspan(kChunkHeaderSize, entry.size)) != entry.crc)
+    return InvalidInput(layout::Where(entry) + "payload CRC mismatch (the chunk is damaged)");
+  // Padding is outside every CRC; requiring zeros keeps every bit of the file checked.
+  for (uint64_t i = kChunkHeaderSize + entry.size; i < layout::ChunkSpan(entry.size); ++i)
+    if (framed[i] != 0)
+      return InvalidInput(layout::Where(entry) + "non-zero padding at byte " +
+                          std::to_string(entry.offset + i));
+  return Status::Ok();
+}
+
+// Parses one of the fixed prefix chunks (entries 0..2) or an ancillary chunk into `info`.
+Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload, PrtsInfo& info) {
+  if (entry.type == kChunkMetadata) {
+    PRT_ASSIGN_OR_RETURN(info.meta, layout::ParseMetadata(payload, entry.offset));
+  } else if (entry.type == kChunkQuantization) {
+    PRT_ASSIGN_OR_RETURN(info.quant, layout::ParseQuantization(payload, entry.offset, info.meta));
+  } else if (entry.type == kChunkClusterTable) {
+    PRT_ASSIGN_OR_RETURN(info.clusters, layout::ParseClusterTable(payload, entry.offset, info.meta));
+    for (size_t i = 0; i < info.chunks.size(); ++i)
+      if (info.chunks[i].type == kChunkGeometry) info.cluster_chunk.push_back(i);
+    if (info.cluster_chunk.size() != info.meta.cluster_count)
+      return InvalidInput(layout::Where(entry) + "the directory lists " +
+                          std::to_string(info.cluster_chunk.size()) + " geometry chunks for " +
+                          std::to_string(info.meta.cluster_count) + " clusters");
+  } else if (entry.type == kChunkStats && entry.version == 1) {
+    info.stats_json.assign(payload.begin(), payload.end());
+  }
+  return Status::Ok();
+}
+
+Result<DecodedCluster> DecodeFromInfo(const PrtsInfo& info, uint32_t index,
+                                      std::span<const uint8_t> payload) {
+  const ChunkEntry& entry = info.chunks[info.cluster_chunk[index]];
+  return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry));
+}
+
+Result<PrtsInfo> ParseDirectoryChunk(const layout::Header& header, std::span<const uint8_t> framed) {
+  PRT_ASSIGN_OR_RETURN(const ChunkEntry dir, layout::ParseChunkHeader(framed, kHeaderSize));
+  if (dir.type != kChunkDirectory || !(dir.flags & kChunkCritical) || dir.version != 1)
+    return InvalidInput("chunk at byte 48: expected the directory ('PDIR', version 1, critical)");
+  if (dir.size != uint64_t(header.chunk_count) * kDirectoryEntrySize)
+    return InvalidInput("chunk 'PDIR' at byte 48: size disagrees with the header's chunk count");
+  if (framed.size() < kChunkHeaderSize + dir.size) return InvalidInput("chunk 'PDIR' at byte 48: truncated");
+  const auto payload = framed.subspan(kChunkHeaderSize, dir.size);
+  if (Crc32c(payload) != dir.crc) return InvalidInput("chunk 'PDIR' at byte 48: payload CRC mismatch");
+  PrtsInfo info;
+  info.major = header.major;
+  info.minor = header.minor;
+  info.file_size = header.file_size;
+  PRT_ASSIGN_OR_RETURN(info.chunks,
+                       layout::ParseDirectory(payload, header, kHeaderSize + layout::ChunkSpan(dir.size)));
+  return info;
+}
+
+}  // namespace
+
+// ---- PrtsFile -------------------------------------------------------------------------------
+
+Result<PrtsFile> PrtsFile::Open(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return IoError(path + ": " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return IoError(path + ": not a regular file");
+  }
+  const size_t size = size_t(st.st_size);
+  if (size == 0) {
+    ::close(fd);
+    return InvalidInput(path + ": empty file");
+  }
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) return IoError(path + ": mmap: " + std::strerror(errno));
+  std::shared_ptr<const void> owner(map, [size](const void* p) { ::munmap(const_cast<void*>(p), size); });
+  Result<PrtsFile> file = Parse(owner, {static_cast<const uint8_t*>(map), size});
+  if (!file.ok()) return Status(file.status().code(), path + ": " + file.status().message());
+  return file;
+}
+
+Result<PrtsFile> PrtsFile::FromMemory(std::vector<uint8_t> bytes) {
+  auto owned = std::make_shared<const std::vector<uint8_t>>(std::move(bytes));
+  return Parse(owned, *owned);
+}
+
+Result<PrtsFile> PrtsFile::FromBorrowed(std::span<const uint8_t> bytes) { return Parse(nullptr, bytes); }
+
+Result<PrtsFile> PrtsFile::Parse(std::shared_ptr<const void> owner, std::span<const uint8_t> bytes) {
+  PRT_ASSIGN_OR_RETURN(const layout::Header header, layout::ParseHeader(bytes));
+  if (header.file_size != bytes.size())
+    return InvalidInput("header: the file is " + std::to_string(bytes.size()) +
+                        " bytes but its header says " + std::to_string(header.file_size) +
+                        (bytes.size() < header.file_size ? " (truncated)" : " (trailing bytes)"));
+  PrtsFile f;
+  f.owner_ = std::move(owner);
+  f.bytes_ = bytes;
+  PRT_ASSIGN_OR_RETURN(f.info_, ParseDirectoryChunk(header, bytes.subspan(kHeaderSize)));
+  for (size_t i = 0; i < f.info_.chunks.size(); ++i) {
+    const ChunkEntry& e = f.info_.chunks[i];
+    if (e.type == kChunkGeometry) continue;
+    PRT_RETURN_IF_ERROR(f.CheckChunk(i));
+    PRT_RETURN_IF_ERROR(ReadFixedChunk(e, f.Payload(i), f.info_));
+  }
+  return f;
+}
+
+std::span<const uint8_t> PrtsFile::Payload(size_t chunk) const {
+  const ChunkEntry& e = info_.chunks[chunk];
+  return bytes_.subspan(e.offset + kChunkHeaderSize, e.size);
+}
+
+Status PrtsFile::CheckChunk(size_t chunk) const {
+  const ChunkEntry& e = info_.chunks[chunk];
+  return CheckFramedChunk(e, bytes_.subspan(e.offset, layout::ChunkSpan(e.size)));
+}
+
+Result<DecodedCluster> PrtsFile::DecodeCluster(uint32_t index) const {
+  if (index >= info_.clusters.size())
+    return InvalidInput("cluster " + std::to_string(index) + " does not exist (the file has " +
+                        std::to_string(info_.clusters.size()) + ")");
+  PRT_RETURN_IF_ERROR(CheckChunk(info_.cluster_chunk[index]));
+  return DecodeFromInfo(info_, index, Payload(info_.cluster_chunk[index]));
+}
+
+Result<std::vector<DecodedCluster>> PrtsFile::DecodeAll(unsigned threads) const {
+  const size_t n = info_.clusters.size();
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = unsigned(std::min<size_t>(threads, std::max<size_t>(n, 1)));
+  std::vector<std::optional<Result<DecodedCluster>>> results(n);
+  std::atomic<size_t> next{0};
+  const auto work = [&] {
+    for (size_t i = next++; i < n; i = next++) results[i] = DecodeCluster(uint32_t(i));
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  std::vector<DecodedCluster> out;
+  out.reserve(n);
+  for (auto& r : results) {
+    if (!r->ok()) return r->status();
+    out.push_back(std::move(*r).value());
+  }
+  return out;
+}
+
+// ---- PrtsStreamReader -----------------------------------------------------------------------
+
+struct PrtsStreamReader::State {
+  enum class Phase { kHeader, kDirectory, kChunks, kDone };
+  Phase phase = Phase::kHeader;
+  layout::Header header;
+  std::vector<uint8_t> pending;  // bytes from file offset `consumed` on, not yet parsed
+  uint64_t consumed = 0;
+  size_t next_chunk = 0;
+  bool have_prefix = false;
+  Status failure;
+  bool finished = false;
+
+  // Decoding: jobs in, results out, returned in index order.
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<std::pair<uint32_t, std::vector<uint8_t>>> jobs;
+  std::map<uint32_t, Result<DecodedCluster>> results;
+  uint32_t submitted = 0, returned = 0;
+  bool stopping = false;
+  std::vector<std::thread> workers;
+  PrtsInfo info;
+
+  void Worker() {
+    std::unique_lock lock(mutex);
+    for (;;) {
+      changed.wait(lock, [&] { return stopping || !jobs.empty(); });
+      if (stopping) return;
+      auto [index, payload] = std::move(jobs.front());
+      jobs.pop_front();
+      lock.unlock();
+      Result<DecodedCluster> r = DecodeFromInfo(info, index, payload);
+      lock.lock();
+      results.emplace(index, std::move(r));
+      changed.notify_all();
+    }
+  }
+
+  void Submit(uint32_t index, std::vector<uint8_t> payload) {
+    if (workers.empty()) {
+      Result<DecodedCluster> r = DecodeFromInfo(info, index, payload);
+      std::lock_guard lock(mutex);
+      results.emplace(index, std::move(r));
+      ++submitted;
+      return;
+    }
+    std::lock_guard lock(mutex);
+    jobs.emplace_back(index, std::move(payload));
+    ++submitted;
+    changed.notify_all();
+  }
+
+  // Parses as much of `pending` as is complete.
+  Status Advance() {
+    for (;;) {
+      if (phase == Phase::kHeader) {
+        if (pending.size() < kHeaderSize) return Status::Ok();
+        PRT_ASSIGN_OR_RETURN(header, layout::ParseHeader(pending));
+        Drop(kHeaderSize);
+        phase = Phase::kDirectory;
+      } else if (phase == Phase::kDirectory) {
+        const uint64_t need =
+            kChunkHeaderSize + layout::AlignUp(uint64_t(header.chunk_count) * kDirectoryEntrySize);
+        if (pending.size() < kChunkHeaderSize) return Status::Ok();
+        if (kHeaderSize + need > header.file_size)
+          return InvalidInput("chunk 'PDIR' at byte 48: runs past the end of the file");
+        if (pending.size() < need) return Status::Ok();
+        PRT_ASSIGN_OR_RETURN(PrtsInfo parsed, ParseDirectoryChunk(header, pending));
+        info.major = parsed.major;
+        info.minor = parsed.minor;
+        info.file_size = parsed.file_size;
+        info.chunks = std::move(parsed.chunks);
+        Drop(need);
+        phase = Phase::kChunks;
+      } else if (phase == Phase::kChunks) {
+        if (next_chunk == info.chunks.size()) {
+          phase = Phase::kDone;
+          continue;
+        }
+        const ChunkEntry& e = info.chunks[next_chunk];
+        const uint64_t need = layout::ChunkSpan(e.size);
+        if (pending.size() < need) return Status::Ok();
+        const std::span<const uint8_t> framed(pending.data(), need);
+        PRT_RETURN_IF_ERROR(CheckFramedChunk(e, framed));
+        const auto payload = framed.subspan(kChunkHeaderSize, e.size);
+        if (e.type == kChunkGeometry) {
+          if (!have_prefix) return InvalidInput(layout::Where(e) + "geometry before the cluster table");
+          Submit(e.index, std::vector<uint8_t>(payload.begin(), payload.end()));
+        } else {
+          PRT_RETURN_IF_ERROR(ReadFixedChunk(e, payload, info));
+          if (e.type == kChunkClusterTable) {
+            std::lock_guard lock(mutex);
+            have_prefix = true;
+          }
+        }
+        Drop(need);
+        ++next_chunk;
+      } else {
+        if (!pending.empty())
+          return InvalidInput("trailing bytes after the end of the file at byte " + std::to_string(consumed));
+        return Status::Ok();
+      }
+    }
+  }
+
+  void Drop(uint64_t n) {
+    pending.erase(pending.begin(), pending.begin() + std::ptrdiff_t(n));
+    consumed += n;
+  }
+
+  // Locked. What Next/Poll return when no decoded cluster is waiting, if anything.
+  std::optional<Result<std::optional<DecodedCluster>>> Settled() {
+    if (!failure.ok()) return Result<std::optional<DecodedCluster>>(failure);
+    if (have_prefix && returned == info.clusters.size())
+      return Result<std::optional<DecodedCluster>>(std::nullopt);
+    if (finished && returned == submitted) return Result<std::optional<DecodedCluster>>(std::nullopt);
+    return std::nullopt;
+  }
+
+  std::optional<Result<std::optional<DecodedCluster>>> Take() {
+    auto it = results.find(returned);
+    if (it == results.end()) return Settled();
+    Result<DecodedCluster> r = std::move(it->second);
+    results.erase(it);
+    ++returned;
+    if (!r.ok()) return Result<std::optional<DecodedCluster>>(r.status());
+    return Result<std::optional<DecodedCluster>>(std::optional<DecodedCluster>(std::move(r).value()));
+  }
+};
+
+PrtsStreamReader::PrtsStreamReader(unsigned decode_threads) : state_(std::make_unique<State>()) {
+  for (unsigned t = 0; t < decode_threads; ++t)
+    state_->workers.emplace_back([s = state_.get()] { s->Worker(); });
+}
+
+PrtsStreamReader::~PrtsStreamReader() {
+  {
+    std::lock_guard lock(state_->mutex);
+    state_->stopping = true;
+  }
+  state_->changed.notify_all();
+  for (std::thread& t : state_->workers) t.join();
+}
+
+Status PrtsStreamReader::Feed(std::span<const uint8_t> bytes) {
+  State& s = *state_;
+  if (!s.failure.ok()) return s.failure;
+  if (s.finished) return Internal("PrtsStreamReader: Feed after Finish");
+  // Never hold more than the header says the file has.
+  Status st;
+  if (s.phase != State::Phase::kHeader && s.consumed + s.pending.size() + bytes.size() > s.header.file_size) {
+    st = InvalidInput("trailing bytes after the " + std::to_string(s.header.file_size) +
+                      " bytes the header declares");
+  } else {
+    s.pending.insert(s.pending.end(), bytes.begin(), bytes.end());
+    st = s.Advance();
+  }
+  if (!st.ok()) {
+    std::lock_guard lock(s.mutex);
+    s.failure = st;
+    s.changed.notify_all();
+  }
+  return st;
+}
+
+Status PrtsStreamReader::Finish() {
+  State& s = *state_;
+  {
+    std::lock_guard lock(s.mutex);
+    s.finished = true;
+    if (s.failure.ok() && s.phase != State::Phase::kDone) {
+      const uint64_t have = s.consumed + s.pending.size();
+      s.failure =
+          InvalidInput("input ended after " + std::to_string(have) + " bytes" +
+                       (s.phase == State::Phase::kHeader
+                            ? std::string(", inside the header")
+                            : " of the " + std::to_string(s.header.file_size) + " the header declares"));
+    }
+    s.changed.notify_all();
+  }
+  return s.failure;
+}
+
+const PrtsInfo* PrtsStreamReader::info() const {
+  std::lock_guard lock(state_->mutex);
+  return state_->have_prefix ? &state_->info : nullptr;
+}
+
+bool PrtsStreamReader::done() const {
+  std::lock_guard lock(state_->mutex);
+  return state_->have_prefix && state_->returned == state_->info.clusters.size();
+}
+
+Result<std::optional<DecodedCluster>> PrtsStreamReader::Poll() {
+  std::lock_guard lock(state_->mutex);
+  if (auto r = state_->Take()) return std::move(*r);
+  return std::optional<DecodedCluster>();
+}
+
+Result<std::optional<DecodedCluster>> PrtsStreamReader::Next() {
+  std::unique_lock lock(state_->mutex);
+  std::optional<Result<std::optional<DecodedCluster>>> r;
+  state_->changed.wait(lock, [&] { return (r = state_->Take()).has_value(); });
+  return std::move(*r);
+}
+
+}  // namespace prt

@@ -1,0 +1,23 @@
+// A .prts file back as one mesh: the clusters decoded (in parallel) and their seam copies welded,
+// for tools that work on the whole bake (export, render, compare).
+#pragma once
+
+#include <string>
+
+#include "pipeline/scene.h"
+#include "prts/reader.h"
+
+namespace prt {
+
+struct PrtsBake {
+  PrtsInfo info;
+  Scene scene;  // one object; albedo as stored
+  Transfer transfer;
+  size_t welded = 0;  // seam copies merged
+};
+
+// Decodes every cluster of `file` and concatenates them, merging vertices that are bit-identical
+// in position, normal, albedo and SH (the copies of a vertex on a cluster seam).
+Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads = 0);
+
+}  // namespace prt

@@ -1,0 +1,141 @@
+#include "pipeline/compress.h"
+
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+
+#include "pipeline/cluster.h"
+#include "prts/codec.h"
+#include "prts/writer.h"
+
+namespace prt {
+namespace {
+
+// One cluster on its way through the pipeline.
+struct Work {
+  uint32_t index = 0;
+  std::vector<float> positions, normals, albedo, sh;
+  std::vector<uint32_t> triangles;
+  Result<EncodedCluster> encoded = Internal("not encoded");
+};
+
+// Gathers cluster c's triangles with cluster-local vertex ids (sorted global ids, so the
+// extraction does not depend on triangle order within the cluster).
+void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clustering, uint32_t c,
+             Work& w) {
+  const uint32_t* first = clustering.triangle_order.data() + clustering.begin[c];
+  const uint32_t* last = clustering.triangle_order.data() + clustering.begin[c + 1];
+  std::vector<uint32_t> ids;
+  ids.reserve(3 * size_t(last - first));
+  for (const uint32_t* t = first; t != last; ++t)
+    for (int k = 0; k < 3; ++k) ids.push_back(scene.triangles[3 * size_t(*t) + k]);
+  w.triangles = ids;
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  for (uint32_t& v : w.triangles) v = uint32_t(std::lower_bound(ids.begin(), ids.end(), v) - ids.begin());
+  const size_t stride = transfer.stride();
+  w.positions.resize(3 * ids.size());
+  w.normals.resize(3 * ids.size());
+  w.albedo.resize(3 * ids.size());
+  w.sh.resize(stride * ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    std::copy_n(&scene.positions[3 * size_t(ids[i])], 3, &w.positions[3 * i]);
+    std::copy_n(&scene.normals[3 * size_t(ids[i])], 3, &w.normals[3 * i]);
+    std::copy_n(&scene.albedo[3 * size_t(ids[i])], 3, &w.albedo[3 * i]);
+    std::copy_n(transfer.vertex(ids[i]), stride, &w.sh[stride * i]);
+  }
+}
+
+}  // namespace
+
+Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options) {
+  Quantization q;
+  q.position_bits = options.position_bits;
+  q.normal_bits = options.normal_bits;
+  const Bounds b = ComputeBounds(scene.positions);
+  float range = 0;
+  for (int a = 0; a < 3; ++a) {
+    q.position_origin[a] = b.lo[a];
+    range = std::max(range, b.hi[a] - b.lo[a]);
+  }
+  q.position_range = range > 0 ? range : 1.f;
+  FitShQuantization(transfer.coeffs, uint32_t(transfer.stride()), options.sh_bits, q);
+  return q;
+}
+
+Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
+                                const CompressOptions& options, const std::string& stats_json, std::FILE* out,
+                                const ProgressFn& progress) {
+  if (options.sh_bits < 8 || options.sh_bits > 16) return InvalidInput("--sh-bits must be 8 to 16");
+  if (options.position_bits < 8 || options.position_bits > 24)
+    return InvalidInput("--position-bits must be 8 to 24");
+  meta.lmax = uint32_t(transfer.lmax);
+  meta.channels = uint32_t(transfer.channels);
+  const Bounds bounds = ComputeBounds(scene.positions);
+  std::copy_n(bounds.lo, 3, meta.bounds_lo);
+  std::copy_n(bounds.hi, 3, meta.bounds_hi);
+  const Quantization quant = MakeQuantization(scene, transfer, options);
+  const Clustering clustering = BuildClusters(scene, options.cluster_vertices);
+  const uint32_t clusters = uint32_t(clustering.cluster_count());
+  std::vector<uint32_t> ancillary;
+  if (!stats_json.empty()) ancillary.push_back(kChunkStats);
+  PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
+
+  CompressStats stats;
+  stats.clusters = clusters;
+  Status failure;
+  uint32_t next = 0;
+  std::atomic<size_t> done{0};
+  // Extraction and writing are serial and in order; encoding runs on every worker. The token
+  // count bounds how many clusters are in flight, hence the memory.
+  const size_t tokens = 2 * size_t(tbb::this_task_arena::max_concurrency());
+  tbb::parallel_pipeline(
+      tokens,
+      tbb::make_filter<void, std::shared_ptr<Work>>(tbb::filter_mode::serial_in_order,
+                                                    [&](tbb::flow_control& fc) -> std::shared_ptr<Work> {
+                                                      if (next == clusters || !failure.ok()) {
+                                                        fc.stop();
+                                                        return nullptr;
+                                                      }
+                                                      auto w = std::make_shared<Work>();
+                                                      w->index = next++;
+                                                      Extract(scene, transfer, clustering, w->index, *w);
+                                                      return w;
+                                                    }) &
+          tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel,
+                                                                         [&](std::shared_ptr<Work> w) {
+                                                                           w->encoded = EncodeCluster(
+                                                                               {w->positions, w->normals,
+                                                                                w->albedo, w->triangles,
+                                                                                w->sh},
+                                                                               meta, quant);
+                                                                           return w;
+                                                                         }) &
+          tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order,
+                                                        [&](std::shared_ptr<Work> w) {
+                                                          if (!failure.ok()) return;
+                                                          if (!w->encoded.ok()) {
+                                                            failure = w->encoded.status();
+                                                            return;
+                                                          }
+                                                          const EncodedCluster& e = w->encoded.value();
+                                                          failure = writer.AppendCluster(e.info, e.bytes);
+                                                          stats.geometry_bytes += e.bytes.size();
+                                                          stats.vertices += e.info.vertex_count;
+                                                          if (progress)
+                                                            progress("compress", ++done, clusters);
+                                                        }));
+  PRT_RETURN_IF_ERROR(failure);
+  if (!stats_json.empty())
+    PRT_RETURN_IF_ERROR(writer.AppendAncillary(
+        kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));
+  PRT_RETURN_IF_ERROR(writer.Finish());
+  stats.file_bytes = writer.bytes_written();
+  stats.position_error_bound = quant.position_step() / 2;
+  for (float step : quant.sh_step) stats.sh_error_bound = std::max(stats.sh_error_bound, double(step) / 2);
+  return stats;
+}
+
+}  // namespace prt

@@ -1,0 +1,41 @@
+// The compression stage: clusters the final mesh, encodes clusters (Draco geometry with the
+// quantized SH as attributes of the same points) in parallel, and streams them into a .prts file
+// in cluster order, holding at most a few encoded clusters at a time.
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "pipeline/progress.h"
+#include "pipeline/scene.h"
+#include "prts/format.h"
+
+namespace prt {
+
+struct CompressOptions {
+  uint32_t position_bits = 14;  // grid over the scene's bounding cube
+  uint32_t normal_bits = 10;
+  uint32_t sh_bits = 10;  // 8 to 16
+  uint32_t cluster_vertices = kMaxClusterVertices;
+};
+
+struct CompressStats {
+  size_t clusters = 0;
+  uint64_t file_bytes = 0;
+  uint64_t geometry_bytes = 0;  // GEOM payloads (Draco: positions, normals, connectivity and SH)
+  uint64_t vertices = 0;        // written, seam vertices once per cluster
+  double position_error_bound = 0;
+  double sh_error_bound = 0;  // max over coefficients of step / 2
+};
+
+// Writes `scene` with `transfer` as a .prts file to the seekable `out`. `meta` supplies the bake's
+// description; counts, bounds and SH layout are filled in here. `stats_json`, if not empty, is
+// stored as a STAT chunk. Same bytes for any thread count.
+Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
+                                const CompressOptions& options, const std::string& stats_json, std::FILE* out,
+                                const ProgressFn& progress = {});
+
+// The quantization WritePrts uses for `scene` and `transfer`.
+Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options);
+
+}  // namespace prt

@@ -1,0 +1,499 @@
+// The .prts format: CRC, round trip bound to the right vertices, seams, streaming, and rejection
+// of damaged files.
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <random>
+#include <set>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+#include "pipeline/compress.h"
+#include "prts/codec.h"
+#include "prts/reader.h"
+#include "tests/prts_repair.h"
+
+namespace prt {
+namespace {
+
+using testing::Load32;
+using testing::Load64;
+using testing::RepairCrcs;
+using testing::Store32;
+using testing::Store64;
+
+std::span<const uint8_t> Bytes(const char* s) {
+  return {reinterpret_cast<const uint8_t*>(s), std::strlen(s)};
+}
+
+// Bit-at-a-time CRC-32C: the definition, against which the table-driven one is checked.
+uint32_t SlowCrc32c(std::span<const uint8_t> data) {
+  uint32_t c = 0xffffffffu;
+  for (uint8_t byte : data) {
+    c ^= byte;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? (c >> 1) ^ 0x82F63B78u : c >> 1;
+  }
+  return ~c;
+}
+
+TEST(Crc32c, KnownVectors) {
+  EXPECT_EQ(Crc32c(Bytes("123456789")), 0xE3069283u);  // the CRC catalogue's check value
+  std::vector<uint8_t> zeros(32, 0), ones(32, 0xff), ramp(32);
+  for (int i = 0; i < 32; ++i) ramp[i] = uint8_t(i);
+  EXPECT_EQ(Crc32c(zeros), 0x8A9136AAu);  // RFC 3720, B.4
+  EXPECT_EQ(Crc32c(ones), 0x62A8AB43u);
+  EXPECT_EQ(Crc32c(ramp), 0x46DD794Eu);
+}
+
+TEST(Crc32c, MatchesBitwiseDefinitionAndChains) {
+  std::mt19937 rng(7);
+  std::vector<uint8_t> data(1000);
+  for (uint8_t& b : data) b = uint8_t(rng());
+  for (size_t n : {0, 1, 7, 8, 9, 63, 64, 999, 1000}) {
+    const std::span<const uint8_t> part(data.data(), n);
+    EXPECT_EQ(Crc32c(part), SlowCrc32c(part)) << n;
+  }
+  const std::span<const uint8_t> all(data);
+  EXPECT_EQ(Crc32c(all.subspan(333), Crc32c(all.first(333))), Crc32c(all));
+}
+
+struct Baked {
+  BakeResult bake;
+  std::vector<uint8_t> file;
+  Quantization quant;
+};
+
+Baked BakeToMemory(const std::string& source, size_t budget, uint32_t cluster_vertices, bool colour,
+                   uint32_t sh_bits = 10) {
+  Result<Scene> scene = LoadScene(source);
+  EXPECT_TRUE(scene.ok()) << scene.status().message();
+  if (colour)
+    for (size_t v = 0; v < scene->vertex_count(); ++v) {
+      scene->albedo[3 * v] = 0.9f;
+      scene->albedo[3 * v + 1] = 0.2f + 0.6f * float(v % 7) / 7;
+      scene->albedo[3 * v + 2] = 0.1f;
+    }
+  BakeOptions options;
+  options.transfer.rays = 64;
+  if (budget) {
+    RefineOptions r;
+    r.budget = budget;
+    options.refine = r;
+  }
+  Result<BakeResult> bake = RunBake(std::move(scene).value(), options);
+  EXPECT_TRUE(bake.ok());
+  Baked out{std::move(bake).value(), {}, {}};
+  CompressOptions c;
+  c.cluster_vertices = cluster_vertices;
+  c.sh_bits = sh_bits;
+  out.quant = MakeQuantization(out.bake.scene, out.bake.transfer, c);
+  std::FILE* f = std::tmpfile();
+  Metadata meta;
+  meta.rays = 64;
+  meta.provenance = "{\"test\":true}";
+  Result<CompressStats> written = WritePrts(out.bake.scene, out.bake.transfer, meta, c, "{\"stats\":1}", f);
+  EXPECT_TRUE(written.ok()) << written.status().message();
+  std::fseek(f, 0, SEEK_END);
+  out.file.resize(size_t(std::ftell(f)));
+  std::rewind(f);
+  EXPECT_EQ(std::fread(out.file.data(), 1, out.file.size(), f), out.file.size());
+  std::fclose(f);
+  return out;
+}
+
+// The fixture file every damage test starts from: a refined box on a plane in several clusters.
+const Baked& SmallFile() {
+  static const Baked baked = BakeToMemory("builtin:box-on-plane", 600, 128, false);
+  return baked;
+}
+
+// Binds each decoded vertex to the original vertex it came from using only geometry (position
+// within the grid's bound, the closest normal), then checks SH and albedo against that vertex.
+// Fills, per cluster and decoded vertex, the original id.
+void CheckBoundToOriginals(const Baked& b, const std::vector<DecodedCluster>& clusters,
+                           std::vector<std::vector<uint32_t>>& bound) {
+  const Scene& s = b.bake.scene;
+  const Transfer& t = b.bake.transfer;
+  const Quantization& q = b.quant;
+  const double step = q.position_step();
+  const auto cell = [&](const float* p) {
+    std::array<int64_t, 3> c;
+    for (int a = 0; a < 3; ++a) c[a] = std::llround((double(p[a]) - q.position_origin[a]) / step);
+    return c;
+  };
+  std::map<std::array<int64_t, 3>, std::vector<uint32_t>> grid;
+  for (uint32_t v = 0; v < s.vertex_count(); ++v) grid[cell(&s.positions[3 * v])].push_back(v);
+  const size_t stride = t.stride();
+  for (const DecodedCluster& c : clusters) {
+    bound.emplace_back(c.vertex_count());
+    for (size_t p = 0; p < c.vertex_count(); ++p) {
+      const std::array<int64_t, 3> home = cell(&c.positions[3 * p]);
+      std::vector<uint32_t> near;
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            auto it = grid.find({home[0] + dx, home[1] + dy, home[2] + dz});
+            if (it == grid.end()) continue;
+            for (uint32_t v : it->second) {
+              bool close = true;
+              for (int a = 0; a < 3; ++a)
+                close &= std::abs(double(c.positions[3 * p + a]) - s.positions[3 * v + a]) <=
+                         step / 2 + 1e-6 * step;
+              if (close) near.push_back(v);
+            }
+          }
+      ASSERT_FALSE(near.empty()) << "decoded vertex " << p << " of cluster " << c.index
+                                 << " is off every original";
+      uint32_t best = near[0];
+      double best_dot = -2;
+      int ties = 0;
+      for (uint32_t v : near) {
+        double dot = 0;
+        for (int a = 0; a < 3; ++a) dot += double(c.normals[3 * p + a]) * s.normals[3 * v + a];
+        if (dot > best_dot + 1e-9)
+          best = v, best_dot = dot, ties = 1;
+        else if (std::abs(dot - best_dot) <= 1e-9)
+          ++ties;
+      }
+      ASSERT_EQ(ties, 1) << "two originals share position and normal";
+      EXPECT_GT(best_dot, std::cos(1.0 * M_PI / 180)) << "normal off by more than 1 degree";
+      for (size_t r = 0; r < stride; ++r)
+        EXPECT_LE(std::abs(c.sh[stride * p + r] - t.vertex(best)[r]), q.sh_step[r] / 2 * 1.001 + 1e-7)
+            << "coefficient " << r << " of decoded vertex " << p;
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(c.albedo[3 * p + k], s.albedo[3 * best + k], 0.6 / 65535);
+      bound.back()[p] = best;
+    }
+  }
+}
+
+std::array<uint32_t, 3> Canonical(uint32_t a, uint32_t b, uint32_t c) {
+  // Rotate so the smallest id leads; orientation is kept.
+  if (b < a && b < c) return {b, c, a};
+  if (c < a && c < b) return {c, a, b};
+  return {a, b, c};
+}
+
+void CheckRoundTrip(const Baked& b) {
+  Result<PrtsFile> file = PrtsFile::FromMemory(b.file);
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  Result<std::vector<DecodedCluster>> clusters = file->DecodeAll(2);
+  ASSERT_TRUE(clusters.ok()) << clusters.status().message();
+  std::vector<std::vector<uint32_t>> bound;
+  CheckBoundToOriginals(b, clusters.value(), bound);
+  if (::testing::Test::HasFatalFailure()) return;
+
+  // Every original triangle comes back exactly once, with its orientation.
+  std::multiset<std::array<uint32_t, 3>> original, decoded;
+  const Scene& s = b.bake.scene;
+  for (size_t t = 0; t < s.triangle_count(); ++t)
+    original.insert(Canonical(s.triangles[3 * t], s.triangles[3 * t + 1], s.triangles[3 * t + 2]));
+  std::map<uint32_t, std::pair<size_t, size_t>> first_copy;
+  for (const DecodedCluster& c : clusters.value()) {
+    for (size_t t = 0; t < c.triangle_count(); ++t) {
+      const auto& id = bound[c.index];
+      decoded.insert(
+          Canonical(id[c.triangles[3 * t]], id[c.triangles[3 * t + 1]], id[c.triangles[3 * t + 2]]));
+    }
+    // Seam copies of one original vertex decode to identical bits in every cluster.
+    for (size_t v = 0; v < c.vertex_count(); ++v) {
+      const auto [it, fresh] = first_copy.emplace(bound[c.index][v], std::pair{size_t(c.index), v});
+      if (fresh) continue;
+      const DecodedCluster& o = clusters.value()[it->second.first];
+      const size_t w = it->second.second, stride = b.bake.transfer.stride();
+      EXPECT_EQ(std::memcmp(&c.positions[3 * v], &o.positions[3 * w], 12), 0) << "seam position differs";
+      EXPECT_EQ(std::memcmp(&c.normals[3 * v], &o.normals[3 * w], 12), 0) << "seam normal differs";
+      EXPECT_EQ(std::memcmp(&c.sh[stride * v], &o.sh[stride * w], 4 * stride), 0) << "seam SH differs";
+    }
+  }
+  EXPECT_EQ(original, decoded);
+  EXPECT_EQ(first_copy.size(), s.vertex_count()) << "every vertex is in some cluster";
+}
+
+TEST(PrtsRoundTrip, RefinedGreyBakeInManyClusters) {
+  const Baked& b = SmallFile();
+  Result<PrtsFile> file = PrtsFile::FromMemory(b.file);
+  ASSERT_TRUE(file.ok());
+  EXPECT_GT(file->info().clusters.size(), 3u);
+  EXPECT_EQ(file->info().meta.channels, 1u);
+  EXPECT_EQ(file->info().stats_json, "{\"stats\":1}");
+  CheckRoundTrip(b);
+}
+
+TEST(PrtsRoundTrip, RgbBakeWith16BitSh) {
+  CheckRoundTrip(BakeToMemory("builtin:sphere-on-plane", 2000, 300, true, 16));
+}
+
+TEST(PrtsRoundTrip, EightBitShStaysWithinItsBound) {
+  CheckRoundTrip(BakeToMemory("builtin:box-on-plane", 0, 65535, true, 8));
+}
+
+TEST(PrtsRoundTrip, SameBytesForAnyThreadCount) {
+  std::vector<uint8_t> files[2];
+  for (int threads : {1, 2}) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] { files[threads - 1] = BakeToMemory("builtin:box-on-plane", 1500, 200, true).file; });
+  }
+  EXPECT_EQ(files[0], files[1]);
+}
+
+TEST(PrtsRoundTrip, QuantizeShIsWithinHalfAStep) {
+  Quantization q;
+  const std::vector<float> values = {-0.3f, 0.7f, 0.1f, 0.2f};  // one range over 4 vertices
+  FitShQuantization(values, 1, 10, q);
+  for (float v : values) {
+    const uint32_t code = QuantizeSh(q, 0, v);
+    EXPECT_LE(code, 1023u);
+    EXPECT_LE(std::abs(q.sh_min[0] + float(code) * q.sh_step[0] - v), q.sh_step[0] / 2 * 1.001);
+  }
+  EXPECT_EQ(QuantizeSh(q, 0, -0.3f), 0u);
+  EXPECT_EQ(QuantizeSh(q, 0, 0.7f), 1023u);
+}
+
+std::vector<DecodedCluster> DecodeAllOrDie(const std::vector<uint8_t>& bytes) {
+  Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
+  EXPECT_TRUE(file.ok());
+  Result<std::vector<DecodedCluster>> all = file->DecodeAll(1);
+  EXPECT_TRUE(all.ok());
+  return std::move(all).value();
+}
+
+void ExpectSame(const DecodedCluster& a, const DecodedCluster& b) {
+  EXPECT_EQ(a.index, b.index);
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_EQ(a.normals, b.normals);
+  EXPECT_EQ(a.albedo, b.albedo);
+  EXPECT_EQ(a.triangles, b.triangles);
+  EXPECT_EQ(a.sh, b.sh);
+}
+
+TEST(PrtsStream, AnySliceSizeYieldsTheSameClustersInOrder) {
+  const Baked& b = SmallFile();
+  const std::vector<DecodedCluster> expected = DecodeAllOrDie(b.file);
+  for (unsigned threads : {0u, 2u})
+    for (size_t slice : {size_t(1), size_t(13), size_t(4096), b.file.size()}) {
+      PrtsStreamReader reader(threads);
+      std::vector<DecodedCluster> got;
+      for (size_t at = 0; at < b.file.size(); at += slice) {
+        const size_t n = std::min(slice, b.file.size() - at);
+        ASSERT_TRUE(reader.Feed({b.file.data() + at, n}).ok());
+        for (;;) {  // take whatever is ready without blocking
+          Result<std::optional<DecodedCluster>> next = reader.Poll();
+          ASSERT_TRUE(next.ok()) << next.status().message();
+          if (!next.value()) break;
+          got.push_back(std::move(*next.value()));
+        }
+      }
+      ASSERT_TRUE(reader.Finish().ok());
+      for (;;) {
+        Result<std::optional<DecodedCluster>> next = reader.Next();
+        ASSERT_TRUE(next.ok());
+        if (!next.value()) break;
+        got.push_back(std::move(*next.value()));
+      }
+      EXPECT_TRUE(reader.done());
+      ASSERT_NE(reader.info(), nullptr);
+      ASSERT_EQ(got.size(), expected.size()) << "slice " << slice;
+      for (size_t i = 0; i < got.size(); ++i) ExpectSame(got[i], expected[i]);
+    }
+}
+
+TEST(PrtsStream, ClustersArriveBeforeTheEndOfTheFile) {
+  const Baked& b = SmallFile();
+  Result<PrtsFile> file = PrtsFile::FromBorrowed(b.file);
+  ASSERT_TRUE(file.ok());
+  const ChunkEntry& first = file->info().chunks[file->info().cluster_chunk[0]];
+  PrtsStreamReader reader(0);
+  // Exactly the bytes up to the end of cluster 0's chunk: cluster 0 is out, cluster 1 is not.
+  ASSERT_TRUE(
+      reader.Feed({b.file.data(), first.offset + kChunkHeaderSize + ((first.size + 15) / 16) * 16}).ok());
+  Result<std::optional<DecodedCluster>> c0 = reader.Poll();
+  ASSERT_TRUE(c0.ok());
+  ASSERT_TRUE(c0.value().has_value());
+  EXPECT_EQ(c0.value()->index, 0u);
+  Result<std::optional<DecodedCluster>> c1 = reader.Poll();
+  ASSERT_TRUE(c1.ok());
+  EXPECT_FALSE(c1.value().has_value());
+  EXPECT_FALSE(reader.Finish().ok()) << "the rest never came";
+}
+
+// ---- damaged files ----------------------------------------------------------------------------
+
+// Every reader path: whole-file open + full check + decode, and the stream reader.
+Status ReadEverything(const std::vector<uint8_t>& bytes) {
+  Status whole;
+  Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
+  if (!file.ok()) {
+    whole = file.status();
+  } else {
+    for (size_t i = 0; i < file->info().chunks.size() && whole.ok(); ++i) whole = file->CheckChunk(i);
+    if (whole.ok()) {
+      Result<std::vector<DecodedCluster>> all = file->DecodeAll(1);
+      if (!all.ok()) whole = all.status();
+    }
+  }
+  PrtsStreamReader reader(0);
+  Status streamed = reader.Feed(bytes);
+  if (streamed.ok()) streamed = reader.Finish();
+  while (streamed.ok()) {
+    Result<std::optional<DecodedCluster>> next = reader.Next();
+    if (!next.ok())
+      streamed = next.status();
+    else if (!next.value())
+      break;
+  }
+  EXPECT_EQ(whole.ok(), streamed.ok())
+      << "the two readers disagree: " << whole.message() << " / " << streamed.message();
+  return whole;
+}
+
+TEST(PrtsDamage, TheIntactFileReads) { EXPECT_TRUE(ReadEverything(SmallFile().file).ok()); }
+
+TEST(PrtsDamage, EveryPrefixIsRejected) {
+  const std::vector<uint8_t>& full = SmallFile().file;
+  for (size_t n = 0; n < full.size(); ++n) {
+    const std::vector<uint8_t> prefix(full.begin(), full.begin() + std::ptrdiff_t(n));
+    const Status s = ReadEverything(prefix);
+    ASSERT_FALSE(s.ok()) << "prefix of " << n << " bytes accepted";
+    ASSERT_EQ(s.code(), StatusCode::kInvalidInput) << s.message();
+  }
+}
+
+TEST(PrtsDamage, EverySingleBitFlipIsRejected) {
+  // Every byte is under a CRC or must be zero padding, so no single flipped bit goes unnoticed.
+  const std::vector<uint8_t>& full = SmallFile().file;
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::vector<uint8_t> bytes = full;
+    const size_t at = rng() % bytes.size();
+    bytes[at] ^= uint8_t(1u << (rng() % 8));
+    const Status s = ReadEverything(bytes);
+    ASSERT_FALSE(s.ok()) << "flip at byte " << at << " accepted";
+  }
+}
+
+TEST(PrtsDamage, BehindRepairedCrcsBothReadersGiveTheSameVerdict) {
+  // Overwrite a few bytes and repair every CRC, so the damage reaches the checks behind them.
+  // Much of it is legal (a changed SH range, provenance text, Draco residuals); what matters is a
+  // clean verdict, the same from both readers (checked in ReadEverything), and no UB in the
+  // sanitizer build and the fuzzer, which run the same paths.
+  const std::vector<uint8_t>& full = SmallFile().file;
+  std::mt19937 rng(3);
+  int rejected = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    std::vector<uint8_t> bytes = full;
+    for (int k = 0; k < 4; ++k) bytes[rng() % bytes.size()] = uint8_t(rng());
+    RepairCrcs(bytes);
+    rejected += !ReadEverything(bytes).ok();
+  }
+  EXPECT_GT(rejected, 100);
+}
+
+std::vector<uint8_t> Edited(const std::function<void(std::vector<uint8_t>&)>& edit) {
+  std::vector<uint8_t> bytes = SmallFile().file;
+  edit(bytes);
+  RepairCrcs(bytes);
+  return bytes;
+}
+
+// Byte offset of directory entry i.
+size_t Entry(size_t i) { return kHeaderSize + kChunkHeaderSize + i * kDirectoryEntrySize; }
+
+void ExpectRejected(const std::vector<uint8_t>& bytes, StatusCode code, const std::string& words) {
+  const Status s = ReadEverything(bytes);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), code) << s.message();
+  EXPECT_NE(s.message().find(words), std::string::npos) << s.message();
+}
+
+TEST(PrtsDamage, WrongMagic) {
+  std::vector<uint8_t> bytes = SmallFile().file;
+  bytes[0] = 'X';
+  ExpectRejected(bytes, StatusCode::kInvalidInput, "not a .prts file");
+}
+
+TEST(PrtsDamage, TextModeLineEndings) {
+  std::vector<uint8_t> bytes = SmallFile().file;
+  bytes.erase(bytes.begin() + 4);  // CR LF -> LF
+  ExpectRejected(bytes, StatusCode::kInvalidInput, "text-mode");
+}
+
+TEST(PrtsDamage, NewerMajorVersionIsUnsupported) {
+  ExpectRejected(Edited([](auto& b) { b[8] = 2; }), StatusCode::kUnsupported, "major version 2");
+}
+
+TEST(PrtsDamage, NewerMinorVersionReads) {
+  EXPECT_TRUE(ReadEverything(Edited([](auto& b) { b[10] = 9; })).ok());
+}
+
+size_t StatEntry() {
+  Result<PrtsFile> f = PrtsFile::FromBorrowed(SmallFile().file);
+  return f->info().chunks.size() - 1;  // written last
+}
+
+TEST(PrtsDamage, UnknownCriticalChunkIsUnsupported) {
+  const size_t i = StatEntry();
+  ExpectRejected(Edited([&](auto& b) {
+                   const uint64_t at = Load64(b, Entry(i) + 16);
+                   for (size_t where : {Entry(i), size_t(at)}) {
+                     Store32(b, where, ChunkType("ZZZZ"));
+                     b[where + 6] = kChunkCritical;
+                   }
+                 }),
+                 StatusCode::kUnsupported, "unknown critical chunk");
+}
+
+TEST(PrtsDamage, UnknownAncillaryChunkIsSkipped) {
+  const size_t i = StatEntry();
+  EXPECT_TRUE(ReadEverything(Edited([&](auto& b) {
+                const uint64_t at = Load64(b, Entry(i) + 16);
+                for (size_t where : {Entry(i), size_t(at)}) Store32(b, where, ChunkType("zzzz"));
+              })).ok());
+}
+
+TEST(PrtsDamage, ChunkSizeBeyondTheFile) {
+  ExpectRejected(Edited([](auto& b) { Store64(b, Entry(3) + 24, uint64_t(1) << 40); }),
+                 StatusCode::kInvalidInput, "past the end");
+}
+
+TEST(PrtsDamage, OverlappingChunks) {
+  ExpectRejected(Edited([](auto& b) { Store64(b, Entry(4) + 16, Load64(b, Entry(4) + 16) - 16); }),
+                 StatusCode::kInvalidInput, "overlap");
+}
+
+TEST(PrtsDamage, AbsurdChunkCount) {
+  ExpectRejected(Edited([](auto& b) { Store32(b, 32, 0xffffffffu); }), StatusCode::kInvalidInput,
+                 "cannot fit");
+}
+
+TEST(PrtsDamage, AbsurdClusterCount) {
+  // META's cluster count drives the cluster table's size; it must agree with the directory.
+  ExpectRejected(Edited([](auto& b) {
+                   const uint64_t meta = Load64(b, Entry(0) + 16) + kChunkHeaderSize;
+                   Store32(b, meta + 52, 0x7fffffffu);
+                 }),
+                 StatusCode::kInvalidInput, "CTAB");
+}
+
+TEST(PrtsDamage, BadDracoPayloadNamesItsChunk) {
+  ExpectRejected(Edited([](auto& b) {
+                   const uint64_t geom = Load64(b, Entry(3) + 16) + kChunkHeaderSize;
+                   for (size_t k = 0; k < 40; ++k) b[geom + 8 + k] ^= 0x5a;
+                 }),
+                 StatusCode::kInvalidInput, "'GEOM' #0");
+}
+
+TEST(PrtsDamage, ClusterTableDisagreesWithDraco) {
+  ExpectRejected(Edited([](auto& b) {
+                   const uint64_t ctab = Load64(b, Entry(2) + 16) + kChunkHeaderSize;
+                   Store32(b, ctab + 4, Load32(b, ctab + 4) + 1);            // cluster 0 vertices + 1
+                   Store32(b, ctab + 4 + 36, Load32(b, ctab + 4 + 36) - 1);  // keep META's sum
+                 }),
+                 StatusCode::kInvalidInput, "cluster table says");
+}
+
+}  // namespace
+}  // namespace prt
