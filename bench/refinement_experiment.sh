@@ -22,7 +22,7 @@ run() {  # scene-name input budget method [extra flags]
   local flags=(--estimator sampled)
   [ "$method" = uniform ] && flags+=(--uniform) || flags=(--estimator "$method")
   "$bin" "$input" "$@" --rays "$rays" --budget "$budget" "${flags[@]}" --measure "$samples" --quiet \
-    --stats "$out/$name-$budget-$method.json"
+    --stats "$out/$name-$budget-$method.json" -o "$out/$name-$budget-$method.prts"
   echo "$name $budget $method" >&2
 }
 
@@ -43,8 +43,8 @@ for m in uniform curvature sampled; do
   flags=(--estimator "$m")
   [ "$m" = uniform ] && flags=(--uniform)
   "$bin" builtin:box-on-plane --rays "$rays" --budget 3000 "${flags[@]}" --quiet --wireframe \
-    --render "$figures/box-3000-$m.png"
+    --render "$figures/box-3000-$m.png" -o "$out/box-3000-$m.prts"
   [ -f "$bunny" ] && "$bin" "$bunny" --ground --rays "$rays" --budget 10000 "${flags[@]}" --quiet --wireframe \
-    --render "$figures/bunny-10000-$m.png"
+    --render "$figures/bunny-10000-$m.png" -o "$out/bunny-10000-$m.prts"
 done
 /usr/bin/python3 "$root/bench/summarise_experiment.py" "$out" "$root/docs" "$rays" "$samples"

@@ -1,11 +1,61 @@
 #include "io/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
+#include <mutex>
 
 namespace prt {
+namespace {
+
+// Temporaries to unlink if the process is interrupted (SIGINT, SIGTERM, SIGHUP), so that an
+// interrupted bake leaves nothing behind. SIGKILL cannot be caught: then a temporary may remain,
+// but never a partial file under the final name. Fixed-size storage: the handler may only call
+// async-signal-safe functions, and reads these slots without locking.
+constexpr int kSlots = 8;
+char g_temp_paths[kSlots][4096];
+volatile sig_atomic_t g_slot_used[kSlots];
+std::mutex g_slots_mutex;
+
+extern "C" void RemoveTemporariesAndDie(int sig) {
+  for (int i = 0; i < kSlots; ++i)
+    if (g_slot_used[i]) unlink(g_temp_paths[i]);
+  signal(sig, SIG_DFL);
+  raise(sig);
+}
+
+int Register(const std::string& temp) {
+  std::lock_guard lock(g_slots_mutex);
+  static bool installed = [] {
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+      struct sigaction action {};
+      action.sa_handler = RemoveTemporariesAndDie;
+      sigemptyset(&action.sa_mask);
+      sigaction(sig, &action, nullptr);
+    }
+    return true;
+  }();
+  (void)installed;
+  if (temp.size() >= sizeof g_temp_paths[0]) return -1;
+  for (int i = 0; i < kSlots; ++i)
+    if (!g_slot_used[i]) {
+      std::memcpy(g_temp_paths[i], temp.c_str(), temp.size() + 1);
+      g_slot_used[i] = 1;
+      return i;
+    }
+  return -1;
+}
+
+void Unregister(int slot) {
+  if (slot < 0) return;
+  std::lock_guard lock(g_slots_mutex);
+  g_slot_used[slot] = 0;
+}
+
+}  // namespace
 
 AtomicFile::AtomicFile(std::string path)
     : path_(std::move(path)), temp_(path_ + ".tmp" + std::to_string(getpid())) {}
@@ -13,11 +63,13 @@ AtomicFile::AtomicFile(std::string path)
 AtomicFile::~AtomicFile() {
   if (file_) std::fclose(file_);
   if (!committed_) std::remove(temp_.c_str());
+  Unregister(slot_);
 }
 
 Status AtomicFile::Open() {
-  file_ = std::fopen(temp_.c_str(), "wb");
+  file_ = std::fopen(temp_.c_str(), "w+b");
   if (!file_) return IoError(path_ + ": cannot create (" + std::strerror(errno) + ")");
+  slot_ = Register(temp_);
   return Status::Ok();
 }
 
@@ -36,6 +88,8 @@ Status AtomicFile::Commit() {
   if (std::rename(temp_.c_str(), path_.c_str()) != 0)
     return IoError(path_ + ": rename failed (" + std::strerror(errno) + ")");
   committed_ = true;
+  Unregister(slot_);
+  slot_ = -1;
   return Status::Ok();
 }
 

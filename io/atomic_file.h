@@ -1,6 +1,7 @@
 // Writes a file atomically: bytes go to a temporary file beside the target, which is renamed
 // over the target only by Commit(). Destroyed without Commit (an error, an exception), it removes
-// the temporary, so a failed write never leaves a partial file under the final name.
+// the temporary, so a failed write never leaves a partial file under the final name; an interrupt
+// (SIGINT, SIGTERM, SIGHUP) removes it too. The FILE* is seekable (opened "w+b").
 #pragma once
 
 #include <cstdio>
@@ -27,6 +28,7 @@ class AtomicFile {
   std::string path_, temp_;
   FILE* file_ = nullptr;
   bool committed_ = false;
+  int slot_ = -1;  // in the interrupt handler's list of temporaries
 };
 
 // Writes `bytes` to `path` atomically.

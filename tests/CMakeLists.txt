@@ -26,7 +26,7 @@ add_test(NAME cli.bad_env COMMAND prtbake --env constant:x --quiet)
 set_tests_properties(cli.bad_env PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.exit_code_is_2 COMMAND sh -c "$<TARGET_FILE:prtbake> /nonexistent.obj --quiet; test $? -eq 2")
 add_test(NAME cli.demo_bake
-         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 128 --quiet --render $d/a.png --export-ply $d/a.ply --stats $d/a.json && test -s $d/a.png && test -s $d/a.ply && grep -q rays_cast $d/a.json")
+         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 128 --quiet --render $d/a.png --export-ply $d/a.ply --stats $d/a.json -o $d/a.prts && test -s $d/a.prts && test -s $d/a.png && test -s $d/a.ply && grep -q rays_cast $d/a.json")
 add_test(NAME cli.bad_estimator COMMAND prtbake --budget 500 --estimator bogus)
 set_tests_properties(cli.bad_estimator PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.uniform_needs_budget COMMAND prtbake --uniform --quiet)
@@ -34,7 +34,25 @@ set_tests_properties(cli.uniform_needs_budget PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.negative_tolerance COMMAND prtbake --tolerance -1)
 set_tests_properties(cli.negative_tolerance PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.refined_bake
-         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 64 --budget 1000 --measure 500 --quiet --render $d/a.png --wireframe --stats $d/a.json && grep -q transfer_rms $d/a.json && grep -q '\"rounds\"' $d/a.json")
-# Byte-identical output for 1 and 2 threads, through the whole CLI (refinement included).
+         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 64 --budget 1000 --measure 500 --quiet --render $d/a.png --wireframe --stats $d/a.json -o $d/a.prts && grep -q transfer_rms $d/a.json && grep -q '\"rounds\"' $d/a.json")
+# Byte-identical output for 1 and 2 threads, through the whole CLI (refinement, clustering and
+# the parallel encoder included).
 add_test(NAME cli.threads_identical_output
-         COMMAND sh -c "d=$(mktemp -d) && for t in 1 2; do $<TARGET_FILE:prtbake> builtin:sphere-on-plane --rays 128 --budget 2000 --threads $t --quiet --export-ply $d/$t.ply || exit 1; done && cmp $d/1.ply $d/2.ply")
+         COMMAND sh -c "d=$(mktemp -d) && for t in 1 2; do $<TARGET_FILE:prtbake> builtin:sphere-on-plane --rays 128 --budget 2000 --threads $t --quiet --cluster-vertices 500 --export-ply $d/$t.ply -o $d/$t.prts || exit 1; done && cmp $d/1.ply $d/2.ply && cmp $d/1.prts $d/2.prts")
+
+# The .prts outputs through the command-line tools.
+add_test(NAME prts.help COMMAND prts_tool --help)
+add_test(NAME prts.info_help COMMAND prts_tool info --help)
+foreach(case default_name info_json verify_rejects_damage extract_draco_decoder export_matches_prtbake
+             no_partial_output bad_files)
+  add_test(NAME prts.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_cli.sh ${case}
+                                     $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
+endforeach()
+# The loader as an installed package, used by a separate CMake project (docs/loader-example).
+add_test(NAME prts.installed_package
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+                 $<TARGET_FILE:prtbake>)
+# The reader under libFuzzer with ASan + UBSan, for a bounded time (its own clang build).
+add_test(NAME prts.fuzz_reader COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}
+                                       $<TARGET_FILE:prtbake> 30)
+set_tests_properties(prts.fuzz_reader PROPERTIES TIMEOUT 300)

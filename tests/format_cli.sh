@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# CLI contract of the .prts outputs: run as `format_cli.sh CASE PRTBAKE PRTS`. Each case exits
+# non-zero on failure.
+set -euo pipefail
+case_name=$1 prtbake=$2 prts=$3
+d=$(mktemp -d)
+trap 'rm -rf "$d"' EXIT
+cd "$d"
+bake() { "$prtbake" --rays 48 --quiet "$@"; }
+
+case $case_name in
+default_name)  # no -o: the input's stem + .prts in the current directory, and it verifies
+  bake --budget 800
+  test -s box-on-plane.prts
+  "$prts" verify box-on-plane.prts
+  "$prts" verify --json box-on-plane.prts | grep -q '"valid": true'
+  ;;
+info_json)
+  bake builtin:sphere -o s.prts
+  "$prts" info --json s.prts >info.json
+  for key in '"version": "1.0"' '"lmax": 3' '"chunks"' '"bytes_per_vertex"' '"sh_error_bound"' '"crc32c"'; do
+    grep -q "$key" info.json || { echo "info --json lacks $key" >&2; exit 1; }
+  done
+  "$prts" info s.prts | grep -q "bytes/vertex"
+  ;;
+verify_rejects_damage)  # one flipped byte in the middle: exit 2 and a message naming the chunk
+  bake --budget 800 -o a.prts
+  size=$(stat -c %s a.prts)
+  cp a.prts b.prts
+  printf '\x5a' | dd of=b.prts bs=1 seek=$((size / 2)) conv=notrunc status=none
+  set +e
+  "$prts" verify b.prts 2>err.txt
+  code=$?
+  set -e
+  test $code -eq 2
+  grep -q "chunk" err.txt
+  head -c $((size - 100)) a.prts >c.prts
+  if "$prts" verify c.prts 2>/dev/null; then exit 1; fi
+  ;;
+extract_draco_decoder)  # Debian's stock draco_decoder reads an extracted cluster
+  bake --budget 3000 --cluster-vertices 400 -o a.prts
+  "$prts" extract a.prts --cluster 0 -o c0.drc
+  draco_decoder -i c0.drc -o c0.ply >/dev/null
+  expected=$("$prts" info --json a.prts | tr -d ' \n' | sed -n 's/.*"clusters":\[{"vertices":\([0-9]*\).*/\1/p')
+  grep -aq "^element vertex $expected\$" c0.ply
+  if "$prts" extract a.prts --cluster 9999 -o x.drc 2>/dev/null; then exit 1; fi
+  test ! -e x.drc
+  ;;
+export_matches_prtbake)  # prts export writes the PLY prtbake --export-ply writes (same layout and counts)
+  bake --budget 2000 -o a.prts --export-ply direct.ply
+  "$prts" export a.prts -o from_file.ply
+  sed -n '1,/end_header/p' direct.ply | tr -d '\0' >h1
+  sed -n '1,/end_header/p' from_file.ply | tr -d '\0' >h2
+  diff h1 h2
+  test "$(stat -c %s direct.ply)" -eq "$(stat -c %s from_file.ply)"
+  ;;
+no_partial_output)  # a failed or interrupted bake leaves no file under the final name
+  if bake -o missing-dir/x.prts 2>/dev/null; then exit 1; fi
+  "$prtbake" builtin:sphere-on-plane --rays 4096 --budget 200000 --quiet -o big.prts &
+  pid=$!
+  sleep 1
+  kill -TERM $pid
+  wait $pid || true
+  test ! -e big.prts
+  test -z "$(ls -A | grep -v '^missing-dir$' || true)"
+  ;;
+bad_files)
+  echo "not a prts file" >t.prts
+  set +e
+  "$prts" info t.prts 2>/dev/null; a=$?
+  "$prts" verify /nonexistent.prts 2>/dev/null; b=$?
+  : >empty.prts
+  "$prts" verify empty.prts 2>/dev/null; c=$?
+  set -e
+  test $a -eq 2 && test $b -eq 2 && test $c -eq 2
+  ;;
+*)
+  echo "unknown case $case_name" >&2
+  exit 2
+  ;;
+esac

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Builds the reader fuzzer with clang into BUILD/fuzz, seeds it with small baked files (as they
+# are, and with the CRC-repair mode byte) and runs it for SECONDS (default 30).
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+build=$1 prtbake=$2 seconds=${3:-30}
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+if [ ! -f "$build/fuzz/CMakeCache.txt" ]; then
+  CXX=clang++ cmake -S "$root/tests/fuzz" -B "$build/fuzz" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+fi
+cmake --build "$build/fuzz" >/dev/null
+corpus="$build/fuzz/corpus"
+mkdir -p "$corpus"
+seeds=$(mktemp -d)
+trap 'rm -rf "$seeds"' EXIT
+"$prtbake" builtin:sphere --lmax 1 --rays 16 --quiet -o "$seeds/sphere.prts" --cluster-vertices 64
+"$prtbake" --lmax 2 --rays 16 --budget 400 --cluster-vertices 100 --albedo 0.9,0.4,0.2 --quiet -o "$seeds/box.prts"
+for f in "$seeds"/*.prts; do
+  name=$(basename "$f" .prts)
+  { printf '\x00'; cat "$f"; } >"$corpus/seed-$name-plain"
+  { printf '\x01'; cat "$f"; } >"$corpus/seed-$name-repaired"
+  { printf '\x21'; cat "$f"; } >"$corpus/seed-$name-sliced"
+done
+# -malloc_limit_mb: one allocation beyond it counts as a failure ("never a huge allocation").
+"$build/fuzz/prts_reader_fuzz" "$corpus" -max_total_time="$seconds" -malloc_limit_mb=256 -rss_limit_mb=2048 \
+  -timeout=10 -print_final_stats=1 -artifact_prefix="$build/fuzz/" 2>&1 | tail -n 12
