@@ -85,48 +85,45 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
 
   CompressStats stats;
   stats.clusters = clusters;
-  Status failure;
+  Status failure;                   // written by the output stage only
+  std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
   uint32_t next = 0;
   std::atomic<size_t> done{0};
   // Extraction and writing are serial and in order; encoding runs on every worker. The token
   // count bounds how many clusters are in flight, hence the memory.
   const size_t tokens = 2 * size_t(tbb::this_task_arena::max_concurrency());
+  const auto extract = [&](tbb::flow_control& fc) -> std::shared_ptr<Work> {
+    if (next == clusters || failed) {
+      fc.stop();
+      return nullptr;
+    }
+    auto w = std::make_shared<Work>();
+    w->index = next++;
+    Extract(scene, transfer, clustering, w->index, *w);
+    return w;
+  };
+  const auto encode = [&](std::shared_ptr<Work> w) {
+    w->encoded = EncodeCluster({w->positions, w->normals, w->albedo, w->triangles, w->sh}, meta, quant);
+    return w;
+  };
+  const auto write = [&](std::shared_ptr<Work> w) {
+    if (failed) return;
+    if (!w->encoded.ok()) {
+      failure = w->encoded.status();
+    } else {
+      const EncodedCluster& e = w->encoded.value();
+      failure = writer.AppendCluster(e.info, e.bytes);
+      stats.geometry_bytes += e.bytes.size();
+      stats.vertices += e.info.vertex_count;
+    }
+    failed = !failure.ok();
+    if (progress) progress("compress", ++done, clusters);
+  };
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<Work>>(tbb::filter_mode::serial_in_order,
-                                                    [&](tbb::flow_control& fc) -> std::shared_ptr<Work> {
-                                                      if (next == clusters || !failure.ok()) {
-                                                        fc.stop();
-                                                        return nullptr;
-                                                      }
-                                                      auto w = std::make_shared<Work>();
-                                                      w->index = next++;
-                                                      Extract(scene, transfer, clustering, w->index, *w);
-                                                      return w;
-                                                    }) &
-          tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel,
-                                                                         [&](std::shared_ptr<Work> w) {
-                                                                           w->encoded = EncodeCluster(
-                                                                               {w->positions, w->normals,
-                                                                                w->albedo, w->triangles,
-                                                                                w->sh},
-                                                                               meta, quant);
-                                                                           return w;
-                                                                         }) &
-          tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order,
-                                                        [&](std::shared_ptr<Work> w) {
-                                                          if (!failure.ok()) return;
-                                                          if (!w->encoded.ok()) {
-                                                            failure = w->encoded.status();
-                                                            return;
-                                                          }
-                                                          const EncodedCluster& e = w->encoded.value();
-                                                          failure = writer.AppendCluster(e.info, e.bytes);
-                                                          stats.geometry_bytes += e.bytes.size();
-                                                          stats.vertices += e.info.vertex_count;
-                                                          if (progress)
-                                                            progress("compress", ++done, clusters);
-                                                        }));
+      tbb::make_filter<void, std::shared_ptr<Work>>(tbb::filter_mode::serial_in_order, extract) &
+          tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel, encode) &
+          tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
   PRT_RETURN_IF_ERROR(failure);
   if (!stats_json.empty())
     PRT_RETURN_IF_ERROR(writer.AppendAncillary(

@@ -28,6 +28,23 @@ uint16_t KnownVersion(uint32_t type) {
 
 Status Bad(const std::string& where, const std::string& what) { return InvalidInput(where + what); }
 
+// The first 16 bytes of a chunk header and of a directory entry are the same fields.
+void PutEntryHead(ByteWriter& w, const ChunkEntry& e) {
+  w.Put<uint32_t>(e.type);
+  w.Put<uint16_t>(e.version);
+  w.Put<uint16_t>(e.flags);
+  w.Put<uint32_t>(e.index);
+  w.Put<uint32_t>(e.crc);
+}
+
+void GetEntryHead(ByteReader& r, ChunkEntry& e) {
+  e.type = r.Get<uint32_t>();
+  e.version = r.Get<uint16_t>();
+  e.flags = r.Get<uint16_t>();
+  e.index = r.Get<uint32_t>();
+  e.crc = r.Get<uint32_t>();
+}
+
 }  // namespace
 
 std::string Where(const ChunkEntry& entry) {
@@ -91,11 +108,7 @@ Result<Header> ParseHeader(std::span<const uint8_t> bytes) {
 
 std::vector<uint8_t> EncodeChunkHeader(const ChunkEntry& entry) {
   ByteWriter w;
-  w.Put<uint32_t>(entry.type);
-  w.Put<uint16_t>(entry.version);
-  w.Put<uint16_t>(entry.flags);
-  w.Put<uint32_t>(entry.index);
-  w.Put<uint32_t>(entry.crc);
+  PutEntryHead(w, entry);
   w.Put<uint64_t>(entry.size);
   w.Put<uint32_t>(0);
   w.Put<uint32_t>(Crc32c(w.bytes));
@@ -108,11 +121,7 @@ Result<ChunkEntry> ParseChunkHeader(std::span<const uint8_t> bytes, uint64_t off
   ByteReader r(bytes.first(kChunkHeaderSize));
   ChunkEntry e;
   e.offset = offset;
-  e.type = r.Get<uint32_t>();
-  e.version = r.Get<uint16_t>();
-  e.flags = r.Get<uint16_t>();
-  e.index = r.Get<uint32_t>();
-  e.crc = r.Get<uint32_t>();
+  GetEntryHead(r, e);
   e.size = r.Get<uint64_t>();
   r.Get<uint32_t>();
   if (r.Get<uint32_t>() != Crc32c(bytes.first(kChunkHeaderSize - 4)))
@@ -123,11 +132,7 @@ Result<ChunkEntry> ParseChunkHeader(std::span<const uint8_t> bytes, uint64_t off
 std::vector<uint8_t> EncodeDirectory(std::span<const ChunkEntry> entries) {
   ByteWriter w;
   for (const ChunkEntry& e : entries) {
-    w.Put<uint32_t>(e.type);
-    w.Put<uint16_t>(e.version);
-    w.Put<uint16_t>(e.flags);
-    w.Put<uint32_t>(e.index);
-    w.Put<uint32_t>(e.crc);
+    PutEntryHead(w, e);
     w.Put<uint64_t>(e.offset);
     w.Put<uint64_t>(e.size);
   }
@@ -146,11 +151,7 @@ Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload,
   uint32_t next_cluster = 0;
   for (size_t i = 0; i < entries.size(); ++i) {
     ChunkEntry& e = entries[i];
-    e.type = r.Get<uint32_t>();
-    e.version = r.Get<uint16_t>();
-    e.flags = r.Get<uint16_t>();
-    e.index = r.Get<uint32_t>();
-    e.crc = r.Get<uint32_t>();
+    GetEntryHead(r, e);
     e.offset = r.Get<uint64_t>();
     e.size = r.Get<uint64_t>();
     const std::string at = where + "entry " + std::to_string(i) + " ('" + ChunkTypeName(e.type) + "'): ";
