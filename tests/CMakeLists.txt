@@ -13,6 +13,7 @@ prt_test(io_test)
 prt_test(render_test)
 prt_test(refine_test)
 prt_test(format_test)
+prt_test(view_test)
 
 # The CLI's contract: help works, bad input exits 2 with a message, outputs appear.
 add_test(NAME cli.help COMMAND prtbake --help)
@@ -44,7 +45,7 @@ add_test(NAME cli.threads_identical_output
 add_test(NAME prts.help COMMAND prts_tool --help)
 add_test(NAME prts.info_help COMMAND prts_tool info --help)
 foreach(case default_name info_json verify_rejects_damage extract_draco_decoder export_matches_prtbake
-             no_partial_output bad_files)
+             no_partial_output bad_files render_outputs compare_json render_bad_args)
   add_test(NAME prts.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_cli.sh ${case}
                                      $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
 endforeach()
@@ -56,3 +57,6 @@ add_test(NAME prts.installed_package
 add_test(NAME prts.fuzz_reader COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}
                                        $<TARGET_FILE:prtbake> 30)
 set_tests_properties(prts.fuzz_reader PROPERTIES TIMEOUT 300)
+# prts export -o .glb validates with the Khronos glTF validator (npm, installed on first use).
+add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_test.sh ${CMAKE_BINARY_DIR}
+                                          $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)

@@ -74,6 +74,41 @@ bad_files)
   set -e
   test $a -eq 2 && test $b -eq 2 && test $c -eq 2
   ;;
+render_outputs)  # requested sizes; PNG and EXR (readable by OpenEXR's exrheader); every view
+  bake --budget 1000 -o a.prts
+  "$prts" render a.prts -o r.png --size 123x77 --wireframe --quiet
+  test "$(od -An -tx1 -j16 -N8 r.png | tr -d ' \n')" = "0000007b0000004d"  # IHDR width 123, height 77
+  "$prts" render a.prts -o r.exr --size 64x40 --light-rotate 45,10 --quiet
+  exrheader r.exr | grep -q "dataWindow.*(0 0) - (63 39)"
+  "$prts" render a.prts -o ref.png --size 64x48 --reference --quiet
+  "$prts" render a.prts -o e.png --size 64x48 --view error --json --quiet >e.json
+  grep -q '"rmse"' e.json
+  "$prts" render a.prts -o d.png --size 64x48 --view density --camera 3,3,3,0,0,0,0,1,0,35 --quiet
+  for f in r.png ref.png e.png d.png; do test -s $f; done
+  ;;
+compare_json)  # the adaptive bake beats the uniform one against the shared reference
+  bake --budget 2000 --uniform -o u.prts
+  bake --budget 2000 -o a.prts
+  "$prts" compare u.prts a.prts -o c.png --size 160x120 --json --quiet >c.json
+  test -s c.png
+  u=$(tr -d ' \n' <c.json | sed -n 's/.*"a":{[^}]*"error":{"rmse":\([0-9.e-]*\).*/\1/p')
+  a=$(tr -d ' \n' <c.json | sed -n 's/.*"b":{[^}]*"error":{"rmse":\([0-9.e-]*\).*/\1/p')
+  awk -v u="$u" -v a="$a" 'BEGIN { exit !(u > a && a > 0) }'
+  ;;
+render_bad_args)
+  bake -o a.prts
+  for args in "--size 0x10" "--size abc" "--view bogus" "--camera 1,2,3" "--exposure -1" "--light-rotate x" \
+              "--env constant:q"; do
+    set +e
+    # shellcheck disable=SC2086
+    "$prts" render a.prts -o x.png $args --quiet 2>/dev/null
+    code=$?
+    set -e
+    test $code -eq 2 || { echo "render $args exited $code" >&2; exit 1; }
+  done
+  test ! -e x.png
+  if "$prts" export a.prts -o x.obj 2>/dev/null; then exit 1; fi
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

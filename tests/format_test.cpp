@@ -15,6 +15,7 @@
 #include "pipeline/compress.h"
 #include "prts/codec.h"
 #include "prts/reader.h"
+#include "tests/bake_file.h"
 #include "tests/prts_repair.h"
 
 namespace prt {
@@ -91,17 +92,9 @@ Baked BakeToMemory(const std::string& source, size_t budget, uint32_t cluster_ve
   c.cluster_vertices = cluster_vertices;
   c.sh_bits = sh_bits;
   out.quant = MakeQuantization(out.bake.scene, out.bake.transfer, c);
-  std::FILE* f = std::tmpfile();
-  Metadata meta;
-  meta.rays = 64;
-  meta.provenance = "{\"test\":true}";
-  Result<CompressStats> written = WritePrts(out.bake.scene, out.bake.transfer, meta, c, "{\"stats\":1}", f);
-  EXPECT_TRUE(written.ok()) << written.status().message();
-  std::fseek(f, 0, SEEK_END);
-  out.file.resize(size_t(std::ftell(f)));
-  std::rewind(f);
-  EXPECT_EQ(std::fread(out.file.data(), 1, out.file.size(), f), out.file.size());
-  std::fclose(f);
+  Result<std::vector<uint8_t>> file = testing::WriteToMemory(out.bake, c, "{\"stats\":1}");
+  EXPECT_TRUE(file.ok()) << file.status().message();
+  if (file.ok()) out.file = std::move(file).value();
   return out;
 }
 

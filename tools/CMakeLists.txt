@@ -1,5 +1,5 @@
 # Thin command-line tools over pipeline/ and io/, and the renderer they share.
-add_library(prt_render STATIC render.cpp cli_common.cpp)
+add_library(prt_render STATIC render.cpp cli_common.cpp figure.cpp bake_view.cpp)
 target_include_directories(prt_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prt_render PUBLIC prt_pipeline PRIVATE prtbake_warnings)
 

@@ -1,19 +1,28 @@
 // prts: inspects, validates and converts .prts files (info, verify, extract, export).
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <tuple>
 #include <unordered_map>
 
 #include "io/atomic_file.h"
+#include "io/gltf_export.h"
 #include "io/image_io.h"
 #include "io/ply_export.h"
 #include "io/prts_scene.h"
 #include "pipeline/lighting.h"
 #include "prts/reader.h"
+#include "tools/bake_view.h"
 #include "tools/cli_common.h"
 #include "tools/render.h"
 
@@ -284,6 +293,9 @@ int Extract(const std::string& path, uint32_t cluster, const std::string& output
 }
 
 int Export(const std::string& path, const std::string& output, const std::string& env, unsigned threads) {
+  if (const auto e = std::filesystem::path(output).extension(); e != ".glb" && e != ".ply")
+    return prt::ReportError("prts export",
+                            prt::InvalidInput("-o " + output + ": expected a .glb or .ply name"));
   prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
   if (!file.ok()) return prt::ReportError("prts export", file.status());
   prt::Result<prt::PrtsBake> bake = prt::AssembleBake(file.value(), threads);
@@ -291,10 +303,223 @@ int Export(const std::string& path, const std::string& output, const std::string
   prt::Result<prt::Environment> environment = prt::LoadEnvironment(env);
   if (!environment.ok()) return prt::ReportError("prts export", environment.status());
   const prt::ShLight light = prt::ProjectEnvironment(environment.value(), bake->transfer.lmax);
-  const std::vector<float> radiance = prt::VertexRadiance(bake->transfer, light);
-  if (Status s = prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::VertexColours(radiance));
-      !s.ok())
-    return prt::ReportError("prts export", s);
+  const std::vector<uint8_t> colours = prt::VertexColours(prt::VertexRadiance(bake->transfer, light));
+  const Status s = std::filesystem::path(output).extension() == ".glb"
+                       ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours)
+                       : prt::WriteBakedPly(output, bake->scene, bake->transfer, colours);
+  if (!s.ok()) return prt::ReportError("prts export", s);
+  return 0;
+}
+
+// ---- render and compare ----------------------------------------------------------------------
+
+struct ViewArgs {
+  std::string env = "sky", light_rotate = "0", size = "960x720", camera = "auto", exposure = "auto";
+  std::string view = "radiance";
+  bool wireframe = false, reference = false;
+  int samples = 0;  // per axis; 0: 2 for interpolated radiance, 1 where a reference is traced
+  double error_scale = 0.1;
+};
+
+struct LoadedBake {
+  prt::PrtsBake bake;
+  std::unique_ptr<prt::RayScene> rays;
+};
+
+Result<LoadedBake> LoadBake(const std::string& path, unsigned threads) {
+  PRT_ASSIGN_OR_RETURN(prt::PrtsFile file, prt::PrtsFile::Open(path));
+  LoadedBake out;
+  PRT_ASSIGN_OR_RETURN(out.bake, prt::AssembleBake(file, threads));
+  if (out.bake.scene.triangle_count() == 0) return prt::InvalidInput(path + ": the bake has no triangles");
+  PRT_ASSIGN_OR_RETURN(out.rays, prt::RayScene::Build(out.bake.scene.positions, out.bake.scene.triangles));
+  return out;
+}
+
+Status ParseNumbers(const std::string& flag, const std::string& text, std::vector<double>& out,
+                    size_t min_count, size_t max_count) {
+  out.clear();
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t comma = std::min(text.find(',', at), text.size());
+    const std::string part = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double v = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end != '\0' || !std::isfinite(v))
+      return prt::InvalidInput(flag + " " + text + ": expected numbers separated by commas");
+    out.push_back(v);
+    at = comma + 1;
+  }
+  if (out.size() < min_count || out.size() > max_count)
+    return prt::InvalidInput(flag + " " + text + ": expected " + std::to_string(min_count) +
+                             (max_count > min_count ? " to " + std::to_string(max_count) : std::string()) +
+                             " numbers");
+  return Status::Ok();
+}
+
+// Render options and light shared by render and compare.
+struct View {
+  prt::RenderOptions render;
+  prt::ViewLight light;
+  std::optional<float> exposure;
+};
+
+Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
+  View v;
+  int w = 0, h = 0;
+  char tail = 0;
+  if (std::sscanf(a.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
+    return prt::InvalidInput("--size " + a.size + ": expected WxH, each 1 to 16384");
+  v.render.width = w;
+  v.render.height = h;
+  v.render.wireframe = a.wireframe;
+  std::vector<double> n;
+  PRT_RETURN_IF_ERROR(ParseNumbers("--light-rotate", a.light_rotate, n, 1, 2));
+  const double yaw = n[0], pitch = n.size() > 1 ? n[1] : 0.0;
+  if (a.camera != "auto") {
+    PRT_RETURN_IF_ERROR(ParseNumbers("--camera", a.camera, n, 9, 10));
+    prt::Camera c;
+    for (int i = 0; i < 3; ++i)
+      c.eye[i] = float(n[i]), c.target[i] = float(n[3 + i]), c.up[i] = float(n[6 + i]);
+    if (n.size() == 10) c.fov_degrees = float(n[9]);
+    if (!(c.fov_degrees > 1 && c.fov_degrees < 179))
+      return prt::InvalidInput("--camera: field of view must be in (1, 179) degrees");
+    v.render.camera = c;
+  } else {
+    v.render.camera = prt::AutoCamera(scene, 40, float(w) / float(h));
+  }
+  if (a.exposure != "auto") {
+    PRT_RETURN_IF_ERROR(ParseNumbers("--exposure", a.exposure, n, 1, 1));
+    if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
+    v.exposure = float(n[0]);
+  }
+  PRT_ASSIGN_OR_RETURN(prt::Environment env, prt::LoadEnvironment(a.env));
+  v.light = prt::MakeViewLight(std::move(env), lmax, yaw, pitch);
+  return v;
+}
+
+prt::Canvas Tonemapped(const prt::Image& image, float exposure) {
+  prt::Canvas c(image.width, image.height);
+  c.rgb = prt::ToneMap(image, exposure);
+  return c;
+}
+
+bool IsExr(const std::string& path) { return std::filesystem::path(path).extension() == ".exr"; }
+
+Status WriteCanvas(const std::string& path, const prt::Canvas& c) {
+  return prt::WritePng(path, c.width, c.height, c.rgb);
+}
+
+// A scalar per pixel as a grey linear EXR.
+Status WriteScalarExr(const std::string& path, int w, int h, const std::vector<float>& values) {
+  std::vector<float> rgb(values.size() * 3);
+  for (size_t i = 0; i < values.size(); ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = values[i];
+  return prt::WriteExr(path, w, h, rgb);
+}
+
+ordered_json ErrorJson(const prt::ErrorSummary& e) {
+  return {{"rmse", e.rmse}, {"max", e.max}, {"pixels", e.pixels}};
+}
+
+int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
+           unsigned threads) {
+  const char* prog = "prts render";
+  if (a.view != "radiance" && a.view != "error" && a.view != "density")
+    return prt::ReportError(prog,
+                            prt::InvalidInput("--view " + a.view + ": expected radiance, error or density"));
+  Result<LoadedBake> loaded = LoadBake(path, threads);
+  if (!loaded.ok()) return prt::ReportError(prog, loaded.status());
+  const prt::PrtsBake& bake = loaded->bake;
+  Result<View> view = MakeView(a, bake.scene, bake.transfer.lmax);
+  if (!view.ok()) return prt::ReportError(prog, view.status());
+  const bool traces = a.reference || a.view == "error";
+  view->render.samples_per_axis = a.samples > 0 ? a.samples : (traces ? 1 : 2);
+  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
+  const prt::RayScene& rays = *loaded->rays;
+  Status written;
+  ordered_json report = {{"file", path}, {"output", output}, {"view", a.view}};
+  if (a.view == "density") {
+    const std::vector<float> density = prt::VertexDensity(bake.scene);
+    const prt::Image image = prt::RenderSurface(
+        bake.scene, rays, prt::InterpolatingShader(bake.scene, density), nullptr, view->render);
+    std::vector<float> grey(image.hit.size());
+    for (size_t i = 0; i < grey.size(); ++i) grey[i] = image.rgb[3 * i];
+    written = IsExr(output) ? WriteScalarExr(output, image.width, image.height, grey)
+                            : WriteCanvas(output, prt::DensityMap(image));
+  } else if (a.view == "error") {
+    const prt::Image shown =
+        prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
+    const prt::Image reference =
+        prt::RenderReference(bake.scene, bake.info.meta, rays, view->light, view->render, progress);
+    prt::FinishProgress();
+    const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
+    report["error"] = ErrorJson(error);
+    report["error_scale"] = a.error_scale;
+    written = IsExr(output) ? WriteScalarExr(output, reference.width, reference.height, error.per_pixel)
+                            : WriteCanvas(output, prt::ErrorHeatmap(error, reference, a.error_scale));
+    if (!json)
+      std::printf(
+          "%s: error against the reference over %zu pixels: RMSE %s, max %s (of the reference's peak)\n",
+          path.c_str(), error.pixels, prt::Percent(error.rmse).c_str(), prt::Percent(error.max).c_str());
+  } else {
+    const prt::Image image =
+        a.reference
+            ? prt::RenderReference(bake.scene, bake.info.meta, rays, view->light, view->render, progress)
+            : prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
+    prt::FinishProgress();
+    const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(image);
+    report["exposure"] = exposure;
+    written = IsExr(output) ? prt::WriteExr(output, image.width, image.height, image.rgb)
+                            : WriteCanvas(output, Tonemapped(image, exposure));
+  }
+  if (!written.ok()) return prt::ReportError(prog, written);
+  if (json) std::printf("%s\n", report.dump(2).c_str());
+  return 0;
+}
+
+int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,
+            const ViewArgs& a, bool json, bool quiet, unsigned threads) {
+  const char* prog = "prts compare";
+  Result<LoadedBake> bake_a = LoadBake(path_a, threads);
+  if (!bake_a.ok()) return prt::ReportError(prog, bake_a.status());
+  Result<LoadedBake> bake_b = LoadBake(path_b, threads);
+  if (!bake_b.ok()) return prt::ReportError(prog, bake_b.status());
+  // One camera, light and reference for all three panels: A's geometry, direction set and offset.
+  Result<View> view =
+      MakeView(a, bake_a->bake.scene, std::max(bake_a->bake.transfer.lmax, bake_b->bake.transfer.lmax));
+  if (!view.ok()) return prt::ReportError(prog, view.status());
+  view->render.samples_per_axis = a.samples > 0 ? a.samples : 1;
+  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
+  const prt::Image reference = prt::RenderReference(bake_a->bake.scene, bake_a->bake.info.meta, *bake_a->rays,
+                                                    view->light, view->render, progress);
+  prt::FinishProgress();
+  const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(reference);
+  std::vector<prt::Canvas> panels;
+  ordered_json report;
+  for (const auto& [name, loaded, path] :
+       {std::tuple{"A", &bake_a.value(), path_a}, std::tuple{"B", &bake_b.value(), path_b}}) {
+    const prt::Image shown = prt::RenderInterpolated(loaded->bake.scene, loaded->bake.transfer, *loaded->rays,
+                                                     view->light, view->render);
+    const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
+    panels.push_back(prt::WithCaption(
+        Tonemapped(shown, exposure),
+        {std::string(name) + ": " + std::to_string(loaded->bake.scene.triangle_count()) + " TRIANGLES",
+         "RMSE " + prt::Percent(error.rmse) + "  MAX " + prt::Percent(error.max)}));
+    report[name == std::string("A") ? "a" : "b"] = {{"file", path},
+                                                    {"triangles", loaded->bake.scene.triangle_count()},
+                                                    {"vertices", loaded->bake.scene.vertex_count()},
+                                                    {"error", ErrorJson(error)}};
+  }
+  panels.push_back(
+      prt::WithCaption(Tonemapped(reference, exposure),
+                       {"REFERENCE", std::to_string(bake_a->bake.info.meta.rays) + " RAYS PER PIXEL"}));
+  report["reference"] = {{"rays_per_pixel", bake_a->bake.info.meta.rays}, {"exposure", exposure}};
+  if (Status s = WriteCanvas(output, prt::SideBySide(panels)); !s.ok()) return prt::ReportError(prog, s);
+  if (json)
+    std::printf("%s\n", report.dump(2).c_str());
+  else
+    std::printf("A %s: RMSE %s; B %s: RMSE %s (against the reference, of its peak)\n", path_a.c_str(),
+                prt::Percent(report["a"]["error"]["rmse"].get<double>()).c_str(), path_b.c_str(),
+                prt::Percent(report["b"]["error"]["rmse"].get<double>()).c_str());
   return 0;
 }
 
@@ -323,19 +548,65 @@ int main(int argc, char** argv) {
   extract->add_option("--cluster", cluster, "cluster index")->required();
   extract->add_option("-o,--output", output, "the .drc file to write")->required();
 
-  CLI::App* exporter =
-      app.add_subcommand("export", "write the whole bake as binary PLY (as prtbake --export-ply)");
+  CLI::App* exporter = app.add_subcommand(
+      "export", "write the whole bake as binary glTF (.glb) or PLY (as prtbake --export-ply)");
   exporter->add_option("file", path, ".prts file")->required();
-  exporter->add_option("-o,--output", output, "the .ply file to write")->required();
+  exporter->add_option("-o,--output", output, "the .glb or .ply file to write")->required();
   exporter->add_option("--env", env, "lighting for the vertex colours: sky | constant:V | FILE.exr")
       ->capture_default_str();
   exporter->add_option("--threads", threads, "decoding threads (0: all cores)");
+  ViewArgs view;
+  bool quiet = false;
+  std::string path_b;
+  const auto add_view_options = [&](CLI::App* cmd) {
+    cmd->add_option("-o,--output", output, "the picture to write: .png (tone-mapped sRGB) or .exr (linear)")
+        ->required();
+    cmd->add_option("--env", view.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
+        ->capture_default_str();
+    cmd->add_option("--light-rotate", view.light_rotate,
+                    "YAW[,PITCH] in degrees: rotates the lighting, not the mesh")
+        ->capture_default_str();
+    cmd->add_option("--size", view.size, "WxH in pixels")->capture_default_str();
+    cmd->add_option("--camera", view.camera, "auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")
+        ->capture_default_str();
+    cmd->add_option("--exposure", view.exposure, "E | auto (the 95th percentile to 0.7)")
+        ->capture_default_str();
+    cmd->add_option("--samples", view.samples,
+                    "samples per pixel axis (default 2; 1 where a reference is traced)");
+    cmd->add_option("--error-scale", view.error_scale,
+                    "relative error at the top of the heat map's colour bar")
+        ->capture_default_str();
+    cmd->add_option("--threads", threads, "threads (0: all cores)");
+    cmd->add_flag("--json", json, "print a JSON report on stdout");
+    cmd->add_flag("--quiet", quiet, "no progress on stderr");
+  };
+  CLI::App* render =
+      app.add_subcommand("render", "render a bake: radiance, ground-truth reference, error or density");
+  render->add_option("file", path, ".prts file")->required();
+  add_view_options(render);
+  render
+      ->add_option("--view", view.view,
+                   "radiance | error (against the reference) | density (vertices per area)")
+      ->capture_default_str();
+  render->add_flag("--wireframe", view.wireframe, "draw the mesh's edges");
+  render->add_flag("--reference", view.reference,
+                   "ray trace the exact transfer per pixel (the bake's directions)");
+
+  CLI::App* compare = app.add_subcommand("compare", "A | B | reference side by side, with each one's error");
+  compare->add_option("a", path, "first .prts file (its geometry and direction set make the reference)")
+      ->required();
+  compare->add_option("b", path_b, "second .prts file")->required();
+  add_view_options(compare);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            threads ? size_t(threads) : size_t(tbb::info::default_concurrency()));
+  if (*render) return Render(path, output, view, json, quiet, threads);
+  if (*compare) return Compare(path, path_b, output, view, json, quiet, threads);
   if (*info) return Info(path, json);
   if (*verify) return Verify(path, json, threads);
   if (*extract) return Extract(path, cluster, output);

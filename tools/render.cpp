@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 
@@ -53,8 +54,19 @@ std::vector<float> VertexRadiance(const Transfer& transfer, const ShLight& light
   return out;
 }
 
-Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector<float>& vertex_radiance,
-                     const Environment* background, const RenderOptions& options) {
+SurfaceShader InterpolatingShader(const Scene& scene, const std::vector<float>& vertex_values) {
+  return [&scene, &vertex_values](const Hit& hit, const V3&) {
+    const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+    const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+    V3 rgb = {0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) rgb[c] += b[k] * std::max(0.0f, vertex_values[3 * size_t(tri[k]) + c]);
+    return rgb;
+  };
+}
+
+Image RenderSurface(const Scene& scene, const RayScene& rays, const SurfaceShader& shade,
+                    const Environment* background, const RenderOptions& options, const ProgressFn& progress) {
   const int w = options.width, h = options.height, s = std::max(1, options.samples_per_axis);
   const Camera cam = options.camera ? *options.camera : AutoCamera(scene, 40, float(w) / float(h));
   const V3 forward = Normalise(Sub(cam.target, cam.eye));
@@ -62,11 +74,14 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
   const V3 up = Cross(right, forward);
   const float tan_half = std::tan(cam.fov_degrees * std::numbers::pi_v<float> / 360);
   const float pixel_angle = 2 * tan_half / float(h);
+  const Mat3 to_map =
+      options.background_rotation ? Transpose(*options.background_rotation) : Mat3{1, 0, 0, 0, 1, 0, 0, 0, 1};
   Image image;
   image.width = w;
   image.height = h;
   image.rgb.assign(size_t(w) * h * 3, 0.0f);
   image.hit.assign(size_t(w) * h, 0);
+  std::atomic<size_t> rows_done{0};
   tbb::parallel_for(0, h, [&](int y) {
     for (int x = 0; x < w; ++x) {
       float sum[3] = {0, 0, 0};
@@ -79,21 +94,21 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
               Normalise({forward[0] + px * right[0] + py * up[0], forward[1] + px * right[1] + py * up[1],
                          forward[2] + px * right[2] + py * up[2]});
           const Hit hit = rays.Intersect(cam.eye.data(), dir.data(), 0.0f);
-          float rgb[3] = {0, 0, 0};
+          V3 rgb = {0, 0, 0};
           if (hit.hit()) {
             if (sy == s / 2 && sx == s / 2) image.hit[size_t(y) * w + x] = 1;
             const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+            const auto pos = [&](int k) {
+              const float* q = &scene.positions[3 * size_t(tri[k])];
+              return V3{q[0], q[1], q[2]};
+            };
             const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+            V3 p = {0, 0, 0};
             for (int k = 0; k < 3; ++k)
-              for (int c = 0; c < 3; ++c) rgb[c] += b[k] * std::max(0.0f, vertex_radiance[3 * tri[k] + c]);
+              for (int a = 0; a < 3; ++a) p[a] += b[k] * pos(k)[a];
+            rgb = shade(hit, p);
             if (options.wireframe) {
               // Lines about one pixel wide at the hit distance, measured in the triangle's plane.
-              const V3 p = {cam.eye[0] + hit.t * dir[0], cam.eye[1] + hit.t * dir[1],
-                            cam.eye[2] + hit.t * dir[2]};
-              const auto pos = [&](int k) {
-                const float* q = &scene.positions[3 * size_t(tri[k])];
-                return V3{q[0], q[1], q[2]};
-              };
               const float width = 0.6f * hit.t * pixel_angle;
               const float d = std::min({LineDistance(p, pos(0), pos(1)), LineDistance(p, pos(1), pos(2)),
                                         LineDistance(p, pos(2), pos(0))});
@@ -101,7 +116,7 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
                 for (float& c : rgb) c *= 0.15f;
             }
           } else if (background) {
-            const std::array<float, 3> env = Lookup(*background, {dir[0], dir[1], dir[2]});
+            const std::array<float, 3> env = Lookup(*background, Apply(to_map, {dir[0], dir[1], dir[2]}));
             for (int c = 0; c < 3; ++c) rgb[c] = env[c];
           }
           for (int c = 0; c < 3; ++c) sum[c] += rgb[c];
@@ -109,8 +124,14 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
       }
       for (int c = 0; c < 3; ++c) image.rgb[(size_t(y) * w + x) * 3 + c] = sum[c] / float(s * s);
     }
+    if (progress) progress("render", ++rows_done, size_t(h));
   });
   return image;
+}
+
+Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector<float>& vertex_radiance,
+                     const Environment* background, const RenderOptions& options) {
+  return RenderSurface(scene, rays, InterpolatingShader(scene, vertex_radiance), background, options);
 }
 
 float AutoExposure(const Image& image) {

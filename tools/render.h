@@ -5,10 +5,12 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
 #include "pipeline/lighting.h"
+#include "pipeline/progress.h"
 #include "pipeline/raycast.h"
 #include "pipeline/scene.h"
 
@@ -28,6 +30,9 @@ struct RenderOptions {
   int samples_per_axis = 2;  // supersampling for anti-aliased silhouettes and wires
   bool wireframe = false;
   std::optional<Camera> camera;  // AutoCamera when empty
+  // Background lookups turn by this rotation (the rotation applied to the SH light), so that the
+  // visible environment stays consistent with the lighting.
+  std::optional<Mat3> background_rotation;
 };
 
 struct Image {
@@ -36,7 +41,20 @@ struct Image {
   std::vector<uint8_t> hit;  // 1 where the centre sample hit the scene
 };
 
-// `vertex_radiance` holds 3 floats per vertex; `background` (may be null) fills missed pixels.
+// What a sample shows where its ray hits the surface: linear RGB. `point` is the hit point
+// interpolated from the triangle's corners. Called from worker threads.
+using SurfaceShader = std::function<std::array<float, 3>(const Hit& hit, const std::array<float, 3>& point)>;
+
+// Renders the surface with `shade` (wires drawn over it if asked); `background` (may be null)
+// fills missed samples. Rows run in parallel; `progress` counts rows.
+Image RenderSurface(const Scene& scene, const RayScene& rays, const SurfaceShader& shade,
+                    const Environment* background, const RenderOptions& options,
+                    const ProgressFn& progress = {});
+
+// Gouraud shading of per-vertex values (3 floats per vertex) interpolated across the hit triangle.
+SurfaceShader InterpolatingShader(const Scene& scene, const std::vector<float>& vertex_values);
+
+// `vertex_radiance` holds 3 floats per vertex: RenderSurface with InterpolatingShader.
 Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector<float>& vertex_radiance,
                      const Environment* background, const RenderOptions& options);
 

@@ -1,0 +1,179 @@
+// Views of a bake read back from a .prts file: furnace, light rotation, reference against
+// interpolation, error ordering, scalar views.
+#include <gtest/gtest.h>
+
+#include "io/mesh_io.h"
+#include "io/prts_scene.h"
+#include "tests/bake_file.h"
+#include "tools/bake_view.h"
+
+namespace prt {
+namespace {
+
+struct FileBake {
+  PrtsBake bake;
+  std::unique_ptr<RayScene> rays;
+};
+
+// Bakes `scene`, writes it as .prts, reads it back as one mesh with its ray-casting structure.
+FileBake ThroughFile(Scene scene, const BakeOptions& options) {
+  Result<BakeResult> bake = RunBake(std::move(scene), options);
+  EXPECT_TRUE(bake.ok());
+  Result<std::vector<uint8_t>> bytes = testing::WriteToMemory(bake.value(), CompressOptions{});
+  EXPECT_TRUE(bytes.ok());
+  Result<PrtsFile> file = PrtsFile::FromMemory(std::move(bytes).value());
+  EXPECT_TRUE(file.ok());
+  FileBake out;
+  Result<PrtsBake> assembled = AssembleBake(file.value());
+  EXPECT_TRUE(assembled.ok());
+  out.bake = std::move(assembled).value();
+  Result<std::unique_ptr<RayScene>> rays =
+      RayScene::Build(out.bake.scene.positions, out.bake.scene.triangles);
+  EXPECT_TRUE(rays.ok());
+  out.rays = std::move(rays).value();
+  return out;
+}
+
+FileBake BuiltinThroughFile(const std::string& name, size_t budget, int rays, TransferMode mode,
+                            bool uniform = false) {
+  Result<Scene> scene = LoadScene(name);
+  EXPECT_TRUE(scene.ok());
+  BakeOptions o;
+  o.transfer.rays = rays;
+  o.transfer.mode = mode;
+  if (budget) {
+    RefineOptions r;
+    r.budget = budget;
+    r.uniform = uniform;
+    r.min_edge = 1e-3 * ComputeBounds(scene->positions).diagonal();
+    o.refine = r;
+  }
+  return ThroughFile(std::move(scene).value(), o);
+}
+
+RenderOptions Small() {
+  RenderOptions o;
+  o.width = 96;
+  o.height = 72;
+  o.samples_per_axis = 1;
+  return o;
+}
+
+TEST(View, FurnaceThroughTheFile) {
+  // Convex, albedo 1, radiance 1 everywhere: every hit pixel shows exactly 1 (the SH light is the
+  // constant term only, and t_00 of an unoccluded point with albedo 1 is 1 / l_00).
+  Result<Scene> sphere = LoadScene("builtin:sphere");
+  ASSERT_TRUE(sphere.ok());
+  for (float& a : sphere->albedo) a = 1.0f;
+  BakeOptions o;
+  o.transfer.rays = 1024;
+  const FileBake b = ThroughFile(std::move(sphere).value(), o);
+  const ViewLight light = MakeViewLight(ConstantEnvironment(1.0f), 3, 0, 0);
+  const Image image = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, Small());
+  size_t hits = 0;
+  for (size_t i = 0; i < image.hit.size(); ++i) {
+    if (!image.hit[i]) continue;
+    ++hits;
+    for (int c = 0; c < 3; ++c) ASSERT_NEAR(image.rgb[3 * i + c], 1.0f, 6e-3f);
+  }
+  EXPECT_GT(hits, image.hit.size() / 5);
+  const Image reference = RenderReference(b.bake.scene, b.bake.info.meta, *b.rays, light, Small());
+  for (size_t i = 0; i < reference.hit.size(); ++i)
+    if (reference.hit[i]) {
+      ASSERT_NEAR(reference.rgb[3 * i], 1.0f, 6e-3f);
+    }
+}
+
+double MaxDifference(const Image& a, const Image& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) d = std::max(d, double(std::abs(a.rgb[i] - b.rgb[i])));
+  return d;
+}
+
+TEST(View, LightTurnedAFullCircleGivesTheSameImage) {
+  const FileBake b = BuiltinThroughFile("builtin:box-on-plane", 0, 64, TransferMode::kShadowed);
+  const auto render = [&](double yaw, double pitch) {
+    return RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays,
+                              MakeViewLight(ProceduralSky(), 3, yaw, pitch), Small());
+  };
+  const Image base = render(0, 0);
+  EXPECT_LT(MaxDifference(base, render(360, 0)), 1e-4);
+  EXPECT_LT(MaxDifference(base, render(-360, 360)), 1e-4);
+  EXPECT_GT(MaxDifference(base, render(90, 0)), 0.05) << "a quarter turn moves the sun";
+}
+
+TEST(View, UnshadowedPlaneReferenceEqualsInterpolation) {
+  // A flat plane, unshadowed: the transfer is the same at every point, so interpolation is exact
+  // and the traced ground truth must agree up to SH quantization.
+  Scene plane;
+  plane.positions = {-1, 0, -1, 1, 0, -1, 1, 0, 1, -1, 0, 1};
+  plane.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+  plane.albedo.assign(12, 0.7f);
+  plane.object_id.assign(4, 0);
+  plane.triangles = {0, 2, 1, 0, 3, 2};
+  plane.object_names = {"plane"};
+  BakeOptions o;
+  o.transfer.rays = 256;
+  o.transfer.mode = TransferMode::kUnshadowed;
+  const FileBake b = ThroughFile(plane, o);
+  const ViewLight light = MakeViewLight(ProceduralSky(), 3, 30, 10);
+  RenderOptions ro = Small();
+  ro.camera = Camera{{0.5f, 2.0f, 2.5f}, {0, 0, 0}, {0, 1, 0}, 50};
+  const Image shown = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro);
+  const Image reference = RenderReference(b.bake.scene, b.bake.info.meta, *b.rays, light, ro);
+  const ErrorSummary e = CompareToReference(shown, reference);
+  EXPECT_GT(e.pixels, shown.hit.size() / 8);
+  EXPECT_LT(e.max, 2e-3);
+}
+
+TEST(View, CoarseBakeHasMoreErrorThanRefinedOnes) {
+  const FileBake coarse = BuiltinThroughFile("builtin:box-on-plane", 0, 128, TransferMode::kShadowed);
+  const FileBake uniform =
+      BuiltinThroughFile("builtin:box-on-plane", 3000, 128, TransferMode::kShadowed, true);
+  const FileBake adaptive = BuiltinThroughFile("builtin:box-on-plane", 3000, 128, TransferMode::kShadowed);
+  const ViewLight light = MakeViewLight(ProceduralSky(), 3, 0, 0);
+  RenderOptions ro = Small();
+  ro.width = 160;
+  ro.height = 120;
+  ro.camera = AutoCamera(coarse.bake.scene, 40, 4.0f / 3.0f);
+  // One reference (the coarse file's geometry is the same surface) for all three.
+  const Image reference = RenderReference(coarse.bake.scene, coarse.bake.info.meta, *coarse.rays, light, ro);
+  const auto rmse = [&](const FileBake& b) {
+    return CompareToReference(RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro),
+                              reference)
+        .rmse;
+  };
+  const double e_coarse = rmse(coarse), e_uniform = rmse(uniform), e_adaptive = rmse(adaptive);
+  EXPECT_GT(e_coarse, e_uniform);
+  EXPECT_GT(e_uniform, e_adaptive);
+  EXPECT_GT(e_adaptive, 0.0);
+}
+
+TEST(View, HeatmapAndDensityMapsHaveTheImageSizePlusAColourBar) {
+  const FileBake b = BuiltinThroughFile("builtin:box-on-plane", 1000, 32, TransferMode::kShadowed);
+  const ViewLight light = MakeViewLight(ProceduralSky(), 3, 0, 0);
+  const RenderOptions ro = Small();
+  const Image shown = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro);
+  const Image reference = RenderReference(b.bake.scene, b.bake.info.meta, *b.rays, light, ro);
+  const Canvas heat = ErrorHeatmap(CompareToReference(shown, reference), reference, 0.1);
+  EXPECT_EQ(heat.height, ro.height);
+  EXPECT_GT(heat.width, ro.width);
+  const std::vector<float> density = VertexDensity(b.bake.scene);
+  for (size_t v = 0; v < b.bake.scene.vertex_count(); ++v) ASSERT_GT(density[3 * v], 0.0f);
+  const Image d =
+      RenderSurface(b.bake.scene, *b.rays, InterpolatingShader(b.bake.scene, density), nullptr, ro);
+  EXPECT_EQ(DensityMap(d).height, ro.height);
+}
+
+TEST(View, DensityIsVerticesPerArea) {
+  // A unit square split into two triangles: each corner's triangles cover 1/2 or 1 of area.
+  Scene s;
+  s.positions = {0, 0, 0, 1, 0, 0, 1, 0, 1, 0, 0, 1};
+  s.triangles = {0, 2, 1, 0, 3, 2};
+  const std::vector<float> d = VertexDensity(s);
+  EXPECT_FLOAT_EQ(d[0], 3.0f);  // vertex 0 touches both triangles: area 1
+  EXPECT_FLOAT_EQ(d[3], 6.0f);  // vertex 1 touches one: area 1/2
+}
+
+}  // namespace
+}  // namespace prt
