@@ -111,6 +111,23 @@ Canvas SideBySide(const std::vector<Canvas>& panels) {
   return out;
 }
 
+Canvas Stacked(const std::vector<Canvas>& rows) {
+  constexpr int kGap = 6;
+  int width = 0, height = 0;
+  for (const Canvas& r : rows) {
+    width = std::max(width, r.width);
+    height += r.height + (height ? kGap : 0);
+  }
+  Canvas out(width, height, 255);
+  int y0 = 0;
+  for (const Canvas& r : rows) {
+    for (int y = 0; y < r.height; ++y)
+      std::copy_n(&r.rgb[size_t(y) * r.width * 3], size_t(r.width) * 3, out.at(0, y0 + y));
+    y0 += r.height + kGap;
+  }
+  return out;
+}
+
 std::string Percent(double fraction) {
   char text[32];
   std::snprintf(text, sizeof text, fraction < 0.1 ? "%.2f%%" : "%.1f%%", 100 * fraction);

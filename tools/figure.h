@@ -36,6 +36,9 @@ Canvas WithCaption(const Canvas& canvas, const std::vector<std::string>& lines);
 // Panels left to right, separated by a few pixels; heights may differ (bottoms padded).
 Canvas SideBySide(const std::vector<Canvas>& panels);
 
+// Rows top to bottom, separated by a few pixels; widths may differ (right sides padded).
+Canvas Stacked(const std::vector<Canvas>& rows);
+
 // "12.3%" style label of a fraction.
 std::string Percent(double fraction);
 

@@ -316,7 +316,7 @@ int Export(const std::string& path, const std::string& output, const std::string
 struct ViewArgs {
   std::string env = "sky", light_rotate = "0", size = "960x720", camera = "auto", exposure = "auto";
   std::string view = "radiance";
-  bool wireframe = false, reference = false;
+  bool wireframe = false, reference = false, heatmaps = false;
   int samples = 0;  // per axis; 0: 2 for interpolated radiance, 1 where a reference is traced
   double error_scale = 0.1;
 };
@@ -493,17 +493,22 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
                                                     view->light, view->render, progress);
   prt::FinishProgress();
   const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(reference);
-  std::vector<prt::Canvas> panels;
+  std::vector<prt::Canvas> panels, heatmaps;
   ordered_json report;
   for (const auto& [name, loaded, path] :
        {std::tuple{"A", &bake_a.value(), path_a}, std::tuple{"B", &bake_b.value(), path_b}}) {
     const prt::Image shown = prt::RenderInterpolated(loaded->bake.scene, loaded->bake.transfer, *loaded->rays,
                                                      view->light, view->render);
     const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
-    panels.push_back(prt::WithCaption(
-        Tonemapped(shown, exposure),
-        {std::string(name) + ": " + std::to_string(loaded->bake.scene.triangle_count()) + " TRIANGLES",
-         "RMSE " + prt::Percent(error.rmse) + "  MAX " + prt::Percent(error.max)}));
+    std::string label = std::string(name) + ": " + EstimatorName(loaded->bake.info.meta.estimator);
+    for (char& c : label) c = char(std::toupper(static_cast<unsigned char>(c)));
+    panels.push_back(
+        prt::WithCaption(Tonemapped(shown, exposure),
+                         {label + ", " + std::to_string(loaded->bake.scene.triangle_count()) + " TRIANGLES",
+                          "RMSE " + prt::Percent(error.rmse) + "  MAX " + prt::Percent(error.max)}));
+    if (a.heatmaps)
+      heatmaps.push_back(prt::WithCaption(prt::ErrorHeatmap(error, reference, a.error_scale),
+                                          {std::string(name) + ": ERROR", "OF THE REFERENCE PEAK"}));
     report[name == std::string("A") ? "a" : "b"] = {{"file", path},
                                                     {"triangles", loaded->bake.scene.triangle_count()},
                                                     {"vertices", loaded->bake.scene.vertex_count()},
@@ -513,7 +518,10 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
       prt::WithCaption(Tonemapped(reference, exposure),
                        {"REFERENCE", std::to_string(bake_a->bake.info.meta.rays) + " RAYS PER PIXEL"}));
   report["reference"] = {{"rays_per_pixel", bake_a->bake.info.meta.rays}, {"exposure", exposure}};
-  if (Status s = WriteCanvas(output, prt::SideBySide(panels)); !s.ok()) return prt::ReportError(prog, s);
+  const prt::Canvas figure = heatmaps.empty()
+                                 ? prt::SideBySide(panels)
+                                 : prt::Stacked({prt::SideBySide(panels), prt::SideBySide(heatmaps)});
+  if (Status s = WriteCanvas(output, figure); !s.ok()) return prt::ReportError(prog, s);
   if (json)
     std::printf("%s\n", report.dump(2).c_str());
   else
@@ -597,6 +605,7 @@ int main(int argc, char** argv) {
       ->required();
   compare->add_option("b", path_b, "second .prts file")->required();
   add_view_options(compare);
+  compare->add_flag("--heatmaps", view.heatmaps, "add a row with A's and B's error heat maps");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
