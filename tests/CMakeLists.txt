@@ -60,3 +60,12 @@ set_tests_properties(prts.fuzz_reader PROPERTIES TIMEOUT 300)
 # prts export -o .glb validates with the Khronos glTF validator (npm, installed on first use).
 add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_test.sh ${CMAKE_BINARY_DIR}
                                           $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
+
+# The benchmark harness runs and reports what its JSON promises (no timing is asserted).
+add_test(NAME bench.prtbench_smoke
+         COMMAND sh -c "d=$(mktemp -d) && b=$<TARGET_FILE:prtbench> && m=builtin:sphere-on-plane && $b throughput --mesh $m --rays 16 --repeats 1 --json > $d/t.json && grep -q raw_mrays_per_s $d/t.json && grep -q transfer_mrays_per_s $d/t.json && grep -q '\"ratio\"' $d/t.json && $b stages --mesh $m --rays 16 --budget 2000 --json | grep -q not_ray_casting_share && $b scaling --mesh $m --rays 16 --budget 2000 --json | grep -q speedup_2 && $b loader --mesh $m --budget 3000 --repeats 1 --json | grep -q overhead_vs_draco_same_payload")
+# The large-scene generator's output bakes and verifies (small here); --max-memory refuses cleanly.
+add_test(NAME tools.make_field_bakes
+         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:make_field> ${CMAKE_CURRENT_SOURCE_DIR}/data/suzanne-draco.glb -o $d/f.obj --rows 3 --terrain 16 && $<TARGET_FILE:prtbake> $d/f.obj --rays 16 --quiet -o $d/f.prts --cluster-vertices 2000 && $<TARGET_FILE:prts_tool> verify $d/f.prts")
+add_test(NAME cli.max_memory_refuses
+         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --max-memory 1 --quiet -o $d/x.prts; test $? -eq 2 && test ! -e $d/x.prts")

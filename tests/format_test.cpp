@@ -246,6 +246,49 @@ TEST(PrtsRoundTrip, QuantizeShIsWithinHalfAStep) {
   EXPECT_EQ(QuantizeSh(q, 0, 0.7f), 1023u);
 }
 
+// `count` bow ties (two triangles sharing only a vertex, five vertices each): every shared vertex is
+// non-manifold, and Draco's edgebreaker splits it in two.
+struct BowTies {
+  std::vector<float> positions, normals, albedo, sh;
+  std::vector<uint32_t> triangles;
+  explicit BowTies(uint32_t count) {
+    for (uint32_t i = 0; i < count; ++i) {
+      const float x = float(i % 256), z = float(i / 256);
+      const float corners[5][2] = {{0, 0}, {0.4f, 0.1f}, {0.4f, 0.4f}, {-0.4f, -0.1f}, {-0.4f, -0.4f}};
+      for (const auto& c : corners) {
+        positions.insert(positions.end(), {x + c[0], 0, z + c[1]});
+        normals.insert(normals.end(), {0, 1, 0});
+        albedo.insert(albedo.end(), {0.5f, 0.5f, 0.5f});
+        sh.push_back(float(i % 97) / 97);
+      }
+      const uint32_t a = 5 * i;
+      triangles.insert(triangles.end(), {a, a + 2, a + 1, a, a + 4, a + 3});
+    }
+  }
+  ClusterGeometry Geometry() const { return {positions, normals, albedo, triangles, sh}; }
+};
+
+TEST(PrtsCodec, NonManifoldVerticesNeverPushAClusterPast65535) {
+  Metadata meta;
+  meta.lmax = 0;
+  meta.channels = 1;
+  Quantization q;
+  q.position_origin[0] = q.position_origin[2] = -1;
+  q.position_range = 260;
+  const BowTies small(100);
+  FitShQuantization(small.sh, 1, 10, q);
+  Result<EncodedCluster> split = EncodeCluster(small.Geometry(), meta, q);
+  ASSERT_TRUE(split.ok());
+  EXPECT_EQ(split->info.vertex_count, 600u) << "edgebreaker splits each shared vertex";
+  const BowTies full(13107);  // 65535 vertices: edgebreaker would decode 78642
+  Result<EncodedCluster> e = EncodeCluster(full.Geometry(), meta, q);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  EXPECT_EQ(e->info.vertex_count, 65535u);
+  Result<DecodedCluster> d = DecodeCluster(e->bytes, meta, q, e->info, 0, "");
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->triangle_count(), 2u * 13107u);
+}
+
 std::vector<DecodedCluster> DecodeAllOrDie(const std::vector<uint8_t>& bytes) {
   Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
   EXPECT_TRUE(file.ok());

@@ -3,9 +3,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <string>
 
 namespace prt {
 namespace {
@@ -14,17 +16,41 @@ std::mutex g_mutex;
 }  // namespace
 
 ProgressFn MakeProgressBar(bool enabled) {
-  if (!enabled || !isatty(STDERR_FILENO)) return {};
-  auto last = std::make_shared<std::atomic<int>>(-1);
-  return [last](std::string_view stage, size_t done, size_t total) {
+  if (!enabled) return {};
+  // On a terminal: a bar redrawn every 1%; in a log: a line every 10%. Both with an ETA from the
+  // stage's rate so far.
+  const bool terminal = isatty(STDERR_FILENO);
+  struct State {
+    std::atomic<int> last{-1};
+    std::string stage;
+    std::chrono::steady_clock::time_point start;
+  };
+  auto state = std::make_shared<State>();
+  return [state, terminal](std::string_view stage, size_t done, size_t total) {
     const int percent = total ? int(100 * done / total) : 100;
-    if (percent == last->exchange(percent)) return;
+    const int step = terminal ? percent : percent / 10 * 10;
     std::unique_lock lock(g_mutex, std::try_to_lock);
     if (!lock) return;
-    const int width = 40, filled = width * percent / 100;
-    std::fprintf(stderr, "\r%-10.*s [%.*s%*s] %3d%%", int(stage.size()), stage.data(), filled,
-                 "########################################", width - filled, "", percent);
-    g_drawn = true;
+    const auto now = std::chrono::steady_clock::now();
+    if (state->stage != stage) {
+      state->stage = std::string(stage);
+      state->start = now;
+      state->last = -1;
+    }
+    if (step == state->last.exchange(step)) return;
+    const double elapsed = std::chrono::duration<double>(now - state->start).count();
+    char eta[32] = "";
+    if (done > 0 && done < total)
+      std::snprintf(eta, sizeof eta, "  ETA %.0f s", elapsed * double(total - done) / double(done));
+    if (terminal) {
+      const int width = 40, filled = width * percent / 100;
+      std::fprintf(stderr, "\r%-10.*s [%.*s%*s] %3d%%%-12s", int(stage.size()), stage.data(), filled,
+                   "########################################", width - filled, "", percent, eta);
+      g_drawn = true;
+    } else {
+      std::fprintf(stderr, "%.*s: %d%% (%zu of %zu)%s\n", int(stage.size()), stage.data(), step, done, total,
+                   eta);
+    }
   };
 }
 

@@ -3,13 +3,13 @@
 
 #include <string>
 
-#include "prts/status.h"
 #include "pipeline/progress.h"
+#include "prts/status.h"
 
 namespace prt {
 
-// A progress bar on stderr, drawn only when stderr is a terminal and `enabled`. Safe to call from
-// worker threads; redraws at most every 1%.
+// Progress on stderr when `enabled`, with an ETA: a bar redrawn every 1% on a terminal, a line
+// every 10% otherwise (logs of batch bakes). Safe to call from worker threads.
 ProgressFn MakeProgressBar(bool enabled);
 // Ends the bar's line if one was drawn.
 void FinishProgress();

@@ -3,6 +3,7 @@
 // pipeline/ and io/.
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -47,7 +48,21 @@ struct Args {
   std::string priority = "error-area";
   std::string output;  // empty: input stem + .prts
   uint32_t sh_bits = 10, position_bits = 14, cluster_vertices = prt::kMaxClusterVertices;
+  double max_memory_mib = 0;  // 0: 90% of physical memory
 };
+
+// The bake's peak memory, modelled on measurements (docs/BENCHMARKS.md: `prtbench growth` and the
+// 2.6M-triangle field): a fixed 64 MiB, the loader's ~200 bytes per input triangle, ~100 bytes per
+// output vertex of mesh and BVH plus 4 per transfer coefficient and channel, and ~600 bytes per
+// vertex that refinement adds (edges, queue, sample cache). It errs on the high side.
+double EstimatedPeakBytes(const prt::Scene& scene, size_t budget, int lmax, int channels) {
+  const double added = double(budget > scene.triangle_count() ? budget - scene.triangle_count() : 0) / 2;
+  const double stride = double(channels) * (lmax + 1) * (lmax + 1);
+  return 64.0 * (1 << 20) + 200.0 * double(scene.triangle_count()) +
+         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added;
+}
+
+double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
 
 // Default --min-edge as a fraction of the scene's bounding-box diagonal: fine enough to follow a
 // shadow edge to a few pixels in a full-scene view, coarse enough that a hard shadow cannot
@@ -109,6 +124,19 @@ int Run(const Args& args) {
     for (size_t v = 0; v < scene.vertex_count(); ++v)
       for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
   const double load_seconds = Since(start);
+  {
+    const double allowed =
+        args.max_memory_mib > 0 ? args.max_memory_mib * 1048576 : 0.9 * PhysicalMemoryBytes();
+    const double need = EstimatedPeakBytes(scene, args.budget, args.lmax, prt::ChannelCount(scene));
+    if (need > allowed)
+      return prt::ReportError(
+          "prtbake",
+          prt::Status(prt::StatusCode::kOutOfMemory,
+                      args.input + ": the bake needs an estimated " +
+                          std::to_string(int64_t(need / 1048576)) + " MiB, more than the " +
+                          std::to_string(int64_t(allowed / 1048576)) +
+                          " MiB allowed (--max-memory); lower --budget or --lmax, or split the scene"));
+  }
   if (report.degenerate_dropped)
     say("dropped " + std::to_string(report.degenerate_dropped) + " degenerate triangles");
   say("loaded " + args.input + ": " + std::to_string(scene.vertex_count()) + " vertices, " +
@@ -335,6 +363,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"error", "error-area"}))
       ->capture_default_str();
   app.add_flag("--wireframe", args.wireframe, "draw the mesh's edges over --render");
+  app.add_option("--max-memory", args.max_memory_mib,
+                 "refuse bakes whose estimated peak memory exceeds this many MiB (default: 90% of RAM)")
+      ->check(CLI::PositiveNumber);
   app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
   app.add_option("--sh-bits", args.sh_bits,
                  "bits per quantized SH coefficient (range fitted per coefficient)")

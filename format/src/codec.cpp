@@ -53,49 +53,39 @@ void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits
   }
 }
 
-Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
-                                     const Quantization& quant) {
+namespace {
+
+// The cluster as a Draco mesh with identity point-to-value maps; with or without the SH.
+std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Metadata& meta,
+                                       const Quantization& quant, bool with_sh) {
   const size_t n = cluster.positions.size() / 3;
   const uint32_t coeffs = meta.coeff_count(), stride = meta.sh_stride();
-  if (n > kMaxClusterVertices || cluster.normals.size() != 3 * n || cluster.albedo.size() != 3 * n ||
-      cluster.sh.size() != n * stride)
-    return Internal("EncodeCluster: inconsistent cluster arrays");
-  draco::Mesh mesh;
-  mesh.set_num_points(uint32_t(n));
+  auto mesh = std::make_unique<draco::Mesh>();
+  mesh->set_num_points(uint32_t(n));
   const size_t faces = cluster.triangles.size() / 3;
-  mesh.SetNumFaces(faces);
+  mesh->SetNumFaces(faces);
   for (size_t f = 0; f < faces; ++f) {
     draco::Mesh::Face face;
     for (int k = 0; k < 3; ++k) face[k] = draco::PointIndex(cluster.triangles[3 * f + k]);
-    mesh.SetFace(draco::FaceIndex(uint32_t(f)), face);
+    mesh->SetFace(draco::FaceIndex(uint32_t(f)), face);
   }
-  const int position = AddAttribute(mesh, draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32, n);
-  const int normal = AddAttribute(mesh, draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32, n);
-  const int colour = AddAttribute(mesh, draco::GeometryAttribute::COLOR, 3, draco::DT_UINT16, n);
+  const int position = AddAttribute(*mesh, draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32, n);
+  const int normal = AddAttribute(*mesh, draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32, n);
+  const int colour = AddAttribute(*mesh, draco::GeometryAttribute::COLOR, 3, draco::DT_UINT16, n);
   for (size_t v = 0; v < n; ++v) {
     const draco::AttributeValueIndex vi{uint32_t(v)};
-    mesh.attribute(position)->SetAttributeValue(vi, &cluster.positions[3 * v]);
-    mesh.attribute(normal)->SetAttributeValue(vi, &cluster.normals[3 * v]);
+    mesh->attribute(position)->SetAttributeValue(vi, &cluster.positions[3 * v]);
+    mesh->attribute(normal)->SetAttributeValue(vi, &cluster.normals[3 * v]);
     uint16_t rgb[3];
     for (int k = 0; k < 3; ++k)
       rgb[k] = uint16_t(std::lround(std::clamp(double(cluster.albedo[3 * v + k]), 0.0, 1.0) * kAlbedoScale));
-    mesh.attribute(colour)->SetAttributeValue(vi, rgb);
+    mesh->attribute(colour)->SetAttributeValue(vi, rgb);
   }
-  draco::Encoder encoder;
-  encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, int(quant.position_bits), 3,
-                                           quant.position_origin, quant.position_range);
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, int(quant.normal_bits));
-  encoder.SetEncodingMethod(draco::MESH_EDGEBREAKER_ENCODING);
-  draco::EncoderBuffer buffer;
-  // Geometry alone first, to measure what the SH attributes add.
-  if (const draco::Status s = encoder.EncodeMeshToBuffer(mesh, &buffer); !s.ok())
-    return Internal(std::string("Draco encoding failed: ") + s.error_msg());
-  const size_t geometry_only = buffer.size();
-
+  if (!with_sh) return mesh;
   std::vector<uint16_t> q16(coeffs);
   std::vector<uint8_t> q8(coeffs);
   for (uint32_t c = 0; c < meta.channels; ++c) {
-    const int sh = AddAttribute(mesh, draco::GeometryAttribute::GENERIC, int(coeffs), ShType(quant), n);
+    const int sh = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, int(coeffs), ShType(quant), n);
     for (size_t v = 0; v < n; ++v) {
       for (uint32_t k = 0; k < coeffs; ++k) {
         const uint32_t q = QuantizeSh(quant, c * coeffs + k, cluster.sh[v * stride + c * coeffs + k]);
@@ -103,42 +93,67 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
         q8[k] = uint8_t(q);
       }
       const void* value = ShType(quant) == draco::DT_UINT8 ? static_cast<const void*>(q8.data()) : q16.data();
-      mesh.attribute(sh)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), value);
+      mesh->attribute(sh)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), value);
     }
   }
-  buffer.Clear();
-  if (const draco::Status s = encoder.EncodeMeshToBuffer(mesh, &buffer); !s.ok())
-    return Internal(std::string("Draco encoding failed: ") + s.error_msg());
+  return mesh;
+}
 
-  EncodedCluster out;
-  out.bytes.assign(reinterpret_cast<const uint8_t*>(buffer.data()),
-                   reinterpret_cast<const uint8_t*>(buffer.data()) + buffer.size());
-  // The table row a reader will check against is what Draco decodes: edgebreaker may split
-  // non-manifold vertices, so the counts can differ from the input's.
-  draco::DecoderBuffer in;
-  in.Init(buffer.data(), buffer.size());
-  draco::Decoder decoder;
-  auto decoded = decoder.DecodeMeshFromBuffer(&in);
-  if (!decoded.ok())
-    return Internal(std::string("Draco cannot decode its own output: ") + decoded.status().error_msg());
-  const draco::Mesh& back = *decoded.value();
-  out.info.vertex_count = back.num_points();
-  out.info.triangle_count = back.num_faces();
-  out.info.sh_bytes = uint32_t(buffer.size() - std::min(buffer.size(), geometry_only));
-  if (out.info.vertex_count > kMaxClusterVertices)
-    return Internal("Draco split the cluster's vertices past 65535; use smaller clusters");
-  const draco::PointAttribute* pos = back.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-  std::fill_n(out.info.bounds_lo, 3, INFINITY);
-  std::fill_n(out.info.bounds_hi, 3, -INFINITY);
-  for (uint32_t p = 0; p < back.num_points(); ++p) {
-    float xyz[3];
-    pos->ConvertValue<float>(pos->mapped_index(draco::PointIndex(p)), 3, xyz);
-    for (int k = 0; k < 3; ++k) {
-      out.info.bounds_lo[k] = std::min(out.info.bounds_lo[k], xyz[k]);
-      out.info.bounds_hi[k] = std::max(out.info.bounds_hi[k], xyz[k]);
+}  // namespace
+
+Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
+                                     const Quantization& quant) {
+  const size_t n = cluster.positions.size() / 3;
+  if (n > kMaxClusterVertices || cluster.normals.size() != 3 * n || cluster.albedo.size() != 3 * n ||
+      cluster.sh.size() != n * meta.sh_stride())
+    return Internal("EncodeCluster: inconsistent cluster arrays");
+  const std::unique_ptr<draco::Mesh> geometry = BuildMesh(cluster, meta, quant, false);
+  const std::unique_ptr<draco::Mesh> full = BuildMesh(cluster, meta, quant, true);
+  // Edgebreaker compresses best but splits non-manifold vertices, which can push a cluster past
+  // 65535 vertices; the sequential method keeps the points as given and is the fallback.
+  for (const int method : {draco::MESH_EDGEBREAKER_ENCODING, draco::MESH_SEQUENTIAL_ENCODING}) {
+    draco::Encoder encoder;
+    encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, int(quant.position_bits), 3,
+                                             quant.position_origin, quant.position_range);
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, int(quant.normal_bits));
+    encoder.SetEncodingMethod(method);
+    draco::EncoderBuffer buffer;
+    // Geometry alone first, to measure what the SH attributes add.
+    if (const draco::Status s = encoder.EncodeMeshToBuffer(*geometry, &buffer); !s.ok())
+      return Internal(std::string("Draco encoding failed: ") + s.error_msg());
+    const size_t geometry_only = buffer.size();
+    buffer.Clear();
+    if (const draco::Status s = encoder.EncodeMeshToBuffer(*full, &buffer); !s.ok())
+      return Internal(std::string("Draco encoding failed: ") + s.error_msg());
+    // The table row a reader will check against is what Draco decodes.
+    draco::DecoderBuffer in;
+    in.Init(buffer.data(), buffer.size());
+    draco::Decoder decoder;
+    auto decoded = decoder.DecodeMeshFromBuffer(&in);
+    if (!decoded.ok())
+      return Internal(std::string("Draco cannot decode its own output: ") + decoded.status().error_msg());
+    const draco::Mesh& back = *decoded.value();
+    if (back.num_points() > kMaxClusterVertices) continue;
+    EncodedCluster out;
+    out.bytes.assign(reinterpret_cast<const uint8_t*>(buffer.data()),
+                     reinterpret_cast<const uint8_t*>(buffer.data()) + buffer.size());
+    out.info.vertex_count = back.num_points();
+    out.info.triangle_count = back.num_faces();
+    out.info.sh_bytes = uint32_t(buffer.size() - std::min(buffer.size(), geometry_only));
+    const draco::PointAttribute* pos = back.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    std::fill_n(out.info.bounds_lo, 3, INFINITY);
+    std::fill_n(out.info.bounds_hi, 3, -INFINITY);
+    for (uint32_t p = 0; p < back.num_points(); ++p) {
+      float xyz[3];
+      pos->ConvertValue<float>(pos->mapped_index(draco::PointIndex(p)), 3, xyz);
+      for (int k = 0; k < 3; ++k) {
+        out.info.bounds_lo[k] = std::min(out.info.bounds_lo[k], xyz[k]);
+        out.info.bounds_hi[k] = std::max(out.info.bounds_hi[k], xyz[k]);
+      }
     }
+    return out;
   }
-  return out;
+  return Internal("Draco decodes the cluster with more than 65535 vertices by either method");
 }
 
 Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,

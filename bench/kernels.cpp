@@ -1,0 +1,139 @@
+// Google Benchmark microbenchmarks of the hot kernels: SH evaluation per lmax, environment
+// projection, edge scoring, CRC-32C, SH quantization, cluster encode and decode, one point's
+// transfer. Run: build/bin/prt_kernels (results: docs/BENCHMARKS.md).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+#include "pipeline/lighting.h"
+#include "pipeline/scoring.h"
+#include "pipeline/sh.h"
+#include "prts/codec.h"
+
+namespace prt {
+namespace {
+
+void BM_EvalSh(benchmark::State& state) {
+  const int lmax = int(state.range(0));
+  double out[64];
+  double z = 0.3;
+  for (auto _ : state) {
+    z = z > 0.9 ? -0.9 : z + 1e-3;
+    const double r = std::sqrt(1 - z * z);
+    EvalSh(lmax, r * 0.6, z, r * 0.8, out);
+    benchmark::DoNotOptimize(out);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()));
+}
+BENCHMARK(BM_EvalSh)->DenseRange(1, 7, 2);
+
+void BM_ProjectEnvironment(benchmark::State& state) {
+  const Environment sky = ProceduralSky();
+  for (auto _ : state) benchmark::DoNotOptimize(ProjectEnvironment(sky, int(state.range(0))));
+  state.SetItemsProcessed(int64_t(state.iterations()) * sky.width * sky.height);
+}
+BENCHMARK(BM_ProjectEnvironment)->Arg(3)->Arg(7)->Unit(benchmark::kMillisecond);
+
+void BM_EdgeError(benchmark::State& state) {
+  const Estimator e = Estimator(state.range(0));
+  std::mt19937 rng(1);
+  std::vector<float> t(3 * 48);
+  for (float& v : t) v = float(rng() % 1000) / 1000.0f;
+  const float n1[3] = {0, 1, 0}, n2[3] = {0.6f, 0.8f, 0};
+  for (auto _ : state)
+    benchmark::DoNotOptimize(EdgeError(e, t.data(), t.data() + 48, t.data() + 96, 48, n1, n2, 1.0));
+  state.SetItemsProcessed(int64_t(state.iterations()));
+}
+BENCHMARK(BM_EdgeError)->DenseRange(0, 3);
+
+void BM_Crc32c(benchmark::State& state) {
+  std::vector<uint8_t> data(size_t(1) << 20);
+  std::mt19937 rng(2);
+  for (uint8_t& b : data) b = uint8_t(rng());
+  for (auto _ : state) benchmark::DoNotOptimize(Crc32c(data));
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(data.size()));
+}
+BENCHMARK(BM_Crc32c);
+
+void BM_QuantizeSh(benchmark::State& state) {
+  std::vector<float> sh(16 * 4096);
+  std::mt19937 rng(3);
+  for (float& v : sh) v = float(rng() % 10000) / 5000.0f - 1.0f;
+  Quantization q;
+  FitShQuantization(sh, 16, 10, q);
+  for (auto _ : state) {
+    uint32_t sum = 0;
+    for (size_t i = 0; i < sh.size(); ++i) sum += QuantizeSh(q, i % 16, sh[i]);
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(sh.size()));
+}
+BENCHMARK(BM_QuantizeSh);
+
+// One refined box-on-plane bake shared by the codec and transfer kernels.
+const BakeResult& Bake() {
+  static const BakeResult bake = [] {
+    BakeOptions o;
+    o.transfer.rays = 256;
+    RefineOptions r;
+    r.budget = 20000;
+    o.refine = r;
+    return std::move(RunBake(LoadScene("builtin:box-on-plane").value(), o)).value();
+  }();
+  return bake;
+}
+
+void BM_EncodeCluster(benchmark::State& state) {
+  const BakeResult& b = Bake();
+  Metadata meta;
+  meta.lmax = uint32_t(b.transfer.lmax);
+  meta.channels = uint32_t(b.transfer.channels);
+  Quantization q;
+  q.position_range = 10;
+  for (float& o : q.position_origin) o = -5;
+  FitShQuantization(b.transfer.coeffs, meta.sh_stride(), 10, q);
+  const ClusterGeometry g{b.scene.positions, b.scene.normals, b.scene.albedo, b.scene.triangles,
+                          b.transfer.coeffs};
+  for (auto _ : state) benchmark::DoNotOptimize(EncodeCluster(g, meta, q));
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(b.scene.vertex_count()));
+}
+BENCHMARK(BM_EncodeCluster)->Unit(benchmark::kMillisecond);
+
+void BM_DecodeCluster(benchmark::State& state) {
+  const BakeResult& b = Bake();
+  Metadata meta;
+  meta.lmax = uint32_t(b.transfer.lmax);
+  meta.channels = uint32_t(b.transfer.channels);
+  Quantization q;
+  q.position_range = 10;
+  for (float& o : q.position_origin) o = -5;
+  FitShQuantization(b.transfer.coeffs, meta.sh_stride(), 10, q);
+  const EncodedCluster e =
+      EncodeCluster(
+          {b.scene.positions, b.scene.normals, b.scene.albedo, b.scene.triangles, b.transfer.coeffs}, meta, q)
+          .value();
+  for (auto _ : state) benchmark::DoNotOptimize(DecodeCluster(e.bytes, meta, q, e.info, 0, ""));
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(e.info.vertex_count));
+}
+BENCHMARK(BM_DecodeCluster)->Unit(benchmark::kMillisecond);
+
+void BM_PointTransfer(benchmark::State& state) {
+  const BakeResult& b = Bake();
+  std::vector<float> weights(b.context.directions.size()), out(b.transfer.stride());
+  size_t v = 0, rays = 0;
+  for (auto _ : state) {
+    v = (v + 97) % b.scene.vertex_count();
+    rays += PointTransfer(b.context, &b.scene.positions[3 * v], &b.scene.normals[3 * v],
+                          &b.scene.albedo[3 * v], out.data(), weights);
+  }
+  state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PointTransfer);
+
+}  // namespace
+}  // namespace prt
+
+BENCHMARK_MAIN();

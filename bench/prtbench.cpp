@@ -1,0 +1,502 @@
+// prtbench: end-to-end benchmarks, each printing ratios measured in the same run.
+//
+//   prtbench throughput [--json]   our transfer stage against raw Embree rtcOccluded1 on the same rays
+//   prtbench scaling    [--json]   1 thread against 2 (and all) per stage
+//   prtbench stages     [--json]   share of bake time per stage at 1024 rays per vertex
+//   prtbench growth     [--json]   time and peak memory for 10k, 100k, 1M output triangles
+//   prtbench loader     [--json]   .prts decode against Draco's decode of the same geometry
+//
+// Results and the machine they were measured on: docs/BENCHMARKS.md.
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
+#include <embree3/rtcore.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+#include "pipeline/compress.h"
+#include "prts/reader.h"
+
+extern char** environ;
+
+namespace {
+
+using namespace prt;
+using nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+int ThreadCount() {
+  return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
+double Seconds(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string DefaultMesh() {
+  const std::filesystem::path bunny =
+      std::filesystem::path(PRT_SOURCE_DIR) / ".." / "shared" / "data" / "bunny.obj";
+  return std::filesystem::exists(bunny) ? bunny.string() : "builtin:sphere-on-plane";
+}
+
+Scene LoadOrDie(const std::string& input, bool ground) {
+  Result<Scene> scene = LoadScene(input);
+  if (!scene.ok()) {
+    std::fprintf(stderr, "prtbench: %s\n", scene.status().message().c_str());
+    std::exit(2);
+  }
+  if (ground) AddGroundPlane(scene.value());
+  return std::move(scene).value();
+}
+
+void Emit(bool json, const ordered_json& j, const std::string& table) {
+  if (json)
+    std::printf("%s\n", j.dump(2).c_str());
+  else
+    std::printf("%s", table.c_str());
+}
+
+std::string Format(const char* fmt, auto... args) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
+
+// ---- throughput ----------------------------------------------------------------------------------
+
+// The rays the transfer stage casts, as a flat list: for every vertex, every direction of the set
+// above its horizon, from the offset origin.
+struct RayList {
+  std::vector<float> org, dir;  // 3 floats per ray
+  size_t size() const { return org.size() / 3; }
+};
+
+RayList TransferRays(const TransferContext& ctx, const Scene& scene) {
+  RayList rays;
+  const DirectionSet& d = ctx.directions;
+  for (size_t v = 0; v < scene.vertex_count(); ++v) {
+    const float* p = &scene.positions[3 * v];
+    const float* n = &scene.normals[3 * v];
+    for (size_t j = 0; j < d.size(); ++j) {
+      if (n[0] * d.x[j] + n[1] * d.y[j] + n[2] * d.z[j] <= 0) continue;
+      for (int a = 0; a < 3; ++a) rays.org.push_back(p[a] + ctx.ray_offset * n[a]);
+      rays.dir.insert(rays.dir.end(), {d.x[j], d.y[j], d.z[j]});
+    }
+  }
+  return rays;
+}
+
+// Raw Embree: its own device and scene with the flags RayScene uses, rtcOccluded1 per ray.
+double RawOcclusionSeconds(const Scene& scene, const RayList& rays, size_t& hits) {
+  RTCDevice device = rtcNewDevice("verbose=0");
+  RTCScene rtc = rtcNewScene(device);
+  rtcSetSceneFlags(rtc, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, scene.vertex_count()));
+  auto* t = static_cast<uint32_t*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, scene.triangle_count()));
+  std::copy(scene.positions.begin(), scene.positions.end(), v);
+  std::copy(scene.triangles.begin(), scene.triangles.end(), t);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(rtc, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(rtc);
+  std::atomic<size_t> occluded{0};
+  const auto start = Clock::now();
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      RTCIntersectContext context;
+                      rtcInitIntersectContext(&context);
+                      size_t local = 0;
+                      for (size_t i = r.begin(); i < r.end(); ++i) {
+                        RTCRay ray;
+                        ray.org_x = rays.org[3 * i];
+                        ray.org_y = rays.org[3 * i + 1];
+                        ray.org_z = rays.org[3 * i + 2];
+                        ray.dir_x = rays.dir[3 * i];
+                        ray.dir_y = rays.dir[3 * i + 1];
+                        ray.dir_z = rays.dir[3 * i + 2];
+                        ray.tnear = 0;
+                        ray.tfar = INFINITY;
+                        ray.time = 0;
+                        ray.mask = UINT32_MAX;
+                        ray.id = 0;
+                        ray.flags = 0;
+                        rtcOccluded1(rtc, &context, &ray);
+                        local += ray.tfar < 0;
+                      }
+                      occluded += local;
+                    });
+  const double seconds = Seconds(start);
+  hits = occluded;
+  rtcReleaseScene(rtc);
+  rtcReleaseDevice(device);
+  return seconds;
+}
+
+int Throughput(const std::string& input, int rays_per_vertex, int repeats, bool json) {
+  const Scene scene = LoadOrDie(input, false);
+  Result<std::unique_ptr<RayScene>> rs = RayScene::Build(scene.positions, scene.triangles);
+  if (!rs.ok()) return 2;
+  TransferOptions o;
+  o.rays = rays_per_vertex;
+  const TransferContext ctx = MakeTransferContext(o, scene, rs->get());
+  const RayList rays = TransferRays(ctx, scene);
+  double ours = INFINITY, raw = INFINITY;
+  size_t cast = 0, hits = 0;
+  for (int r = 0; r < repeats; ++r) {
+    Transfer transfer;
+    const auto start = Clock::now();
+    cast = ComputeTransfer(ctx, scene, 0, transfer);
+    ours = std::min(ours, Seconds(start));
+    raw = std::min(raw, RawOcclusionSeconds(scene, rays, hits));
+  }
+  const double ours_rate = double(cast) / ours / 1e6, raw_rate = double(rays.size()) / raw / 1e6;
+  ordered_json j = {{"mesh", input},
+                    {"vertices", scene.vertex_count()},
+                    {"triangles", scene.triangle_count()},
+                    {"rays_per_vertex", rays_per_vertex},
+                    {"rays", cast},
+                    {"raw_rays", rays.size()},
+                    {"occluded_fraction", double(hits) / double(std::max<size_t>(rays.size(), 1))},
+                    {"threads", ThreadCount()},
+                    {"raw_mrays_per_s", raw_rate},
+                    {"transfer_mrays_per_s", ours_rate},
+                    {"ratio", ours_rate / raw_rate}};
+  Emit(json, j,
+       Format("throughput on %s (%zu vertices, %zu triangles, %d rays/vertex, %d threads, best of %d)\n"
+              "  raw Embree rtcOccluded1 : %8.2f Mrays/s (%zu rays)\n"
+              "  transfer stage          : %8.2f Mrays/s (%zu rays, SH projection included)\n"
+              "  ratio                   : %8.3f\n",
+              input.c_str(), scene.vertex_count(), scene.triangle_count(), rays_per_vertex, ThreadCount(),
+              repeats, raw_rate, rays.size(), ours_rate, cast, ours_rate / raw_rate));
+  return 0;
+}
+
+// ---- a full bake with timings ---------------------------------------------------------------------
+
+struct TimedBake {
+  std::map<std::string, double> seconds;
+  size_t rays = 0, vertices = 0, triangles = 0, bytes = 0;
+};
+
+TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
+  BakeOptions o;
+  o.transfer.rays = rays;
+  if (budget) {
+    RefineOptions r;
+    r.budget = budget;
+    r.min_edge = 1e-3 * ComputeBounds(input.positions).diagonal();
+    o.refine = r;
+  }
+  Result<BakeResult> bake = RunBake(input, o);
+  if (!bake.ok()) std::exit(2);
+  TimedBake out;
+  out.seconds = bake->seconds;
+  out.rays = bake->rays_cast;
+  out.vertices = bake->scene.vertex_count();
+  out.triangles = bake->scene.triangle_count();
+  std::FILE* f = std::tmpfile();
+  const auto start = Clock::now();
+  Result<CompressStats> written =
+      WritePrts(bake->scene, bake->transfer, Metadata{}, CompressOptions{}, "", f);
+  std::fflush(f);
+  out.seconds["compress"] = Seconds(start);
+  std::fclose(f);
+  if (!written.ok()) std::exit(2);
+  out.bytes = written->file_bytes;
+  return out;
+}
+
+double Get(const std::map<std::string, double>& m, const char* key) {
+  const auto it = m.find(key);
+  return it == m.end() ? 0.0 : it->second;
+}
+
+const char* kStages[] = {"bvh", "transfer", "refine_transfer", "scoring", "splitting", "queue", "compress"};
+
+int Scaling(const std::string& input, int rays, size_t budget, bool json) {
+  const Scene scene = LoadOrDie(input, true);
+  const int all = tbb::info::default_concurrency();
+  std::vector<int> counts = {1, 2};
+  if (all > 2) counts.push_back(all);
+  std::vector<TimedBake> runs;
+  for (int threads : counts) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] { runs.push_back(BakeAndWrite(scene, rays, budget)); });
+  }
+  ordered_json j = {{"mesh", input + " + ground"}, {"rays_per_vertex", rays}, {"budget", budget}};
+  std::string table = Format("thread scaling: %s + ground, %d rays/vertex, refined to %zu triangles\n  %-16s",
+                             input.c_str(), rays, budget, "stage");
+  for (int t : counts) table += Format("%9d thr", t);
+  table += Format("  speedup (1 -> %d)\n", counts[1]);
+  const auto row = [&](const std::string& name, auto value) {
+    table += Format("  %-16s", name.c_str());
+    ordered_json r;
+    for (size_t i = 0; i < runs.size(); ++i) {
+      table += Format("%11.3fs", value(runs[i]));
+      r[std::to_string(counts[i]) + "_threads_s"] = value(runs[i]);
+    }
+    const double speedup = value(runs[1]) > 0 ? value(runs[0]) / value(runs[1]) : 0.0;
+    r["speedup_2"] = speedup;
+    table += Format("  %6.2fx\n", speedup);
+    j["stages"][name] = r;
+  };
+  for (const char* stage : kStages) row(stage, [&](const TimedBake& b) { return Get(b.seconds, stage); });
+  row("total", [&](const TimedBake& b) {
+    double s = Get(b.seconds, "compress");
+    for (const auto& [k, v] : b.seconds)
+      if (k == "bvh" || k == "transfer" || k == "refine") s += v;
+    return s;
+  });
+  Emit(json, j, table);
+  return 0;
+}
+
+int Stages(const std::string& input, int rays, size_t budget, bool json) {
+  const Scene scene = LoadOrDie(input, true);
+  const TimedBake b = BakeAndWrite(scene, rays, budget);
+  const double tracing = Get(b.seconds, "transfer") + Get(b.seconds, "refine_transfer");
+  const double total = Get(b.seconds, "bvh") + Get(b.seconds, "transfer") + Get(b.seconds, "refine") +
+                       Get(b.seconds, "compress");
+  ordered_json j = {{"mesh", input + " + ground"}, {"rays_per_vertex", rays}, {"budget", budget},
+                    {"triangles", b.triangles},    {"rays", b.rays},          {"total_s", total}};
+  std::string table =
+      Format("stage breakdown: %s + ground refined to %zu triangles, %d rays/vertex, %d threads\n",
+             input.c_str(), b.triangles, rays, ThreadCount());
+  for (const char* stage : kStages) {
+    const double s = Get(b.seconds, stage);
+    j["share"][stage] = s / total;
+    table += Format("  %-16s %8.3f s  %5.1f%%\n", stage, s, 100 * s / total);
+  }
+  j["not_ray_casting_share"] = 1 - tracing / total;
+  table += Format("  everything but ray casting: %.1f%% of %.3f s\n", 100 * (1 - tracing / total), total);
+  Emit(json, j, table);
+  return 0;
+}
+
+// ---- growth: each size in a child process, for its own peak memory -------------------------------
+
+int GrowthOne(const std::string& input, int rays, size_t budget) {
+  const Scene scene = LoadOrDie(input, true);
+  const auto start = Clock::now();
+  const TimedBake b = BakeAndWrite(scene, rays, budget);
+  std::printf("%s\n", ordered_json{{"seconds", Seconds(start)},
+                                   {"triangles", b.triangles},
+                                   {"vertices", b.vertices},
+                                   {"bytes", b.bytes},
+                                   {"rays", b.rays}}
+                          .dump()
+                          .c_str());
+  return 0;
+}
+
+int Growth(const char* self, const std::string& input, int rays, bool json) {
+  ordered_json j = {
+      {"mesh", input + " + ground"}, {"rays_per_vertex", rays}, {"runs", ordered_json::array()}};
+  std::string table = Format(
+      "growth: %s + ground refined to N triangles, %d rays/vertex, one process per size\n"
+      "  %10s %10s %9s %10s %14s %16s\n",
+      input.c_str(), rays, "triangles", "vertices", "seconds", "peak MiB", "bytes/vertex",
+      "s / (n log2 n) ns");
+  for (size_t budget : {size_t(10000), size_t(100000), size_t(1000000)}) {
+    int fds[2];
+    if (pipe(fds) != 0) return 1;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
+    posix_spawn_file_actions_addclose(&actions, fds[0]);
+    const std::string b = std::to_string(budget), r = std::to_string(rays);
+    const char* argv[] = {self,      "growth-one", "--mesh",  input.c_str(), "--rays",
+                          r.c_str(), "--budget",   b.c_str(), nullptr};
+    pid_t pid;
+    if (posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, const_cast<char**>(argv), environ) != 0)
+      return 1;
+    close(fds[1]);
+    std::string out;
+    char buf[4096];
+    for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) out.append(buf, size_t(n));
+    close(fds[0]);
+    int status = 0;
+    struct rusage usage {};
+    wait4(pid, &status, 0, &usage);
+    posix_spawn_file_actions_destroy(&actions);
+    ordered_json run = ordered_json::parse(out, nullptr, false);
+    if (run.is_discarded() || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return 1;
+    const double peak = double(usage.ru_maxrss) * 1024;  // KiB
+    const double n = run["triangles"].get<double>();
+    run["peak_bytes"] = peak;
+    run["peak_bytes_per_vertex"] = peak / run["vertices"].get<double>();
+    run["seconds_per_n_log_n_ns"] = run["seconds"].get<double>() / (n * std::log2(n)) * 1e9;
+    table += Format("  %10.0f %10.0f %9.2f %10.1f %14.0f %16.3f\n", n, run["vertices"].get<double>(),
+                    run["seconds"].get<double>(), peak / 1048576, run["peak_bytes_per_vertex"].get<double>(),
+                    run["seconds_per_n_log_n_ns"].get<double>());
+    j["runs"].push_back(run);
+  }
+  Emit(json, j, table);
+  return 0;
+}
+
+// ---- loader ---------------------------------------------------------------------------------------
+
+int Loader(const std::string& input, size_t budget, int repeats, bool json) {
+  const Scene scene = LoadOrDie(input, true);
+  BakeOptions o;
+  o.transfer.rays = 64;
+  RefineOptions r;
+  r.budget = budget;
+  r.min_edge = 1e-3 * ComputeBounds(scene.positions).diagonal();
+  o.refine = r;
+  Result<BakeResult> bake = RunBake(scene, o);
+  if (!bake.ok()) return 2;
+  std::FILE* f = std::tmpfile();
+  if (!WritePrts(bake->scene, bake->transfer, Metadata{}, CompressOptions{}, "", f).ok()) return 2;
+  std::fseek(f, 0, SEEK_END);
+  std::vector<uint8_t> bytes(size_t(std::ftell(f)));
+  std::rewind(f);
+  if (std::fread(bytes.data(), 1, bytes.size(), f) != bytes.size()) return 2;
+  std::fclose(f);
+  Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
+  if (!file.ok()) return 2;
+  const PrtsInfo& info = file->info();
+  // Draco alone on the same payloads (geometry and SH), and on the geometry alone (the same
+  // clusters re-encoded without the SH attributes).
+  std::vector<std::vector<char>> geometry_only;
+  for (uint32_t c = 0; c < info.clusters.size(); ++c) {
+    Result<DecodedCluster> d = file->DecodeCluster(c);
+    if (!d.ok()) return 2;
+    draco::Mesh mesh;
+    mesh.set_num_points(uint32_t(d->vertex_count()));
+    for (size_t t = 0; t < d->triangle_count(); ++t)
+      mesh.AddFace({draco::PointIndex(d->triangles[3 * t]), draco::PointIndex(d->triangles[3 * t + 1]),
+                    draco::PointIndex(d->triangles[3 * t + 2])});
+    for (auto [type, data] : {std::pair{draco::GeometryAttribute::POSITION, &d->positions},
+                              std::pair{draco::GeometryAttribute::NORMAL, &d->normals}}) {
+      draco::GeometryAttribute ga;
+      ga.Init(type, nullptr, 3, draco::DT_FLOAT32, false, 12, 0);
+      const int id = mesh.AddAttribute(ga, true, uint32_t(d->vertex_count()));
+      for (size_t v = 0; v < d->vertex_count(); ++v)
+        mesh.attribute(id)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), &(*data)[3 * v]);
+    }
+    draco::Encoder encoder;
+    encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION,
+                                             int(info.quant.position_bits), 3, info.quant.position_origin,
+                                             info.quant.position_range);
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, int(info.quant.normal_bits));
+    draco::EncoderBuffer buffer;
+    if (!encoder.EncodeMeshToBuffer(mesh, &buffer).ok()) return 2;
+    geometry_only.emplace_back(buffer.data(), buffer.data() + buffer.size());
+  }
+  const auto draco_decode = [&](const auto& payload) {
+    draco::DecoderBuffer in;
+    in.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
+    draco::Decoder decoder;
+    return decoder.DecodeMeshFromBuffer(&in).ok();
+  };
+  double ours = INFINITY, draco_full = INFINITY, draco_geometry = INFINITY;
+  for (int rep = 0; rep < repeats; ++rep) {
+    auto start = Clock::now();
+    if (!file->DecodeAll(1).ok()) return 2;
+    ours = std::min(ours, Seconds(start));
+    start = Clock::now();
+    for (size_t c = 0; c < info.clusters.size(); ++c)
+      if (!draco_decode(file->Payload(info.cluster_chunk[c]))) return 2;
+    draco_full = std::min(draco_full, Seconds(start));
+    start = Clock::now();
+    for (const auto& g : geometry_only)
+      if (!draco_decode(g)) return 2;
+    draco_geometry = std::min(draco_geometry, Seconds(start));
+  }
+  const double v = double(info.meta.vertex_count);
+  ordered_json j = {{"mesh", input + " + ground"},
+                    {"vertices", info.meta.vertex_count},
+                    {"clusters", info.clusters.size()},
+                    {"file_bytes", bytes.size()},
+                    {"prts_vertices_per_s", v / ours},
+                    {"draco_same_payload_vertices_per_s", v / draco_full},
+                    {"draco_geometry_only_vertices_per_s", v / draco_geometry},
+                    {"overhead_vs_draco_same_payload", ours / draco_full - 1},
+                    {"ratio_vs_draco_geometry_only", ours / draco_geometry}};
+  Emit(json, j,
+       Format(
+           "loader: %s + ground refined to %zu triangles, %.0f vertices in %zu clusters, one thread, best of "
+           "%d\n"
+           "  prts (CRC, validation, Draco, dequantization): %6.2f Mvertices/s\n"
+           "  Draco alone, same payloads (geometry + SH)   : %6.2f Mvertices/s -> the format adds %.1f%%\n"
+           "  Draco alone, geometry without SH             : %6.2f Mvertices/s -> prts takes %.2fx as long\n",
+           input.c_str(), budget, v, info.clusters.size(), repeats, v / ours / 1e6, v / draco_full / 1e6,
+           100 * (ours / draco_full - 1), v / draco_geometry / 1e6, ours / draco_geometry));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"prtbench: end-to-end benchmarks of prtbake (results: docs/BENCHMARKS.md)"};
+  app.require_subcommand(1);
+  std::string mesh = DefaultMesh();
+  int rays = 1024, repeats = 3, threads = 0;
+  size_t budget = 30000;
+  bool json = false;
+  // Defaults differ per subcommand; they are applied after parsing to the options not given.
+  std::map<CLI::App*, std::pair<int, size_t>> defaults;
+  const auto common = [&](CLI::App* c, int default_rays, size_t default_budget) {
+    defaults[c] = {default_rays, default_budget};
+    c->add_option("--mesh", mesh, "input mesh")->capture_default_str();
+    c->add_option("--rays", rays, "rays per vertex (default " + std::to_string(default_rays) + ")");
+    c->add_option("--budget", budget,
+                  "refine to this many triangles (default " + std::to_string(default_budget) + ")");
+    c->add_option("--threads", threads, "threads (0: all)");
+    c->add_flag("--json", json, "print one JSON object");
+  };
+  CLI::App* throughput = app.add_subcommand("throughput", "transfer stage vs raw Embree on the same rays");
+  common(throughput, 1024, 0);
+  throughput->add_option("--repeats", repeats, "best of N")->capture_default_str();
+  CLI::App* scaling = app.add_subcommand("scaling", "1 vs 2 (and all) threads, per stage");
+  common(scaling, 1024, 30000);
+  CLI::App* stages = app.add_subcommand("stages", "share of bake time per stage");
+  common(stages, 1024, 30000);
+  CLI::App* growth = app.add_subcommand("growth", "time and peak memory for 10k, 100k, 1M triangles");
+  common(growth, 64, 0);
+  CLI::App* growth_one = app.add_subcommand("growth-one", "one growth run (used by growth)");
+  common(growth_one, 64, 10000);
+  growth_one->group("");
+  CLI::App* loader = app.add_subcommand("loader", ".prts decode vs Draco decode");
+  common(loader, 64, 200000);
+  loader->add_option("--repeats", repeats, "best of N")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  for (const auto& [cmd, d] : defaults)
+    if (*cmd) {
+      if (!cmd->count("--rays")) rays = d.first;
+      if (!cmd->count("--budget")) budget = d.second;
+    }
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            threads > 0 ? size_t(threads) : size_t(tbb::info::default_concurrency()));
+  if (*throughput) return Throughput(mesh, rays, repeats, json);
+  if (*scaling) return Scaling(mesh, rays, budget, json);
+  if (*stages) return Stages(mesh, rays, budget, json);
+  if (*growth) return Growth(argv[0], mesh, rays, json);
+  if (*growth_one) return GrowthOne(mesh, rays, budget);
+  return Loader(mesh, budget, repeats, json);
+}
