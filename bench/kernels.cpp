@@ -86,36 +86,32 @@ const BakeResult& Bake() {
   return bake;
 }
 
-void BM_EncodeCluster(benchmark::State& state) {
-  const BakeResult& b = Bake();
+// The bake's whole mesh as one cluster, with the metadata and quantization to encode it.
+struct WholeCluster {
   Metadata meta;
-  meta.lmax = uint32_t(b.transfer.lmax);
-  meta.channels = uint32_t(b.transfer.channels);
-  Quantization q;
-  q.position_range = 10;
-  for (float& o : q.position_origin) o = -5;
-  FitShQuantization(b.transfer.coeffs, meta.sh_stride(), 10, q);
-  const ClusterGeometry g{b.scene.positions, b.scene.normals, b.scene.albedo, b.scene.triangles,
-                          b.transfer.coeffs};
-  for (auto _ : state) benchmark::DoNotOptimize(EncodeCluster(g, meta, q));
-  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(b.scene.vertex_count()));
+  Quantization quant;
+  ClusterGeometry geometry;
+  explicit WholeCluster(const BakeResult& b)
+      : geometry{b.scene.positions, b.scene.normals, b.scene.albedo, b.scene.triangles, b.transfer.coeffs} {
+    meta.lmax = uint32_t(b.transfer.lmax);
+    meta.channels = uint32_t(b.transfer.channels);
+    quant.position_range = 10;
+    for (float& o : quant.position_origin) o = -5;
+    FitShQuantization(b.transfer.coeffs, meta.sh_stride(), 10, quant);
+  }
+};
+
+void BM_EncodeCluster(benchmark::State& state) {
+  const WholeCluster c(Bake());
+  for (auto _ : state) benchmark::DoNotOptimize(EncodeCluster(c.geometry, c.meta, c.quant));
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(Bake().scene.vertex_count()));
 }
 BENCHMARK(BM_EncodeCluster)->Unit(benchmark::kMillisecond);
 
 void BM_DecodeCluster(benchmark::State& state) {
-  const BakeResult& b = Bake();
-  Metadata meta;
-  meta.lmax = uint32_t(b.transfer.lmax);
-  meta.channels = uint32_t(b.transfer.channels);
-  Quantization q;
-  q.position_range = 10;
-  for (float& o : q.position_origin) o = -5;
-  FitShQuantization(b.transfer.coeffs, meta.sh_stride(), 10, q);
-  const EncodedCluster e =
-      EncodeCluster(
-          {b.scene.positions, b.scene.normals, b.scene.albedo, b.scene.triangles, b.transfer.coeffs}, meta, q)
-          .value();
-  for (auto _ : state) benchmark::DoNotOptimize(DecodeCluster(e.bytes, meta, q, e.info, 0, ""));
+  const WholeCluster c(Bake());
+  const EncodedCluster e = EncodeCluster(c.geometry, c.meta, c.quant).value();
+  for (auto _ : state) benchmark::DoNotOptimize(DecodeCluster(e.bytes, c.meta, c.quant, e.info, 0, ""));
   state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(e.info.vertex_count));
 }
 BENCHMARK(BM_DecodeCluster)->Unit(benchmark::kMillisecond);
