@@ -77,6 +77,31 @@ bool RayScene::Occluded(const float origin[3], const float dir[3], float tnear, 
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 
+void RayScene::Occluded8(const bool active[kPacket], const float origin[3][kPacket],
+                         const float dir[3][kPacket], float tnear, bool occluded[kPacket]) const {
+  alignas(32) int valid[kPacket];
+  alignas(32) RTCRay8 ray;
+  for (int i = 0; i < kPacket; ++i) {
+    valid[i] = active[i] ? -1 : 0;
+    ray.org_x[i] = origin[0][i];
+    ray.org_y[i] = origin[1][i];
+    ray.org_z[i] = origin[2][i];
+    ray.dir_x[i] = dir[0][i];
+    ray.dir_y[i] = dir[1][i];
+    ray.dir_z[i] = dir[2][i];
+    ray.tnear[i] = tnear;
+    ray.tfar[i] = std::numeric_limits<float>::infinity();
+    ray.time[i] = 0;
+    ray.mask[i] = UINT32_MAX;
+    ray.id[i] = unsigned(i);
+    ray.flags[i] = 0;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  rtcOccluded8(valid, impl_->scene, &context, &ray);
+  for (int i = 0; i < kPacket; ++i) occluded[i] = active[i] && ray.tfar[i] < 0;
+}
+
 Hit RayScene::Intersect(const float origin[3], const float dir[3], float tnear) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);

@@ -31,6 +31,13 @@ class RayScene {
   // True when the segment origin + t dir, t in [tnear, tfar], hits any triangle.
   bool Occluded(const float origin[3], const float dir[3], float tnear,
                 float tfar = std::numeric_limits<float>::infinity()) const;
+  // Occlusion of up to kPacket rays in one Embree packet query, each over [tnear, inf): lane i is
+  // tested when active[i], and occluded[i] is set for it. Each lane gets the answer Occluded gives
+  // for the same ray (tested); packets pay off when the rays are coherent (one direction from
+  // neighbouring points).
+  static constexpr int kPacket = 8;
+  void Occluded8(const bool active[kPacket], const float origin[3][kPacket], const float dir[3][kPacket],
+                 float tnear, bool occluded[kPacket]) const;
   // The closest triangle hit by origin + t dir, t >= tnear.
   Hit Intersect(const float origin[3], const float dir[3], float tnear) const;
 

@@ -277,17 +277,18 @@ bool Refiner::Splittable(uint32_t t) const {
 
 void Refiner::TraceNewVertices(size_t first) {
   std::vector<uint32_t> pending;
-  for (size_t v = first; v < scene_.vertex_count(); ++v)
-    if (!traced_[v]) pending.push_back(uint32_t(v));
-  std::vector<size_t> rays(pending.size());
-  tbb::parallel_for(size_t(0), pending.size(), [&](size_t i) {
-    std::vector<float> weights(ctx_.directions.size());
-    const uint32_t v = pending[i];
-    rays[i] = PointTransfer(ctx_, Pos(v), &scene_.normals[3 * size_t(v)], &scene_.albedo[3 * size_t(v)],
-                            transfer_.vertex(v), weights);
-  });
+  std::vector<float> positions, normals, albedo;
+  for (size_t v = first; v < scene_.vertex_count(); ++v) {
+    if (traced_[v]) continue;
+    pending.push_back(uint32_t(v));
+    positions.insert(positions.end(), Pos(uint32_t(v)), Pos(uint32_t(v)) + 3);
+    normals.insert(normals.end(), &scene_.normals[3 * v], &scene_.normals[3 * v + 3]);
+    albedo.insert(albedo.end(), &scene_.albedo[3 * v], &scene_.albedo[3 * v + 3]);
+  }
+  std::vector<float> out(pending.size() * stride_);
+  stats_.rays_cast += TracePoints(ctx_, positions, normals, albedo, out.data());
   for (size_t i = 0; i < pending.size(); ++i) {
-    stats_.rays_cast += rays[i];
+    std::copy_n(&out[i * stride_], stride_, transfer_.vertex(pending[i]));
     traced_[pending[i]] = 1;
   }
 }
@@ -305,14 +306,11 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles) {
   }
   const size_t base = samples_.size() / stride_;
   samples_.resize(samples_.size() + missing.size() * stride_);
-  std::vector<size_t> rays(missing.size());
-  tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
-    std::vector<float> weights(ctx_.directions.size());
-    float p[3], n[3], c[3];
-    MidpointAttributes(missing[i].first, missing[i].second, p, n, c);
-    rays[i] = PointTransfer(ctx_, p, n, c, &samples_[(base + i) * stride_], weights);
-  });
-  for (size_t r : rays) stats_.rays_cast += r;
+  std::vector<float> positions(3 * missing.size()), normals(3 * missing.size()), albedo(3 * missing.size());
+  for (size_t i = 0; i < missing.size(); ++i)
+    MidpointAttributes(missing[i].first, missing[i].second, &positions[3 * i], &normals[3 * i],
+                       &albedo[3 * i]);
+  stats_.rays_cast += TracePoints(ctx_, positions, normals, albedo, &samples_[base * stride_]);
   stats_.midpoint_samples += missing.size();
 }
 

@@ -47,6 +47,13 @@ int ChannelCount(const Scene& scene);
 size_t PointTransfer(const TransferContext& ctx, const float position[3], const float normal[3],
                      const float albedo[3], float* out, std::span<float> weights);
 
+// The exit transfer of a batch of points (3 floats each of position, unit normal and albedo) into
+// out[channels * coeff_count per point], in parallel and in 8-ray packets, bit-identical to
+// PointTransfer of each point. Returns the rays cast; reports progress under `stage`.
+size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
+                   std::span<const float> normals, std::span<const float> albedo, float* out,
+                   const ProgressFn& progress = {}, std::string_view stage = "transfer");
+
 // Computes the transfer of vertices [first, scene.vertex_count()) into transfer.coeffs (resized to
 // fit), in parallel; the result is the same for any thread count. Returns the rays cast.
 size_t ComputeTransfer(const TransferContext& ctx, const Scene& scene, size_t first, Transfer& transfer,

@@ -164,6 +164,73 @@ TEST(Transfer, RotatingTheLightEqualsRotatingTheSceneInversely) {
   EXPECT_LT(worst, 0.02 * peak);  // Monte Carlo noise only: the direction set is fixed in the world
 }
 
+TEST(RayScene, PacketQueriesAnswerLikeSingleRays) {
+  // Rays from the plane and the box at every angle, many grazing or starting at the contact line:
+  // each lane of an 8-ray packet must get exactly the single query's answer.
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  const DirectionSet d = MakeDirectionSet(256, 0, 5);
+  const float offset = kRayOffsetScale * ComputeBounds(scene->positions).diagonal();
+  size_t tested = 0, hits = 0;
+  for (size_t v0 = 0; v0 + 8 <= scene->vertex_count(); v0 += 8)
+    for (size_t j = 0; j < d.size(); ++j) {
+      float origin[3][8], dir[3][8];
+      bool active[8], packet[8];
+      for (int i = 0; i < 8; ++i) {
+        const float* p = &scene->positions[3 * (v0 + i)];
+        const float* n = &scene->normals[3 * (v0 + i)];
+        for (int a = 0; a < 3; ++a) origin[a][i] = p[a] + offset * n[a];
+        dir[0][i] = d.x[j], dir[1][i] = d.y[j], dir[2][i] = d.z[j];
+        active[i] = (i + j) % 5 != 0;  // some lanes off
+      }
+      rays.value()->Occluded8(active, origin, dir, 0.0f, packet);
+      for (int i = 0; i < 8; ++i) {
+        if (!active[i]) {
+          EXPECT_FALSE(packet[i]);
+          continue;
+        }
+        const float o[3] = {origin[0][i], origin[1][i], origin[2][i]},
+                    w[3] = {dir[0][i], dir[1][i], dir[2][i]};
+        const bool single = rays.value()->Occluded(o, w, 0.0f);
+        ASSERT_EQ(packet[i], single) << "vertex " << v0 + i << " direction " << j;
+        ++tested;
+        hits += single;
+      }
+    }
+  EXPECT_GT(tested, 10000u);
+  EXPECT_GT(hits, tested / 10) << "the test must include occluded rays";
+  EXPECT_LT(hits, tested) << "and unoccluded ones";
+}
+
+TEST(Transfer, PacketedStageEqualsPointTransferBitForBit) {
+  // The stage traces 8 vertices per packet; PointTransfer (used by refinement, measurement and
+  // reference renders) traces one ray at a time. They must agree exactly.
+  Result<Scene> scene = LoadScene("builtin:sphere-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 128;
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  Transfer transfer;
+  const size_t cast = ComputeTransfer(ctx, scene.value(), 0, transfer);
+  std::vector<float> weights(ctx.directions.size()), one(transfer.stride());
+  size_t single_cast = 0;
+  for (size_t v = 0; v < scene->vertex_count(); ++v) {
+    single_cast += PointTransfer(ctx, &scene->positions[3 * v], &scene->normals[3 * v], &scene->albedo[3 * v],
+                                 one.data(), weights);
+    ASSERT_EQ(std::memcmp(one.data(), transfer.vertex(v), 4 * one.size()), 0) << "vertex " << v;
+  }
+  EXPECT_EQ(cast, single_cast);
+  // A later start (as when extending a transfer) gives the same values for the vertices it covers.
+  Transfer tail = transfer;
+  std::fill(tail.coeffs.begin() + 13 * tail.stride(), tail.coeffs.end(), 0.0f);
+  ComputeTransfer(ctx, scene.value(), 13, tail);
+  EXPECT_EQ(tail.coeffs, transfer.coeffs);
+}
+
 TEST(Transfer, OneAndTwoThreadsGiveIdenticalBytes) {
   Result<Scene> scene = LoadScene("builtin:sphere-on-plane");
   ASSERT_TRUE(scene.ok());
