@@ -50,11 +50,12 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
 
 }  // namespace
 
-Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options) {
+namespace {
+
+Quantization QuantizationFor(const Bounds& b, const Transfer& transfer, const CompressOptions& options) {
   Quantization q;
   q.position_bits = options.position_bits;
   q.normal_bits = options.normal_bits;
-  const Bounds b = ComputeBounds(scene.positions);
   float range = 0;
   for (int a = 0; a < 3; ++a) {
     q.position_origin[a] = b.lo[a];
@@ -63,6 +64,30 @@ Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, cons
   q.position_range = range > 0 ? range : 1.f;
   FitShQuantization(transfer.coeffs, uint32_t(transfer.stride()), options.sh_bits, q);
   return q;
+}
+
+}  // namespace
+
+void DescribeTransfer(const TransferContext& ctx, Metadata& meta) {
+  meta.transfer_mode = ctx.options.mode == TransferMode::kShadowed ? FileTransferMode::kShadowed
+                                                                   : FileTransferMode::kUnshadowed;
+  meta.rays = uint32_t(ctx.options.rays);
+  meta.seed = ctx.options.seed;
+  meta.ray_offset = ctx.ray_offset;
+}
+
+TransferOptions TransferOptionsOf(const Metadata& meta) {
+  TransferOptions t;
+  t.lmax = int(meta.lmax);
+  t.rays = int(meta.rays);
+  t.mode =
+      meta.transfer_mode == FileTransferMode::kShadowed ? TransferMode::kShadowed : TransferMode::kUnshadowed;
+  t.seed = meta.seed;
+  return t;
+}
+
+Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options) {
+  return QuantizationFor(ComputeBounds(scene.positions), transfer, options);
 }
 
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
@@ -76,7 +101,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   const Bounds bounds = ComputeBounds(scene.positions);
   std::copy_n(bounds.lo, 3, meta.bounds_lo);
   std::copy_n(bounds.hi, 3, meta.bounds_hi);
-  const Quantization quant = MakeQuantization(scene, transfer, options);
+  const Quantization quant = QuantizationFor(bounds, transfer, options);
   const Clustering clustering = BuildClusters(scene, options.cluster_vertices);
   const uint32_t clusters = uint32_t(clustering.cluster_count());
   std::vector<uint32_t> ancillary;

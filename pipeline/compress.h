@@ -8,6 +8,7 @@
 
 #include "pipeline/progress.h"
 #include "pipeline/scene.h"
+#include "pipeline/transfer.h"
 #include "prts/format.h"
 
 namespace prt {
@@ -34,6 +35,12 @@ struct CompressStats {
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
                                 const ProgressFn& progress = {});
+
+// Fills META's record of how the transfer was traced (mode, rays, seed, ray offset), so that a
+// reader can trace the same directions again.
+void DescribeTransfer(const TransferContext& ctx, Metadata& meta);
+// The transfer options that reproduce the direction set META records (for reference renders).
+TransferOptions TransferOptionsOf(const Metadata& meta);
 
 // The quantization WritePrts uses for `scene` and `transfer`.
 Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options);

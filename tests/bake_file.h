@@ -16,11 +16,7 @@ inline Result<std::vector<uint8_t>> WriteToMemory(const BakeResult& bake, const 
   std::FILE* f = std::tmpfile();
   if (!f) return IoError("tmpfile failed");
   Metadata meta;
-  meta.rays = uint32_t(bake.context.options.rays);
-  meta.seed = bake.context.options.seed;
-  meta.ray_offset = bake.context.ray_offset;
-  meta.transfer_mode = bake.context.options.mode == TransferMode::kShadowed ? FileTransferMode::kShadowed
-                                                                            : FileTransferMode::kUnshadowed;
+  DescribeTransfer(bake.context, meta);
   meta.provenance = "{\"test\":true}";
   Result<CompressStats> written = WritePrts(bake.scene, bake.transfer, meta, options, stats_json, f);
   std::vector<uint8_t> bytes;

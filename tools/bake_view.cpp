@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "pipeline/compress.h"
+
 namespace prt {
 
 ViewLight MakeViewLight(Environment env, int lmax, double yaw_degrees, double pitch_degrees) {
@@ -23,12 +25,7 @@ Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const Ray
 
 Image RenderReference(const Scene& scene, const Metadata& meta, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress) {
-  TransferOptions t;
-  t.lmax = int(meta.lmax);
-  t.rays = int(meta.rays);
-  t.mode =
-      meta.transfer_mode == FileTransferMode::kShadowed ? TransferMode::kShadowed : TransferMode::kUnshadowed;
-  t.seed = meta.seed;
+  const TransferOptions t = TransferOptionsOf(meta);
   TransferContext ctx = MakeTransferContext(t, scene, &rays);
   ctx.ray_offset = meta.ray_offset;
   ctx.channels = int(meta.channels);

@@ -256,12 +256,7 @@ int Run(const Args& args) {
   start = std::chrono::steady_clock::now();
   const std::string output = args.output.empty() ? DefaultOutput(args.input) : args.output;
   prt::Metadata meta;
-  meta.transfer_mode = options.transfer.mode == prt::TransferMode::kShadowed
-                           ? prt::FileTransferMode::kShadowed
-                           : prt::FileTransferMode::kUnshadowed;
-  meta.rays = uint32_t(args.rays);
-  meta.seed = args.seed;
-  meta.ray_offset = bake.context.ray_offset;
+  prt::DescribeTransfer(bake.context, meta);
   meta.estimator = EstimatorCode(args);
   meta.budget = args.budget;
   meta.tolerance = float(args.tolerance);
