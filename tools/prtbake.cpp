@@ -91,10 +91,9 @@ std::string DefaultOutput(const std::string& input) {
 prt::FileEstimator EstimatorCode(const Args& args) {
   if (!args.budget && !(args.tolerance > 0)) return prt::FileEstimator::kNone;
   if (args.uniform) return prt::FileEstimator::kUniform;
-  if (args.estimator == "relative") return prt::FileEstimator::kRelative;
-  if (args.estimator == "absolute") return prt::FileEstimator::kAbsolute;
-  if (args.estimator == "curvature") return prt::FileEstimator::kCurvature;
-  return prt::FileEstimator::kSampled;
+  for (uint32_t e = 0; e < std::size(prt::kFileEstimatorNames); ++e)
+    if (args.estimator == prt::kFileEstimatorNames[e]) return prt::FileEstimator(e);
+  return prt::FileEstimator::kSampled;  // unreachable: CLI11 checks --estimator against the four names
 }
 
 double Since(std::chrono::steady_clock::time_point start) {

@@ -36,10 +36,7 @@ const char* ModeName(prt::FileTransferMode m) {
   return m == prt::FileTransferMode::kShadowed ? "shadowed" : "unshadowed";
 }
 
-const char* EstimatorName(prt::FileEstimator e) {
-  static const char* names[] = {"none", "relative", "absolute", "curvature", "sampled", "uniform"};
-  return names[size_t(e)];
-}
+const char* EstimatorName(prt::FileEstimator e) { return prt::kFileEstimatorNames[size_t(e)]; }
 
 ordered_json Bounds(const float lo[3], const float hi[3]) {
   return {{"lo", {lo[0], lo[1], lo[2]}}, {"hi", {hi[0], hi[1], hi[2]}}};

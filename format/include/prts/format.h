@@ -46,6 +46,9 @@ uint32_t Crc32c(std::span<const uint8_t> bytes, uint32_t crc = 0);
 
 enum class FileTransferMode : uint32_t { kUnshadowed = 0, kShadowed = 1 };
 enum class FileEstimator : uint32_t { kNone = 0, kRelative, kAbsolute, kCurvature, kSampled, kUniform };
+// Names of FileEstimator values, indexed by value (the CLI's --estimator spelling).
+inline constexpr const char* kFileEstimatorNames[] = {"none",      "relative", "absolute",
+                                                      "curvature", "sampled",  "uniform"};
 
 // META: what the coefficients mean and how they were made.
 struct Metadata {
