@@ -193,9 +193,12 @@ int Throughput(const std::string& input, int rays_per_vertex, int repeats, bool 
 
 struct TimedBake {
   std::map<std::string, double> seconds;
+  std::vector<StageSpan> timeline;
+  double wall = 0;  // the graph, from the first node's start to the last node's end
   size_t rays = 0, vertices = 0, triangles = 0, bytes = 0;
 };
 
+// The bake as prtbake runs it: the task graph with the .prts file written by its compression node.
 TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
   BakeOptions o;
   o.transfer.rays = rays;
@@ -205,22 +208,29 @@ TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
     r.min_edge = 1e-3 * ComputeBounds(input.positions).diagonal();
     o.refine = r;
   }
+  o.final_rays = false;
+  std::FILE* f = std::tmpfile();
+  size_t bytes = 0;
+  o.compress = [&](const BakeResult& b) -> Status {
+    PRT_ASSIGN_OR_RETURN(const CompressStats written,
+                         WritePrts(b.scene, b.transfer, Metadata{}, CompressOptions{}, "", f));
+    bytes = written.file_bytes;
+    return std::fflush(f) == 0 ? Status::Ok() : Internal("cannot write the temporary file");
+  };
   Result<BakeResult> bake = RunBake(input, o);
-  if (!bake.ok()) std::exit(2);
+  std::fclose(f);
+  if (!bake.ok()) {
+    std::fprintf(stderr, "prtbench: %s\n", bake.status().message().c_str());
+    std::exit(2);
+  }
   TimedBake out;
   out.seconds = bake->seconds;
+  out.timeline = bake->timeline;
+  out.wall = bake->wall_seconds;
   out.rays = bake->rays_cast;
   out.vertices = bake->scene.vertex_count();
   out.triangles = bake->scene.triangle_count();
-  std::FILE* f = std::tmpfile();
-  const auto start = Clock::now();
-  Result<CompressStats> written =
-      WritePrts(bake->scene, bake->transfer, Metadata{}, CompressOptions{}, "", f);
-  std::fflush(f);
-  out.seconds["compress"] = Seconds(start);
-  std::fclose(f);
-  if (!written.ok()) std::exit(2);
-  out.bytes = written->file_bytes;
+  out.bytes = bytes;
   return out;
 }
 
@@ -229,7 +239,10 @@ double Get(const std::map<std::string, double>& m, const char* key) {
   return it == m.end() ? 0.0 : it->second;
 }
 
-const char* kStages[] = {"bvh", "transfer", "refine_transfer", "scoring", "splitting", "queue", "compress"};
+// Node durations and, inside refine, its parts. Nodes can overlap, so these need not add up to the
+// wall time.
+const char* kStages[] = {"bvh",     "connectivity", "transfer", "refine_transfer",
+                         "scoring", "splitting",    "queue",    "compress"};
 
 int Scaling(const std::string& input, int rays, size_t budget, bool json) {
   const Scene scene = LoadOrDie(input, true);
@@ -259,12 +272,7 @@ int Scaling(const std::string& input, int rays, size_t budget, bool json) {
     j["stages"][name] = r;
   };
   for (const char* stage : kStages) row(stage, [&](const TimedBake& b) { return Get(b.seconds, stage); });
-  row("total", [&](const TimedBake& b) {
-    double s = Get(b.seconds, "compress");
-    for (const auto& [k, v] : b.seconds)
-      if (k == "bvh" || k == "transfer" || k == "refine") s += v;
-    return s;
-  });
+  row("total (wall)", [&](const TimedBake& b) { return b.wall; });
   Emit(json, j, table);
   return 0;
 }
@@ -273,8 +281,7 @@ int Stages(const std::string& input, int rays, size_t budget, bool json) {
   const Scene scene = LoadOrDie(input, true);
   const TimedBake b = BakeAndWrite(scene, rays, budget);
   const double tracing = Get(b.seconds, "transfer") + Get(b.seconds, "refine_transfer");
-  const double total = Get(b.seconds, "bvh") + Get(b.seconds, "transfer") + Get(b.seconds, "refine") +
-                       Get(b.seconds, "compress");
+  const double total = b.wall;
   ordered_json j = {{"mesh", input + " + ground"}, {"rays_per_vertex", rays}, {"budget", budget},
                     {"triangles", b.triangles},    {"rays", b.rays},          {"total_s", total}};
   std::string table =
@@ -286,7 +293,18 @@ int Stages(const std::string& input, int rays, size_t budget, bool json) {
     table += Format("  %-16s %8.3f s  %5.1f%%\n", stage, s, 100 * s / total);
   }
   j["not_ray_casting_share"] = 1 - tracing / total;
-  table += Format("  everything but ray casting: %.1f%% of %.3f s\n", 100 * (1 - tracing / total), total);
+  table += Format("  everything but ray casting: %.1f%% of %.3f s (the graph's wall time)\n",
+                  100 * (1 - tracing / total), total);
+  // The graph's nodes on one time line: which ran concurrently.
+  double busy = 0;
+  table += "  task graph (seconds since the bake began):\n";
+  for (const StageSpan& span : b.timeline) {
+    busy += span.end - span.start;
+    j["timeline"].push_back({{"node", span.stage}, {"start_s", span.start}, {"end_s", span.end}});
+    table += Format("    %-14s %8.3f -> %8.3f\n", span.stage.c_str(), span.start, span.end);
+  }
+  j["node_seconds_over_wall"] = busy / total;
+  table += Format("  node time / wall time: %.3f (above 1: nodes overlapped)\n", busy / total);
   Emit(json, j, table);
   return 0;
 }

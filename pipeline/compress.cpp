@@ -1,5 +1,6 @@
 #include "pipeline/compress.h"
 
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
@@ -101,8 +102,11 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   const Bounds bounds = ComputeBounds(scene.positions);
   std::copy_n(bounds.lo, 3, meta.bounds_lo);
   std::copy_n(bounds.hi, 3, meta.bounds_hi);
-  const Quantization quant = QuantizationFor(bounds, transfer, options);
-  const Clustering clustering = BuildClusters(scene, options.cluster_vertices);
+  // Both serial, independent of each other.
+  Quantization quant;
+  Clustering clustering;
+  tbb::parallel_invoke([&] { quant = QuantizationFor(bounds, transfer, options); },
+                       [&] { clustering = BuildClusters(scene, options.cluster_vertices); });
   const uint32_t clusters = uint32_t(clustering.cluster_count());
   std::vector<uint32_t> ancillary;
   if (!stats_json.empty()) ancillary.push_back(kChunkStats);
@@ -114,20 +118,20 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
   uint32_t next = 0;
   std::atomic<size_t> done{0};
-  // Extraction and writing are serial and in order; encoding runs on every worker. The token
-  // count bounds how many clusters are in flight, hence the memory.
+  // Clusters are numbered in order, extracted and encoded on every worker, and written in order.
+  // The token count bounds how many clusters are in flight, hence the memory.
   const size_t tokens = 2 * size_t(tbb::this_task_arena::max_concurrency());
-  const auto extract = [&](tbb::flow_control& fc) -> std::shared_ptr<Work> {
+  const auto number = [&](tbb::flow_control& fc) -> std::shared_ptr<Work> {
     if (next == clusters || failed) {
       fc.stop();
       return nullptr;
     }
     auto w = std::make_shared<Work>();
     w->index = next++;
-    Extract(scene, transfer, clustering, w->index, *w);
     return w;
   };
   const auto encode = [&](std::shared_ptr<Work> w) {
+    Extract(scene, transfer, clustering, w->index, *w);
     w->encoded = EncodeCluster({w->positions, w->normals, w->albedo, w->triangles, w->sh}, meta, quant);
     return w;
   };
@@ -146,7 +150,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   };
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<Work>>(tbb::filter_mode::serial_in_order, extract) &
+      tbb::make_filter<void, std::shared_ptr<Work>>(tbb::filter_mode::serial_in_order, number) &
           tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel, encode) &
           tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
   PRT_RETURN_IF_ERROR(failure);

@@ -34,12 +34,15 @@ struct QueueEntry {
   }
 };
 
+}  // namespace
+
 class Refiner {
  public:
-  Refiner(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer)
-      : ctx_(ctx), options_(options), scene_(scene), transfer_(transfer), stride_(transfer.stride()) {}
+  Refiner(const RefineOptions& options, Scene& scene) : options_(options), scene_(scene) {}
 
-  RefineStats Run(const ProgressFn& progress);
+  // Reads only the mesh's positions and triangles.
+  void BuildConnectivity();
+  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress);
 
  private:
   // --- geometry and connectivity
@@ -71,7 +74,6 @@ class Refiner {
       if (x == from) x = to;
   }
 
-  void BuildConnectivity();
   // Refines along the longest-edge path until `t` itself is bisected. False if a split was
   // refused (the triangles involved are frozen).
   bool RefineTriangle(uint32_t t);
@@ -90,11 +92,12 @@ class Refiner {
   bool Splittable(uint32_t t) const;
   double Area(uint32_t t) const { return TriangleArea(scene_, t); }
 
-  const TransferContext& ctx_;
   const RefineOptions& options_;
   Scene& scene_;
-  Transfer& transfer_;
-  const size_t stride_;
+  // Set by Run.
+  const TransferContext* ctx_ = nullptr;
+  Transfer* transfer_ = nullptr;
+  size_t stride_ = 0;
   double t_scale_ = 0;
   double reference_area_ = 1;  // mean area of the initial triangles
 
@@ -114,6 +117,7 @@ class Refiner {
 };
 
 void Refiner::BuildConnectivity() {
+  const auto start = Clock::now();
   // Position ids: vertices with bit-identical positions share one.
   std::unordered_map<uint64_t, std::vector<std::pair<std::array<float, 3>, uint32_t>>> by_hash;
   position_id_.resize(scene_.vertex_count());
@@ -141,6 +145,10 @@ void Refiner::BuildConnectivity() {
   depth_.assign(triangles, 0);
   frozen_.assign(triangles, 0);
   traced_.assign(scene_.vertex_count(), 1);
+  double total_area = 0;
+  for (uint32_t i = 0; i < triangles; ++i) total_area += Area(i);
+  if (total_area > 0) reference_area_ = total_area / double(triangles);
+  stats_.seconds_connectivity = Since(start);
 }
 
 void Refiner::MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3],
@@ -168,10 +176,10 @@ uint32_t Refiner::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t position_
   scene_.albedo.insert(scene_.albedo.end(), c, c + 3);
   scene_.object_id.push_back(scene_.object_id[va]);
   position_id_.push_back(position_id);
-  transfer_.coeffs.resize(transfer_.coeffs.size() + stride_);
+  transfer_->coeffs.resize(transfer_->coeffs.size() + stride_);
   const auto it = sample_of_.find(PairKey(va, vb));
   if (it != sample_of_.end()) {
-    std::memcpy(transfer_.vertex(v), &samples_[size_t(it->second) * stride_], stride_ * sizeof(float));
+    std::memcpy(transfer_->vertex(v), &samples_[size_t(it->second) * stride_], stride_ * sizeof(float));
     traced_.push_back(1);
   } else {
     traced_.push_back(0);
@@ -286,9 +294,9 @@ void Refiner::TraceNewVertices(size_t first) {
     albedo.insert(albedo.end(), &scene_.albedo[3 * v], &scene_.albedo[3 * v + 3]);
   }
   std::vector<float> out(pending.size() * stride_);
-  stats_.rays_cast += TracePoints(ctx_, positions, normals, albedo, out.data());
+  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, out.data());
   for (size_t i = 0; i < pending.size(); ++i) {
-    std::copy_n(&out[i * stride_], stride_, transfer_.vertex(pending[i]));
+    std::copy_n(&out[i * stride_], stride_, transfer_->vertex(pending[i]));
     traced_[pending[i]] = 1;
   }
 }
@@ -310,7 +318,7 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles) {
   for (size_t i = 0; i < missing.size(); ++i)
     MidpointAttributes(missing[i].first, missing[i].second, &positions[3 * i], &normals[3 * i],
                        &albedo[3 * i]);
-  stats_.rays_cast += TracePoints(ctx_, positions, normals, albedo, &samples_[base * stride_]);
+  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, &samples_[base * stride_]);
   stats_.midpoint_samples += missing.size();
 }
 
@@ -330,7 +338,7 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
       const float* mid = nullptr;
       if (options_.estimator == Estimator::kSampled)
         mid = &samples_[size_t(sample_of_.at(PairKey(a, b))) * stride_];
-      sum += EdgeError(options_.estimator, transfer_.vertex(a), transfer_.vertex(b), mid, stride_,
+      sum += EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b), mid, stride_,
                        &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
     }
     scores[i] = sum / (options_.estimator == Estimator::kRelative ? 1.0 : t_scale_);
@@ -341,15 +349,14 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
       queue_.push({keys[i], triangles[i], version_[triangles[i]]});
 }
 
-RefineStats Refiner::Run(const ProgressFn& progress) {
+RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
+  ctx_ = &ctx;
+  transfer_ = &transfer;
+  stride_ = transfer.stride();
   auto t = Clock::now();
-  BuildConnectivity();
   for (size_t v = 0; v < scene_.vertex_count(); ++v)
-    t_scale_ = std::max(t_scale_, Norm(transfer_.vertex(v), stride_));
+    t_scale_ = std::max(t_scale_, Norm(transfer_->vertex(v), stride_));
   if (t_scale_ == 0) t_scale_ = 1;
-  double total_area = 0;
-  for (uint32_t i = 0; i < scene_.triangle_count(); ++i) total_area += Area(i);
-  if (total_area > 0) reference_area_ = total_area / double(scene_.triangle_count());
   stats_.seconds_splitting += Since(t);
 
   std::vector<uint32_t> all(scene_.triangle_count());
@@ -408,12 +415,20 @@ RefineStats Refiner::Run(const ProgressFn& progress) {
   return stats_;
 }
 
-}  // namespace
+Refinement::Refinement(const RefineOptions& options, Scene& scene)
+    : impl_(std::make_unique<Refiner>(options, scene)) {
+  impl_->BuildConnectivity();
+}
+
+Refinement::~Refinement() = default;
+
+RefineStats Refinement::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
+  return impl_->Run(ctx, transfer, progress);
+}
 
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
                    const ProgressFn& progress) {
-  Refiner refiner(ctx, options, scene, transfer);
-  return refiner.Run(progress);
+  return Refinement(options, scene).Run(ctx, transfer, progress);
 }
 
 }  // namespace prt

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 #include "pipeline/progress.h"
 #include "pipeline/scoring.h"
@@ -41,12 +42,32 @@ struct RefineStats {
   size_t refused_splits = 0;  // refused by the exact orientation predicates
   size_t rays_cast = 0;       // new vertices plus midpoint samples
   size_t midpoint_samples = 0;
-  size_t overshoot = 0;  // triangles beyond the budget
+  size_t overshoot = 0;             // triangles beyond the budget
+  double seconds_connectivity = 0;  // building the position-keyed edge map
   double seconds_scoring = 0, seconds_splitting = 0, seconds_queue = 0, seconds_transfer = 0;
 };
 
-// Refines `scene` in place and extends `transfer` (which must hold every vertex's transfer) to
-// the new vertices. Deterministic: the same result for any thread count.
+class Refiner;
+
+// Refinement in two steps. The first, the connectivity (which triangles share each edge, which
+// vertices share a position), reads only the mesh, so the bake builds it while the initial transfer
+// is being traced.
+class Refinement {
+ public:
+  // Builds the connectivity of `scene`, which must outlive this object. Reads only positions and
+  // triangles, which must not change before Run.
+  Refinement(const RefineOptions& options, Scene& scene);
+  ~Refinement();
+  // Refines the scene in place and extends `transfer` (which must hold every vertex's transfer) to
+  // the new vertices. Call once. Deterministic: the same result for any thread count.
+  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress = {});
+
+ private:
+  std::unique_ptr<Refiner> impl_;
+};
+
+// Both steps in one call: refines `scene` in place and extends `transfer` (which must hold every vertex's
+// transfer) to the new vertices. Deterministic: the same result for any thread count.
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
                    const ProgressFn& progress = {});
 

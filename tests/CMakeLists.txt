@@ -12,6 +12,7 @@ prt_test(transfer_test)
 prt_test(io_test)
 prt_test(render_test)
 prt_test(refine_test)
+prt_test(bake_test)
 prt_test(format_test)
 prt_test(view_test)
 

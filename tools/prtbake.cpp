@@ -100,6 +100,45 @@ double Since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// What the bake made, with nothing that depends on time or thread count: it goes into the .prts
+// file, which must be byte-identical for any thread count.
+nlohmann::ordered_json DescribeBake(const Args& args, const prt::LoadReport& report,
+                                    const prt::BakeResult& bake, const prt::RefineOptions* refine,
+                                    const prt::ErrorStats& error) {
+  nlohmann::ordered_json j;
+  j["input"] = args.input;
+  j["vertices"] = bake.scene.vertex_count();
+  j["triangles"] = bake.scene.triangle_count();
+  j["lmax"] = args.lmax;
+  j["coefficients"] = bake.transfer.coeff_count();
+  j["channels"] = bake.transfer.channels;
+  j["transfer"] = args.transfer;
+  j["rays_per_vertex"] = args.rays;
+  j["rays_cast"] = bake.rays_cast;
+  j["seed"] = args.seed;
+  j["env"] = args.env;
+  j["degenerate_dropped"] = report.degenerate_dropped;
+  j["initial"] = {{"vertices", bake.initial_vertices}, {"triangles", bake.initial_triangles}};
+  if (refine) {
+    j["estimator"] = args.uniform ? "uniform" : args.estimator;
+    j["budget"] = args.budget;
+    j["tolerance"] = args.tolerance;
+    j["min_edge"] = refine->min_edge;
+    j["max_depth"] = args.max_depth;
+    j["priority"] = args.priority;
+    j["rounds"] = bake.refine.rounds;
+    j["splits"] = bake.refine.splits;
+    j["refused_splits"] = bake.refine.refused_splits;
+    j["midpoint_samples"] = bake.refine.midpoint_samples;
+    j["budget_overshoot"] = bake.refine.overshoot;
+  }
+  if (args.measure)
+    j["error"] = {{"samples", error.samples},           {"transfer_rms", error.transfer_rms},
+                  {"transfer_max", error.transfer_max}, {"radiance_rms", error.radiance_rms},
+                  {"radiance_max", error.radiance_max}, {"rays_cast", error.rays_cast}};
+  return j;
+}
+
 int Run(const Args& args) {
   const auto total_start = std::chrono::steady_clock::now();
   const prt::ProgressFn progress = prt::MakeProgressBar(!args.quiet);
@@ -167,9 +206,50 @@ int Run(const Args& args) {
   } else if (args.uniform) {
     return prt::ReportError("prtbake", prt::InvalidInput("--uniform needs --budget"));
   }
+  // The .prts file is written by the graph's compression node, while the BVH over the refined mesh
+  // (needed only for --render) is built; --measure runs first, since its numbers go into the file.
+  const std::string output = args.output.empty() ? DefaultOutput(args.input) : args.output;
+  prt::AtomicFile file(output);
+  if (Status s = file.Open(); !s.ok()) return prt::ReportError("prtbake", s);
+  nlohmann::ordered_json j;
+  prt::ErrorStats error;
+  prt::CompressStats written;
+  double measure_seconds = 0;
+  options.final_rays = !args.render.empty();
+  options.compress = [&](const prt::BakeResult& bake) -> Status {
+    if (args.measure) {
+      const auto measure_start = std::chrono::steady_clock::now();
+      error = prt::MeasureError(bake.context, bake.scene, bake.transfer, light, args.measure);
+      measure_seconds = Since(measure_start);
+      say("error over " + std::to_string(args.measure) + " samples: transfer rms " +
+          std::to_string(error.transfer_rms) + " max " + std::to_string(error.transfer_max) +
+          ", radiance rms " + std::to_string(error.radiance_rms));
+    }
+    j = DescribeBake(args, report, bake, options.refine ? &*options.refine : nullptr, error);
+    prt::Metadata meta;
+    prt::DescribeTransfer(bake.context, meta);
+    meta.estimator = EstimatorCode(args);
+    meta.budget = args.budget;
+    meta.tolerance = float(args.tolerance);
+    meta.provenance = nlohmann::ordered_json{
+        {"tool", "prtbake"},
+        {"version", PRTBAKE_VERSION},
+        {"input", args.input},
+        {"env", args.env},
+        {"priority",
+         args.priority}}.dump();
+    prt::CompressOptions compress;
+    compress.sh_bits = args.sh_bits;
+    compress.position_bits = args.position_bits;
+    compress.cluster_vertices = args.cluster_vertices;
+    PRT_ASSIGN_OR_RETURN(
+        written, prt::WritePrts(bake.scene, bake.transfer, meta, compress, j.dump(), file.file(), progress));
+    return Status::Ok();
+  };
   prt::Result<prt::BakeResult> baked = prt::RunBake(std::move(scene), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) return prt::ReportError("prtbake", baked.status());
+  if (Status s = file.Commit(); !s.ok()) return prt::ReportError("prtbake", s);
   prt::BakeResult& bake = baked.value();
   // All tracing: the initial transfer plus refinement's new vertices and midpoint samples.
   const auto stage_seconds = [&](const char* stage) {
@@ -180,10 +260,23 @@ int Run(const Args& args) {
   say("transfer: " + std::to_string(bake.rays_cast) + " rays in " + std::to_string(transfer_seconds) +
       " s (" + std::to_string(transfer_seconds > 0 ? double(bake.rays_cast) / transfer_seconds / 1e6 : 0.0) +
       " Mrays/s, " + std::to_string(threads) + " threads)");
+  if (options.refine)
+    say("refined " + std::to_string(bake.initial_triangles) + " -> " +
+        std::to_string(bake.scene.triangle_count()) + " triangles in " + std::to_string(bake.refine.rounds) +
+        " rounds (" + (args.uniform ? std::string("uniform") : args.estimator) + ")");
+  say("wrote " + output + ": " + std::to_string(written.file_bytes) + " bytes, " +
+      std::to_string(written.clusters) + " clusters, " +
+      std::to_string(double(written.file_bytes) / double(std::max<uint64_t>(written.vertices, 1))) +
+      " bytes/vertex");
 
   std::map<std::string, double> seconds = bake.seconds;
   seconds["load"] = load_seconds;
   seconds["light"] = light_seconds;
+  seconds["bake"] = bake.wall_seconds;
+  if (args.measure) {
+    seconds["measure"] = measure_seconds;
+    seconds["compress"] -= measure_seconds;  // the compression node measured before writing
+  }
   const std::vector<float> radiance = prt::VertexRadiance(bake.transfer, light);
   if (!args.render.empty()) {
     start = std::chrono::steady_clock::now();
@@ -205,95 +298,18 @@ int Run(const Args& args) {
       return prt::ReportError("prtbake", s);
     say("wrote " + args.export_ply);
   }
-  prt::ErrorStats error;
-  if (args.measure) {
-    start = std::chrono::steady_clock::now();
-    error = prt::MeasureError(bake.context, bake.scene, bake.transfer, light, args.measure);
-    seconds["measure"] = Since(start);
-    say("error over " + std::to_string(args.measure) + " samples: transfer rms " +
-        std::to_string(error.transfer_rms) + " max " + std::to_string(error.transfer_max) +
-        ", radiance rms " + std::to_string(error.radiance_rms));
-  }
-  if (options.refine)
-    say("refined " + std::to_string(bake.initial_triangles) + " -> " +
-        std::to_string(bake.scene.triangle_count()) + " triangles in " + std::to_string(bake.refine.rounds) +
-        " rounds (" + (args.uniform ? std::string("uniform") : args.estimator) + ")");
-  // What the bake made, with nothing that depends on time or thread count: it goes into the
-  // .prts file, which must be byte-identical for any thread count.
-  nlohmann::ordered_json j;
-  j["input"] = args.input;
-  j["vertices"] = bake.scene.vertex_count();
-  j["triangles"] = bake.scene.triangle_count();
-  j["lmax"] = args.lmax;
-  j["coefficients"] = bake.transfer.coeff_count();
-  j["channels"] = bake.transfer.channels;
-  j["transfer"] = args.transfer;
-  j["rays_per_vertex"] = args.rays;
-  j["rays_cast"] = bake.rays_cast;
-  j["seed"] = args.seed;
-  j["env"] = args.env;
-  j["degenerate_dropped"] = report.degenerate_dropped;
-  j["initial"] = {{"vertices", bake.initial_vertices}, {"triangles", bake.initial_triangles}};
-  if (options.refine) {
-    j["estimator"] = args.uniform ? "uniform" : args.estimator;
-    j["budget"] = args.budget;
-    j["tolerance"] = args.tolerance;
-    j["min_edge"] = options.refine->min_edge;
-    j["max_depth"] = args.max_depth;
-    j["priority"] = args.priority;
-    j["rounds"] = bake.refine.rounds;
-    j["splits"] = bake.refine.splits;
-    j["refused_splits"] = bake.refine.refused_splits;
-    j["midpoint_samples"] = bake.refine.midpoint_samples;
-    j["budget_overshoot"] = bake.refine.overshoot;
-  }
-  if (args.measure)
-    j["error"] = {{"samples", error.samples},           {"transfer_rms", error.transfer_rms},
-                  {"transfer_max", error.transfer_max}, {"radiance_rms", error.radiance_rms},
-                  {"radiance_max", error.radiance_max}, {"rays_cast", error.rays_cast}};
-
-  start = std::chrono::steady_clock::now();
-  const std::string output = args.output.empty() ? DefaultOutput(args.input) : args.output;
-  prt::Metadata meta;
-  prt::DescribeTransfer(bake.context, meta);
-  meta.estimator = EstimatorCode(args);
-  meta.budget = args.budget;
-  meta.tolerance = float(args.tolerance);
-  meta.provenance = nlohmann::ordered_json{
-      {"tool", "prtbake"},
-      {"version", PRTBAKE_VERSION},
-      {"input", args.input},
-      {"env", args.env},
-      {"priority",
-       args.priority}}.dump();
-  prt::CompressOptions compress;
-  compress.sh_bits = args.sh_bits;
-  compress.position_bits = args.position_bits;
-  compress.cluster_vertices = args.cluster_vertices;
-  prt::AtomicFile file(output);
-  if (Status s = file.Open(); !s.ok()) return prt::ReportError("prtbake", s);
-  prt::Result<prt::CompressStats> written =
-      prt::WritePrts(bake.scene, bake.transfer, meta, compress, j.dump(), file.file(), progress);
-  prt::FinishProgress();
-  if (!written.ok()) return prt::ReportError("prtbake", written.status());
-  if (Status s = file.Commit(); !s.ok()) return prt::ReportError("prtbake", s);
-  seconds["compress"] = Since(start);
-  const prt::CompressStats& cs = written.value();
-  say("wrote " + output + ": " + std::to_string(cs.file_bytes) + " bytes, " + std::to_string(cs.clusters) +
-      " clusters, " + std::to_string(double(cs.file_bytes) / double(std::max<uint64_t>(cs.vertices, 1))) +
-      " bytes/vertex");
 
   seconds["total"] = Since(total_start);
   if (!args.stats.empty()) {
     j["mrays_per_second"] = transfer_seconds > 0 ? double(bake.rays_cast) / transfer_seconds / 1e6 : 0.0;
     j["threads"] = threads;
     j["output"] = {{"path", output},
-                   {"bytes", cs.file_bytes},
-                   {"geometry_bytes", cs.geometry_bytes},
-                   {"clusters", cs.clusters},
-                   {"vertices_written", cs.vertices},
-                   {"position_error_bound", cs.position_error_bound},
-                   {"sh_error_bound", cs.sh_error_bound}};
+                   {"bytes", written.file_bytes},
+                   {"geometry_bytes", written.geometry_bytes},
+                   {"clusters", written.clusters},
+                   {"vertices_written", written.vertices},
+                   {"position_error_bound", written.position_error_bound},
+                   {"sh_error_bound", written.sh_error_bound}};
     j["seconds"] = seconds;
     if (Status s = prt::WriteFileAtomically(args.stats, j.dump(2) + "\n"); !s.ok())
       return prt::ReportError("prtbake", s);

@@ -41,15 +41,16 @@ void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits
   quant.sh_min.assign(stride, 0.f);
   quant.sh_step.assign(stride, 0.f);
   const size_t vertices = stride ? sh.size() / stride : 0;
-  for (uint32_t i = 0; i < stride; ++i) {
-    float lo = INFINITY, hi = -INFINITY;
-    for (size_t v = 0; v < vertices; ++v) {
-      lo = std::min(lo, sh[v * stride + i]);
-      hi = std::max(hi, sh[v * stride + i]);
+  // One pass in memory order, every coefficient's range at once.
+  std::vector<float> lo(stride, vertices ? INFINITY : 0.f), hi(stride, vertices ? -INFINITY : 0.f);
+  for (size_t v = 0; v < vertices; ++v)
+    for (uint32_t i = 0; i < stride; ++i) {
+      lo[i] = std::min(lo[i], sh[v * stride + i]);
+      hi[i] = std::max(hi[i], sh[v * stride + i]);
     }
-    if (vertices == 0) lo = hi = 0;
-    quant.sh_min[i] = lo;
-    quant.sh_step[i] = float((double(hi) - double(lo)) / double(MaxQuantized(bits)));
+  for (uint32_t i = 0; i < stride; ++i) {
+    quant.sh_min[i] = lo[i];
+    quant.sh_step[i] = float((double(hi[i]) - double(lo[i])) / double(MaxQuantized(bits)));
   }
 }
 
