@@ -1,10 +1,11 @@
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <map>
 #include <numbers>
 #include <sstream>
-#include <tuple>
 
 #include "io/mesh_io.h"
 
@@ -88,54 +89,85 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
   }
   const double crease_cos = std::cos(options.crease_degrees * std::numbers::pi / 180);
 
+  // Each corner's normal and albedo (nx ny nz r g b) for faces kept[first, last), in parallel: a
+  // computed normal sums the faces around the position that lie within the crease angle of the
+  // corner's face.
+  std::vector<float> corner_attributes;
+  const auto compute_corners = [&](size_t first, size_t last) {
+    corner_attributes.resize(6 * 3 * (last - first));
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(first, last, 1024), [&](const tbb::blocked_range<size_t>& r) {
+          for (size_t i = r.begin(); i != r.end(); ++i) {
+            const uint32_t f = kept[i];
+            const double* fn = &face_normal[3 * i];
+            const double fl = std::sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2]);
+            for (int k = 0; k < 3; ++k) {
+              const uint32_t p = mesh.corner_position[3 * f + k];
+              double n[3] = {0, 0, 0};
+              if (!compute_normals) {
+                const float* given = &mesh.normals[3 * mesh.corner_normal[3 * f + k]];
+                n[0] = given[0], n[1] = given[1], n[2] = given[2];
+              }
+              double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+              if (len == 0) {  // computed (or a zero normal in the file): faces within the crease angle
+                for (uint32_t j = start[p]; compute_normals && j < start[p + 1]; ++j) {
+                  const double* gn = &face_normal[3 * incident[j]];
+                  const double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
+                  if ((fn[0] * gn[0] + fn[1] * gn[1] + fn[2] * gn[2]) >= crease_cos * fl * gl)
+                    for (int a = 0; a < 3; ++a) n[a] += gn[a];  // area-weighted: |gn| = 2 * area
+                }
+                len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                if (len == 0) {
+                  for (int a = 0; a < 3; ++a) n[a] = fn[a];
+                  len = fl;
+                }
+              }
+              float* out = &corner_attributes[6 * (3 * (i - first) + k)];
+              for (int a = 0; a < 3; ++a) out[a] = float(n[a] / len);
+              const float* albedo = !mesh.face_albedo.empty()       ? &mesh.face_albedo[3 * f]
+                                    : !mesh.position_albedo.empty() ? &mesh.position_albedo[3 * p]
+                                                                    : options.default_albedo;
+              for (int a = 0; a < 3; ++a) out[3 + a] = std::clamp(albedo[a], 0.0f, 1.0f);
+            }
+          }
+        });
+  };
+
   Scene scene;
   scene.object_names = mesh.object_names;
   if (scene.object_names.empty()) scene.object_names.push_back("object");
-  // One vertex per distinct attribute tuple; the key holds the exact bits, so equal corners merge.
-  using Key = std::tuple<uint32_t, float, float, float, float, float, float, uint32_t>;
-  std::map<Key, uint32_t> vertex_of;
+  // One vertex per distinct (position, normal, albedo, object), numbered in order of first use.
+  // Only corners at one position can merge, so each position keeps a short chain of its vertices
+  // (compared with ==, so +0 and -0 merge).
+  std::vector<uint32_t> first_vertex(position_count, UINT32_MAX), next_vertex;
   scene.triangles.reserve(kept.size() * 3);
+  // In blocks, so that the corners' attributes take a few MiB whatever the mesh's size.
+  constexpr size_t kBlock = size_t(1) << 16;
   for (uint32_t i = 0; i < kept.size(); ++i) {
+    if (i % kBlock == 0) compute_corners(i, std::min(kept.size(), i + kBlock));
     const uint32_t f = kept[i];
-    const double* fn = &face_normal[3 * i];
-    const double fl = std::sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2]);
     const uint32_t object = mesh.face_object.empty() ? 0 : mesh.face_object[f];
     for (int k = 0; k < 3; ++k) {
       const uint32_t p = mesh.corner_position[3 * f + k];
-      double n[3] = {0, 0, 0};
-      if (!compute_normals) {
-        const float* given = &mesh.normals[3 * mesh.corner_normal[3 * f + k]];
-        n[0] = given[0], n[1] = given[1], n[2] = given[2];
+      const float* attributes = &corner_attributes[6 * (3 * size_t(i % kBlock) + k)];
+      uint32_t v = first_vertex[p];
+      for (; v != UINT32_MAX; v = next_vertex[v]) {
+        const float *n = &scene.normals[3 * size_t(v)], *c = &scene.albedo[3 * size_t(v)];
+        if (n[0] == attributes[0] && n[1] == attributes[1] && n[2] == attributes[2] &&
+            c[0] == attributes[3] && c[1] == attributes[4] && c[2] == attributes[5] &&
+            scene.object_id[v] == object)
+          break;
       }
-      double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      if (len == 0) {  // computed (or a zero normal in the file): faces within the crease angle
-        for (uint32_t j = start[p]; compute_normals && j < start[p + 1]; ++j) {
-          const double* gn = &face_normal[3 * incident[j]];
-          const double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
-          if ((fn[0] * gn[0] + fn[1] * gn[1] + fn[2] * gn[2]) >= crease_cos * fl * gl)
-            for (int a = 0; a < 3; ++a) n[a] += gn[a];  // area-weighted: |gn| = 2 * area
-        }
-        len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        if (len == 0) {
-          for (int a = 0; a < 3; ++a) n[a] = fn[a];
-          len = fl;
-        }
-      }
-      const float nx = float(n[0] / len), ny = float(n[1] / len), nz = float(n[2] / len);
-      const float* albedo = !mesh.face_albedo.empty()       ? &mesh.face_albedo[3 * f]
-                            : !mesh.position_albedo.empty() ? &mesh.position_albedo[3 * p]
-                                                            : options.default_albedo;
-      float rgb[3];
-      for (int a = 0; a < 3; ++a) rgb[a] = std::clamp(albedo[a], 0.0f, 1.0f);
-      const Key key{p, nx, ny, nz, rgb[0], rgb[1], rgb[2], object};
-      auto [it, inserted] = vertex_of.emplace(key, uint32_t(scene.vertex_count()));
-      if (inserted) {
+      if (v == UINT32_MAX) {
+        v = uint32_t(scene.vertex_count());
+        next_vertex.push_back(first_vertex[p]);
+        first_vertex[p] = v;
         scene.positions.insert(scene.positions.end(), &mesh.positions[3 * p], &mesh.positions[3 * p] + 3);
-        scene.normals.insert(scene.normals.end(), {nx, ny, nz});
-        scene.albedo.insert(scene.albedo.end(), rgb, rgb + 3);
+        scene.normals.insert(scene.normals.end(), attributes, attributes + 3);
+        scene.albedo.insert(scene.albedo.end(), attributes + 3, attributes + 6);
         scene.object_id.push_back(object);
       }
-      scene.triangles.push_back(it->second);
+      scene.triangles.push_back(v);
     }
   }
   return scene;
