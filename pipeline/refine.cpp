@@ -1,6 +1,7 @@
 #include "pipeline/refine.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <boost/container/small_vector.hpp>
@@ -118,25 +119,27 @@ class Refiner {
 
 void Refiner::BuildConnectivity() {
   const auto start = Clock::now();
-  // Position ids: vertices with bit-identical positions share one.
-  std::unordered_map<uint64_t, std::vector<std::pair<std::array<float, 3>, uint32_t>>> by_hash;
-  position_id_.resize(scene_.vertex_count());
-  for (uint32_t v = 0; v < scene_.vertex_count(); ++v) {
-    const std::array<float, 3> p = {Pos(v)[0], Pos(v)[1], Pos(v)[2]};
-    uint32_t bits[3];
-    std::memcpy(bits, p.data(), 12);
-    const uint64_t h =
-        (uint64_t(bits[0]) * 0x9E3779B97F4A7C15ull) ^ (uint64_t(bits[1]) * 0xC2B2AE3D27D4EB4Full) ^ bits[2];
-    auto& bucket = by_hash[h];
-    uint32_t id = kNone;
-    for (const auto& [q, qid] : bucket)
-      if (q == p) id = qid;
-    if (id == kNone) {
-      id = position_count_++;
-      bucket.push_back({p, id});
-    }
-    position_id_[v] = id;
-  }
+  // Position ids: vertices with bit-identical positions share one, numbered in order of each
+  // position's first vertex. Sorting by (bits, vertex id) puts every position's vertices together,
+  // its first vertex leading.
+  const uint32_t vertices = uint32_t(scene_.vertex_count());
+  const auto bits = [&](uint32_t v) {
+    std::array<uint32_t, 3> b;
+    std::memcpy(b.data(), Pos(v), 12);
+    return b;
+  };
+  std::vector<uint32_t> order(vertices);
+  for (uint32_t v = 0; v < vertices; ++v) order[v] = v;
+  tbb::parallel_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    const auto ba = bits(a), bb = bits(b);
+    return ba != bb ? ba < bb : a < b;
+  });
+  std::vector<uint32_t> first_of(vertices);  // the lowest vertex id at v's position
+  for (size_t i = 0; i < order.size(); ++i)
+    first_of[order[i]] = i > 0 && bits(order[i]) == bits(order[i - 1]) ? first_of[order[i - 1]] : order[i];
+  position_id_.resize(vertices);
+  for (uint32_t v = 0; v < vertices; ++v)
+    position_id_[v] = first_of[v] == v ? position_count_++ : position_id_[first_of[v]];
   const uint32_t triangles = uint32_t(scene_.triangle_count());
   edges_.reserve(size_t(triangles) * 3);
   for (uint32_t t = 0; t < triangles; ++t)

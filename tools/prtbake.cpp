@@ -52,13 +52,15 @@ struct Args {
 };
 
 // The bake's peak memory, modelled on measurements (docs/BENCHMARKS.md: `prtbench growth` and the
-// 2.6M-triangle field): a fixed 64 MiB, the loader's ~200 bytes per input triangle, ~100 bytes per
-// output vertex of mesh and BVH plus 4 per transfer coefficient and channel, and ~600 bytes per
-// vertex that refinement adds (edges, queue, sample cache). It errs on the high side.
-double EstimatedPeakBytes(const prt::Scene& scene, size_t budget, int lmax, int channels) {
+// 2.6M-triangle field, plain and refined): a fixed 64 MiB, the loader's ~200 bytes per input
+// triangle, ~100 bytes per output vertex of mesh and BVH plus 4 per transfer coefficient and
+// channel, ~600 bytes per vertex that refinement adds (edges, queue, sample cache), and, when
+// refining, ~220 bytes per input triangle for the connectivity and the initial scoring's midpoint
+// samples. It errs on the high side.
+double EstimatedPeakBytes(const prt::Scene& scene, bool refine, size_t budget, int lmax, int channels) {
   const double added = double(budget > scene.triangle_count() ? budget - scene.triangle_count() : 0) / 2;
   const double stride = double(channels) * (lmax + 1) * (lmax + 1);
-  return 64.0 * (1 << 20) + 200.0 * double(scene.triangle_count()) +
+  return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added;
 }
 
@@ -165,7 +167,8 @@ int Run(const Args& args) {
   {
     const double allowed =
         args.max_memory_mib > 0 ? args.max_memory_mib * 1048576 : 0.9 * PhysicalMemoryBytes();
-    const double need = EstimatedPeakBytes(scene, args.budget, args.lmax, prt::ChannelCount(scene));
+    const double need = EstimatedPeakBytes(scene, args.budget || args.tolerance > 0, args.budget, args.lmax,
+                                           prt::ChannelCount(scene));
     if (need > allowed)
       return prt::ReportError(
           "prtbake",
