@@ -90,13 +90,20 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   Node refine(graph, [&](tbb::flow::continue_msg) {
     state.Run("refine", [&]() -> Status {
       result.refine = refinement->Run(result.context, result.transfer, progress);
-      refinement.reset();  // the edge map and sample cache: no longer needed
       result.rays_cast += result.refine.rays_cast;
       state.AddSeconds("scoring", result.refine.seconds_scoring);
       state.AddSeconds("splitting", result.refine.seconds_splitting);
       state.AddSeconds("queue", result.refine.seconds_queue);
       state.AddSeconds("refine_transfer", result.refine.seconds_transfer);
       return {};
+    });
+  });
+  // Millions of small blocks (the edge map, the sample cache): freeing them is serial work of its
+  // own, done beside compression.
+  Node release(graph, [&](tbb::flow::continue_msg) {
+    state.Run("release", [&] {
+      refinement.reset();
+      return Status::Ok();
     });
   });
   Node final_bvh(graph, [&](tbb::flow::continue_msg) {
@@ -117,6 +124,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(transfer, refine);
     tbb::flow::make_edge(connectivity, refine);
     last = &refine;
+    tbb::flow::make_edge(refine, release);
     if (options.final_rays) tbb::flow::make_edge(refine, final_bvh);
   }
   if (options.compress) tbb::flow::make_edge(*last, compress);

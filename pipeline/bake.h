@@ -2,13 +2,15 @@
 //
 //   bvh ──────────► transfer ──┐
 //   connectivity ──────────────┴► refine ─┬─► compress (the caller's, e.g. writing the .prts file)
-//                                         └─► final bvh (for renders of the refined mesh)
+//                                         ├─► final bvh (for renders of the refined mesh)
+//                                         └─► release (frees the refinement's edge map and caches)
 //
 // Nodes that do not depend on each other run concurrently: refinement's connectivity (serial) is
 // built while Embree builds its BVH and the initial transfer is traced (both parallel), and the
-// output is encoded and written while the BVH over the refined mesh is built. Inside the nodes,
-// the work runs as parallel loops and pipelines on the same workers. The output is the same for
-// any thread count: every node is deterministic and reads only what its predecessors finished.
+// output is encoded and written while the BVH over the refined mesh is built and the
+// refinement's state is freed. Inside the nodes, the work runs as parallel loops and pipelines on
+// the same workers. The output is the same for any thread count: every node is deterministic and
+// reads only what its predecessors finished.
 #pragma once
 
 #include <functional>

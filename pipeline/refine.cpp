@@ -87,7 +87,9 @@ class Refiner {
 
   // --- scoring
   void TraceNewVertices(size_t first);
-  void SampleMidpoints(const std::vector<uint32_t>& triangles);
+  // Traces the midpoints of the splittable triangles' edges that have no sample yet; reports
+  // progress when given (the initial scoring, which traces as long as the initial transfer).
+  void SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress = {});
   void MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3], float albedo[3]) const;
   void Score(const std::vector<uint32_t>& triangles);
   bool Splittable(uint32_t t) const;
@@ -304,7 +306,7 @@ void Refiner::TraceNewVertices(size_t first) {
   }
 }
 
-void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles) {
+void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress) {
   std::vector<std::pair<uint32_t, uint32_t>> missing;
   for (uint32_t t : triangles) {
     if (!Splittable(t)) continue;
@@ -321,7 +323,8 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles) {
   for (size_t i = 0; i < missing.size(); ++i)
     MidpointAttributes(missing[i].first, missing[i].second, &positions[3 * i], &normals[3 * i],
                        &albedo[3 * i]);
-  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, &samples_[base * stride_]);
+  stats_.rays_cast +=
+      TracePoints(*ctx_, positions, normals, albedo, &samples_[base * stride_], progress, "midpoint samples");
   stats_.midpoint_samples += missing.size();
 }
 
@@ -365,7 +368,7 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const P
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t = Clock::now();
-  if (!options_.uniform && options_.estimator == Estimator::kSampled) SampleMidpoints(all);
+  if (!options_.uniform && options_.estimator == Estimator::kSampled) SampleMidpoints(all, progress);
   stats_.seconds_transfer += Since(t);
   t = Clock::now();
   Score(all);

@@ -59,7 +59,7 @@ TEST(Bake, EveryNodeStartsAfterTheNodesItDependsOn) {
     EXPECT_LE(s.start, s.end) << s.stage;
     EXPECT_TRUE(span.emplace(s.stage, s).second) << s.stage << " ran twice";
   }
-  ASSERT_EQ(span.size(), 6u);
+  ASSERT_EQ(span.size(), 7u);
   const auto after = [&](const char* node, const char* input) {
     ASSERT_TRUE(span.count(node) && span.count(input)) << node << " " << input;
     EXPECT_GE(span[node].start, span[input].end) << node << " started before " << input << " ended";
@@ -69,6 +69,7 @@ TEST(Bake, EveryNodeStartsAfterTheNodesItDependsOn) {
   after("refine", "connectivity");
   after("compress", "refine");
   after("final_bvh", "refine");
+  after("release", "refine");
   EXPECT_LE(span["compress"].end, bake->wall_seconds);
 }
 
