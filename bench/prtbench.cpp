@@ -53,6 +53,9 @@ std::string DefaultMesh() {
   return std::filesystem::exists(bunny) ? bunny.string() : "builtin:sphere-on-plane";
 }
 
+// How a table names the scene.
+std::string MeshName(const std::string& input, bool ground) { return ground ? input + " + ground" : input; }
+
 Scene LoadOrDie(const std::string& input, bool ground) {
   Result<Scene> scene = LoadScene(input);
   if (!scene.ok()) {
@@ -244,8 +247,9 @@ double Get(const std::map<std::string, double>& m, const char* key) {
 const char* kStages[] = {"bvh",     "connectivity", "transfer", "refine_transfer",
                          "scoring", "splitting",    "queue",    "compress"};
 
-int Scaling(const std::string& input, int rays, size_t budget, bool json) {
-  const Scene scene = LoadOrDie(input, true);
+int Scaling(const std::string& input, bool ground, int rays, size_t budget, bool json) {
+  const Scene scene = LoadOrDie(input, ground);
+  const std::string mesh = MeshName(input, ground);
   const int all = tbb::info::default_concurrency();
   std::vector<int> counts = {1, 2};
   if (all > 2) counts.push_back(all);
@@ -254,9 +258,9 @@ int Scaling(const std::string& input, int rays, size_t budget, bool json) {
     tbb::task_arena arena(threads);
     arena.execute([&] { runs.push_back(BakeAndWrite(scene, rays, budget)); });
   }
-  ordered_json j = {{"mesh", input + " + ground"}, {"rays_per_vertex", rays}, {"budget", budget}};
-  std::string table = Format("thread scaling: %s + ground, %d rays/vertex, refined to %zu triangles\n  %-16s",
-                             input.c_str(), rays, budget, "stage");
+  ordered_json j = {{"mesh", mesh}, {"rays_per_vertex", rays}, {"budget", budget}};
+  std::string table = Format("thread scaling: %s, %d rays/vertex, refined to %zu triangles\n  %-16s",
+                             mesh.c_str(), rays, budget, "stage");
   for (int t : counts) table += Format("%9d thr", t);
   table += Format("  speedup (1 -> %d)\n", counts[1]);
   const auto row = [&](const std::string& name, auto value) {
@@ -277,16 +281,17 @@ int Scaling(const std::string& input, int rays, size_t budget, bool json) {
   return 0;
 }
 
-int Stages(const std::string& input, int rays, size_t budget, bool json) {
-  const Scene scene = LoadOrDie(input, true);
+int Stages(const std::string& input, bool ground, int rays, size_t budget, bool json) {
+  const Scene scene = LoadOrDie(input, ground);
+  const std::string mesh = MeshName(input, ground);
   const TimedBake b = BakeAndWrite(scene, rays, budget);
   const double tracing = Get(b.seconds, "transfer") + Get(b.seconds, "refine_transfer");
   const double total = b.wall;
-  ordered_json j = {{"mesh", input + " + ground"}, {"rays_per_vertex", rays}, {"budget", budget},
-                    {"triangles", b.triangles},    {"rays", b.rays},          {"total_s", total}};
-  std::string table =
-      Format("stage breakdown: %s + ground refined to %zu triangles, %d rays/vertex, %d threads\n",
-             input.c_str(), b.triangles, rays, ThreadCount());
+  ordered_json j = {{"mesh", mesh},     {"rays_per_vertex", rays},
+                    {"budget", budget}, {"triangles", b.triangles},
+                    {"rays", b.rays},   {"total_s", total}};
+  std::string table = Format("stage breakdown: %s refined to %zu triangles, %d rays/vertex, %d threads\n",
+                             mesh.c_str(), b.triangles, rays, ThreadCount());
   for (const char* stage : kStages) {
     const double s = Get(b.seconds, stage);
     j["share"][stage] = s / total;
@@ -471,7 +476,7 @@ int main(int argc, char** argv) {
   std::string mesh = DefaultMesh();
   int rays = 1024, repeats = 3, threads = 0;
   size_t budget = 30000;
-  bool json = false;
+  bool json = false, no_ground = false;
   // Defaults differ per subcommand; they are applied after parsing to the options not given.
   std::map<CLI::App*, std::pair<int, size_t>> defaults;
   const auto common = [&](CLI::App* c, int default_rays, size_t default_budget) {
@@ -490,6 +495,8 @@ int main(int argc, char** argv) {
   common(scaling, 1024, 30000);
   CLI::App* stages = app.add_subcommand("stages", "share of bake time per stage");
   common(stages, 1024, 30000);
+  for (CLI::App* c : {scaling, stages})
+    c->add_flag("--no-ground", no_ground, "bake the mesh as it is (default: with a ground plane under it)");
   CLI::App* growth = app.add_subcommand("growth", "time and peak memory for 10k, 100k, 1M triangles");
   common(growth, 64, 0);
   CLI::App* growth_one = app.add_subcommand("growth-one", "one growth run (used by growth)");
@@ -512,8 +519,8 @@ int main(int argc, char** argv) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             threads > 0 ? size_t(threads) : size_t(tbb::info::default_concurrency()));
   if (*throughput) return Throughput(mesh, rays, repeats, json);
-  if (*scaling) return Scaling(mesh, rays, budget, json);
-  if (*stages) return Stages(mesh, rays, budget, json);
+  if (*scaling) return Scaling(mesh, !no_ground, rays, budget, json);
+  if (*stages) return Stages(mesh, !no_ground, rays, budget, json);
   if (*growth) return Growth(argv[0], mesh, rays, json);
   if (*growth_one) return GrowthOne(mesh, rays, budget);
   return Loader(mesh, budget, repeats, json);
