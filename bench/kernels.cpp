@@ -1,6 +1,6 @@
 // Google Benchmark microbenchmarks of the hot kernels: SH evaluation per lmax, environment
 // projection, edge scoring, CRC-32C, SH quantization, cluster encode and decode, one point's
-// transfer. Run: build/bin/prt_kernels (results: docs/BENCHMARKS.md).
+// transfer, splitting. Run: build/bin/prt_kernels (results: docs/BENCHMARKS.md).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -128,6 +128,32 @@ void BM_PointTransfer(benchmark::State& state) {
   state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PointTransfer);
+
+// The splitting machinery alone: uniform (area-ordered) refinement of the box scene to N
+// triangles, with unshadowed transfer so that new vertices cast no rays. Includes building the
+// connectivity; items are edge bisections.
+void BM_UniformSplitting(benchmark::State& state) {
+  const Scene input = LoadScene("builtin:box-on-plane").value();
+  TransferOptions t;
+  t.mode = TransferMode::kUnshadowed;
+  t.rays = 16;
+  const TransferContext ctx = MakeTransferContext(t, input, nullptr);
+  Transfer initial;
+  ComputeTransfer(ctx, input, 0, initial);
+  RefineOptions r;
+  r.uniform = true;
+  r.budget = size_t(state.range(0));
+  size_t splits = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Scene scene = input;
+    Transfer transfer = initial;
+    state.ResumeTiming();
+    splits += Refine(ctx, r, scene, transfer).splits;
+  }
+  state.SetItemsProcessed(int64_t(splits));
+}
+BENCHMARK(BM_UniformSplitting)->Arg(20000)->Arg(200000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace prt

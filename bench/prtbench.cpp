@@ -213,11 +213,9 @@ TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
   }
   o.final_rays = false;
   std::FILE* f = std::tmpfile();
-  size_t bytes = 0;
+  CompressStats compressed;
   o.compress = [&](const BakeResult& b) -> Status {
-    PRT_ASSIGN_OR_RETURN(const CompressStats written,
-                         WritePrts(b.scene, b.transfer, Metadata{}, CompressOptions{}, "", f));
-    bytes = written.file_bytes;
+    PRT_ASSIGN_OR_RETURN(compressed, WritePrts(b.scene, b.transfer, Metadata{}, CompressOptions{}, "", f));
     return std::fflush(f) == 0 ? Status::Ok() : Internal("cannot write the temporary file");
   };
   Result<BakeResult> bake = RunBake(input, o);
@@ -233,7 +231,10 @@ TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
   out.rays = bake->rays_cast;
   out.vertices = bake->scene.vertex_count();
   out.triangles = bake->scene.triangle_count();
-  out.bytes = bytes;
+  out.bytes = compressed.file_bytes;
+  out.seconds["compress_prepare"] = compressed.seconds_prepare;
+  out.seconds["compress_encoding_cpu"] = compressed.seconds_encoding;
+  out.seconds["compress_writing"] = compressed.seconds_writing;
   return out;
 }
 
@@ -242,10 +243,11 @@ double Get(const std::map<std::string, double>& m, const char* key) {
   return it == m.end() ? 0.0 : it->second;
 }
 
-// Node durations and, inside refine, its parts. Nodes can overlap, so these need not add up to the
-// wall time.
-const char* kStages[] = {"bvh",     "connectivity", "transfer", "refine_transfer",
-                         "scoring", "splitting",    "queue",    "compress"};
+// Node durations and, inside refine and compress, their parts. Nodes can overlap, so these need not
+// add up to the wall time; compress_encoding_cpu is summed over the workers that encode in parallel.
+const char* kStages[] = {
+    "bvh",   "connectivity", "transfer",         "refine_transfer",       "scoring",         "splitting",
+    "queue", "compress",     "compress_prepare", "compress_encoding_cpu", "compress_writing"};
 
 int Scaling(const std::string& input, bool ground, int rays, size_t budget, bool json) {
   const Scene scene = LoadOrDie(input, ground);
@@ -259,12 +261,12 @@ int Scaling(const std::string& input, bool ground, int rays, size_t budget, bool
     arena.execute([&] { runs.push_back(BakeAndWrite(scene, rays, budget)); });
   }
   ordered_json j = {{"mesh", mesh}, {"rays_per_vertex", rays}, {"budget", budget}};
-  std::string table = Format("thread scaling: %s, %d rays/vertex, refined to %zu triangles\n  %-16s",
+  std::string table = Format("thread scaling: %s, %d rays/vertex, refined to %zu triangles\n  %-22s",
                              mesh.c_str(), rays, budget, "stage");
   for (int t : counts) table += Format("%9d thr", t);
   table += Format("  speedup (1 -> %d)\n", counts[1]);
   const auto row = [&](const std::string& name, auto value) {
-    table += Format("  %-16s", name.c_str());
+    table += Format("  %-22s", name.c_str());
     ordered_json r;
     for (size_t i = 0; i < runs.size(); ++i) {
       table += Format("%11.3fs", value(runs[i]));
@@ -295,7 +297,7 @@ int Stages(const std::string& input, bool ground, int rays, size_t budget, bool 
   for (const char* stage : kStages) {
     const double s = Get(b.seconds, stage);
     j["share"][stage] = s / total;
-    table += Format("  %-16s %8.3f s  %5.1f%%\n", stage, s, 100 * s / total);
+    table += Format("  %-22s %8.3f s  %5.1f%%\n", stage, s, 100 * s / total);
   }
   j["not_ray_casting_share"] = 1 - tracing / total;
   table += Format("  everything but ray casting: %.1f%% of %.3f s (the graph's wall time)\n",

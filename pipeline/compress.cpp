@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 
 #include "pipeline/cluster.h"
 #include "prts/codec.h"
@@ -20,6 +21,7 @@ struct Work {
   std::vector<float> positions, normals, albedo, sh;
   std::vector<uint32_t> triangles;
   Result<EncodedCluster> encoded = Internal("not encoded");
+  double seconds = 0;  // extracting and encoding it
 };
 
 // Gathers cluster c's triangles with cluster-local vertex ids (sorted global ids, so the
@@ -97,6 +99,11 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   if (options.sh_bits < 8 || options.sh_bits > 16) return InvalidInput("--sh-bits must be 8 to 16");
   if (options.position_bits < 8 || options.position_bits > 24)
     return InvalidInput("--position-bits must be 8 to 24");
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  const auto start = Clock::now();
   meta.lmax = uint32_t(transfer.lmax);
   meta.channels = uint32_t(transfer.channels);
   const Bounds bounds = ComputeBounds(scene.positions);
@@ -114,6 +121,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
 
   CompressStats stats;
   stats.clusters = clusters;
+  stats.seconds_prepare = since(start);
   Status failure;                   // written by the output stage only
   std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
   uint32_t next = 0;
@@ -131,12 +139,16 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     return w;
   };
   const auto encode = [&](std::shared_ptr<Work> w) {
+    const auto begin = Clock::now();
     Extract(scene, transfer, clustering, w->index, *w);
     w->encoded = EncodeCluster({w->positions, w->normals, w->albedo, w->triangles, w->sh}, meta, quant);
+    w->seconds = since(begin);
     return w;
   };
   const auto write = [&](std::shared_ptr<Work> w) {
     if (failed) return;
+    const auto begin = Clock::now();
+    stats.seconds_encoding += w->seconds;
     if (!w->encoded.ok()) {
       failure = w->encoded.status();
     } else {
@@ -146,6 +158,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
       stats.vertices += e.info.vertex_count;
     }
     failed = !failure.ok();
+    stats.seconds_writing += since(begin);
     if (progress) progress("compress", ++done, clusters);
   };
   tbb::parallel_pipeline(
@@ -154,10 +167,12 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
           tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel, encode) &
           tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
   PRT_RETURN_IF_ERROR(failure);
+  const auto finish = Clock::now();
   if (!stats_json.empty())
     PRT_RETURN_IF_ERROR(writer.AppendAncillary(
         kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));
   PRT_RETURN_IF_ERROR(writer.Finish());
+  stats.seconds_writing += since(finish);
   stats.file_bytes = writer.bytes_written();
   stats.position_error_bound = quant.position_step() / 2;
   for (float step : quant.sh_step) stats.sh_error_bound = std::max(stats.sh_error_bound, double(step) / 2);

@@ -27,6 +27,9 @@ struct CompressStats {
   uint64_t vertices = 0;        // written, seam vertices once per cluster
   double position_error_bound = 0;
   double sh_error_bound = 0;  // max over coefficients of step / 2
+  // Where the time went: bounds, quantization fit and clustering (wall); extraction and encoding
+  // summed over the workers that ran them in parallel; the in-order writing (serial).
+  double seconds_prepare = 0, seconds_encoding = 0, seconds_writing = 0;
 };
 
 // Writes `scene` with `transfer` as a .prts file to the seekable `out`. `meta` supplies the bake's
