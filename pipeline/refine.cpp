@@ -120,7 +120,6 @@ class Refiner {
 };
 
 void Refiner::BuildConnectivity() {
-  const auto start = Clock::now();
   // Position ids: vertices with bit-identical positions share one, numbered in order of each
   // position's first vertex. Sorting by (bits, vertex id) puts every position's vertices together,
   // its first vertex leading.
@@ -153,7 +152,6 @@ void Refiner::BuildConnectivity() {
   double total_area = 0;
   for (uint32_t i = 0; i < triangles; ++i) total_area += Area(i);
   if (total_area > 0) reference_area_ = total_area / double(triangles);
-  stats_.seconds_connectivity = Since(start);
 }
 
 void Refiner::MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3],

@@ -42,16 +42,15 @@ struct RefineStats {
   size_t refused_splits = 0;  // refused by the exact orientation predicates
   size_t rays_cast = 0;       // new vertices plus midpoint samples
   size_t midpoint_samples = 0;
-  size_t overshoot = 0;             // triangles beyond the budget
-  double seconds_connectivity = 0;  // building the position-keyed edge map
+  size_t overshoot = 0;  // triangles beyond the budget
   double seconds_scoring = 0, seconds_splitting = 0, seconds_queue = 0, seconds_transfer = 0;
 };
 
 class Refiner;
 
 // Refinement in two steps. The first, the connectivity (which triangles share each edge, which
-// vertices share a position), reads only the mesh, so the bake builds it while the initial transfer
-// is being traced.
+// vertices share a position), reads only the mesh, so the bake builds it while Embree builds its
+// BVH and the initial transfer is traced.
 class Refinement {
  public:
   // Builds the connectivity of `scene`, which must outlive this object. Reads only positions and
@@ -66,8 +65,8 @@ class Refinement {
   std::unique_ptr<Refiner> impl_;
 };
 
-// Both steps in one call: refines `scene` in place and extends `transfer` (which must hold every vertex's
-// transfer) to the new vertices. Deterministic: the same result for any thread count.
+// Both steps in one call: refines `scene` in place and extends `transfer` (which must hold every
+// vertex's transfer) to the new vertices. Deterministic: the same result for any thread count.
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
                    const ProgressFn& progress = {});
 
