@@ -41,6 +41,9 @@ add_test(NAME cli.refined_bake
 # the parallel encoder included).
 add_test(NAME cli.threads_identical_output
          COMMAND sh -c "d=$(mktemp -d) && for t in 1 2; do $<TARGET_FILE:prtbake> builtin:sphere-on-plane --rays 128 --budget 2000 --threads $t --quiet --cluster-vertices 500 --export-ply $d/$t.ply -o $d/$t.prts || exit 1; done && cmp $d/1.ply $d/2.ply && cmp $d/1.prts $d/2.prts")
+# What the graph runs beside compression (the final BVH, for --render) does not change the file.
+add_test(NAME cli.render_does_not_change_the_file
+         COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --rays 64 --budget 1500 --quiet -o $d/a.prts && $<TARGET_FILE:prtbake> --rays 64 --budget 1500 --quiet --render $d/a.png --wireframe -o $d/b.prts && cmp $d/a.prts $d/b.prts && test -s $d/a.png")
 
 # The .prts outputs through the command-line tools.
 add_test(NAME prts.help COMMAND prts_tool --help)
