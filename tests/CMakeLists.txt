@@ -71,5 +71,9 @@ add_test(NAME bench.prtbench_smoke
 # The large-scene generator's output bakes and verifies (small here); --max-memory refuses cleanly.
 add_test(NAME tools.make_field_bakes
          COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:make_field> ${CMAKE_CURRENT_SOURCE_DIR}/data/suzanne-draco.glb -o $d/f.obj --rows 3 --terrain 16 && $<TARGET_FILE:prtbake> $d/f.obj --rays 16 --quiet -o $d/f.prts --cluster-vertices 2000 && $<TARGET_FILE:prts_tool> verify $d/f.prts")
+# When memory does run out (here under a 600 MB address-space limit), the bake ends with a message
+# and exit 2, and unwinding removes the temporary output: no core dump, no partial file.
+add_test(NAME cli.out_of_memory_is_reported
+         COMMAND sh -c "d=$(mktemp -d) && (ulimit -v 600000; $<TARGET_FILE:prtbake> builtin:sphere --budget 30000000 --rays 16 --transfer unshadowed --uniform --min-edge 0 --max-depth 60 --max-memory 100000 --quiet -o $d/x.prts 2> $d/err; test $? -eq 2) && grep -q 'out of memory' $d/err && test -z \"$(ls $d | grep prts)\"")
 add_test(NAME cli.max_memory_refuses
          COMMAND sh -c "d=$(mktemp -d) && $<TARGET_FILE:prtbake> --max-memory 1 --quiet -o $d/x.prts; test $? -eq 2 && test ! -e $d/x.prts")

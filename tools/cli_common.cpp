@@ -5,8 +5,10 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <string>
 
 namespace prt {
@@ -62,6 +64,17 @@ int ReportError(const std::string& program, const Status& status) {
   FinishProgress();
   std::fprintf(stderr, "%s: error: %s\n", program.c_str(), status.message().c_str());
   return status.exit_code();
+}
+
+int RunReportingExceptions(const std::string& program, const std::function<int()>& body,
+                           const std::string& out_of_memory_hint) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return ReportError(program, Status(StatusCode::kOutOfMemory, "out of memory" + out_of_memory_hint));
+  } catch (const std::exception& e) {
+    return ReportError(program, Internal(std::string("unexpected failure: ") + e.what()));
+  }
 }
 
 }  // namespace prt

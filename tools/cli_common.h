@@ -1,6 +1,7 @@
 // Helpers every command-line tool shares: the progress bar and error reporting.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "pipeline/progress.h"
@@ -16,5 +17,13 @@ void FinishProgress();
 
 // Prints "prog: message" to stderr and returns the status's exit code.
 int ReportError(const std::string& program, const Status& status);
+
+// Runs a tool's body and turns an exception that escapes it into a message and an exit code
+// instead of std::terminate: std::bad_alloc (memory ran out: exit 2, like --max-memory's refusal)
+// or any other std::exception (a bug: exit 1). The stack unwinds first, so temporary output files
+// are removed and no partial file is left.
+// `out_of_memory_hint` is appended to the out-of-memory message.
+int RunReportingExceptions(const std::string& program, const std::function<int()>& body,
+                           const std::string& out_of_memory_hint = "");
 
 }  // namespace prt

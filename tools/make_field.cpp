@@ -42,60 +42,63 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  prt::Result<prt::Scene> loaded = prt::LoadScene(mesh);
-  if (!loaded.ok()) return prt::ReportError("make_field", loaded.status());
-  const prt::Scene& m = loaded.value();
-  const prt::Bounds b = prt::ComputeBounds(m.positions);
-  const float size = std::max(b.hi[0] - b.lo[0], b.hi[2] - b.lo[2]);
-  const float spacing = 1.6f * size, half = 0.5f * spacing * float(rows);
-  const float cx = 0.5f * (b.lo[0] + b.hi[0]), cz = 0.5f * (b.lo[2] + b.hi[2]);
+  return prt::RunReportingExceptions("make_field", [&] {
+    prt::Result<prt::Scene> loaded = prt::LoadScene(mesh);
+    if (!loaded.ok()) return prt::ReportError("make_field", loaded.status());
+    const prt::Scene& m = loaded.value();
+    const prt::Bounds b = prt::ComputeBounds(m.positions);
+    const float size = std::max(b.hi[0] - b.lo[0], b.hi[2] - b.lo[2]);
+    const float spacing = 1.6f * size, half = 0.5f * spacing * float(rows);
+    const float cx = 0.5f * (b.lo[0] + b.hi[0]), cz = 0.5f * (b.lo[2] + b.hi[2]);
 
-  std::string text;
-  text.reserve(size_t(rows) * rows * m.positions.size() * 12 + size_t(terrain) * terrain * 60);
-  char line[128];
-  size_t vertices = 0;
-  // Terrain: (terrain + 1)^2 vertices, two triangles per quad, counter-clockwise from above.
-  const int n = terrain + 1;
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const float x = -half + 2 * half * float(i) / float(terrain),
-                  z = -half + 2 * half * float(j) / float(terrain);
-      text.append(line,
-                  size_t(std::snprintf(line, sizeof line, "v %.6g %.6g %.6g\n", x, Height(x, z, half), z)));
-    }
-  for (int j = 0; j < terrain; ++j)
-    for (int i = 0; i < terrain; ++i) {
-      const size_t a = size_t(j) * n + i + 1, c = a + size_t(n);
-      text.append(line, size_t(std::snprintf(line, sizeof line, "f %zu %zu %zu\nf %zu %zu %zu\n", a, c, a + 1,
-                                             a + 1, c, c + 1)));
-    }
-  vertices = size_t(n) * n;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> turn(0, 2 * std::numbers::pi_v<float>), scale(0.8f, 1.2f),
-      jitter(-0.2f, 0.2f);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < rows; ++c) {
-      const float yaw = turn(rng), s = scale(rng);
-      const float px = -half + spacing * (float(c) + 0.5f + jitter(rng)),
-                  pz = -half + spacing * (float(r) + 0.5f + jitter(rng));
-      // Sink the copy slightly so that it stands on the slope under all of its footprint.
-      const float base = Height(px, pz, half) - 0.08f * size - s * b.lo[1];
-      const float cs = std::cos(yaw), sn = std::sin(yaw);
-      for (size_t v = 0; v < m.vertex_count(); ++v) {
-        const float x = (m.positions[3 * v] - cx) * s, y = m.positions[3 * v + 1] * s,
-                    z = (m.positions[3 * v + 2] - cz) * s;
-        text.append(line, size_t(std::snprintf(line, sizeof line, "v %.6g %.6g %.6g\n", px + cs * x + sn * z,
-                                               base + y, pz - sn * x + cs * z)));
+    std::string text;
+    text.reserve(size_t(rows) * rows * m.positions.size() * 12 + size_t(terrain) * terrain * 60);
+    char line[128];
+    size_t vertices = 0;
+    // Terrain: (terrain + 1)^2 vertices, two triangles per quad, counter-clockwise from above.
+    const int n = terrain + 1;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const float x = -half + 2 * half * float(i) / float(terrain),
+                    z = -half + 2 * half * float(j) / float(terrain);
+        text.append(line,
+                    size_t(std::snprintf(line, sizeof line, "v %.6g %.6g %.6g\n", x, Height(x, z, half), z)));
       }
-      for (size_t t = 0; t < m.triangle_count(); ++t)
-        text.append(line, size_t(std::snprintf(
-                              line, sizeof line, "f %zu %zu %zu\n", vertices + m.triangles[3 * t] + 1,
-                              vertices + m.triangles[3 * t + 1] + 1, vertices + m.triangles[3 * t + 2] + 1)));
-      vertices += m.vertex_count();
-    }
-  if (prt::Status s = prt::WriteFileAtomically(output, text); !s.ok())
-    return prt::ReportError("make_field", s);
-  const size_t triangles = size_t(terrain) * terrain * 2 + size_t(rows) * rows * m.triangle_count();
-  std::fprintf(stderr, "wrote %s: %zu vertices, %zu triangles\n", output.c_str(), vertices, triangles);
-  return 0;
+    for (int j = 0; j < terrain; ++j)
+      for (int i = 0; i < terrain; ++i) {
+        const size_t a = size_t(j) * n + i + 1, c = a + size_t(n);
+        text.append(line, size_t(std::snprintf(line, sizeof line, "f %zu %zu %zu\nf %zu %zu %zu\n", a, c,
+                                               a + 1, a + 1, c, c + 1)));
+      }
+    vertices = size_t(n) * n;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> turn(0, 2 * std::numbers::pi_v<float>), scale(0.8f, 1.2f),
+        jitter(-0.2f, 0.2f);
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < rows; ++c) {
+        const float yaw = turn(rng), s = scale(rng);
+        const float px = -half + spacing * (float(c) + 0.5f + jitter(rng)),
+                    pz = -half + spacing * (float(r) + 0.5f + jitter(rng));
+        // Sink the copy slightly so that it stands on the slope under all of its footprint.
+        const float base = Height(px, pz, half) - 0.08f * size - s * b.lo[1];
+        const float cs = std::cos(yaw), sn = std::sin(yaw);
+        for (size_t v = 0; v < m.vertex_count(); ++v) {
+          const float x = (m.positions[3 * v] - cx) * s, y = m.positions[3 * v + 1] * s,
+                      z = (m.positions[3 * v + 2] - cz) * s;
+          text.append(line, size_t(std::snprintf(line, sizeof line, "v %.6g %.6g %.6g\n",
+                                                 px + cs * x + sn * z, base + y, pz - sn * x + cs * z)));
+        }
+        for (size_t t = 0; t < m.triangle_count(); ++t)
+          text.append(line,
+                      size_t(std::snprintf(
+                          line, sizeof line, "f %zu %zu %zu\n", vertices + m.triangles[3 * t] + 1,
+                          vertices + m.triangles[3 * t + 1] + 1, vertices + m.triangles[3 * t + 2] + 1)));
+        vertices += m.vertex_count();
+      }
+    if (prt::Status s = prt::WriteFileAtomically(output, text); !s.ok())
+      return prt::ReportError("make_field", s);
+    const size_t triangles = size_t(terrain) * terrain * 2 + size_t(rows) * rows * m.triangle_count();
+    std::fprintf(stderr, "wrote %s: %zu vertices, %zu triangles\n", output.c_str(), vertices, triangles);
+    return 0;
+  });
 }

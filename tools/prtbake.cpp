@@ -396,5 +396,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  return Run(args);
+  return prt::RunReportingExceptions(
+      "prtbake", [&] { return Run(args); },
+      ": lower --budget or --lmax (--max-memory refuses bakes estimated not to fit)");
 }

@@ -611,10 +611,12 @@ int main(int argc, char** argv) {
   }
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                             threads ? size_t(threads) : size_t(tbb::info::default_concurrency()));
-  if (*render) return Render(path, output, view, json, quiet, threads);
-  if (*compare) return Compare(path, path_b, output, view, json, quiet, threads);
-  if (*info) return Info(path, json);
-  if (*verify) return Verify(path, json, threads);
-  if (*extract) return Extract(path, cluster, output);
-  return Export(path, output, env, threads);
+  return prt::RunReportingExceptions("prts", [&] {
+    if (*render) return Render(path, output, view, json, quiet, threads);
+    if (*compare) return Compare(path, path_b, output, view, json, quiet, threads);
+    if (*info) return Info(path, json);
+    if (*verify) return Verify(path, json, threads);
+    if (*extract) return Extract(path, cluster, output);
+    return Export(path, output, env, threads);
+  });
 }
