@@ -11,6 +11,7 @@
 #include <queue>
 #include <unordered_map>
 
+#include "pipeline/edge_table.h"
 #include "pipeline/predicates.h"
 
 namespace prt {
@@ -69,11 +70,7 @@ class Refiner {
     }
     return best;
   }
-  void AddEdge(uint32_t t, int k) { edges_[EdgeKey(t, k)].push_back(t); }
-  void ReplaceOnEdge(uint64_t key, uint32_t from, uint32_t to) {
-    for (uint32_t& x : edges_[key])
-      if (x == from) x = to;
-  }
+  void AddEdge(uint32_t t, int k) { edges_.Add(EdgeKey(t, k), t); }
 
   // Refines along the longest-edge path until `t` itself is bisected. False if a split was
   // refused (the triangles involved are frozen).
@@ -106,8 +103,7 @@ class Refiner {
 
   std::vector<uint32_t> position_id_;  // per vertex
   uint32_t position_count_ = 0;
-  std::unordered_map<uint64_t, boost::container::small_vector<uint32_t, 2>>
-      edges_;                      // position edge -> triangles
+  EdgeTable edges_;                // position edge -> triangles
   std::vector<uint32_t> version_;  // per triangle: bumped on every change
   std::vector<uint8_t> depth_, frozen_;
   std::vector<uint8_t> traced_;  // per vertex: transfer known (from the midpoint cache or traced)
@@ -142,7 +138,7 @@ void Refiner::BuildConnectivity() {
   for (uint32_t v = 0; v < vertices; ++v)
     position_id_[v] = first_of[v] == v ? position_count_++ : position_id_[first_of[v]];
   const uint32_t triangles = uint32_t(scene_.triangle_count());
-  edges_.reserve(size_t(triangles) * 3);
+  edges_.Reserve(size_t(triangles) * 3 / 2 + 16);  // most edges are shared by two triangles
   for (uint32_t t = 0; t < triangles; ++t)
     for (int k = 0; k < 3; ++k) AddEdge(t, k);
   version_.assign(triangles, 0);
@@ -191,8 +187,7 @@ uint32_t Refiner::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t position_
 }
 
 bool Refiner::SplitEdge(uint64_t key) {
-  const auto found = edges_.find(key);
-  const boost::container::small_vector<uint32_t, 2> incident = found->second;
+  const EdgeTable::Triangles incident = edges_.Get(key);
   // Check every child of every incident triangle first: all or nothing.
   struct Plan {
     uint32_t t;
@@ -216,7 +211,7 @@ bool Refiner::SplitEdge(uint64_t key) {
       return false;
     }
   }
-  edges_.erase(found);
+  edges_.Erase(key);
   const uint32_t mid_position = position_count_++;
   // One midpoint vertex per distinct vertex pair on the edge (copies along hard edges).
   boost::container::small_vector<std::pair<uint64_t, uint32_t>, 2> mids;
@@ -243,7 +238,7 @@ bool Refiner::SplitEdge(uint64_t key) {
     depth_.push_back(uint8_t(std::min(255, depth_[t] + 1)));
     depth_[t] = depth_[u];
     frozen_.push_back(0);
-    ReplaceOnEdge(bc, t, u);
+    edges_.Replace(bc, t, u);
     AddEdge(t, 0);  // (a, m)
     AddEdge(t, 1);  // (m, c), shared with u
     AddEdge(u, 0);  // (m, b)
@@ -261,7 +256,7 @@ bool Refiner::RefineTriangle(uint32_t t0) {
     uint32_t t = t0;
     for (int step = 0;; ++step) {
       const uint64_t key = EdgeKey(t, LongestEdge(t));
-      const auto& incident = edges_.at(key);
+      const EdgeTable::Triangles incident = edges_.Get(key);
       uint32_t next = kNone;
       for (uint32_t u : incident)
         if (u != t && EdgeKey(u, LongestEdge(u)) != key) {

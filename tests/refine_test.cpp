@@ -5,9 +5,11 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <random>
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
+#include "pipeline/edge_table.h"
 #include "pipeline/measure.h"
 #include "pipeline/predicates.h"
 
@@ -237,5 +239,91 @@ TEST(Refine, ToleranceStopsRefinementAndTighterMeansFiner) {
   EXPECT_GT(triangles[1], triangles[0]);
 }
 
+// The edge table against a std::map on random adds, replacements and erasures, with edges of up to
+// five triangles (the side list) and growth from empty (rehashing).
+TEST(EdgeTable, AgreesWithAMapUnderRandomAddsReplacesAndErases) {
+  EdgeTable table;
+  std::map<uint64_t, std::vector<uint32_t>> reference;
+  std::mt19937_64 rng(7);
+  const auto random_key = [&] { return (uint64_t(rng() % 300) << 32) | (rng() % 300); };
+  for (int op = 0; op < 200000; ++op) {
+    const uint64_t key = random_key();
+    auto it = reference.find(key);
+    const int what = int(rng() % 10);
+    if (what < 6 && (it == reference.end() || it->second.size() < 5)) {
+      const uint32_t t = uint32_t(rng() % 1000000);
+      table.Add(key, t);
+      reference[key].push_back(t);
+    } else if (what < 8 && it != reference.end()) {
+      const uint32_t from = it->second[rng() % it->second.size()], to = uint32_t(rng() % 1000000);
+      table.Replace(key, from, to);
+      for (uint32_t& t : it->second)
+        if (t == from) t = to;
+    } else if (it != reference.end()) {
+      table.Erase(key);
+      reference.erase(it);
+    } else {
+      EXPECT_FALSE(table.Contains(key));
+    }
+  }
+  ASSERT_EQ(table.size(), reference.size());
+  ASSERT_GT(reference.size(), 10000u);
+  for (const auto& [key, triangles] : reference) {
+    const EdgeTable::Triangles got = table.Get(key);
+    ASSERT_EQ(std::vector<uint32_t>(got.begin(), got.end()), triangles) << key;
+  }
+  EXPECT_THROW(table.Get(UINT64_MAX - 1), std::out_of_range);
+}
+
+// Three fins on one spine (a non-manifold edge): every split of the spine reaches all three.
+TEST(Refine, NonManifoldSpineSplitsInEveryFin) {
+  Scene scene;
+  const float tips[3][3] = {{1, 0.5f, 0}, {-0.5f, 0.5f, 0.87f}, {-0.5f, 0.5f, -0.87f}};
+  for (const auto& tip : tips) {
+    const uint32_t base = uint32_t(scene.vertex_count());
+    scene.positions.insert(scene.positions.end(), {0, 0, 0, 0, 1, 0, tip[0], tip[1], tip[2]});
+    const std::array<double, 3> n = TriangleNormal(&scene.positions[3 * base], &scene.positions[3 * base + 3],
+                                                   &scene.positions[3 * base + 6]);
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int k = 0; k < 3; ++k) {
+      scene.normals.insert(scene.normals.end(), {float(n[0] / len), float(n[1] / len), float(n[2] / len)});
+      scene.albedo.insert(scene.albedo.end(), {0.8f, 0.8f, 0.8f});
+      scene.object_id.push_back(0);
+    }
+    scene.triangles.insert(scene.triangles.end(), {base, base + 1, base + 2});
+  }
+  scene.object_names = {"fins"};
+  BakeOptions o;
+  o.transfer.rays = 16;
+  o.transfer.mode = TransferMode::kUnshadowed;
+  RefineOptions r;
+  r.uniform = true;
+  r.budget = 300;
+  o.refine = r;
+  Result<BakeResult> bake = RunBake(scene, o);
+  ASSERT_TRUE(bake.ok());
+  // Triangles per undirected position edge, and the length of the edges that three share.
+  std::map<std::pair<PosKey, PosKey>, int> count;
+  const Scene& s = bake->scene;
+  for (size_t t = 0; t < s.triangle_count(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      PosKey a = At(s, s.triangles[3 * t + k]), b = At(s, s.triangles[3 * t + (k + 1) % 3]);
+      if (b < a) std::swap(a, b);
+      ++count[{a, b}];
+    }
+  double spine = 0;
+  int spine_edges = 0;
+  for (const auto& [edge, n] : count) {
+    ASSERT_LE(n, 3);
+    if (n == 3) {
+      ++spine_edges;
+      spine += std::sqrt(std::pow(edge.first[0] - edge.second[0], 2) +
+                         std::pow(edge.first[1] - edge.second[1], 2) +
+                         std::pow(edge.first[2] - edge.second[2], 2));
+    }
+  }
+  EXPECT_GE(spine_edges, 4);  // the spine was split, and every split reached all three fins
+  EXPECT_NEAR(spine, 1.0, 1e-5);
+}
 }  // namespace
 }  // namespace prt
