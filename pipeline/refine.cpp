@@ -9,9 +9,9 @@
 #include <cmath>
 #include <cstring>
 #include <queue>
-#include <unordered_map>
 
 #include "pipeline/edge_table.h"
+#include "pipeline/flat_table.h"
 #include "pipeline/predicates.h"
 
 namespace prt {
@@ -110,7 +110,7 @@ class Refiner {
   std::priority_queue<QueueEntry> queue_;
   std::vector<uint32_t> touched_;
   // Midpoint samples by vertex pair: the traced transfer at the midpoint of edge (va, vb).
-  std::unordered_map<uint64_t, uint32_t> sample_of_;
+  FlatTable<uint32_t> sample_of_;
   std::vector<float> samples_;
   RefineStats stats_;
 };
@@ -176,9 +176,8 @@ uint32_t Refiner::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t position_
   scene_.object_id.push_back(scene_.object_id[va]);
   position_id_.push_back(position_id);
   transfer_->coeffs.resize(transfer_->coeffs.size() + stride_);
-  const auto it = sample_of_.find(PairKey(va, vb));
-  if (it != sample_of_.end()) {
-    std::memcpy(transfer_->vertex(v), &samples_[size_t(it->second) * stride_], stride_ * sizeof(float));
+  if (const uint32_t* sample = sample_of_.Find(PairKey(va, vb))) {
+    std::memcpy(transfer_->vertex(v), &samples_[size_t(*sample) * stride_], stride_ * sizeof(float));
     traced_.push_back(1);
   } else {
     traced_.push_back(0);
@@ -305,9 +304,8 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const Prog
     if (!Splittable(t)) continue;
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
-      const auto [it, inserted] =
-          sample_of_.emplace(PairKey(a, b), uint32_t(samples_.size() / stride_ + missing.size()));
-      if (inserted) missing.push_back({std::min(a, b), std::max(a, b)});
+      if (sample_of_.Insert(PairKey(a, b), uint32_t(samples_.size() / stride_ + missing.size())).second)
+        missing.push_back({std::min(a, b), std::max(a, b)});
     }
   }
   const size_t base = samples_.size() / stride_;
@@ -336,7 +334,7 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
       const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
       const float* mid = nullptr;
       if (options_.estimator == Estimator::kSampled)
-        mid = &samples_[size_t(sample_of_.at(PairKey(a, b))) * stride_];
+        mid = &samples_[size_t(*sample_of_.Find(PairKey(a, b))) * stride_];  // sampled before scoring
       sum += EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b), mid, stride_,
                        &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
     }

@@ -10,6 +10,7 @@
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
 #include "pipeline/edge_table.h"
+#include "pipeline/flat_table.h"
 #include "pipeline/measure.h"
 #include "pipeline/predicates.h"
 
@@ -324,6 +325,35 @@ TEST(Refine, NonManifoldSpineSplitsInEveryFin) {
   }
   EXPECT_GE(spine_edges, 4);  // the spine was split, and every split reached all three fins
   EXPECT_NEAR(spine, 1.0, 1e-5);
+}
+
+// The flat table keeps the first value stored under a key, finds what it holds and nothing else,
+// and survives erasures in the middle of probe runs (many keys in a small table).
+TEST(FlatTable, InsertKeepsTheFirstValueAndEraseKeepsTheRestReachable) {
+  FlatTable<uint32_t> table;
+  std::map<uint64_t, uint32_t> reference;
+  std::mt19937_64 rng(11);
+  for (int op = 0; op < 100000; ++op) {
+    const uint64_t key = rng() % 5000;
+    if (rng() % 3) {
+      const uint32_t value = uint32_t(rng());
+      const auto [stored, inserted] = table.Insert(key, value);
+      const auto [it, reference_inserted] = reference.emplace(key, value);
+      ASSERT_EQ(inserted, reference_inserted);
+      ASSERT_EQ(*stored, it->second);
+    } else {
+      ASSERT_EQ(table.Erase(key), reference.erase(key) == 1);
+    }
+  }
+  ASSERT_EQ(table.size(), reference.size());
+  for (uint64_t key = 0; key < 5000; ++key) {
+    const uint32_t* found = table.Find(key);
+    const auto it = reference.find(key);
+    ASSERT_EQ(found != nullptr, it != reference.end()) << key;
+    if (found) {
+      EXPECT_EQ(*found, it->second);
+    }
+  }
 }
 }  // namespace
 }  // namespace prt
