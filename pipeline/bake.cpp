@@ -98,8 +98,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
       return {};
     });
   });
-  // Freeing the refinement's state (edge table, midpoint-sample cache with millions of small
-  // blocks, queue) is serial work of its own, done beside compression.
+  // Freeing the refinement's state (edge table, midpoint samples, queue: hundreds of MiB on large
+  // scenes) is serial work of its own, done beside compression.
   Node release(graph, [&](tbb::flow::continue_msg) {
     state.Run("release", [&] {
       refinement.reset();
