@@ -67,8 +67,8 @@ struct BakeResult {
   std::unique_ptr<RayScene> final_rays_;
 };
 
-// Runs the graph above on `scene`. Fails with the first failing node's status; nodes that depend
-// on a failed one do not run.
+// Runs the graph above on `scene`. Fails with the first failing node's status; once a node has
+// failed, the nodes that have not started yet skip their work.
 Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress = {});
 
 }  // namespace prt
