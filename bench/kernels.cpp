@@ -8,9 +8,10 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/lighting.h"
-#include "pipeline/scoring.h"
-#include "pipeline/sh.h"
+#include "pipeline/core/environment.h"
+#include "pipeline/core/sh.h"
+#include "pipeline/light.h"
+#include "pipeline/refine/scoring.h"
 #include "prts/codec.h"
 
 namespace prt {
@@ -80,6 +81,7 @@ const BakeResult& Bake() {
     o.transfer.rays = 256;
     RefineOptions r;
     r.budget = 20000;
+    r.min_edge = 0;
     o.refine = r;
     return std::move(RunBake(LoadScene("builtin:box-on-plane").value(), o)).value();
   }();
@@ -142,6 +144,7 @@ void BM_UniformSplitting(benchmark::State& state) {
   ComputeTransfer(ctx, input, 0, initial);
   RefineOptions r;
   r.uniform = true;
+  r.min_edge = 0;
   r.budget = size_t(state.range(0));
   size_t splits = 0;
   for (auto _ : state) {

@@ -28,7 +28,8 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/compress.h"
+#include "pipeline/compress/compress.h"
+#include "pipeline/core/stopwatch.h"
 #include "prts/reader.h"
 
 extern char** environ;
@@ -37,24 +38,30 @@ namespace {
 
 using namespace prt;
 using nlohmann::ordered_json;
-using Clock = std::chrono::steady_clock;
-
 int ThreadCount() {
   return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 }
 
-double Seconds(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 std::string DefaultMesh() {
-  const std::filesystem::path bunny =
-      std::filesystem::path(PRT_SOURCE_DIR) / ".." / "shared" / "data" / "bunny.obj";
+  const std::filesystem::path bunny = std::filesystem::path(PRT_SOURCE_DIR) / "tests" / "data" / "bunny.obj";
   return std::filesystem::exists(bunny) ? bunny.string() : "builtin:sphere-on-plane";
 }
 
 // How a table names the scene.
 std::string MeshName(const std::string& input, bool ground) { return ground ? input + " + ground" : input; }
+
+// Bake options with `rays` rays per vertex, refined to `budget` triangles at the default limits
+// when `budget` is not 0.
+BakeOptions Options(int rays, size_t budget) {
+  BakeOptions o;
+  o.transfer.rays = rays;
+  if (budget) {
+    RefineOptions r;
+    r.budget = budget;
+    o.refine = r;
+  }
+  return o;
+}
 
 Scene LoadOrDie(const std::string& input, bool ground) {
   Result<Scene> scene = LoadScene(input);
@@ -121,7 +128,7 @@ double RawOcclusionSeconds(const Scene& scene, const RayList& rays, size_t& hits
   rtcReleaseGeometry(geom);
   rtcCommitScene(rtc);
   std::atomic<size_t> occluded{0};
-  const auto start = Clock::now();
+  Stopwatch clock;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 4096),
                     [&](const tbb::blocked_range<size_t>& r) {
                       RTCIntersectContext context;
@@ -146,7 +153,7 @@ double RawOcclusionSeconds(const Scene& scene, const RayList& rays, size_t& hits
                       }
                       occluded += local;
                     });
-  const double seconds = Seconds(start);
+  const double seconds = clock.Seconds();
   hits = occluded;
   rtcReleaseScene(rtc);
   rtcReleaseDevice(device);
@@ -165,9 +172,9 @@ int Throughput(const std::string& input, int rays_per_vertex, int repeats, bool 
   size_t cast = 0, hits = 0;
   for (int r = 0; r < repeats; ++r) {
     Transfer transfer;
-    const auto start = Clock::now();
+    Stopwatch clock;
     cast = ComputeTransfer(ctx, scene, 0, transfer);
-    ours = std::min(ours, Seconds(start));
+    ours = std::min(ours, clock.Seconds());
     raw = std::min(raw, RawOcclusionSeconds(scene, rays, hits));
   }
   const double ours_rate = double(cast) / ours / 1e6, raw_rate = double(rays.size()) / raw / 1e6;
@@ -203,23 +210,11 @@ struct TimedBake {
 
 // The bake as prtbake runs it: the task graph with the .prts file written by its compression node.
 TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
-  BakeOptions o;
-  o.transfer.rays = rays;
-  if (budget) {
-    RefineOptions r;
-    r.budget = budget;
-    r.min_edge = 1e-3 * ComputeBounds(input.positions).diagonal();
-    o.refine = r;
-  }
+  BakeOptions o = Options(rays, budget);
   o.final_rays = false;
-  std::FILE* f = std::tmpfile();
-  CompressStats compressed;
-  o.compress = [&](const BakeResult& b) -> Status {
-    PRT_ASSIGN_OR_RETURN(compressed, WritePrts(b.scene, b.transfer, Metadata{}, CompressOptions{}, "", f));
-    return std::fflush(f) == 0 ? Status::Ok() : Internal("cannot write the temporary file");
-  };
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
+  o.output = file.get();
   Result<BakeResult> bake = RunBake(input, o);
-  std::fclose(f);
   if (!bake.ok()) {
     std::fprintf(stderr, "prtbench: %s\n", bake.status().message().c_str());
     std::exit(2);
@@ -231,6 +226,7 @@ TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
   out.rays = bake->rays_cast;
   out.vertices = bake->scene.vertex_count();
   out.triangles = bake->scene.triangle_count();
+  const CompressStats& compressed = bake->written;
   out.bytes = compressed.file_bytes;
   out.seconds["compress_prepare"] = compressed.seconds_prepare;
   out.seconds["compress_encoding_cpu"] = compressed.seconds_encoding;
@@ -320,9 +316,9 @@ int Stages(const std::string& input, bool ground, int rays, size_t budget, bool 
 
 int GrowthOne(const std::string& input, int rays, size_t budget) {
   const Scene scene = LoadOrDie(input, true);
-  const auto start = Clock::now();
+  Stopwatch clock;
   const TimedBake b = BakeAndWrite(scene, rays, budget);
-  std::printf("%s\n", ordered_json{{"seconds", Seconds(start)},
+  std::printf("%s\n", ordered_json{{"seconds", clock.Seconds()},
                                    {"triangles", b.triangles},
                                    {"vertices", b.vertices},
                                    {"bytes", b.bytes},
@@ -382,21 +378,12 @@ int Growth(const char* self, const std::string& input, int rays, bool json) {
 
 int Loader(const std::string& input, size_t budget, int repeats, bool json) {
   const Scene scene = LoadOrDie(input, true);
-  BakeOptions o;
-  o.transfer.rays = 64;
-  RefineOptions r;
-  r.budget = budget;
-  r.min_edge = 1e-3 * ComputeBounds(scene.positions).diagonal();
-  o.refine = r;
-  Result<BakeResult> bake = RunBake(scene, o);
+  Result<BakeResult> bake = RunBake(scene, Options(64, budget));
   if (!bake.ok()) return 2;
-  std::FILE* f = std::tmpfile();
-  if (!WritePrts(bake->scene, bake->transfer, Metadata{}, CompressOptions{}, "", f).ok()) return 2;
-  std::fseek(f, 0, SEEK_END);
-  std::vector<uint8_t> bytes(size_t(std::ftell(f)));
-  std::rewind(f);
-  if (std::fread(bytes.data(), 1, bytes.size(), f) != bytes.size()) return 2;
-  std::fclose(f);
+  Result<std::vector<uint8_t>> written =
+      WritePrtsToMemory(bake->scene, bake->transfer, Metadata{}, CompressOptions{});
+  if (!written.ok()) return 2;
+  std::vector<uint8_t> bytes = std::move(written).value();
   Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
   if (!file.ok()) return 2;
   const PrtsInfo& info = file->info();
@@ -436,17 +423,17 @@ int Loader(const std::string& input, size_t budget, int repeats, bool json) {
   };
   double ours = INFINITY, draco_full = INFINITY, draco_geometry = INFINITY;
   for (int rep = 0; rep < repeats; ++rep) {
-    auto start = Clock::now();
+    Stopwatch clock;
     if (!file->DecodeAll(1).ok()) return 2;
-    ours = std::min(ours, Seconds(start));
-    start = Clock::now();
+    ours = std::min(ours, clock.Seconds());
+    clock.Restart();
     for (size_t c = 0; c < info.clusters.size(); ++c)
       if (!draco_decode(file->Payload(info.cluster_chunk[c]))) return 2;
-    draco_full = std::min(draco_full, Seconds(start));
-    start = Clock::now();
+    draco_full = std::min(draco_full, clock.Seconds());
+    clock.Restart();
     for (const auto& g : geometry_only)
       if (!draco_decode(g)) return 2;
-    draco_geometry = std::min(draco_geometry, Seconds(start));
+    draco_geometry = std::min(draco_geometry, clock.Seconds());
   }
   const double v = double(info.meta.vertex_count);
   ordered_json j = {{"mesh", input + " + ground"},

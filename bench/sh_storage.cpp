@@ -21,7 +21,8 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/compress.h"
+#include "pipeline/compress/compress.h"
+#include "pipeline/light.h"
 #include "pipeline/measure.h"
 #include "prts/codec.h"
 #include "prts/reader.h"
@@ -109,15 +110,9 @@ void Row(const std::string& name, const BakeResult& bake, const ErrorStats& inte
   for (uint32_t bits : {8u, 10u, 12u, 16u}) {
     CompressOptions options;
     options.sh_bits = bits;
-    std::FILE* f = std::tmpfile();
-    Metadata meta;
-    Result<CompressStats> written = WritePrts(bake.scene, t, meta, options, "", f);
-    std::fseek(f, 0, SEEK_END);
-    std::vector<uint8_t> bytes(size_t(std::ftell(f)));
-    std::rewind(f);
-    if (!written.ok() || std::fread(bytes.data(), 1, bytes.size(), f) != bytes.size()) return;
-    std::fclose(f);
-    Result<PrtsFile> file = PrtsFile::FromMemory(std::move(bytes));
+    Result<std::vector<uint8_t>> bytes = WritePrtsToMemory(bake.scene, t, Metadata{}, options);
+    if (!bytes.ok()) return;
+    Result<PrtsFile> file = PrtsFile::FromMemory(std::move(bytes).value());
     if (!file.ok()) return;
     double payload = 0, sh = 0;
     for (size_t i = 0; i < file->info().clusters.size(); ++i) {
@@ -178,7 +173,6 @@ int main(int argc, char** argv) {
     if (c.budget) {
       RefineOptions r;
       r.budget = c.budget;
-      r.min_edge = 1e-3 * ComputeBounds(scene->positions).diagonal();
       options.refine = r;
     }
     Result<BakeResult> bake = RunBake(std::move(scene).value(), options);

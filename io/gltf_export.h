@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/scene.h"
+#include "pipeline/core/scene.h"
 #include "prts/status.h"
 
 namespace prt {

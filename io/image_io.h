@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/environment.h"
 #include "prts/status.h"
-#include "pipeline/lighting.h"
 
 namespace prt {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/scene.h"
 #include "prts/status.h"
-#include "pipeline/scene.h"
 
 namespace prt {
 

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "pipeline/scene.h"
+#include "pipeline/core/scene.h"
 #include "prts/reader.h"
 
 namespace prt {

@@ -1,11 +1,22 @@
-# The bake's stages over the SoA scene: SH, directions, ray casting, transfer (and, later,
-# scoring, refinement, compression: clustering and streaming .prts writing).
-add_library(prt_pipeline STATIC scene.cpp sh.cpp directions.cpp lighting.cpp raycast.cpp transfer.cpp
-                                scoring.cpp refine.cpp measure.cpp bake.cpp
-                                cluster.cpp compress.cpp)
+# The bake, in the order the data flows: core (the SoA scene, SH, directions, environments) ->
+# light (projection) -> transfer (Embree ray casting) -> refine (scoring, bisection, the loop) ->
+# measure -> compress (clusters, the .prts writer); bake.cpp runs them as one task graph and
+# describe.cpp says what it made.
+
+# The light core: plain data and maths, no Embree, CGAL or TBB. io/ and loader-side code link it.
+add_library(prt_core STATIC core/scene.cpp core/sh.cpp core/directions.cpp core/environment.cpp)
+target_include_directories(prt_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(prt_core PUBLIC prts PRIVATE prtbake_warnings)
+
 # CGAL (and its -frounding-math) is confined to the one predicates translation unit.
-add_library(prt_predicates STATIC predicates.cpp)
+add_library(prt_predicates STATIC refine/predicates.cpp)
 target_include_directories(prt_predicates PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prt_predicates PRIVATE CGAL::CGAL prtbake_warnings)
+target_link_libraries(prt_predicates PUBLIC prt_core PRIVATE CGAL::CGAL prtbake_warnings)
+
+add_library(prt_pipeline STATIC light.cpp transfer/raycast.cpp transfer/transfer.cpp refine/scoring.cpp
+                                refine/bisection.cpp refine/refine.cpp measure.cpp compress/cluster.cpp
+                                compress/compress.cpp bake.cpp describe.cpp)
 target_include_directories(prt_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prt_pipeline PUBLIC prts TBB::tbb PRIVATE prt_predicates embree prtbake_warnings)
+target_link_libraries(prt_pipeline PUBLIC prt_core prts TBB::tbb nlohmann_json::nlohmann_json
+                                   PRIVATE prt_predicates embree prtbake_warnings)
+target_compile_definitions(prt_pipeline PRIVATE PRTBAKE_VERSION="${PROJECT_VERSION}")

@@ -1,16 +1,20 @@
 #include "pipeline/bake.h"
 
 #include <tbb/flow_graph.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
+#include <cmath>
 #include <mutex>
+
+#include "pipeline/core/stopwatch.h"
+#include "pipeline/describe.h"
+#include "pipeline/light.h"
 
 namespace prt {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
 
 // What the nodes share besides the result: the first failure and the timings. A failed node
@@ -18,14 +22,12 @@ using Node = tbb::flow::continue_node<tbb::flow::continue_msg>;
 // skip their work.
 class GraphState {
  public:
-  explicit GraphState(Clock::time_point start) : start_(start) {}
-
   // Runs `work` as node `stage` unless an earlier node failed; records its span and status.
   void Run(const char* stage, const std::function<Status()>& work) {
     if (failed_) return;
-    const double begin = Since();
+    const double begin = clock_.Seconds();
     Status s = work();
-    const double end = Since();
+    const double end = clock_.Seconds();
     std::lock_guard lock(mutex_);
     timeline_.push_back({stage, begin, end});
     seconds_[stage] += end - begin;
@@ -35,7 +37,7 @@ class GraphState {
     std::lock_guard lock(mutex_);
     seconds_[stage] += s;
   }
-  double Since() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  double Seconds() const { return clock_.Seconds(); }
 
   // After the graph is done.
   Status failure() const { return failed_ ? failure_ : Status(); }
@@ -47,7 +49,7 @@ class GraphState {
   std::map<std::string, double> seconds() && { return std::move(seconds_); }
 
  private:
-  const Clock::time_point start_;
+  const Stopwatch clock_;
   std::atomic<bool> failed_{false};
   std::mutex mutex_;
   Status failure_;
@@ -57,8 +59,53 @@ class GraphState {
 
 }  // namespace
 
+double BakeResult::TracingSeconds() const {
+  double s = 0;
+  for (const char* stage : {"transfer", "refine_transfer"})
+    if (const auto it = seconds.find(stage); it != seconds.end()) s += it->second;
+  return s;
+}
+
+Status CheckBakeOptions(const BakeOptions& options) {
+  const TransferOptions& t = options.transfer;
+  if (t.lmax < 0 || t.lmax > kMaxLmax)
+    return InvalidInput("lmax " + std::to_string(t.lmax) + ": must be 0 to " + std::to_string(kMaxLmax));
+  if (t.rays < kMinRays || t.rays > kMaxRays)
+    return InvalidInput("rays per vertex " + std::to_string(t.rays) + ": must be " +
+                        std::to_string(kMinRays) + " to " + std::to_string(kMaxRays));
+  if (options.refine) PRT_RETURN_IF_ERROR(CheckRefineOptions(*options.refine));
+  if (options.measure_samples && !options.environment)
+    return InvalidInput("the error measurement needs an environment to light the radiance error");
+  if (options.measure_samples > kMaxMeasureSamples)
+    return InvalidInput("measurement samples " + std::to_string(options.measure_samples) + ": at most " +
+                        std::to_string(kMaxMeasureSamples));
+  if (!(options.max_memory_bytes >= 0) || !std::isfinite(options.max_memory_bytes))
+    return InvalidInput("memory limit: must be a finite number of bytes >= 0");
+  return CheckCompressOptions(options.compress);
+}
+
+double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
+  const bool refine = options.refine.has_value();
+  const size_t budget = refine ? options.refine->budget : 0;
+  const double added = double(budget > scene.triangle_count() ? budget - scene.triangle_count() : 0) / 2;
+  const double stride = double(ChannelCount(scene)) * ShCoeffCount(options.transfer.lmax);
+  return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
+         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added;
+}
+
+double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
+
 Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress) {
-  GraphState state(Clock::now());
+  PRT_RETURN_IF_ERROR(CheckBakeOptions(options));
+  if (options.max_memory_bytes > 0) {
+    const double need = EstimatedPeakBytes(scene, options);
+    if (need > options.max_memory_bytes)
+      return Status(StatusCode::kOutOfMemory,
+                    options.source.input + ": the bake needs an estimated " +
+                        std::to_string(int64_t(need / 1048576)) + " MiB, more than the " +
+                        std::to_string(int64_t(options.max_memory_bytes / 1048576)) + " MiB allowed");
+  }
+  GraphState state;
   BakeResult result;
   result.scene = std::move(scene);
   result.initial_vertices = result.scene.vertex_count();
@@ -68,70 +115,82 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
 
   tbb::flow::graph graph;
   tbb::flow::broadcast_node<tbb::flow::continue_msg> start(graph);
-  Node bvh(graph, [&](tbb::flow::continue_msg) {
-    state.Run("bvh", [&]() -> Status {
-      PRT_ASSIGN_OR_RETURN(result.surface_rays, RayScene::Build(mesh.positions, mesh.triangles));
-      return {};
-    });
+  const auto node = [&](const char* stage, std::function<Status()> work) {
+    return std::make_unique<Node>(
+        graph, [&state, stage, work = std::move(work)](tbb::flow::continue_msg) { state.Run(stage, work); });
+  };
+  const auto light = node("light", [&]() -> Status {
+    result.light = ProjectEnvironment(*options.environment, options.transfer.lmax);
+    return {};
   });
-  Node transfer(graph, [&](tbb::flow::continue_msg) {
-    state.Run("transfer", [&]() -> Status {
-      result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get());
-      result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
-      return {};
-    });
+  const auto bvh = node("bvh", [&]() -> Status {
+    PRT_ASSIGN_OR_RETURN(result.surface_rays, RayScene::Build(mesh.positions, mesh.triangles));
+    return {};
   });
-  Node connectivity(graph, [&](tbb::flow::continue_msg) {
-    state.Run("connectivity", [&]() -> Status {
-      refinement = std::make_unique<Refinement>(*options.refine, mesh);
-      return {};
-    });
+  const auto transfer = node("transfer", [&]() -> Status {
+    result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get());
+    result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
+    return {};
   });
-  Node refine(graph, [&](tbb::flow::continue_msg) {
-    state.Run("refine", [&]() -> Status {
-      result.refine = refinement->Run(result.context, result.transfer, progress);
-      result.rays_cast += result.refine.rays_cast;
-      state.AddSeconds("scoring", result.refine.seconds_scoring);
-      state.AddSeconds("splitting", result.refine.seconds_splitting);
-      state.AddSeconds("queue", result.refine.seconds_queue);
-      state.AddSeconds("refine_transfer", result.refine.seconds_transfer);
-      return {};
-    });
+  const auto connectivity = node("connectivity", [&]() -> Status {
+    refinement = std::make_unique<Refinement>(*options.refine, mesh);
+    return {};
+  });
+  const auto refine = node("refine", [&]() -> Status {
+    result.refine = refinement->Run(result.context, result.transfer, progress);
+    result.rays_cast += result.refine.rays_cast;
+    state.AddSeconds("scoring", result.refine.seconds_scoring);
+    state.AddSeconds("splitting", result.refine.seconds_splitting);
+    state.AddSeconds("queue", result.refine.seconds_queue);
+    state.AddSeconds("refine_transfer", result.refine.seconds_transfer);
+    return {};
   });
   // Freeing the refinement's state (edge table, midpoint samples, queue: hundreds of MiB on large
   // scenes) is serial work of its own, done beside compression.
-  Node release(graph, [&](tbb::flow::continue_msg) {
-    state.Run("release", [&] {
-      refinement.reset();
-      return Status::Ok();
-    });
+  const auto release = node("release", [&]() -> Status {
+    refinement.reset();
+    return {};
   });
-  Node final_bvh(graph, [&](tbb::flow::continue_msg) {
-    state.Run("final_bvh", [&]() -> Status {
-      PRT_ASSIGN_OR_RETURN(result.final_rays_, RayScene::Build(mesh.positions, mesh.triangles));
-      return {};
-    });
+  const auto final_bvh = node("final_bvh", [&]() -> Status {
+    PRT_ASSIGN_OR_RETURN(result.final_rays_, RayScene::Build(mesh.positions, mesh.triangles));
+    return {};
   });
-  Node compress(graph, [&](tbb::flow::continue_msg) {
-    state.Run("compress", [&] { return options.compress(result); });
+  // Traces against the input surface's BVH (refinement does not move the surface), so it does
+  // not wait for final_bvh.
+  const auto measure = node("measure", [&]() -> Status {
+    result.error = MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples);
+    return {};
+  });
+  // The file's STAT records the measurement, so compression follows it.
+  const auto compress = node("compress", [&]() -> Status {
+    PRT_ASSIGN_OR_RETURN(result.written,
+                         WritePrts(mesh, result.transfer, DescribeMetadata(options, result), options.compress,
+                                   DescribeBake(options, result).dump(), options.output, progress));
+    return {};
   });
 
-  tbb::flow::make_edge(start, bvh);
-  tbb::flow::make_edge(bvh, transfer);
-  Node* last = &transfer;  // the node after which the mesh and transfer are final
+  tbb::flow::make_edge(start, *bvh);
+  tbb::flow::make_edge(*bvh, *transfer);
+  Node* last = transfer.get();  // the node after which the mesh and transfer are final
   if (options.refine) {
-    tbb::flow::make_edge(start, connectivity);
-    tbb::flow::make_edge(transfer, refine);
-    tbb::flow::make_edge(connectivity, refine);
-    last = &refine;
-    tbb::flow::make_edge(refine, release);
-    if (options.final_rays) tbb::flow::make_edge(refine, final_bvh);
+    tbb::flow::make_edge(start, *connectivity);
+    tbb::flow::make_edge(*transfer, *refine);
+    tbb::flow::make_edge(*connectivity, *refine);
+    last = refine.get();
+    tbb::flow::make_edge(*refine, *release);
+    if (options.final_rays) tbb::flow::make_edge(*refine, *final_bvh);
   }
-  if (options.compress) tbb::flow::make_edge(*last, compress);
+  if (options.environment) tbb::flow::make_edge(start, *light);
+  if (options.measure_samples) {
+    tbb::flow::make_edge(*last, *measure);
+    tbb::flow::make_edge(*light, *measure);
+    last = measure.get();
+  }
+  if (options.output) tbb::flow::make_edge(*last, *compress);
   start.try_put(tbb::flow::continue_msg());
   graph.wait_for_all();
 
-  result.wall_seconds = state.Since();
+  result.wall_seconds = state.Seconds();
   PRT_RETURN_IF_ERROR(state.failure());
   if (options.final_rays) result.rays = options.refine ? result.final_rays_.get() : result.surface_rays.get();
   result.timeline = std::move(state).timeline();

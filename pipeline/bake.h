@@ -1,42 +1,64 @@
 // The bake as one call: a task graph over the stages, run on the caller's TBB arena.
 //
-//   bvh ──────────► transfer ──┐
-//   connectivity ──────────────┴► refine ─┬─► compress (the caller's, e.g. writing the .prts file)
-//                                         ├─► final bvh (for renders of the refined mesh)
+//   light ────────────────────────────────┐
+//   bvh ──────────► transfer ──┐          │
+//   connectivity ──────────────┴► refine ─┴─► measure ─► compress (writes the .prts)
+//                                         ├─► final_bvh (for renders of the refined mesh)
 //                                         └─► release (frees the refinement's edge map and caches)
 //
-// Nodes that do not depend on each other run concurrently: refinement's connectivity (serial) is
-// built while Embree builds its BVH and the initial transfer is traced (both parallel), and the
-// output is encoded and written while the BVH over the refined mesh is built and the
-// refinement's state is freed. Inside the nodes, the work runs as parallel loops and pipelines on
-// the same workers. The output is the same for any thread count: every node is deterministic and
-// reads only what its predecessors finished.
+// Nodes that do not depend on each other run concurrently: the light's SH projection and
+// refinement's connectivity (serial) run while Embree builds its BVH and the initial transfer is
+// traced (both parallel), and the output is encoded and written while the BVH over the refined
+// mesh is built and the refinement's state is freed. Inside the nodes, the work runs as parallel
+// loops and pipelines on the same workers. A node that is not asked for (no refinement, no
+// measurement, no output file) is left out of the graph. The output is the same for any thread
+// count: every node is deterministic and reads only what its predecessors finished.
 #pragma once
 
-#include <functional>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "pipeline/raycast.h"
-#include "pipeline/refine.h"
-#include "pipeline/transfer.h"
+#include "pipeline/compress/compress.h"
+#include "pipeline/core/environment.h"
+#include "pipeline/measure.h"
+#include "pipeline/refine/refine.h"
+#include "pipeline/transfer/raycast.h"
+#include "pipeline/transfer/transfer.h"
 
 namespace prt {
 
-struct BakeResult;
+// Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
+// in the stats.
+struct BakeSource {
+  std::string input;              // the mesh
+  std::string env;                // the environment
+  std::string output;             // the .prts file
+  size_t degenerate_dropped = 0;  // triangles the loader dropped
+};
 
 struct BakeOptions {
   TransferOptions transfer;
   std::optional<RefineOptions> refine;  // empty: keep the input mesh
+  // The light, projected onto SH up to transfer.lmax by the light node (BakeResult::light).
+  // Empty: no light node.
+  std::optional<Environment> environment;
+  // Interpolation error against ray-traced truth at this many points after refinement
+  // (BakeResult::error); 0: no measure node. Its radiance error needs `environment`.
+  size_t measure_samples = 0;
+  CompressOptions compress;
+  // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
+  // compress node.
+  std::FILE* output = nullptr;
   // Build `BakeResult::rays` over the final mesh (renders need its triangles). Off saves a BVH
   // build after refinement; the input surface's structure (`context.rays`) is always kept.
   bool final_rays = true;
-  // The compression stage: called once with the final mesh and transfer, concurrently with the
-  // final BVH build, so it must not read `rays`. An error fails the bake.
-  std::function<Status(const BakeResult&)> compress;
+  // Refuse, before any work, a bake whose EstimatedPeakBytes exceeds this; 0: no limit.
+  double max_memory_bytes = 0;
+  BakeSource source;
 };
 
 // One node's run, in seconds since the bake began.
@@ -48,6 +70,7 @@ struct StageSpan {
 struct BakeResult {
   Scene scene;  // the final mesh
   Transfer transfer;
+  ShLight light;  // with BakeOptions::environment
   // Over the input mesh. Refinement does not move the surface (new vertices lie on their
   // parents), so this answers every transfer query on the final mesh too.
   std::unique_ptr<RayScene> surface_rays;
@@ -58,17 +81,37 @@ struct BakeResult {
   size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
   size_t initial_vertices = 0, initial_triangles = 0;
   RefineStats refine;
-  std::map<std::string, double> seconds;  // per stage (inside refine: its parts)
+  ErrorStats error;                       // with BakeOptions::measure_samples
+  CompressStats written;                  // with BakeOptions::output
+  std::map<std::string, double> seconds;  // per node (inside refine and compress: their parts)
   std::vector<StageSpan> timeline;        // every node of the graph, by start time
   double wall_seconds = 0;                // the whole graph
+
+  // Seconds spent tracing rays_cast: the initial transfer and refinement's share.
+  double TracingSeconds() const;
 
  private:
   friend Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress);
   std::unique_ptr<RayScene> final_rays_;
 };
 
-// Runs the graph above on `scene`. Fails with the first failing node's status; once a node has
-// failed, the nodes that have not started yet skip their work.
+// Fails, naming the quantity, when an option is out of range, before any work is done.
+Status CheckBakeOptions(const BakeOptions& options);
+
+// Runs the graph above on `scene` after CheckBakeOptions and the memory check. Fails with the
+// first failing node's status; once a node has failed, every node not yet started skips its
+// work (not only the failed node's successors).
 Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress = {});
+
+// The bake's peak memory for `scene` (the input mesh) under `options`, modelled on measurements
+// (docs/BENCHMARKS.md: `prtbench growth` and the 2.6M-triangle field, plain and refined): a fixed
+// 64 MiB, the loader's ~200 bytes per input triangle, ~100 bytes per output vertex of mesh and BVH
+// plus 4 per transfer coefficient and channel, ~600 bytes per vertex that refinement adds (edges,
+// queue, sample cache), and, when refining, ~220 bytes per input triangle for the connectivity and
+// the initial scoring's midpoint samples. It errs on the high side.
+double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options);
+
+// This machine's physical memory.
+double PhysicalMemoryBytes();
 
 }  // namespace prt

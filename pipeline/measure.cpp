@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "pipeline/scoring.h"
+#include "pipeline/refine/scoring.h"
 
 namespace prt {
 

@@ -5,8 +5,8 @@
 
 #include <cstddef>
 
-#include "pipeline/lighting.h"
-#include "pipeline/transfer.h"
+#include "pipeline/core/environment.h"
+#include "pipeline/transfer/transfer.h"
 
 namespace prt {
 
@@ -19,6 +19,9 @@ struct ErrorStats {
   double radiance_rms = 0, radiance_max = 0;
   size_t rays_cast = 0;
 };
+
+// The most measurement points a bake accepts (each traces a vertex's worth of rays).
+inline constexpr size_t kMaxMeasureSamples = size_t(1) << 26;
 
 // `samples` points: a stratified pass over the cumulative triangle area with an R2 low-discrepancy
 // sequence inside each triangle; deterministic and the same for any thread count.

@@ -2,7 +2,7 @@ include(GoogleTest)
 
 function(prt_test name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE prt_io prt_render GTest::gtest_main prtbake_warnings)
+  target_link_libraries(${name} PRIVATE prt_io prt_view prt_cli GTest::gtest_main prtbake_warnings)
   target_compile_definitions(${name} PRIVATE PRT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -1,48 +1,55 @@
 // The bake's task graph: the same result as the stages run one after another, in dependency
-// order, with the compression node seeing the final mesh and its errors failing the bake.
+// order, with the compression node writing the final mesh and its description, and bad options
+// refused before any work.
 #include "pipeline/bake.h"
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <map>
+#include <memory>
 
-#include "io/mesh_io.h"
+#include "pipeline/light.h"
+#include "prts/reader.h"
+#include "tests/fixtures.h"
 
 namespace prt {
 namespace {
 
 BakeOptions RefinedOptions(size_t budget) {
-  BakeOptions o;
-  o.transfer.rays = 128;
-  RefineOptions r;
-  r.budget = budget;
-  r.min_edge = 1e-3;
-  o.refine = r;
+  BakeOptions o = testing::Options(128, budget);
+  o.refine->min_edge = 1e-3;
   return o;
 }
 
-Scene Box() { return LoadScene("builtin:box-on-plane").value(); }
+Result<BakeResult> BakeBox(const BakeOptions& o) { return testing::LoadAndBake("builtin:box-on-plane", o); }
+
+// An unnamed temporary file that closes itself.
+using TempFile = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+TempFile Temporary() { return TempFile(std::tmpfile(), &std::fclose); }
 
 TEST(Bake, GraphEqualsTheStagesRunOneAfterAnother) {
   const BakeOptions o = RefinedOptions(3000);
-  Scene scene = Box();
-  auto rays = RayScene::Build(scene.positions, scene.triangles);
-  ASSERT_TRUE(rays.ok());
-  const TransferContext ctx = MakeTransferContext(o.transfer, scene, rays.value().get());
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok()) << rays.status().message();
+  const TransferContext ctx = MakeTransferContext(o.transfer, scene.value(), rays.value().get());
   Transfer transfer;
-  const size_t initial_rays = ComputeTransfer(ctx, scene, 0, transfer);
-  const RefineStats stats = Refine(ctx, *o.refine, scene, transfer);
+  const size_t initial_rays = ComputeTransfer(ctx, scene.value(), 0, transfer);
+  const RefineStats stats = Refine(ctx, *o.refine, scene.value(), transfer);
 
   for (int threads : {1, 2}) {
     tbb::task_arena arena(threads);
-    Result<BakeResult> bake = arena.execute([&] { return RunBake(Box(), o); });
+    Result<BakeResult> bake = arena.execute([&] { return BakeBox(o); });
     ASSERT_TRUE(bake.ok()) << bake.status().message();
     EXPECT_GT(bake->scene.triangle_count(), 2 * bake->initial_triangles);
-    EXPECT_EQ(bake->scene.positions, scene.positions);
-    EXPECT_EQ(bake->scene.normals, scene.normals);
-    EXPECT_EQ(bake->scene.triangles, scene.triangles);
+    EXPECT_EQ(bake->scene.positions, scene->positions);
+    EXPECT_EQ(bake->scene.normals, scene->normals);
+    EXPECT_EQ(bake->scene.triangles, scene->triangles);
     EXPECT_EQ(bake->transfer.coeffs, transfer.coeffs);
     EXPECT_EQ(bake->rays_cast, initial_rays + stats.rays_cast);
     EXPECT_EQ(bake->refine.splits, stats.splits);
@@ -51,15 +58,19 @@ TEST(Bake, GraphEqualsTheStagesRunOneAfterAnother) {
 
 TEST(Bake, EveryNodeStartsAfterTheNodesItDependsOn) {
   BakeOptions o = RefinedOptions(2000);
-  o.compress = [](const BakeResult&) { return Status::Ok(); };
-  Result<BakeResult> bake = RunBake(Box(), o);
-  ASSERT_TRUE(bake.ok());
+  o.environment = ProceduralSky();
+  o.measure_samples = 500;
+  TempFile file = Temporary();
+  ASSERT_TRUE(file);
+  o.output = file.get();
+  Result<BakeResult> bake = BakeBox(o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
   std::map<std::string, StageSpan> span;
   for (const StageSpan& s : bake->timeline) {
     EXPECT_LE(s.start, s.end) << s.stage;
     EXPECT_TRUE(span.emplace(s.stage, s).second) << s.stage << " ran twice";
   }
-  ASSERT_EQ(span.size(), 7u);
+  ASSERT_EQ(span.size(), 9u);
   const auto after = [&](const char* node, const char* input) {
     ASSERT_TRUE(span.count(node) && span.count(input)) << node << " " << input;
     EXPECT_GE(span[node].start, span[input].end) << node << " started before " << input << " ended";
@@ -67,46 +78,113 @@ TEST(Bake, EveryNodeStartsAfterTheNodesItDependsOn) {
   after("transfer", "bvh");
   after("refine", "transfer");
   after("refine", "connectivity");
-  after("compress", "refine");
+  after("measure", "refine");
+  after("measure", "light");
+  after("compress", "measure");
   after("final_bvh", "refine");
   after("release", "refine");
   EXPECT_LE(span["compress"].end, bake->wall_seconds);
 }
 
-TEST(Bake, CompressionSeesTheFinalMeshWithItsTransfer) {
+TEST(Bake, CompressionWritesTheFinalMeshWithItsDescription) {
   BakeOptions o = RefinedOptions(2000);
-  size_t seen_triangles = 0, seen_coeffs = 0;
-  o.compress = [&](const BakeResult& b) {
-    seen_triangles = b.scene.triangle_count();
-    seen_coeffs = b.transfer.coeffs.size();
-    return Status::Ok();
-  };
-  Result<BakeResult> bake = RunBake(Box(), o);
-  ASSERT_TRUE(bake.ok());
-  EXPECT_EQ(seen_triangles, bake->scene.triangle_count());
-  EXPECT_EQ(seen_coeffs, bake->scene.vertex_count() * bake->transfer.stride());
+  o.environment = ConstantEnvironment(1.0f);
+  o.measure_samples = 300;
+  o.source.input = "the box";
+  TempFile file = Temporary();
+  ASSERT_TRUE(file);
+  o.output = file.get();
+  Result<BakeResult> bake = BakeBox(o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  std::vector<uint8_t> bytes(bake->written.file_bytes);
+  std::rewind(file.get());
+  ASSERT_EQ(std::fread(bytes.data(), 1, bytes.size(), file.get()), bytes.size());
+  Result<PrtsFile> read = PrtsFile::FromMemory(std::move(bytes));
+  ASSERT_TRUE(read.ok()) << read.status().message();
+  const PrtsInfo& info = read->info();
+  EXPECT_EQ(info.meta.triangle_count, bake->scene.triangle_count());
+  EXPECT_EQ(info.meta.estimator, FileEstimator::kSampled);
+  EXPECT_EQ(info.meta.budget, 2000u);
+  // STAT holds what the bake made, the measurement (which ran before compression) included.
+  const nlohmann::ordered_json stat = nlohmann::ordered_json::parse(info.stats_json);
+  EXPECT_EQ(stat["input"], "the box");
+  EXPECT_EQ(stat["triangles"], bake->scene.triangle_count());
+  EXPECT_EQ(stat["error"]["samples"], 300);
+  EXPECT_GT(stat["error"]["transfer_rms"].get<double>(), 0);
+  EXPECT_EQ(stat.dump(), DescribeBake(o, bake.value()).dump());
 }
 
-TEST(Bake, CompressionErrorFailsTheBakeWithItsMessage) {
+TEST(Bake, MeasureNodeEqualsTheMeasurementRunAfterwards) {
+  BakeOptions o = RefinedOptions(1500);
+  o.environment = ProceduralSky();
+  o.measure_samples = 400;
+  Result<BakeResult> bake = BakeBox(o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const ErrorStats again = MeasureError(bake->context, bake->scene, bake->transfer,
+                                        ProjectEnvironment(*o.environment, o.transfer.lmax), 400);
+  EXPECT_EQ(bake->error.samples, 400u);
+  EXPECT_EQ(bake->error.transfer_rms, again.transfer_rms);
+  EXPECT_EQ(bake->error.radiance_max, again.radiance_max);
+  EXPECT_EQ(bake->error.rays_cast, again.rays_cast);
+}
+
+TEST(Bake, AWriteErrorFailsTheBakeWithItsMessage) {
   BakeOptions o = RefinedOptions(2000);
-  o.compress = [](const BakeResult&) { return InvalidInput("disk full"); };
-  Result<BakeResult> bake = RunBake(Box(), o);
+  TempFile full(std::fopen("/dev/full", "w+b"), &std::fclose);  // every write: no space left
+  ASSERT_TRUE(full);
+  o.output = full.get();
+  Result<BakeResult> bake = BakeBox(o);
   ASSERT_FALSE(bake.ok());
-  EXPECT_EQ(bake.status().message(), "disk full");
+  EXPECT_EQ(bake.status().code(), StatusCode::kIoError) << bake.status().message();
 }
 
 TEST(Bake, WithoutRefinementCompressionFollowsTheTransfer) {
-  BakeOptions o;
-  o.transfer.rays = 64;
-  bool called = false;
-  o.compress = [&](const BakeResult& b) {
-    called = b.transfer.coeffs.size() == b.scene.vertex_count() * b.transfer.stride();
-    return Status::Ok();
-  };
-  Result<BakeResult> bake = RunBake(Box(), o);
-  ASSERT_TRUE(bake.ok());
-  EXPECT_TRUE(called);
+  BakeOptions o = testing::Options(64);
+  TempFile file = Temporary();
+  ASSERT_TRUE(file);
+  o.output = file.get();
+  Result<BakeResult> bake = BakeBox(o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  EXPECT_EQ(bake->written.vertices, bake->scene.vertex_count());
   EXPECT_EQ(bake->rays, bake->surface_rays.get());  // one structure serves both
+  for (const StageSpan& s : bake->timeline) EXPECT_NE(s.stage, "refine");
+}
+
+TEST(Bake, RefusesBeforeAnyWorkWhatTheMemoryModelSaysWillNotFit) {
+  BakeOptions o = RefinedOptions(100000);
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  const double need = EstimatedPeakBytes(scene.value(), o);
+  EXPECT_GT(need, EstimatedPeakBytes(scene.value(), RefinedOptions(1000)));  // refinement's growth counts
+  o.max_memory_bytes = need * 0.99;
+  Result<BakeResult> refused = BakeBox(o);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), StatusCode::kOutOfMemory);
+  EXPECT_NE(refused.status().message().find("MiB"), std::string::npos) << refused.status().message();
+}
+
+TEST(Bake, OptionsOutOfRangeAreRefusedNamingTheQuantity) {
+  const auto refused = [](const BakeOptions& o, const std::string& quantity) {
+    const Status s = CheckBakeOptions(o);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidInput) << quantity;
+    EXPECT_EQ(s.message().rfind(quantity, 0), 0u) << s.message();
+  };
+  BakeOptions o = RefinedOptions(1000);
+  o.refine->tolerance = std::nan("");
+  refused(o, "tolerance");
+  o = RefinedOptions(1000);
+  o.refine->min_edge = -1;
+  refused(o, "min edge");
+  o = RefinedOptions(1000);
+  o.transfer.lmax = kMaxLmax + 1;
+  refused(o, "lmax");
+  o = RefinedOptions(1000);
+  o.compress.sh_bits = 7;
+  refused(o, "SH bits");
+  o = RefinedOptions(1000);
+  o.measure_samples = 10;
+  refused(o, "the error measurement needs an environment");
+  EXPECT_TRUE(CheckBakeOptions(RefinedOptions(1000)).ok());
 }
 
 // Rays straight down onto the plane, on a grid: the triangles they hit.
@@ -123,8 +201,8 @@ std::vector<uint32_t> TrianglesHitFromAbove(const RayScene& rays) {
 }
 
 TEST(Bake, FinalRaysAreOverTheRefinedTriangles) {
-  Result<BakeResult> bake = RunBake(Box(), RefinedOptions(3000));
-  ASSERT_TRUE(bake.ok());
+  Result<BakeResult> bake = BakeBox(RefinedOptions(3000));
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
   ASSERT_NE(bake->rays, nullptr);
   const std::vector<uint32_t> final_hits = TrianglesHitFromAbove(*bake->rays);
   const std::vector<uint32_t> input_hits = TrianglesHitFromAbove(*bake->surface_rays);
@@ -137,8 +215,8 @@ TEST(Bake, FinalRaysAreOverTheRefinedTriangles) {
 TEST(Bake, FinalRaysCanBeSkipped) {
   BakeOptions o = RefinedOptions(2000);
   o.final_rays = false;
-  Result<BakeResult> bake = RunBake(Box(), o);
-  ASSERT_TRUE(bake.ok());
+  Result<BakeResult> bake = BakeBox(o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
   EXPECT_EQ(bake->rays, nullptr);
   for (const StageSpan& s : bake->timeline) EXPECT_NE(s.stage, "final_bvh");
 }

@@ -12,10 +12,10 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/compress.h"
+#include "pipeline/compress/compress.h"
 #include "prts/codec.h"
 #include "prts/reader.h"
-#include "tests/bake_file.h"
+#include "tests/fixtures.h"
 #include "tests/prts_repair.h"
 
 namespace prt {
@@ -68,41 +68,38 @@ struct Baked {
   Quantization quant;
 };
 
-Baked BakeToMemory(const std::string& source, size_t budget, uint32_t cluster_vertices, bool colour,
-                   uint32_t sh_bits = 10) {
-  Result<Scene> scene = LoadScene(source);
-  EXPECT_TRUE(scene.ok()) << scene.status().message();
+Result<Baked> BakeToMemory(const std::string& source, size_t budget, uint32_t cluster_vertices, bool colour,
+                           uint32_t sh_bits = 10) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
   if (colour)
-    for (size_t v = 0; v < scene->vertex_count(); ++v) {
-      scene->albedo[3 * v] = 0.9f;
-      scene->albedo[3 * v + 1] = 0.2f + 0.6f * float(v % 7) / 7;
-      scene->albedo[3 * v + 2] = 0.1f;
+    for (size_t v = 0; v < scene.vertex_count(); ++v) {
+      scene.albedo[3 * v] = 0.9f;
+      scene.albedo[3 * v + 1] = 0.2f + 0.6f * float(v % 7) / 7;
+      scene.albedo[3 * v + 2] = 0.1f;
     }
-  BakeOptions options;
-  options.transfer.rays = 64;
-  if (budget) {
-    RefineOptions r;
-    r.budget = budget;
-    options.refine = r;
-  }
-  Result<BakeResult> bake = RunBake(std::move(scene).value(), options);
-  EXPECT_TRUE(bake.ok());
-  Baked out{std::move(bake).value(), {}, {}};
+  const BakeOptions options = testing::Options(64, budget);
+  Baked out;
+  PRT_ASSIGN_OR_RETURN(out.bake, RunBake(std::move(scene), options));
   CompressOptions c;
   c.cluster_vertices = cluster_vertices;
   c.sh_bits = sh_bits;
   out.quant = MakeQuantization(out.bake.scene, out.bake.transfer, c);
-  Result<std::vector<uint8_t>> file = testing::WriteToMemory(out.bake, c, "{\"stats\":1}");
-  EXPECT_TRUE(file.ok()) << file.status().message();
-  if (file.ok()) out.file = std::move(file).value();
+  PRT_ASSIGN_OR_RETURN(out.file, WritePrtsToMemory(out.bake.scene, out.bake.transfer,
+                                                   DescribeMetadata(options, out.bake), c, "{\"stats\":1}"));
   return out;
 }
 
 // The fixture file every damage test starts from: a refined box on a plane in several clusters.
-const Baked& SmallFile() {
-  static const Baked baked = BakeToMemory("builtin:box-on-plane", 600, 128, false);
+const Result<Baked>& SmallFile() {
+  static const Result<Baked> baked = BakeToMemory("builtin:box-on-plane", 600, 128, false);
   return baked;
 }
+
+// Binds `name` to the bake `expr` made, or fails the test with its error.
+#define ASSERT_BAKED(name, expr)                                       \
+  const Result<Baked>& name##_result = (expr);                         \
+  ASSERT_TRUE(name##_result.ok()) << name##_result.status().message(); \
+  const Baked& name = name##_result.value()
 
 // Binds each decoded vertex to the original vertex it came from using only geometry (position
 // within the grid's bound, the closest normal), then checks SH and albedo against that vertex.
@@ -207,7 +204,7 @@ void CheckRoundTrip(const Baked& b) {
 }
 
 TEST(PrtsRoundTrip, RefinedGreyBakeInManyClusters) {
-  const Baked& b = SmallFile();
+  ASSERT_BAKED(b, SmallFile());
   Result<PrtsFile> file = PrtsFile::FromMemory(b.file);
   ASSERT_TRUE(file.ok());
   EXPECT_GT(file->info().clusters.size(), 3u);
@@ -217,18 +214,21 @@ TEST(PrtsRoundTrip, RefinedGreyBakeInManyClusters) {
 }
 
 TEST(PrtsRoundTrip, RgbBakeWith16BitSh) {
-  CheckRoundTrip(BakeToMemory("builtin:sphere-on-plane", 2000, 300, true, 16));
+  ASSERT_BAKED(b, BakeToMemory("builtin:sphere-on-plane", 2000, 300, true, 16));
+  CheckRoundTrip(b);
 }
 
 TEST(PrtsRoundTrip, EightBitShStaysWithinItsBound) {
-  CheckRoundTrip(BakeToMemory("builtin:box-on-plane", 0, 65535, true, 8));
+  ASSERT_BAKED(b, BakeToMemory("builtin:box-on-plane", 0, 65535, true, 8));
+  CheckRoundTrip(b);
 }
 
 TEST(PrtsRoundTrip, SameBytesForAnyThreadCount) {
   std::vector<uint8_t> files[2];
   for (int threads : {1, 2}) {
     tbb::task_arena arena(threads);
-    arena.execute([&] { files[threads - 1] = BakeToMemory("builtin:box-on-plane", 1500, 200, true).file; });
+    ASSERT_BAKED(b, arena.execute([&] { return BakeToMemory("builtin:box-on-plane", 1500, 200, true); }));
+    files[threads - 1] = b.file;
   }
   EXPECT_EQ(files[0], files[1]);
 }
@@ -307,7 +307,7 @@ void ExpectSame(const DecodedCluster& a, const DecodedCluster& b) {
 }
 
 TEST(PrtsStream, AnySliceSizeYieldsTheSameClustersInOrder) {
-  const Baked& b = SmallFile();
+  ASSERT_BAKED(b, SmallFile());
   const std::vector<DecodedCluster> expected = DecodeAllOrDie(b.file);
   for (unsigned threads : {0u, 2u})
     for (size_t slice : {size_t(1), size_t(13), size_t(4096), b.file.size()}) {
@@ -338,7 +338,7 @@ TEST(PrtsStream, AnySliceSizeYieldsTheSameClustersInOrder) {
 }
 
 TEST(PrtsStream, ClustersArriveBeforeTheEndOfTheFile) {
-  const Baked& b = SmallFile();
+  ASSERT_BAKED(b, SmallFile());
   Result<PrtsFile> file = PrtsFile::FromBorrowed(b.file);
   ASSERT_TRUE(file.ok());
   const ChunkEntry& first = file->info().chunks[file->info().cluster_chunk[0]];
@@ -386,10 +386,14 @@ Status ReadEverything(const std::vector<uint8_t>& bytes) {
   return whole;
 }
 
-TEST(PrtsDamage, TheIntactFileReads) { EXPECT_TRUE(ReadEverything(SmallFile().file).ok()); }
+TEST(PrtsDamage, TheIntactFileReads) {
+  ASSERT_BAKED(small, SmallFile());
+  EXPECT_TRUE(ReadEverything(small.file).ok());
+}
 
 TEST(PrtsDamage, EveryPrefixIsRejected) {
-  const std::vector<uint8_t>& full = SmallFile().file;
+  ASSERT_BAKED(small, SmallFile());
+  const std::vector<uint8_t>& full = small.file;
   for (size_t n = 0; n < full.size(); ++n) {
     const std::vector<uint8_t> prefix(full.begin(), full.begin() + std::ptrdiff_t(n));
     const Status s = ReadEverything(prefix);
@@ -399,8 +403,9 @@ TEST(PrtsDamage, EveryPrefixIsRejected) {
 }
 
 TEST(PrtsDamage, EverySingleBitFlipIsRejected) {
+  ASSERT_BAKED(small, SmallFile());
   // Every byte is under a CRC or must be zero padding, so no single flipped bit goes unnoticed.
-  const std::vector<uint8_t>& full = SmallFile().file;
+  const std::vector<uint8_t>& full = small.file;
   std::mt19937 rng(42);
   for (int trial = 0; trial < 3000; ++trial) {
     std::vector<uint8_t> bytes = full;
@@ -412,11 +417,12 @@ TEST(PrtsDamage, EverySingleBitFlipIsRejected) {
 }
 
 TEST(PrtsDamage, BehindRepairedCrcsBothReadersGiveTheSameVerdict) {
+  ASSERT_BAKED(small, SmallFile());
   // Overwrite a few bytes and repair every CRC, so the damage reaches the checks behind them.
   // Much of it is legal (a changed SH range, provenance text, Draco residuals); what matters is a
   // clean verdict, the same from both readers (checked in ReadEverything), and no UB in the
   // sanitizer build and the fuzzer, which run the same paths.
-  const std::vector<uint8_t>& full = SmallFile().file;
+  const std::vector<uint8_t>& full = small.file;
   std::mt19937 rng(3);
   int rejected = 0;
   for (int trial = 0; trial < 500; ++trial) {
@@ -428,8 +434,8 @@ TEST(PrtsDamage, BehindRepairedCrcsBothReadersGiveTheSameVerdict) {
   EXPECT_GT(rejected, 100);
 }
 
-std::vector<uint8_t> Edited(const std::function<void(std::vector<uint8_t>&)>& edit) {
-  std::vector<uint8_t> bytes = SmallFile().file;
+std::vector<uint8_t> Edited(const Baked& small, const std::function<void(std::vector<uint8_t>&)>& edit) {
+  std::vector<uint8_t> bytes = small.file;
   edit(bytes);
   RepairCrcs(bytes);
   return bytes;
@@ -446,88 +452,104 @@ void ExpectRejected(const std::vector<uint8_t>& bytes, StatusCode code, const st
 }
 
 TEST(PrtsDamage, WrongMagic) {
-  std::vector<uint8_t> bytes = SmallFile().file;
+  ASSERT_BAKED(small, SmallFile());
+  std::vector<uint8_t> bytes = small.file;
   bytes[0] = 'X';
   ExpectRejected(bytes, StatusCode::kInvalidInput, "not a .prts file");
 }
 
 TEST(PrtsDamage, TextModeLineEndings) {
-  std::vector<uint8_t> bytes = SmallFile().file;
+  ASSERT_BAKED(small, SmallFile());
+  std::vector<uint8_t> bytes = small.file;
   bytes.erase(bytes.begin() + 4);  // CR LF -> LF
   ExpectRejected(bytes, StatusCode::kInvalidInput, "text-mode");
 }
 
 TEST(PrtsDamage, NewerMajorVersionIsUnsupported) {
-  ExpectRejected(Edited([](auto& b) { b[8] = 2; }), StatusCode::kUnsupported, "major version 2");
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small, [](auto& b) { b[8] = 2; }), StatusCode::kUnsupported, "major version 2");
 }
 
 TEST(PrtsDamage, NewerMinorVersionReads) {
-  EXPECT_TRUE(ReadEverything(Edited([](auto& b) { b[10] = 9; })).ok());
+  ASSERT_BAKED(small, SmallFile());
+  EXPECT_TRUE(ReadEverything(Edited(small, [](auto& b) { b[10] = 9; })).ok());
 }
 
-size_t StatEntry() {
-  Result<PrtsFile> f = PrtsFile::FromBorrowed(SmallFile().file);
-  return f->info().chunks.size() - 1;  // written last
+size_t StatEntry(const Baked& small) {
+  Result<PrtsFile> f = PrtsFile::FromBorrowed(small.file);
+  return f.ok() ? f->info().chunks.size() - 1 : 0;  // written last
 }
 
 TEST(PrtsDamage, UnknownCriticalChunkIsUnsupported) {
-  const size_t i = StatEntry();
-  ExpectRejected(Edited([&](auto& b) {
-                   const uint64_t at = Load64(b, Entry(i) + 16);
-                   for (size_t where : {Entry(i), size_t(at)}) {
-                     Store32(b, where, ChunkType("ZZZZ"));
-                     b[where + 6] = kChunkCritical;
-                   }
-                 }),
+  ASSERT_BAKED(small, SmallFile());
+  const size_t i = StatEntry(small);
+  ExpectRejected(Edited(small,
+                        [&](auto& b) {
+                          const uint64_t at = Load64(b, Entry(i) + 16);
+                          for (size_t where : {Entry(i), size_t(at)}) {
+                            Store32(b, where, ChunkType("ZZZZ"));
+                            b[where + 6] = kChunkCritical;
+                          }
+                        }),
                  StatusCode::kUnsupported, "unknown critical chunk");
 }
 
 TEST(PrtsDamage, UnknownAncillaryChunkIsSkipped) {
-  const size_t i = StatEntry();
-  EXPECT_TRUE(ReadEverything(Edited([&](auto& b) {
+  ASSERT_BAKED(small, SmallFile());
+  const size_t i = StatEntry(small);
+  EXPECT_TRUE(ReadEverything(Edited(small, [&](auto& b) {
                 const uint64_t at = Load64(b, Entry(i) + 16);
                 for (size_t where : {Entry(i), size_t(at)}) Store32(b, where, ChunkType("zzzz"));
               })).ok());
 }
 
 TEST(PrtsDamage, ChunkSizeBeyondTheFile) {
-  ExpectRejected(Edited([](auto& b) { Store64(b, Entry(3) + 24, uint64_t(1) << 40); }),
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small, [](auto& b) { Store64(b, Entry(3) + 24, uint64_t(1) << 40); }),
                  StatusCode::kInvalidInput, "past the end");
 }
 
 TEST(PrtsDamage, OverlappingChunks) {
-  ExpectRejected(Edited([](auto& b) { Store64(b, Entry(4) + 16, Load64(b, Entry(4) + 16) - 16); }),
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small, [](auto& b) { Store64(b, Entry(4) + 16, Load64(b, Entry(4) + 16) - 16); }),
                  StatusCode::kInvalidInput, "overlap");
 }
 
 TEST(PrtsDamage, AbsurdChunkCount) {
-  ExpectRejected(Edited([](auto& b) { Store32(b, 32, 0xffffffffu); }), StatusCode::kInvalidInput,
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small, [](auto& b) { Store32(b, 32, 0xffffffffu); }), StatusCode::kInvalidInput,
                  "cannot fit");
 }
 
 TEST(PrtsDamage, AbsurdClusterCount) {
+  ASSERT_BAKED(small, SmallFile());
   // META's cluster count drives the cluster table's size; it must agree with the directory.
-  ExpectRejected(Edited([](auto& b) {
-                   const uint64_t meta = Load64(b, Entry(0) + 16) + kChunkHeaderSize;
-                   Store32(b, meta + 52, 0x7fffffffu);
-                 }),
+  ExpectRejected(Edited(small,
+                        [](auto& b) {
+                          const uint64_t meta = Load64(b, Entry(0) + 16) + kChunkHeaderSize;
+                          Store32(b, meta + 52, 0x7fffffffu);
+                        }),
                  StatusCode::kInvalidInput, "CTAB");
 }
 
 TEST(PrtsDamage, BadDracoPayloadNamesItsChunk) {
-  ExpectRejected(Edited([](auto& b) {
-                   const uint64_t geom = Load64(b, Entry(3) + 16) + kChunkHeaderSize;
-                   for (size_t k = 0; k < 40; ++k) b[geom + 8 + k] ^= 0x5a;
-                 }),
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small,
+                        [](auto& b) {
+                          const uint64_t geom = Load64(b, Entry(3) + 16) + kChunkHeaderSize;
+                          for (size_t k = 0; k < 40; ++k) b[geom + 8 + k] ^= 0x5a;
+                        }),
                  StatusCode::kInvalidInput, "'GEOM' #0");
 }
 
 TEST(PrtsDamage, ClusterTableDisagreesWithDraco) {
-  ExpectRejected(Edited([](auto& b) {
-                   const uint64_t ctab = Load64(b, Entry(2) + 16) + kChunkHeaderSize;
-                   Store32(b, ctab + 4, Load32(b, ctab + 4) + 1);            // cluster 0 vertices + 1
-                   Store32(b, ctab + 4 + 36, Load32(b, ctab + 4 + 36) - 1);  // keep META's sum
-                 }),
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small,
+                        [](auto& b) {
+                          const uint64_t ctab = Load64(b, Entry(2) + 16) + kChunkHeaderSize;
+                          Store32(b, ctab + 4, Load32(b, ctab + 4) + 1);            // cluster 0 vertices + 1
+                          Store32(b, ctab + 4 + 36, Load32(b, ctab + 4 + 36) - 1);  // keep META's sum
+                        }),
                  StatusCode::kInvalidInput, "cluster table says");
 }
 

@@ -9,10 +9,11 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/edge_table.h"
-#include "pipeline/flat_table.h"
+#include "pipeline/light.h"
 #include "pipeline/measure.h"
-#include "pipeline/predicates.h"
+#include "pipeline/refine/edge_table.h"
+#include "pipeline/refine/flat_table.h"
+#include "pipeline/refine/predicates.h"
 
 namespace prt {
 namespace {

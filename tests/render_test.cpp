@@ -1,10 +1,11 @@
 // The renderer: furnace (uniform radiance renders as exactly that), requested sizes, wireframe.
-#include "tools/render.h"
+#include "tools/view/render.h"
 
 #include <gtest/gtest.h>
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
+#include "pipeline/light.h"
 
 namespace prt {
 namespace {

@@ -1,5 +1,5 @@
 // SH basis, rotation and projection against independent definitions.
-#include "pipeline/sh.h"
+#include "pipeline/core/sh.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,8 @@
 #include <random>
 
 #include "io/image_io.h"
-#include "pipeline/lighting.h"
+#include "pipeline/core/environment.h"
+#include "pipeline/light.h"
 
 namespace prt {
 namespace {

@@ -1,6 +1,6 @@
 // The transfer stage against analytic values, an independent brute-force visibility integral,
 // the furnace test, light rotation and thread-count independence.
-#include "pipeline/transfer.h"
+#include "pipeline/transfer/transfer.h"
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
@@ -11,8 +11,9 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/lighting.h"
-#include "pipeline/sh.h"
+#include "pipeline/core/environment.h"
+#include "pipeline/core/sh.h"
+#include "pipeline/light.h"
 
 namespace prt {
 namespace {

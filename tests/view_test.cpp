@@ -4,8 +4,8 @@
 
 #include "io/mesh_io.h"
 #include "io/prts_scene.h"
-#include "tests/bake_file.h"
-#include "tools/bake_view.h"
+#include "tests/fixtures.h"
+#include "tools/view/views.h"
 
 namespace prt {
 namespace {
@@ -16,40 +16,30 @@ struct FileBake {
 };
 
 // Bakes `scene`, writes it as .prts, reads it back as one mesh with its ray-casting structure.
-FileBake ThroughFile(Scene scene, const BakeOptions& options) {
-  Result<BakeResult> bake = RunBake(std::move(scene), options);
-  EXPECT_TRUE(bake.ok());
-  Result<std::vector<uint8_t>> bytes = testing::WriteToMemory(bake.value(), CompressOptions{});
-  EXPECT_TRUE(bytes.ok());
-  Result<PrtsFile> file = PrtsFile::FromMemory(std::move(bytes).value());
-  EXPECT_TRUE(file.ok());
+Result<FileBake> ThroughFile(Scene scene, const BakeOptions& options) {
+  PRT_ASSIGN_OR_RETURN(BakeResult bake, RunBake(std::move(scene), options));
+  PRT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, testing::FileBytes(options, bake, CompressOptions{}));
+  PRT_ASSIGN_OR_RETURN(PrtsFile file, PrtsFile::FromMemory(std::move(bytes)));
   FileBake out;
-  Result<PrtsBake> assembled = AssembleBake(file.value());
-  EXPECT_TRUE(assembled.ok());
-  out.bake = std::move(assembled).value();
-  Result<std::unique_ptr<RayScene>> rays =
-      RayScene::Build(out.bake.scene.positions, out.bake.scene.triangles);
-  EXPECT_TRUE(rays.ok());
-  out.rays = std::move(rays).value();
+  PRT_ASSIGN_OR_RETURN(out.bake, AssembleBake(file));
+  PRT_ASSIGN_OR_RETURN(out.rays, RayScene::Build(out.bake.scene.positions, out.bake.scene.triangles));
   return out;
 }
 
-FileBake BuiltinThroughFile(const std::string& name, size_t budget, int rays, TransferMode mode,
-                            bool uniform = false) {
-  Result<Scene> scene = LoadScene(name);
-  EXPECT_TRUE(scene.ok());
-  BakeOptions o;
-  o.transfer.rays = rays;
+Result<FileBake> BuiltinThroughFile(const std::string& name, size_t budget, int rays, TransferMode mode,
+                                    bool uniform = false) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(name));
+  BakeOptions o = testing::Options(rays, budget);
   o.transfer.mode = mode;
-  if (budget) {
-    RefineOptions r;
-    r.budget = budget;
-    r.uniform = uniform;
-    r.min_edge = 1e-3 * ComputeBounds(scene->positions).diagonal();
-    o.refine = r;
-  }
-  return ThroughFile(std::move(scene).value(), o);
+  if (budget) o.refine->uniform = uniform;
+  return ThroughFile(std::move(scene), o);
 }
+
+// Binds `name` to the FileBake `expr` made, or fails the test with its error.
+#define ASSERT_THROUGH_FILE(name, expr)                                \
+  Result<FileBake> name##_result = (expr);                             \
+  ASSERT_TRUE(name##_result.ok()) << name##_result.status().message(); \
+  const FileBake& name = name##_result.value()
 
 RenderOptions Small() {
   RenderOptions o;
@@ -67,7 +57,7 @@ TEST(View, FurnaceThroughTheFile) {
   for (float& a : sphere->albedo) a = 1.0f;
   BakeOptions o;
   o.transfer.rays = 1024;
-  const FileBake b = ThroughFile(std::move(sphere).value(), o);
+  ASSERT_THROUGH_FILE(b, ThroughFile(std::move(sphere).value(), o));
   const ViewLight light = MakeViewLight(ConstantEnvironment(1.0f), 3, 0, 0);
   const Image image = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, Small());
   size_t hits = 0;
@@ -91,7 +81,7 @@ double MaxDifference(const Image& a, const Image& b) {
 }
 
 TEST(View, LightTurnedAFullCircleGivesTheSameImage) {
-  const FileBake b = BuiltinThroughFile("builtin:box-on-plane", 0, 64, TransferMode::kShadowed);
+  ASSERT_THROUGH_FILE(b, BuiltinThroughFile("builtin:box-on-plane", 0, 64, TransferMode::kShadowed));
   const auto render = [&](double yaw, double pitch) {
     return RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays,
                               MakeViewLight(ProceduralSky(), 3, yaw, pitch), Small());
@@ -115,7 +105,7 @@ TEST(View, UnshadowedPlaneReferenceEqualsInterpolation) {
   BakeOptions o;
   o.transfer.rays = 256;
   o.transfer.mode = TransferMode::kUnshadowed;
-  const FileBake b = ThroughFile(plane, o);
+  ASSERT_THROUGH_FILE(b, ThroughFile(plane, o));
   const ViewLight light = MakeViewLight(ProceduralSky(), 3, 30, 10);
   RenderOptions ro = Small();
   ro.camera = Camera{{0.5f, 2.0f, 2.5f}, {0, 0, 0}, {0, 1, 0}, 50};
@@ -127,10 +117,11 @@ TEST(View, UnshadowedPlaneReferenceEqualsInterpolation) {
 }
 
 TEST(View, CoarseBakeHasMoreErrorThanRefinedOnes) {
-  const FileBake coarse = BuiltinThroughFile("builtin:box-on-plane", 0, 128, TransferMode::kShadowed);
-  const FileBake uniform =
-      BuiltinThroughFile("builtin:box-on-plane", 3000, 128, TransferMode::kShadowed, true);
-  const FileBake adaptive = BuiltinThroughFile("builtin:box-on-plane", 3000, 128, TransferMode::kShadowed);
+  ASSERT_THROUGH_FILE(coarse, BuiltinThroughFile("builtin:box-on-plane", 0, 128, TransferMode::kShadowed));
+  ASSERT_THROUGH_FILE(uniform,
+                      BuiltinThroughFile("builtin:box-on-plane", 3000, 128, TransferMode::kShadowed, true));
+  ASSERT_THROUGH_FILE(adaptive,
+                      BuiltinThroughFile("builtin:box-on-plane", 3000, 128, TransferMode::kShadowed));
   const ViewLight light = MakeViewLight(ProceduralSky(), 3, 0, 0);
   RenderOptions ro = Small();
   ro.width = 160;
@@ -150,7 +141,7 @@ TEST(View, CoarseBakeHasMoreErrorThanRefinedOnes) {
 }
 
 TEST(View, HeatmapAndDensityMapsHaveTheImageSizePlusAColourBar) {
-  const FileBake b = BuiltinThroughFile("builtin:box-on-plane", 1000, 32, TransferMode::kShadowed);
+  ASSERT_THROUGH_FILE(b, BuiltinThroughFile("builtin:box-on-plane", 1000, 32, TransferMode::kShadowed));
   const ViewLight light = MakeViewLight(ProceduralSky(), 3, 0, 0);
   const RenderOptions ro = Small();
   const Image shown = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro);

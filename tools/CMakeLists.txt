@@ -1,17 +1,24 @@
-# Thin command-line tools over pipeline/ and io/, and the renderer they share.
-add_library(prt_render STATIC render.cpp cli_common.cpp figure.cpp bake_view.cpp)
-target_include_directories(prt_render PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prt_render PUBLIC prt_pipeline PRIVATE prtbake_warnings)
+# The command-line tools over pipeline/ and io/: prtbake (the bake), prts (one file per
+# subcommand in prts/), make_field (the large-scene generator); view/ is the library of pictures
+# of a bake (renderer, reference, error and density views, captions) that tools and tests share.
+add_library(prt_view STATIC view/render.cpp view/views.cpp view/figure.cpp)
+target_include_directories(prt_view PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(prt_view PUBLIC prt_pipeline PRIVATE prtbake_warnings)
+
+add_library(prt_cli STATIC cli_common.cpp)
+target_include_directories(prt_cli PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(prt_cli PUBLIC prts PRIVATE prt_core prtbake_warnings)
 
 add_executable(prtbake prtbake.cpp)
-target_link_libraries(prtbake PRIVATE prt_io prt_render CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(prtbake PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohmann_json::nlohmann_json
                                       prtbake_warnings)
-target_compile_definitions(prtbake PRIVATE PRTBAKE_VERSION="${PROJECT_VERSION}")
 
-add_executable(prts_tool prts.cpp)
+add_executable(prts_tool prts/main.cpp prts/info.cpp prts/verify.cpp prts/extract.cpp prts/export.cpp
+                         prts/view_setup.cpp prts/render.cpp prts/compare.cpp)
 set_target_properties(prts_tool PROPERTIES OUTPUT_NAME prts)
-target_link_libraries(prts_tool PRIVATE prt_io prt_render CLI11::CLI11 nlohmann_json::nlohmann_json prtbake_warnings)
+target_link_libraries(prts_tool PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohmann_json::nlohmann_json
+                                        prtbake_warnings)
 
 # The large-scene generator (a field of mesh copies on terrain).
 add_executable(make_field make_field.cpp)
-target_link_libraries(make_field PRIVATE prt_io prt_render CLI11::CLI11 prtbake_warnings)
+target_link_libraries(make_field PRIVATE prt_io prt_cli CLI11::CLI11 prtbake_warnings)

@@ -3,13 +3,14 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <memory>
 #include <mutex>
 #include <new>
 #include <string>
+
+#include "pipeline/core/stopwatch.h"
 
 namespace prt {
 namespace {
@@ -25,7 +26,7 @@ ProgressFn MakeProgressBar(bool enabled) {
   struct State {
     std::atomic<int> last{-1};
     std::string stage;
-    std::chrono::steady_clock::time_point start;
+    Stopwatch clock;
   };
   auto state = std::make_shared<State>();
   return [state, terminal](std::string_view stage, size_t done, size_t total) {
@@ -33,14 +34,13 @@ ProgressFn MakeProgressBar(bool enabled) {
     const int step = terminal ? percent : percent / 10 * 10;
     std::unique_lock lock(g_mutex, std::try_to_lock);
     if (!lock) return;
-    const auto now = std::chrono::steady_clock::now();
     if (state->stage != stage) {
       state->stage = std::string(stage);
-      state->start = now;
+      state->clock.Restart();
       state->last = -1;
     }
     if (step == state->last.exchange(step)) return;
-    const double elapsed = std::chrono::duration<double>(now - state->start).count();
+    const double elapsed = state->clock.Seconds();
     char eta[32] = "";
     if (done > 0 && done < total)
       std::snprintf(eta, sizeof eta, "  ETA %.0f s", elapsed * double(total - done) / double(done));

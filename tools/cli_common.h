@@ -4,7 +4,7 @@
 #include <functional>
 #include <string>
 
-#include "pipeline/progress.h"
+#include "pipeline/core/progress.h"
 #include "prts/status.h"
 
 namespace prt {

@@ -1,6 +1,7 @@
 #include "layout.h"
 
 #include <cmath>
+#include <iterator>
 
 namespace prt {
 
@@ -11,6 +12,16 @@ std::string ChunkTypeName(uint32_t type) {
     name += (c >= 0x20 && c < 0x7f) ? c : '?';
   }
   return name;
+}
+
+const char* TransferModeName(FileTransferMode mode) {
+  const auto i = size_t(mode);
+  return i < std::size(kFileTransferModeNames) ? kFileTransferModeNames[i] : "unknown";
+}
+
+const char* EstimatorName(FileEstimator estimator) {
+  const auto i = size_t(estimator);
+  return i < std::size(kFileEstimatorNames) ? kFileEstimatorNames[i] : "unknown";
 }
 
 namespace layout {
@@ -239,7 +250,8 @@ Result<Metadata> ParseMetadata(std::span<const uint8_t> payload, uint64_t offset
   const auto text = r.GetBytes(text_size);
   m.provenance.assign(text.begin(), text.end());
   if (m.sh_convention != 1) return Unsupported(where + "SH convention " + std::to_string(m.sh_convention));
-  if (m.lmax > uint32_t(kMaxFileLmax)) return Bad(where, "lmax " + std::to_string(m.lmax) + " exceeds 7");
+  if (m.lmax > uint32_t(kMaxLmax))
+    return Bad(where, "lmax " + std::to_string(m.lmax) + " exceeds " + std::to_string(kMaxLmax));
   if (m.channels != 1 && m.channels != 3) return Bad(where, "channels " + std::to_string(m.channels));
   if (mode > 1) return Bad(where, "transfer mode " + std::to_string(mode));
   if (estimator > uint32_t(FileEstimator::kUniform))

@@ -24,7 +24,10 @@ inline constexpr size_t kDirectoryEntrySize = 32;
 inline constexpr size_t kAlignment = 16;
 // A cluster's vertex count fits 16-bit indices in a runtime's index buffer.
 inline constexpr uint32_t kMaxClusterVertices = 65535;
-inline constexpr int kMaxFileLmax = 7;
+// The highest SH band a file (and the bake) holds: SH of band l have 2l+1 coefficients, so up
+// to band lmax there are ShCoeffCount(lmax) = (lmax+1)^2.
+inline constexpr int kMaxLmax = 7;
+constexpr int ShCoeffCount(int lmax) { return (lmax + 1) * (lmax + 1); }
 
 // Chunk types are four ASCII bytes read as a little-endian uint32.
 constexpr uint32_t ChunkType(const char (&name)[5]) {
@@ -44,11 +47,16 @@ std::string ChunkTypeName(uint32_t type);
 // CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), continuing from `crc` (0 to start).
 uint32_t Crc32c(std::span<const uint8_t> bytes, uint32_t crc = 0);
 
+// The names below are the project's one spelling of each value: prtbake's options, `prts info`,
+// the stats JSON and the docs use them.
 enum class FileTransferMode : uint32_t { kUnshadowed = 0, kShadowed = 1 };
+inline constexpr const char* kFileTransferModeNames[] = {"unshadowed", "shadowed"};
 enum class FileEstimator : uint32_t { kNone = 0, kRelative, kAbsolute, kCurvature, kSampled, kUniform };
-// Names of FileEstimator values, indexed by value (the CLI's --estimator spelling).
 inline constexpr const char* kFileEstimatorNames[] = {"none",      "relative", "absolute",
                                                       "curvature", "sampled",  "uniform"};
+// The name of a value as read from a file; "unknown" for a value this reader does not know.
+const char* TransferModeName(FileTransferMode mode);
+const char* EstimatorName(FileEstimator estimator);
 
 // META: what the coefficients mean and how they were made.
 struct Metadata {
@@ -72,7 +80,7 @@ struct Metadata {
   float bounds_lo[3] = {0, 0, 0}, bounds_hi[3] = {0, 0, 0};
   std::string provenance;  // UTF-8 JSON object: tool, version, input, options
 
-  uint32_t coeff_count() const { return (lmax + 1) * (lmax + 1); }
+  uint32_t coeff_count() const { return uint32_t(ShCoeffCount(int(lmax))); }
   uint32_t sh_stride() const { return channels * coeff_count(); }
 };
 

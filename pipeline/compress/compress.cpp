@@ -1,0 +1,204 @@
+#include "pipeline/compress/compress.h"
+
+#include <tbb/parallel_invoke.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <memory>
+
+#include "pipeline/compress/cluster.h"
+#include "pipeline/core/stopwatch.h"
+#include "prts/codec.h"
+#include "prts/writer.h"
+
+namespace prt {
+namespace {
+
+// One cluster on its way through the pipeline.
+struct Work {
+  uint32_t index = 0;
+  std::vector<float> positions, normals, albedo, sh;
+  std::vector<uint32_t> triangles;
+  Result<EncodedCluster> encoded = Internal("not encoded");
+  double seconds = 0;  // extracting and encoding it
+};
+
+// Gathers cluster c's triangles with cluster-local vertex ids (sorted global ids, so the
+// extraction does not depend on triangle order within the cluster).
+void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clustering, uint32_t c,
+             Work& w) {
+  const uint32_t* first = clustering.triangle_order.data() + clustering.begin[c];
+  const uint32_t* last = clustering.triangle_order.data() + clustering.begin[c + 1];
+  std::vector<uint32_t> ids;
+  ids.reserve(3 * size_t(last - first));
+  for (const uint32_t* t = first; t != last; ++t)
+    for (int k = 0; k < 3; ++k) ids.push_back(scene.triangles[3 * size_t(*t) + k]);
+  w.triangles = ids;
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  for (uint32_t& v : w.triangles) v = uint32_t(std::lower_bound(ids.begin(), ids.end(), v) - ids.begin());
+  const size_t stride = transfer.stride();
+  w.positions.resize(3 * ids.size());
+  w.normals.resize(3 * ids.size());
+  w.albedo.resize(3 * ids.size());
+  w.sh.resize(stride * ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    std::copy_n(&scene.positions[3 * size_t(ids[i])], 3, &w.positions[3 * i]);
+    std::copy_n(&scene.normals[3 * size_t(ids[i])], 3, &w.normals[3 * i]);
+    std::copy_n(&scene.albedo[3 * size_t(ids[i])], 3, &w.albedo[3 * i]);
+    std::copy_n(transfer.vertex(ids[i]), stride, &w.sh[stride * i]);
+  }
+}
+
+}  // namespace
+
+namespace {
+
+Quantization QuantizationFor(const Bounds& b, const Transfer& transfer, const CompressOptions& options) {
+  Quantization q;
+  q.position_bits = options.position_bits;
+  q.normal_bits = options.normal_bits;
+  float range = 0;
+  for (int a = 0; a < 3; ++a) {
+    q.position_origin[a] = b.lo[a];
+    range = std::max(range, b.hi[a] - b.lo[a]);
+  }
+  q.position_range = range > 0 ? range : 1.f;
+  FitShQuantization(transfer.coeffs, uint32_t(transfer.stride()), options.sh_bits, q);
+  return q;
+}
+
+}  // namespace
+
+void DescribeTransfer(const TransferContext& ctx, Metadata& meta) {
+  meta.transfer_mode = FileTransferMode(uint32_t(ctx.options.mode));
+  meta.rays = uint32_t(ctx.options.rays);
+  meta.seed = ctx.options.seed;
+  meta.ray_offset = ctx.ray_offset;
+}
+
+TransferOptions TransferOptionsOf(const Metadata& meta) {
+  TransferOptions t;
+  t.lmax = int(meta.lmax);
+  t.rays = int(meta.rays);
+  t.mode = TransferMode(uint32_t(meta.transfer_mode));
+  t.seed = meta.seed;
+  return t;
+}
+
+Status CheckCompressOptions(const CompressOptions& options) {
+  if (options.sh_bits < kMinShBits || options.sh_bits > kMaxShBits)
+    return InvalidInput("SH bits " + std::to_string(options.sh_bits) + ": must be " +
+                        std::to_string(kMinShBits) + " to " + std::to_string(kMaxShBits));
+  if (options.position_bits < kMinPositionBits || options.position_bits > kMaxPositionBits)
+    return InvalidInput("position bits " + std::to_string(options.position_bits) + ": must be " +
+                        std::to_string(kMinPositionBits) + " to " + std::to_string(kMaxPositionBits));
+  if (options.cluster_vertices < kMinClusterVertices || options.cluster_vertices > kMaxClusterVertices)
+    return InvalidInput("cluster vertices " + std::to_string(options.cluster_vertices) + ": must be " +
+                        std::to_string(kMinClusterVertices) + " to " + std::to_string(kMaxClusterVertices));
+  return Status::Ok();
+}
+
+Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
+                                               const Metadata& meta, const CompressOptions& options,
+                                               const std::string& stats_json) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
+  if (!file) return IoError("cannot create a temporary file for the .prts bytes");
+  PRT_RETURN_IF_ERROR(WritePrts(scene, transfer, meta, options, stats_json, file.get()).status());
+  std::vector<uint8_t> bytes;
+  if (std::fseek(file.get(), 0, SEEK_END) != 0) return IoError("cannot seek the temporary .prts file");
+  bytes.resize(size_t(std::ftell(file.get())));
+  std::rewind(file.get());
+  if (std::fread(bytes.data(), 1, bytes.size(), file.get()) != bytes.size())
+    return IoError("short read of the temporary .prts file");
+  return bytes;
+}
+
+Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options) {
+  return QuantizationFor(ComputeBounds(scene.positions), transfer, options);
+}
+
+Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
+                                const CompressOptions& options, const std::string& stats_json, std::FILE* out,
+                                const ProgressFn& progress) {
+  PRT_RETURN_IF_ERROR(CheckCompressOptions(options));
+  const Stopwatch clock;
+  meta.lmax = uint32_t(transfer.lmax);
+  meta.channels = uint32_t(transfer.channels);
+  const Bounds bounds = ComputeBounds(scene.positions);
+  std::copy_n(bounds.lo, 3, meta.bounds_lo);
+  std::copy_n(bounds.hi, 3, meta.bounds_hi);
+  // Both serial, independent of each other.
+  Quantization quant;
+  Clustering clustering;
+  tbb::parallel_invoke([&] { quant = QuantizationFor(bounds, transfer, options); },
+                       [&] { clustering = BuildClusters(scene, options.cluster_vertices); });
+  const uint32_t clusters = uint32_t(clustering.cluster_count());
+  std::vector<uint32_t> ancillary;
+  if (!stats_json.empty()) ancillary.push_back(kChunkStats);
+  PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
+
+  CompressStats stats;
+  stats.clusters = clusters;
+  stats.seconds_prepare = clock.Seconds();
+  Status failure;                   // written by the output stage only
+  std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
+  uint32_t next = 0;
+  std::atomic<size_t> done{0};
+  // Clusters are numbered in order, extracted and encoded on every worker, and written in order.
+  // The token count bounds how many clusters are in flight, hence the memory.
+  const size_t tokens = 2 * size_t(tbb::this_task_arena::max_concurrency());
+  const auto number = [&](tbb::flow_control& fc) -> std::shared_ptr<Work> {
+    if (next == clusters || failed) {
+      fc.stop();
+      return nullptr;
+    }
+    auto w = std::make_shared<Work>();
+    w->index = next++;
+    return w;
+  };
+  const auto encode = [&](std::shared_ptr<Work> w) {
+    const Stopwatch worker;
+    Extract(scene, transfer, clustering, w->index, *w);
+    w->encoded = EncodeCluster({w->positions, w->normals, w->albedo, w->triangles, w->sh}, meta, quant);
+    w->seconds = worker.Seconds();
+    return w;
+  };
+  const auto write = [&](std::shared_ptr<Work> w) {
+    if (failed) return;
+    const Stopwatch writing;
+    stats.seconds_encoding += w->seconds;
+    if (!w->encoded.ok()) {
+      failure = w->encoded.status();
+    } else {
+      const EncodedCluster& e = w->encoded.value();
+      failure = writer.AppendCluster(e.info, e.bytes);
+      stats.geometry_bytes += e.bytes.size();
+      stats.vertices += e.info.vertex_count;
+    }
+    failed = !failure.ok();
+    stats.seconds_writing += writing.Seconds();
+    if (progress) progress("compress", ++done, clusters);
+  };
+  tbb::parallel_pipeline(
+      tokens,
+      tbb::make_filter<void, std::shared_ptr<Work>>(tbb::filter_mode::serial_in_order, number) &
+          tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel, encode) &
+          tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
+  PRT_RETURN_IF_ERROR(failure);
+  const Stopwatch finish;
+  if (!stats_json.empty())
+    PRT_RETURN_IF_ERROR(writer.AppendAncillary(
+        kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));
+  PRT_RETURN_IF_ERROR(writer.Finish());
+  stats.seconds_writing += finish.Seconds();
+  stats.file_bytes = writer.bytes_written();
+  stats.position_error_bound = quant.position_step() / 2;
+  for (float step : quant.sh_step) stats.sh_error_bound = std::max(stats.sh_error_bound, double(step) / 2);
+  return stats;
+}
+
+}  // namespace prt

@@ -1,0 +1,65 @@
+// The compression stage: clusters the final mesh, encodes clusters (Draco geometry with the
+// quantized SH as attributes of the same points) in parallel, and streams them into a .prts file
+// in cluster order, holding at most a few encoded clusters at a time.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "pipeline/core/progress.h"
+#include "pipeline/core/scene.h"
+#include "pipeline/transfer/transfer.h"
+#include "prts/format.h"
+
+namespace prt {
+
+// The ranges CheckCompressOptions accepts.
+inline constexpr uint32_t kMinShBits = 8, kMaxShBits = 16;
+inline constexpr uint32_t kMinPositionBits = 8, kMaxPositionBits = 24;
+inline constexpr uint32_t kMinClusterVertices = 64;
+
+struct CompressOptions {
+  uint32_t position_bits = 14;  // grid over the scene's bounding cube
+  uint32_t normal_bits = 10;
+  uint32_t sh_bits = 10;  // bits per quantized SH coefficient, range fitted per coefficient
+  uint32_t cluster_vertices = kMaxClusterVertices;  // most vertices per cluster
+};
+
+// Fails, naming the quantity, when an option is outside the range above.
+Status CheckCompressOptions(const CompressOptions& options);
+
+struct CompressStats {
+  size_t clusters = 0;
+  uint64_t file_bytes = 0;
+  uint64_t geometry_bytes = 0;  // GEOM payloads (Draco: positions, normals, connectivity and SH)
+  uint64_t vertices = 0;        // written, seam vertices once per cluster
+  double position_error_bound = 0;
+  double sh_error_bound = 0;  // max over coefficients of step / 2
+  // Where the time went: bounds, quantization fit and clustering (wall); extraction and encoding
+  // summed over the workers that ran them in parallel; the in-order writing (serial).
+  double seconds_prepare = 0, seconds_encoding = 0, seconds_writing = 0;
+};
+
+// Writes `scene` with `transfer` as a .prts file to the seekable `out`. `meta` supplies the bake's
+// description; counts, bounds and SH layout are filled in here. `stats_json`, if not empty, is
+// stored as a STAT chunk. Same bytes for any thread count.
+Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
+                                const CompressOptions& options, const std::string& stats_json, std::FILE* out,
+                                const ProgressFn& progress = {});
+
+// WritePrts into memory (through an unnamed temporary file): the file's bytes.
+Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
+                                               const Metadata& meta, const CompressOptions& options,
+                                               const std::string& stats_json = "");
+
+// Fills META's record of how the transfer was traced (mode, rays, seed, ray offset), so that a
+// reader can trace the same directions again.
+void DescribeTransfer(const TransferContext& ctx, Metadata& meta);
+// The transfer options that reproduce the direction set META records (for reference renders).
+TransferOptions TransferOptionsOf(const Metadata& meta);
+
+// The quantization WritePrts uses for `scene` and `transfer`.
+Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options);
+
+}  // namespace prt

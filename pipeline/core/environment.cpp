@@ -1,0 +1,111 @@
+#include "pipeline/core/environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace prt {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+std::array<double, 3> PixelDirection(int width, int height, double i, double j) {
+  const double theta = kPi * j / height, phi = 2 * kPi * (i / width - 0.5);
+  return {std::sin(theta) * std::sin(phi), std::cos(theta), -std::sin(theta) * std::cos(phi)};
+}
+
+double Smoothstep(double e0, double e1, double x) {
+  const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+  return t * t * (3 - 2 * t);
+}
+
+}  // namespace
+
+Environment ConstantEnvironment(float value) {
+  Environment env;
+  // Fine enough that the per-row midpoint rule leaves higher bands below 1e-4.
+  env.width = 256;
+  env.height = 128;
+  env.rgb.assign(size_t(env.width) * env.height * 3, value);
+  return env;
+}
+
+std::array<double, 3> SkySunDirection() {
+  const double elevation = 40 * kPi / 180, azimuth = 35 * kPi / 180;
+  return {std::cos(elevation) * std::sin(azimuth), std::sin(elevation),
+          -std::cos(elevation) * std::cos(azimuth)};
+}
+
+Environment ProceduralSky() {
+  Environment env;
+  env.width = 512;
+  env.height = 256;
+  env.rgb.resize(size_t(env.width) * env.height * 3);
+  const std::array<double, 3> sun = SkySunDirection();
+  const double sun_radius = 2.5 * kPi / 180, sun_cos = std::cos(sun_radius);
+  const double sun_cos_inner = std::cos(sun_radius * 0.8);
+  for (int j = 0; j < env.height; ++j) {
+    for (int i = 0; i < env.width; ++i) {
+      const std::array<double, 3> d = PixelDirection(env.width, env.height, i + 0.5, j + 0.5);
+      double rgb[3];
+      if (d[1] >= 0) {
+        const double t = std::pow(d[1], 0.45);  // 0 at the horizon, 1 at the zenith
+        const double horizon[3] = {0.85, 0.88, 0.92}, zenith[3] = {0.22, 0.42, 0.85};
+        for (int c = 0; c < 3; ++c) rgb[c] = horizon[c] + (zenith[c] - horizon[c]) * t;
+      } else {
+        const double t = Smoothstep(0.0, -0.3, d[1]);
+        const double near[3] = {0.45, 0.42, 0.38}, far[3] = {0.18, 0.16, 0.14};
+        for (int c = 0; c < 3; ++c) rgb[c] = near[c] + (far[c] - near[c]) * t;
+      }
+      const double cos_sun = d[0] * sun[0] + d[1] * sun[1] + d[2] * sun[2];
+      const double disk = Smoothstep(sun_cos, sun_cos_inner, cos_sun);
+      const double sun_rgb[3] = {1.0, 0.93, 0.82};
+      for (int c = 0; c < 3; ++c) rgb[c] += 1100.0 * sun_rgb[c] * disk;
+      for (int c = 0; c < 3; ++c) env.rgb[(size_t(j) * env.width + i) * 3 + c] = float(rgb[c]);
+    }
+  }
+  return env;
+}
+
+std::array<float, 3> Lookup(const Environment& env, const std::array<double, 3>& dir) {
+  // Bilinear between pixel centres, wrapping in azimuth and clamping at the poles.
+  const double theta = std::acos(std::clamp(dir[1], -1.0, 1.0));
+  const double phi = std::atan2(dir[0], -dir[2]);  // in (-pi, pi], 0 along -z
+  const double fx = (phi / (2 * kPi) + 0.5) * env.width - 0.5, fy = theta / kPi * env.height - 0.5;
+  const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+  const float ax = float(fx - x0), ay = float(fy - y0);
+  std::array<float, 3> out{};
+  for (int dy = 0; dy < 2; ++dy) {
+    const int y = std::clamp(y0 + dy, 0, env.height - 1);
+    for (int dx = 0; dx < 2; ++dx) {
+      const int x = ((x0 + dx) % env.width + env.width) % env.width;
+      const float w = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
+      const float* p = &env.rgb[(size_t(y) * env.width + x) * 3];
+      for (int c = 0; c < 3; ++c) out[c] += w * p[c];
+    }
+  }
+  return out;
+}
+
+ShLight RotateLight(const ShLight& light, const Mat3& rotation) {
+  const ShRotation r(rotation, light.lmax);
+  ShLight out = light;
+  const int k = light.coeff_count();
+  for (int c = 0; c < 3; ++c) r.Apply(&light.coeffs[c * k], &out.coeffs[c * k]);
+  return out;
+}
+
+std::array<float, 3> ExitRadiance(const ShLight& light, const float* vertex_transfer, int channels) {
+  const int k = light.coeff_count();
+  std::array<float, 3> out{};
+  for (int c = 0; c < 3; ++c) {
+    const float* t = vertex_transfer + (channels == 3 ? c * k : 0);
+    const float* l = &light.coeffs[c * k];
+    float sum = 0;
+    for (int q = 0; q < k; ++q) sum += l[q] * t[q];
+    out[c] = sum;
+  }
+  return out;
+}
+
+}  // namespace prt

@@ -1,0 +1,33 @@
+#include "pipeline/core/scene.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace prt {
+
+float Bounds::diagonal() const {
+  const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+Bounds ComputeBounds(const std::vector<float>& positions) {
+  Bounds b;
+  if (positions.empty()) return b;
+  for (int a = 0; a < 3; ++a) b.lo[a] = b.hi[a] = positions[a];
+  for (size_t i = 0; i < positions.size(); i += 3) {
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] = std::min(b.lo[a], positions[i + a]);
+      b.hi[a] = std::max(b.hi[a], positions[i + a]);
+    }
+  }
+  return b;
+}
+
+double TriangleArea(const Scene& scene, size_t t) {
+  const float* p[3];
+  for (int k = 0; k < 3; ++k) p[k] = &scene.positions[3 * size_t(scene.triangles[3 * t + k])];
+  const std::array<double, 3> n = TriangleNormal(p[0], p[1], p[2]);
+  return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+}
+
+}  // namespace prt

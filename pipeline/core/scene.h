@@ -1,0 +1,63 @@
+// The scene every stage works on: flat structure-of-arrays buffers indexed by vertex id, and
+// triangles as index triples. Stages take spans of these arrays; nothing holds pointers into them.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "prts/format.h"  // ShCoeffCount
+
+namespace prt {
+
+struct Scene {
+  // Per vertex, 3 floats each (x, y, z / r, g, b), vertex v at [3v, 3v+3).
+  std::vector<float> positions;
+  std::vector<float> normals;  // unit length
+  std::vector<float> albedo;   // linear RGB reflectance in [0, 1]
+  std::vector<uint32_t> object_id;
+  // Per triangle, 3 vertex ids, counter-clockwise seen from the side the normals face.
+  std::vector<uint32_t> triangles;
+  std::vector<std::string> object_names;  // indexed by object id
+
+  size_t vertex_count() const { return positions.size() / 3; }
+  size_t triangle_count() const { return triangles.size() / 3; }
+};
+
+// Per-vertex exit transfer t_p = (rho_p / pi) * integral V(w) max(0, n.w) Y(w) dw.
+// Layout: vertex-major, then channel, then coefficient: t(v, c, k) at (v * channels + c) * coeffs + k,
+// so the dot product l.t of one vertex and channel runs over contiguous memory.
+struct Transfer {
+  int lmax = 0;
+  int channels = 0;  // 1 (grey albedo everywhere) or 3 (RGB)
+  std::vector<float> coeffs;
+
+  int coeff_count() const { return ShCoeffCount(lmax); }
+  size_t stride() const { return size_t(channels) * size_t(coeff_count()); }
+  const float* vertex(size_t v) const { return coeffs.data() + v * stride(); }
+  float* vertex(size_t v) { return coeffs.data() + v * stride(); }
+};
+
+// Axis-aligned bounds of the scene's vertices; `diagonal` is 0 for an empty scene.
+struct Bounds {
+  float lo[3] = {0, 0, 0};
+  float hi[3] = {0, 0, 0};
+  float diagonal() const;
+};
+Bounds ComputeBounds(const std::vector<float>& positions);
+
+// The unnormalised normal of triangle (a, b, c), (b - a) x (c - a) in double: it points to the side
+// from which the corners turn counter-clockwise, and its length is twice the area.
+// Inline so that predicates.cpp (its own library, below this one) can use it.
+inline std::array<double, 3> TriangleNormal(const float a[3], const float b[3], const float c[3]) {
+  double e1[3], e2[3];
+  for (int i = 0; i < 3; ++i) e1[i] = double(b[i]) - a[i], e2[i] = double(c[i]) - a[i];
+  return {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+}
+
+// Area of triangle t of the scene, in double.
+double TriangleArea(const Scene& scene, size_t t);
+
+}  // namespace prt

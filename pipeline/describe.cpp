@@ -1,0 +1,84 @@
+#include "pipeline/describe.h"
+
+namespace prt {
+namespace {
+
+FileEstimator EstimatorCode(const std::optional<RefineOptions>& refine) {
+  if (!refine) return FileEstimator::kNone;
+  return refine->uniform ? FileEstimator::kUniform : FileEstimator(uint32_t(refine->estimator));
+}
+
+}  // namespace
+
+Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) {
+  Metadata meta;
+  DescribeTransfer(result.context, meta);
+  meta.estimator = EstimatorCode(options.refine);
+  meta.budget = options.refine ? options.refine->budget : 0;
+  meta.tolerance = options.refine ? float(options.refine->tolerance) : 0.0f;
+  const Priority priority = options.refine ? options.refine->priority : RefineOptions{}.priority;
+  meta.provenance = nlohmann::ordered_json{{"tool", "prtbake"},
+                                           {"version", PRTBAKE_VERSION},
+                                           {"input", options.source.input},
+                                           {"env", options.source.env},
+                                           {"priority", PriorityName(priority)}}
+                        .dump();
+  return meta;
+}
+
+nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult& result) {
+  nlohmann::ordered_json j;
+  j["input"] = options.source.input;
+  j["vertices"] = result.scene.vertex_count();
+  j["triangles"] = result.scene.triangle_count();
+  j["lmax"] = options.transfer.lmax;
+  j["coefficients"] = result.transfer.coeff_count();
+  j["channels"] = result.transfer.channels;
+  j["transfer"] = TransferModeName(options.transfer.mode);
+  j["rays_per_vertex"] = options.transfer.rays;
+  j["rays_cast"] = result.rays_cast;
+  j["seed"] = options.transfer.seed;
+  j["env"] = options.source.env;
+  j["degenerate_dropped"] = options.source.degenerate_dropped;
+  j["initial"] = {{"vertices", result.initial_vertices}, {"triangles", result.initial_triangles}};
+  if (const std::optional<RefineOptions>& r = options.refine) {
+    j["estimator"] = EstimatorName(EstimatorCode(r));
+    j["budget"] = r->budget;
+    j["tolerance"] = r->tolerance;
+    j["min_edge"] = result.refine.min_edge;
+    j["max_depth"] = r->max_depth;
+    j["priority"] = PriorityName(r->priority);
+    j["rounds"] = result.refine.rounds;
+    j["splits"] = result.refine.splits;
+    j["refused_splits"] = result.refine.refused_splits;
+    j["midpoint_samples"] = result.refine.midpoint_samples;
+    j["budget_overshoot"] = result.refine.overshoot;
+  }
+  if (options.measure_samples) {
+    const ErrorStats& e = result.error;
+    j["error"] = {{"samples", e.samples},           {"transfer_rms", e.transfer_rms},
+                  {"transfer_max", e.transfer_max}, {"radiance_rms", e.radiance_rms},
+                  {"radiance_max", e.radiance_max}, {"rays_cast", e.rays_cast}};
+  }
+  return j;
+}
+
+nlohmann::ordered_json DescribeRun(const BakeOptions& options, const BakeResult& result, int threads,
+                                   const std::map<std::string, double>& caller_seconds) {
+  nlohmann::ordered_json j = DescribeBake(options, result);
+  const double tracing = result.TracingSeconds();
+  j["mrays_per_second"] = tracing > 0 ? double(result.rays_cast) / tracing / 1e6 : 0.0;
+  j["threads"] = threads;
+  const CompressStats& w = result.written;
+  j["output"] = {{"path", options.source.output},      {"bytes", w.file_bytes},
+                 {"geometry_bytes", w.geometry_bytes}, {"clusters", w.clusters},
+                 {"vertices_written", w.vertices},     {"position_error_bound", w.position_error_bound},
+                 {"sh_error_bound", w.sh_error_bound}};
+  std::map<std::string, double> seconds = result.seconds;
+  seconds["bake"] = result.wall_seconds;
+  seconds.insert(caller_seconds.begin(), caller_seconds.end());
+  j["seconds"] = seconds;
+  return j;
+}
+
+}  // namespace prt

@@ -1,0 +1,272 @@
+#include "pipeline/refine/refine.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <queue>
+#include <string>
+
+#include "pipeline/core/stopwatch.h"
+#include "pipeline/refine/bisection.h"
+#include "pipeline/refine/flat_table.h"
+
+namespace prt {
+namespace {
+
+struct QueueEntry {
+  double score;
+  uint32_t triangle, version;
+  // Highest score first; ties go to the lower triangle id, so the order is total.
+  bool operator<(const QueueEntry& o) const {
+    return score != o.score ? score < o.score : triangle > o.triangle;
+  }
+};
+
+}  // namespace
+
+Result<Priority> ParsePriority(std::string_view name) {
+  for (Priority p : {Priority::kError, Priority::kErrorArea})
+    if (name == PriorityName(p)) return p;
+  return InvalidInput("priority '" + std::string(name) + "': expected error or error-area");
+}
+
+const char* PriorityName(Priority priority) { return kPriorityNames[size_t(priority)]; }
+
+double MinEdgeFor(const RefineOptions& options, const Scene& scene) {
+  return options.min_edge ? *options.min_edge
+                          : kDefaultMinEdgeFraction * ComputeBounds(scene.positions).diagonal();
+}
+
+Status CheckRefineOptions(const RefineOptions& options) {
+  if (!(options.tolerance >= 0) || !std::isfinite(options.tolerance))
+    return InvalidInput("tolerance " + std::to_string(options.tolerance) + ": must be a finite number >= 0");
+  if (options.min_edge && (!(*options.min_edge >= 0) || !std::isfinite(*options.min_edge)))
+    return InvalidInput("min edge " + std::to_string(*options.min_edge) + ": must be a finite length >= 0");
+  if (options.max_depth < 1 || options.max_depth > 60)
+    return InvalidInput("max depth " + std::to_string(options.max_depth) + ": must be 1 to 60");
+  return Status::Ok();
+}
+
+class Refiner {
+ public:
+  // Builds the connectivity; reads only the mesh's positions and triangles.
+  Refiner(const RefineOptions& options, Scene& scene);
+  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress);
+
+ private:
+  // The new vertex's transfer: the midpoint sample of (a, b) when there is one, else traced
+  // with the round's other new vertices (TraceNewVertices).
+  void OnNewVertex(uint32_t v, uint32_t a, uint32_t b);
+  void TraceNewVertices(size_t first);
+  // Traces the midpoints of the splittable triangles' edges that have no sample yet; reports
+  // progress when given (the initial scoring, which traces as long as the initial transfer).
+  void SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress = {});
+  void Score(const std::vector<uint32_t>& triangles);
+  bool Splittable(uint32_t t) const;
+  uint32_t Corner(uint32_t t, int k) const { return scene_.triangles[3 * size_t(t) + k]; }
+  const float* Pos(uint32_t v) const { return &scene_.positions[3 * size_t(v)]; }
+  double Area(uint32_t t) const { return TriangleArea(scene_, t); }
+  bool Sampled() const { return !options_.uniform && options_.estimator == Estimator::kSampled; }
+
+  const RefineOptions options_;
+  const double min_edge_;
+  Scene& scene_;
+  Bisection bisection_;
+  const NewVertexFn on_new_vertex_;
+  // Set by Run.
+  const TransferContext* ctx_ = nullptr;
+  Transfer* transfer_ = nullptr;
+  size_t stride_ = 0;
+  double t_scale_ = 0;
+  double reference_area_ = 1;  // mean area of the initial triangles
+
+  std::vector<uint8_t> traced_;  // per vertex: transfer known (from the midpoint cache or traced)
+  std::priority_queue<QueueEntry> queue_;
+  // Midpoint samples by vertex pair: the traced transfer at the midpoint of edge (va, vb).
+  FlatTable<uint32_t> sample_of_;
+  std::vector<float> samples_;
+  RefineStats stats_;
+};
+
+Refiner::Refiner(const RefineOptions& options, Scene& scene)
+    : options_(options),
+      min_edge_(MinEdgeFor(options, scene)),
+      scene_(scene),
+      bisection_(scene),
+      on_new_vertex_([this](uint32_t v, uint32_t a, uint32_t b) { OnNewVertex(v, a, b); }) {
+  traced_.assign(scene_.vertex_count(), 1);
+  const size_t triangles = scene_.triangle_count();
+  double total_area = 0;
+  for (size_t i = 0; i < triangles; ++i) total_area += Area(uint32_t(i));
+  if (total_area > 0) reference_area_ = total_area / double(triangles);
+  stats_.min_edge = min_edge_;
+}
+
+void Refiner::OnNewVertex(uint32_t v, uint32_t va, uint32_t vb) {
+  transfer_->coeffs.resize(transfer_->coeffs.size() + stride_);
+  if (const uint32_t* sample = sample_of_.Find(PairKey(va, vb))) {
+    std::memcpy(transfer_->vertex(v), &samples_[size_t(*sample) * stride_], stride_ * sizeof(float));
+    traced_.push_back(1);
+  } else {
+    traced_.push_back(0);
+  }
+}
+
+bool Refiner::Splittable(uint32_t t) const {
+  if (bisection_.frozen(t) || bisection_.depth(t) >= options_.max_depth) return false;
+  return bisection_.LongestEdgeLength2(t) >= min_edge_ * min_edge_;
+}
+
+void Refiner::TraceNewVertices(size_t first) {
+  std::vector<uint32_t> pending;
+  std::vector<float> positions, normals, albedo;
+  for (size_t v = first; v < scene_.vertex_count(); ++v) {
+    if (traced_[v]) continue;
+    pending.push_back(uint32_t(v));
+    positions.insert(positions.end(), Pos(uint32_t(v)), Pos(uint32_t(v)) + 3);
+    normals.insert(normals.end(), &scene_.normals[3 * v], &scene_.normals[3 * v + 3]);
+    albedo.insert(albedo.end(), &scene_.albedo[3 * v], &scene_.albedo[3 * v + 3]);
+  }
+  std::vector<float> out(pending.size() * stride_);
+  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, out.data());
+  for (size_t i = 0; i < pending.size(); ++i) {
+    std::copy_n(&out[i * stride_], stride_, transfer_->vertex(pending[i]));
+    traced_[pending[i]] = 1;
+  }
+}
+
+void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress) {
+  std::vector<std::pair<uint32_t, uint32_t>> missing;
+  for (uint32_t t : triangles) {
+    if (!Splittable(t)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
+      if (sample_of_.Insert(PairKey(a, b), uint32_t(samples_.size() / stride_ + missing.size())).second)
+        missing.push_back({std::min(a, b), std::max(a, b)});
+    }
+  }
+  const size_t base = samples_.size() / stride_;
+  samples_.resize(samples_.size() + missing.size() * stride_);
+  std::vector<float> positions(3 * missing.size()), normals(3 * missing.size()), albedo(3 * missing.size());
+  for (size_t i = 0; i < missing.size(); ++i)
+    bisection_.MidpointAttributes(missing[i].first, missing[i].second, &positions[3 * i], &normals[3 * i],
+                                  &albedo[3 * i]);
+  stats_.rays_cast +=
+      TracePoints(*ctx_, positions, normals, albedo, &samples_[base * stride_], progress, "midpoint samples");
+  stats_.midpoint_samples += missing.size();
+}
+
+void Refiner::Score(const std::vector<uint32_t>& triangles) {
+  std::vector<double> scores(triangles.size(), -1.0), keys(triangles.size(), 0.0);
+  tbb::parallel_for(size_t(0), triangles.size(), [&](size_t i) {
+    const uint32_t t = triangles[i];
+    if (!Splittable(t)) return;
+    const double area = Area(t);
+    if (options_.uniform) {
+      scores[i] = keys[i] = area;
+      return;
+    }
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
+      const float* mid = nullptr;
+      if (options_.estimator == Estimator::kSampled)
+        mid = &samples_[size_t(*sample_of_.Find(PairKey(a, b))) * stride_];  // sampled before scoring
+      sum += EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b), mid, stride_,
+                       &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
+    }
+    scores[i] = sum / (options_.estimator == Estimator::kRelative ? 1.0 : t_scale_);
+    keys[i] =
+        options_.priority == Priority::kErrorArea ? scores[i] * std::sqrt(area / reference_area_) : scores[i];
+  });
+  for (size_t i = 0; i < triangles.size(); ++i)
+    if (scores[i] >= 0 && (options_.uniform || scores[i] > options_.tolerance))
+      queue_.push({keys[i], triangles[i], bisection_.version(triangles[i])});
+}
+
+RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
+  ctx_ = &ctx;
+  transfer_ = &transfer;
+  stride_ = transfer.stride();
+  Stopwatch t;
+  for (size_t v = 0; v < scene_.vertex_count(); ++v)
+    t_scale_ = std::max(t_scale_, Norm(transfer_->vertex(v), stride_));
+  if (t_scale_ == 0) t_scale_ = 1;
+  stats_.seconds_splitting += t.Seconds();
+
+  std::vector<uint32_t> all(scene_.triangle_count());
+  for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  t.Restart();
+  if (Sampled()) SampleMidpoints(all, progress);
+  stats_.seconds_transfer += t.Seconds();
+  t.Restart();
+  Score(all);
+  stats_.seconds_scoring += t.Seconds();
+
+  const size_t budget = options_.budget ? options_.budget : SIZE_MAX;
+  const size_t initial = scene_.triangle_count();
+  while (!queue_.empty() && scene_.triangle_count() < budget) {
+    ++stats_.rounds;
+    // A batch proportional to the queue, so rounds stay few while the queue is large and the
+    // order stays close to strict worst-first as it drains.
+    const size_t batch = std::clamp<size_t>(queue_.size() / 8, 16, 8192);
+    const size_t first_vertex = scene_.vertex_count();
+    bisection_.ClearTouched();
+    t.Restart();
+    std::vector<QueueEntry> popped;
+    while (!queue_.empty() && popped.size() < batch) {
+      const QueueEntry e = queue_.top();
+      queue_.pop();
+      if (e.version == bisection_.version(e.triangle)) popped.push_back(e);
+    }
+    stats_.seconds_queue += t.Seconds();
+    t.Restart();
+    for (const QueueEntry& e : popped) {
+      if (scene_.triangle_count() >= budget) {
+        queue_.push(e);  // keep it for a later call's accounting; the loop ends below
+        break;
+      }
+      if (e.version != bisection_.version(e.triangle)) continue;  // changed earlier in this round
+      bisection_.RefineTriangle(e.triangle, on_new_vertex_);
+    }
+    stats_.seconds_splitting += t.Seconds();
+    t.Restart();
+    TraceNewVertices(first_vertex);
+    std::vector<uint32_t>& touched = bisection_.touched();
+    std::sort(touched.begin(), touched.end());
+    touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+    if (Sampled()) SampleMidpoints(touched);
+    stats_.seconds_transfer += t.Seconds();
+    t.Restart();
+    Score(touched);
+    stats_.seconds_scoring += t.Seconds();
+    if (progress) {
+      const size_t goal =
+          options_.budget ? budget - initial : scene_.triangle_count() - initial + queue_.size();
+      progress("refine", std::min(goal, scene_.triangle_count() - initial), goal);
+    }
+  }
+  if (options_.budget && scene_.triangle_count() > options_.budget)
+    stats_.overshoot = scene_.triangle_count() - options_.budget;
+  stats_.splits = bisection_.splits();
+  stats_.refused_splits = bisection_.refused_splits();
+  return stats_;
+}
+
+Refinement::Refinement(const RefineOptions& options, Scene& scene)
+    : impl_(std::make_unique<Refiner>(options, scene)) {}
+
+Refinement::~Refinement() = default;
+
+RefineStats Refinement::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
+  return impl_->Run(ctx, transfer, progress);
+}
+
+RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
+                   const ProgressFn& progress) {
+  return Refinement(options, scene).Run(ctx, transfer, progress);
+}
+
+}  // namespace prt

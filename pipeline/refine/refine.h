@@ -1,0 +1,95 @@
+// Adaptive refinement (Krivanek et al. 2004): a priority queue of triangles by error, worst
+// first; each round pops a batch, splits it by conforming longest-edge bisection (bisection.h),
+// traces the transfer of all new vertices in parallel, and rescores the touched triangles.
+//
+// The transfer of a new vertex is always ray traced (for the sampled estimator, the midpoint
+// sample traced for scoring becomes the new vertex's transfer, bit for bit), never interpolated.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string_view>
+
+#include "pipeline/core/progress.h"
+#include "pipeline/refine/scoring.h"
+#include "pipeline/transfer/transfer.h"
+
+namespace prt {
+
+// The queue's order.
+enum class Priority : uint32_t {
+  // The triangle's error alone (the paper's ordering). It keeps bisecting a discontinuity (a
+  // contact line) down to min_edge, whose error never shrinks.
+  kError = 0,
+  // Error * sqrt(area / mean initial area). The RMS error over the surface falls by about
+  // area * error^2 when a triangle is split, so this ordering spends the budget where it lowers
+  // the RMS most. Tolerance always tests the unweighted error.
+  kErrorArea = 1,
+};
+inline constexpr const char* kPriorityNames[] = {"error", "error-area"};
+// The order called `name` (a kPriorityNames spelling); fails naming the choices.
+Result<Priority> ParsePriority(std::string_view name);
+const char* PriorityName(Priority priority);
+
+// The default min_edge as a fraction of the scene's bounding-box diagonal: fine enough to follow a
+// shadow edge to a few pixels in a full-scene view, coarse enough that a hard shadow cannot
+// consume the budget at one spot.
+inline constexpr double kDefaultMinEdgeFraction = 1e-3;
+
+struct RefineOptions {
+  size_t budget = 0;     // stop once the mesh has at least this many triangles (0: no limit)
+  double tolerance = 0;  // stop once every triangle's error is at most this (0: none); relative
+                         // to the scene's largest |t| for every estimator
+  Estimator estimator = Estimator::kSampled;
+  bool uniform = false;  // purely geometric priority (triangle area): the uniform baseline
+  // Triangles whose longest edge is shorter are not split (absolute length); empty:
+  // kDefaultMinEdgeFraction times the scene's bounding-box diagonal.
+  std::optional<double> min_edge;
+  int max_depth = 16;  // triangles bisected this often are not split again
+  Priority priority = Priority::kErrorArea;
+};
+
+// min_edge as refinement of `scene` uses it (the default resolved against its bounds).
+double MinEdgeFor(const RefineOptions& options, const Scene& scene);
+
+// Fails, naming the quantity, when an option is out of range (negative or NaN tolerance or
+// min_edge, max_depth outside 1..60).
+Status CheckRefineOptions(const RefineOptions& options);
+
+struct RefineStats {
+  size_t rounds = 0;
+  size_t splits = 0;          // edge bisections
+  size_t refused_splits = 0;  // refused by the exact orientation predicates
+  size_t rays_cast = 0;       // new vertices plus midpoint samples
+  size_t midpoint_samples = 0;
+  size_t overshoot = 0;  // triangles beyond the budget
+  double min_edge = 0;   // the one used (absolute)
+  double seconds_scoring = 0, seconds_splitting = 0, seconds_queue = 0, seconds_transfer = 0;
+};
+
+class Refiner;
+
+// Refinement in two steps. The first, the connectivity (which triangles share each edge, which
+// vertices share a position), reads only the mesh, so the bake builds it while Embree builds its
+// BVH and the initial transfer is traced.
+class Refinement {
+ public:
+  // Builds the connectivity of `scene`, which must outlive this object. Reads only positions and
+  // triangles, which must not change before Run. Keeps its own copy of `options`.
+  Refinement(const RefineOptions& options, Scene& scene);
+  ~Refinement();
+  // Refines the scene in place and extends `transfer` (which must hold every vertex's transfer) to
+  // the new vertices. Call once. Deterministic: the same result for any thread count.
+  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress = {});
+
+ private:
+  std::unique_ptr<Refiner> impl_;
+};
+
+// Both steps in one call: refines `scene` in place and extends `transfer` (which must hold every
+// vertex's transfer) to the new vertices. Deterministic: the same result for any thread count.
+RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
+                   const ProgressFn& progress = {});
+
+}  // namespace prt

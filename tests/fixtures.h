@@ -1,0 +1,43 @@
+// What the tests share: scenes loaded and baked, and files written, as Results, so that a fixture
+// that fails says why (ASSERT_TRUE(x.ok()) << x.status().message()) instead of dereferencing an
+// error.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+#include "pipeline/compress/compress.h"
+#include "pipeline/describe.h"
+
+namespace prt::testing {
+
+// Bake options with `rays` rays per vertex and, when `budget` is not 0, refinement to `budget`
+// triangles at the default limits.
+inline BakeOptions Options(int rays, size_t budget = 0) {
+  BakeOptions o;
+  o.transfer.rays = rays;
+  if (budget) {
+    RefineOptions r;
+    r.budget = budget;
+    o.refine = r;
+  }
+  return o;
+}
+
+// The scene `source` names (a file or builtin:NAME) baked under `options`.
+inline Result<BakeResult> LoadAndBake(const std::string& source, const BakeOptions& options) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
+  return RunBake(std::move(scene), options);
+}
+
+// The .prts bytes of `bake` as prtbake writes them (its META and STAT), with `compress`.
+inline Result<std::vector<uint8_t>> FileBytes(const BakeOptions& options, const BakeResult& bake,
+                                              const CompressOptions& compress) {
+  return WritePrtsToMemory(bake.scene, bake.transfer, DescribeMetadata(options, bake), compress,
+                           DescribeBake(options, bake).dump());
+}
+
+}  // namespace prt::testing

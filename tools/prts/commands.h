@@ -1,0 +1,28 @@
+// The prts subcommands, each in its own file; main.cpp parses the command line and calls one.
+// Each returns the process's exit code (0, or the failing Status's: 2 for bad input, 1 for a bug).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace prt::cli {
+
+// What render and compare share: the view, the light and the picture's settings.
+struct ViewArgs {
+  std::string env = "sky", light_rotate = "0", size = "960x720", camera = "auto", exposure = "auto";
+  std::string view = "radiance";
+  bool wireframe = false, reference = false, heatmaps = false;
+  int samples = 0;  // per axis; 0: 2 for interpolated radiance, 1 where a reference is traced
+  double error_scale = 0.1;
+};
+
+int Info(const std::string& path, bool json);
+int Verify(const std::string& path, bool json, unsigned threads);
+int Extract(const std::string& path, uint32_t cluster, const std::string& output);
+int Export(const std::string& path, const std::string& output, const std::string& env, unsigned threads);
+int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
+           unsigned threads);
+int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,
+            const ViewArgs& a, bool json, bool quiet, unsigned threads);
+
+}  // namespace prt::cli

@@ -1,0 +1,71 @@
+// prts compare: A | B | reference side by side, each captioned with its error.
+#include <cctype>
+#include <cstdio>
+#include <tuple>
+
+#include "tools/cli_common.h"
+#include "tools/prts/commands.h"
+#include "tools/prts/view_setup.h"
+
+namespace prt::cli {
+
+using nlohmann::ordered_json;
+using prt::Result;
+using prt::Status;
+
+int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,
+            const ViewArgs& a, bool json, bool quiet, unsigned threads) {
+  const char* prog = "prts compare";
+  Result<LoadedBake> bake_a = LoadBake(path_a, threads);
+  if (!bake_a.ok()) return prt::ReportError(prog, bake_a.status());
+  Result<LoadedBake> bake_b = LoadBake(path_b, threads);
+  if (!bake_b.ok()) return prt::ReportError(prog, bake_b.status());
+  // One camera, light and reference for all three panels: A's geometry, direction set and offset.
+  Result<View> view =
+      MakeView(a, bake_a->bake.scene, std::max(bake_a->bake.transfer.lmax, bake_b->bake.transfer.lmax));
+  if (!view.ok()) return prt::ReportError(prog, view.status());
+  view->render.samples_per_axis = a.samples > 0 ? a.samples : 1;
+  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
+  const prt::Image reference = prt::RenderReference(bake_a->bake.scene, bake_a->bake.info.meta, *bake_a->rays,
+                                                    view->light, view->render, progress);
+  prt::FinishProgress();
+  const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(reference);
+  std::vector<prt::Canvas> panels, heatmaps;
+  ordered_json report;
+  for (const auto& [name, loaded, path] :
+       {std::tuple{"A", &bake_a.value(), path_a}, std::tuple{"B", &bake_b.value(), path_b}}) {
+    const prt::Image shown = prt::RenderInterpolated(loaded->bake.scene, loaded->bake.transfer, *loaded->rays,
+                                                     view->light, view->render);
+    const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
+    std::string label = std::string(name) + ": " + EstimatorName(loaded->bake.info.meta.estimator);
+    for (char& c : label) c = char(std::toupper(static_cast<unsigned char>(c)));
+    panels.push_back(
+        prt::WithCaption(Tonemapped(shown, exposure),
+                         {label + ", " + std::to_string(loaded->bake.scene.triangle_count()) + " TRIANGLES",
+                          "RMSE " + prt::Percent(error.rmse) + "  MAX " + prt::Percent(error.max)}));
+    if (a.heatmaps)
+      heatmaps.push_back(prt::WithCaption(prt::ErrorHeatmap(error, reference, a.error_scale),
+                                          {std::string(name) + ": ERROR", "OF THE REFERENCE PEAK"}));
+    report[name == std::string("A") ? "a" : "b"] = {{"file", path},
+                                                    {"triangles", loaded->bake.scene.triangle_count()},
+                                                    {"vertices", loaded->bake.scene.vertex_count()},
+                                                    {"error", ErrorJson(error)}};
+  }
+  panels.push_back(
+      prt::WithCaption(Tonemapped(reference, exposure),
+                       {"REFERENCE", std::to_string(bake_a->bake.info.meta.rays) + " RAYS PER PIXEL"}));
+  report["reference"] = {{"rays_per_pixel", bake_a->bake.info.meta.rays}, {"exposure", exposure}};
+  const prt::Canvas figure = heatmaps.empty()
+                                 ? prt::SideBySide(panels)
+                                 : prt::Stacked({prt::SideBySide(panels), prt::SideBySide(heatmaps)});
+  if (Status s = WriteCanvas(output, figure); !s.ok()) return prt::ReportError(prog, s);
+  if (json)
+    std::printf("%s\n", report.dump(2).c_str());
+  else
+    std::printf("A %s: RMSE %s; B %s: RMSE %s (against the reference, of its peak)\n", path_a.c_str(),
+                prt::Percent(report["a"]["error"]["rmse"].get<double>()).c_str(), path_b.c_str(),
+                prt::Percent(report["b"]["error"]["rmse"].get<double>()).c_str());
+  return 0;
+}
+
+}  // namespace prt::cli

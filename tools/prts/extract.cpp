@@ -1,0 +1,27 @@
+// prts extract: one cluster's raw Draco payload, which Draco's own tools read.
+#include <string>
+
+#include "io/atomic_file.h"
+#include "prts/reader.h"
+#include "tools/cli_common.h"
+#include "tools/prts/commands.h"
+
+namespace prt::cli {
+
+int Extract(const std::string& path, uint32_t cluster, const std::string& output) {
+  prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
+  if (!file.ok()) return prt::ReportError("prts extract", file.status());
+  const prt::PrtsInfo& info = file->info();
+  if (cluster >= info.clusters.size())
+    return prt::ReportError("prts extract",
+                            prt::InvalidInput("--cluster " + std::to_string(cluster) + ": the file has " +
+                                              std::to_string(info.clusters.size()) + " clusters"));
+  const size_t chunk = info.cluster_chunk[cluster];
+  if (Status s = file->CheckChunk(chunk); !s.ok()) return prt::ReportError("prts extract", s);
+  const auto payload = file->Payload(chunk);
+  if (Status s = prt::WriteFileAtomically(output, std::string(payload.begin(), payload.end())); !s.ok())
+    return prt::ReportError("prts extract", s);
+  return 0;
+}
+
+}  // namespace prt::cli

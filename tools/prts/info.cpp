@@ -1,0 +1,164 @@
+// prts info: the header, metadata, chunks, clusters, sizes and error bounds of a .prts file.
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "prts/reader.h"
+#include "tools/cli_common.h"
+#include "tools/prts/commands.h"
+
+namespace prt::cli {
+
+using nlohmann::ordered_json;
+using prt::Result;
+using prt::Status;
+
+namespace {
+
+ordered_json Bounds(const float lo[3], const float hi[3]) {
+  return {{"lo", {lo[0], lo[1], lo[2]}}, {"hi", {hi[0], hi[1], hi[2]}}};
+}
+
+// Largest quantization error of any SH coefficient in band l (step / 2 over its ranges).
+std::vector<double> BandErrorBounds(const prt::PrtsInfo& info) {
+  const uint32_t coeffs = info.meta.coeff_count();
+  std::vector<double> bands(info.meta.lmax + 1, 0.0);
+  for (size_t r = 0; r < info.quant.sh_step.size(); ++r) {
+    const size_t k = r % coeffs;
+    const size_t l = size_t(std::sqrt(double(k)));
+    bands[l] = std::max(bands[l], double(info.quant.sh_step[r]) / 2);
+  }
+  return bands;
+}
+
+ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
+  const prt::PrtsInfo& info = file.info();
+  const prt::Metadata& m = info.meta;
+  ordered_json j;
+  j["file"] = path;
+  j["bytes"] = info.file_size;
+  j["version"] = std::to_string(info.major) + "." + std::to_string(info.minor);
+  ordered_json provenance = ordered_json::parse(m.provenance, nullptr, false);
+  j["metadata"] = {{"frame", "right-handed, +y up"},
+                   {"metres_per_unit", m.metres_per_unit},
+                   {"sh",
+                    {{"basis", "real orthonormal, Condon-Shortley phase"},
+                     {"ordering", "k = l(l+1)+m"},
+                     {"lmax", m.lmax},
+                     {"coefficients", m.coeff_count()},
+                     {"channels", m.channels},
+                     {"meaning", "exit transfer with albedo/pi folded in: L = l . t"}}},
+                   {"transfer", prt::TransferModeName(m.transfer_mode)},
+                   {"rays_per_vertex", m.rays},
+                   {"seed", m.seed},
+                   {"ray_offset", m.ray_offset},
+                   {"estimator", prt::EstimatorName(m.estimator)},
+                   {"budget", m.budget},
+                   {"tolerance", m.tolerance},
+                   {"vertices", m.vertex_count},
+                   {"triangles", m.triangle_count},
+                   {"clusters", m.cluster_count},
+                   {"bounds", Bounds(m.bounds_lo, m.bounds_hi)},
+                   {"provenance", provenance.is_discarded() ? ordered_json(m.provenance) : provenance}};
+  const prt::Quantization& q = info.quant;
+  double sh_bound = 0;
+  for (float s : q.sh_step) sh_bound = std::max(sh_bound, double(s) / 2);
+  j["quantization"] = {
+      {"position_bits", q.position_bits},
+      {"position_origin", {q.position_origin[0], q.position_origin[1], q.position_origin[2]}},
+      {"position_range", q.position_range},
+      {"position_error_bound", q.position_step() / 2},
+      {"normal_bits", q.normal_bits},
+      {"sh_bits", q.sh_bits},
+      {"sh_error_bound", sh_bound},
+      {"sh_error_bound_per_band", BandErrorBounds(info)}};
+  ordered_json chunks = ordered_json::array();
+  for (const prt::ChunkEntry& e : info.chunks) {
+    char crc[16];
+    std::snprintf(crc, sizeof crc, "%08x", e.crc);
+    chunks.push_back({{"type", prt::ChunkTypeName(e.type)},
+                      {"index", e.index},
+                      {"offset", e.offset},
+                      {"size", e.size},
+                      {"crc32c", crc},
+                      {"critical", bool(e.flags & prt::kChunkCritical)}});
+  }
+  j["chunks"] = chunks;
+  ordered_json clusters = ordered_json::array();
+  uint64_t payload = 0, sh = 0;
+  for (size_t i = 0; i < info.clusters.size(); ++i) {
+    const prt::ClusterInfo& c = info.clusters[i];
+    const uint64_t bytes = info.chunks[info.cluster_chunk[i]].size;
+    payload += bytes;
+    sh += c.sh_bytes;
+    clusters.push_back({{"vertices", c.vertex_count},
+                        {"triangles", c.triangle_count},
+                        {"bytes", bytes},
+                        {"sh_bytes", c.sh_bytes},
+                        {"bounds", Bounds(c.bounds_lo, c.bounds_hi)}});
+  }
+  j["clusters"] = clusters;
+  const double v = double(std::max<uint64_t>(m.vertex_count, 1));
+  const double raw = double(3 + 3 + 3) * 4 + double(m.sh_stride()) * 4;
+  j["bytes_per_vertex"] = {{"file", double(info.file_size) / v},
+                           {"geometry", double(payload - sh) / v},
+                           {"sh", double(sh) / v},
+                           {"raw_float32", raw}};
+  if (!info.stats_json.empty()) {
+    ordered_json stats = ordered_json::parse(info.stats_json, nullptr, false);
+    if (!stats.is_discarded()) j["stats"] = stats;
+  }
+  return j;
+}
+
+void PrintInfo(const ordered_json& j) {
+  const auto& m = j["metadata"];
+  const auto& q = j["quantization"];
+  const auto& b = j["bytes_per_vertex"];
+  std::printf("%s: .prts %s, %llu bytes\n", j["file"].get<std::string>().c_str(),
+              j["version"].get<std::string>().c_str(), (unsigned long long)j["bytes"].get<uint64_t>());
+  std::printf("  mesh: %llu vertices, %llu triangles in %u clusters\n",
+              (unsigned long long)m["vertices"].get<uint64_t>(),
+              (unsigned long long)m["triangles"].get<uint64_t>(), m["clusters"].get<uint32_t>());
+  std::printf(
+      "  transfer: %s, lmax %u (%u coefficients) x %u channels, %u rays/vertex, seed %llu, estimator %s\n",
+      m["transfer"].get<std::string>().c_str(), m["sh"]["lmax"].get<uint32_t>(),
+      m["sh"]["coefficients"].get<uint32_t>(), m["sh"]["channels"].get<uint32_t>(),
+      m["rays_per_vertex"].get<uint32_t>(), (unsigned long long)m["seed"].get<uint64_t>(),
+      m["estimator"].get<std::string>().c_str());
+  std::printf(
+      "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",
+      q["position_bits"].get<uint32_t>(), q["position_error_bound"].get<double>(),
+      q["normal_bits"].get<uint32_t>(), q["sh_bits"].get<uint32_t>(), q["sh_error_bound"].get<double>());
+  std::printf("  bytes/vertex: %.2f in the file = %.2f geometry + %.2f SH + framing (raw float32: %.0f)\n",
+              b["file"].get<double>(), b["geometry"].get<double>(), b["sh"].get<double>(),
+              b["raw_float32"].get<double>());
+  std::printf("  chunks:\n");
+  size_t shown = 0;
+  for (const auto& c : j["chunks"]) {
+    if (++shown > 12 && shown < j["chunks"].size()) {
+      if (shown == 13) std::printf("    ... %zu more\n", j["chunks"].size() - 13);
+      continue;
+    }
+    std::printf("    %-4s #%-5u offset %10llu size %10llu crc %s%s\n", c["type"].get<std::string>().c_str(),
+                c["index"].get<uint32_t>(), (unsigned long long)c["offset"].get<uint64_t>(),
+                (unsigned long long)c["size"].get<uint64_t>(), c["crc32c"].get<std::string>().c_str(),
+                c["critical"].get<bool>() ? "" : " (ancillary)");
+  }
+}
+
+}  // namespace
+
+int Info(const std::string& path, bool json) {
+  prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
+  if (!file.ok()) return prt::ReportError("prts info", file.status());
+  const ordered_json j = Describe(path, file.value());
+  if (json)
+    std::printf("%s\n", j.dump(2).c_str());
+  else
+    PrintInfo(j);
+  return 0;
+}
+
+}  // namespace prt::cli

@@ -1,0 +1,103 @@
+// prts: inspects, validates, converts and renders .prts files; one file per subcommand beside
+// this one (info, verify, extract, export, render, compare).
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "tools/cli_common.h"
+#include "tools/prts/commands.h"
+
+using namespace prt::cli;
+
+int main(int argc, char** argv) {
+  CLI::App app{"prts: inspect, verify and convert .prts baked-transfer files"};
+  app.require_subcommand(1);
+  std::string path, output, env = "sky";
+  bool json = false;
+  uint32_t cluster = 0;
+  unsigned threads = 0;
+
+  CLI::App* info = app.add_subcommand("info", "header, metadata, chunks, clusters, sizes and error bounds");
+  info->add_option("file", path, ".prts file")->required();
+  info->add_flag("--json", json, "print one JSON object");
+
+  CLI::App* verify =
+      app.add_subcommand("verify", "check CRCs, decode every cluster, check seams; exit 0 if valid");
+  verify->add_option("file", path, ".prts file")->required();
+  verify->add_flag("--json", json, "print one JSON object");
+  verify->add_option("--threads", threads, "decoding threads (0: all cores)");
+
+  CLI::App* extract = app.add_subcommand("extract", "write one cluster's raw Draco mesh (.drc)");
+  extract->add_option("file", path, ".prts file")->required();
+  extract->add_option("--cluster", cluster, "cluster index")->required();
+  extract->add_option("-o,--output", output, "the .drc file to write")->required();
+
+  CLI::App* exporter = app.add_subcommand(
+      "export", "write the whole bake as binary glTF (.glb) or PLY (as prtbake --export-ply)");
+  exporter->add_option("file", path, ".prts file")->required();
+  exporter->add_option("-o,--output", output, "the .glb or .ply file to write")->required();
+  exporter->add_option("--env", env, "lighting for the vertex colours: sky | constant:V | FILE.exr")
+      ->capture_default_str();
+  exporter->add_option("--threads", threads, "decoding threads (0: all cores)");
+  ViewArgs view;
+  bool quiet = false;
+  std::string path_b;
+  const auto add_view_options = [&](CLI::App* cmd) {
+    cmd->add_option("-o,--output", output, "the picture to write: .png (tone-mapped sRGB) or .exr (linear)")
+        ->required();
+    cmd->add_option("--env", view.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
+        ->capture_default_str();
+    cmd->add_option("--light-rotate", view.light_rotate,
+                    "YAW[,PITCH] in degrees: rotates the lighting, not the mesh")
+        ->capture_default_str();
+    cmd->add_option("--size", view.size, "WxH in pixels")->capture_default_str();
+    cmd->add_option("--camera", view.camera, "auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")
+        ->capture_default_str();
+    cmd->add_option("--exposure", view.exposure, "E | auto (the 95th percentile to 0.7)")
+        ->capture_default_str();
+    cmd->add_option("--samples", view.samples,
+                    "samples per pixel axis (default 2; 1 where a reference is traced)");
+    cmd->add_option("--error-scale", view.error_scale,
+                    "relative error at the top of the heat map's colour bar")
+        ->capture_default_str();
+    cmd->add_option("--threads", threads, "threads (0: all cores)");
+    cmd->add_flag("--json", json, "print a JSON report on stdout");
+    cmd->add_flag("--quiet", quiet, "no progress on stderr");
+  };
+  CLI::App* render =
+      app.add_subcommand("render", "render a bake: radiance, ground-truth reference, error or density");
+  render->add_option("file", path, ".prts file")->required();
+  add_view_options(render);
+  render
+      ->add_option("--view", view.view,
+                   "radiance | error (against the reference) | density (vertices per area)")
+      ->capture_default_str();
+  render->add_flag("--wireframe", view.wireframe, "draw the mesh's edges");
+  render->add_flag("--reference", view.reference,
+                   "ray trace the exact transfer per pixel (the bake's directions)");
+
+  CLI::App* compare = app.add_subcommand("compare", "A | B | reference side by side, with each one's error");
+  compare->add_option("a", path, "first .prts file (its geometry and direction set make the reference)")
+      ->required();
+  compare->add_option("b", path_b, "second .prts file")->required();
+  add_view_options(compare);
+  compare->add_flag("--heatmaps", view.heatmaps, "add a row with A's and B's error heat maps");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            threads ? size_t(threads) : size_t(tbb::info::default_concurrency()));
+  return prt::RunReportingExceptions("prts", [&] {
+    if (*render) return Render(path, output, view, json, quiet, threads);
+    if (*compare) return Compare(path, path_b, output, view, json, quiet, threads);
+    if (*info) return Info(path, json);
+    if (*verify) return Verify(path, json, threads);
+    if (*extract) return Extract(path, cluster, output);
+    return Export(path, output, env, threads);
+  });
+}

@@ -1,0 +1,72 @@
+// prts render: a picture of a bake: the radiance a runtime shows, the per-pixel reference, the
+// error against it, or the vertex density.
+#include <cstdio>
+
+#include "io/image_io.h"
+#include "tools/cli_common.h"
+#include "tools/prts/commands.h"
+#include "tools/prts/view_setup.h"
+
+namespace prt::cli {
+
+using nlohmann::ordered_json;
+using prt::Result;
+using prt::Status;
+
+int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
+           unsigned threads) {
+  const char* prog = "prts render";
+  if (a.view != "radiance" && a.view != "error" && a.view != "density")
+    return prt::ReportError(prog,
+                            prt::InvalidInput("--view " + a.view + ": expected radiance, error or density"));
+  Result<LoadedBake> loaded = LoadBake(path, threads);
+  if (!loaded.ok()) return prt::ReportError(prog, loaded.status());
+  const prt::PrtsBake& bake = loaded->bake;
+  Result<View> view = MakeView(a, bake.scene, bake.transfer.lmax);
+  if (!view.ok()) return prt::ReportError(prog, view.status());
+  const bool traces = a.reference || a.view == "error";
+  view->render.samples_per_axis = a.samples > 0 ? a.samples : (traces ? 1 : 2);
+  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
+  const prt::RayScene& rays = *loaded->rays;
+  Status written;
+  ordered_json report = {{"file", path}, {"output", output}, {"view", a.view}};
+  if (a.view == "density") {
+    const std::vector<float> density = prt::VertexDensity(bake.scene);
+    const prt::Image image = prt::RenderSurface(
+        bake.scene, rays, prt::InterpolatingShader(bake.scene, density), nullptr, view->render);
+    std::vector<float> grey(image.hit.size());
+    for (size_t i = 0; i < grey.size(); ++i) grey[i] = image.rgb[3 * i];
+    written = IsExr(output) ? WriteScalarExr(output, image.width, image.height, grey)
+                            : WriteCanvas(output, prt::DensityMap(image));
+  } else if (a.view == "error") {
+    const prt::Image shown =
+        prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
+    const prt::Image reference =
+        prt::RenderReference(bake.scene, bake.info.meta, rays, view->light, view->render, progress);
+    prt::FinishProgress();
+    const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
+    report["error"] = ErrorJson(error);
+    report["error_scale"] = a.error_scale;
+    written = IsExr(output) ? WriteScalarExr(output, reference.width, reference.height, error.per_pixel)
+                            : WriteCanvas(output, prt::ErrorHeatmap(error, reference, a.error_scale));
+    if (!json)
+      std::printf(
+          "%s: error against the reference over %zu pixels: RMSE %s, max %s (of the reference's peak)\n",
+          path.c_str(), error.pixels, prt::Percent(error.rmse).c_str(), prt::Percent(error.max).c_str());
+  } else {
+    const prt::Image image =
+        a.reference
+            ? prt::RenderReference(bake.scene, bake.info.meta, rays, view->light, view->render, progress)
+            : prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
+    prt::FinishProgress();
+    const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(image);
+    report["exposure"] = exposure;
+    written = IsExr(output) ? prt::WriteExr(output, image.width, image.height, image.rgb)
+                            : WriteCanvas(output, Tonemapped(image, exposure));
+  }
+  if (!written.ok()) return prt::ReportError(prog, written);
+  if (json) std::printf("%s\n", report.dump(2).c_str());
+  return 0;
+}
+
+}  // namespace prt::cli

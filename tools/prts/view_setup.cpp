@@ -1,0 +1,107 @@
+#include "tools/prts/view_setup.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "io/image_io.h"
+
+namespace prt::cli {
+
+using nlohmann::ordered_json;
+using prt::Result;
+using prt::Status;
+
+Result<LoadedBake> LoadBake(const std::string& path, unsigned threads) {
+  PRT_ASSIGN_OR_RETURN(prt::PrtsFile file, prt::PrtsFile::Open(path));
+  LoadedBake out;
+  PRT_ASSIGN_OR_RETURN(out.bake, prt::AssembleBake(file, threads));
+  if (out.bake.scene.triangle_count() == 0) return prt::InvalidInput(path + ": the bake has no triangles");
+  PRT_ASSIGN_OR_RETURN(out.rays, prt::RayScene::Build(out.bake.scene.positions, out.bake.scene.triangles));
+  return out;
+}
+
+namespace {
+
+Status ParseNumbers(const std::string& flag, const std::string& text, std::vector<double>& out,
+                    size_t min_count, size_t max_count) {
+  out.clear();
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t comma = std::min(text.find(',', at), text.size());
+    const std::string part = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double v = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end != '\0' || !std::isfinite(v))
+      return prt::InvalidInput(flag + " " + text + ": expected numbers separated by commas");
+    out.push_back(v);
+    at = comma + 1;
+  }
+  if (out.size() < min_count || out.size() > max_count)
+    return prt::InvalidInput(flag + " " + text + ": expected " + std::to_string(min_count) +
+                             (max_count > min_count ? " to " + std::to_string(max_count) : std::string()) +
+                             " numbers");
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
+  View v;
+  int w = 0, h = 0;
+  char tail = 0;
+  if (std::sscanf(a.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
+    return prt::InvalidInput("--size " + a.size + ": expected WxH, each 1 to 16384");
+  v.render.width = w;
+  v.render.height = h;
+  v.render.wireframe = a.wireframe;
+  std::vector<double> n;
+  PRT_RETURN_IF_ERROR(ParseNumbers("--light-rotate", a.light_rotate, n, 1, 2));
+  const double yaw = n[0], pitch = n.size() > 1 ? n[1] : 0.0;
+  if (a.camera != "auto") {
+    PRT_RETURN_IF_ERROR(ParseNumbers("--camera", a.camera, n, 9, 10));
+    prt::Camera c;
+    for (int i = 0; i < 3; ++i)
+      c.eye[i] = float(n[i]), c.target[i] = float(n[3 + i]), c.up[i] = float(n[6 + i]);
+    if (n.size() == 10) c.fov_degrees = float(n[9]);
+    if (!(c.fov_degrees > 1 && c.fov_degrees < 179))
+      return prt::InvalidInput("--camera: field of view must be in (1, 179) degrees");
+    v.render.camera = c;
+  } else {
+    v.render.camera = prt::AutoCamera(scene, 40, float(w) / float(h));
+  }
+  if (a.exposure != "auto") {
+    PRT_RETURN_IF_ERROR(ParseNumbers("--exposure", a.exposure, n, 1, 1));
+    if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
+    v.exposure = float(n[0]);
+  }
+  PRT_ASSIGN_OR_RETURN(prt::Environment env, prt::LoadEnvironment(a.env));
+  v.light = prt::MakeViewLight(std::move(env), lmax, yaw, pitch);
+  return v;
+}
+
+prt::Canvas Tonemapped(const prt::Image& image, float exposure) {
+  prt::Canvas c(image.width, image.height);
+  c.rgb = prt::ToneMap(image, exposure);
+  return c;
+}
+
+bool IsExr(const std::string& path) { return std::filesystem::path(path).extension() == ".exr"; }
+
+Status WriteCanvas(const std::string& path, const prt::Canvas& c) {
+  return prt::WritePng(path, c.width, c.height, c.rgb);
+}
+
+// A scalar per pixel as a grey linear EXR.
+Status WriteScalarExr(const std::string& path, int w, int h, const std::vector<float>& values) {
+  std::vector<float> rgb(values.size() * 3);
+  for (size_t i = 0; i < values.size(); ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = values[i];
+  return prt::WriteExr(path, w, h, rgb);
+}
+
+ordered_json ErrorJson(const prt::ErrorSummary& e) {
+  return {{"rmse", e.rmse}, {"max", e.max}, {"pixels", e.pixels}};
+}
+
+}  // namespace prt::cli

@@ -1,0 +1,44 @@
+// What render and compare share: a .prts file back as a mesh with its BVH, the view (camera,
+// size, light) from the flags, and writing pictures.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "io/prts_scene.h"
+#include "pipeline/transfer/raycast.h"
+#include "tools/prts/commands.h"
+#include "tools/view/render.h"
+#include "tools/view/views.h"
+
+namespace prt::cli {
+
+struct LoadedBake {
+  PrtsBake bake;
+  std::unique_ptr<RayScene> rays;
+};
+
+// The file's clusters welded into one mesh, and a BVH over it.
+Result<LoadedBake> LoadBake(const std::string& path, unsigned threads);
+
+// Render options and light shared by render and compare.
+struct View {
+  RenderOptions render;
+  ViewLight light;
+  std::optional<float> exposure;
+};
+
+// The view the flags in `a` describe for `scene`, lit up to band `lmax`; fails naming the flag.
+Result<View> MakeView(const ViewArgs& a, const Scene& scene, int lmax);
+
+Canvas Tonemapped(const Image& image, float exposure);
+bool IsExr(const std::string& path);
+Status WriteCanvas(const std::string& path, const Canvas& c);
+// A scalar per pixel as a grey linear EXR.
+Status WriteScalarExr(const std::string& path, int w, int h, const std::vector<float>& values);
+nlohmann::ordered_json ErrorJson(const ErrorSummary& e);
+
+}  // namespace prt::cli

@@ -1,0 +1,75 @@
+// A small ray-cast renderer for looking at bakes: each pixel shows the per-vertex exit radiance
+// interpolated across the hit triangle (Gouraud, what a runtime does), optionally with the mesh's
+// edges drawn over it. Multithreaded, deterministic (a fixed sub-pixel pattern, rows by index).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "pipeline/core/environment.h"
+#include "pipeline/core/progress.h"
+#include "pipeline/core/scene.h"
+#include "pipeline/transfer/raycast.h"
+
+namespace prt {
+
+struct Camera {
+  std::array<float, 3> eye{}, target{}, up{0, 1, 0};
+  float fov_degrees = 40;
+};
+
+// Looks at the scene's bounding sphere from above and in front (+z, slightly +x), far enough
+// to fit it in the view.
+Camera AutoCamera(const Scene& scene, float fov_degrees = 40, float aspect = 4.0f / 3.0f);
+
+struct RenderOptions {
+  int width = 960, height = 720;
+  int samples_per_axis = 2;  // supersampling for anti-aliased silhouettes and wires
+  bool wireframe = false;
+  std::optional<Camera> camera;  // AutoCamera when empty
+  // Background lookups turn by this rotation (the rotation applied to the SH light), so that the
+  // visible environment stays consistent with the lighting.
+  std::optional<Mat3> background_rotation;
+};
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgb;    // linear, 3 floats per pixel, top row first
+  std::vector<uint8_t> hit;  // 1 where the centre sample hit the scene
+};
+
+// What a sample shows where its ray hits the surface: linear RGB. `point` is the hit point
+// interpolated from the triangle's corners. Called from worker threads.
+using SurfaceShader = std::function<std::array<float, 3>(const Hit& hit, const std::array<float, 3>& point)>;
+
+// Renders the surface with `shade` (wires drawn over it if asked); `background` (may be null)
+// fills missed samples. Rows run in parallel; `progress` counts rows.
+Image RenderSurface(const Scene& scene, const RayScene& rays, const SurfaceShader& shade,
+                    const Environment* background, const RenderOptions& options,
+                    const ProgressFn& progress = {});
+
+// Gouraud shading of per-vertex values (3 floats per vertex) interpolated across the hit triangle.
+SurfaceShader InterpolatingShader(const Scene& scene, const std::vector<float>& vertex_values);
+
+// `vertex_radiance` holds 3 floats per vertex: RenderSurface with InterpolatingShader.
+Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector<float>& vertex_radiance,
+                     const Environment* background, const RenderOptions& options);
+
+// The exposure that maps the 95th percentile luminance of the hit pixels to 0.7 (which the
+// filmic curve shows at about 60% grey), leaving headroom so shadows keep their contrast.
+float AutoExposure(const Image& image);
+// Exposure, a filmic curve (Narkowicz's ACES fit) and sRGB encoding to 8 bits.
+std::vector<uint8_t> ToneMap(const Image& image, float exposure);
+uint8_t EncodeSrgb8(float linear);
+float FilmicCurve(float x);
+
+// Exit radiance of every vertex under `light` (3 floats per vertex).
+std::vector<float> VertexRadiance(const Transfer& transfer, const ShLight& light);
+// 8-bit sRGB vertex colours of `radiance` (3 per vertex), exposed so that the 95th percentile
+// vertex lands where AutoExposure puts it in a picture.
+std::vector<uint8_t> VertexColours(const std::vector<float>& radiance);
+
+}  // namespace prt

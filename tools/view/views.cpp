@@ -1,0 +1,129 @@
+#include "tools/view/views.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "pipeline/compress/compress.h"
+#include "pipeline/light.h"
+
+namespace prt {
+
+ViewLight MakeViewLight(Environment env, int lmax, double yaw_degrees, double pitch_degrees) {
+  ViewLight out;
+  out.rotation = RotationYawPitch(yaw_degrees, pitch_degrees);
+  out.light = RotateLight(ProjectEnvironment(env, lmax), out.rotation);
+  out.env = std::move(env);
+  return out;
+}
+
+Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
+                         const ViewLight& light, const RenderOptions& options) {
+  RenderOptions o = options;
+  o.background_rotation = light.rotation;
+  return RenderRadiance(scene, rays, VertexRadiance(transfer, light.light), &light.env, o);
+}
+
+Image RenderReference(const Scene& scene, const Metadata& meta, const RayScene& rays, const ViewLight& light,
+                      const RenderOptions& options, const ProgressFn& progress) {
+  const TransferOptions t = TransferOptionsOf(meta);
+  TransferContext ctx = MakeTransferContext(t, scene, &rays);
+  ctx.ray_offset = meta.ray_offset;
+  ctx.channels = int(meta.channels);
+  const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
+    // Per-thread scratch, sized for this context on first use by each thread.
+    thread_local std::vector<float> weights, transfer;
+    weights.resize(ctx.directions.size());
+    transfer.resize(size_t(ctx.channels) * size_t(ShCoeffCount(t.lmax)));
+    const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+    const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+    float normal[3] = {0, 0, 0}, albedo[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) {
+        normal[a] += b[k] * scene.normals[3 * size_t(tri[k]) + a];
+        albedo[a] += b[k] * scene.albedo[3 * size_t(tri[k]) + a];
+      }
+    const float len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+    for (float& n : normal) n /= std::max(len, 1e-20f);
+    PointTransfer(ctx, point.data(), normal, albedo, transfer.data(), weights);
+    std::array<float, 3> rgb = ExitRadiance(light.light, transfer.data(), ctx.channels);
+    for (float& c : rgb) c = std::max(0.0f, c);
+    return rgb;
+  };
+  RenderOptions o = options;
+  o.background_rotation = light.rotation;
+  return RenderSurface(scene, rays, shade, &light.env, o, progress);
+}
+
+ErrorSummary CompareToReference(const Image& shown, const Image& reference) {
+  ErrorSummary out;
+  const size_t n = reference.hit.size();
+  out.per_pixel.assign(n, 0.0f);
+  double peak = 0;
+  const auto norm = [](const float* p) {
+    return std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + double(p[2]) * p[2]);
+  };
+  for (size_t i = 0; i < n; ++i)
+    if (reference.hit[i]) peak = std::max(peak, norm(&reference.rgb[3 * i]));
+  if (peak <= 0) return out;
+  double sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!reference.hit[i] || !shown.hit[i]) continue;
+    const float d[3] = {shown.rgb[3 * i] - reference.rgb[3 * i],
+                        shown.rgb[3 * i + 1] - reference.rgb[3 * i + 1],
+                        shown.rgb[3 * i + 2] - reference.rgb[3 * i + 2]};
+    const double e = norm(d) / peak;
+    out.per_pixel[i] = float(e);
+    sum += e * e;
+    out.max = std::max(out.max, e);
+    ++out.pixels;
+  }
+  out.rmse = out.pixels ? std::sqrt(sum / double(out.pixels)) : 0.0;
+  return out;
+}
+
+Canvas ErrorHeatmap(const ErrorSummary& error, const Image& reference, double scale) {
+  Canvas canvas(reference.width, reference.height, 60);
+  for (size_t i = 0; i < reference.hit.size(); ++i) {
+    if (!reference.hit[i]) continue;
+    const auto c = ColourMap(float(error.per_pixel[i] / scale));
+    std::copy(c.begin(), c.end(), &canvas.rgb[3 * i]);
+  }
+  return WithColourBar(canvas, Percent(scale), "0");
+}
+
+std::vector<float> VertexDensity(const Scene& scene) {
+  std::vector<double> area(scene.vertex_count(), 0.0);
+  for (size_t t = 0; t < scene.triangle_count(); ++t) {
+    const double a = TriangleArea(scene, t);
+    for (int k = 0; k < 3; ++k) area[scene.triangles[3 * t + k]] += a;
+  }
+  std::vector<float> out(3 * scene.vertex_count(), 0.0f);
+  for (size_t v = 0; v < area.size(); ++v)
+    if (area[v] > 0) out[3 * v] = out[3 * v + 1] = out[3 * v + 2] = float(3.0 / area[v]);
+  return out;
+}
+
+Canvas DensityMap(const Image& image) {
+  float lo = INFINITY, hi = 0;
+  for (size_t i = 0; i < image.hit.size(); ++i)
+    if (image.hit[i] && image.rgb[3 * i] > 0) {
+      lo = std::min(lo, image.rgb[3 * i]);
+      hi = std::max(hi, image.rgb[3 * i]);
+    }
+  Canvas canvas(image.width, image.height, 60);
+  if (!(hi > 0)) return WithColourBar(canvas, "-", "-");
+  const double span = std::max(1e-6, std::log(double(hi) / lo));
+  for (size_t i = 0; i < image.hit.size(); ++i) {
+    if (!image.hit[i]) continue;
+    const double v = image.rgb[3 * i] > 0 ? std::log(double(image.rgb[3 * i]) / lo) / span : 0.0;
+    const auto c = ColourMap(float(v));
+    std::copy(c.begin(), c.end(), &canvas.rgb[3 * i]);
+  }
+  char top[32], bottom[32];
+  std::snprintf(top, sizeof top, "%.1e", double(hi));
+  std::snprintf(bottom, sizeof bottom, "%.1e", double(lo));
+  return WithColourBar(canvas, top, bottom);
+}
+
+}  // namespace prt

@@ -1,0 +1,49 @@
+// Views of a bake for `prts render` and `prts compare`: the interpolated radiance a runtime
+// shows, the ground truth traced per pixel, and scalar views (error, vertex density) as
+// colour-mapped pictures.
+#pragma once
+
+#include <string>
+
+#include "pipeline/transfer/transfer.h"
+#include "prts/format.h"
+#include "tools/view/figure.h"
+#include "tools/view/render.h"
+
+namespace prt {
+
+// The lighting of a view: the environment (for the background), its SH projection rotated by
+// `rotation` (yaw about +y, then pitch), and the rotation itself.
+struct ViewLight {
+  Environment env;
+  Mat3 rotation{};
+  ShLight light;
+};
+ViewLight MakeViewLight(Environment env, int lmax, double yaw_degrees, double pitch_degrees);
+
+// Exit radiance l.t per vertex interpolated across triangles (what a runtime shows).
+Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
+                         const ViewLight& light, const RenderOptions& options);
+
+// The ground truth: at every sample's hit point (normal and albedo interpolated from the
+// corners), the exit transfer traced with the bake's own direction set and ray offset (from
+// `meta`), lit by the same light. Parallel over rows; slow (the bake's rays per sample).
+Image RenderReference(const Scene& scene, const Metadata& meta, const RayScene& rays, const ViewLight& light,
+                      const RenderOptions& options, const ProgressFn& progress = {});
+
+struct ErrorSummary {
+  double rmse = 0, max = 0;  // over pixels both images hit, relative to the reference's peak
+  size_t pixels = 0;
+  std::vector<float> per_pixel;  // |shown - reference|_2 (RGB) / peak; 0 where either missed
+};
+ErrorSummary CompareToReference(const Image& shown, const Image& reference);
+
+// The relative error colour-mapped on [0, scale], with a labelled colour bar; misses are grey.
+Canvas ErrorHeatmap(const ErrorSummary& error, const Image& reference, double scale);
+
+// Vertices per unit area around each vertex: 3 / (area of its triangles), as 3 equal floats.
+std::vector<float> VertexDensity(const Scene& scene);
+// `image` (a density render) colour-mapped on a log scale between its extremes, with a colour bar.
+Canvas DensityMap(const Image& image);
+
+}  // namespace prt
