@@ -1,5 +1,6 @@
 # Benchmarks and experiments (see docs/RESULTS.md, format/FORMAT.md).
 add_executable(sh_storage sh_storage.cpp)
+target_compile_definitions(sh_storage PRIVATE PRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(sh_storage PRIVATE prt_io prt_pipeline draco::draco prtbake_warnings)
 
 # The end-to-end harness: throughput, scaling, stages, growth, loader (docs/BENCHMARKS.md).

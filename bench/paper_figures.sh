@@ -9,7 +9,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin="$root/build/bin"
 [ -x "$bin/prts" ] || { echo "build first: bash tools/test.sh" >&2; exit 1; }
-data="$root/../shared/data"
+data="$root/tests/data"
 rays=${1:-1024}
 size=640x480
 figures="$root/docs/figures"

@@ -10,7 +10,7 @@ rays=${1:-512}
 samples=${2:-20000}
 bin="$root/build/bin/prtbake"
 [ -x "$bin" ] || { echo "build first: bash tools/test.sh" >&2; exit 1; }
-bunny="$root/../shared/data/bunny.obj"
+bunny="$root/tests/data/bunny.obj"
 out="$root/build/experiment"
 figures="$root/docs/figures"
 mkdir -p "$out" "$figures"

@@ -146,7 +146,7 @@ void Row(const std::string& name, const BakeResult& bake, const ErrorStats& inte
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string bunny = argc > 1 ? argv[1] : "../shared/data/bunny.obj";
+  const std::string bunny = argc > 1 ? argv[1] : PRT_SOURCE_DIR "/tests/data/bunny.obj";
   struct Case {
     std::string name, source;
     size_t budget;

@@ -61,7 +61,7 @@ Result<Environment> LoadEnvironment(const std::string& spec) {
     char* end = nullptr;
     const double value = std::strtod(number.c_str(), &end);
     if (number.empty() || *end != '\0' || !std::isfinite(value) || value < 0)
-      return InvalidInput("--env " + spec + ": expected constant:V with a finite V >= 0");
+      return InvalidInput("environment '" + spec + "': expected constant:V with a finite V >= 0");
     return ConstantEnvironment(float(value));
   }
   return ReadExrEnvironment(spec);

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # CLI contract of the .prts outputs: run as `format_cli.sh CASE PRTBAKE PRTS`. Each case exits
-# non-zero on failure.
+# non-zero on failure; every failing command is checked for its exact exit code.
 set -euo pipefail
 case_name=$1 prtbake=$2 prts=$3
+source "$(dirname "${BASH_SOURCE[0]}")/cli_lib.sh"
 d=$(mktemp -d)
 trap 'rm -rf "$d"' EXIT
 cd "$d"
@@ -28,14 +29,10 @@ verify_rejects_damage)  # one flipped byte in the middle: exit 2 and a message n
   size=$(stat -c %s a.prts)
   cp a.prts b.prts
   printf '\x5a' | dd of=b.prts bs=1 seek=$((size / 2)) conv=notrunc status=none
-  set +e
-  "$prts" verify b.prts 2>err.txt
-  code=$?
-  set -e
-  test $code -eq 2
-  grep -q "chunk" err.txt
+  expect_exit 2 "$prts" verify b.prts
+  says "chunk"
   head -c $((size - 100)) a.prts >c.prts
-  if "$prts" verify c.prts 2>/dev/null; then exit 1; fi
+  expect_exit 2 "$prts" verify c.prts
   ;;
 extract_draco_decoder)  # Debian's stock draco_decoder reads an extracted cluster
   bake --budget 3000 --cluster-vertices 400 -o a.prts
@@ -43,7 +40,8 @@ extract_draco_decoder)  # Debian's stock draco_decoder reads an extracted cluste
   draco_decoder -i c0.drc -o c0.ply >/dev/null
   expected=$("$prts" info --json a.prts | tr -d ' \n' | sed -n 's/.*"clusters":\[{"vertices":\([0-9]*\).*/\1/p')
   grep -aq "^element vertex $expected\$" c0.ply
-  if "$prts" extract a.prts --cluster 9999 -o x.drc 2>/dev/null; then exit 1; fi
+  expect_exit 2 "$prts" extract a.prts --cluster 9999 -o x.drc
+  says "--cluster 9999"
   test ! -e x.drc
   ;;
 export_matches_prtbake)  # prts export writes the PLY prtbake --export-ply writes (same layout and counts)
@@ -55,24 +53,22 @@ export_matches_prtbake)  # prts export writes the PLY prtbake --export-ply write
   test "$(stat -c %s direct.ply)" -eq "$(stat -c %s from_file.ply)"
   ;;
 no_partial_output)  # a failed or interrupted bake leaves no file under the final name
-  if bake -o missing-dir/x.prts 2>/dev/null; then exit 1; fi
+  expect_exit 2 bake -o missing-dir/x.prts
   "$prtbake" builtin:sphere-on-plane --rays 4096 --budget 200000 --quiet -o big.prts &
   pid=$!
   sleep 1
   kill -TERM $pid
   wait $pid || true
   test ! -e big.prts
-  test -z "$(ls -A | grep -v '^missing-dir$' || true)"
+  test -z "$(ls -A | grep -v '^missing-dir$' | grep -v '^err.txt$' || true)"
   ;;
 bad_files)
   echo "not a prts file" >t.prts
-  set +e
-  "$prts" info t.prts 2>/dev/null; a=$?
-  "$prts" verify /nonexistent.prts 2>/dev/null; b=$?
+  expect_exit 2 "$prts" info t.prts
+  expect_exit 2 "$prts" verify /nonexistent.prts
+  says "/nonexistent.prts"
   : >empty.prts
-  "$prts" verify empty.prts 2>/dev/null; c=$?
-  set -e
-  test $a -eq 2 && test $b -eq 2 && test $c -eq 2
+  expect_exit 2 "$prts" verify empty.prts
   ;;
 render_outputs)  # requested sizes; PNG and EXR (readable by OpenEXR's exrheader); every view
   bake --budget 1000 -o a.prts
@@ -99,15 +95,12 @@ render_bad_args)
   bake -o a.prts
   for args in "--size 0x10" "--size abc" "--view bogus" "--camera 1,2,3" "--exposure -1" "--light-rotate x" \
               "--env constant:q"; do
-    set +e
     # shellcheck disable=SC2086
-    "$prts" render a.prts -o x.png $args --quiet 2>/dev/null
-    code=$?
-    set -e
-    test $code -eq 2 || { echo "render $args exited $code" >&2; exit 1; }
+    expect_exit 2 "$prts" render a.prts -o x.png $args --quiet
+    says "${args%% *}"
   done
   test ! -e x.png
-  if "$prts" export a.prts -o x.obj 2>/dev/null; then exit 1; fi
+  expect_exit 2 "$prts" export a.prts -o x.obj
   ;;
 *)
   echo "unknown case $case_name" >&2

@@ -21,5 +21,9 @@ grep -q '^cluster 0:' "$d/out.txt"
 clusters=$(grep -c '^cluster ' "$d/out.txt")
 test "$clusters" -gt 2
 grep -q "\"clusters\": $clusters," "$d/out.txt"
-# Damage reaches the example as a clean error.
-head -c 3000 "$d/a.prts" | { if "$d/example/stream_clusters" >/dev/null 2>&1; then exit 1; fi; }
+# Damage reaches the example as a clean error: exit 2 (bad input).
+set +e
+head -c 3000 "$d/a.prts" | "$d/example/stream_clusters" >/dev/null 2>&1
+code=$?
+set -e
+test "$code" -eq 2 || { echo "stream_clusters on a truncated file exited $code, expected 2" >&2; exit 1; }

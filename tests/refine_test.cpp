@@ -14,17 +14,15 @@
 #include "pipeline/refine/edge_table.h"
 #include "pipeline/refine/flat_table.h"
 #include "pipeline/refine/predicates.h"
+#include "tests/fixtures.h"
 
 namespace prt {
 namespace {
 
 Result<BakeResult> BakeRefined(const std::string& source, RefineOptions r, int rays = 256) {
-  Result<Scene> scene = LoadScene(source);
-  if (!scene.ok()) return scene.status();
-  BakeOptions o;
-  o.transfer.rays = rays;
+  BakeOptions o = testing::Options(rays);
   o.refine = r;
-  return RunBake(std::move(scene).value(), o);
+  return testing::LoadAndBake(source, o);
 }
 
 using PosKey = std::array<float, 3>;

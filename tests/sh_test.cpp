@@ -30,6 +30,37 @@ void ForEachGridDirection(int n, F&& f) {
   }
 }
 
+// The sixteen functions of lmax 3 exactly as format/FORMAT.md writes them (polar axis z,
+// Condon-Shortley phase, k = l(l+1)+m), against EvalSh's recurrence at random directions.
+TEST(Sh, TheSixteenFunctionsOfTheFormatSpec) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 200; ++trial) {
+    double x = normal(rng), y = normal(rng), z = normal(rng);
+    const double n = std::sqrt(x * x + y * y + z * z);
+    x /= n, y /= n, z /= n;
+    const double spec[16] = {0.282094792,
+                             -0.488602512 * y,
+                             0.488602512 * z,
+                             -0.488602512 * x,
+                             1.092548431 * x * y,
+                             -1.092548431 * y * z,
+                             0.315391565 * (3 * z * z - 1),
+                             -1.092548431 * x * z,
+                             0.546274215 * (x * x - y * y),
+                             -0.590043590 * y * (3 * x * x - y * y),
+                             2.890611442 * x * y * z,
+                             -0.457045799 * y * (5 * z * z - 1),
+                             0.373176333 * z * (5 * z * z - 3),
+                             -0.457045799 * x * (5 * z * z - 1),
+                             1.445305721 * z * (x * x - y * y),
+                             -0.590043590 * x * (x * x - 3 * y * y)};
+    double got[16];
+    EvalSh(3, x, y, z, got);
+    for (int k = 0; k < 16; ++k) EXPECT_NEAR(got[k], spec[k], 1e-8) << "k = " << k;
+  }
+}
+
 TEST(Sh, OrthonormalUpToLmax7) {
   const int lmax = 7, k = ShCoeffCount(lmax);
   std::vector<double> gram(size_t(k) * k, 0.0), y(k);
@@ -42,29 +73,6 @@ TEST(Sh, OrthonormalUpToLmax7) {
     for (int b = 0; b < k; ++b) EXPECT_NEAR(gram[a * k + b], a == b ? 1.0 : 0.0, 2e-4) << a << "," << b;
 }
 
-TEST(Sh, FirstNineMatchTheConvention) {
-  std::mt19937 rng(7);
-  std::normal_distribution<double> n;
-  for (int trial = 0; trial < 50; ++trial) {
-    double x = n(rng), y = n(rng), z = n(rng);
-    const double l = std::sqrt(x * x + y * y + z * z);
-    x /= l, y /= l, z /= l;
-    double out[9];
-    EvalSh(2, x, y, z, out);
-    const double expected[9] = {0.282095,
-                                -0.488603 * y,
-                                0.488603 * z,
-                                -0.488603 * x,
-                                1.092548 * x * y,
-                                -1.092548 * y * z,
-                                0.315392 * (3 * z * z - 1),
-                                -1.092548 * x * z,
-                                0.546274 * (x * x - y * y)};
-    for (int i = 0; i < 9; ++i) EXPECT_NEAR(out[i], expected[i], 1e-6) << i;
-  }
-}
-
-// A random band-limited function f; g = rotate(f, R) must satisfy g(R w) = f(w).
 TEST(Sh, RotationMovesTheFunction) {
   const int lmax = 6, k = ShCoeffCount(lmax);
   std::mt19937 rng(3);

@@ -29,7 +29,7 @@ TransferContext UnshadowedContext(int lmax, int rays) {
   return MakeTransferContext(o, empty, nullptr);
 }
 
-// method.md's anchors: T_0 = pi Y00, T_2 = 2 pi/3 sqrt(3/4pi), T_6 = pi/4 sqrt(5/4pi); the rest 0.
+// docs/METHOD.md's anchors: T_0 = pi Y00, T_2 = 2 pi/3 sqrt(3/4pi), T_6 = pi/4 sqrt(5/4pi); the rest 0.
 TEST(Transfer, UnshadowedPlusZMatchesTheClampedCosineZonalCoefficients) {
   const TransferContext ctx = UnshadowedContext(4, 1 << 15);
   const float p[3] = {0, 0, 0}, n[3] = {0, 0, 1}, albedo[3] = {float(kPi), float(kPi), float(kPi)};

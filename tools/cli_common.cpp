@@ -60,6 +60,10 @@ void FinishProgress() {
   if (g_drawn.exchange(false)) std::fprintf(stderr, "\n");
 }
 
+Status WithFlag(const std::string& flag, const Status& status) {
+  return status.ok() ? status : Status(status.code(), flag + ": " + status.message());
+}
+
 int ReportError(const std::string& program, const Status& status) {
   FinishProgress();
   std::fprintf(stderr, "%s: error: %s\n", program.c_str(), status.message().c_str());

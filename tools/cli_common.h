@@ -15,6 +15,10 @@ ProgressFn MakeProgressBar(bool enabled);
 // Ends the bar's line if one was drawn.
 void FinishProgress();
 
+// A lower layer's error about a value (which names the quantity), said as the flag that gave it:
+// "FLAG: message". Ok stays ok.
+Status WithFlag(const std::string& flag, const Status& status);
+
 // Prints "prog: message" to stderr and returns the status's exit code.
 int ReportError(const std::string& program, const Status& status);
 

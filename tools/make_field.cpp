@@ -2,7 +2,7 @@
 // mesh (the Stanford bunny) standing on rolling terrain. The default is 24 x 24 bunnies on a
 // 512 x 512 terrain: 2.6M triangles.
 //
-//   build/bin/make_field ../shared/data/bunny.obj -o field.obj [--rows 24] [--terrain 512] [--seed 1]
+//   build/bin/make_field tests/data/bunny.obj -o field.obj [--rows 24] [--terrain 512] [--seed 1]
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   std::string mesh, output;
   int rows = 24, terrain = 512;
   uint64_t seed = 1;
-  app.add_option("mesh", mesh, "the mesh to copy (e.g. ../shared/data/bunny.obj)")->required();
+  app.add_option("mesh", mesh, "the mesh to copy (e.g. tests/data/bunny.obj)")->required();
   app.add_option("-o,--output", output, "the OBJ file to write")->required();
   app.add_option("--rows", rows, "copies per side")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--terrain", terrain, "terrain quads per side")

@@ -70,11 +70,6 @@ std::string DefaultOutput(const std::string& input) {
   return std::filesystem::path(name).stem().string() + ".prts";
 }
 
-// A lower layer's error about a value, said as the flag that gave it.
-Status ForFlag(const std::string& flag, const Status& s) {
-  return s.ok() ? s : Status(s.code(), flag + ": " + s.message());
-}
-
 // The flags as bake options; the mesh-dependent parts (the memory limit's default aside) are the
 // pipeline's.
 Result<prt::BakeOptions> MakeOptions(const Args& args) {
@@ -83,7 +78,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   o.transfer.rays = args.rays;
   PRT_ASSIGN_OR_RETURN(o.transfer.mode, [&]() -> Result<prt::TransferMode> {
     Result<prt::TransferMode> mode = prt::ParseTransferMode(args.transfer);
-    if (!mode.ok()) return ForFlag("--transfer", mode.status());
+    if (!mode.ok()) return prt::WithFlag("--transfer", mode.status());
     return mode;
   }());
   o.transfer.seed = args.seed;
@@ -92,13 +87,13 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     r.budget = args.budget;
     r.tolerance = args.tolerance;
     Result<prt::Estimator> estimator = prt::ParseEstimator(args.estimator);
-    if (!estimator.ok()) return ForFlag("--estimator", estimator.status());
+    if (!estimator.ok()) return prt::WithFlag("--estimator", estimator.status());
     r.estimator = estimator.value();
     r.uniform = args.uniform;
     r.min_edge = args.min_edge;
     r.max_depth = args.max_depth;
     Result<prt::Priority> priority = prt::ParsePriority(args.priority);
-    if (!priority.ok()) return ForFlag("--priority", priority.status());
+    if (!priority.ok()) return prt::WithFlag("--priority", priority.status());
     r.priority = priority.value();
     o.refine = r;
   } else if (args.uniform) {
@@ -128,7 +123,9 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options) {
     for (size_t v = 0; v < scene.vertex_count(); ++v)
       for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
   }
-  PRT_ASSIGN_OR_RETURN(options.environment, prt::LoadEnvironment(args.env));
+  Result<prt::Environment> env = prt::LoadEnvironment(args.env);
+  if (!env.ok()) return prt::WithFlag("--env", env.status());
+  options.environment = std::move(env).value();
   return scene;
 }
 

@@ -1,4 +1,5 @@
-// Real spherical harmonics in the project's convention (docs/method.md section 2): orthonormal,
+// Real spherical harmonics in the project's convention (format/FORMAT.md, "SH convention 1", which
+// writes out the sixteen functions of lmax 3; the polar axis is z): orthonormal,
 // Condon-Shortley phase included, coefficient index i = l(l+1)+m, (lmax+1)^2 coefficients,
 // evaluated on unit directions of the world frame.
 #pragma once

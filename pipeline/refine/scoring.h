@@ -1,6 +1,6 @@
 // Error scoring: per-edge estimates of how badly linear interpolation of the transfer along an
 // edge represents the true transfer; a triangle's error is the sum of its three edge errors.
-// Norms are L2 over all coefficients and channels (docs/method.md section 4).
+// Norms are L2 over all coefficients and channels; docs/METHOD.md section 3 defines each estimate.
 #pragma once
 
 #include <cstddef>

@@ -22,7 +22,7 @@ int Export(const std::string& path, const std::string& output, const std::string
   prt::Result<prt::PrtsBake> bake = prt::AssembleBake(file.value(), threads);
   if (!bake.ok()) return prt::ReportError("prts export", bake.status());
   prt::Result<prt::Environment> environment = prt::LoadEnvironment(env);
-  if (!environment.ok()) return prt::ReportError("prts export", environment.status());
+  if (!environment.ok()) return prt::ReportError("prts export", prt::WithFlag("--env", environment.status()));
   const prt::ShLight light = prt::ProjectEnvironment(environment.value(), bake->transfer.lmax);
   const std::vector<uint8_t> colours = prt::VertexColours(prt::VertexRadiance(bake->transfer, light));
   const Status s = std::filesystem::path(output).extension() == ".glb"

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "io/image_io.h"
+#include "tools/cli_common.h"
 
 namespace prt::cli {
 
@@ -76,8 +77,9 @@ Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
     if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
     v.exposure = float(n[0]);
   }
-  PRT_ASSIGN_OR_RETURN(prt::Environment env, prt::LoadEnvironment(a.env));
-  v.light = prt::MakeViewLight(std::move(env), lmax, yaw, pitch);
+  Result<prt::Environment> env = prt::LoadEnvironment(a.env);
+  if (!env.ok()) return prt::WithFlag("--env", env.status());
+  v.light = prt::MakeViewLight(std::move(env).value(), lmax, yaw, pitch);
   return v;
 }
 

@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# The command-line contract of prtbake and the helper tools: run as
+# `cli.sh CASE PRTBAKE PRTS PRTBENCH MAKE_FIELD DATA_DIR`. Each case exits non-zero on failure; every
+# command is checked for its exact exit code (0 success, 2 bad input, 1 an internal failure).
+set -euo pipefail
+case_name=$1 prtbake=$2 prts=$3 prtbench=$4 make_field=$5 data=$6
+source "$(dirname "${BASH_SOURCE[0]}")/cli_lib.sh"
+d=$(mktemp -d)
+trap 'rm -rf "$d"' EXIT
+cd "$d"
+
+case $case_name in
+help)  # every tool answers --help with exit 0, and prtbake's names its options
+  expect_exit 0 "$prtbake" --help
+  for tool in "$prts" "$make_field"; do expect_exit 0 "$tool" --help; done
+  "$prtbake" --help | grep -q -- "--estimator"
+  ;;
+bad_input)  # each bad flag or input: exit 2 and a message naming it, and no output file
+  expect_exit 2 "$prtbake" /nonexistent/mesh.obj --quiet -o x.prts
+  says "/nonexistent/mesh.obj"
+  expect_exit 2 "$prtbake" --lmax 99 -o x.prts
+  says "--lmax"
+  expect_exit 2 "$prtbake" --albedo 2,0,0 --quiet -o x.prts
+  says "--albedo"
+  expect_exit 2 "$prtbake" --env constant:x --quiet -o x.prts
+  says "--env"
+  expect_exit 2 "$prtbake" --budget 500 --estimator bogus --quiet -o x.prts
+  says "--estimator: estimator 'bogus'"
+  expect_exit 2 "$prtbake" --budget 500 --priority bogus --quiet -o x.prts
+  says "--priority"
+  expect_exit 2 "$prtbake" --transfer bogus --quiet -o x.prts
+  says "--transfer"
+  expect_exit 2 "$prtbake" --uniform --quiet -o x.prts
+  says "--uniform needs --budget"
+  expect_exit 2 "$prtbake" --tolerance -1 -o x.prts
+  says "--tolerance"
+  expect_exit 2 "$prtbake" --sh-bits 7 -o x.prts
+  says "--sh-bits"
+  test ! -e x.prts
+  ;;
+demo_bake)  # every output the bake can write appears
+  expect_exit 0 "$prtbake" --rays 128 --quiet --render a.png --export-ply a.ply --stats a.json -o a.prts
+  test -s a.prts && test -s a.png && test -s a.ply
+  grep -q '"rays_cast"' a.json
+  grep -q '"light"' a.json
+  expect_exit 0 "$prts" verify a.prts
+  ;;
+refined_bake)  # refinement and measurement show in the stats; measurement is its own graph node
+  expect_exit 0 "$prtbake" --rays 64 --budget 1000 --measure 500 --quiet --render a.png --wireframe \
+    --stats a.json -o a.prts
+  grep -q '"transfer_rms"' a.json
+  grep -q '"rounds"' a.json
+  grep -q '"measure"' a.json
+  "$prts" info --json a.prts | grep -q '"transfer_rms"'
+  ;;
+threads_identical_output)  # byte-identical output for 1 and 2 threads (refinement, clustering, encoder)
+  for t in 1 2; do
+    expect_exit 0 "$prtbake" builtin:sphere-on-plane --rays 128 --budget 2000 --threads $t --quiet \
+      --cluster-vertices 500 --measure 300 --export-ply $t.ply -o $t.prts
+  done
+  cmp 1.ply 2.ply
+  cmp 1.prts 2.prts
+  ;;
+render_does_not_change_the_file)  # the final BVH, built beside compression for --render, changes nothing
+  expect_exit 0 "$prtbake" --rays 64 --budget 1500 --quiet -o a.prts
+  expect_exit 0 "$prtbake" --rays 64 --budget 1500 --quiet --render a.png --wireframe -o b.prts
+  cmp a.prts b.prts
+  test -s a.png
+  ;;
+out_of_memory_is_reported)  # memory running out (a 600 MB address-space limit): exit 2, no partial file
+  (
+    ulimit -v 600000
+    expect_exit 2 "$prtbake" builtin:sphere --budget 30000000 --rays 16 --transfer unshadowed --uniform \
+      --min-edge 0 --max-depth 60 --max-memory 100000 --quiet -o x.prts
+    says "out of memory"
+  )
+  test -z "$(ls | grep prts || true)"
+  ;;
+max_memory_refuses)  # the memory model refuses before any work, naming the flag
+  expect_exit 2 "$prtbake" --max-memory 1 --quiet -o x.prts
+  says "--max-memory"
+  test ! -e x.prts
+  ;;
+prtbench_smoke)  # the benchmark harness runs and reports what its JSON promises (no timing is asserted)
+  m=builtin:sphere-on-plane
+  expect_exit 0 "$prtbench" throughput --mesh $m --rays 16 --repeats 1 --json >t.json
+  for key in raw_mrays_per_s transfer_mrays_per_s '"ratio"'; do grep -q "$key" t.json; done
+  "$prtbench" stages --mesh $m --rays 16 --budget 2000 --json | grep -q not_ray_casting_share
+  "$prtbench" scaling --mesh $m --rays 16 --budget 2000 --json | grep -q speedup_2
+  "$prtbench" loader --mesh $m --budget 3000 --repeats 1 --json | grep -q overhead_vs_draco_same_payload
+  ;;
+make_field_bakes)  # the large-scene generator's output bakes and verifies (small here)
+  expect_exit 0 "$make_field" "$data/suzanne-draco.glb" -o f.obj --rows 3 --terrain 16
+  expect_exit 0 "$prtbake" f.obj --rays 16 --quiet -o f.prts --cluster-vertices 2000
+  expect_exit 0 "$prts" verify f.prts
+  expect_exit 2 "$make_field" /nonexistent.obj -o g.obj
+  test ! -e g.obj
+  ;;
+shipped_data_bakes)  # the shipped bunny and maps, as the README's example uses them
+  expect_exit 0 "$prtbake" "$data/bunny.obj" --env "$data/studio.exr" --rays 32 --quiet -o b.prts \
+    --stats b.json
+  grep -q '"vertices": 2129' b.json
+  for env in sky forest; do expect_exit 0 "$prts" render b.prts --env "$data/$env.exr" -o $env.png --size 64x48 --quiet; done
+  ;;
+*)
+  echo "unknown case $case_name" >&2
+  exit 2
+  ;;
+esac
