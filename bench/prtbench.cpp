@@ -50,19 +50,6 @@ std::string DefaultMesh() {
 // How a table names the scene.
 std::string MeshName(const std::string& input, bool ground) { return ground ? input + " + ground" : input; }
 
-// Bake options with `rays` rays per vertex, refined to `budget` triangles at the default limits
-// when `budget` is not 0.
-BakeOptions Options(int rays, size_t budget) {
-  BakeOptions o;
-  o.transfer.rays = rays;
-  if (budget) {
-    RefineOptions r;
-    r.budget = budget;
-    o.refine = r;
-  }
-  return o;
-}
-
 Scene LoadOrDie(const std::string& input, bool ground) {
   Result<Scene> scene = LoadScene(input);
   if (!scene.ok()) {
@@ -210,7 +197,7 @@ struct TimedBake {
 
 // The bake as prtbake runs it: the task graph with the .prts file written by its compression node.
 TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
-  BakeOptions o = Options(rays, budget);
+  BakeOptions o = DefaultBakeOptions(rays, budget);
   o.final_rays = false;
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
   o.output = file.get();
@@ -378,7 +365,7 @@ int Growth(const char* self, const std::string& input, int rays, bool json) {
 
 int Loader(const std::string& input, size_t budget, int repeats, bool json) {
   const Scene scene = LoadOrDie(input, true);
-  Result<BakeResult> bake = RunBake(scene, Options(64, budget));
+  Result<BakeResult> bake = RunBake(scene, DefaultBakeOptions(64, budget));
   if (!bake.ok()) return 2;
   Result<std::vector<uint8_t>> written =
       WritePrtsToMemory(bake->scene, bake->transfer, Metadata{}, CompressOptions{});

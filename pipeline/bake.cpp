@@ -66,6 +66,17 @@ double BakeResult::TracingSeconds() const {
   return s;
 }
 
+BakeOptions DefaultBakeOptions(int rays, size_t budget) {
+  BakeOptions o;
+  o.transfer.rays = rays;
+  if (budget) {
+    RefineOptions r;
+    r.budget = budget;
+    o.refine = r;
+  }
+  return o;
+}
+
 Status CheckBakeOptions(const BakeOptions& options) {
   const TransferOptions& t = options.transfer;
   if (t.lmax < 0 || t.lmax > kMaxLmax)

@@ -61,6 +61,10 @@ struct BakeOptions {
   BakeSource source;
 };
 
+// Options with `rays` rays per vertex and, when `budget` is not 0, refinement to `budget`
+// triangles at the default limits; everything else at its default.
+BakeOptions DefaultBakeOptions(int rays, size_t budget = 0);
+
 // One node's run, in seconds since the bake began.
 struct StageSpan {
   std::string stage;

@@ -20,7 +20,7 @@ namespace prt {
 namespace {
 
 BakeOptions RefinedOptions(size_t budget) {
-  BakeOptions o = testing::Options(128, budget);
+  BakeOptions o = DefaultBakeOptions(128, budget);
   o.refine->min_edge = 1e-3;
   return o;
 }
@@ -139,7 +139,7 @@ TEST(Bake, AWriteErrorFailsTheBakeWithItsMessage) {
 }
 
 TEST(Bake, WithoutRefinementCompressionFollowsTheTransfer) {
-  BakeOptions o = testing::Options(64);
+  BakeOptions o = DefaultBakeOptions(64);
   TempFile file = Temporary();
   ASSERT_TRUE(file);
   o.output = file.get();

@@ -14,19 +14,6 @@
 
 namespace prt::testing {
 
-// Bake options with `rays` rays per vertex and, when `budget` is not 0, refinement to `budget`
-// triangles at the default limits.
-inline BakeOptions Options(int rays, size_t budget = 0) {
-  BakeOptions o;
-  o.transfer.rays = rays;
-  if (budget) {
-    RefineOptions r;
-    r.budget = budget;
-    o.refine = r;
-  }
-  return o;
-}
-
 // The scene `source` names (a file or builtin:NAME) baked under `options`.
 inline Result<BakeResult> LoadAndBake(const std::string& source, const BakeOptions& options) {
   PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));

@@ -77,7 +77,7 @@ Result<Baked> BakeToMemory(const std::string& source, size_t budget, uint32_t cl
       scene.albedo[3 * v + 1] = 0.2f + 0.6f * float(v % 7) / 7;
       scene.albedo[3 * v + 2] = 0.1f;
     }
-  const BakeOptions options = testing::Options(64, budget);
+  const BakeOptions options = DefaultBakeOptions(64, budget);
   Baked out;
   PRT_ASSIGN_OR_RETURN(out.bake, RunBake(std::move(scene), options));
   CompressOptions c;

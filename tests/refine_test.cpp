@@ -20,7 +20,7 @@ namespace prt {
 namespace {
 
 Result<BakeResult> BakeRefined(const std::string& source, RefineOptions r, int rays = 256) {
-  BakeOptions o = testing::Options(rays);
+  BakeOptions o = DefaultBakeOptions(rays);
   o.refine = r;
   return testing::LoadAndBake(source, o);
 }

@@ -29,7 +29,7 @@ Result<FileBake> ThroughFile(Scene scene, const BakeOptions& options) {
 Result<FileBake> BuiltinThroughFile(const std::string& name, size_t budget, int rays, TransferMode mode,
                                     bool uniform = false) {
   PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(name));
-  BakeOptions o = testing::Options(rays, budget);
+  BakeOptions o = DefaultBakeOptions(rays, budget);
   o.transfer.mode = mode;
   if (budget) o.refine->uniform = uniform;
   return ThroughFile(std::move(scene), o);

@@ -25,29 +25,35 @@ namespace {
 using prt::Result;
 using prt::Status;
 
+// The flags; their defaults are the options' own (pipeline/bake.h and what it includes).
+const prt::TransferOptions kTransfer;
+const prt::RefineOptions kRefine;
+const prt::CompressOptions kCompress;
+
 struct Args {
   std::string input = "builtin:box-on-plane";
-  int lmax = 3;
-  int rays = 1024;
-  std::string transfer = "shadowed";
+  int lmax = kTransfer.lmax;
+  int rays = kTransfer.rays;
+  std::string transfer = prt::TransferModeName(kTransfer.mode);
   std::string albedo;
   std::string env = "sky";
   std::string render, export_ply, stats;
   int threads = 0;
-  uint64_t seed = 1;
+  uint64_t seed = kTransfer.seed;
   bool quiet = false;
   bool ground = false;
   size_t budget = 0;
   double tolerance = 0;
-  std::string estimator = "sampled";
+  std::string estimator = prt::EstimatorName(kRefine.estimator);
   bool uniform = false;
   std::optional<double> min_edge;
-  int max_depth = 16;
+  int max_depth = kRefine.max_depth;
   size_t measure = 0;
   bool wireframe = false;
-  std::string priority = "error-area";
+  std::string priority = prt::PriorityName(kRefine.priority);
   std::string output;  // empty: input stem + .prts
-  uint32_t sh_bits = 10, position_bits = 14, cluster_vertices = prt::kMaxClusterVertices;
+  uint32_t sh_bits = kCompress.sh_bits, position_bits = kCompress.position_bits,
+           cluster_vertices = kCompress.cluster_vertices;
   double max_memory_mib = 0;  // 0: 90% of physical memory
 };
 
@@ -271,7 +277,7 @@ int main(int argc, char** argv) {
                      std::to_string(prt::kDefaultMinEdgeFraction).substr(0, 5) + " x scene diagonal)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--max-depth", args.max_depth, "do not split a triangle bisected this often")
-      ->check(CLI::Range(1, 60))
+      ->check(CLI::Range(1, prt::kMaxDepth))
       ->capture_default_str();
   app.add_option("--measure", args.measure,
                  "measure interpolation error at N area-distributed points (stats: error)")

@@ -44,8 +44,9 @@ Status CheckRefineOptions(const RefineOptions& options) {
     return InvalidInput("tolerance " + std::to_string(options.tolerance) + ": must be a finite number >= 0");
   if (options.min_edge && (!(*options.min_edge >= 0) || !std::isfinite(*options.min_edge)))
     return InvalidInput("min edge " + std::to_string(*options.min_edge) + ": must be a finite length >= 0");
-  if (options.max_depth < 1 || options.max_depth > 60)
-    return InvalidInput("max depth " + std::to_string(options.max_depth) + ": must be 1 to 60");
+  if (options.max_depth < 1 || options.max_depth > kMaxDepth)
+    return InvalidInput("max depth " + std::to_string(options.max_depth) + ": must be 1 to " +
+                        std::to_string(kMaxDepth));
   return Status::Ok();
 }
 

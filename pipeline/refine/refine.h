@@ -36,6 +36,8 @@ const char* PriorityName(Priority priority);
 // shadow edge to a few pixels in a full-scene view, coarse enough that a hard shadow cannot
 // consume the budget at one spot.
 inline constexpr double kDefaultMinEdgeFraction = 1e-3;
+// The deepest RefineOptions::max_depth: a triangle's depth is kept in a byte.
+inline constexpr int kMaxDepth = 60;
 
 struct RefineOptions {
   size_t budget = 0;     // stop once the mesh has at least this many triangles (0: no limit)
@@ -46,7 +48,7 @@ struct RefineOptions {
   // Triangles whose longest edge is shorter are not split (absolute length); empty:
   // kDefaultMinEdgeFraction times the scene's bounding-box diagonal.
   std::optional<double> min_edge;
-  int max_depth = 16;  // triangles bisected this often are not split again
+  int max_depth = 16;  // triangles bisected this often are not split again (1 to kMaxDepth)
   Priority priority = Priority::kErrorArea;
 };
 
@@ -54,7 +56,7 @@ struct RefineOptions {
 double MinEdgeFor(const RefineOptions& options, const Scene& scene);
 
 // Fails, naming the quantity, when an option is out of range (negative or NaN tolerance or
-// min_edge, max_depth outside 1..60).
+// min_edge, max_depth outside 1..kMaxDepth).
 Status CheckRefineOptions(const RefineOptions& options);
 
 struct RefineStats {
