@@ -85,12 +85,15 @@ struct RayList {
 RayList TransferRays(const TransferContext& ctx, const Scene& scene) {
   RayList rays;
   const DirectionSet& d = ctx.directions;
+  const PointSectors sectors = VertexSectors(scene, 0, ctx.ray_offset);
   for (size_t v = 0; v < scene.vertex_count(); ++v) {
     const float* p = &scene.positions[3 * v];
     const float* n = &scene.normals[3 * v];
     for (size_t j = 0; j < d.size(); ++j) {
       if (n[0] * d.x[j] + n[1] * d.y[j] + n[2] * d.z[j] <= 0) continue;
-      for (int a = 0; a < 3; ++a) rays.org.push_back(p[a] + ctx.ray_offset * n[a]);
+      float origin[3];
+      RayOrigin(ctx, p, n, ViewOf(sectors, v), j, origin);
+      rays.org.insert(rays.org.end(), origin, origin + 3);
       rays.dir.insert(rays.dir.end(), {d.x[j], d.y[j], d.z[j]});
     }
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <numbers>
 #include <random>
 
 #include "io/mesh_io.h"
@@ -208,20 +209,36 @@ TEST(Refine, OneAndTwoThreadsGiveIdenticalMeshesAndTransfer) {
 }
 
 TEST(Refine, NewVerticesCarryTheirOwnTracedTransfer) {
+  // A new vertex is traced where it stands (or is its midpoint sample, traced there), never
+  // interpolated. Tracing it again from its faces in the final mesh gives the same bits where the
+  // origins' tangent steps (transfer.h) change no ray, and within a few rays' worth where a ray
+  // grazes an edge: its faces at the split and in the final mesh differ. Vertices at contacts,
+  // whose one-sided limits differ, are left out (the trace from the point itself differs there).
   for (Estimator e : {Estimator::kSampled, Estimator::kCurvature}) {
     RefineOptions r;
     r.budget = 1500;
     r.estimator = e;
     auto bake = BakeRefined("builtin:box-on-plane", r, 128);
-    ASSERT_TRUE(bake.ok());
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
     const Scene& s = bake->scene;
+    const PointSectors sectors = VertexSectors(s, 0, bake->context.ray_offset);
     std::vector<float> weights(bake->context.directions.size()), t(bake->transfer.stride());
-    for (size_t v = bake->initial_vertices; v < s.vertex_count(); v += 7) {
+    std::vector<float> from_point(t.size());
+    // t0 of one ray straight along the normal: (rho / pi) Y0 (4 pi / directions).
+    const double one_ray = 0.8 / std::numbers::pi * 0.282095 * bake->context.directions.weight;
+    size_t compared = 0, identical = 0;
+    for (size_t v = bake->initial_vertices; v < s.vertex_count(); v += 3) {
       PointTransfer(bake->context, &s.positions[3 * v], &s.normals[3 * v], &s.albedo[3 * v], t.data(),
-                    weights);
-      ASSERT_EQ(0, std::memcmp(t.data(), bake->transfer.vertex(v), t.size() * sizeof(float)))
-          << EstimatorName(e) << " vertex " << v;
+                    weights, ViewOf(sectors, v));
+      PointTransfer(bake->context, &s.positions[3 * v], &s.normals[3 * v], &s.albedo[3 * v],
+                    from_point.data(), weights);
+      if (std::abs(t[0] - from_point[0]) > 3 * one_ray) continue;  // at a contact
+      ++compared;
+      identical += std::memcmp(t.data(), bake->transfer.vertex(v), t.size() * sizeof(float)) == 0;
+      EXPECT_NEAR(t[0], bake->transfer.vertex(v)[0], 3 * one_ray) << EstimatorName(e) << " vertex " << v;
     }
+    EXPECT_GT(compared, 100u);
+    EXPECT_GT(identical, compared * 8 / 10) << EstimatorName(e);
   }
 }
 

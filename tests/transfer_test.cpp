@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -219,9 +220,10 @@ TEST(Transfer, PacketedStageEqualsPointTransferBitForBit) {
   const size_t cast = ComputeTransfer(ctx, scene.value(), 0, transfer);
   std::vector<float> weights(ctx.directions.size()), one(transfer.stride());
   size_t single_cast = 0;
+  const PointSectors sectors = VertexSectors(scene.value(), 0, ctx.ray_offset);
   for (size_t v = 0; v < scene->vertex_count(); ++v) {
     single_cast += PointTransfer(ctx, &scene->positions[3 * v], &scene->normals[3 * v], &scene->albedo[3 * v],
-                                 one.data(), weights);
+                                 one.data(), weights, ViewOf(sectors, v));
     ASSERT_EQ(std::memcmp(one.data(), transfer.vertex(v), 4 * one.size()), 0) << "vertex " << v;
   }
   EXPECT_EQ(cast, single_cast);
@@ -267,6 +269,116 @@ TEST(Transfer, OpenFlatRegionHasIdenticalTransferEverywhere) {
   const Transfer& t = bake->transfer;
   for (size_t v = 1; v < bake->scene.vertex_count(); ++v)
     ASSERT_EQ(0, std::memcmp(t.vertex(v), t.vertex(0), t.stride() * sizeof(float))) << v;
+}
+
+// Contact: a vertex's value is the limit from its own faces, never the black of an origin on the
+// surface it stands on (transfer.h).
+
+// Quads from `corner` spanning u and v (n x n cells each), facing `normal`, added to `m`.
+void AddQuad(RawMesh& m, const float corner[3], const float u[3], const float v[3], int n,
+             const float normal[3]) {
+  const uint32_t base = uint32_t(m.positions.size() / 3), nid = uint32_t(m.normals.size() / 3);
+  m.normals.insert(m.normals.end(), normal, normal + 3);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      for (int a = 0; a < 3; ++a)
+        m.positions.push_back(corner[a] + u[a] * float(i) / float(n) + v[a] * float(j) / float(n));
+  const float uxv[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  const bool flip = uxv[0] * normal[0] + uxv[1] * normal[1] + uxv[2] * normal[2] < 0;
+  const auto at = [&](int i, int j) { return base + uint32_t(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      for (const auto& t : {std::array<uint32_t, 3>{at(i, j), at(i + 1, j), at(i + 1, j + 1)},
+                            std::array<uint32_t, 3>{at(i, j), at(i + 1, j + 1), at(i, j + 1)}}) {
+        m.corner_position.insert(m.corner_position.end(), {t[0], flip ? t[2] : t[1], flip ? t[1] : t[2]});
+        m.corner_normal.insert(m.corner_normal.end(), {nid, nid, nid});
+      }
+}
+
+// The t0 of every vertex at `where` (within 1e-6) whose normal is `normal`.
+std::vector<float> T0At(const BakeResult& b, const float where[3], const float normal[3]) {
+  std::vector<float> out;
+  for (size_t v = 0; v < b.scene.vertex_count(); ++v) {
+    const float* p = &b.scene.positions[3 * v];
+    const float* n = &b.scene.normals[3 * v];
+    bool match = true;
+    for (int a = 0; a < 3; ++a) match &= std::isnan(where[a]) || std::abs(p[a] - where[a]) < 1e-6f;
+    for (int a = 0; a < 3; ++a) match &= std::abs(n[a] - normal[a]) < 1e-6f;
+    if (match) out.push_back(b.transfer.vertex(v)[0]);
+  }
+  return out;
+}
+
+constexpr float kY0 = 0.28209479f;
+
+TEST(Contact, AWallsBottomVerticesSeeTheUpperHalfOfTheirHemisphere) {
+  // The box of builtin:box-on-plane stands on the ground: its walls' bottom rows (y = 0) see the
+  // upper half of their hemisphere, t0 = rho Y0 / 2 with rho = 0.8, which an origin on the ground
+  // would make 0.
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  auto bake = Bake(scene.value(), 3, 1024, TransferMode::kShadowed);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const float bottom[3] = {NAN, 0, NAN}, front[3] = {0, 0, 1}, side[3] = {1, 0, 0};
+  size_t checked = 0;
+  for (const float* normal : {front, side}) {
+    const std::vector<float> t0 = T0At(bake.value(), bottom, normal);
+    ASSERT_EQ(t0.size(), 3u);  // the corners and the middle of the bottom row
+    for (float t : t0) EXPECT_NEAR(t, 0.8f * kY0 / 2, 0.02f * 0.8f * kY0 / 2) << "wall bottom vertex";
+    checked += t0.size();
+  }
+  EXPECT_EQ(checked, 6u);
+}
+
+TEST(Contact, AWallVertexInACornerKeepsAQuarterOfItsHemisphere) {
+  // Floor y = 0, walls x = 0 and z = 0, all 20 x 20: a wall vertex where the three meet sees only
+  // the quadrant away from both others, t0 = rho Y0 / 4, for either wall.
+  RawMesh m;
+  const float o[3] = {0, 0, 0}, x[3] = {20, 0, 0}, y[3] = {0, 20, 0}, z[3] = {0, 0, 20};
+  const float up[3] = {0, 1, 0}, px[3] = {1, 0, 0}, pz[3] = {0, 0, 1};
+  AddQuad(m, o, x, z, 8, up);
+  AddQuad(m, o, y, z, 8, px);
+  AddQuad(m, o, x, y, 8, pz);
+  Result<Scene> scene = BuildScene(m, "corner", {}, nullptr);
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  for (float& a : scene->albedo) a = 1.0f;
+  auto bake = Bake(scene.value(), 3, 2048, TransferMode::kShadowed);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  for (const float* normal : {px, pz}) {
+    const std::vector<float> corner = T0At(bake.value(), o, normal);
+    ASSERT_EQ(corner.size(), 1u);
+    EXPECT_NEAR(corner[0], kY0 / 4, 0.03f * kY0 / 4);
+  }
+}
+
+TEST(Contact, ALoneConvexObjectIsUnchanged) {
+  // Nothing but its own surface: the furnace stays exact with the origins moved into the faces,
+  // and shadowed equals unshadowed bit for bit.
+  Result<Scene> sphere = LoadScene("builtin:sphere");
+  ASSERT_TRUE(sphere.ok()) << sphere.status().message();
+  auto shadowed = Bake(sphere.value(), 3, 512, TransferMode::kShadowed);
+  auto unshadowed = Bake(sphere.value(), 3, 512, TransferMode::kUnshadowed);
+  ASSERT_TRUE(shadowed.ok() && unshadowed.ok());
+  EXPECT_EQ(shadowed->transfer.coeffs, unshadowed->transfer.coeffs);
+}
+
+TEST(Contact, RefinementsNewVerticesAndSamplesOnAContactLineAreNotBlack) {
+  // Refined far enough, the box's walls gain bottom vertices made by splits: traced as new
+  // vertices (uniform) or taken from midpoint samples (sampled), each from its edge's faces, so
+  // each keeps the half value.
+  for (bool uniform : {true, false}) {
+    Result<Scene> scene = LoadScene("builtin:box-on-plane");
+    ASSERT_TRUE(scene.ok()) << scene.status().message();
+    BakeOptions o = DefaultBakeOptions(1024, 20000);
+    o.refine->uniform = uniform;
+    auto bake = RunBake(std::move(scene).value(), o);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    const float bottom[3] = {NAN, 0, NAN}, front[3] = {0, 0, 1};
+    std::vector<float> t0 = T0At(bake.value(), bottom, front);
+    ASSERT_GT(t0.size(), 3u) << "refinement added vertices on the contact line";
+    for (float t : t0)
+      EXPECT_NEAR(t, 0.8f * kY0 / 2, 0.03f * 0.8f * kY0 / 2) << (uniform ? "uniform" : "sampled");
+  }
 }
 
 }  // namespace

@@ -136,7 +136,12 @@ bool Bisection::SplitEdge(uint64_t key, const NewVertexFn& on_new_vertex) {
       if (p == pair) m = v;
     if (m == kNone) {
       m = NewMidpointVertex(std::min(a, b), std::max(a, b), mid_position);
-      on_new_vertex(m, std::min(a, b), std::max(a, b));
+      boost::container::small_vector<uint32_t, 4> opposite;
+      for (const Plan& other : plans)
+        if (PairKey(Corner(other.t, other.k), Corner(other.t, (other.k + 1) % 3)) == pair)
+          opposite.push_back(Corner(other.t, (other.k + 2) % 3));
+      on_new_vertex(m, std::min(a, b), std::max(a, b),
+                    std::span<const uint32_t>(opposite.data(), opposite.size()));
       mids.push_back({pair, m});
     }
     // t = (a, b, c) becomes (a, m, c) and the new triangle u = (m, b, c), same orientation.
@@ -160,6 +165,15 @@ bool Bisection::SplitEdge(uint64_t key, const NewVertexFn& on_new_vertex) {
   }
   ++splits_;
   return true;
+}
+
+void Bisection::OppositeCorners(uint32_t a, uint32_t b,
+                                boost::container::small_vector<uint32_t, 4>& out) const {
+  out.clear();
+  const uint64_t pair = PairKey(a, b);
+  for (uint32_t t : edges_.Get(PairKey(position_id_[a], position_id_[b])))
+    for (int k = 0; k < 3; ++k)
+      if (PairKey(Corner(t, k), Corner(t, (k + 1) % 3)) == pair) out.push_back(Corner(t, (k + 2) % 3));
 }
 
 bool Bisection::RefineTriangle(uint32_t t0, const NewVertexFn& on_new_vertex) {

@@ -8,8 +8,10 @@
 // carries (its transfer) is the caller's, through the new-vertex callback.
 #pragma once
 
+#include <boost/container/small_vector.hpp>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "pipeline/core/scene.h"
@@ -17,8 +19,10 @@
 
 namespace prt {
 
-// Called once per new vertex `v`, the midpoint of vertices a < b, right after the split creates it.
-using NewVertexFn = std::function<void(uint32_t v, uint32_t a, uint32_t b)>;
+// Called once per new vertex `v`, the midpoint of vertices a < b, right after the split creates it;
+// `opposite` holds the corner opposite the edge of every triangle on it (one per side).
+using NewVertexFn =
+    std::function<void(uint32_t v, uint32_t a, uint32_t b, std::span<const uint32_t> opposite)>;
 
 class Bisection {
  public:
@@ -46,6 +50,10 @@ class Bisection {
   // Position, unit normal and albedo of the midpoint of vertices a and b; symmetric in a and b
   // to the bit.
   void MidpointAttributes(uint32_t a, uint32_t b, float position[3], float normal[3], float albedo[3]) const;
+
+  // The corner opposite the edge between vertices a and b of every triangle that has that edge
+  // (the same vertex ids, not only the same positions), in the edge table's order.
+  void OppositeCorners(uint32_t a, uint32_t b, boost::container::small_vector<uint32_t, 4>& out) const;
 
   size_t splits() const { return splits_; }
   size_t refused_splits() const { return refused_splits_; }

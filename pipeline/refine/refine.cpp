@@ -59,7 +59,11 @@ class Refiner {
  private:
   // The new vertex's transfer: the midpoint sample of (a, b) when there is one, else traced
   // with the round's other new vertices (TraceNewVertices).
-  void OnNewVertex(uint32_t v, uint32_t a, uint32_t b);
+  void OnNewVertex(uint32_t v, uint32_t a, uint32_t b, std::span<const uint32_t> opposite);
+  // Adds a point on the edge (a, b) to `sectors`: the corners at `p` of the triangles a split at p
+  // would make of the triangles on the edge, whose corners opposite it are `opposite` (transfer.h).
+  void AddEdgePoint(const float p[3], uint32_t a, uint32_t b, std::span<const uint32_t> opposite,
+                    PointSectors& sectors) const;
   void TraceNewVertices(size_t first);
   // Traces the midpoints of the splittable triangles' edges that have no sample yet; reports
   // progress when given (the initial scoring, which traces as long as the initial transfer).
@@ -84,6 +88,9 @@ class Refiner {
   double reference_area_ = 1;  // mean area of the initial triangles
 
   std::vector<uint8_t> traced_;  // per vertex: transfer known (from the midpoint cache or traced)
+  // Per vertex made since the last trace and not yet traced: the ends of the edge it split, then
+  // the corners opposite that edge (for its sectors), at [opposite_begin_[v], opposite_begin_[v + 1]).
+  std::vector<uint32_t> opposite_begin_, opposite_;
   std::priority_queue<QueueEntry> queue_;
   // Midpoint samples by vertex pair: the traced transfer at the midpoint of edge (va, vb).
   FlatTable<uint32_t> sample_of_;
@@ -96,7 +103,9 @@ Refiner::Refiner(const RefineOptions& options, Scene& scene)
       min_edge_(MinEdgeFor(options, scene)),
       scene_(scene),
       bisection_(scene),
-      on_new_vertex_([this](uint32_t v, uint32_t a, uint32_t b) { OnNewVertex(v, a, b); }) {
+      on_new_vertex_([this](uint32_t v, uint32_t a, uint32_t b, std::span<const uint32_t> opposite) {
+        OnNewVertex(v, a, b, opposite);
+      }) {
   traced_.assign(scene_.vertex_count(), 1);
   const size_t triangles = scene_.triangle_count();
   double total_area = 0;
@@ -105,14 +114,24 @@ Refiner::Refiner(const RefineOptions& options, Scene& scene)
   stats_.min_edge = min_edge_;
 }
 
-void Refiner::OnNewVertex(uint32_t v, uint32_t va, uint32_t vb) {
+void Refiner::OnNewVertex(uint32_t v, uint32_t va, uint32_t vb, std::span<const uint32_t> opposite) {
   transfer_->coeffs.resize(transfer_->coeffs.size() + stride_);
+  opposite_begin_.resize(v, uint32_t(opposite_.size()));  // earlier vertices: no corners
+  opposite_begin_.push_back(uint32_t(opposite_.size()));
   if (const uint32_t* sample = sample_of_.Find(PairKey(va, vb))) {
     std::memcpy(transfer_->vertex(v), &samples_[size_t(*sample) * stride_], stride_ * sizeof(float));
     traced_.push_back(1);
   } else {
     traced_.push_back(0);
+    opposite_.insert(opposite_.end(), {va, vb});
+    opposite_.insert(opposite_.end(), opposite.begin(), opposite.end());
   }
+}
+
+void Refiner::AddEdgePoint(const float p[3], uint32_t a, uint32_t b, std::span<const uint32_t> opposite,
+                           PointSectors& sectors) const {
+  for (uint32_t c : opposite) AddEdgeSectors(p, Pos(a), Pos(b), Pos(c), ctx_->ray_offset, sectors);
+  sectors.EndPoint();
 }
 
 bool Refiner::Splittable(uint32_t t) const {
@@ -123,19 +142,27 @@ bool Refiner::Splittable(uint32_t t) const {
 void Refiner::TraceNewVertices(size_t first) {
   std::vector<uint32_t> pending;
   std::vector<float> positions, normals, albedo;
+  PointSectors sectors;
+  opposite_begin_.resize(scene_.vertex_count() + 1, uint32_t(opposite_.size()));
   for (size_t v = first; v < scene_.vertex_count(); ++v) {
     if (traced_[v]) continue;
     pending.push_back(uint32_t(v));
     positions.insert(positions.end(), Pos(uint32_t(v)), Pos(uint32_t(v)) + 3);
     normals.insert(normals.end(), &scene_.normals[3 * v], &scene_.normals[3 * v + 3]);
     albedo.insert(albedo.end(), &scene_.albedo[3 * v], &scene_.albedo[3 * v + 3]);
+    const std::span<const uint32_t> edge = std::span<const uint32_t>(opposite_).subspan(
+        opposite_begin_[v], opposite_begin_[v + 1] - opposite_begin_[v]);
+    AddEdgePoint(Pos(uint32_t(v)), edge[0], edge[1], edge.subspan(2), sectors);
   }
   std::vector<float> out(pending.size() * stride_);
-  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, out.data());
+  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, &sectors, out.data());
   for (size_t i = 0; i < pending.size(); ++i) {
     std::copy_n(&out[i * stride_], stride_, transfer_->vertex(pending[i]));
     traced_[pending[i]] = 1;
   }
+  // Every vertex so far is traced: the opposite corners are no longer needed.
+  opposite_.clear();
+  opposite_begin_.assign(scene_.vertex_count(), 0);
 }
 
 void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress) {
@@ -151,11 +178,17 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const Prog
   const size_t base = samples_.size() / stride_;
   samples_.resize(samples_.size() + missing.size() * stride_);
   std::vector<float> positions(3 * missing.size()), normals(3 * missing.size()), albedo(3 * missing.size());
-  for (size_t i = 0; i < missing.size(); ++i)
+  PointSectors sectors;
+  boost::container::small_vector<uint32_t, 4> opposite;
+  for (size_t i = 0; i < missing.size(); ++i) {
     bisection_.MidpointAttributes(missing[i].first, missing[i].second, &positions[3 * i], &normals[3 * i],
                                   &albedo[3 * i]);
-  stats_.rays_cast +=
-      TracePoints(*ctx_, positions, normals, albedo, &samples_[base * stride_], progress, "midpoint samples");
+    bisection_.OppositeCorners(missing[i].first, missing[i].second, opposite);
+    AddEdgePoint(&positions[3 * i], missing[i].first, missing[i].second,
+                 std::span<const uint32_t>(opposite.data(), opposite.size()), sectors);
+  }
+  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, &sectors, &samples_[base * stride_],
+                                  progress, "midpoint samples");
   stats_.midpoint_samples += missing.size();
 }
 
