@@ -1,5 +1,5 @@
-// Built-in scenes: the paper's box on a plane, a sphere on a plane, and a lone sphere (convex, for
-// the furnace test). Coarse on purpose: refinement is what adds the detail.
+// Built-in scenes: the paper's box on a plane, a Cornell-style room, a sphere on a plane, and a
+// lone sphere (convex, for the furnace test). Coarse on purpose: refinement is what adds the detail.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -91,6 +91,33 @@ void AddSphere(RawMesh& m, Vec3 centre, float radius, int levels, uint32_t objec
   }
 }
 
+// Gives the triangles added since `first` the albedo `rgb` (linear), filling in the default grey
+// for any earlier triangle that has none.
+void Paint(RawMesh& m, size_t first, Vec3 rgb) {
+  const size_t triangles = m.corner_position.size() / 3;
+  m.face_albedo.resize(3 * first, 0.8f);
+  for (size_t t = first; t < triangles; ++t)
+    m.face_albedo.insert(m.face_albedo.end(), rgb.begin(), rgb.end());
+}
+
+// A block standing on y = 0: footprint 2 half x 2 half centred on (x, z), turned by `degrees`
+// about +y, `height` tall; top and four sides of 2 x 2 quads, open at the bottom like the box.
+void AddBlock(RawMesh& m, float x, float z, float half, float height, float degrees, uint32_t object) {
+  const float a = degrees * 3.14159265f / 180;
+  const Vec3 ex = {std::cos(a), 0, -std::sin(a)}, ez = {std::sin(a), 0, std::cos(a)}, up = {0, 1, 0};
+  const auto at = [&](float u, float v, float y) {
+    return Vec3{x + half * (u * ex[0] + v * ez[0]), y, z + half * (u * ex[2] + v * ez[2])};
+  };
+  const auto scaled = [](Vec3 d, float s) { return Vec3{d[0] * s, d[1] * s, d[2] * s}; };
+  const auto minus = [](Vec3 d) { return Vec3{-d[0], -d[1], -d[2]}; };
+  const Vec3 across_x = scaled(ex, 2 * half), across_z = scaled(ez, 2 * half), tall = scaled(up, height);
+  AddQuadGrid(m, at(-1, -1, height), across_x, across_z, 2, 2, up, object);
+  AddQuadGrid(m, at(-1, 1, 0), across_x, tall, 2, 2, ez, object);
+  AddQuadGrid(m, at(-1, -1, 0), across_x, tall, 2, 2, minus(ez), object);
+  AddQuadGrid(m, at(1, -1, 0), across_z, tall, 2, 2, ex, object);
+  AddQuadGrid(m, at(-1, -1, 0), across_z, tall, 2, 2, minus(ex), object);
+}
+
 }  // namespace
 
 Result<RawMesh> BuiltinScene(const std::string& name) {
@@ -107,6 +134,35 @@ Result<RawMesh> BuiltinScene(const std::string& name) {
     AddQuadGrid(m, {-h, 0, -h}, {2 * h, 0, 0}, {0, top, 0}, 2, 2, {0, 0, -1}, 1);
     AddQuadGrid(m, {h, 0, -h}, {0, 0, 2 * h}, {0, top, 0}, 2, 2, {1, 0, 0}, 1);
     AddQuadGrid(m, {-h, 0, -h}, {0, 0, 2 * h}, {0, top, 0}, 2, 2, {-1, 0, 0}, 1);
+  } else if (name == "room") {
+    // A Cornell-style room, 2 x 2 x 2, open at the front (+z): white floor, ceiling and back wall,
+    // a red left and a green right wall (the Cornell box's reflectances), and two white blocks
+    // standing on the floor, turned as in the original. All surfaces face into the room, and the
+    // scene's camera stands just inside the opening. Light enters only through the opening, so
+    // every corner and contact of the room is a test of the transfer's origins.
+    m.object_names = {"floor", "ceiling", "back", "left", "right", "short block", "tall block"};
+    const Vec3 white = {0.725f, 0.71f, 0.68f}, red = {0.63f, 0.065f, 0.05f}, green = {0.14f, 0.45f, 0.091f};
+    const auto wall = [&](Vec3 origin, Vec3 u, Vec3 v, Vec3 normal, uint32_t object, Vec3 rgb) {
+      const size_t first = m.corner_position.size() / 3;
+      AddQuadGrid(m, origin, u, v, 4, 4, normal, object);
+      Paint(m, first, rgb);
+    };
+    wall({-1, 0, -1}, {2, 0, 0}, {0, 0, 2}, {0, 1, 0}, 0, white);
+    wall({-1, 2, -1}, {2, 0, 0}, {0, 0, 2}, {0, -1, 0}, 1, white);
+    wall({-1, 0, -1}, {2, 0, 0}, {0, 2, 0}, {0, 0, 1}, 2, white);
+    wall({-1, 0, -1}, {0, 0, 2}, {0, 2, 0}, {1, 0, 0}, 3, red);
+    wall({1, 0, -1}, {0, 0, 2}, {0, 2, 0}, {-1, 0, 0}, 4, green);
+    size_t first = m.corner_position.size() / 3;
+    AddBlock(m, 0.33f, 0.3f, 0.3f, 0.6f, -17, 5);
+    Paint(m, first, white);
+    first = m.corner_position.size() / 3;
+    AddBlock(m, -0.33f, -0.35f, 0.3f, 1.2f, 17, 6);
+    Paint(m, first, white);
+    Camera camera;
+    camera.eye = {0, 1.0f, 0.98f};
+    camera.target = {0, 0.8f, -1};
+    camera.fov_degrees = 78;
+    m.camera = camera;
   } else if (name == "sphere-on-plane") {
     m.object_names = {"ground", "sphere"};
     AddGround(m, 0);
@@ -116,7 +172,7 @@ Result<RawMesh> BuiltinScene(const std::string& name) {
     AddSphere(m, {0, 0, 0}, 1.0f, 3, 0);
   } else {
     return InvalidInput("builtin:" + name +
-                        ": no such built-in scene (box-on-plane, sphere-on-plane, sphere)");
+                        ": no such built-in scene (box-on-plane, room, sphere-on-plane, sphere)");
   }
   return m;
 }

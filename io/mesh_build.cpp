@@ -135,6 +135,7 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
 
   Scene scene;
   scene.object_names = mesh.object_names;
+  scene.camera = mesh.camera;
   if (scene.object_names.empty()) scene.object_names.push_back("object");
   // One vertex per distinct (position, normal, albedo, object), numbered in order of first use.
   // Only corners at one position can merge, so each position keeps a short chain of its vertices

@@ -26,7 +26,7 @@ struct LoadReport {
 
 // Reads OBJ (+MTL Kd), PLY (ascii/binary, vertex colours), OFF, glTF 2.0 (.gltf/.glb, also with
 // KHR_draco_mesh_compression) by extension, or a built-in scene ("builtin:box-on-plane",
-// "builtin:sphere-on-plane", "builtin:sphere"). All objects of a file become one scene.
+// "builtin:room", "builtin:sphere-on-plane", "builtin:sphere"). All objects of a file become one scene.
 Result<Scene> LoadScene(const std::string& source, const LoadOptions& options = {},
                         LoadReport* report = nullptr);
 
@@ -40,6 +40,7 @@ struct RawMesh {
   std::vector<float> face_albedo;         // 3 per triangle, linear; may be empty
   std::vector<uint32_t> face_object;      // 1 per triangle; may be empty (all object 0)
   std::vector<std::string> object_names;
+  std::optional<Camera> camera;  // the view the file or built-in comes with
 };
 
 // Validates the soup (indices in range, finite values), drops degenerate triangles, computes the

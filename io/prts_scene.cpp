@@ -1,10 +1,38 @@
 #include "io/prts_scene.h"
 
+#include <cmath>
 #include <cstring>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string_view>
 #include <unordered_map>
 
 namespace prt {
+namespace {
+
+// The camera the provenance records (prtbake writes the scene's own), if it is well formed.
+std::optional<Camera> CameraOf(const std::string& provenance) {
+  const nlohmann::json j = nlohmann::json::parse(provenance, nullptr, false);
+  if (!j.is_object() || !j.contains("camera")) return std::nullopt;
+  const nlohmann::json& c = j["camera"];
+  Camera cam;
+  const auto vec3 = [&](const char* key, std::array<float, 3>& out) {
+    if (!c.is_object() || !c.contains(key) || !c[key].is_array() || c[key].size() != 3) return false;
+    for (int a = 0; a < 3; ++a) {
+      if (!c[key][a].is_number()) return false;
+      out[a] = c[key][a].get<float>();
+      if (!std::isfinite(out[a])) return false;
+    }
+    return true;
+  };
+  if (!vec3("eye", cam.eye) || !vec3("target", cam.target) || !vec3("up", cam.up)) return std::nullopt;
+  if (!c.contains("fov_degrees") || !c["fov_degrees"].is_number()) return std::nullopt;
+  cam.fov_degrees = c["fov_degrees"].get<float>();
+  if (!(cam.fov_degrees > 1 && cam.fov_degrees < 179)) return std::nullopt;
+  return cam;
+}
+
+}  // namespace
 
 Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
   PRT_ASSIGN_OR_RETURN(std::vector<DecodedCluster> clusters, file.DecodeAll(threads));
@@ -40,6 +68,7 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
     }
     for (uint32_t v : c.triangles) out.scene.triangles.push_back(remap[v]);
   }
+  out.scene.camera = CameraOf(meta.provenance);
   return out;
 }
 

@@ -17,12 +17,15 @@ Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) 
   meta.budget = options.refine ? options.refine->budget : 0;
   meta.tolerance = options.refine ? float(options.refine->tolerance) : 0.0f;
   const Priority priority = options.refine ? options.refine->priority : RefineOptions{}.priority;
-  meta.provenance = nlohmann::ordered_json{{"tool", "prtbake"},
-                                           {"version", PRTBAKE_VERSION},
-                                           {"input", options.source.input},
-                                           {"env", options.source.env},
-                                           {"priority", PriorityName(priority)}}
-                        .dump();
+  nlohmann::ordered_json provenance = {{"tool", "prtbake"},
+                                       {"version", PRTBAKE_VERSION},
+                                       {"input", options.source.input},
+                                       {"env", options.source.env},
+                                       {"priority", PriorityName(priority)}};
+  if (const std::optional<Camera>& c = result.scene.camera)
+    provenance["camera"] = {
+        {"eye", c->eye}, {"target", c->target}, {"up", c->up}, {"fov_degrees", c->fov_degrees}};
+  meta.provenance = provenance.dump();
   return meta;
 }
 

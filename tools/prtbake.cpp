@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
   CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
   Args args;
   app.add_option("input", args.input,
-                 "mesh file (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:sphere-on-plane | "
+                 "mesh file (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:room | builtin:sphere-on-plane | "
                  "builtin:sphere")
       ->capture_default_str();
   app.add_option("--lmax", args.lmax, "highest SH band l (coefficients: (lmax+1)^2)")

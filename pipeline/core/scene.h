@@ -5,12 +5,19 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "prts/format.h"  // ShCoeffCount
 
 namespace prt {
+
+// A pinhole camera: where it is, what it looks at, which way is up, the vertical field of view.
+struct Camera {
+  std::array<float, 3> eye{}, target{}, up{0, 1, 0};
+  float fov_degrees = 40;
+};
 
 struct Scene {
   // Per vertex, 3 floats each (x, y, z / r, g, b), vertex v at [3v, 3v+3).
@@ -21,6 +28,7 @@ struct Scene {
   // Per triangle, 3 vertex ids, counter-clockwise seen from the side the normals face.
   std::vector<uint32_t> triangles;
   std::vector<std::string> object_names;  // indexed by object id
+  std::optional<Camera> camera;           // the view the scene comes with, if any (a built-in's)
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }

@@ -31,6 +31,7 @@ float LineDistance(V3 p, V3 a, V3 b) {
 }  // namespace
 
 Camera AutoCamera(const Scene& scene, float fov_degrees, float aspect) {
+  if (scene.camera) return *scene.camera;
   const Bounds b = ComputeBounds(scene.positions);
   Camera cam;
   cam.fov_degrees = fov_degrees;

@@ -16,13 +16,9 @@
 
 namespace prt {
 
-struct Camera {
-  std::array<float, 3> eye{}, target{}, up{0, 1, 0};
-  float fov_degrees = 40;
-};
-
-// Looks at the scene's bounding sphere from above and in front (+z, slightly +x), far enough
-// to fit it in the view.
+// The scene's own camera when it has one (a built-in's, recorded in the .prts file); otherwise
+// looks at the scene's bounding sphere from above and in front (+z, slightly +x), far enough to
+// fit it in the view.
 Camera AutoCamera(const Scene& scene, float fov_degrees = 40, float aspect = 4.0f / 3.0f);
 
 struct RenderOptions {
