@@ -351,6 +351,52 @@ TEST(Contact, AWallVertexInACornerKeepsAQuarterOfItsHemisphere) {
   }
 }
 
+TEST(Contact, TheRoomsCornerVerticesHoldTheLimitFromTheirFaces) {
+  // builtin:room is lit through its open front only. At every vertex where two of its surfaces
+  // meet (with origins on the surface they touch, these were black), the value must be the limit
+  // from its own faces: checked against an independent estimate, the angle-weighted mean of the
+  // transfer traced at points 1% of the room's size inside each of its faces.
+  Result<Scene> scene = LoadScene("builtin:room");
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  auto bake = Bake(scene.value(), 3, 1024, TransferMode::kShadowed);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const Scene& s = bake->scene;
+  const Transfer& t = bake->transfer;
+  const TransferContext& ctx = bake->context;
+  std::vector<float> weights(ctx.directions.size()), inside(t.stride());
+  size_t corners = 0, lit = 0;
+  for (size_t v = 0; v < s.vertex_count(); ++v) {
+    const float* p = &s.positions[3 * v];
+    if ((std::abs(p[0]) == 1) + (p[1] == 0 || p[1] == 2) + (p[2] == -1) < 2) continue;
+    ++corners;
+    double limit = 0, total_angle = 0;
+    for (size_t f = 0; f < s.triangle_count(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        if (s.triangles[3 * f + k] != v) continue;
+        const float* b = &s.positions[3 * size_t(s.triangles[3 * f + (k + 1) % 3])];
+        const float* c = &s.positions[3 * size_t(s.triangles[3 * f + (k + 2) % 3])];
+        float q[3], d[3], len = 0;
+        for (int a = 0; a < 3; ++a) d[a] = (b[a] + c[a]) / 2 - p[a], len += d[a] * d[a];
+        for (int a = 0; a < 3; ++a) q[a] = p[a] + 0.02f * d[a] / std::sqrt(len);
+        double e1 = 0, e2 = 0, dot = 0;
+        for (int a = 0; a < 3; ++a)
+          e1 += (b[a] - p[a]) * (b[a] - p[a]), e2 += (c[a] - p[a]) * (c[a] - p[a]),
+              dot += (b[a] - p[a]) * (c[a] - p[a]);
+        const double angle = std::acos(dot / std::sqrt(e1 * e2));
+        PointTransfer(ctx, q, &s.normals[3 * v], &s.albedo[3 * v], inside.data(), weights);
+        limit += angle * inside[0];
+        total_angle += angle;
+      }
+    limit /= total_angle;
+    const float got = t.vertex(v)[0];  // red t0
+    lit += got > 0;
+    EXPECT_NEAR(got, limit, 0.1 * limit + 0.002)
+        << s.object_names[s.object_id[v]] << " vertex at " << p[0] << ", " << p[1] << ", " << p[2];
+  }
+  EXPECT_GE(corners, 5 * 8u);  // every wall's edges on the others
+  EXPECT_GE(lit, corners * 9 / 10);
+}
+
 TEST(Contact, ALoneConvexObjectIsUnchanged) {
   // Nothing but its own surface: the furnace stays exact with the origins moved into the faces,
   // and shadowed equals unshadowed bit for bit.
