@@ -28,6 +28,7 @@ find_package(OpenEXR 3.1 CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+find_package(Eigen3 3.4 CONFIG REQUIRED)
 
 # Warnings are errors in our own code only; third-party headers come in as SYSTEM.
 add_library(prtbake_warnings INTERFACE)

@@ -85,6 +85,7 @@ Status CheckBakeOptions(const BakeOptions& options) {
     return InvalidInput("rays per vertex " + std::to_string(t.rays) + ": must be " +
                         std::to_string(kMinRays) + " to " + std::to_string(kMaxRays));
   if (options.refine) PRT_RETURN_IF_ERROR(CheckRefineOptions(*options.refine));
+  PRT_RETURN_IF_ERROR(CheckLeastSquaresOptions(options.least_squares));
   if (options.measure_samples && !options.environment)
     return InvalidInput("the error measurement needs an environment to light the radiance error");
   if (options.measure_samples > kMaxMeasureSamples)
@@ -100,8 +101,14 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   const size_t budget = refine ? options.refine->budget : 0;
   const double added = double(budget > scene.triangle_count() ? budget - scene.triangle_count() : 0) / 2;
   const double stride = double(ChannelCount(scene)) * ShCoeffCount(options.transfer.lmax);
+  // The fit holds the edge list, the matrix and 8 bytes per vertex and column, while the
+  // refinement's state (its midpoint samples, which the fit reuses) is still alive.
+  const double triangles_out = double(std::max(scene.triangle_count(), budget));
+  const double fit = options.vertex_values == VertexValues::kLeastSquares
+                         ? 200.0 * triangles_out + 8.0 * stride * (double(scene.vertex_count()) + added)
+                         : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
-         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added;
+         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit;
 }
 
 double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
@@ -166,6 +173,15 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     PRT_ASSIGN_OR_RETURN(result.final_rays_, RayScene::Build(mesh.positions, mesh.triangles));
     return {};
   });
+  const auto fit = node("fit", [&]() -> Status {
+    MidpointSamples reuse;
+    if (refinement) reuse = [&](uint32_t a, uint32_t b) { return refinement->MidpointSample(a, b); };
+    result.least_squares =
+        FitVertexValues(result.context, mesh, result.transfer, options.least_squares, reuse, progress);
+    state.AddSeconds("fit_tracing", result.least_squares.seconds_tracing);
+    state.AddSeconds("fit_solving", result.least_squares.seconds_solving);
+    return {};
+  });
   // Traces against the input surface's BVH (refinement does not move the surface), so it does
   // not wait for final_bvh.
   const auto measure = node("measure", [&]() -> Status {
@@ -188,9 +204,13 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*transfer, *refine);
     tbb::flow::make_edge(*connectivity, *refine);
     last = refine.get();
-    tbb::flow::make_edge(*refine, *release);
     if (options.final_rays) tbb::flow::make_edge(*refine, *final_bvh);
   }
+  if (options.vertex_values == VertexValues::kLeastSquares) {
+    tbb::flow::make_edge(*last, *fit);
+    last = fit.get();
+  }
+  if (options.refine) tbb::flow::make_edge(*last, *release);
   if (options.environment) tbb::flow::make_edge(start, *light);
   if (options.measure_samples) {
     tbb::flow::make_edge(*last, *measure);

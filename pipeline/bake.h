@@ -1,18 +1,19 @@
 // The bake as one call: a task graph over the stages, run on the caller's TBB arena.
 //
-//   light ────────────────────────────────┐
-//   bvh ──────────► transfer ──┐          │
-//   connectivity ──────────────┴► refine ─┴─► measure ─► compress (writes the .prts)
-//                                         ├─► final_bvh (for renders of the refined mesh)
-//                                         └─► release (frees the refinement's edge map and caches)
+//   light ─────────────────────────────────────────────┐
+//   bvh ──────────► transfer ──┐                       │
+//   connectivity ──────────────┴► refine ─► fit ──┬────┴► measure ─► compress (writes the .prts)
+//                                         │       └─► release (frees the refinement's edge map and caches)
+//                                         └─► final_bvh (for renders of the refined mesh)
 //
 // Nodes that do not depend on each other run concurrently: the light's SH projection and
 // refinement's connectivity (serial) run while Embree builds its BVH and the initial transfer is
 // traced (both parallel), and the output is encoded and written while the BVH over the refined
 // mesh is built and the refinement's state is freed. Inside the nodes, the work runs as parallel
-// loops and pipelines on the same workers. A node that is not asked for (no refinement, no
-// measurement, no output file) is left out of the graph. The output is the same for any thread
-// count: every node is deterministic and reads only what its predecessors finished.
+// loops and pipelines on the same workers. A node that is not asked for (no refinement, point
+// vertex values (no fit), no measurement, no output file) is left out of the graph; `fit` reuses
+// refinement's midpoint samples, so the refinement's state is released after it. The output is the same for
+// any thread count: every node is deterministic and reads only what its predecessors finished.
 #pragma once
 
 #include <cstdio>
@@ -24,6 +25,7 @@
 
 #include "pipeline/compress/compress.h"
 #include "pipeline/core/environment.h"
+#include "pipeline/fit/least_squares.h"
 #include "pipeline/measure.h"
 #include "pipeline/refine/refine.h"
 #include "pipeline/transfer/raycast.h"
@@ -43,6 +45,9 @@ struct BakeSource {
 struct BakeOptions {
   TransferOptions transfer;
   std::optional<RefineOptions> refine;  // empty: keep the input mesh
+  // How the final mesh's vertex values are chosen; least squares adds the fit node.
+  VertexValues vertex_values = VertexValues::kLeastSquares;
+  LeastSquaresOptions least_squares;
   // The light, projected onto SH up to transfer.lmax by the light node (BakeResult::light).
   // Empty: no light node.
   std::optional<Environment> environment;
@@ -85,6 +90,7 @@ struct BakeResult {
   size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
   size_t initial_vertices = 0, initial_triangles = 0;
   RefineStats refine;
+  LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
   ErrorStats error;                       // with BakeOptions::measure_samples
   CompressStats written;                  // with BakeOptions::output
   std::map<std::string, double> seconds;  // per node (inside refine and compress: their parts)
@@ -111,8 +117,10 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
 // (docs/BENCHMARKS.md: `prtbench growth` and the 2.6M-triangle field, plain and refined): a fixed
 // 64 MiB, the loader's ~200 bytes per input triangle, ~100 bytes per output vertex of mesh and BVH
 // plus 4 per transfer coefficient and channel, ~600 bytes per vertex that refinement adds (edges,
-// queue, sample cache), and, when refining, ~220 bytes per input triangle for the connectivity and
-// the initial scoring's midpoint samples. It errs on the high side.
+// queue, sample cache), when refining ~220 bytes per input triangle for the connectivity and
+// the initial scoring's midpoint samples, and for least-squares vertex values ~200 bytes per output
+// triangle (edges, matrix) plus 8 per vertex and coefficient (the right-hand sides). It errs on the
+// high side.
 double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options);
 
 // This machine's physical memory.

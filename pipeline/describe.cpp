@@ -57,6 +57,17 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
     j["midpoint_samples"] = result.refine.midpoint_samples;
     j["budget_overshoot"] = result.refine.overshoot;
   }
+  j["vertex_values"] = VertexValuesName(options.vertex_values);
+  if (options.vertex_values == VertexValues::kLeastSquares) {
+    const LeastSquaresStats& l = result.least_squares;
+    j["least_squares"] = {{"density", options.least_squares.density},
+                          {"smoothness", options.least_squares.smoothness},
+                          {"samples", l.samples},
+                          {"reused_samples", l.reused_samples},
+                          {"rays_cast", l.rays_cast},
+                          {"iterations", l.iterations},
+                          {"residual", l.residual}};
+  }
   if (options.measure_samples) {
     const ErrorStats& e = result.error;
     j["error"] = {{"samples", e.samples},           {"transfer_rms", e.transfer_rms},

@@ -17,11 +17,13 @@ prt_test(format_test)
 prt_test(view_test)
 prt_test(scoring_test)
 prt_test(cluster_test)
+prt_test(least_squares_test)
 
 # The CLI's contract, one case each (tests/cli.sh): help works, bad input exits exactly 2 with a
 # message naming it, outputs appear, output does not depend on the thread count.
 foreach(case help bad_input demo_bake refined_bake threads_identical_output render_does_not_change_the_file
-             out_of_memory_is_reported max_memory_refuses prtbench_smoke make_field_bakes shipped_data_bakes)
+             out_of_memory_is_reported max_memory_refuses prtbench_smoke make_field_bakes shipped_data_bakes
+             vertex_values)
   add_test(NAME cli.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh ${case} $<TARGET_FILE:prtbake>
                                     $<TARGET_FILE:prts_tool> $<TARGET_FILE:prtbench> $<TARGET_FILE:make_field>
                                     ${CMAKE_CURRENT_SOURCE_DIR}/data)

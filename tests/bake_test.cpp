@@ -32,7 +32,8 @@ using TempFile = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 TempFile Temporary() { return TempFile(std::tmpfile(), &std::fclose); }
 
 TEST(Bake, GraphEqualsTheStagesRunOneAfterAnother) {
-  const BakeOptions o = RefinedOptions(3000);
+  BakeOptions o = RefinedOptions(3000);
+  o.vertex_values = VertexValues::kPoint;
   Result<Scene> scene = LoadScene("builtin:box-on-plane");
   ASSERT_TRUE(scene.ok()) << scene.status().message();
   auto rays = RayScene::Build(scene->positions, scene->triangles);
@@ -70,7 +71,7 @@ TEST(Bake, EveryNodeStartsAfterTheNodesItDependsOn) {
     EXPECT_LE(s.start, s.end) << s.stage;
     EXPECT_TRUE(span.emplace(s.stage, s).second) << s.stage << " ran twice";
   }
-  ASSERT_EQ(span.size(), 9u);
+  ASSERT_EQ(span.size(), 10u);
   const auto after = [&](const char* node, const char* input) {
     ASSERT_TRUE(span.count(node) && span.count(input)) << node << " " << input;
     EXPECT_GE(span[node].start, span[input].end) << node << " started before " << input << " ended";
@@ -78,7 +79,9 @@ TEST(Bake, EveryNodeStartsAfterTheNodesItDependsOn) {
   after("transfer", "bvh");
   after("refine", "transfer");
   after("refine", "connectivity");
-  after("measure", "refine");
+  after("fit", "refine");
+  after("measure", "fit");
+  after("release", "fit");
   after("measure", "light");
   after("compress", "measure");
   after("final_bvh", "refine");

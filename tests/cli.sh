@@ -36,6 +36,10 @@ bad_input)  # each bad flag or input: exit 2 and a message naming it, and no out
   says "--tolerance"
   expect_exit 2 "$prtbake" --sh-bits 7 -o x.prts
   says "--sh-bits"
+  expect_exit 2 "$prtbake" --vertex-values bogus --quiet -o x.prts
+  says "--vertex-values: vertex values 'bogus'"
+  expect_exit 2 "$prtbake" --lsq-density nan --quiet -o x.prts
+  says "--lsq-density"
   test ! -e x.prts
   ;;
 demo_bake)  # every output the bake can write appears
@@ -101,6 +105,16 @@ shipped_data_bakes)  # the shipped bunny and maps, as the README's example uses 
     --stats b.json
   grep -q '"vertices": 2129' b.json
   for env in sky forest; do expect_exit 0 "$prts" render b.prts --env "$data/$env.exr" -o $env.png --size 64x48 --quiet; done
+  ;;
+vertex_values)  # least squares by default, recorded in the stats and the file; point on request
+  expect_exit 0 "$prtbake" --rays 64 --budget 1500 --quiet --stats l.json -o l.prts
+  grep -q '"vertex_values": "least-squares"' l.json
+  grep -q '"iterations"' l.json
+  grep -q '"fit_solving"' l.json
+  expect_exit 0 "$prtbake" --rays 64 --budget 1500 --vertex-values point --quiet --stats p.json -o p.prts
+  grep -q '"vertex_values": "point"' p.json
+  if grep -q '"least_squares"' p.json; then echo "a point bake reports a fit" >&2; exit 1; fi
+  "$prts" info --json l.prts | grep -q '"vertex_values": "least-squares"'
   ;;
 *)
   echo "unknown case $case_name" >&2

@@ -22,6 +22,7 @@ namespace {
 
 Result<BakeResult> BakeRefined(const std::string& source, RefineOptions r, int rays = 256) {
   BakeOptions o = DefaultBakeOptions(rays);
+  o.vertex_values = VertexValues::kPoint;  // the values refinement itself traced
   o.refine = r;
   return testing::LoadAndBake(source, o);
 }

@@ -43,8 +43,10 @@ TEST(Transfer, UnshadowedPlusZMatchesTheClampedCosineZonalCoefficients) {
     EXPECT_NEAR(t[i], 0.0, 3e-3) << i;  // m != 0, and l = 3 (odd l >= 3 vanish)
 }
 
+// Point values: these tests are about the transfer traced at the vertices.
 Result<BakeResult> Bake(Scene scene, int lmax, int rays, TransferMode mode) {
   BakeOptions o;
+  o.vertex_values = VertexValues::kPoint;
   o.transfer.lmax = lmax;
   o.transfer.rays = rays;
   o.transfer.mode = mode;
@@ -416,6 +418,7 @@ TEST(Contact, RefinementsNewVerticesAndSamplesOnAContactLineAreNotBlack) {
     Result<Scene> scene = LoadScene("builtin:box-on-plane");
     ASSERT_TRUE(scene.ok()) << scene.status().message();
     BakeOptions o = DefaultBakeOptions(1024, 20000);
+    o.vertex_values = VertexValues::kPoint;
     o.refine->uniform = uniform;
     auto bake = RunBake(std::move(scene).value(), o);
     ASSERT_TRUE(bake.ok()) << bake.status().message();

@@ -29,6 +29,7 @@ using prt::Status;
 const prt::TransferOptions kTransfer;
 const prt::RefineOptions kRefine;
 const prt::CompressOptions kCompress;
+const prt::BakeOptions kBake;
 
 struct Args {
   std::string input = "builtin:box-on-plane";
@@ -51,6 +52,8 @@ struct Args {
   size_t measure = 0;
   bool wireframe = false;
   std::string priority = prt::PriorityName(kRefine.priority);
+  std::string vertex_values = prt::VertexValuesName(kBake.vertex_values);
+  double lsq_density = kBake.least_squares.density;
   std::string output;  // empty: input stem + .prts
   uint32_t sh_bits = kCompress.sh_bits, position_bits = kCompress.position_bits,
            cluster_vertices = kCompress.cluster_vertices;
@@ -105,6 +108,12 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   } else if (args.uniform) {
     return prt::InvalidInput("--uniform needs --budget");
   }
+  Result<prt::VertexValues> values = prt::ParseVertexValues(args.vertex_values);
+  if (!values.ok()) return prt::WithFlag("--vertex-values", values.status());
+  o.vertex_values = values.value();
+  o.least_squares.density = args.lsq_density;
+  if (Status s = prt::CheckLeastSquaresOptions(o.least_squares); !s.ok())
+    return prt::WithFlag("--lsq-density", s);
   o.measure_samples = args.measure;
   o.compress.sh_bits = args.sh_bits;
   o.compress.position_bits = args.position_bits;
@@ -240,7 +249,8 @@ int main(int argc, char** argv) {
   CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
   Args args;
   app.add_option("input", args.input,
-                 "mesh file (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:room | builtin:sphere-on-plane | "
+                 "mesh file (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:room | "
+                 "builtin:sphere-on-plane | "
                  "builtin:sphere")
       ->capture_default_str();
   app.add_option("--lmax", args.lmax, "highest SH band l (coefficients: (lmax+1)^2)")
@@ -287,6 +297,13 @@ int main(int argc, char** argv) {
          "queue order: error-area (error x sqrt(area), lowers RMS error fastest) or error (the paper's)")
       ->capture_default_str();
   app.add_flag("--wireframe", args.wireframe, "draw the mesh's edges over --render");
+  app.add_option("--vertex-values", args.vertex_values,
+                 "point (the traced value at each vertex) | least-squares (the values whose interpolation "
+                 "fits samples over the whole surface best, docs/METHOD.md)")
+      ->capture_default_str();
+  app.add_option("--lsq-density", args.lsq_density,
+                 "least-squares interior samples per triangle of mean area (at least one per triangle)")
+      ->capture_default_str();
   app.add_option("--max-memory", args.max_memory_mib,
                  "refuse bakes whose estimated peak memory exceeds this many MiB (default: 90% of RAM)")
       ->check(CLI::PositiveNumber);

@@ -30,4 +30,20 @@ double TriangleArea(const Scene& scene, size_t t) {
   return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
 }
 
+void MidpointAttributes(const Scene& scene, uint32_t va, uint32_t vb, float pos[3], float normal[3],
+                        float albedo[3]) {
+  const float *a = &scene.positions[3 * size_t(va)], *b = &scene.positions[3 * size_t(vb)];
+  const float *na = &scene.normals[3 * size_t(va)], *nb = &scene.normals[3 * size_t(vb)];
+  const float *ca = &scene.albedo[3 * size_t(va)], *cb = &scene.albedo[3 * size_t(vb)];
+  // Written symmetrically in a and b, so both orders give the same bits.
+  float n[3];
+  for (int i = 0; i < 3; ++i) {
+    pos[i] = 0.5f * (a[i] + b[i]);
+    n[i] = na[i] + nb[i];
+    albedo[i] = 0.5f * (ca[i] + cb[i]);
+  }
+  const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  for (int i = 0; i < 3; ++i) normal[i] = len > 0 ? n[i] / len : na[i];
+}
+
 }  // namespace prt

@@ -68,4 +68,10 @@ inline std::array<double, 3> TriangleNormal(const float a[3], const float b[3], 
 // Area of triangle t of the scene, in double.
 double TriangleArea(const Scene& scene, size_t t);
 
+// Position, unit normal and albedo of the midpoint of vertices a and b (the normal of a + b
+// normalised, a's where they cancel); symmetric in a and b to the bit. Refinement's new vertices
+// and every edge sample use it, so a sample and the vertex it becomes agree exactly.
+void MidpointAttributes(const Scene& scene, uint32_t a, uint32_t b, float position[3], float normal[3],
+                        float albedo[3]);
+
 }  // namespace prt

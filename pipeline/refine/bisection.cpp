@@ -71,18 +71,7 @@ int Bisection::LongestEdge(uint32_t t) const {
 
 void Bisection::MidpointAttributes(uint32_t va, uint32_t vb, float pos[3], float normal[3],
                                    float albedo[3]) const {
-  const float *a = Pos(va), *b = Pos(vb);
-  const float *na = &scene_.normals[3 * size_t(va)], *nb = &scene_.normals[3 * size_t(vb)];
-  const float *ca = &scene_.albedo[3 * size_t(va)], *cb = &scene_.albedo[3 * size_t(vb)];
-  // Written symmetrically in a and b, so both orders give the same bits.
-  float n[3];
-  for (int i = 0; i < 3; ++i) {
-    pos[i] = 0.5f * (a[i] + b[i]);
-    n[i] = na[i] + nb[i];
-    albedo[i] = 0.5f * (ca[i] + cb[i]);
-  }
-  const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-  for (int i = 0; i < 3; ++i) normal[i] = len > 0 ? n[i] / len : na[i];
+  prt::MidpointAttributes(scene_, va, vb, pos, normal, albedo);
 }
 
 uint32_t Bisection::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t position_id) {

@@ -55,6 +55,10 @@ class Refiner {
   // Builds the connectivity; reads only the mesh's positions and triangles.
   Refiner(const RefineOptions& options, Scene& scene);
   RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress);
+  const float* MidpointSample(uint32_t a, uint32_t b) const {
+    const uint32_t* sample = sample_of_.Find(PairKey(a, b));
+    return sample ? &samples_[size_t(*sample) * stride_] : nullptr;
+  }
 
  private:
   // The new vertex's transfer: the midpoint sample of (a, b) when there is one, else traced
@@ -297,6 +301,8 @@ Refinement::~Refinement() = default;
 RefineStats Refinement::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
   return impl_->Run(ctx, transfer, progress);
 }
+
+const float* Refinement::MidpointSample(uint32_t a, uint32_t b) const { return impl_->MidpointSample(a, b); }
 
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
                    const ProgressFn& progress) {

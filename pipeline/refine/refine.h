@@ -84,6 +84,9 @@ class Refinement {
   // Refines the scene in place and extends `transfer` (which must hold every vertex's transfer) to
   // the new vertices. Call once. Deterministic: the same result for any thread count.
   RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress = {});
+  // After Run: the transfer traced at the midpoint of vertices a and b (the sampled estimator's
+  // cache), or null. Valid while this object lives.
+  const float* MidpointSample(uint32_t a, uint32_t b) const;
 
  private:
   std::unique_ptr<Refiner> impl_;

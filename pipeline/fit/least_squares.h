@@ -1,0 +1,81 @@
+// Least-squares vertex values (Kavan, Bargteil and Sloan, "Least Squares Vertex Baking", EGSR 2011),
+// after refinement and before compression.
+//
+// A runtime shows t~(x) = sum_i x_i phi_i(x), the vertex values x_i blended by the hat functions
+// phi_i (barycentric weights). Point values, x_i = t(v_i), make t~ exact at the vertices only; the
+// values that make the picture closest to the truth over the whole surface minimise
+//
+//   E(x) = integral_S |t~(x) - t(x)|^2 dA + lambda * sum_edges W_e (x_a - x_b)^2.
+//
+// The integral is a quadrature over samples s with area weights w_s: per triangle of area A, its
+// three edge midpoints and n >= 1 interior points (n grows with A), each weighted A / (3 + n). With
+// the midpoints alone this is the midpoint rule, exact for quadratics, so every triangle's local
+// matrix is its mass matrix and the system is well posed without the regulariser; the interior
+// points see what changes inside a triangle (a shadow edge crossing it). The small regulariser
+// (lambda W_e, W_e the edge's own quadrature weight) keeps sliver triangles from pulling vertices
+// apart. Setting the gradient to zero gives
+//
+//   (M + lambda L) x = b,   M_ij = sum_s w_s phi_i(s) phi_j(s),   b_i = sum_s w_s phi_i(s) t(s),
+//
+// one sparse symmetric positive-definite matrix with the mesh's vertex adjacency, the same for
+// every coefficient and channel: each of the (lmax+1)^2 x channels columns is solved by conjugate
+// gradient with a diagonal preconditioner, started from the point values. Hard-edge copies are
+// separate vertices, so separate unknowns, tied only to their own faces' samples.
+//
+// Samples are traced like vertices (contact-robust origins: an edge midpoint starts its rays in
+// the faces on either side of the edge, transfer.h). A midpoint that refinement already traced
+// (the sampled estimator's cache) is reused. Memory: the right-hand sides (8 bytes per vertex and
+// column), the matrix (12 bytes per nonzero), the edge list (16 bytes per half-edge), and samples
+// traced in chunks, never all at once.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string_view>
+
+#include "pipeline/core/progress.h"
+#include "pipeline/transfer/transfer.h"
+
+namespace prt {
+
+// How vertex values are chosen: the traced value at the vertex (its limit from its own faces) or
+// the least-squares fit over the surface.
+enum class VertexValues : uint32_t { kPoint = 0, kLeastSquares = 1 };
+inline constexpr const char* kVertexValuesNames[] = {"point", "least-squares"};
+// The choice called `name` (a kVertexValuesNames spelling); fails naming the choices.
+Result<VertexValues> ParseVertexValues(std::string_view name);
+const char* VertexValuesName(VertexValues values);
+
+struct LeastSquaresOptions {
+  // Interior samples per triangle of the mean area; a triangle of area A gets
+  // max(1, round(density * A / mean area)).
+  double density = 1;
+  double smoothness = 1e-3;  // lambda, relative to the quadrature's own weights
+  double tolerance = 1e-6;   // conjugate gradient: |residual| / |b| per column
+  int max_iterations = 1000;
+};
+
+struct LeastSquaresStats {
+  size_t samples = 0;         // edge midpoints and interior points in the quadrature
+  size_t reused_samples = 0;  // midpoints refinement had traced
+  size_t rays_cast = 0;       // for the samples traced here
+  size_t iterations = 0;      // the most any column took
+  double residual = 0;        // the largest final relative residual of any column
+  double seconds_tracing = 0, seconds_solving = 0;
+};
+
+// The transfer refinement already traced at the midpoint of vertices a and b (for the same
+// attributes MidpointAttributes gives), or null.
+using MidpointSamples = std::function<const float*(uint32_t a, uint32_t b)>;
+
+// Fails, naming the quantity, when an option is out of range.
+Status CheckLeastSquaresOptions(const LeastSquaresOptions& options);
+
+// Replaces every vertex value of `transfer` (which holds the point values) by the least-squares
+// fit above over `scene`, tracing the samples with `ctx` and reusing `reuse`'s. Deterministic: the
+// same values for any thread count.
+LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
+                                  const LeastSquaresOptions& options, const MidpointSamples& reuse = {},
+                                  const ProgressFn& progress = {});
+
+}  // namespace prt
