@@ -12,3 +12,8 @@ target_link_libraries(prtbench PRIVATE prt_io prt_pipeline embree draco::draco C
 # Google Benchmark microbenchmarks of the hot kernels.
 add_executable(prt_kernels kernels.cpp)
 target_link_libraries(prt_kernels PRIVATE prt_io prt_pipeline benchmark::benchmark prtbake_warnings)
+
+# The per-side copies experiment (docs/RESULTS.md, bench/contact_experiment.sh).
+add_executable(side_copies side_copies.cpp)
+target_link_libraries(side_copies PRIVATE prt_io prt_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
+                                          prtbake_warnings)

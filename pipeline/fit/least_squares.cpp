@@ -142,10 +142,11 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
   double total_area = 0;
   for (size_t t = 0; t < triangles; ++t) total_area += area[t] = TriangleArea(scene, t);
   const double mean_area = total_area / double(triangles);
+  const double density = std::max(options.density, double(options.min_interior_samples) / double(triangles));
   std::vector<uint32_t> interior(triangles);
   std::vector<double> weight(triangles);
   for (size_t t = 0; t < triangles; ++t) {
-    const double share = mean_area > 0 ? options.density * area[t] / mean_area : 1.0;
+    const double share = mean_area > 0 ? density * area[t] / mean_area : 1.0;
     interior[t] = std::clamp<uint32_t>(uint32_t(std::llround(share)), 1, kMaxInterior);
     weight[t] = area[t] / (3.0 + interior[t]);
   }

@@ -48,8 +48,12 @@ const char* VertexValuesName(VertexValues values);
 
 struct LeastSquaresOptions {
   // Interior samples per triangle of the mean area; a triangle of area A gets
-  // max(1, round(density * A / mean area)).
+  // max(1, round(density * A / mean area)), at most 64.
   double density = 1;
+  // A coarse mesh's triangles are few and large, and a handful of samples each misjudges them
+  // (measured: 240 triangles at density 1 fit worse than point values): the density rises to give
+  // at least this many interior samples in all, which costs little on a mesh that small.
+  size_t min_interior_samples = 1 << 14;
   double smoothness = 1e-3;  // lambda, relative to the quadrature's own weights
   double tolerance = 1e-6;   // conjugate gradient: |residual| / |b| per column
   int max_iterations = 1000;
