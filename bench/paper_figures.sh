@@ -45,7 +45,8 @@ done
   echo "# The paper's figure: uniform against adaptive at the same triangle count"
   echo
   echo "Made by \`bash bench/paper_figures.sh $rays\` ($(date -u +%Y-%m-%d), $(nproc) cores): $rays rays per vertex,"
-  echo "the sampled estimator, ${size} pixels, the reference traced per pixel with each bake's own direction set."
+  echo "the sampled estimator, contact-robust origins and least-squares vertex values (the defaults), ${size} pixels,"
+  echo "the reference traced per pixel with each bake's own direction set."
   echo "RMSE and max are of |interpolated - reference| (RGB) per pixel, relative to the reference's peak."
   echo
   echo "| scene | environment | triangles | uniform RMSE | adaptive RMSE | adaptive / uniform | uniform max | adaptive max |"

@@ -207,9 +207,14 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
           const size_t lo = g * kGroup, hi = std::min(count, lo + kGroup);
           float origin[3][kGroup] = {}, dir[3][kGroup] = {};
           bool active[kGroup], occluded[kGroup];
+          // RayOrigin's two steps, the first once per point: the same bits.
           SectorView view[kGroup] = {};
-          if (sectors)
-            for (size_t v = lo; v < hi; ++v) view[v - lo] = ViewOf(*sectors, v);
+          float base[3][kGroup] = {};
+          for (size_t v = lo; v < hi; ++v) {
+            if (sectors) view[v - lo] = ViewOf(*sectors, v);
+            for (int a = 0; a < 3; ++a)
+              base[a][v - lo] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
+          }
           for (size_t j = 0; j < n; ++j) {
             bool any = false;
             for (size_t i = 0; i < kGroup; ++i) {
@@ -224,9 +229,14 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
               active[i] = shadowed && w > 0;
               any |= active[i];
               if (active[i]) {
-                float o[3];
-                RayOrigin(ctx, &positions[3 * v], &normals[3 * v], view[i], j, o);
-                for (int a = 0; a < 3; ++a) origin[a][i] = o[a];
+                const SectorView& s = view[i];
+                if (s.count == 0) {
+                  for (int a = 0; a < 3; ++a) origin[a][i] = base[a][i];
+                } else {
+                  uint32_t k = 0;
+                  while (k + 1 < s.count && s.cumulative[k] <= ctx.sector_u[j]) ++k;
+                  for (int a = 0; a < 3; ++a) origin[a][i] = base[a][i] + s.step[3 * k + a];
+                }
               }
               dir[0][i] = d.x[j];
               dir[1][i] = d.y[j];
