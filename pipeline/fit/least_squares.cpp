@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/names.h"
 #include "pipeline/core/stopwatch.h"
 
 namespace prt {
@@ -109,9 +110,8 @@ size_t Trace(const TransferContext& ctx, Batch& batch, size_t stride, std::vecto
 }  // namespace
 
 Result<VertexValues> ParseVertexValues(std::string_view name) {
-  for (VertexValues v : {VertexValues::kPoint, VertexValues::kLeastSquares})
-    if (name == VertexValuesName(v)) return v;
-  return InvalidInput("vertex values '" + std::string(name) + "': expected point or least-squares");
+  PRT_ASSIGN_OR_RETURN(const uint32_t i, ParseName(kVertexValuesNames, "vertex values", name));
+  return VertexValues(i);
 }
 
 const char* VertexValuesName(VertexValues values) { return kVertexValuesNames[size_t(values)]; }

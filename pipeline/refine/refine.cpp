@@ -8,6 +8,7 @@
 #include <queue>
 #include <string>
 
+#include "pipeline/core/names.h"
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/refine/bisection.h"
 #include "pipeline/refine/flat_table.h"
@@ -27,9 +28,8 @@ struct QueueEntry {
 }  // namespace
 
 Result<Priority> ParsePriority(std::string_view name) {
-  for (Priority p : {Priority::kError, Priority::kErrorArea})
-    if (name == PriorityName(p)) return p;
-  return InvalidInput("priority '" + std::string(name) + "': expected error or error-area");
+  PRT_ASSIGN_OR_RETURN(const uint32_t i, ParseName(kPriorityNames, "priority", name));
+  return Priority(i);
 }
 
 const char* PriorityName(Priority priority) { return kPriorityNames[size_t(priority)]; }

@@ -2,17 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <string>
+
+#include "pipeline/core/names.h"
 
 namespace prt {
 
 Result<Estimator> ParseEstimator(std::string_view name) {
-  std::string choices;
-  for (Estimator e : kEstimators) {
-    if (name == EstimatorName(e)) return e;
-    choices += (choices.empty() ? "" : ", ") + std::string(EstimatorName(e));
-  }
-  return InvalidInput("estimator '" + std::string(name) + "': expected one of " + choices);
+  // The file's names of the four estimators: relative to sampled, after "none".
+  const std::span<const char* const> names =
+      std::span(kFileEstimatorNames).subspan(uint32_t(Estimator::kRelative), std::size(kEstimators));
+  PRT_ASSIGN_OR_RETURN(const uint32_t i, ParseName(names, "estimator", name));
+  return kEstimators[i];
 }
 
 const char* EstimatorName(Estimator e) { return EstimatorName(FileEstimator(uint32_t(e))); }

@@ -10,14 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/names.h"
 #include "pipeline/core/sh.h"
 
 namespace prt {
 
 Result<TransferMode> ParseTransferMode(std::string_view name) {
-  for (TransferMode m : {TransferMode::kUnshadowed, TransferMode::kShadowed})
-    if (name == TransferModeName(m)) return m;
-  return InvalidInput("transfer mode '" + std::string(name) + "': expected unshadowed or shadowed");
+  PRT_ASSIGN_OR_RETURN(const uint32_t i, ParseName(kFileTransferModeNames, "transfer mode", name));
+  return TransferMode(i);
 }
 
 const char* TransferModeName(TransferMode mode) { return TransferModeName(FileTransferMode(uint32_t(mode))); }
