@@ -28,7 +28,7 @@ std::optional<Camera> CameraOf(const std::string& provenance) {
   if (!vec3("eye", cam.eye) || !vec3("target", cam.target) || !vec3("up", cam.up)) return std::nullopt;
   if (!c.contains("fov_degrees") || !c["fov_degrees"].is_number()) return std::nullopt;
   cam.fov_degrees = c["fov_degrees"].get<float>();
-  if (!(cam.fov_degrees > 1 && cam.fov_degrees < 179)) return std::nullopt;
+  if (!CheckCamera(cam).ok()) return std::nullopt;
   return cam;
 }
 

@@ -96,9 +96,22 @@ Status CheckBakeOptions(const BakeOptions& options) {
   return CheckCompressOptions(options.compress);
 }
 
+// The triangles a refinement can reach: its budget, or with a tolerance alone, what --min-edge and
+// --max-depth allow (a triangle whose longest edge is e has an area of at least about 0.2 e^2 when
+// bisection keeps its angles bounded).
+size_t ReachableTriangles(const Scene& scene, const RefineOptions& r) {
+  if (r.budget) return r.budget;
+  const double min_edge = MinEdgeFor(r, scene);
+  double area = 0;
+  for (size_t t = 0; t < scene.triangle_count(); ++t) area += TriangleArea(scene, t);
+  const double by_depth = double(scene.triangle_count()) * std::ldexp(1.0, std::min(r.max_depth, 40));
+  const double by_edge = min_edge > 0 ? area / (0.2 * min_edge * min_edge) : by_depth;
+  return size_t(std::min({by_depth, by_edge, 1e15}));
+}
+
 double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   const bool refine = options.refine.has_value();
-  const size_t budget = refine ? options.refine->budget : 0;
+  const size_t budget = refine ? ReachableTriangles(scene, *options.refine) : 0;
   const double added = double(budget > scene.triangle_count() ? budget - scene.triangle_count() : 0) / 2;
   const double stride = double(ChannelCount(scene)) * ShCoeffCount(options.transfer.lmax);
   // The fit holds the edge list, the matrix and 8 bytes per vertex and column, while the

@@ -116,6 +116,44 @@ vertex_values)  # least squares by default, recorded in the stats and the file; 
   if grep -q '"least_squares"' p.json; then echo "a point bake reports a fit" >&2; exit 1; fi
   "$prts" info --json l.prts | grep -q '"vertex_values": "least-squares"'
   ;;
+outputs_are_not_inputs)  # no output may be an input (however spelled) or another output; nothing is written
+  cp "$data/bunny.obj" m.obj
+  ln -s m.obj link.obj
+  sum=$(md5sum m.obj)
+  for out in "-o m.obj" "-o ./m.obj" "-o link.obj" "--render m.obj" "--export-ply $d/m.obj" "--stats link.obj"; do
+    # shellcheck disable=SC2086
+    expect_exit 2 "$prtbake" m.obj --rays 16 --quiet $out
+    says "would destroy the input"
+  done
+  expect_exit 2 "$prtbake" --rays 16 --quiet --render x.png --stats x.png -o x.prts
+  says "is also the output of --render"
+  test "$(md5sum m.obj)" = "$sum"
+  test ! -e x.png && test ! -e x.prts
+  expect_exit 0 "$prtbake" m.obj --rays 16 --quiet -o m.prts
+  cp m.prts keep.prts
+  expect_exit 2 "$prts" render m.prts -o m.prts --quiet
+  expect_exit 2 "$prts" extract m.prts --cluster 0 -o ./m.prts
+  expect_exit 2 "$prts" export m.prts -o m.prts
+  cmp m.prts keep.prts
+  ;;
+odd_arguments)  # values CLI11's checks let through (NaN, wrapped or saturated integers), and cameras Embree cannot take
+  for args in "--tolerance nan" "--min-edge nan --budget 500" "--max-memory nan" "--lsq-density inf" "--budget -1" \
+              "--seed 99999999999999999999999"; do
+    # shellcheck disable=SC2086
+    expect_exit 2 "$prtbake" $args --quiet -o x.prts
+    says "${args%% *}"
+  done
+  expect_exit 2 "$prtbake" "$data/bunny.obj" --tolerance 0.0001 --max-memory 200 --quiet -o x.prts
+  says "--max-memory"  # a tolerance alone can refine down to --min-edge, and the estimate says so
+  test ! -e x.prts
+  expect_exit 0 "$prtbake" --rays 16 --quiet -o a.prts
+  for camera in 0,5,0,0,0,0,0,1,0 1,1,1,1,1,1,0,1,0 0,1,5,0,0,0,0,0,0 1e20,0,0,0,0,0,0,1,0; do
+    expect_exit 2 "$prts" render a.prts -o c.png --camera $camera --size 16x16 --quiet
+    says "camera"
+  done
+  expect_exit 0 "$prts" render a.prts -o c.png --camera 0,5,0.01,0,0,0,0,1,0 --size 16x16 --quiet
+  expect_exit 2 "$prts" render a.prts -o e.png --view error --error-scale nan --size 16x16 --quiet
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

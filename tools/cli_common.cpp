@@ -3,8 +3,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <new>
@@ -58,6 +61,39 @@ ProgressFn MakeProgressBar(bool enabled) {
 
 void FinishProgress() {
   if (g_drawn.exchange(false)) std::fprintf(stderr, "\n");
+}
+
+Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::string>>& inputs,
+                                const std::vector<std::pair<std::string, std::string>>& outputs) {
+  namespace fs = std::filesystem;
+  // Two names are one file when both exist and are equivalent, or when they resolve to the same
+  // absolute path (an output that does not exist yet).
+  const auto same = [](const std::string& a, const std::string& b) {
+    std::error_code e1, e2;
+    if (fs::exists(a, e1) && fs::exists(b, e2)) return fs::equivalent(a, b, e1) && !e1;
+    return fs::weakly_canonical(a, e1) == fs::weakly_canonical(b, e2) && !e1 && !e2;
+  };
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const auto& [flag, path] = outputs[i];
+    if (path.empty() || path == "-") continue;
+    for (const auto& [input_flag, input] : inputs) {
+      std::error_code ec;
+      if (input.empty() || !fs::is_regular_file(input, ec)) continue;
+      if (same(path, input))
+        return InvalidInput(flag + " " + path + ": is the input " + input_flag + " " + input +
+                            "; writing it would destroy the input");
+    }
+    for (size_t j = 0; j < i; ++j)
+      if (!outputs[j].second.empty() && same(path, outputs[j].second))
+        return InvalidInput(flag + " " + path + ": is also the output of " + outputs[j].first);
+  }
+  return Status::Ok();
+}
+
+std::string FiniteNumber(const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  return std::isfinite(v) && end && *end == '\0' ? std::string() : "expected a finite number, got " + text;
 }
 
 Status WithFlag(const std::string& flag, const Status& status) {

@@ -3,6 +3,8 @@
 
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "pipeline/core/progress.h"
 #include "prts/status.h"
@@ -18,6 +20,15 @@ void FinishProgress();
 // A lower layer's error about a value (which names the quantity), said as the flag that gave it:
 // "FLAG: message". Ok stays ok.
 Status WithFlag(const std::string& flag, const Status& status);
+
+// Fails, naming both, when an output would overwrite an input (the same file, however it is
+// spelled: links and relative paths included) or two outputs are the same file. Empty names and
+// names of inputs that are not files (builtin:..., sky) are skipped. Call before writing anything.
+Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::string>>& inputs,
+                                const std::vector<std::pair<std::string, std::string>>& outputs);
+
+// A CLI11 check that the number is finite (CLI11's own range checks let NaN through).
+std::string FiniteNumber(const std::string& text);
 
 // Prints "prog: message" to stderr and returns the status's exit code.
 int ReportError(const std::string& program, const Status& status);

@@ -5,6 +5,7 @@
 #include <tbb/info.h>
 
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -181,6 +182,15 @@ int Run(const Args& args) {
   if (!parsed.ok()) return fail(parsed.status());
   prt::BakeOptions& options = parsed.value();
 
+  // Nothing is written over an input, and no two outputs are one file.
+  if (Status s = prt::CheckOutputsAreNotInputs({{"mesh", args.input}, {"--env", args.env}},
+                                               {{"-o", options.source.output},
+                                                {"--render", args.render},
+                                                {"--export-ply", args.export_ply},
+                                                {"--stats", args.stats}});
+      !s.ok())
+    return fail(s);
+
   // load
   const prt::Stopwatch loading;
   Result<prt::Scene> scene = Load(args, options);
@@ -236,6 +246,19 @@ int Run(const Args& args) {
   return 0;
 }
 
+// CLI11 checks for what its own let through: NaN (every comparison with it is false) and
+// integers that do not fit (they wrap or saturate).
+const CLI::Validator kFinite([](std::string& text) { return prt::FiniteNumber(text); }, "FINITE");
+const CLI::Validator kWholeUint64(
+    [](std::string& text) {
+      uint64_t value = 0;
+      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+      return error == std::errc() && end == text.data() + text.size()
+                 ? std::string()
+                 : "expected a whole number from 0 to 18446744073709551615, got " + text;
+    },
+    "UINT64");
+
 std::string EstimatorChoices() {
   std::string s;
   for (prt::Estimator e : prt::kEstimators)
@@ -272,12 +295,18 @@ int main(int argc, char** argv) {
   app.add_option("--threads", args.threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  app.add_option("--seed", args.seed, "seed of the direction set's rotation")->capture_default_str();
+  app.add_option("--seed", args.seed, "seed of the direction set's rotation")
+      ->check(kWholeUint64)
+      ->capture_default_str();
   app.add_flag("--quiet", args.quiet, "no progress or messages on stderr");
-  app.add_option("--budget", args.budget, "refine until the mesh has this many triangles");
+  app.add_option(
+         "--budget", args.budget,
+         "refine until the mesh has this many triangles (without --budget or --tolerance nothing is refined)")
+      ->check(CLI::Range(size_t(1), size_t(1) << 31));
   app.add_option("--tolerance", args.tolerance,
                  "refine until every triangle's error (relative to the largest |t|) is at most this; with "
                  "'sampled' it bounds the radiance error under any unit-power light")
+      ->check(kFinite)
       ->check(CLI::PositiveNumber);
   app.add_option("--estimator", args.estimator, "edge error estimate: " + EstimatorChoices())
       ->capture_default_str();
@@ -285,6 +314,7 @@ int main(int argc, char** argv) {
   app.add_option("--min-edge", args.min_edge,
                  "do not split triangles whose longest edge is shorter (default " +
                      std::to_string(prt::kDefaultMinEdgeFraction).substr(0, 5) + " x scene diagonal)")
+      ->check(kFinite)
       ->check(CLI::NonNegativeNumber);
   app.add_option("--max-depth", args.max_depth, "do not split a triangle bisected this often")
       ->check(CLI::Range(1, prt::kMaxDepth))
@@ -303,9 +333,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--lsq-density", args.lsq_density,
                  "least-squares interior samples per triangle of mean area (at least one per triangle)")
+      ->check(kFinite)
       ->capture_default_str();
   app.add_option("--max-memory", args.max_memory_mib,
                  "refuse bakes whose estimated peak memory exceeds this many MiB (default: 90% of RAM)")
+      ->check(kFinite)
       ->check(CLI::PositiveNumber);
   app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
   app.add_option("--sh-bits", args.sh_bits,

@@ -46,4 +46,26 @@ void MidpointAttributes(const Scene& scene, uint32_t va, uint32_t vb, float pos[
   for (int i = 0; i < 3; ++i) normal[i] = len > 0 ? n[i] / len : na[i];
 }
 
+Status CheckCamera(const Camera& c) {
+  double forward[3], up2 = 0, f2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    for (float x : {c.eye[a], c.target[a], c.up[a]})
+      if (!std::isfinite(x) || std::abs(x) > 1e15f)
+        return InvalidInput("camera: coordinates must be finite numbers of at most 1e15 in size");
+    forward[a] = double(c.target[a]) - c.eye[a];
+    f2 += forward[a] * forward[a];
+    up2 += double(c.up[a]) * c.up[a];
+  }
+  if (!(f2 > 0)) return InvalidInput("camera: the eye is at the target");
+  if (!(up2 > 0)) return InvalidInput("camera: the up vector has zero length");
+  const double cross[3] = {forward[1] * c.up[2] - forward[2] * c.up[1],
+                           forward[2] * c.up[0] - forward[0] * c.up[2],
+                           forward[0] * c.up[1] - forward[1] * c.up[0]};
+  if (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2] <= 1e-12 * f2 * up2)
+    return InvalidInput("camera: the up vector is along the view direction; give one across it");
+  if (!(c.fov_degrees > 1 && c.fov_degrees < 179))
+    return InvalidInput("camera: the field of view must be in (1, 179) degrees");
+  return Status::Ok();
+}
+
 }  // namespace prt

@@ -19,6 +19,11 @@ struct Camera {
   float fov_degrees = 40;
 };
 
+// Fails, saying what is wrong, unless the camera can be rendered: finite coordinates of at most
+// 1e15 in size, an eye apart from its target, an up vector of non-zero length that is not along the
+// view direction, a field of view in (1, 179) degrees.
+Status CheckCamera(const Camera& camera);
+
 struct Scene {
   // Per vertex, 3 floats each (x, y, z / r, g, b), vertex v at [3v, 3v+3).
   std::vector<float> positions;

@@ -15,6 +15,9 @@ using prt::Status;
 
 int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,
             const ViewArgs& a, bool json, bool quiet, unsigned threads) {
+  if (Status s = CheckOutputsAreNotInputs({{"a", path_a}, {"b", path_b}, {"--env", a.env}}, {{"-o", output}});
+      !s.ok())
+    return ReportError("prts compare", s);
   const char* prog = "prts compare";
   Result<LoadedBake> bake_a = LoadBake(path_a, threads);
   if (!bake_a.ok()) return prt::ReportError(prog, bake_a.status());

@@ -14,6 +14,8 @@
 namespace prt::cli {
 
 int Export(const std::string& path, const std::string& output, const std::string& env, unsigned threads) {
+  if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", env}}, {{"-o", output}}); !s.ok())
+    return ReportError("prts export", s);
   if (const auto e = std::filesystem::path(output).extension(); e != ".glb" && e != ".ply")
     return prt::ReportError("prts export",
                             prt::InvalidInput("-o " + output + ": expected a .glb or .ply name"));

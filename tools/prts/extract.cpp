@@ -9,6 +9,8 @@
 namespace prt::cli {
 
 int Extract(const std::string& path, uint32_t cluster, const std::string& output) {
+  if (Status s = CheckOutputsAreNotInputs({{"file", path}}, {{"-o", output}}); !s.ok())
+    return ReportError("prts extract", s);
   prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
   if (!file.ok()) return prt::ReportError("prts extract", file.status());
   const prt::PrtsInfo& info = file->info();

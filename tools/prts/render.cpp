@@ -15,6 +15,8 @@ using prt::Status;
 
 int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
            unsigned threads) {
+  if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", a.env}}, {{"-o", output}}); !s.ok())
+    return ReportError("prts render", s);
   const char* prog = "prts render";
   if (a.view != "radiance" && a.view != "error" && a.view != "density")
     return prt::ReportError(prog,

@@ -66,8 +66,7 @@ Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
     for (int i = 0; i < 3; ++i)
       c.eye[i] = float(n[i]), c.target[i] = float(n[3 + i]), c.up[i] = float(n[6 + i]);
     if (n.size() == 10) c.fov_degrees = float(n[9]);
-    if (!(c.fov_degrees > 1 && c.fov_degrees < 179))
-      return prt::InvalidInput("--camera: field of view must be in (1, 179) degrees");
+    if (Status s = prt::CheckCamera(c); !s.ok()) return prt::WithFlag("--camera " + a.camera, s);
     v.render.camera = c;
   } else {
     v.render.camera = prt::AutoCamera(scene, 40, float(w) / float(h));
