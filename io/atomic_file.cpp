@@ -1,6 +1,7 @@
 #include "io/atomic_file.h"
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -57,19 +58,44 @@ void Unregister(int slot) {
 
 }  // namespace
 
-AtomicFile::AtomicFile(std::string path)
-    : path_(std::move(path)), temp_(path_ + ".tmp" + std::to_string(getpid())) {}
+namespace {
+
+// The permissions a file created by open(2) would get: 0666 less the umask, read once (umask can
+// only be read by setting it).
+mode_t CreatedFileMode() {
+  static const mode_t mode = [] {
+    const mode_t mask = umask(0);
+    umask(mask);
+    return mode_t(0666 & ~mask);
+  }();
+  return mode;
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {}
 
 AtomicFile::~AtomicFile() {
   if (file_) std::fclose(file_);
-  if (!committed_) std::remove(temp_.c_str());
+  if (!committed_ && !temp_.empty()) std::remove(temp_.c_str());
   Unregister(slot_);
 }
 
 Status AtomicFile::Open() {
-  file_ = std::fopen(temp_.c_str(), "w+b");
-  if (!file_) return IoError(path_ + ": cannot create (" + std::strerror(errno) + ")");
+  // mkstemp creates a new file under an unpredictable name (O_CREAT | O_EXCL): a planted file or
+  // link at that name cannot redirect the write, and two writers of one output never share a
+  // temporary. The rename in Commit replaces whatever is at the final name (a link included)
+  // without following it.
+  std::string name = path_ + ".tmpXXXXXX";
+  const int fd = mkstemp(name.data());
+  if (fd < 0) return IoError(path_ + ": cannot create (" + std::strerror(errno) + ")");
+  temp_ = name;
   slot_ = Register(temp_);
+  if (fchmod(fd, CreatedFileMode()) != 0 || !(file_ = fdopen(fd, "w+b"))) {
+    const int error = errno;
+    close(fd);
+    return IoError(path_ + ": cannot create (" + std::strerror(error) + ")");
+  }
   return Status::Ok();
 }
 

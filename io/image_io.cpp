@@ -3,6 +3,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <png.h>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <stdexcept>
 
 #include "io/atomic_file.h"
 
@@ -91,10 +93,32 @@ Status WritePng(const std::string& path, int width, int height, const std::vecto
   return out.Commit();
 }
 
+namespace {
+
+// OpenEXR's output stream over an AtomicFile's FILE*, so EXR pictures take the one atomic-write path.
+class AtomicExrStream : public Imf::OStream {
+ public:
+  explicit AtomicExrStream(AtomicFile& file, const std::string& name)
+      : Imf::OStream(name.c_str()), file_(file) {}
+  void write(const char c[], int n) override {
+    if (!file_.Write(c, size_t(n)).ok()) throw std::runtime_error("write failed");
+  }
+  uint64_t tellp() override { return uint64_t(std::ftell(file_.file())); }
+  void seekp(uint64_t pos) override {
+    if (std::fseek(file_.file(), long(pos), SEEK_SET) != 0) throw std::runtime_error("seek failed");
+  }
+
+ private:
+  AtomicFile& file_;
+};
+
+}  // namespace
+
 Status WriteExr(const std::string& path, int width, int height, const std::vector<float>& rgb) {
-  // OpenEXR writes by name; write to a temporary path and rename, as AtomicFile does.
-  const std::string temp = path + ".tmp.exr";
+  AtomicFile out(path);
+  PRT_RETURN_IF_ERROR(out.Open());
   try {
+    AtomicExrStream stream(out, path);
     Imf::Header header(width, height);
     const char* names[3] = {"R", "G", "B"};
     Imf::FrameBuffer fb;
@@ -103,18 +127,13 @@ Status WriteExr(const std::string& path, int width, int height, const std::vecto
       fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(rgb.data() + c), 3 * sizeof(float),
                                      size_t(width) * 3 * sizeof(float)));
     }
-    Imf::OutputFile file(temp.c_str(), header);
+    Imf::OutputFile file(stream, header);
     file.setFrameBuffer(fb);
     file.writePixels(height);
   } catch (const std::exception& e) {
-    std::remove(temp.c_str());
     return IoError(path + ": " + e.what());
   }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    std::remove(temp.c_str());
-    return IoError(path + ": rename failed");
-  }
-  return Status::Ok();
+  return out.Commit();
 }
 
 }  // namespace prt

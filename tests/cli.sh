@@ -154,6 +154,23 @@ odd_arguments)  # values CLI11's checks let through (NaN, wrapped or saturated i
   expect_exit 0 "$prts" render a.prts -o c.png --camera 0,5,0.01,0,0,0,0,1,0 --size 16x16 --quiet
   expect_exit 2 "$prts" render a.prts -o e.png --view error --error-scale nan --size 16x16 --quiet
   ;;
+temporaries)  # outputs go through exclusively created temporaries: links are replaced, never followed
+  echo "precious" >victim
+  ln -s victim out.prts
+  expect_exit 0 "$prtbake" --rays 16 --quiet -o out.prts
+  test "$(cat victim)" = precious
+  test -f out.prts && test ! -L out.prts
+  expect_exit 0 "$prts" verify out.prts
+  (umask 022 && expect_exit 0 "$prts" render out.prts -o p.png --size 16x16 --quiet)
+  test "$(stat -c %a p.png)" = 644
+  # Two renders to one EXR at once: each writes its own temporary, the last rename wins, whole.
+  "$prts" render out.prts -o same.exr --size 64x48 --quiet & first=$!
+  "$prts" render out.prts -o same.exr --size 64x48 --light-rotate 90 --quiet & second=$!
+  wait $first
+  wait $second
+  exrheader same.exr | grep -q "dataWindow.*(0 0) - (63 47)"
+  test -z "$(ls | grep tmp || true)"
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2
