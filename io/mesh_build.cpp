@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -18,13 +19,26 @@ bool AllFinite(const std::vector<float>& values) {
 
 }  // namespace
 
-Result<std::string> ReadFile(const std::string& path) {
+Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes) {
+  // Only regular files: a device (/dev/zero) would grow memory without end and a FIFO would block
+  // for ever. The size is known before anything is allocated.
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) return IoError(path + ": cannot open the file");
+  if (!std::filesystem::is_regular_file(status)) return InvalidInput(path + ": not a regular file");
+  const uint64_t size = std::filesystem::file_size(path, ec);
+  if (ec) return IoError(path + ": cannot read its size");
+  if (size > max_bytes)
+    return InvalidInput(path + ": " + std::to_string(size) + " bytes, more than the " +
+                        std::to_string(max_bytes) + " this kind of file may have");
   std::ifstream in(path, std::ios::binary);
   if (!in) return IoError(path + ": cannot open the file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) return IoError(path + ": read failed");
-  return buffer.str();
+  std::string bytes(size_t(size), '\0');
+  if (!in.read(bytes.data(), std::streamsize(size)) || in.gcount() != std::streamsize(size))
+    return IoError(path + ": read failed");
+  // A UTF-8 byte-order mark (as some Windows tools write) before a text format's first line.
+  if (bytes.size() >= 3 && bytes.compare(0, 3, "\xEF\xBB\xBF") == 0) bytes.erase(0, 3);
+  return bytes;
 }
 
 Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOptions& options,
@@ -88,6 +102,40 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
       for (int k = 0; k < 3; ++k) incident[fill[mesh.corner_position[3 * kept[i] + k]]++] = i;
   }
   const double crease_cos = std::cos(options.crease_degrees * std::numbers::pi / 180);
+  // Linear time whatever the valence. A position whose faces all lie within half the crease angle
+  // of their mean normal has them all within the crease angle of each other, so every corner there
+  // gets the sum of all of them, computed once (the usual case: a smooth surface, a flat fan). Only
+  // the other positions compare face with face, and only up to kMaxCreaseValence faces; beyond
+  // that (no modelled surface has thousands of faces at a crease vertex) corners keep their face's
+  // normal.
+  constexpr uint32_t kMaxCreaseValence = 1024;
+  std::vector<uint8_t> smooth;
+  std::vector<double> smooth_sum;
+  if (compute_normals) {
+    smooth.assign(position_count, 0);
+    smooth_sum.assign(3 * position_count, 0.0);
+    const double half_crease_cos = std::cos(options.crease_degrees * std::numbers::pi / 360);
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, position_count, 4096), [&](const tbb::blocked_range<size_t>& r) {
+          for (size_t p = r.begin(); p != r.end(); ++p) {
+            double sum[3] = {0, 0, 0}, unit[3] = {0, 0, 0};
+            for (uint32_t j = start[p]; j < start[p + 1]; ++j) {
+              const double* g = &face_normal[3 * incident[j]];
+              const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+              for (int a = 0; a < 3; ++a) sum[a] += g[a], unit[a] += g[a] / gl;
+            }
+            const double ul = std::sqrt(unit[0] * unit[0] + unit[1] * unit[1] + unit[2] * unit[2]);
+            bool all_close = ul > 0;
+            for (uint32_t j = start[p]; all_close && j < start[p + 1]; ++j) {
+              const double* g = &face_normal[3 * incident[j]];
+              const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+              all_close = (unit[0] * g[0] + unit[1] * g[1] + unit[2] * g[2]) >= half_crease_cos * ul * gl;
+            }
+            smooth[p] = all_close;
+            for (int a = 0; a < 3; ++a) smooth_sum[3 * p + a] = sum[a];
+          }
+        });
+  }
 
   // Each corner's normal and albedo (nx ny nz r g b) for faces kept[first, last), in parallel: a
   // computed normal sums the faces around the position that lie within the crease angle of the
@@ -109,8 +157,13 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
                 n[0] = given[0], n[1] = given[1], n[2] = given[2];
               }
               double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+              if (len == 0 && compute_normals && smooth[p]) {
+                for (int a = 0; a < 3; ++a) n[a] = smooth_sum[3 * p + a];
+                len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+              }
               if (len == 0) {  // computed (or a zero normal in the file): faces within the crease angle
-                for (uint32_t j = start[p]; compute_normals && j < start[p + 1]; ++j) {
+                const bool compare = compute_normals && start[p + 1] - start[p] <= kMaxCreaseValence;
+                for (uint32_t j = start[p]; compare && j < start[p + 1]; ++j) {
                   const double* gn = &face_normal[3 * incident[j]];
                   const double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
                   if ((fn[0] * gn[0] + fn[1] * gn[1] + fn[2] * gn[2]) >= crease_cos * fl * gl)

@@ -56,8 +56,14 @@ Result<RawMesh> ParseOff(const std::string& text, const std::string& path);
 Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options);
 Result<RawMesh> BuiltinScene(const std::string& name);
 
-// Reads a whole file; fails with a message naming it.
-Result<std::string> ReadFile(const std::string& path);
+// The largest mesh file read (OBJ, PLY, OFF) and the largest MTL library.
+inline constexpr uint64_t kMaxMeshFileBytes = uint64_t(16) << 30;
+inline constexpr uint64_t kMaxMaterialFileBytes = uint64_t(64) << 20;
+
+// Reads a whole regular file of at most `max_bytes`, without a leading UTF-8 byte-order mark;
+// fails with a message naming it (IoError when it cannot be opened, InvalidInput when it is not a
+// regular file or is too large).
+Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes = kMaxMeshFileBytes);
 
 // Appends a square ground plane under the scene (y = min y), sized `scale` times the scene's
 // horizontal extent and tessellated `cells` x `cells`, as a new object named "ground".

@@ -13,10 +13,10 @@ namespace prt {
 namespace {
 
 // Kd of every material in an MTL file. A missing library is not an error (OBJ exporters often
-// name one that was not shipped); malformed lines are.
+// name one that was not shipped); malformed lines, a special file or an absurd size are.
 Status ReadMtl(const std::string& path, std::map<std::string, std::array<float, 3>>& kd) {
-  Result<std::string> text = ReadFile(path);
-  if (!text.ok()) return Status::Ok();
+  Result<std::string> text = ReadFile(path, kMaxMaterialFileBytes);
+  if (!text.ok()) return text.status().code() == StatusCode::kInvalidInput ? text.status() : Status::Ok();
   TextLexer lex(text.value());
   std::string current;
   while (lex.NextLine()) {

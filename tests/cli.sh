@@ -171,6 +171,23 @@ temporaries)  # outputs go through exclusively created temporaries: links are re
   exrheader same.exr | grep -q "dataWindow.*(0 0) - (63 47)"
   test -z "$(ls | grep tmp || true)"
   ;;
+special_files)  # only regular files are read: no endless device, no FIFO that blocks for ever
+  printf 'mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n' >zero.obj
+  expect_exit 2 timeout 20 "$prtbake" zero.obj --rays 16 --quiet -o z.prts
+  says "/dev/zero: not a regular file"
+  mkfifo pipe.mtl pipe.obj
+  printf 'mtllib pipe.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n' >fifo.obj
+  expect_exit 2 timeout 20 "$prtbake" fifo.obj --rays 16 --quiet -o f.prts
+  says "not a regular file"
+  expect_exit 2 timeout 20 "$prtbake" pipe.obj --rays 16 --quiet -o p.prts
+  says "not a regular file"
+  mkdir dir.obj
+  expect_exit 2 "$prtbake" dir.obj --rays 16 --quiet -o d.prts
+  says "not a regular file"
+  printf '\xef\xbb\xbfv 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n' >bom.obj  # a UTF-8 byte-order mark
+  expect_exit 0 "$prtbake" bom.obj --rays 16 --quiet -o b.prts
+  test ! -e z.prts && test ! -e f.prts && test ! -e p.prts
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -1,10 +1,13 @@
 // Mesh readers on small generated files, including malformed ones; built-in scenes; glTF/Draco.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include "io/atomic_file.h"
 #include "io/image_io.h"
@@ -271,6 +274,38 @@ TEST(AtomicFile, NothingAppearsUnlessCommitted) {
   EXPECT_FALSE(std::filesystem::exists(path));
   ASSERT_TRUE(WriteFileAtomically(path, "xyz").ok());
   EXPECT_EQ(std::filesystem::file_size(path), 3u);
+}
+
+}  // namespace
+}  // namespace prt
+
+namespace prt {
+namespace {
+
+TEST(Io, NormalsAreLinearInVertexValence) {
+  // A flat disc as one fan of 200,000 triangles around its centre: the centre has valence 200,000.
+  // Comparing every face with every other there took minutes; it loads in well under a second.
+  constexpr int kFan = 200000;
+  std::string obj = "v 0 0 0\n";
+  obj.reserve(size_t(kFan) * 60);
+  for (int i = 0; i < kFan; ++i) {
+    const double a = 2 * std::numbers::pi * i / kFan;
+    obj += "v " + std::to_string(std::cos(a)) + " 0 " + std::to_string(-std::sin(a)) + "\n";
+  }
+  for (int i = 0; i < kFan; ++i)
+    obj += "f 1 " + std::to_string(2 + i) + " " + std::to_string(2 + (i + 1) % kFan) + "\n";
+  const std::string path = ::testing::TempDir() + "/fan.obj";
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_TRUE(f);
+  ASSERT_EQ(std::fwrite(obj.data(), 1, obj.size(), f), obj.size());
+  std::fclose(f);
+  const auto start = std::chrono::steady_clock::now();
+  Result<Scene> s = LoadScene(path);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_LT(seconds, 2.0);  // a regression guard with room for a slow machine; quadratic was minutes
+  EXPECT_EQ(s->triangle_count(), size_t(kFan));
+  for (size_t v = 0; v < s->vertex_count(); ++v) ASSERT_NEAR(s->normals[3 * v + 1], 1.0f, 1e-6f) << v;
 }
 
 }  // namespace
