@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 
 #include "pipeline/core/stopwatch.h"
@@ -109,6 +110,31 @@ size_t ReachableTriangles(const Scene& scene, const RefineOptions& r) {
   return size_t(std::min({by_depth, by_edge, 1e15}));
 }
 
+namespace {
+std::string Number(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", x);
+  return text;
+}
+}  // namespace
+
+Status CheckScene(const Scene& scene) {
+  if (scene.triangle_count() == 0) return InvalidInput("the scene has no triangles");
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t i = 0; i < scene.positions.size(); ++i) {
+    const double x = scene.positions[i];
+    if (!(std::abs(x) <= kMaxCoordinate))
+      return InvalidInput("vertex " + std::to_string(i / 3) + ": coordinate " + Number(x) +
+                          " is beyond +-1e15; scale the mesh down");
+    lo[i % 3] = std::min(lo[i % 3], x), hi[i % 3] = std::max(hi[i % 3], x);
+  }
+  const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  if (!(extent >= kMinExtent))
+    return InvalidInput("the scene is " + Number(extent) +
+                        " across, too small for the file's position grid (at least 1e-5); scale the mesh up");
+  return Status::Ok();
+}
+
 double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   const bool refine = options.refine.has_value();
   const size_t budget = refine ? ReachableTriangles(scene, *options.refine) : 0;
@@ -128,6 +154,8 @@ double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(s
 
 Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress) {
   PRT_RETURN_IF_ERROR(CheckBakeOptions(options));
+  if (Status s = CheckScene(scene); !s.ok())
+    return Status(s.code(), (options.source.input.empty() ? "" : options.source.input + ": ") + s.message());
   if (options.max_memory_bytes > 0) {
     const double need = EstimatedPeakBytes(scene, options);
     if (need > options.max_memory_bytes)

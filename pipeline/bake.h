@@ -108,7 +108,16 @@ struct BakeResult {
 // Fails, naming the quantity, when an option is out of range, before any work is done.
 Status CheckBakeOptions(const BakeOptions& options);
 
-// Runs the graph above on `scene` after CheckBakeOptions and the memory check. Fails with the
+// The coordinates a bake accepts: every |coordinate| at most kMaxCoordinate (beyond, float ray
+// arithmetic and the scene's diagonal overflow), and a bounding cube of at least kMinExtent (below,
+// the position grid cannot be represented: measured, a cube of edge 2e-7 fails and 2e-6 works).
+inline constexpr double kMaxCoordinate = 1e15, kMinExtent = 1e-5;
+
+// Fails, saying what and where, when `scene` cannot be baked into a file that reads back: no
+// triangles, or coordinates outside the range above.
+Status CheckScene(const Scene& scene);
+
+// Runs the graph above on `scene` after CheckBakeOptions, CheckScene and the memory check. Fails with the
 // first failing node's status; once a node has failed, every node not yet started skips its
 // work (not only the failed node's successors).
 Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress = {});

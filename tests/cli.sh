@@ -188,6 +188,31 @@ special_files)  # only regular files are read: no endless device, no FIFO that b
   expect_exit 0 "$prtbake" bom.obj --rays 16 --quiet -o b.prts
   test ! -e z.prts && test ! -e f.prts && test ! -e p.prts
   ;;
+extreme_coordinates)  # what cannot be baked into a file that reads back is refused, the rest verifies
+  cube() {  # cube HALF-SIZE FILE: a closed cube of that half size
+    awk -v s="$1" 'BEGIN {
+      for (i = 0; i < 8; ++i) printf "v %.9g %.9g %.9g\n", (i % 2 ? s : -s), (int(i / 2) % 2 ? s : -s), (int(i / 4) ? s : -s)
+      print "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6" }' >"$2"
+  }
+  for s in 1e20 1e19 1e16; do
+    cube $s big.obj
+    expect_exit 2 "$prtbake" big.obj --rays 16 --quiet -o big.prts
+    says "scale the mesh down"
+  done
+  for s in 1e-7 1e-30 1e-40; do
+    cube $s small.obj
+    expect_exit 2 "$prtbake" small.obj --rays 16 --quiet -o small.prts
+    says "scale the mesh up"
+  done
+  test ! -e big.prts && test ! -e small.prts
+  test -z "$(ls | grep tmp || true)"
+  for s in 1e14 1e-5; do
+    cube $s ok.obj
+    expect_exit 0 "$prtbake" ok.obj --rays 16 --quiet -o ok.prts
+    expect_exit 0 "$prts" verify ok.prts
+    expect_exit 0 "$prts" render ok.prts -o ok.png --size 16x16 --quiet
+  done
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2
