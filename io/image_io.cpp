@@ -19,14 +19,20 @@
 namespace prt {
 
 Result<Environment> ReadExrEnvironment(const std::string& path) {
-  if (!std::filesystem::exists(path)) return IoError(path + ": no such file");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return IoError(path + ": no such file");
+  // Only a regular file: OpenEXR would block on a FIFO and read a device without end.
+  if (!std::filesystem::is_regular_file(path, ec)) return InvalidInput(path + ": not a regular file");
   try {
     Imf::InputFile file(path.c_str());
     const Imath::Box2i dw = file.header().dataWindow();
     const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
-    if (width <= 0 || height <= 0 || width > 65536 || height > 32768 || width * height > (int64_t(1) << 28))
-      return InvalidInput(path + ": absurd image size " + std::to_string(width) + "x" +
-                          std::to_string(height));
+    // The header sets the allocation (12 bytes a pixel), so it is bounded before anything is read:
+    // an 8192 x 4096 map is far past what SH lighting of band 7 can use.
+    if (width <= 0 || height <= 0 || width > kMaxEnvironmentWidth || height > kMaxEnvironmentWidth / 2)
+      return InvalidInput(path + ": " + std::to_string(width) + "x" + std::to_string(height) +
+                          " pixels; environment maps may be at most " + std::to_string(kMaxEnvironmentWidth) +
+                          "x" + std::to_string(kMaxEnvironmentWidth / 2) + " (downsample it)");
     if (width != 2 * height)
       return InvalidInput(path + ": " + std::to_string(width) + "x" + std::to_string(height) +
                           " is not a 2:1 latitude-longitude map");
@@ -34,6 +40,8 @@ Result<Environment> ReadExrEnvironment(const std::string& path) {
     const bool rgb = channels.findChannel("R") && channels.findChannel("G") && channels.findChannel("B");
     const bool grey = channels.findChannel("Y") != nullptr;
     if (!rgb && !grey) return InvalidInput(path + ": no R,G,B or Y channels");
+    // Every scanline block must be in the file: its offset table says so before a pixel is read.
+    if (!file.isComplete()) return InvalidInput(path + ": the file lacks pixel data its header declares");
     Environment env;
     env.width = int(width);
     env.height = int(height);

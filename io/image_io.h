@@ -15,6 +15,9 @@ namespace prt {
 // lat-long OpenEXR map (half or float; R,G,B or Y; negative pixels clamped to 0).
 Result<Environment> LoadEnvironment(const std::string& spec);
 
+// The widest environment map read (its height is half).
+inline constexpr int64_t kMaxEnvironmentWidth = 8192;
+
 Result<Environment> ReadExrEnvironment(const std::string& path);
 
 // Writes 8-bit RGB rows (3 bytes per pixel, top row first).

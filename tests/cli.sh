@@ -213,6 +213,30 @@ extreme_coordinates)  # what cannot be baked into a file that reads back is refu
     expect_exit 0 "$prts" render ok.prts -o ok.png --size 16x16 --quiet
   done
   ;;
+hostile_exr)  # an EXR header sets no allocation the file cannot back, and missing pixels are refused
+  patch_window() {  # patch_window IN OUT XMAX YMAX: the dataWindow of IN declared as (0 0) - (XMAX YMAX)
+    /usr/bin/python3 - "$@" <<'PY'
+import struct, sys
+data = bytearray(open(sys.argv[1], "rb").read())
+at = data.index(b"dataWindow\0box2i\0") + len(b"dataWindow\0box2i\0") + 4
+data[at:at + 16] = struct.pack("<4i", 0, 0, int(sys.argv[3]), int(sys.argv[4]))
+open(sys.argv[2], "wb").write(bytes(data))
+PY
+  }
+  patch_window "$data/sky.exr" huge.exr 16383 8191
+  patch_window "$data/sky.exr" lying.exr 1023 511
+  head -c 3000 "$data/sky.exr" >truncated.exr
+  for exr in huge lying truncated; do
+    (
+      ulimit -v 1000000
+      expect_exit 2 timeout 20 "$prtbake" --env $exr.exr --rays 16 --quiet -o $exr.prts
+    )
+    test ! -e $exr.prts
+  done
+  expect_exit 2 "$prtbake" --env huge.exr --rays 16 --quiet -o x.prts
+  says "at most 8192x4096"
+  expect_exit 0 "$prtbake" --env "$data/sky.exr" --rays 16 --quiet -o ok.prts
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2
