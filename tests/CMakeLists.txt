@@ -41,10 +41,11 @@ endforeach()
 add_test(NAME prts.installed_package
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                  $<TARGET_FILE:prtbake>)
-# The reader under libFuzzer with ASan + UBSan, for a bounded time (its own clang build).
-add_test(NAME prts.fuzz_reader COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}
+# The .prts reader, the mesh loaders and the EXR loader under libFuzzer with ASan + UBSan, each for a
+# bounded time (their own clang build, tests/fuzz).
+add_test(NAME fuzz.reader_and_loaders COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}
                                        $<TARGET_FILE:prtbake> 30)
-set_tests_properties(prts.fuzz_reader PROPERTIES TIMEOUT 300)
+set_tests_properties(fuzz.reader_and_loaders PROPERTIES TIMEOUT 400)
 # prts export -o .glb validates with the Khronos glTF validator (npm, installed on first use).
 add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_test.sh ${CMAKE_BINARY_DIR}
                                           $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)

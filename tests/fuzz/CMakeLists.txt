@@ -1,11 +1,12 @@
-# The reader fuzzer, built as its own project with clang: libFuzzer, AddressSanitizer and
+# The fuzzers, built as their own project with clang: libFuzzer, AddressSanitizer and
 # UndefinedBehaviorSanitizer (vptr off: it reports false positives across the uninstrumented
-# Draco library). Run through tests/fuzz/run.sh.
+# Draco library). The .prts reader's and the mesh loaders'. Run through tests/fuzz/run.sh.
 cmake_minimum_required(VERSION 3.25)
 project(prts_fuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(draco CONFIG REQUIRED)
+find_package(TBB 2021 CONFIG REQUIRED COMPONENTS tbb)
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 add_executable(prts_reader_fuzz prts_reader_fuzz.cpp ${root}/format/src/crc32c.cpp ${root}/format/src/layout.cpp
                                 ${root}/format/src/codec.cpp ${root}/format/src/reader.cpp)
@@ -14,3 +15,21 @@ set(sanitizers -fsanitize=fuzzer,address,undefined -fno-sanitize=vptr -fno-sanit
 target_compile_options(prts_reader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
 target_link_options(prts_reader_fuzz PRIVATE ${sanitizers})
 target_link_libraries(prts_reader_fuzz PRIVATE draco::draco)
+
+add_executable(mesh_loader_fuzz mesh_loader_fuzz.cpp ${root}/io/obj.cpp ${root}/io/ply.cpp ${root}/io/off.cpp
+                                ${root}/io/mesh_build.cpp ${root}/io/builtin.cpp ${root}/io/gltf.cpp
+                                ${root}/pipeline/core/scene.cpp)
+target_include_directories(mesh_loader_fuzz PRIVATE ${root} ${root}/format/include)
+target_compile_options(mesh_loader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
+target_link_options(mesh_loader_fuzz PRIVATE ${sanitizers})
+target_link_libraries(mesh_loader_fuzz PRIVATE TBB::tbb draco::draco)
+
+find_package(Imath 3.1 CONFIG REQUIRED)
+find_package(OpenEXR 3.1 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+add_executable(exr_loader_fuzz exr_loader_fuzz.cpp ${root}/io/image_io.cpp ${root}/io/atomic_file.cpp
+                               ${root}/pipeline/core/environment.cpp ${root}/pipeline/core/sh.cpp)
+target_include_directories(exr_loader_fuzz PRIVATE ${root} ${root}/format/include)
+target_compile_options(exr_loader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
+target_link_options(exr_loader_fuzz PRIVATE ${sanitizers})
+target_link_libraries(exr_loader_fuzz PRIVATE OpenEXR::OpenEXR PNG::PNG)

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Builds the reader fuzzer with clang into BUILD/fuzz, seeds it with small baked files (as they
-# are, and with the CRC-repair mode byte) and runs it for SECONDS (default 30).
+# Builds the fuzzers with clang into BUILD/fuzz and runs each: the .prts reader for SECONDS
+# (default 30), seeded with small baked files (as they are, and with the CRC-repair mode byte); the
+# mesh loaders and the EXR loader for half as long each, seeded from tests/fuzz/*_seeds, where every
+# input that ever failed is kept as a regression (libFuzzer runs its corpus first).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=$1 prtbake=$2 seconds=${3:-30}
@@ -25,3 +27,13 @@ done
 # -malloc_limit_mb: one allocation beyond it counts as a failure ("never a huge allocation").
 "$build/fuzz/prts_reader_fuzz" "$corpus" -max_total_time="$seconds" -malloc_limit_mb=256 -rss_limit_mb=2048 \
   -timeout=10 -print_final_stats=1 -artifact_prefix="$build/fuzz/" 2>&1 | tail -n 12
+run_loader() {  # NAME SEEDS: a loader fuzzer from its committed seeds
+  local dir="$build/fuzz/corpus-$1"
+  mkdir -p "$dir"
+  cp "$root/tests/fuzz/$2"/* "$dir/"
+  "$build/fuzz/$1" "$dir" -max_total_time="$((seconds / 2))" -malloc_limit_mb=256 -rss_limit_mb=2048 -timeout=10 \
+    -print_final_stats=1 -artifact_prefix="$build/fuzz/$1-" 2>&1 | tail -n 6
+}
+run_loader mesh_loader_fuzz mesh_seeds
+run_loader exr_loader_fuzz exr_seeds
+
