@@ -10,6 +10,8 @@
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <exception>
+#include <new>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -58,10 +60,19 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
   return Status::Ok();
 }
 
+// Never throws: it runs on worker threads, where an escaping exception (Draco's std::bad_alloc on
+// a hostile payload) would end the process, so it becomes this cluster's error.
 Result<DecodedCluster> DecodeFromInfo(const PrtsInfo& info, uint32_t index,
                                       std::span<const uint8_t> payload) {
   const ChunkEntry& entry = info.chunks[info.cluster_chunk[index]];
-  return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry));
+  try {
+    return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry));
+  } catch (const std::bad_alloc&) {
+    return Status(StatusCode::kOutOfMemory,
+                  layout::Where(entry) + ": decoding the cluster needs more memory than there is");
+  } catch (const std::exception& e) {
+    return InvalidInput(layout::Where(entry) + ": " + e.what());
+  }
 }
 
 Result<PrtsInfo> ParseDirectoryChunk(const layout::Header& header, std::span<const uint8_t> framed) {
