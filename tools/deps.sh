@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages prtbake needs, only those missing, then configures and builds
+# Installs the Debian 12 packages prtbake needs (python3 for a test that patches an EXR header),
+# only those missing, then configures and builds
 # in Release into build/. Sourced by demo.sh and test.sh.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 packages=(cmake ninja-build ccache g++ libembree-dev libcgal-dev libglm-dev libdraco-dev draco
   libopenexr-dev libimath-dev openexr libtbb-dev libcli11-dev nlohmann-json3-dev libzstd-dev
-  libgtest-dev libbenchmark-dev libpng-dev pkg-config clang libclang-rt-14-dev libeigen3-dev)
+  libgtest-dev libbenchmark-dev libpng-dev pkg-config clang libclang-rt-14-dev libeigen3-dev python3)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
