@@ -6,11 +6,13 @@
 
 #include <exception>
 
+#include "io/gltf_check.h"
 #include "io/mesh_io.h"
 
 namespace prt {
 
 Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options) {
+  PRT_RETURN_IF_ERROR(CheckGltf(path));
   std::unique_ptr<draco::Mesh> mesh;
   try {
     auto decoded = draco::ReadMeshFromFile(path);

@@ -237,6 +237,19 @@ PY
   says "at most 8192x4096"
   expect_exit 0 "$prtbake" --env "$data/sky.exr" --rays 16 --quiet -o ok.prts
   ;;
+hostile_gltf)  # glTF whose indices, offsets or node links lie is refused before Draco's reader indexes with it
+  expect_exit 0 "$prtbake" --rays 16 --quiet -o box.prts
+  expect_exit 0 "$prts" export box.prts -o box.glb
+  expect_exit 0 "$prtbake" box.glb --rays 16 --quiet -o again.prts  # the valid file still reads
+  /usr/bin/python3 "$(dirname "${BASH_SOURCE[0]}")/hostile_gltf.py" box.glb
+  for f in index_past_vertices huge_count huge_view_offset buffer_past_end own_child cycle deleted_nodes \
+           accessor_past_end short_bin; do
+    expect_exit 2 timeout 20 "$prtbake" $f.glb --rays 16 --quiet -o $f.prts
+    says "$f.glb: "
+    test ! -e $f.prts
+  done
+  expect_exit 0 "$prtbake" "$data/suzanne-draco.glb" --rays 16 --quiet -o s.prts
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -7,6 +7,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(draco CONFIG REQUIRED)
 find_package(TBB 2021 CONFIG REQUIRED COMPONENTS tbb)
+find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 add_executable(prts_reader_fuzz prts_reader_fuzz.cpp ${root}/format/src/crc32c.cpp ${root}/format/src/layout.cpp
                                 ${root}/format/src/codec.cpp ${root}/format/src/reader.cpp)
@@ -17,12 +18,12 @@ target_link_options(prts_reader_fuzz PRIVATE ${sanitizers})
 target_link_libraries(prts_reader_fuzz PRIVATE draco::draco)
 
 add_executable(mesh_loader_fuzz mesh_loader_fuzz.cpp ${root}/io/obj.cpp ${root}/io/ply.cpp ${root}/io/off.cpp
-                                ${root}/io/mesh_build.cpp ${root}/io/builtin.cpp ${root}/io/gltf.cpp
+                                ${root}/io/mesh_build.cpp ${root}/io/builtin.cpp ${root}/io/gltf.cpp ${root}/io/gltf_check.cpp
                                 ${root}/pipeline/core/scene.cpp)
 target_include_directories(mesh_loader_fuzz PRIVATE ${root} ${root}/format/include)
 target_compile_options(mesh_loader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
 target_link_options(mesh_loader_fuzz PRIVATE ${sanitizers})
-target_link_libraries(mesh_loader_fuzz PRIVATE TBB::tbb draco::draco)
+target_link_libraries(mesh_loader_fuzz PRIVATE TBB::tbb draco::draco nlohmann_json::nlohmann_json)
 
 find_package(Imath 3.1 CONFIG REQUIRED)
 find_package(OpenEXR 3.1 CONFIG REQUIRED)

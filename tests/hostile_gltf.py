@@ -1,0 +1,52 @@
+"""Writes hostile variants of a valid .glb (argv[1]) into the current directory, one per case, for
+cli.sh's hostile_gltf case: each must be refused with exit 2, never crash the loader."""
+import json, struct, sys
+
+
+def read(path):
+    data = open(path, "rb").read()
+    chunks, at = [], 12
+    while at + 8 <= len(data):
+        length, kind = struct.unpack_from("<II", data, at)
+        chunks.append([kind, bytearray(data[at + 8:at + 8 + length])])
+        at += 8 + length
+    return json.loads(chunks[0][1]), (chunks[1][1] if len(chunks) > 1 else bytearray())
+
+
+def write(path, doc, binary):
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    binary = bytes(binary) + b"\0" * (-len(binary) % 4)
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text
+    if binary:
+        body += struct.pack("<II", len(binary), 0x004E4942) + binary
+    open(path, "wb").write(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
+
+
+doc, binary = read(sys.argv[1])
+prim = doc["meshes"][0]["primitives"][0]
+
+
+def case(name, edit):
+    d, b = json.loads(json.dumps(doc)), bytearray(binary)
+    edit(d, b)
+    write(name + ".glb", d, b)
+
+
+def index_past_vertices(d, b):
+    acc = d["accessors"][d["meshes"][0]["primitives"][0]["indices"]]
+    view = d["bufferViews"][acc["bufferView"]]
+    at = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+    size = {5121: 1, 5123: 2, 5125: 4}[acc["componentType"]]
+    b[at:at + size] = (0xFFFF if size > 1 else 0xFF).to_bytes(size, "little")
+
+
+case("index_past_vertices", index_past_vertices)
+case("huge_count", lambda d, b: d["accessors"][prim["attributes"]["POSITION"]].update(count=1 << 30))
+case("huge_view_offset", lambda d, b: d["bufferViews"][0].update(byteOffset=1 << 40))
+case("buffer_past_end", lambda d, b: d["bufferViews"][0].update(buffer=7))
+case("own_child", lambda d, b: d["nodes"][0].update(children=[0]))
+case("cycle", lambda d, b: (d["nodes"].append({"children": [0]}), d["nodes"][0].update(children=[len(d["nodes"]) - 1])))
+case("deleted_nodes", lambda d, b: d.update(nodes=[]))
+case("accessor_past_end", lambda d, b: d["meshes"][0]["primitives"][0]["attributes"].update(POSITION=999))
+case("short_bin", lambda d, b: d["buffers"][0].update(byteLength=len(b) * 4))
