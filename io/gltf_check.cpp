@@ -19,6 +19,42 @@ constexpr int kMaxNodeDepth = 256;
 // The largest external buffer read.
 constexpr uint64_t kMaxBufferBytes = uint64_t(4) << 30;
 
+// The bytes of a base64 data uri's payload; empty on a malformed one.
+std::string DecodeBase64(std::string_view text, bool& ok) {
+  std::string out;
+  out.reserve(text.size() / 4 * 3);
+  uint32_t bits = 0;
+  int count = 0;
+  ok = true;
+  for (char c : text) {
+    int v;
+    if (c >= 'A' && c <= 'Z')
+      v = c - 'A';
+    else if (c >= 'a' && c <= 'z')
+      v = c - 'a' + 26;
+    else if (c >= '0' && c <= '9')
+      v = c - '0' + 52;
+    else if (c == '+')
+      v = 62;
+    else if (c == '/')
+      v = 63;
+    else if (c == '=')
+      break;
+    else {
+      ok = false;
+      return {};
+    }
+    bits = (bits << 6) | uint32_t(v);
+    if (++count == 4) {
+      out += char(bits >> 16), out += char(bits >> 8), out += char(bits);
+      bits = 0, count = 0;
+    }
+  }
+  if (count == 2) out += char(bits >> 4);
+  if (count == 3) out += char(bits >> 10), out += char(bits >> 2);
+  return out;
+}
+
 uint32_t Le32(const std::string& b, size_t at) {
   uint32_t v;
   std::memcpy(&v, b.data() + at, 4);
@@ -100,9 +136,12 @@ class Checker {
         if (uri.rfind("data:", 0) == 0) {
           const size_t comma = uri.find(',');
           if (comma == std::string::npos) return Bad(where + ": a data uri without data");
-          // Draco decodes it: its length is checked here, its index data is not read.
-          if ((uri.size() - comma - 1) / 4 * 3 + 3 < length)
-            return Bad(where + ": its data uri is shorter than byteLength");
+          if (comma < 7 || uri.compare(comma - 7, 7, ";base64") != 0)
+            return Bad(where + ": a data uri that is not base64");
+          bool ok = false;
+          bytes = DecodeBase64(std::string_view(uri).substr(comma + 1), ok);
+          if (!ok) return Bad(where + ": its data uri is not valid base64");
+          if (bytes.size() < length) return Bad(where + ": its data uri is shorter than byteLength");
         } else {
           if (uri.find("://") != std::string::npos)
             return Bad(where + ": only local files and data uris are read");
@@ -229,12 +268,11 @@ class Checker {
     return Status::Ok();
   }
 
-  // Every index of `idx` below `vertices` (where its bytes are at hand: a data uri's are not).
+  // Every index of `idx` below `vertices`.
   Status IndicesBelow(const Accessor& idx, uint64_t vertices, const std::string& where) const {
     if (idx.view == SIZE_MAX) return Status::Ok();  // all zeros
     const View& v = views_[idx.view];
     const std::string& bytes = buffer_bytes_[v.buffer];
-    if (bytes.empty()) return Status::Ok();
     for (uint64_t k = 0; k < idx.count; ++k) {
       const uint64_t at = v.offset + idx.offset + k * idx.stride;
       uint32_t value = 0;

@@ -248,6 +248,12 @@ hostile_gltf)  # glTF whose indices, offsets or node links lie is refused before
     says "$f.glb: "
     test ! -e $f.prts
   done
+  mkfifo pipe.bin
+  expect_exit 2 timeout 20 "$prtbake" indices_out_of_range.gltf --rays 16 --quiet -o i.prts
+  says "index 2 is 9, past its 3 vertices"
+  expect_exit 2 timeout 20 "$prtbake" fifo_buffer.gltf --rays 16 --quiet -o f.prts
+  says "pipe.bin: not a regular file"
+  expect_exit 0 "$prtbake" valid_embedded.gltf --rays 16 --quiet -o v.prts
   expect_exit 0 "$prtbake" "$data/suzanne-draco.glb" --rays 16 --quiet -o s.prts
   ;;
 *)

@@ -50,3 +50,26 @@ case("cycle", lambda d, b: (d["nodes"].append({"children": [0]}), d["nodes"][0].
 case("deleted_nodes", lambda d, b: d.update(nodes=[]))
 case("accessor_past_end", lambda d, b: d["meshes"][0]["primitives"][0]["attributes"].update(POSITION=999))
 case("short_bin", lambda d, b: d["buffers"][0].update(byteLength=len(b) * 4))
+
+# A .gltf with an embedded base64 buffer whose indices run past its vertices (exit 0 before), the same
+# file valid, and one whose buffer uri names a FIFO that cli.sh makes (a hang before).
+pos = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 0, 1)
+
+
+def gltf(name, indices, uri=None):
+    data = pos + struct.pack("<3H", *indices) + b"\0\0"
+    import base64
+    d = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+         "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+         "buffers": [{"byteLength": len(data),
+                      "uri": uri or "data:application/octet-stream;base64," + base64.b64encode(data).decode()}],
+         "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+         "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                        "min": [0, 0, 0], "max": [1, 0, 1]},
+                       {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]}
+    open(name + ".gltf", "w").write(json.dumps(d))
+
+
+gltf("indices_out_of_range", (0, 1, 9))
+gltf("valid_embedded", (0, 1, 2))
+gltf("fifo_buffer", (0, 1, 2), uri="pipe.bin")
