@@ -45,7 +45,7 @@ add_test(NAME prts.installed_package
 # bounded time (their own clang build, tests/fuzz).
 add_test(NAME fuzz.reader_and_loaders COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh ${CMAKE_BINARY_DIR}
                                        $<TARGET_FILE:prtbake> 30)
-set_tests_properties(fuzz.reader_and_loaders PROPERTIES TIMEOUT 400)
+set_tests_properties(fuzz.reader_and_loaders PROPERTIES TIMEOUT 500)
 # prts export -o .glb validates with the Khronos glTF validator (npm, installed on first use).
 add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_test.sh ${CMAKE_BINARY_DIR}
                                           $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)

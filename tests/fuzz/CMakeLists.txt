@@ -34,3 +34,11 @@ target_include_directories(exr_loader_fuzz PRIVATE ${root} ${root}/format/includ
 target_compile_options(exr_loader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
 target_link_options(exr_loader_fuzz PRIVATE ${sanitizers})
 target_link_libraries(exr_loader_fuzz PRIVATE OpenEXR::OpenEXR PNG::PNG)
+
+add_executable(gltf_loader_fuzz gltf_loader_fuzz.cpp ${root}/io/gltf.cpp ${root}/io/gltf_check.cpp
+                                ${root}/io/mesh_build.cpp ${root}/io/obj.cpp ${root}/io/ply.cpp ${root}/io/off.cpp
+                                ${root}/io/builtin.cpp ${root}/pipeline/core/scene.cpp)
+target_include_directories(gltf_loader_fuzz PRIVATE ${root} ${root}/format/include)
+target_compile_options(gltf_loader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
+target_link_options(gltf_loader_fuzz PRIVATE ${sanitizers})
+target_link_libraries(gltf_loader_fuzz PRIVATE TBB::tbb draco::draco nlohmann_json::nlohmann_json)

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Builds the fuzzers with clang into BUILD/fuzz and runs each: the .prts reader for SECONDS
 # (default 30), seeded with small baked files (as they are, and with the CRC-repair mode byte); the
-# mesh loaders and the EXR loader for half as long each, seeded from tests/fuzz/*_seeds, where every
-# input that ever failed is kept as a regression (libFuzzer runs its corpus first).
+# mesh loaders, the EXR loader and the glTF loader for half as long each, seeded from
+# tests/fuzz/*_seeds, where every input that ever failed is kept as a regression (libFuzzer runs its
+# corpus first).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=$1 prtbake=$2 seconds=${3:-30}
@@ -36,4 +37,5 @@ run_loader() {  # NAME SEEDS: a loader fuzzer from its committed seeds
 }
 run_loader mesh_loader_fuzz mesh_seeds
 run_loader exr_loader_fuzz exr_seeds
+run_loader gltf_loader_fuzz gltf_seeds
 
