@@ -128,14 +128,28 @@ void AddEdgeSectors(const float m[3], const float a[3], const float b[3], const 
   AddCornerSector(m, b, c, offset, sectors);  // (m, b, c) at m
 }
 
-void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
-               size_t j, float origin[3]) {
-  for (int a = 0; a < 3; ++a) origin[a] = position[a] + ctx.ray_offset * normal[a];
+namespace {
+
+// The origin of direction j's ray from `base` (the point moved along its normal): plus the step
+// into the sector its u_j falls in, when the point has sectors. RayOrigin and the packet loop both
+// end here, so they give the same bits.
+void StepIntoSector(const TransferContext& ctx, const float base[3], const SectorView& sectors, size_t j,
+                    float origin[3]) {
+  for (int a = 0; a < 3; ++a) origin[a] = base[a];
   if (sectors.count == 0) return;
   const float u = ctx.sector_u[j];
   uint32_t s = 0;
   while (s + 1 < sectors.count && sectors.cumulative[s] <= u) ++s;
   for (int a = 0; a < 3; ++a) origin[a] += sectors.step[3 * s + a];
+}
+
+}  // namespace
+
+void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
+               size_t j, float origin[3]) {
+  float base[3];
+  for (int a = 0; a < 3; ++a) base[a] = position[a] + ctx.ray_offset * normal[a];
+  StepIntoSector(ctx, base, sectors, j, origin);
 }
 
 // Monte Carlo over the shared set: T_k ~= (4 pi / N) sum_j V_j max(0, n.w_j) Y_k(w_j).
@@ -209,11 +223,11 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
           bool active[kGroup], occluded[kGroup];
           // RayOrigin's two steps, the first once per point: the same bits.
           SectorView view[kGroup] = {};
-          float base[3][kGroup] = {};
+          float base[kGroup][3] = {};
           for (size_t v = lo; v < hi; ++v) {
             if (sectors) view[v - lo] = ViewOf(*sectors, v);
             for (int a = 0; a < 3; ++a)
-              base[a][v - lo] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
+              base[v - lo][a] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
           }
           for (size_t j = 0; j < n; ++j) {
             bool any = false;
@@ -229,14 +243,9 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
               active[i] = shadowed && w > 0;
               any |= active[i];
               if (active[i]) {
-                const SectorView& s = view[i];
-                if (s.count == 0) {
-                  for (int a = 0; a < 3; ++a) origin[a][i] = base[a][i];
-                } else {
-                  uint32_t k = 0;
-                  while (k + 1 < s.count && s.cumulative[k] <= ctx.sector_u[j]) ++k;
-                  for (int a = 0; a < 3; ++a) origin[a][i] = base[a][i] + s.step[3 * k + a];
-                }
+                float o[3];
+                StepIntoSector(ctx, base[i], view[i], j, o);
+                for (int a = 0; a < 3; ++a) origin[a][i] = o[a];
               }
               dir[0][i] = d.x[j];
               dir[1][i] = d.y[j];
