@@ -29,24 +29,14 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     const size_t t = std::min<size_t>(
         size_t(std::lower_bound(cumulative.begin(), cumulative.end(), target) - cumulative.begin()),
         triangles - 1);
-    // R2 sequence (Roberts' generalised golden ratio) folded into the triangle.
-    double u = std::fmod(0.5 + double(i) * 0.7548776662466927, 1.0),
-           v = std::fmod(0.5 + double(i) * 0.5698402909980532, 1.0);
-    if (u + v > 1) u = 1 - u, v = 1 - v;
-    const double b[3] = {1 - u - v, u, v};
-    float p[3] = {0, 0, 0}, n[3] = {0, 0, 0}, albedo[3] = {0, 0, 0};
+    const std::array<double, 3> r2b = R2Barycentrics(i);
+    const float b[3] = {float(r2b[0]), float(r2b[1]), float(r2b[2])};
+    float p[3], n[3], albedo[3];
+    SurfaceAttributes(scene, t, b, p, n, albedo);
     for (int k = 0; k < 3; ++k) {
-      const uint32_t vid = scene.triangles[3 * t + k];
-      for (int a = 0; a < 3; ++a) {
-        p[a] += float(b[k]) * scene.positions[3 * size_t(vid) + a];
-        n[a] += float(b[k]) * scene.normals[3 * size_t(vid) + a];
-        albedo[a] += float(b[k]) * scene.albedo[3 * size_t(vid) + a];
-      }
-      const float* tv = transfer.vertex(vid);
-      for (size_t q = 0; q < stride; ++q) interp[q] += float(b[k]) * tv[q];
+      const float* tv = transfer.vertex(scene.triangles[3 * t + k]);
+      for (size_t q = 0; q < stride; ++q) interp[q] += b[k] * tv[q];
     }
-    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    for (float& c : n) c /= len;
     rays[i] = PointTransfer(ctx, p, n, albedo, truth.data(), weights);
     double d2 = 0;
     for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - truth[q]) * (interp[q] - truth[q]);

@@ -68,4 +68,26 @@ Status CheckCamera(const Camera& c) {
   return Status::Ok();
 }
 
+std::array<double, 3> R2Barycentrics(uint64_t i) {
+  double u = std::fmod(0.5 + double(i) * 0.7548776662466927, 1.0),
+         v = std::fmod(0.5 + double(i) * 0.5698402909980532, 1.0);
+  if (u + v > 1) u = 1 - u, v = 1 - v;
+  return {1 - u - v, u, v};
+}
+
+void SurfaceAttributes(const Scene& scene, size_t t, const float b[3], float position[3], float normal[3],
+                       float albedo[3]) {
+  const uint32_t* corner = &scene.triangles[3 * t];
+  for (int a = 0; a < 3; ++a) position[a] = normal[a] = albedo[a] = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a) {
+      position[a] += b[k] * scene.positions[3 * size_t(corner[k]) + a];
+      normal[a] += b[k] * scene.normals[3 * size_t(corner[k]) + a];
+      albedo[a] += b[k] * scene.albedo[3 * size_t(corner[k]) + a];
+    }
+  const float len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  for (int a = 0; a < 3; ++a)
+    normal[a] = len > 0 ? normal[a] / len : scene.normals[3 * size_t(corner[0]) + a];
+}
+
 }  // namespace prt

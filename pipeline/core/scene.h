@@ -79,4 +79,13 @@ double TriangleArea(const Scene& scene, size_t t);
 void MidpointAttributes(const Scene& scene, uint32_t a, uint32_t b, float position[3], float normal[3],
                         float albedo[3]);
 
+// The i-th point of the R2 low-discrepancy sequence (Roberts' generalised golden ratio) folded into
+// a triangle, as barycentrics: well spread over the triangle for any count of consecutive i.
+std::array<double, 3> R2Barycentrics(uint64_t i);
+
+// Position, unit normal and albedo at barycentrics b of triangle t, blended from its corners (the
+// normal normalised, the first corner's where the blend cancels).
+void SurfaceAttributes(const Scene& scene, size_t t, const float b[3], float position[3], float normal[3],
+                       float albedo[3]);
+
 }  // namespace prt

@@ -68,14 +68,11 @@ Edges BuildEdges(const Scene& scene) {
 }
 
 // The n-th of a triangle's `count` interior points as barycentrics (the centroid when it is the
-// only one, else the R2 low-discrepancy sequence folded into the triangle).
+// only one, else the R2 low-discrepancy sequence from its second point on: its first is on an edge).
 std::array<float, 3> InteriorPoint(uint32_t n, uint32_t count) {
   if (count == 1) return {1.0f / 3, 1.0f / 3, 1.0f / 3};
-  constexpr double g = 1.32471795724474602596;  // the plastic number: R2's generator
-  double u = 0.5 + double(n + 1) / g, v = 0.5 + double(n + 1) / (g * g);
-  u -= std::floor(u), v -= std::floor(v);
-  if (u + v > 1) u = 1 - u, v = 1 - v;
-  return {float(1 - u - v), float(u), float(v)};
+  const std::array<double, 3> b = R2Barycentrics(n + 1);
+  return {float(b[0]), float(b[1]), float(b[2])};
 }
 
 // The normal matrix and right-hand sides as they are summed: a diagonal and one off-diagonal
@@ -244,18 +241,10 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
     batch_points.clear();
   };
   for (size_t t = 0; t < triangles; ++t) {
-    const uint32_t* corner = &scene.triangles[3 * t];
     for (uint32_t i = 0; i < interior[t]; ++i) {
       const std::array<float, 3> l = InteriorPoint(i, interior[t]);
-      float p[3] = {0, 0, 0}, n[3] = {0, 0, 0}, c[3] = {0, 0, 0};
-      for (int k = 0; k < 3; ++k)
-        for (int x = 0; x < 3; ++x) {
-          p[x] += l[k] * scene.positions[3 * size_t(corner[k]) + x];
-          n[x] += l[k] * scene.normals[3 * size_t(corner[k]) + x];
-          c[x] += l[k] * scene.albedo[3 * size_t(corner[k]) + x];
-        }
-      const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      for (int x = 0; x < 3; ++x) n[x] = len > 0 ? n[x] / len : scene.normals[3 * size_t(corner[0]) + x];
+      float p[3], n[3], c[3];
+      SurfaceAttributes(scene, t, l.data(), p, n, c);
       batch.positions.insert(batch.positions.end(), p, p + 3);
       batch.normals.insert(batch.normals.end(), n, n + 3);
       batch.albedo.insert(batch.albedo.end(), c, c + 3);
