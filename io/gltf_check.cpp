@@ -110,10 +110,10 @@ class Checker {
       return Bad(where + ": " + key + " is not a non-negative integer");
     return v.get<uint64_t>();
   }
-  Result<uint64_t> Index(const json& o, const char* key, size_t count, const std::string& where,
-                         bool required = true) const {
-    PRT_ASSIGN_OR_RETURN(const uint64_t i, Uint(o, key, required ? -1 : int64_t(count), where));
-    if (i >= count && (required || o.contains(key)))
+  // A required index into an array of `count` elements.
+  Result<uint64_t> Index(const json& o, const char* key, size_t count, const std::string& where) const {
+    PRT_ASSIGN_OR_RETURN(const uint64_t i, Uint(o, key, -1, where));
+    if (i >= count)
       return Bad(where + ": " + key + " " + std::to_string(i) + " is out of range (" + std::to_string(count) +
                  ")");
     return i;

@@ -90,10 +90,15 @@ Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::st
   return Status::Ok();
 }
 
-std::string FiniteNumber(const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  return std::isfinite(v) && end && *end == '\0' ? std::string() : "expected a finite number, got " + text;
+CLI::Validator FiniteNumber() {
+  return CLI::Validator(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return std::isfinite(v) && end && *end == '\0' ? std::string()
+                                                       : "expected a finite number, got " + text;
+      },
+      "FINITE");
 }
 
 Status WithFlag(const std::string& flag, const Status& status) {

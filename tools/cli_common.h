@@ -1,6 +1,7 @@
 // Helpers every command-line tool shares: the progress bar and error reporting.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
 #include <utility>
@@ -28,7 +29,7 @@ Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::st
                                 const std::vector<std::pair<std::string, std::string>>& outputs);
 
 // A CLI11 check that the number is finite (CLI11's own range checks let NaN through).
-std::string FiniteNumber(const std::string& text);
+CLI::Validator FiniteNumber();
 
 // Prints "prog: message" to stderr and returns the status's exit code.
 int ReportError(const std::string& program, const Status& status);

@@ -248,7 +248,7 @@ int Run(const Args& args) {
 
 // CLI11 checks for what its own let through: NaN (every comparison with it is false) and
 // integers that do not fit (they wrap or saturate).
-const CLI::Validator kFinite([](std::string& text) { return prt::FiniteNumber(text); }, "FINITE");
+const CLI::Validator kFinite = prt::FiniteNumber();
 const CLI::Validator kWholeUint64(
     [](std::string& text) {
       uint64_t value = 0;

@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
                     "samples per pixel axis (default 2; 1 where a reference is traced)");
     cmd->add_option("--error-scale", view.error_scale,
                     "relative error at the top of the heat map's colour bar")
-        ->check(CLI::Validator([](std::string& text) { return prt::FiniteNumber(text); }, "FINITE"))
+        ->check(prt::FiniteNumber())
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     cmd->add_option("--threads", threads, "threads (0: all cores)");
