@@ -253,9 +253,10 @@ Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
           continue;
         }
         double n;
-        if (!body.Read(p.count_type, n) || n < 0) return truncated();
+        // Every item takes at least one byte; compared as a double first, since an ASCII count can be
+        // beyond what a size_t holds.
+        if (!body.Read(p.count_type, n) || !(n >= 0) || n > double(body.remaining())) return truncated();
         const size_t count = size_t(n);
-        if (count > body.remaining()) return truncated();  // every item takes at least one byte
         const bool keep = is_face && int(i) == index_list;
         if (keep) poly.clear();
         for (size_t k = 0; k < count; ++k) {

@@ -192,6 +192,17 @@ TEST(Ply, LyingCountsAreRejectedBeforeAllocating) {
   EXPECT_NE(s.status().message().find("claims 2000000000 rows"), std::string::npos) << s.status().message();
 }
 
+TEST(Ply, AListCountBeyondSizeTIsRefused) {
+  // An ASCII list count of 1.8e76 (found by the loader fuzzer): refused as malformed, not converted.
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n" +
+      std::string("17") + std::string(75, '7') + " 0 1 2\n";
+  Result<Scene> s = LoadScene(Write("count.ply", ply));
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("truncated or malformed"), std::string::npos) << s.status().message();
+}
+
 TEST(Off, ReadsAPolygonMesh) {
   Result<Scene> s =
       LoadScene(Write("quad.off", "OFF\n# comment\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n"));

@@ -32,7 +32,8 @@ run_loader() {  # NAME SEEDS: a loader fuzzer from its committed seeds
   local dir="$build/fuzz/corpus-$1"
   mkdir -p "$dir"
   cp "$root/tests/fuzz/$2"/* "$dir/"
-  "$build/fuzz/$1" "$dir" -max_total_time="$((seconds / 2))" -malloc_limit_mb=256 -rss_limit_mb=2048 -timeout=10 \
+  # A fixed seed: the same mutations every run, so a failure here reproduces.
+  "$build/fuzz/$1" "$dir" -seed=1 -max_total_time="$((seconds / 2))" -malloc_limit_mb=256 -rss_limit_mb=2048 -timeout=10 \
     -print_final_stats=1 -artifact_prefix="$build/fuzz/$1-" 2>&1 | tail -n 6
 }
 run_loader mesh_loader_fuzz mesh_seeds
