@@ -14,6 +14,8 @@ prt_test(render_test)
 prt_test(refine_test)
 prt_test(bake_test)
 prt_test(format_test)
+# format_test measures what Draco allocates on hostile payloads.
+target_sources(format_test PRIVATE allocation_probe.cpp)
 prt_test(view_test)
 prt_test(scoring_test)
 prt_test(cluster_test)

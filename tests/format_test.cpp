@@ -15,6 +15,7 @@
 #include "pipeline/compress/compress.h"
 #include "prts/codec.h"
 #include "prts/reader.h"
+#include "tests/allocation_probe.h"
 #include "tests/fixtures.h"
 #include "tests/prts_repair.h"
 
@@ -24,6 +25,8 @@ namespace {
 using testing::Load32;
 using testing::Load64;
 using testing::RepairCrcs;
+using testing::ReplacePayload;
+using testing::RewriteDracoCount;
 using testing::Store32;
 using testing::Store64;
 
@@ -551,6 +554,102 @@ TEST(PrtsDamage, ClusterTableDisagreesWithDraco) {
                           Store32(b, ctab + 4 + 36, Load32(b, ctab + 4 + 36) - 1);  // keep META's sum
                         }),
                  StatusCode::kInvalidInput, "cluster table says");
+}
+
+// The file with the Draco payload of cluster `cluster` edited by `edit`, chunks moved and CRCs
+// repaired: damage that only Draco's decoder, or the checks in front of it, can see.
+std::vector<uint8_t> WithEditedPayload(const std::vector<uint8_t>& file, uint32_t cluster,
+                                       const std::function<void(std::vector<uint8_t>&)>& edit) {
+  Result<PrtsFile> f = PrtsFile::FromBorrowed(file);
+  if (!f.ok() || cluster >= f->info().cluster_chunk.size()) return {};
+  const size_t chunk = f->info().cluster_chunk[cluster];
+  const std::span<const uint8_t> old = f->Payload(chunk);
+  std::vector<uint8_t> payload(old.begin(), old.end()), bytes = file;
+  edit(payload);
+  return ReplacePayload(bytes, chunk, payload) ? bytes : std::vector<uint8_t>{};
+}
+
+TEST(PrtsDracoPayload, EditingHelperKeepsAnUneditedFileIdentical) {
+  ASSERT_BAKED(small, SmallFile());
+  EXPECT_EQ(WithEditedPayload(small.file, 1, [](auto&) {}), small.file);
+  // A longer payload moves the chunks behind it, and the file still reads.
+  const std::vector<uint8_t> longer =
+      WithEditedPayload(small.file, 0, [](auto& p) { p.resize(p.size() + 37, 0); });
+  ASSERT_FALSE(longer.empty());
+  EXPECT_EQ(longer.size(), small.file.size() + 48);
+  EXPECT_TRUE(ReadEverything(longer).ok());
+}
+
+TEST(PrtsDracoPayload, ForgedCountsAreRefusedBeforeDracoAllocatesForThem) {
+  ASSERT_BAKED(small, SmallFile());
+  // Faces (every count Draco sizes buffers with) near 2^29: Draco's own checks pass when the
+  // symbol count agrees, and it would reserve gigabytes.
+  for (const auto& [field, value] :
+       std::vector<std::pair<unsigned, uint32_t>>{{1, 1u << 29}, {0, 1u << 29}}) {
+    const std::vector<uint8_t> bytes = WithEditedPayload(small.file, 0, [&](auto& p) {
+      RewriteDracoCount(p, field, value);
+      if (p[8] == 1) RewriteDracoCount(p, 3, value);  // edgebreaker: as many symbols
+    });
+    ASSERT_FALSE(bytes.empty());
+    testing::ResetLargestAllocation();
+    const Status s = ReadEverything(bytes);
+    EXPECT_LT(testing::LargestAllocation(), size_t(4) << 20) << "field " << field;
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.message().find("'GEOM' #0"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("Draco stream declares"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("the cluster table says"), std::string::npos) << s.message();
+  }
+}
+
+TEST(PrtsDracoPayload, MetadataIsRefusedBeforeDracoReadsIt) {
+  ASSERT_BAKED(small, SmallFile());
+  // Draco's flags are a little-endian uint16 at byte 9; metadata is bit 15.
+  ExpectRejected(WithEditedPayload(small.file, 0, [](auto& p) { p[10] |= 0x80; }), StatusCode::kInvalidInput,
+                 "with metadata");
+  ExpectRejected(WithEditedPayload(small.file, 0, [](auto& p) { p[9] |= 0x01; }), StatusCode::kInvalidInput,
+                 "unknown flags 1");
+}
+
+TEST(PrtsDracoPayload, AWrongBitstreamVersionIsNamed) {
+  ASSERT_BAKED(small, SmallFile());
+  const std::vector<uint8_t> bytes = WithEditedPayload(small.file, 0, [](auto& p) { p[6] = 1; });
+  ExpectRejected(bytes, StatusCode::kInvalidInput, "version 2.1");
+}
+
+TEST(PrtsDracoPayload, DamageFoundOnWorkerThreadsIsReportedAsOnOne) {
+  ASSERT_BAKED(small, SmallFile());
+  Result<PrtsFile> intact = PrtsFile::FromBorrowed(small.file);
+  ASSERT_TRUE(intact.ok());
+  ASSERT_GE(intact->info().clusters.size(), 4u);
+  // Clusters 1 and 3 damaged: every thread count reports cluster 1, and the stream reader too.
+  std::vector<uint8_t> bytes =
+      WithEditedPayload(small.file, 3, [](auto& p) { RewriteDracoCount(p, 1, 1u << 20); });
+  bytes = WithEditedPayload(bytes, 1, [](auto& p) { p.resize(p.size() / 2); });
+  Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  const Result<std::vector<DecodedCluster>> one = file->DecodeAll(1);
+  ASSERT_FALSE(one.ok());
+  EXPECT_NE(one.status().message().find("'GEOM' #1"), std::string::npos) << one.status().message();
+  for (unsigned threads : {2u, 4u, 8u}) {
+    const Result<std::vector<DecodedCluster>> many = file->DecodeAll(threads);
+    ASSERT_FALSE(many.ok());
+    EXPECT_EQ(many.status().message(), one.status().message()) << threads << " threads";
+    PrtsStreamReader reader(threads);
+    Status streamed = reader.Feed(bytes);
+    if (streamed.ok()) streamed = reader.Finish();
+    size_t clusters = 0;
+    while (streamed.ok()) {
+      Result<std::optional<DecodedCluster>> next = reader.Next();
+      if (!next.ok())
+        streamed = next.status();
+      else if (!next.value())
+        break;
+      else
+        ++clusters;
+    }
+    EXPECT_EQ(clusters, 1u) << "cluster 0 arrives, then the error";
+    EXPECT_EQ(streamed.message(), one.status().message()) << threads << " stream threads";
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <vector>
 
 #include "prts/format.h"
@@ -53,6 +54,69 @@ inline void RepairCrcs(std::vector<uint8_t>& b) {
     Store32(b, dir + 28, CrcOf(b, dir, 28));
   }
   Store32(b, 44, CrcOf(b, 0, 44));
+}
+
+// Replaces the payload of directory entry `chunk` in an image laid out as the writer lays it out
+// (directory first, chunks behind it), moves the chunks behind that one, updates the sizes and
+// offsets and repairs every CRC. Returns false and leaves `b` alone if the layout is not that.
+inline bool ReplacePayload(std::vector<uint8_t>& b, size_t chunk, std::span<const uint8_t> payload) {
+  const auto align = [](uint64_t n) { return (n + kAlignment - 1) / kAlignment * kAlignment; };
+  if (b.size() < kHeaderSize + kChunkHeaderSize) return false;
+  const uint64_t chunks = Load32(b, 32), entries = kHeaderSize + kChunkHeaderSize;
+  const uint64_t entries_end = entries + chunks * kDirectoryEntrySize;
+  if (chunk >= chunks || entries_end > b.size()) return false;
+  const size_t entry = entries + chunk * kDirectoryEntrySize;
+  const uint64_t offset = Load64(b, entry + 16), size = Load64(b, entry + 24);
+  if (offset < entries_end || offset > b.size() || size > b.size() ||
+      b.size() - offset < kChunkHeaderSize + align(size))
+    return false;
+  const uint64_t old_end = offset + kChunkHeaderSize + align(size);
+  std::vector<uint8_t> out(b.begin(), b.begin() + std::ptrdiff_t(offset + kChunkHeaderSize));
+  out.insert(out.end(), payload.begin(), payload.end());
+  out.resize(offset + kChunkHeaderSize + align(payload.size()), 0);
+  out.insert(out.end(), b.begin() + std::ptrdiff_t(old_end), b.end());
+  const uint64_t new_end = offset + kChunkHeaderSize + align(payload.size());
+  for (uint64_t i = 0; i < chunks; ++i) {
+    const size_t e = entries + i * kDirectoryEntrySize;
+    if (const uint64_t at = Load64(out, e + 16); at >= old_end) Store64(out, e + 16, at - old_end + new_end);
+  }
+  Store64(out, entry + 24, payload.size());
+  Store64(out, offset + 16, payload.size());
+  Store64(out, 16, out.size());
+  b = std::move(out);
+  RepairCrcs(b);
+  return true;
+}
+
+// Overwrites count `which` at the head of a Draco mesh's connectivity with `value`: the varints
+// behind the 11-byte header (faces, points; or edgebreaker's encoded vertices, faces, attribute
+// connectivities (one byte), symbols, split symbols, after its traversal byte). Draco sizes its
+// buffers from these. Leaves a payload too short to hold them alone.
+inline void RewriteDracoCount(std::vector<uint8_t>& payload, unsigned which, uint32_t value) {
+  constexpr size_t kDracoHeader = 11;
+  if (payload.size() < kDracoHeader + 1) return;
+  const bool edgebreaker = payload[8] == 1;
+  size_t at = kDracoHeader + (edgebreaker ? 1 : 0);
+  const auto skip = [&](unsigned field) {
+    if (edgebreaker && field == 2) return at + 1;
+    size_t end = at;
+    while (end < payload.size() && (payload[end] & 0x80)) ++end;
+    return end + 1;
+  };
+  for (unsigned i = 0; i < which && at < payload.size(); ++i) at = skip(i);
+  const size_t end = skip(which);
+  if (end > payload.size()) return;
+  std::vector<uint8_t> encoded;
+  if (edgebreaker && which == 2) {
+    encoded.push_back(uint8_t(value));
+  } else {
+    do {
+      encoded.push_back(uint8_t((value & 0x7f) | (value > 0x7f ? 0x80 : 0)));
+      value >>= 7;
+    } while (value);
+  }
+  payload.erase(payload.begin() + std::ptrdiff_t(at), payload.begin() + std::ptrdiff_t(end));
+  payload.insert(payload.begin() + std::ptrdiff_t(at), encoded.begin(), encoded.end());
 }
 
 }  // namespace prt::testing

@@ -1,12 +1,12 @@
 #include "prts/codec.h"
 
-#include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
-#include <draco/mesh/mesh.h>
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
+
+#include "bounded_draco.h"
 
 namespace prt {
 namespace {
@@ -100,6 +100,29 @@ std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Met
   return mesh;
 }
 
+// Empty if `pc` has exactly this format's attributes: 3-component positions and normals, 16-bit
+// albedo, and per channel one generic attribute of coeff_count components in quant's SH type.
+std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, const Quantization& quant) {
+  const auto one = [&](draco::GeometryAttribute::Type type, draco::DataType data_type, int components) {
+    const draco::PointAttribute* a = pc.GetNamedAttribute(type);
+    return pc.NumNamedAttributes(type) == 1 && a->num_components() == components &&
+           (data_type == draco::DT_INVALID || a->data_type() == data_type);
+  };
+  if (pc.num_attributes() != int32_t(3 + meta.channels) ||
+      !one(draco::GeometryAttribute::POSITION, draco::DT_INVALID, 3) ||
+      !one(draco::GeometryAttribute::NORMAL, draco::DT_INVALID, 3) ||
+      !one(draco::GeometryAttribute::COLOR, draco::DT_UINT16, 3))
+    return "Draco mesh lacks 3-component positions, normals or 16-bit albedo, or has other attributes";
+  if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels))
+    return "expected " + std::to_string(meta.channels) + " SH attributes";
+  for (uint32_t c = 0; c < meta.channels; ++c) {
+    const draco::PointAttribute* sh = pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(c));
+    if (sh->num_components() != int(meta.coeff_count()) || sh->data_type() != ShType(quant))
+      return "SH attribute " + std::to_string(c) + " has the wrong component count or type";
+  }
+  return {};
+}
+
 }  // namespace
 
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
@@ -161,33 +184,29 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
                                      const Quantization& quant, const ClusterInfo& info, uint32_t index,
                                      const std::string& where) {
   const auto bad = [&](const std::string& what) { return InvalidInput(where + what); };
-  draco::DecoderBuffer in;
-  in.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
-  const auto type = draco::Decoder::GetEncodedGeometryType(&in);
-  if (!type.ok() || type.value() != draco::TRIANGULAR_MESH) return bad("not a Draco triangle mesh");
-  draco::Decoder decoder;
-  auto decoded = decoder.DecodeMeshFromBuffer(&in);
-  if (!decoded.ok()) return bad(std::string("Draco: ") + decoded.status().error_msg());
+  // The cluster table's counts are bounded (65535 vertices, 4 triangles per vertex) and add up to
+  // META's totals, so they may size Draco's buffers.
+  draco_bounds::Limits limits;
+  limits.faces = info.triangle_count;
+  limits.points = info.vertex_count;
+  limits.promised_by = "the cluster table";
+  limits.attribute_connectivities = 2 + meta.channels;  // one per attribute but the positions
+  limits.attributes = [&](const draco::PointCloud& pc) { return AttributeProblem(pc, meta, quant); };
+  Result<std::unique_ptr<draco::Mesh>> decoded = draco_bounds::DecodeMesh(payload, limits);
+  if (!decoded.ok()) return bad(decoded.status().message());
   const draco::Mesh& mesh = *decoded.value();
   if (mesh.num_points() != info.vertex_count || mesh.num_faces() != info.triangle_count)
     return bad("Draco mesh has " + std::to_string(mesh.num_points()) + " vertices and " +
                std::to_string(mesh.num_faces()) + " triangles; the cluster table says " +
                std::to_string(info.vertex_count) + " and " + std::to_string(info.triangle_count));
   const uint32_t n = mesh.num_points(), coeffs = meta.coeff_count(), stride = meta.sh_stride();
+  // AttributeProblem found these with the right shapes.
   const draco::PointAttribute* pos = mesh.GetNamedAttribute(draco::GeometryAttribute::POSITION);
   const draco::PointAttribute* nrm = mesh.GetNamedAttribute(draco::GeometryAttribute::NORMAL);
   const draco::PointAttribute* col = mesh.GetNamedAttribute(draco::GeometryAttribute::COLOR);
-  if (!pos || pos->num_components() != 3 || !nrm || nrm->num_components() != 3 || !col ||
-      col->num_components() != 3 || col->data_type() != draco::DT_UINT16)
-    return bad("Draco mesh lacks 3-component positions, normals or 16-bit albedo");
-  if (mesh.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels))
-    return bad("expected " + std::to_string(meta.channels) + " SH attributes");
   std::vector<const draco::PointAttribute*> sh(meta.channels);
-  for (uint32_t c = 0; c < meta.channels; ++c) {
+  for (uint32_t c = 0; c < meta.channels; ++c)
     sh[c] = mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(c));
-    if (sh[c]->num_components() != int(coeffs) || sh[c]->data_type() != ShType(quant))
-      return bad("SH attribute " + std::to_string(c) + " has the wrong component count or type");
-  }
   // ConvertValue does not bound-check its index; the point-to-value maps come from the payload.
   const auto mapped = [&](const draco::PointAttribute* a, uint32_t p, draco::AttributeValueIndex& out) {
     out = a->mapped_index(draco::PointIndex(p));

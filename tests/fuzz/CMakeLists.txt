@@ -1,6 +1,6 @@
 # The fuzzers, built as their own project with clang: libFuzzer, AddressSanitizer and
 # UndefinedBehaviorSanitizer (vptr off: it reports false positives across the uninstrumented
-# Draco library). The .prts reader's and the mesh loaders'. Run through tests/fuzz/run.sh.
+# Draco library). The .prts reader's (whole files, and Draco payloads behind intact framing) and the loaders'. Run through tests/fuzz/run.sh.
 cmake_minimum_required(VERSION 3.25)
 project(prts_fuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -16,6 +16,13 @@ set(sanitizers -fsanitize=fuzzer,address,undefined -fno-sanitize=vptr -fno-sanit
 target_compile_options(prts_reader_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
 target_link_options(prts_reader_fuzz PRIVATE ${sanitizers})
 target_link_libraries(prts_reader_fuzz PRIVATE draco::draco)
+
+add_executable(geom_payload_fuzz geom_payload_fuzz.cpp ${root}/format/src/crc32c.cpp ${root}/format/src/layout.cpp
+                                 ${root}/format/src/codec.cpp ${root}/format/src/reader.cpp)
+target_include_directories(geom_payload_fuzz PRIVATE ${root} ${root}/format/include)
+target_compile_options(geom_payload_fuzz PRIVATE ${sanitizers} -g -O1 -Wall -Wextra -Werror)
+target_link_options(geom_payload_fuzz PRIVATE ${sanitizers})
+target_link_libraries(geom_payload_fuzz PRIVATE draco::draco)
 
 add_executable(mesh_loader_fuzz mesh_loader_fuzz.cpp ${root}/io/obj.cpp ${root}/io/ply.cpp ${root}/io/off.cpp
                                 ${root}/io/mesh_build.cpp ${root}/io/builtin.cpp ${root}/io/gltf.cpp ${root}/io/gltf_check.cpp

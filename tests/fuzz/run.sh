@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Builds the fuzzers with clang into BUILD/fuzz and runs each: the .prts reader for SECONDS
 # (default 30), seeded with small baked files (as they are, and with the CRC-repair mode byte); the
-# mesh loaders, the EXR loader and the glTF loader for half as long each, seeded from
-# tests/fuzz/*_seeds, where every input that ever failed is kept as a regression (libFuzzer runs its
-# corpus first).
+# GEOM payload fuzzer (Draco behind intact framing), the mesh loaders, the EXR loader and the glTF
+# loader for half as long each, seeded from tests/fuzz/*_seeds, where every input that ever failed
+# is kept as a regression (libFuzzer runs its corpus first).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=$1 prtbake=$2 seconds=${3:-30}
@@ -28,15 +28,20 @@ done
 # -malloc_limit_mb: one allocation beyond it counts as a failure ("never a huge allocation").
 "$build/fuzz/prts_reader_fuzz" "$corpus" -max_total_time="$seconds" -malloc_limit_mb=256 -rss_limit_mb=2048 \
   -timeout=10 -print_final_stats=1 -artifact_prefix="$build/fuzz/" 2>&1 | tail -n 12
-run_loader() {  # NAME SEEDS: a loader fuzzer from its committed seeds
+run_seeded() {  # NAME SEEDS MALLOC_LIMIT_MB: a fuzzer from its committed seeds
   local dir="$build/fuzz/corpus-$1"
   mkdir -p "$dir"
   cp "$root/tests/fuzz/$2"/* "$dir/"
   # A fixed seed: the same mutations every run, so a failure here reproduces.
-  "$build/fuzz/$1" "$dir" -seed=1 -max_total_time="$((seconds / 2))" -malloc_limit_mb=256 -rss_limit_mb=2048 -timeout=10 \
+  "$build/fuzz/$1" "$dir" -seed=1 -max_total_time="$((seconds / 2))" -malloc_limit_mb="$3" -rss_limit_mb=2048 -timeout=10 \
     -print_final_stats=1 -artifact_prefix="$build/fuzz/$1-" 2>&1 | tail -n 6
 }
-run_loader mesh_loader_fuzz mesh_seeds
-run_loader exr_loader_fuzz exr_seeds
-run_loader gltf_loader_fuzz gltf_seeds
+# The GEOM seeds' clusters hold at most 100 vertices: decoding one needs kilobytes, so 4 MB in
+# one allocation means Draco was sized by a count the cluster table does not promise.
+mkdir -p "$build/fuzz/corpus-geom_payload_fuzz"
+cp "$seeds"/*.prts "$build/fuzz/corpus-geom_payload_fuzz/"
+run_seeded geom_payload_fuzz geom_seeds 4
+run_seeded mesh_loader_fuzz mesh_seeds 256
+run_seeded exr_loader_fuzz exr_seeds 256
+run_seeded gltf_loader_fuzz gltf_seeds 256
 
