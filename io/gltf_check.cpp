@@ -4,9 +4,11 @@
 
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "format/src/bounded_draco.h"
 #include "io/mesh_io.h"
 
 namespace prt {
@@ -18,6 +20,10 @@ using nlohmann::json;
 constexpr int kMaxNodeDepth = 256;
 // The largest external buffer read.
 constexpr uint64_t kMaxBufferBytes = uint64_t(4) << 30;
+// A Draco primitive's accessors may claim any count; the payload must hold at least one byte per
+// this many triangles (and points), a ratio no real mesh reaches (connectivity alone takes more
+// than a bit per triangle), so that a small file cannot make Draco allocate for a huge mesh.
+constexpr uint64_t kMaxDracoElementsPerByte = 16;
 
 // The bytes of a base64 data uri's payload; empty on a malformed one.
 std::string DecodeBase64(std::string_view text, bool& ok) {
@@ -249,6 +255,7 @@ class Checker {
           for (const auto& [name, value] : (*draco)["attributes"].items())
             if (!value.is_number_unsigned() || value.get<uint64_t>() > 255)
               return Bad(where + ": Draco attribute " + name + " has no valid id");
+          PRT_RETURN_IF_ERROR(DracoPayload(prim, *draco, vertices, where));
         }
         if (prim.contains("indices")) {
           PRT_ASSIGN_OR_RETURN(const uint64_t i, Index(prim, "indices", accessors_.size(), where));
@@ -265,6 +272,67 @@ class Checker {
       }
     }
     mesh_count_ = meshes->size();
+    return Status::Ok();
+  }
+
+  // Decodes the Draco payload of a primitive the way the reader behind this check will (tinygltf
+  // decodes it and copies each attribute with up to four components, by unique id, into buffers
+  // sized from the decoded counts; one bufferView is decoded once), within the counts the
+  // accessors promise, and fails where that reader would crash or read past what it allocated.
+  Status DracoPayload(const json& prim, const json& draco, uint64_t vertices, const std::string& where) {
+    const uint64_t view_index = draco["bufferView"].get<uint64_t>();
+    if (!prim.contains("indices"))
+      return Status(StatusCode::kUnsupported, path_ + ": " + where + ": a Draco primitive without indices");
+    PRT_ASSIGN_OR_RETURN(const uint64_t indices, Index(prim, "indices", accessors_.size(), where));
+    // Accessors used by the primitive, in a canonical order: a bufferView decoded for one
+    // primitive fills exactly these, so another primitive sharing it must use the same.
+    std::string used = std::to_string(indices);
+    for (const auto& [name, value] : prim["attributes"].items()) used += "," + name + "=" + value.dump();
+    if (const auto [it, fresh] = draco_views_.emplace(view_index, used); !fresh && it->second != used)
+      return Bad(where + ": shares Draco bufferView " + std::to_string(view_index) +
+                 " with a primitive of other accessors");
+    const View& view = views_[view_index];
+    const uint64_t index_count = accessors_[indices].count;
+    if (index_count == 0 || index_count % 3)
+      return Bad(where + ": " + std::to_string(index_count) + " indices are no triangles");
+    const uint64_t faces = index_count / 3;
+    if (faces > kMaxDracoElementsPerByte * view.length || vertices > kMaxDracoElementsPerByte * view.length ||
+        vertices > UINT32_MAX)
+      return Bad(where + ": its accessors claim " + std::to_string(faces) + " triangles and " +
+                 std::to_string(vertices) + " vertices for " + std::to_string(view.length) +
+                 " bytes of Draco data");
+    // Unique id to the components its accessor expects.
+    std::map<uint32_t, int> expected;
+    for (const auto& [name, value] : draco["attributes"].items()) {
+      const json& accessor = prim["attributes"].contains(name) ? prim["attributes"][name] : json();
+      if (accessor.is_null())
+        return Bad(where + ": Draco attribute " + name + " is no attribute of the primitive");
+      expected[value.get<uint32_t>()] = accessors_[accessor.get<uint64_t>()].components;
+    }
+    draco_bounds::Limits limits;
+    limits.faces = uint32_t(faces);
+    limits.points = uint32_t(vertices);
+    limits.attribute_connectivities = uint32_t(expected.size());
+    limits.allow_metadata = true;
+    limits.promised_by = "its accessors";
+    limits.attributes = [&](const draco::PointCloud& pc) -> std::string {
+      if (pc.num_attributes() != int32_t(expected.size()))
+        return std::to_string(pc.num_attributes()) + " Draco attributes where the extension names " +
+               std::to_string(expected.size());
+      for (const auto& [id, components] : expected) {
+        const draco::PointAttribute* a = pc.GetAttributeByUniqueId(id);
+        if (!a) return "no Draco attribute has id " + std::to_string(id);
+        if (a->num_components() != components)
+          return "Draco attribute " + std::to_string(id) + " has " + std::to_string(a->num_components()) +
+                 " components where its accessor has " + std::to_string(components);
+      }
+      return {};
+    };
+    const std::string& buffer = buffer_bytes_[view.buffer];
+    const Result<std::unique_ptr<draco::Mesh>> mesh = draco_bounds::DecodeMesh(
+        {reinterpret_cast<const uint8_t*>(buffer.data()) + view.offset, size_t(view.length)}, limits);
+    if (!mesh.ok())
+      return Status(mesh.status().code(), path_ + ": " + where + ": " + mesh.status().message());
     return Status::Ok();
   }
 
@@ -344,6 +412,7 @@ class Checker {
   bool glb_;
   std::vector<uint64_t> buffer_length_;
   std::vector<std::string> buffer_bytes_;
+  std::map<uint64_t, std::string> draco_views_;  // Draco bufferView -> the accessors it fills
   std::vector<View> views_;
   std::vector<Accessor> accessors_;
   size_t mesh_count_ = 0, node_count_ = 0;

@@ -241,9 +241,9 @@ hostile_gltf)  # glTF whose indices, offsets or node links lie is refused before
   expect_exit 0 "$prtbake" --rays 16 --quiet -o box.prts
   expect_exit 0 "$prts" export box.prts -o box.glb
   expect_exit 0 "$prtbake" box.glb --rays 16 --quiet -o again.prts  # the valid file still reads
-  /usr/bin/python3 "$(dirname "${BASH_SOURCE[0]}")/hostile_gltf.py" box.glb
+  /usr/bin/python3 "$(dirname "${BASH_SOURCE[0]}")/hostile_gltf.py" box.glb "$data/suzanne-draco.glb"
   for f in index_past_vertices huge_count huge_view_offset buffer_past_end own_child cycle deleted_nodes \
-           accessor_past_end short_bin; do
+           accessor_past_end short_bin draco_missing_id draco_huge_counts draco_components draco_shared_view; do
     expect_exit 2 timeout 20 "$prtbake" $f.glb --rays 16 --quiet -o $f.prts
     says "$f.glb: "
     test ! -e $f.prts

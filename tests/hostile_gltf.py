@@ -1,5 +1,6 @@
-"""Writes hostile variants of a valid .glb (argv[1]) into the current directory, one per case, for
-cli.sh's hostile_gltf case: each must be refused with exit 2, never crash the loader."""
+"""Writes hostile variants of a valid .glb (argv[1]) and of a valid Draco-compressed .glb (argv[2])
+into the current directory, one per case, for cli.sh's hostile_gltf case: each must be refused
+with exit 2, never crash the loader."""
 import json, struct, sys
 
 
@@ -23,14 +24,26 @@ def write(path, doc, binary):
     open(path, "wb").write(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
 
 
-doc, binary = read(sys.argv[1])
-prim = doc["meshes"][0]["primitives"][0]
-
-
 def case(name, edit):
     d, b = json.loads(json.dumps(doc)), bytearray(binary)
     edit(d, b)
     write(name + ".glb", d, b)
+
+
+# The Draco payload is decoded inside the reader's JSON parse, by attribute id and accessor count.
+doc, binary = read(sys.argv[2])
+prim = doc["meshes"][0]["primitives"][0]
+draco = prim["extensions"]["KHR_draco_mesh_compression"]["attributes"]
+case("draco_missing_id", lambda d, b: d["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]
+     ["attributes"].update(NORMAL=7))
+case("draco_huge_counts", lambda d, b: [d["accessors"][prim["indices"]].update(count=3 << 28)] +
+     [d["accessors"][a].update(count=1 << 28) for a in prim["attributes"].values()])
+case("draco_components", lambda d, b: d["accessors"][prim["attributes"]["NORMAL"]].update(type="VEC2"))
+case("draco_shared_view", lambda d, b: d["meshes"][0]["primitives"].append(
+    dict(json.loads(json.dumps(prim)), indices=len(d["accessors"]) - 1)))
+
+doc, binary = read(sys.argv[1])
+prim = doc["meshes"][0]["primitives"][0]
 
 
 def index_past_vertices(d, b):
