@@ -11,9 +11,9 @@
 #include <cstring>
 #include <deque>
 #include <exception>
-#include <new>
 #include <map>
 #include <mutex>
+#include <new>
 #include <thread>
 
 #include "layout.h"
