@@ -1,9 +1,11 @@
 // Built-in scenes: the paper's box on a plane, a Cornell-style room, a sphere on a plane, and a
-// lone sphere (convex, for the furnace test). Coarse on purpose: refinement is what adds the detail.
+// lone sphere (convex, for the furnace test), and an integrating sphere (interreflection's exact test).
+// Coarse on purpose: refinement is what adds the detail.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
+#include <numbers>
 
 #include "io/mesh_io.h"
 
@@ -91,6 +93,46 @@ void AddSphere(RawMesh& m, Vec3 centre, float radius, int levels, uint32_t objec
   }
 }
 
+// The inside of a unit sphere with the cap y > 1 - 2 f cut away (an opening covering the fraction f
+// of the sphere's area), as a latitude-longitude grid whose first ring is the opening's rim;
+// normals point to the centre, and triangles turn counter-clockwise seen from inside.
+void AddIntegratingSphere(RawMesh& m, float f, int rings, int segments, uint32_t object) {
+  const uint32_t base = uint32_t(m.positions.size() / 3), nbase = uint32_t(m.normals.size() / 3);
+  const double rim = std::acos(1.0 - 2.0 * f);  // polar angle from +y
+  for (int r = 0; r < rings; ++r) {
+    const double theta = rim + (std::numbers::pi - rim) * r / rings;
+    for (int s = 0; s < segments; ++s) {
+      const double phi = 2 * std::numbers::pi * s / segments;
+      const Vec3 q = {float(std::sin(theta) * std::cos(phi)), float(std::cos(theta)),
+                      float(std::sin(theta) * std::sin(phi))};
+      m.positions.insert(m.positions.end(), q.begin(), q.end());
+      m.normals.insert(m.normals.end(), {-q[0], -q[1], -q[2]});
+    }
+  }
+  m.positions.insert(m.positions.end(), {0, -1, 0});  // the bottom pole
+  m.normals.insert(m.normals.end(), {0, 1, 0});
+  const uint32_t pole = uint32_t(rings * segments);
+  const auto at = [&](int r, int s) { return r == rings ? pole : uint32_t(r * segments + (s % segments)); };
+  const auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
+    for (uint32_t v : {a, b, c}) {
+      m.corner_position.push_back(base + v);
+      m.corner_normal.push_back(nbase + v);
+    }
+    m.face_object.push_back(object);
+  };
+  // Along +phi (s + 1) then down (r + 1) turns counter-clockwise seen from outside: (s+1 x down)
+  // is the outward normal; so each triangle lists its corners the other way round.
+  for (int r = 0; r < rings; ++r)
+    for (int s = 0; s < segments; ++s) {
+      if (r + 1 == rings) {
+        tri(at(r, s), pole, at(r, s + 1));
+      } else {
+        tri(at(r, s), at(r + 1, s), at(r, s + 1));
+        tri(at(r, s + 1), at(r + 1, s), at(r + 1, s + 1));
+      }
+    }
+}
+
 // Gives the triangles added since `first` the albedo `rgb` (linear), filling in the default grey
 // for any earlier triangle that has none.
 void Paint(RawMesh& m, size_t first, Vec3 rgb) {
@@ -170,9 +212,14 @@ Result<RawMesh> BuiltinScene(const std::string& name) {
   } else if (name == "sphere") {
     m.object_names = {"sphere"};
     AddSphere(m, {0, 0, 0}, 1.0f, 3, 0);
+  } else if (name == "integrating-sphere") {
+    // The closed-form test of interreflection (docs/METHOD.md): an opening of a tenth of the area.
+    m.object_names = {"integrating sphere"};
+    AddIntegratingSphere(m, 0.1f, 40, 96, 0);
   } else {
-    return InvalidInput("builtin:" + name +
-                        ": no such built-in scene (box-on-plane, room, sphere-on-plane, sphere)");
+    return InvalidInput(
+        "builtin:" + name +
+        ": no such built-in scene (box-on-plane, room, sphere-on-plane, sphere, integrating-sphere)");
   }
   return m;
 }

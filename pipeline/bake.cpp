@@ -86,6 +86,12 @@ Status CheckBakeOptions(const BakeOptions& options) {
     return InvalidInput("rays per vertex " + std::to_string(t.rays) + ": must be " +
                         std::to_string(kMinRays) + " to " + std::to_string(kMaxRays));
   if (options.refine) PRT_RETURN_IF_ERROR(CheckRefineOptions(*options.refine));
+  if (options.bounces < 0 || options.bounces > kMaxBounces)
+    return InvalidInput("bounces " + std::to_string(options.bounces) + ": must be 0 to " +
+                        std::to_string(kMaxBounces));
+  if (options.bounces && t.mode != TransferMode::kShadowed)
+    return InvalidInput(
+        "bounces need shadowed transfer: unshadowed transfer has no blocked directions to gather from");
   PRT_RETURN_IF_ERROR(CheckLeastSquaresOptions(options.least_squares));
   if (options.measure_samples && !options.environment)
     return InvalidInput("the error measurement needs an environment to light the radiance error");
@@ -146,8 +152,12 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   const double fit = options.vertex_values == VertexValues::kLeastSquares
                          ? 200.0 * triangles_out + 8.0 * stride * (double(scene.vertex_count()) + added)
                          : 0.0;
+  // Bounces keep two more transfer arrays and the vertices' sectors (~100 bytes a vertex), and
+  // a BVH over the refined mesh (counted in the 100 bytes per output vertex).
+  const double bounce =
+      options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
-         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit;
+         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce;
 }
 
 double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
@@ -229,6 +239,12 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     result.error = MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples);
     return {};
   });
+  const auto bounce = node("bounce", [&]() -> Status {
+    const RayScene& rays = options.refine ? *result.final_rays_ : *result.surface_rays;
+    PRT_ASSIGN_OR_RETURN(result.bounce,
+                         AddBounces(result.context, rays, mesh, options.bounces, result.transfer, progress));
+    return {};
+  });
   // The file's STAT records the measurement, so compression follows it.
   const auto compress = node("compress", [&]() -> Status {
     PRT_ASSIGN_OR_RETURN(result.written,
@@ -245,7 +261,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*transfer, *refine);
     tbb::flow::make_edge(*connectivity, *refine);
     last = refine.get();
-    if (options.final_rays) tbb::flow::make_edge(*refine, *final_bvh);
+    if (options.final_rays || options.bounces) tbb::flow::make_edge(*refine, *final_bvh);
   }
   if (options.vertex_values == VertexValues::kLeastSquares) {
     tbb::flow::make_edge(*last, *fit);
@@ -257,6 +273,11 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*last, *measure);
     tbb::flow::make_edge(*light, *measure);
     last = measure.get();
+  }
+  if (options.bounces) {
+    tbb::flow::make_edge(*last, *bounce);
+    if (options.refine) tbb::flow::make_edge(*final_bvh, *bounce);
+    last = bounce.get();
   }
   if (options.output) tbb::flow::make_edge(*last, *compress);
   start.try_put(tbb::flow::continue_msg());

@@ -2,9 +2,10 @@
 //
 //   light ─────────────────────────────────────────────┐
 //   bvh ──────────► transfer ──┐                       │
-//   connectivity ──────────────┴► refine ─► fit ──┬────┴► measure ─► compress (writes the .prts)
+//   connectivity ──────────────┴► refine ─► fit ──┬────┴► measure ─► bounce ─► compress (writes the .prts)
 //                                         │       └─► release (frees the refinement's edge map and caches)
-//                                         └─► final_bvh (for renders of the refined mesh)
+//                                         └─► final_bvh ──────────────┘ (bounces and renders trace the
+//                                         refined mesh)
 //
 // Nodes that do not depend on each other run concurrently: the light's SH projection and
 // refinement's connectivity (serial) run while Embree builds its BVH and the initial transfer is
@@ -28,6 +29,7 @@
 #include "pipeline/fit/least_squares.h"
 #include "pipeline/measure.h"
 #include "pipeline/refine/refine.h"
+#include "pipeline/transfer/bounce.h"
 #include "pipeline/transfer/raycast.h"
 #include "pipeline/transfer/transfer.h"
 
@@ -48,6 +50,9 @@ struct BakeOptions {
   // How the final mesh's vertex values are chosen; least squares adds the fit node.
   VertexValues vertex_values = VertexValues::kLeastSquares;
   LeastSquaresOptions least_squares;
+  // Interreflection passes added to the shadowed transfer of the final mesh (bounce.h); 0: none.
+  // Refinement and measurement see the direct transfer: the bounce node follows them.
+  int bounces = 0;
   // The light, projected onto SH up to transfer.lmax by the light node (BakeResult::light).
   // Empty: no light node.
   std::optional<Environment> environment;
@@ -91,6 +96,7 @@ struct BakeResult {
   size_t initial_vertices = 0, initial_triangles = 0;
   RefineStats refine;
   LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
+  BounceStats bounce;                     // with BakeOptions::bounces
   ErrorStats error;                       // with BakeOptions::measure_samples
   CompressStats written;                  // with BakeOptions::output
   std::map<std::string, double> seconds;  // per node (inside refine and compress: their parts)

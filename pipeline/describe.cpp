@@ -68,6 +68,9 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
                           {"iterations", l.iterations},
                           {"residual", l.residual}};
   }
+  j["bounces"] = options.bounces;
+  if (options.bounces)
+    j["bounce"] = {{"rays_cast", result.bounce.rays}, {"mean_t0_added", result.bounce.mean_added}};
   if (options.measure_samples) {
     const ErrorStats& e = result.error;
     j["error"] = {{"samples", e.samples},           {"transfer_rms", e.transfer_rms},
@@ -92,6 +95,7 @@ nlohmann::ordered_json DescribeRun(const BakeOptions& options, const BakeResult&
   seconds["bake"] = result.wall_seconds;
   seconds.insert(caller_seconds.begin(), caller_seconds.end());
   j["seconds"] = seconds;
+  if (options.bounces) j["bounce"]["seconds"] = result.bounce.seconds;
   return j;
 }
 

@@ -13,6 +13,7 @@ prt_test(io_test)
 prt_test(render_test)
 prt_test(refine_test)
 prt_test(bake_test)
+prt_test(bounce_test)
 prt_test(format_test)
 # format_test measures what Draco allocates on hostile payloads.
 target_sources(format_test PRIVATE allocation_probe.cpp)

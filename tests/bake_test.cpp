@@ -187,6 +187,13 @@ TEST(Bake, OptionsOutOfRangeAreRefusedNamingTheQuantity) {
   o = RefinedOptions(1000);
   o.measure_samples = 10;
   refused(o, "the error measurement needs an environment");
+  o = RefinedOptions(1000);
+  o.bounces = kMaxBounces + 1;
+  refused(o, "bounces 17");
+  o = RefinedOptions(1000);
+  o.bounces = 1;
+  o.transfer.mode = TransferMode::kUnshadowed;
+  refused(o, "bounces need shadowed transfer");
   EXPECT_TRUE(CheckBakeOptions(RefinedOptions(1000)).ok());
 }
 
@@ -213,6 +220,36 @@ TEST(Bake, FinalRaysAreOverTheRefinedTriangles) {
   ASSERT_EQ(final_hits.size(), input_hits.size());  // the same surface
   EXPECT_GE(*std::max_element(final_hits.begin(), final_hits.end()), bake->initial_triangles);
   EXPECT_LT(*std::max_element(input_hits.begin(), input_hits.end()), bake->initial_triangles);
+}
+
+// Bounces follow refinement and measurement, on the refined mesh, and the file records them.
+TEST(Bake, BouncesRunOnTheRefinedMeshAndTheFileSaysSo) {
+  BakeOptions o = RefinedOptions(1500);
+  o.bounces = 2;
+  o.final_rays = false;
+  Result<BakeResult> bake = testing::LoadAndBake("builtin:room", o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  EXPECT_EQ(bake->transfer.bounces, 2);
+  ASSERT_EQ(bake->bounce.rays.size(), 2u);
+  EXPECT_GT(bake->bounce.rays[0], bake->scene.vertex_count());
+  std::map<std::string, double> start;
+  for (const StageSpan& s : bake->timeline) start[s.stage] = s.start;
+  EXPECT_GT(start["bounce"], start["final_bvh"]);
+  EXPECT_GT(start["bounce"], start["fit"]);
+  Result<std::vector<uint8_t>> bytes = testing::FileBytes(o, bake.value(), o.compress);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  EXPECT_EQ(file->info().bounces, 2u);
+  EXPECT_EQ(file->info().minor, kPrtsMinor);
+  // Without bounces there is no BNCE chunk, and the reader says 0.
+  bake->transfer.bounces = 0;
+  bytes = testing::FileBytes(o, bake.value(), o.compress);
+  ASSERT_TRUE(bytes.ok());
+  file = PrtsFile::FromMemory(bytes.value());
+  ASSERT_TRUE(file.ok());
+  EXPECT_EQ(file->info().bounces, 0u);
+  for (const ChunkEntry& e : file->info().chunks) EXPECT_NE(e.type, kChunkBounces);
 }
 
 TEST(Bake, FinalRaysCanBeSkipped) {

@@ -19,7 +19,7 @@ default_name)  # no -o: the input's stem + .prts in the current directory, and i
 info_json)
   bake builtin:sphere -o s.prts
   "$prts" info --json s.prts >info.json
-  for key in '"version": "1.0"' '"lmax": 3' '"chunks"' '"bytes_per_vertex"' '"sh_error_bound"' '"crc32c"'; do
+  for key in '"version": "1.1"' '"lmax": 3' '"bounces": 0' '"chunks"' '"bytes_per_vertex"' '"sh_error_bound"' '"crc32c"'; do
     grep -q "$key" info.json || { echo "info --json lacks $key" >&2; exit 1; }
   done
   "$prts" info s.prts | grep -q "bytes/vertex"

@@ -37,6 +37,7 @@ struct Args {
   int lmax = kTransfer.lmax;
   int rays = kTransfer.rays;
   std::string transfer = prt::TransferModeName(kTransfer.mode);
+  int bounces = kBake.bounces;
   std::string albedo;
   std::string env = "sky";
   std::string render, export_ply, stats;
@@ -116,6 +117,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   if (Status s = prt::CheckLeastSquaresOptions(o.least_squares); !s.ok())
     return prt::WithFlag("--lsq-density", s);
   o.measure_samples = args.measure;
+  o.bounces = args.bounces;
   o.compress.sh_bits = args.sh_bits;
   o.compress.position_bits = args.position_bits;
   o.compress.cluster_vertices = args.cluster_vertices;
@@ -224,6 +226,10 @@ int Run(const Args& args) {
     say("refined " + std::to_string(bake.initial_triangles) + " -> " +
         std::to_string(bake.scene.triangle_count()) + " triangles in " + std::to_string(bake.refine.rounds) +
         " rounds (" + (args.uniform ? std::string("uniform") : args.estimator) + ")");
+  for (size_t k = 0; k < bake.bounce.rays.size(); ++k)
+    say("bounce " + std::to_string(k + 1) + ": " + std::to_string(bake.bounce.rays[k]) + " rays in " +
+        std::to_string(bake.bounce.seconds[k]) + " s (" +
+        std::to_string(double(bake.bounce.rays[k]) / bake.bounce.seconds[k] / 1e6) + " Mrays/s)");
   if (options.measure_samples)
     say("error over " + std::to_string(bake.error.samples) + " samples: transfer rms " +
         std::to_string(bake.error.transfer_rms) + " max " + std::to_string(bake.error.transfer_max) +
@@ -284,6 +290,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(prt::kMinRays, prt::kMaxRays))
       ->capture_default_str();
   app.add_option("--transfer", args.transfer, "transfer mode: unshadowed | shadowed")->capture_default_str();
+  app.add_option("--bounces", args.bounces,
+                 "interreflection passes added to the shadowed transfer of the final mesh (colour bleeds "
+                 "with coloured albedo)")
+      ->check(CLI::Range(0, prt::kMaxBounces))
+      ->capture_default_str();
   app.add_option("--albedo", args.albedo, "R,G,B in [0,1]: replaces the albedo of every vertex");
   app.add_option("--env", args.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
       ->capture_default_str();

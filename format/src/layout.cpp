@@ -32,7 +32,7 @@ bool Finite(float v) { return std::isfinite(v); }
 // Known chunk types and the highest version of each this reader understands.
 uint16_t KnownVersion(uint32_t type) {
   if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
-      type == kChunkGeometry || type == kChunkStats)
+      type == kChunkGeometry || type == kChunkStats || type == kChunkBounces)
     return 1;
   return 0;
 }

@@ -54,6 +54,10 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
       return InvalidInput(layout::Where(entry) + "the directory lists " +
                           std::to_string(info.cluster_chunk.size()) + " geometry chunks for " +
                           std::to_string(info.meta.cluster_count) + " clusters");
+  } else if (entry.type == kChunkBounces && entry.version == 1) {
+    if (payload.size() != 4)
+      return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");
+    std::memcpy(&info.bounces, payload.data(), 4);
   } else if (entry.type == kChunkStats && entry.version == 1) {
     info.stats_json.assign(payload.begin(), payload.end());
   }
@@ -69,9 +73,9 @@ Result<DecodedCluster> DecodeFromInfo(const PrtsInfo& info, uint32_t index,
     return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry));
   } catch (const std::bad_alloc&) {
     return Status(StatusCode::kOutOfMemory,
-                  layout::Where(entry) + ": decoding the cluster needs more memory than there is");
+                  layout::Where(entry) + "decoding the cluster needs more memory than there is");
   } catch (const std::exception& e) {
-    return InvalidInput(layout::Where(entry) + ": " + e.what());
+    return InvalidInput(layout::Where(entry) + e.what());
   }
 }
 

@@ -138,6 +138,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
                        [&] { clustering = BuildClusters(scene, options.cluster_vertices); });
   const uint32_t clusters = uint32_t(clustering.cluster_count());
   std::vector<uint32_t> ancillary;
+  if (transfer.bounces) ancillary.push_back(kChunkBounces);
   if (!stats_json.empty()) ancillary.push_back(kChunkStats);
   PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
 
@@ -190,6 +191,11 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
           tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
   PRT_RETURN_IF_ERROR(failure);
   const Stopwatch finish;
+  if (transfer.bounces) {
+    const uint32_t bounces = uint32_t(transfer.bounces);
+    PRT_RETURN_IF_ERROR(
+        writer.AppendAncillary(kChunkBounces, {reinterpret_cast<const uint8_t*>(&bounces), 4}));
+  }
   if (!stats_json.empty())
     PRT_RETURN_IF_ERROR(writer.AppendAncillary(
         kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));

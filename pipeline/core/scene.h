@@ -45,6 +45,7 @@ struct Scene {
 struct Transfer {
   int lmax = 0;
   int channels = 0;  // 1 (grey albedo everywhere) or 3 (RGB)
+  int bounces = 0;   // interreflection passes included (0: shadowed or unshadowed transfer only)
   std::vector<float> coeffs;
 
   int coeff_count() const { return ShCoeffCount(lmax); }

@@ -77,11 +77,12 @@ bool RayScene::Occluded(const float origin[3], const float dir[3], float tnear, 
   return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
 }
 
-void RayScene::Occluded8(const bool active[kPacket], const float origin[3][kPacket],
-                         const float dir[3][kPacket], float tnear, bool occluded[kPacket]) const {
-  alignas(32) int valid[kPacket];
-  alignas(32) RTCRay8 ray;
-  for (int i = 0; i < kPacket; ++i) {
+namespace {
+// Packet lanes from SoA origins and directions, each over [tnear, inf).
+void FillRay8(const bool active[RayScene::kPacket], const float origin[3][RayScene::kPacket],
+              const float dir[3][RayScene::kPacket], float tnear, int valid[RayScene::kPacket],
+              RTCRay8& ray) {
+  for (int i = 0; i < RayScene::kPacket; ++i) {
     valid[i] = active[i] ? -1 : 0;
     ray.org_x[i] = origin[0][i];
     ray.org_y[i] = origin[1][i];
@@ -96,6 +97,14 @@ void RayScene::Occluded8(const bool active[kPacket], const float origin[3][kPack
     ray.id[i] = unsigned(i);
     ray.flags[i] = 0;
   }
+}
+}  // namespace
+
+void RayScene::Occluded8(const bool active[kPacket], const float origin[3][kPacket],
+                         const float dir[3][kPacket], float tnear, bool occluded[kPacket]) const {
+  alignas(32) int valid[kPacket];
+  alignas(32) RTCRay8 ray;
+  FillRay8(active, origin, dir, tnear, valid, ray);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   rtcOccluded8(valid, impl_->scene, &context, &ray);
@@ -118,6 +127,26 @@ Hit RayScene::Intersect(const float origin[3], const float dir[3], float tnear) 
     hit.t = rh.ray.tfar;
   }
   return hit;
+}
+
+void RayScene::Intersect8(const bool active[kPacket], const float origin[3][kPacket],
+                          const float dir[3][kPacket], float tnear, Hit hits[kPacket]) const {
+  alignas(32) int valid[kPacket];
+  alignas(32) RTCRayHit8 rh;
+  FillRay8(active, origin, dir, tnear, valid, rh.ray);
+  for (int i = 0; i < kPacket; ++i) rh.hit.geomID[i] = rh.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  rtcIntersect8(valid, impl_->scene, &context, &rh);
+  for (int i = 0; i < kPacket; ++i) {
+    hits[i] = Hit{};
+    if (active[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+      hits[i].triangle = rh.hit.primID[i];
+      hits[i].u = rh.hit.u[i];
+      hits[i].v = rh.hit.v[i];
+      hits[i].t = rh.ray.tfar[i];
+    }
+  }
 }
 
 }  // namespace prt

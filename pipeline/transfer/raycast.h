@@ -40,6 +40,10 @@ class RayScene {
                  float tnear, bool occluded[kPacket]) const;
   // The closest triangle hit by origin + t dir, t >= tnear.
   Hit Intersect(const float origin[3], const float dir[3], float tnear) const;
+  // Closest hits of up to kPacket rays in one packet query, each over [tnear, inf): lane i is
+  // traced when active[i], else hits[i] is no hit.
+  void Intersect8(const bool active[kPacket], const float origin[3][kPacket], const float dir[3][kPacket],
+                  float tnear, Hit hits[kPacket]) const;
 
  private:
   RayScene() = default;

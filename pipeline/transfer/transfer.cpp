@@ -128,11 +128,7 @@ void AddEdgeSectors(const float m[3], const float a[3], const float b[3], const 
   AddCornerSector(m, b, c, offset, sectors);  // (m, b, c) at m
 }
 
-namespace {
-
-// The origin of direction j's ray from `base` (the point moved along its normal): plus the step
-// into the sector its u_j falls in, when the point has sectors. RayOrigin and the packet loop both
-// end here, so they give the same bits.
+// RayOrigin and the packet loops all end here, so they give the same bits.
 void StepIntoSector(const TransferContext& ctx, const float base[3], const SectorView& sectors, size_t j,
                     float origin[3]) {
   for (int a = 0; a < 3; ++a) origin[a] = base[a];
@@ -142,8 +138,6 @@ void StepIntoSector(const TransferContext& ctx, const float base[3], const Secto
   while (s + 1 < sectors.count && sectors.cumulative[s] <= u) ++s;
   for (int a = 0; a < 3; ++a) origin[a] += sectors.step[3 * s + a];
 }
-
-}  // namespace
 
 void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
                size_t j, float origin[3]) {

@@ -128,6 +128,11 @@ struct TransferContext {
 void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
                size_t j, float origin[3]);
 
+// The origin of direction j's ray from `base` (the point already moved along its normal by the
+// ray offset): plus the step into the sector its u_j falls in, when the point has sectors.
+void StepIntoSector(const TransferContext& ctx, const float base[3], const SectorView& sectors, size_t j,
+                    float origin[3]);
+
 TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays);
 
 // 1 when every vertex's albedo is grey (r == g == b), else 3.

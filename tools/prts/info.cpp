@@ -50,6 +50,7 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
                      {"channels", m.channels},
                      {"meaning", "exit transfer with albedo/pi folded in: L = l . t"}}},
                    {"transfer", prt::TransferModeName(m.transfer_mode)},
+                   {"bounces", info.bounces},
                    {"rays_per_vertex", m.rays},
                    {"seed", m.seed},
                    {"ray_offset", m.ray_offset},
@@ -122,8 +123,9 @@ void PrintInfo(const ordered_json& j) {
               (unsigned long long)m["vertices"].get<uint64_t>(),
               (unsigned long long)m["triangles"].get<uint64_t>(), m["clusters"].get<uint32_t>());
   std::printf(
-      "  transfer: %s, lmax %u (%u coefficients) x %u channels, %u rays/vertex, seed %llu, estimator %s\n",
-      m["transfer"].get<std::string>().c_str(), m["sh"]["lmax"].get<uint32_t>(),
+      "  transfer: %s + %u bounces, lmax %u (%u coefficients) x %u channels, %u rays/vertex, seed %llu, "
+      "estimator %s\n",
+      m["transfer"].get<std::string>().c_str(), m["bounces"].get<uint32_t>(), m["sh"]["lmax"].get<uint32_t>(),
       m["sh"]["coefficients"].get<uint32_t>(), m["sh"]["channels"].get<uint32_t>(),
       m["rays_per_vertex"].get<uint32_t>(), (unsigned long long)m["seed"].get<uint64_t>(),
       m["estimator"].get<std::string>().c_str());

@@ -17,7 +17,7 @@ namespace prt {
 // DOS `type`), LF (damaged by LF -> CR LF conversion).
 inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
 inline constexpr uint16_t kPrtsMajor = 1;
-inline constexpr uint16_t kPrtsMinor = 0;
+inline constexpr uint16_t kPrtsMinor = 1;
 inline constexpr size_t kHeaderSize = 48;
 inline constexpr size_t kChunkHeaderSize = 32;
 inline constexpr size_t kDirectoryEntrySize = 32;
@@ -40,6 +40,8 @@ inline constexpr uint32_t kChunkQuantization = ChunkType("QUAN");
 inline constexpr uint32_t kChunkClusterTable = ChunkType("CTAB");
 inline constexpr uint32_t kChunkGeometry = ChunkType("GEOM");
 inline constexpr uint32_t kChunkStats = ChunkType("STAT");
+// Since 1.1: the interreflection passes the transfer holds (absent: 0, shadowed transfer only).
+inline constexpr uint32_t kChunkBounces = ChunkType("BNCE");
 inline constexpr uint16_t kChunkCritical = 1;  // chunk flag: a reader that does not know the type must refuse
 
 std::string ChunkTypeName(uint32_t type);

@@ -25,6 +25,7 @@ struct PrtsInfo {
   Quantization quant;
   std::vector<ClusterInfo> clusters;
   std::string stats_json;  // the STAT chunk, if present and read
+  uint32_t bounces = 0;    // the BNCE chunk (1.1): interreflection passes in the transfer
 };
 
 // A whole .prts file in memory or mapped. Opening validates the header, the directory and the

@@ -1,0 +1,176 @@
+// Interreflected transfer: the integrating sphere's closed form, energy, colour bleeding, back
+// faces, and the same bits for any thread count.
+#include "pipeline/transfer/bounce.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "pipeline/bake.h"
+#include "tests/fixtures.h"
+
+namespace prt {
+namespace {
+
+// t_0 of exit radiance L under a constant environment of radiance 1: L = sqrt(4 pi) t_0.
+double Radiance(const Transfer& t, size_t v, int channel = 0) {
+  return std::sqrt(4 * std::numbers::pi) * t.vertex(v)[size_t(channel) * size_t(t.coeff_count())];
+}
+
+Result<BakeResult> Bake(const std::string& source, int rays, float grey = -1) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
+  if (grey >= 0) std::fill(scene.albedo.begin(), scene.albedo.end(), grey);
+  BakeOptions o = DefaultBakeOptions(rays);
+  o.transfer.lmax = 1;
+  o.vertex_values = VertexValues::kPoint;
+  return RunBake(std::move(scene), o);
+}
+
+// Inside a sphere of albedo rho with an opening of area fraction f under a constant environment
+// of radiance 1, every wall point sees the opening with form factor f, so after k bounces
+//   L_k = rho f sum_{j=0..k} (rho (1 - f))^j.
+// The noise is the shared direction set's: from a wall vertex the opening is a small target (a
+// few dozen of 512 directions), so the direct term (k = 0, exact too) deviates per vertex. Its
+// RMS relative deviation sigma_0 is measured here; every vertex must be within 1 % + 4 sigma_0 at
+// every k, and the mean over the vertices within 1 %. Measured at 512 rays: sigma_0 = 3.5 % (worst
+// vertex 12.6 %), the mean within 0.12 % of the closed form for k = 0..4 at both albedos, and the
+// per-vertex spread shrinking with k (at rho 0.8, k = 4: RMS 1.0 %, worst 3.6 %).
+TEST(Bounce, IntegratingSphereMatchesTheClosedFormForFourBounces) {
+  constexpr double f = 0.1;
+  for (const float rho : {0.5f, 0.8f}) {
+    Result<BakeResult> bake = Bake("builtin:integrating-sphere", 512, rho);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    const BakeResult& b = bake.value();
+    const PointSectors sectors = VertexSectors(b.scene, 0, b.context.ray_offset);
+    Transfer total = b.transfer, pass = b.transfer;
+    std::vector<float> next;
+    double expected = rho * f, term = rho * f, sigma0 = 0;
+    for (int k = 0; k <= 4; ++k) {
+      if (k) {
+        BouncePass(b.context, *b.rays, b.scene, sectors, pass, next);
+        pass.coeffs = next;
+        for (size_t i = 0; i < next.size(); ++i) total.coeffs[i] += next[i];
+        term *= rho * (1 - f);
+        expected += term;
+      }
+      double mean = 0, worst = 0, square = 0;
+      for (size_t v = 0; v < b.scene.vertex_count(); ++v) {
+        const double deviation = Radiance(total, v) / expected - 1;
+        mean += Radiance(total, v);
+        square += deviation * deviation;
+        worst = std::max(worst, std::abs(deviation));
+      }
+      mean /= double(b.scene.vertex_count());
+      if (k == 0) sigma0 = std::sqrt(square / double(b.scene.vertex_count()));
+      EXPECT_NEAR(mean / expected, 1.0, 0.01) << "rho " << rho << ", " << k << " bounces";
+      EXPECT_LT(worst, 0.01 + 4 * sigma0) << "rho " << rho << ", " << k << " bounces: the worst vertex";
+    }
+    EXPECT_LT(sigma0, 0.05) << "the direction set's noise";
+  }
+}
+
+TEST(Bounce, EachPassAddsLessThanTheLast) {
+  Result<BakeResult> bake = Bake("builtin:room", 128);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  BakeResult& b = bake.value();
+  const Result<BounceStats> stats = AddBounces(b.context, *b.rays, b.scene, 4, b.transfer);
+  ASSERT_TRUE(stats.ok()) << stats.status().message();
+  const BounceStats& s = stats.value();
+  ASSERT_EQ(s.mean_added.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    EXPECT_GT(s.mean_added[k], 0) << "pass " << k + 1;
+    if (k) {
+      EXPECT_LT(s.mean_added[k], s.mean_added[k - 1]) << "pass " << k + 1;
+    }
+  }
+}
+
+// The floor beside the red wall (x = -1) of the room: redder with bounces.
+TEST(Bounce, TheWhiteFloorNextToTheRedWallTurnsRed) {
+  Result<BakeResult> bake = Bake("builtin:room", 256);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  BakeResult& b = bake.value();
+  ASSERT_EQ(b.transfer.channels, 3);
+  const auto redness = [&] {
+    double r = 0, g = 0;
+    for (size_t v = 0; v < b.scene.vertex_count(); ++v)
+      if (b.scene.object_id[v] == 0 && b.scene.positions[3 * v] < -0.4f)
+        r += Radiance(b.transfer, v, 0), g += Radiance(b.transfer, v, 1);
+    return r / g;
+  };
+  const double direct = redness();
+  ASSERT_TRUE(AddBounces(b.context, *b.rays, b.scene, 1, b.transfer).ok());
+  const double bounced = redness();
+  // The floor's own albedo is 0.725 : 0.71; the red wall's 0.63 : 0.065.
+  EXPECT_NEAR(direct, 0.725 / 0.71, 0.01);
+  EXPECT_GT(bounced, direct * 1.05) << "direct " << direct << ", one bounce " << bounced;
+}
+
+// Two parallel quads over each other. Facing the same way, each sees the other's back (or
+// nothing), and a bounce adds nothing; the roof turned to face the floor lights it.
+TEST(Bounce, TheBackOfASurfaceReflectsNothing) {
+  for (const bool facing : {false, true}) {
+    RawMesh m;
+    m.positions = {-1, 0, -1, 1, 0, -1, 1, 0, 1, -1, 0, 1, -1, 1, -1, 1, 1, -1, 1, 1, 1, -1, 1, 1};
+    m.normals = {0, 1, 0, 0, facing ? -1.0f : 1.0f, 0};
+    m.corner_position = {0, 2, 1, 0, 3, 2, 4, 6, 5, 4, 7, 6};
+    if (facing) m.corner_position = {0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7};
+    m.corner_normal = {0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1};
+    Result<Scene> scene = BuildScene(m, "two quads", {}, nullptr);
+    ASSERT_TRUE(scene.ok()) << scene.status().message();
+    BakeOptions o = DefaultBakeOptions(64);
+    o.transfer.lmax = 0;
+    o.vertex_values = VertexValues::kPoint;
+    Result<BakeResult> bake = RunBake(std::move(scene).value(), o);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    BakeResult& b = bake.value();
+    const std::vector<float> direct = b.transfer.coeffs;
+    ASSERT_TRUE(AddBounces(b.context, *b.rays, b.scene, 1, b.transfer).ok());
+    double added = 0;
+    for (size_t i = 0; i < direct.size(); ++i) added += b.transfer.coeffs[i] - direct[i];
+    if (facing) {
+      EXPECT_GT(added, 0.01);
+    } else {
+      EXPECT_EQ(added, 0.0);
+    }
+  }
+}
+
+TEST(Bounce, PassesGatherFromTheDirectTransferOnly) {
+  Result<BakeResult> bake = Bake("builtin:room", 32);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  BakeResult& b = bake.value();
+  ASSERT_TRUE(AddBounces(b.context, *b.rays, b.scene, 1, b.transfer).ok());
+  const Result<BounceStats> again = AddBounces(b.context, *b.rays, b.scene, 1, b.transfer);
+  ASSERT_FALSE(again.ok());
+  EXPECT_NE(again.status().message().find("already holds 1 bounces"), std::string::npos);
+}
+
+TEST(Bounce, OneAndTwoThreadsGiveTheSameBits) {
+  const auto run = [](int threads) {
+    tbb::task_arena arena(threads);
+    Result<BakeResult> out = InvalidInput("not run");
+    arena.execute([&] {
+      Result<Scene> scene = LoadScene("builtin:room");
+      if (!scene.ok()) return;
+      BakeOptions o = DefaultBakeOptions(64, 800);
+      o.bounces = 2;
+      out = RunBake(std::move(scene).value(), o);
+    });
+    return out;
+  };
+  Result<BakeResult> one = run(1), two = run(2);
+  ASSERT_TRUE(one.ok()) << one.status().message();
+  ASSERT_TRUE(two.ok()) << two.status().message();
+  EXPECT_EQ(one->transfer.bounces, 2);
+  ASSERT_EQ(one->transfer.coeffs.size(), two->transfer.coeffs.size());
+  EXPECT_EQ(0, std::memcmp(one->transfer.coeffs.data(), two->transfer.coeffs.data(),
+                           one->transfer.coeffs.size() * sizeof(float)));
+  EXPECT_EQ(one->bounce.rays, two->bounce.rays);
+}
+
+}  // namespace
+}  // namespace prt
