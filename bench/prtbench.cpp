@@ -1,6 +1,7 @@
 // prtbench: end-to-end benchmarks, each printing ratios measured in the same run.
 //
-//   prtbench throughput [--json]   our transfer stage against raw Embree rtcOccluded1 on the same rays
+//   prtbench throughput [--json]   our transfer stage against raw Embree rtcOccluded1 on the same rays,
+//                                  and a bounce pass against rtcIntersect1 on them
 //   prtbench scaling    [--json]   1 thread against 2 (and all) per stage
 //   prtbench stages     [--json]   share of bake time per stage at 1024 rays per vertex
 //   prtbench growth     [--json]   time and peak memory for 10k, 100k, 1M output triangles
@@ -100,8 +101,9 @@ RayList TransferRays(const TransferContext& ctx, const Scene& scene) {
   return rays;
 }
 
-// Raw Embree: its own device and scene with the flags RayScene uses, rtcOccluded1 per ray.
-double RawOcclusionSeconds(const Scene& scene, const RayList& rays, size_t& hits) {
+// Raw Embree: its own device and scene with the flags RayScene uses, rtcOccluded1 per ray (or
+// rtcIntersect1 when `nearest`, the query bounce passes make).
+double RawEmbreeSeconds(const Scene& scene, const RayList& rays, bool nearest, size_t& hits) {
   RTCDevice device = rtcNewDevice("verbose=0");
   RTCScene rtc = rtcNewScene(device);
   rtcSetSceneFlags(rtc, RTC_SCENE_FLAG_ROBUST);
@@ -125,7 +127,8 @@ double RawOcclusionSeconds(const Scene& scene, const RayList& rays, size_t& hits
                       rtcInitIntersectContext(&context);
                       size_t local = 0;
                       for (size_t i = r.begin(); i < r.end(); ++i) {
-                        RTCRay ray;
+                        RTCRayHit rh;
+                        RTCRay& ray = rh.ray;
                         ray.org_x = rays.org[3 * i];
                         ray.org_y = rays.org[3 * i + 1];
                         ray.org_z = rays.org[3 * i + 2];
@@ -138,8 +141,14 @@ double RawOcclusionSeconds(const Scene& scene, const RayList& rays, size_t& hits
                         ray.mask = UINT32_MAX;
                         ray.id = 0;
                         ray.flags = 0;
-                        rtcOccluded1(rtc, &context, &ray);
-                        local += ray.tfar < 0;
+                        if (nearest) {
+                          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                          rtcIntersect1(rtc, &context, &rh);
+                          local += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+                        } else {
+                          rtcOccluded1(rtc, &context, &ray);
+                          local += ray.tfar < 0;
+                        }
                       }
                       occluded += local;
                     });
@@ -158,16 +167,25 @@ int Throughput(const std::string& input, int rays_per_vertex, int repeats, bool 
   o.rays = rays_per_vertex;
   const TransferContext ctx = MakeTransferContext(o, scene, rs->get());
   const RayList rays = TransferRays(ctx, scene);
-  double ours = INFINITY, raw = INFINITY;
-  size_t cast = 0, hits = 0;
+  double ours = INFINITY, raw = INFINITY, bounce = INFINITY, raw_nearest = INFINITY;
+  size_t cast = 0, hits = 0, bounce_cast = 0, nearest_hits = 0;
+  const PointSectors sectors = VertexSectors(scene, 0, ctx.ray_offset);
   for (int r = 0; r < repeats; ++r) {
     Transfer transfer;
     Stopwatch clock;
     cast = ComputeTransfer(ctx, scene, 0, transfer);
     ours = std::min(ours, clock.Seconds());
-    raw = std::min(raw, RawOcclusionSeconds(scene, rays, hits));
+    raw = std::min(raw, RawEmbreeSeconds(scene, rays, false, hits));
+    // One bounce pass from this transfer: the same rays, nearest hits, the gather included.
+    std::vector<float> next;
+    Stopwatch pass;
+    bounce_cast = BouncePass(ctx, *rs.value(), scene, sectors, transfer, next);
+    bounce = std::min(bounce, pass.Seconds());
+    raw_nearest = std::min(raw_nearest, RawEmbreeSeconds(scene, rays, true, nearest_hits));
   }
   const double ours_rate = double(cast) / ours / 1e6, raw_rate = double(rays.size()) / raw / 1e6;
+  const double bounce_rate = double(bounce_cast) / bounce / 1e6,
+               raw_nearest_rate = double(rays.size()) / raw_nearest / 1e6;
   ordered_json j = {{"mesh", input},
                     {"vertices", scene.vertex_count()},
                     {"triangles", scene.triangle_count()},
@@ -178,14 +196,21 @@ int Throughput(const std::string& input, int rays_per_vertex, int repeats, bool 
                     {"threads", ThreadCount()},
                     {"raw_mrays_per_s", raw_rate},
                     {"transfer_mrays_per_s", ours_rate},
-                    {"ratio", ours_rate / raw_rate}};
+                    {"ratio", ours_rate / raw_rate},
+                    {"raw_intersect_mrays_per_s", raw_nearest_rate},
+                    {"bounce_mrays_per_s", bounce_rate},
+                    {"bounce_ratio", bounce_rate / raw_nearest_rate}};
   Emit(json, j,
        Format("throughput on %s (%zu vertices, %zu triangles, %d rays/vertex, %d threads, best of %d)\n"
               "  raw Embree rtcOccluded1 : %8.2f Mrays/s (%zu rays)\n"
               "  transfer stage          : %8.2f Mrays/s (%zu rays, SH projection included)\n"
+              "  ratio                   : %8.3f\n"
+              "  raw Embree rtcIntersect1: %8.2f Mrays/s (%zu rays)\n"
+              "  bounce pass             : %8.2f Mrays/s (%zu rays, interpolation and gather included)\n"
               "  ratio                   : %8.3f\n",
               input.c_str(), scene.vertex_count(), scene.triangle_count(), rays_per_vertex, ThreadCount(),
-              repeats, raw_rate, rays.size(), ours_rate, cast, ours_rate / raw_rate));
+              repeats, raw_rate, rays.size(), ours_rate, cast, ours_rate / raw_rate, raw_nearest_rate,
+              rays.size(), bounce_rate, bounce_cast, bounce_rate / raw_nearest_rate));
   return 0;
 }
 
