@@ -497,6 +497,18 @@ TEST(PrtsDamage, UnknownCriticalChunkIsUnsupported) {
                  StatusCode::kUnsupported, "unknown critical chunk");
 }
 
+TEST(PrtsDamage, ABounceChunkOfTheWrongSizeIsRefused) {
+  ASSERT_BAKED(small, SmallFile());
+  // The STAT chunk renamed BNCE: an ancillary chunk this reader knows, so its payload must be one u32.
+  const size_t i = StatEntry(small);
+  ExpectRejected(Edited(small,
+                        [&](auto& b) {
+                          const uint64_t at = Load64(b, Entry(i) + 16);
+                          for (size_t where : {Entry(i), size_t(at)}) Store32(b, where, kChunkBounces);
+                        }),
+                 StatusCode::kInvalidInput, "must hold one u32, the bounce count");
+}
+
 TEST(PrtsDamage, UnknownAncillaryChunkIsSkipped) {
   ASSERT_BAKED(small, SmallFile());
   const size_t i = StatEntry(small);
