@@ -139,6 +139,15 @@ void StepIntoSector(const TransferContext& ctx, const float base[3], const Secto
   for (int a = 0; a < 3; ++a) origin[a] += sectors.step[3 * s + a];
 }
 
+void PacketBases(const TransferContext& ctx, std::span<const float> positions, std::span<const float> normals,
+                 const PointSectors* sectors, size_t lo, size_t hi, SectorView view[RayScene::kPacket],
+                 float base[RayScene::kPacket][3]) {
+  for (size_t v = lo; v < hi; ++v) {
+    if (sectors) view[v - lo] = ViewOf(*sectors, v);
+    for (int a = 0; a < 3; ++a) base[v - lo][a] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
+  }
+}
+
 void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
                size_t j, float origin[3]) {
   float base[3];
@@ -218,11 +227,7 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
           // RayOrigin's two steps, the first once per point: the same bits.
           SectorView view[kGroup] = {};
           float base[kGroup][3] = {};
-          for (size_t v = lo; v < hi; ++v) {
-            if (sectors) view[v - lo] = ViewOf(*sectors, v);
-            for (int a = 0; a < 3; ++a)
-              base[v - lo][a] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
-          }
+          PacketBases(ctx, positions, normals, sectors, lo, hi, view, base);
           for (size_t j = 0; j < n; ++j) {
             bool any = false;
             for (size_t i = 0; i < kGroup; ++i) {

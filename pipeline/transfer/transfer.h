@@ -133,6 +133,13 @@ void RayOrigin(const TransferContext& ctx, const float position[3], const float 
 void StepIntoSector(const TransferContext& ctx, const float base[3], const SectorView& sectors, size_t j,
                     float origin[3]);
 
+// RayOrigin's first step for the points [lo, hi) (at most RayScene::kPacket) of a packet group:
+// view[i] and base[i] of point lo + i are its sectors (none without `sectors`) and its position
+// moved along its normal by the ray offset. Packet loops then call StepIntoSector per direction.
+void PacketBases(const TransferContext& ctx, std::span<const float> positions, std::span<const float> normals,
+                 const PointSectors* sectors, size_t lo, size_t hi, SectorView view[RayScene::kPacket],
+                 float base[RayScene::kPacket][3]);
+
 TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays);
 
 // 1 when every vertex's albedo is grey (r == g == b), else 3.
