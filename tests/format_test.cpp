@@ -483,39 +483,35 @@ size_t StatEntry(const Baked& small) {
   return f.ok() ? f->info().chunks.size() - 1 : 0;  // written last
 }
 
+// The fixture with its STAT chunk (written last) given another type and flags, in its directory
+// entry and its chunk header alike, CRCs repaired.
+std::vector<uint8_t> WithStatRetyped(const Baked& small, uint32_t type, uint8_t flags) {
+  const size_t i = StatEntry(small);
+  return Edited(small, [&](auto& b) {
+    const uint64_t at = Load64(b, Entry(i) + 16);
+    for (size_t where : {Entry(i), size_t(at)}) {
+      Store32(b, where, type);
+      b[where + 6] = flags;
+    }
+  });
+}
+
 TEST(PrtsDamage, UnknownCriticalChunkIsUnsupported) {
   ASSERT_BAKED(small, SmallFile());
-  const size_t i = StatEntry(small);
-  ExpectRejected(Edited(small,
-                        [&](auto& b) {
-                          const uint64_t at = Load64(b, Entry(i) + 16);
-                          for (size_t where : {Entry(i), size_t(at)}) {
-                            Store32(b, where, ChunkType("ZZZZ"));
-                            b[where + 6] = kChunkCritical;
-                          }
-                        }),
-                 StatusCode::kUnsupported, "unknown critical chunk");
+  ExpectRejected(WithStatRetyped(small, ChunkType("ZZZZ"), kChunkCritical), StatusCode::kUnsupported,
+                 "unknown critical chunk");
 }
 
 TEST(PrtsDamage, ABounceChunkOfTheWrongSizeIsRefused) {
   ASSERT_BAKED(small, SmallFile());
-  // The STAT chunk renamed BNCE: an ancillary chunk this reader knows, so its payload must be one u32.
-  const size_t i = StatEntry(small);
-  ExpectRejected(Edited(small,
-                        [&](auto& b) {
-                          const uint64_t at = Load64(b, Entry(i) + 16);
-                          for (size_t where : {Entry(i), size_t(at)}) Store32(b, where, kChunkBounces);
-                        }),
-                 StatusCode::kInvalidInput, "must hold one u32, the bounce count");
+  // An ancillary chunk this reader knows, so its payload must be one u32.
+  ExpectRejected(WithStatRetyped(small, kChunkBounces, 0), StatusCode::kInvalidInput,
+                 "must hold one u32, the bounce count");
 }
 
 TEST(PrtsDamage, UnknownAncillaryChunkIsSkipped) {
   ASSERT_BAKED(small, SmallFile());
-  const size_t i = StatEntry(small);
-  EXPECT_TRUE(ReadEverything(Edited(small, [&](auto& b) {
-                const uint64_t at = Load64(b, Entry(i) + 16);
-                for (size_t where : {Entry(i), size_t(at)}) Store32(b, where, ChunkType("zzzz"));
-              })).ok());
+  EXPECT_TRUE(ReadEverything(WithStatRetyped(small, ChunkType("zzzz"), 0)).ok());
 }
 
 TEST(PrtsDamage, ChunkSizeBeyondTheFile) {
