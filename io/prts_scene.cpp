@@ -42,6 +42,7 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
   const size_t stride = meta.sh_stride();
   out.transfer.lmax = int(meta.lmax);
   out.transfer.channels = int(meta.channels);
+  out.transfer.bounces = int(out.info.bounces);
   out.scene.object_names = {"prts"};
   // Key: the vertex's attribute bytes. Seam copies were quantized from the same floats on the same
   // grids, so they match bit for bit; anything else stays separate.

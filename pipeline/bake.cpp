@@ -92,6 +92,9 @@ Status CheckBakeOptions(const BakeOptions& options) {
   if (options.bounces && t.mode != TransferMode::kShadowed)
     return InvalidInput(
         "bounces need shadowed transfer: unshadowed transfer has no blocked directions to gather from");
+  if (options.refine_on_total && !(options.bounces && options.refine))
+    return InvalidInput(
+        "refining on the total transfer needs bounces and refinement (a budget or tolerance)");
   PRT_RETURN_IF_ERROR(CheckLeastSquaresOptions(options.least_squares));
   if (options.measure_samples && !options.environment)
     return InvalidInput("the error measurement needs an environment to light the radiance error");
@@ -201,6 +204,30 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
     return {};
   });
+  // refine_on_total: the input mesh's own bounces, kept as the gather source of refinement's
+  // points (a copy of the input mesh, which refinement changes).
+  Scene input_mesh;
+  Transfer input_through;
+  GatherSource input_source{&input_mesh, nullptr, &input_through};
+  const auto input_bounce = node("input_bounce", [&]() -> Status {
+    input_mesh = mesh;
+    input_source.rays = result.surface_rays.get();
+    PRT_ASSIGN_OR_RETURN(BounceStats s,
+                         AddBounces(result.context, *result.surface_rays, input_mesh, options.bounces,
+                                    result.transfer, progress, &input_through));
+    for (size_t r : s.rays) result.rays_cast += r;
+    result.context.gather = &input_source;
+    return {};
+  });
+  // After refinement on the total: the final mesh's direct transfer, for the bounce node.
+  const auto direct = node("direct", [&]() -> Status {
+    result.context.gather = nullptr;
+    result.transfer = Transfer{};
+    result.rays_cast += ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
+    input_mesh = Scene{};
+    input_through = Transfer{};
+    return {};
+  });
   const auto connectivity = node("connectivity", [&]() -> Status {
     refinement = std::make_unique<Refinement>(*options.refine, mesh);
     return {};
@@ -226,23 +253,33 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   });
   const auto fit = node("fit", [&]() -> Status {
     MidpointSamples reuse;
-    if (refinement) reuse = [&](uint32_t a, uint32_t b) { return refinement->MidpointSample(a, b); };
+    // Refinement's midpoint samples hold the total transfer when it refined on it.
+    if (refinement && !options.refine_on_total)
+      reuse = [&](uint32_t a, uint32_t b) { return refinement->MidpointSample(a, b); };
     result.least_squares =
         FitVertexValues(result.context, mesh, result.transfer, options.least_squares, reuse, progress);
     state.AddSeconds("fit_tracing", result.least_squares.seconds_tracing);
     state.AddSeconds("fit_solving", result.least_squares.seconds_solving);
     return {};
   });
-  // Traces against the input surface's BVH (refinement does not move the surface), so it does
-  // not wait for final_bvh.
+  // Without bounces, traces against the input surface's BVH (refinement does not move the
+  // surface), so it does not wait for final_bvh. With bounces it measures the total: each point
+  // gathers its last reflection from `final_through` (bounce.h) over the final mesh.
+  Transfer final_through;
   const auto measure = node("measure", [&]() -> Status {
-    result.error = MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples);
+    TransferContext ctx = result.context;
+    const GatherSource source{&mesh, options.refine ? result.final_rays_.get() : result.surface_rays.get(),
+                              &final_through};
+    if (options.bounces) ctx.gather = &source;
+    result.error = MeasureError(ctx, mesh, result.transfer, result.light, options.measure_samples);
+    final_through = Transfer{};
     return {};
   });
   const auto bounce = node("bounce", [&]() -> Status {
     const RayScene& rays = options.refine ? *result.final_rays_ : *result.surface_rays;
     PRT_ASSIGN_OR_RETURN(result.bounce,
-                         AddBounces(result.context, rays, mesh, options.bounces, result.transfer, progress));
+                         AddBounces(result.context, rays, mesh, options.bounces, result.transfer, progress,
+                                    options.measure_samples ? &final_through : nullptr));
     return {};
   });
   // The file's STAT records the measurement, so compression follows it.
@@ -258,10 +295,19 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   Node* last = transfer.get();  // the node after which the mesh and transfer are final
   if (options.refine) {
     tbb::flow::make_edge(start, *connectivity);
-    tbb::flow::make_edge(*transfer, *refine);
+    if (options.refine_on_total) {
+      tbb::flow::make_edge(*transfer, *input_bounce);
+      tbb::flow::make_edge(*input_bounce, *refine);
+    } else {
+      tbb::flow::make_edge(*transfer, *refine);
+    }
     tbb::flow::make_edge(*connectivity, *refine);
     last = refine.get();
     if (options.final_rays || options.bounces) tbb::flow::make_edge(*refine, *final_bvh);
+    if (options.refine_on_total) {
+      tbb::flow::make_edge(*refine, *direct);
+      last = direct.get();
+    }
   }
   if (options.vertex_values == VertexValues::kLeastSquares) {
     tbb::flow::make_edge(*last, *fit);
@@ -269,15 +315,15 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   }
   if (options.refine) tbb::flow::make_edge(*last, *release);
   if (options.environment) tbb::flow::make_edge(start, *light);
-  if (options.measure_samples) {
-    tbb::flow::make_edge(*last, *measure);
-    tbb::flow::make_edge(*light, *measure);
-    last = measure.get();
-  }
   if (options.bounces) {
     tbb::flow::make_edge(*last, *bounce);
     if (options.refine) tbb::flow::make_edge(*final_bvh, *bounce);
     last = bounce.get();
+  }
+  if (options.measure_samples) {
+    tbb::flow::make_edge(*last, *measure);
+    tbb::flow::make_edge(*light, *measure);
+    last = measure.get();
   }
   if (options.output) tbb::flow::make_edge(*last, *compress);
   start.try_put(tbb::flow::continue_msg());

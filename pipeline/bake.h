@@ -1,11 +1,13 @@
 // The bake as one call: a task graph over the stages, run on the caller's TBB arena.
 //
-//   light ─────────────────────────────────────────────┐
-//   bvh ──────────► transfer ──┐                       │
-//   connectivity ──────────────┴► refine ─► fit ──┬────┴► measure ─► bounce ─► compress (writes the .prts)
-//                                         │       └─► release (frees the refinement's edge map and caches)
-//                                         └─► final_bvh ──────────────┘ (bounces and renders trace the
-//                                         refined mesh)
+//   light ───────────────────────────────────────────────────────────────┐
+//   bvh ──────────► transfer ──┐                                         │
+//   connectivity ──────────────┴► refine ─► fit ──┬─► bounce ─┬──────────┴► measure ─► compress
+//                                         │       └─► release │            (writes the .prts)
+//                                         └─► final_bvh ──────┘ (bounces and renders trace the
+//                                                                refined mesh)
+// With refine_on_total, input_bounce (the input mesh's bounces, refinement's gather source) sits
+// between transfer and refine, and direct (the final mesh's direct transfer) between refine and fit.
 //
 // Nodes that do not depend on each other run concurrently: the light's SH projection and
 // refinement's connectivity (serial) run while Embree builds its BVH and the initial transfer is
@@ -51,8 +53,13 @@ struct BakeOptions {
   VertexValues vertex_values = VertexValues::kLeastSquares;
   LeastSquaresOptions least_squares;
   // Interreflection passes added to the shadowed transfer of the final mesh (bounce.h); 0: none.
-  // Refinement and measurement see the direct transfer: the bounce node follows them.
+  // Measurement follows the bounce node and measures the total.
   int bounces = 0;
+  // With bounces and refinement: refine on the total transfer rather than the direct one. The
+  // input mesh's bounces are traced first and every new vertex and midpoint sample adds a gather
+  // from them (twice the rays); the final mesh's direct transfer is then traced again and bounced
+  // as without it. Off (the default), refinement sees the direct transfer (docs/METHOD.md section 8).
+  bool refine_on_total = false;
   // The light, projected onto SH up to transfer.lmax by the light node (BakeResult::light).
   // Empty: no light node.
   std::optional<Environment> environment;

@@ -70,7 +70,9 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
   }
   j["bounces"] = options.bounces;
   if (options.bounces)
-    j["bounce"] = {{"rays_cast", result.bounce.rays}, {"mean_t0_added", result.bounce.mean_added}};
+    j["bounce"] = {{"rays_cast", result.bounce.rays},
+                   {"mean_t0_added", result.bounce.mean_added},
+                   {"refined_on", options.refine_on_total ? "total" : "direct"}};
   if (options.measure_samples) {
     const ErrorStats& e = result.error;
     j["error"] = {{"samples", e.samples},           {"transfer_rms", e.transfer_rms},

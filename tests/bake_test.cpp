@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <memory>
 
@@ -194,6 +195,13 @@ TEST(Bake, OptionsOutOfRangeAreRefusedNamingTheQuantity) {
   o.bounces = 1;
   o.transfer.mode = TransferMode::kUnshadowed;
   refused(o, "bounces need shadowed transfer");
+  o = RefinedOptions(1000);
+  o.refine_on_total = true;
+  refused(o, "refining on the total transfer needs bounces");
+  o = DefaultBakeOptions(128);
+  o.bounces = 1;
+  o.refine_on_total = true;
+  refused(o, "refining on the total transfer needs bounces and refinement");
   EXPECT_TRUE(CheckBakeOptions(RefinedOptions(1000)).ok());
 }
 
@@ -250,6 +258,57 @@ TEST(Bake, BouncesRunOnTheRefinedMeshAndTheFileSaysSo) {
   ASSERT_TRUE(file.ok());
   EXPECT_EQ(file->info().bounces, 0u);
   for (const ChunkEntry& e : file->info().chunks) EXPECT_NE(e.type, kChunkBounces);
+}
+
+// With bounces the measurement's truth includes them: the bounced vertex values are far closer
+// to it than to the direct transfer at the same points.
+TEST(Bake, TheMeasurementOfABouncedBakeIsAgainstTheBouncedTruth) {
+  BakeOptions o = RefinedOptions(2000);
+  o.bounces = 1;
+  o.measure_samples = 3000;
+  o.environment = ConstantEnvironment(1.0f);
+  Result<BakeResult> bake = testing::LoadAndBake("builtin:room", o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const BakeResult& b = bake.value();
+  const ErrorStats against_direct = MeasureError(b.context, b.scene, b.transfer, b.light, o.measure_samples);
+  EXPECT_EQ(b.error.rays_cast, 2 * against_direct.rays_cast) << "each point gathers over its directions too";
+  EXPECT_LT(b.error.transfer_rms, 0.5 * against_direct.transfer_rms)
+      << "bounced truth " << b.error.transfer_rms << ", direct " << against_direct.transfer_rms;
+}
+
+// Refining on the total: the same bits on one and two threads, other triangles than refining on
+// the direct transfer, and a final transfer that holds the bounces once (not the input mesh's
+// bounces plus the final mesh's).
+TEST(Bake, RefiningOnTheTotalTransfer) {
+  const auto run = [](int threads, bool total) {
+    tbb::task_arena arena(threads);
+    Result<BakeResult> out = InvalidInput("not run");
+    arena.execute([&] {
+      BakeOptions o = RefinedOptions(1500);
+      o.bounces = 1;
+      o.refine_on_total = total;
+      out = testing::LoadAndBake("builtin:room", o);
+    });
+    return out;
+  };
+  Result<BakeResult> one = run(1, true), two = run(2, true), direct = run(2, false);
+  ASSERT_TRUE(one.ok()) << one.status().message();
+  ASSERT_TRUE(two.ok()) << two.status().message();
+  ASSERT_TRUE(direct.ok()) << direct.status().message();
+  ASSERT_EQ(one->transfer.coeffs.size(), two->transfer.coeffs.size());
+  EXPECT_EQ(one->scene.positions, two->scene.positions);
+  EXPECT_EQ(0, std::memcmp(one->transfer.coeffs.data(), two->transfer.coeffs.data(),
+                           one->transfer.coeffs.size() * sizeof(float)));
+  EXPECT_EQ(one->transfer.bounces, 1);
+  EXPECT_NE(one->scene.positions, direct->scene.positions) << "the total changes where refinement splits";
+  EXPECT_GT(one->rays_cast, direct->rays_cast);
+  // The mean t_0 over the vertices: the direct transfer plus one pass, like the direct-refined bake.
+  const auto mean_t0 = [](const BakeResult& b) {
+    double sum = 0;
+    for (size_t v = 0; v < b.scene.vertex_count(); ++v) sum += b.transfer.vertex(v)[0];
+    return sum / double(b.scene.vertex_count());
+  };
+  EXPECT_NEAR(mean_t0(one.value()) / mean_t0(direct.value()), 1.0, 0.05);
 }
 
 TEST(Bake, FinalRaysCanBeSkipped) {

@@ -139,6 +139,29 @@ TEST(Bounce, TheBackOfASurfaceReflectsNothing) {
   }
 }
 
+// The per-pixel reference's single-ray gather against the packet pass it must agree with: at a
+// vertex, with the vertex's sectors, the same rays and the same sums.
+TEST(Bounce, PointGatherAtAVertexGivesThePassesBits) {
+  Result<BakeResult> bake = Bake("builtin:room", 64);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const BakeResult& b = bake.value();
+  const PointSectors sectors = VertexSectors(b.scene, 0, b.context.ray_offset);
+  std::vector<float> pass;
+  BouncePass(b.context, *b.rays, b.scene, sectors, b.transfer, pass);
+  const size_t stride = b.transfer.stride();
+  std::vector<float> point(stride);
+  std::vector<double> sum(stride);
+  size_t gathered = 0;
+  const GatherSource source{&b.scene, b.rays, &b.transfer};
+  for (size_t v = 0; v < b.scene.vertex_count(); v += 3) {
+    PointGather(b.context, source, &b.scene.positions[3 * v], &b.scene.normals[3 * v], &b.scene.albedo[3 * v],
+                point.data(), sum, ViewOf(sectors, v));
+    ASSERT_EQ(0, std::memcmp(point.data(), &pass[v * stride], stride * sizeof(float))) << "vertex " << v;
+    gathered += point[0] != 0;
+  }
+  EXPECT_GT(gathered, b.scene.vertex_count() / 6) << "most of the room's vertices see another wall";
+}
+
 TEST(Bounce, PassesGatherFromTheDirectTransferOnly) {
   Result<BakeResult> bake = Bake("builtin:room", 32);
   ASSERT_TRUE(bake.ok()) << bake.status().message();

@@ -67,7 +67,7 @@ TEST(View, FurnaceThroughTheFile) {
     for (int c = 0; c < 3; ++c) ASSERT_NEAR(image.rgb[3 * i + c], 1.0f, 6e-3f);
   }
   EXPECT_GT(hits, image.hit.size() / 5);
-  const Image reference = RenderReference(b.bake.scene, b.bake.info.meta, *b.rays, light, Small());
+  const Image reference = RenderReference(b.bake.scene, b.bake.info, *b.rays, light, Small());
   for (size_t i = 0; i < reference.hit.size(); ++i)
     if (reference.hit[i]) {
       ASSERT_NEAR(reference.rgb[3 * i], 1.0f, 6e-3f);
@@ -110,10 +110,44 @@ TEST(View, UnshadowedPlaneReferenceEqualsInterpolation) {
   RenderOptions ro = Small();
   ro.camera = Camera{{0.5f, 2.0f, 2.5f}, {0, 0, 0}, {0, 1, 0}, 50};
   const Image shown = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro);
-  const Image reference = RenderReference(b.bake.scene, b.bake.info.meta, *b.rays, light, ro);
+  const Image reference = RenderReference(b.bake.scene, b.bake.info, *b.rays, light, ro);
   const ErrorSummary e = CompareToReference(shown, reference);
   EXPECT_GT(e.pixels, shown.hit.size() / 8);
   EXPECT_LT(e.max, 2e-3);
+}
+
+// Looking down into the integrating sphere (builtin:integrating-sphere: f = 0.1, the opening at
+// the top) under a constant environment of radiance 1: the reference of a file baked with N
+// bounces shows L_N = rho f sum_{j=0..N} (rho (1 - f))^j at every wall pixel, and told the file
+// has none, the direct term rho f alone, both within 1 % (measured: 0.18 % and 0.37 % low; the
+// direction set's noise at 256 rays, each pixel seeing the opening through a few dozen of them).
+TEST(View, TheReferenceIncludesTheFilesBounces) {
+  constexpr double rho = 0.5, f = 0.1;
+  Result<Scene> sphere = LoadScene("builtin:integrating-sphere");
+  ASSERT_TRUE(sphere.ok()) << sphere.status().message();
+  std::fill(sphere->albedo.begin(), sphere->albedo.end(), float(rho));
+  BakeOptions o = DefaultBakeOptions(256);
+  o.transfer.lmax = 1;
+  o.bounces = 2;
+  ASSERT_THROUGH_FILE(b, ThroughFile(std::move(sphere).value(), o));
+  ASSERT_EQ(b.bake.info.bounces, 2u);
+  const ViewLight light = MakeViewLight(ConstantEnvironment(1.0f), 1, 0, 0);
+  RenderOptions ro = Small();
+  ro.camera = Camera{{0, 0.3f, 0}, {0, -1, 0}, {0, 0, 1}, 50};
+  const auto mean = [&](const PrtsInfo& info) {
+    const Image image = RenderReference(b.bake.scene, info, *b.rays, light, ro);
+    double sum = 0;
+    size_t hits = 0;
+    for (size_t i = 0; i < image.hit.size(); ++i)
+      if (image.hit[i]) sum += image.rgb[3 * i], ++hits;
+    EXPECT_EQ(hits, image.hit.size()) << "every pixel sees the wall";
+    return sum / double(std::max<size_t>(hits, 1));
+  };
+  const double q = rho * (1 - f);
+  EXPECT_NEAR(mean(b.bake.info) / (rho * f * (1 + q + q * q)), 1.0, 0.01);
+  PrtsInfo direct_only = b.bake.info;
+  direct_only.bounces = 0;
+  EXPECT_NEAR(mean(direct_only) / (rho * f), 1.0, 0.01);
 }
 
 TEST(View, CoarseBakeHasMoreErrorThanRefinedOnes) {
@@ -128,7 +162,7 @@ TEST(View, CoarseBakeHasMoreErrorThanRefinedOnes) {
   ro.height = 120;
   ro.camera = AutoCamera(coarse.bake.scene, 40, 4.0f / 3.0f);
   // One reference (the coarse file's geometry is the same surface) for all three.
-  const Image reference = RenderReference(coarse.bake.scene, coarse.bake.info.meta, *coarse.rays, light, ro);
+  const Image reference = RenderReference(coarse.bake.scene, coarse.bake.info, *coarse.rays, light, ro);
   const auto rmse = [&](const FileBake& b) {
     return CompareToReference(RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro),
                               reference)
@@ -145,7 +179,7 @@ TEST(View, HeatmapAndDensityMapsHaveTheImageSizePlusAColourBar) {
   const ViewLight light = MakeViewLight(ProceduralSky(), 3, 0, 0);
   const RenderOptions ro = Small();
   const Image shown = RenderInterpolated(b.bake.scene, b.bake.transfer, *b.rays, light, ro);
-  const Image reference = RenderReference(b.bake.scene, b.bake.info.meta, *b.rays, light, ro);
+  const Image reference = RenderReference(b.bake.scene, b.bake.info, *b.rays, light, ro);
   const Canvas heat = ErrorHeatmap(CompareToReference(shown, reference), reference, 0.1);
   EXPECT_EQ(heat.height, ro.height);
   EXPECT_GT(heat.width, ro.width);

@@ -38,6 +38,7 @@ struct Args {
   int rays = kTransfer.rays;
   std::string transfer = prt::TransferModeName(kTransfer.mode);
   int bounces = kBake.bounces;
+  std::string refine_on = "direct";
   std::string albedo;
   std::string env = "sky";
   std::string render, export_ply, stats;
@@ -118,6 +119,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     return prt::WithFlag("--lsq-density", s);
   o.measure_samples = args.measure;
   o.bounces = args.bounces;
+  o.refine_on_total = args.refine_on == "total";
   o.compress.sh_bits = args.sh_bits;
   o.compress.position_bits = args.position_bits;
   o.compress.cluster_vertices = args.cluster_vertices;
@@ -294,6 +296,11 @@ int main(int argc, char** argv) {
                  "interreflection passes added to the shadowed transfer of the final mesh (colour bleeds "
                  "with coloured albedo)")
       ->check(CLI::Range(0, prt::kMaxBounces))
+      ->capture_default_str();
+  app.add_option("--refine-on", args.refine_on,
+                 "with --bounces: refine where the direct transfer changes (then bounce the final mesh) or "
+                 "where the total does (twice the refinement's rays; docs/METHOD.md section 8)")
+      ->check(CLI::IsMember({"direct", "total"}))
       ->capture_default_str();
   app.add_option("--albedo", args.albedo, "R,G,B in [0,1]: replaces the albedo of every vertex");
   app.add_option("--env", args.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")

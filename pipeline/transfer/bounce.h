@@ -18,6 +18,7 @@
 //    hits are traced again per pass rather than stored, so memory does not grow with rays.
 #pragma once
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -44,10 +45,21 @@ size_t BouncePass(const TransferContext& ctx, const RayScene& final_rays, const 
                   const PointSectors& sectors, const Transfer& prev, std::vector<float>& next,
                   const ProgressFn& progress = {}, const std::string& stage = "bounce");
 
+// BouncePass at one point (position, unit normal, albedo; `sectors` as for RayOrigin) with single
+// rays: out[stride] is the light gathered from `source.through` over one reflection, tracing
+// against `source.rays` (ctx.rays and ctx.gather are not used). `sum` is caller-owned scratch of
+// stride doubles. Returns the rays cast. At a vertex of the source's scene, with its VertexSectors,
+// it gives BouncePass's bits (tested).
+size_t PointGather(const TransferContext& ctx, const GatherSource& source, const float position[3],
+                   const float normal[3], const float albedo[3], float* out, std::span<double> sum,
+                   SectorView sectors = {});
+
 // Adds `bounces` passes to `transfer`, the shadowed transfer of `scene`'s vertices traced with
 // `ctx`, which must hold no bounces yet (each pass gathers from the previous pass alone, which is
-// not kept afterwards); fails otherwise.
+// not kept afterwards); fails otherwise. `through`, when given, receives the total before the last
+// pass, T^(N-1) (the direct transfer for N <= 1): a GatherSource for points off the vertices.
 Result<BounceStats> AddBounces(const TransferContext& ctx, const RayScene& final_rays, const Scene& scene,
-                               int bounces, Transfer& transfer, const ProgressFn& progress = {});
+                               int bounces, Transfer& transfer, const ProgressFn& progress = {},
+                               Transfer* through = nullptr);
 
 }  // namespace prt

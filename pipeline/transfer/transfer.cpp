@@ -12,6 +12,7 @@
 
 #include "pipeline/core/names.h"
 #include "pipeline/core/sh.h"
+#include "pipeline/transfer/bounce.h"
 
 namespace prt {
 
@@ -180,6 +181,25 @@ void Project(const TransferContext& ctx, const float* weights, const float albed
 
 }  // namespace
 
+namespace {
+
+// With a gather source, adds the light one more reflection brings from it to the point's `out`;
+// returns the rays cast.
+size_t AddGathered(const TransferContext& ctx, const float position[3], const float normal[3],
+                   const float albedo[3], SectorView sectors, float* out) {
+  if (!ctx.gather) return 0;
+  thread_local std::vector<float> gathered;  // per-thread scratch
+  thread_local std::vector<double> sum;
+  const size_t stride = ctx.gather->through->stride();
+  gathered.resize(stride);
+  sum.resize(stride);
+  const size_t cast = PointGather(ctx, *ctx.gather, position, normal, albedo, gathered.data(), sum, sectors);
+  for (size_t r = 0; r < stride; ++r) out[r] += gathered[r];
+  return cast;
+}
+
+}  // namespace
+
 size_t PointTransfer(const TransferContext& ctx, const float position[3], const float normal[3],
                      const float albedo[3], float* out, std::span<float> weights, SectorView sectors) {
   const DirectionSet& d = ctx.directions;
@@ -199,7 +219,7 @@ size_t PointTransfer(const TransferContext& ctx, const float position[3], const 
     weights[j] = w;
   }
   Project(ctx, weights.data(), albedo, out);
-  return cast;
+  return cast + AddGathered(ctx, position, normal, albedo, sectors, out);
 }
 
 size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
@@ -257,8 +277,11 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
               if (occluded[i]) weights[i * n + j] = 0;
             }
           }
-          for (size_t v = lo; v < hi; ++v)
+          for (size_t v = lo; v < hi; ++v) {
             Project(ctx, &weights[(v - lo) * n], &albedo[3 * v], out + v * stride);
+            cast += AddGathered(ctx, &positions[3 * v], &normals[3 * v], &albedo[3 * v], view[v - lo],
+                                out + v * stride);
+          }
           points += hi - lo;
         }
         rays += cast;

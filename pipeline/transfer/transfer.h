@@ -113,6 +113,17 @@ void AddCornerSector(const float p[3], const float q[3], const float r[3], float
 void AddEdgeSectors(const float m[3], const float a[3], const float b[3], const float c[3], float offset,
                     PointSectors& sectors);
 
+// Where a context that traces total transfer gathers its last reflection from (bounce.h):
+// `through`, the transfer T^(N-1) of `scene`'s vertices (the direct transfer plus N - 1 bounce
+// passes), and a RayScene over exactly `scene`'s triangles. A point's exit transfer is then its
+// direct transfer plus the light one more reflection brings from `through` (PointGather), which
+// by linearity is its transfer with N bounces.
+struct GatherSource {
+  const Scene* scene = nullptr;
+  const RayScene* rays = nullptr;
+  const Transfer* through = nullptr;
+};
+
 // Everything a transfer query needs, built once per bake and shared by every stage that traces
 // transfer (initial, refinement, measurement, reference renders).
 struct TransferContext {
@@ -122,6 +133,9 @@ struct TransferContext {
   float ray_offset = 0;
   int channels = 1;
   std::vector<float> sector_u;  // per direction: u_j, which picks the sector its ray starts in
+  // Set: PointTransfer and TracePoints give the total transfer with this source's bounces
+  // (refinement on the bounced transfer, its measurement, the reference); null: the direct one.
+  const GatherSource* gather = nullptr;
 };
 
 // The origin of the ray in direction j from the point (position, unit normal) with `sectors`.
@@ -145,7 +159,8 @@ TransferContext MakeTransferContext(const TransferOptions& options, const Scene&
 // 1 when every vertex's albedo is grey (r == g == b), else 3.
 int ChannelCount(const Scene& scene);
 
-// Exit transfer at one surface point into out[channels * coeff_count]; returns the rays cast.
+// Exit transfer at one surface point into out[channels * coeff_count] (with ctx.gather, the total);
+// returns the rays cast.
 // `weights` is caller-owned scratch of directions.size() floats; `sectors` as for RayOrigin.
 size_t PointTransfer(const TransferContext& ctx, const float position[3], const float normal[3],
                      const float albedo[3], float* out, std::span<float> weights, SectorView sectors = {});

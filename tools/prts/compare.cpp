@@ -29,7 +29,7 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
   if (!view.ok()) return prt::ReportError(prog, view.status());
   view->render.samples_per_axis = a.samples > 0 ? a.samples : 1;
   const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
-  const prt::Image reference = prt::RenderReference(bake_a->bake.scene, bake_a->bake.info.meta, *bake_a->rays,
+  const prt::Image reference = prt::RenderReference(bake_a->bake.scene, bake_a->bake.info, *bake_a->rays,
                                                     view->light, view->render, progress);
   prt::FinishProgress();
   const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(reference);

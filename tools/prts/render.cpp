@@ -44,7 +44,7 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
     const prt::Image shown =
         prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
     const prt::Image reference =
-        prt::RenderReference(bake.scene, bake.info.meta, rays, view->light, view->render, progress);
+        prt::RenderReference(bake.scene, bake.info, rays, view->light, view->render, progress);
     prt::FinishProgress();
     const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
     report["error"] = ErrorJson(error);
@@ -57,9 +57,8 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
           path.c_str(), error.pixels, prt::Percent(error.rmse).c_str(), prt::Percent(error.max).c_str());
   } else {
     const prt::Image image =
-        a.reference
-            ? prt::RenderReference(bake.scene, bake.info.meta, rays, view->light, view->render, progress)
-            : prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
+        a.reference ? prt::RenderReference(bake.scene, bake.info, rays, view->light, view->render, progress)
+                    : prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
     prt::FinishProgress();
     const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(image);
     report["exposure"] = exposure;

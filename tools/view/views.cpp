@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "pipeline/compress/compress.h"
 #include "pipeline/light.h"
+#include "pipeline/transfer/bounce.h"
 
 namespace prt {
 
@@ -24,12 +26,25 @@ Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const Ray
   return RenderRadiance(scene, rays, VertexRadiance(transfer, light.light), &light.env, o);
 }
 
-Image RenderReference(const Scene& scene, const Metadata& meta, const RayScene& rays, const ViewLight& light,
+Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress) {
+  const Metadata& meta = info.meta;
   const TransferOptions t = TransferOptionsOf(meta);
   TransferContext ctx = MakeTransferContext(t, scene, &rays);
   ctx.ray_offset = meta.ray_offset;
   ctx.channels = int(meta.channels);
+  // With N bounces a point's transfer is its direct transfer plus one gather from T^(N-1), the
+  // total through N - 1 bounces (the passes are linear), which is traced here on the file's own
+  // vertices so the reference does not lean on the transfer it is checking.
+  Transfer through;
+  GatherSource source{&scene, &rays, &through};
+  if (info.bounces > 0) {
+    ComputeTransfer(ctx, scene, 0, through, progress);
+    if (Result<BounceStats> s = AddBounces(ctx, rays, scene, int(info.bounces) - 1, through, progress);
+        !s.ok())
+      std::abort();  // unreachable: `through` was just traced without bounces
+    ctx.gather = &source;
+  }
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     // Per-thread scratch, sized for this context on first use by each thread.
     thread_local std::vector<float> weights, transfer;

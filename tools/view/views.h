@@ -7,6 +7,7 @@
 
 #include "pipeline/transfer/transfer.h"
 #include "prts/format.h"
+#include "prts/reader.h"
 #include "tools/view/figure.h"
 #include "tools/view/render.h"
 
@@ -27,8 +28,12 @@ Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const Ray
 
 // The ground truth: at every sample's hit point (normal and albedo interpolated from the
 // corners), the exit transfer traced with the bake's own direction set and ray offset (from
-// `meta`), lit by the same light. Parallel over rows; slow (the bake's rays per sample).
-Image RenderReference(const Scene& scene, const Metadata& meta, const RayScene& rays, const ViewLight& light,
+// `info`), lit by the same light. Parallel over rows; slow (the bake's rays per sample).
+// With info.bounces = N > 0 it adds, at each hit point, one gather over the same directions with
+// nearest hits (PointGather) from T^(N-1): the direct transfer plus N - 1 bounce passes, traced
+// first on the file's vertices. So it checks how the final transfer interpolates across
+// triangles, not the N - 1 passes it shares with the bake (docs/METHOD.md section 8).
+Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress = {});
 
 struct ErrorSummary {
