@@ -229,9 +229,12 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
 
 Result<Scene> LoadScene(const std::string& source, const LoadOptions& options, LoadReport* report) {
   RawMesh raw;
-  const auto dot = source.find_last_of('.');
-  std::string ext = dot == std::string::npos ? "" : source.substr(dot + 1);
+  std::string ext = std::filesystem::path(source).extension().string();
+  if (!ext.empty()) ext.erase(0, 1);
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::error_code ec;
+  if (source.rfind("builtin:", 0) != 0 && std::filesystem::is_directory(source, ec))
+    return InvalidInput(source + ": not a regular file (a directory)");
   if (source.rfind("builtin:", 0) == 0) {
     PRT_ASSIGN_OR_RETURN(raw, BuiltinScene(source.substr(8)));
   } else if (ext == "gltf" || ext == "glb") {

@@ -120,7 +120,8 @@ outputs_are_not_inputs)  # no output may be an input (however spelled) or anothe
   cp "$data/bunny.obj" m.obj
   ln -s m.obj link.obj
   sum=$(md5sum m.obj)
-  for out in "-o m.obj" "-o ./m.obj" "-o link.obj" "--render m.obj" "--export-ply $d/m.obj" "--stats link.obj"; do
+  ln -s m.obj link.png
+  for out in "-o m.obj" "-o ./m.obj" "-o link.obj" "--render link.png" "--export-ply $d/m.obj" "--stats link.obj"; do
     # shellcheck disable=SC2086
     expect_exit 2 "$prtbake" m.obj --rays 16 --quiet $out
     says "would destroy the input"
@@ -255,6 +256,38 @@ hostile_gltf)  # glTF whose indices, offsets or node links lie is refused before
   says "pipe.bin: not a regular file"
   expect_exit 0 "$prtbake" valid_embedded.gltf --rays 16 --quiet -o v.prts
   expect_exit 0 "$prtbake" "$data/suzanne-draco.glb" --rays 16 --quiet -o s.prts
+  ;;
+small_things)  # what users tripped on: stdout stats, picture names, value messages, directories, cameras, compare
+  expect_exit 0 "$prtbake" --rays 16 --quiet --stats - -o a.prts >stats.json
+  test ! -e ./- && grep -q '"rays_cast"' stats.json
+  /usr/bin/python3 -c 'import json, sys; json.load(open(sys.argv[1]))' stats.json
+  expect_exit 2 "$prtbake" --rays 16 --quiet --render x.jpg -o x.prts
+  says "x.jpg: pictures are written as .png"
+  test ! -e x.prts && test ! -e x.jpg
+  expect_exit 2 "$prts" render a.prts -o a.tga --quiet
+  says "a.tga: pictures are written as .png"
+  test ! -e a.tga
+  expect_exit 0 "$prts" render a.prts -o A.PNG --size 32x24 --quiet
+  expect_exit 2 "$prtbake" --tolerance 0 -o x.prts
+  says "expected a finite number greater than 0, got 0"
+  test "$(wc -c <err.txt)" -lt 300
+  expect_exit 2 "$prtbake" --min-edge -1 --budget 500 -o x.prts
+  says "expected a finite number of at least 0, got -1"
+  mkdir meshes
+  expect_exit 2 "$prtbake" meshes --rays 16 --quiet -o x.prts
+  says "meshes: not a regular file (a directory)"
+  expect_exit 2 "$prtbake" --rays 16 --quiet --render c.png --camera 0,0,0,0,0,0,0,1,0 -o x.prts
+  says "--camera"
+  test ! -e x.prts
+  expect_exit 0 "$prtbake" --rays 16 --quiet --render auto.png -o x.prts
+  expect_exit 0 "$prtbake" --rays 16 --quiet --render side.png --camera 4,1,0,0,0,0,0,1,0,30 -o x.prts
+  if cmp -s auto.png side.png; then echo "--camera did not change the picture" >&2; exit 1; fi
+  "$prtbake" --help | grep -q "without --budget or --tolerance nothing is refined"
+  expect_exit 0 "$prtbake" builtin:sphere --rays 16 --quiet -o sphere.prts
+  expect_exit 0 "$prts" compare a.prts sphere.prts -o c.png --size 32x24 --quiet
+  says "not bakes of the same surface"
+  expect_exit 0 "$prts" compare a.prts a.prts -o c.png --size 32x24 --quiet
+  if grep -q warning err.txt; then echo "a file compared with itself warns" >&2; exit 1; fi
   ;;
 *)
   echo "unknown case $case_name" >&2

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -88,6 +89,76 @@ Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::st
         return InvalidInput(flag + " " + path + ": is also the output of " + outputs[j].first);
   }
   return Status::Ok();
+}
+
+Status ParseNumbers(const std::string& flag, const std::string& text, std::vector<double>& out,
+                    size_t min_count, size_t max_count) {
+  out.clear();
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t comma = std::min(text.find(',', at), text.size());
+    const std::string part = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double v = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end != '\0' || !std::isfinite(v))
+      return InvalidInput(flag + " " + text + ": expected numbers separated by commas");
+    out.push_back(v);
+    at = comma + 1;
+  }
+  if (out.size() < min_count || out.size() > max_count)
+    return InvalidInput(flag + " " + text + ": expected " + std::to_string(min_count) +
+                        (max_count > min_count ? " to " + std::to_string(max_count) : std::string()) +
+                        " numbers");
+  return Status::Ok();
+}
+
+Result<std::optional<Camera>> ParseCamera(const std::string& text) {
+  if (text == "auto") return std::optional<Camera>();
+  std::vector<double> n;
+  PRT_RETURN_IF_ERROR(ParseNumbers("--camera", text, n, 9, 10));
+  Camera c;
+  for (int i = 0; i < 3; ++i)
+    c.eye[i] = float(n[i]), c.target[i] = float(n[3 + i]), c.up[i] = float(n[6 + i]);
+  if (n.size() == 10) c.fov_degrees = float(n[9]);
+  PRT_RETURN_IF_ERROR(WithFlag("--camera " + text, CheckCamera(c)));
+  return std::optional<Camera>(c);
+}
+
+CLI::Validator PositiveNumber() {
+  return CLI::Validator(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return std::isfinite(v) && end && *end == '\0' && v > 0
+                   ? std::string()
+                   : "expected a finite number greater than 0, got " + text;
+      },
+      "POSITIVE");
+}
+
+CLI::Validator NonNegativeNumber() {
+  return CLI::Validator(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return std::isfinite(v) && end && *end == '\0' && v >= 0
+                   ? std::string()
+                   : "expected a finite number of at least 0, got " + text;
+      },
+      "NONNEGATIVE");
+}
+
+CLI::Validator ImageFile() {
+  return CLI::Validator(
+      [](std::string& text) {
+        std::string ext = std::filesystem::path(text).extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+        return ext == ".png" || ext == ".exr" ? std::string()
+                                              : text +
+                                                    ": pictures are written as .png (tone-mapped sRGB) or "
+                                                    ".exr (linear); name the file so";
+      },
+      "PNG|EXR");
 }
 
 CLI::Validator FiniteNumber() {

@@ -3,11 +3,13 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "pipeline/core/progress.h"
+#include "pipeline/core/scene.h"
 #include "prts/status.h"
 
 namespace prt {
@@ -30,6 +32,19 @@ Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::st
 
 // A CLI11 check that the number is finite (CLI11's own range checks let NaN through).
 CLI::Validator FiniteNumber();
+// Finite and > 0, resp. >= 0, saying so (CLI11's own print DBL_MAX's 309 digits).
+CLI::Validator PositiveNumber();
+CLI::Validator NonNegativeNumber();
+// A picture's file name: .png or .exr (any case), since those are the formats written.
+CLI::Validator ImageFile();
+
+// Fails naming `flag` and `text` unless `text` is min_count to max_count finite numbers separated
+// by commas, which go to `out`.
+Status ParseNumbers(const std::string& flag, const std::string& text, std::vector<double>& out,
+                    size_t min_count, size_t max_count);
+// "auto" (empty: the caller's automatic camera) or EYE,TARGET,UP[,FOV]: 9 or 10 numbers making a
+// camera CheckCamera accepts.
+Result<std::optional<Camera>> ParseCamera(const std::string& text);
 
 // Prints "prog: message" to stderr and returns the status's exit code.
 int ReportError(const std::string& program, const Status& status);

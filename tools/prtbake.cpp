@@ -42,6 +42,7 @@ struct Args {
   std::string albedo;
   std::string env = "sky";
   std::string render, export_ply, stats;
+  std::string camera = "auto";
   int threads = 0;
   uint64_t seed = kTransfer.seed;
   bool quiet = false;
@@ -157,6 +158,7 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
     const prt::Stopwatch clock;
     prt::RenderOptions ro;
     ro.wireframe = args.wireframe;
+    PRT_ASSIGN_OR_RETURN(ro.camera, prt::ParseCamera(args.camera));
     const prt::Image image = prt::RenderRadiance(bake.scene, *bake.rays, radiance, &*options.environment, ro);
     const float exposure = prt::AutoExposure(image);
     PRT_RETURN_IF_ERROR(
@@ -185,13 +187,15 @@ int Run(const Args& args) {
   Result<prt::BakeOptions> parsed = MakeOptions(args);
   if (!parsed.ok()) return fail(parsed.status());
   prt::BakeOptions& options = parsed.value();
+  if (Result<std::optional<prt::Camera>> camera = prt::ParseCamera(args.camera); !camera.ok())
+    return fail(camera.status());
 
   // Nothing is written over an input, and no two outputs are one file.
   if (Status s = prt::CheckOutputsAreNotInputs({{"mesh", args.input}, {"--env", args.env}},
                                                {{"-o", options.source.output},
                                                 {"--render", args.render},
                                                 {"--export-ply", args.export_ply},
-                                                {"--stats", args.stats}});
+                                                {"--stats", args.stats == "-" ? "" : args.stats}});
       !s.ok())
     return fail(s);
 
@@ -246,11 +250,14 @@ int Run(const Args& args) {
   if (!args.render.empty()) say("wrote " + args.render);
   if (!args.export_ply.empty()) say("wrote " + args.export_ply);
   seconds["total"] = total.Seconds();
-  if (!args.stats.empty())
+  if (args.stats == "-") {
+    std::printf("%s\n", prt::DescribeRun(options, bake, threads, seconds).dump(2).c_str());
+  } else if (!args.stats.empty()) {
     if (Status s = prt::WriteFileAtomically(args.stats,
                                             prt::DescribeRun(options, bake, threads, seconds).dump(2) + "\n");
         !s.ok())
       return fail(s);
+  }
   return 0;
 }
 
@@ -306,10 +313,13 @@ int main(int argc, char** argv) {
   app.add_option("--env", args.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
       ->capture_default_str();
   app.add_flag("--ground", args.ground, "add a ground plane under the input mesh");
-  app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)");
+  app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)")
+      ->check(prt::ImageFile());
+  app.add_option("--camera", args.camera, "--render's camera: auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")
+      ->capture_default_str();
   app.add_option("--export-ply", args.export_ply,
                  "write the baked mesh as binary PLY with colours and t coefficients");
-  app.add_option("--stats", args.stats, "write statistics as JSON (schema: docs/STATS.md)");
+  app.add_option("--stats", args.stats, "write statistics as JSON (schema: docs/STATS.md); - for stdout");
   app.add_option("--threads", args.threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
@@ -324,16 +334,14 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", args.tolerance,
                  "refine until every triangle's error (relative to the largest |t|) is at most this; with "
                  "'sampled' it bounds the radiance error under any unit-power light")
-      ->check(kFinite)
-      ->check(CLI::PositiveNumber);
+      ->check(prt::PositiveNumber());
   app.add_option("--estimator", args.estimator, "edge error estimate: " + EstimatorChoices())
       ->capture_default_str();
   app.add_flag("--uniform", args.uniform, "refine by triangle area only (the uniform baseline)");
   app.add_option("--min-edge", args.min_edge,
                  "do not split triangles whose longest edge is shorter (default " +
                      std::to_string(prt::kDefaultMinEdgeFraction).substr(0, 5) + " x scene diagonal)")
-      ->check(kFinite)
-      ->check(CLI::NonNegativeNumber);
+      ->check(prt::NonNegativeNumber());
   app.add_option("--max-depth", args.max_depth, "do not split a triangle bisected this often")
       ->check(CLI::Range(1, prt::kMaxDepth))
       ->capture_default_str();
@@ -355,8 +363,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-memory", args.max_memory_mib,
                  "refuse bakes whose estimated peak memory exceeds this many MiB (default: 90% of RAM)")
-      ->check(kFinite)
-      ->check(CLI::PositiveNumber);
+      ->check(prt::PositiveNumber());
   app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
   app.add_option("--sh-bits", args.sh_bits,
                  "bits per quantized SH coefficient (range fitted per coefficient)")

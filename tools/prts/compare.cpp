@@ -1,5 +1,7 @@
 // prts compare: A | B | reference side by side, each captioned with its error.
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <tuple>
 
@@ -13,6 +15,32 @@ using nlohmann::ordered_json;
 using prt::Result;
 using prt::Status;
 
+namespace {
+
+// Why B is not a bake of A's surface (its bounding box or area differs by more than 1 %; refinement
+// keeps both), or empty.
+std::string SurfaceDifference(const prt::Scene& a, const prt::Scene& b) {
+  const auto measure = [](const prt::Scene& s, double box[6], double& area) {
+    for (int i = 0; i < 3; ++i) box[i] = INFINITY, box[3 + i] = -INFINITY;
+    for (size_t i = 0; i < s.positions.size(); ++i)
+      box[i % 3] = std::min(box[i % 3], double(s.positions[i])),
+              box[3 + i % 3] = std::max(box[3 + i % 3], double(s.positions[i]));
+    area = 0;
+    for (size_t t = 0; t < s.triangle_count(); ++t) area += prt::TriangleArea(s, t);
+  };
+  double ba[6], bb[6], area_a = 0, area_b = 0;
+  measure(a, ba, area_a);
+  measure(b, bb, area_b);
+  const double diagonal = std::hypot(ba[3] - ba[0], ba[4] - ba[1], ba[5] - ba[2]);
+  for (int i = 0; i < 6; ++i)
+    if (std::abs(ba[i] - bb[i]) > 0.01 * diagonal) return "their bounding boxes differ";
+  if (std::abs(area_a - area_b) > 0.01 * area_a)
+    return "their surface areas differ (" + std::to_string(area_a) + " and " + std::to_string(area_b) + ")";
+  return "";
+}
+
+}  // namespace
+
 int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,
             const ViewArgs& a, bool json, bool quiet, unsigned threads) {
   if (Status s = CheckOutputsAreNotInputs({{"a", path_a}, {"b", path_b}, {"--env", a.env}}, {{"-o", output}});
@@ -24,6 +52,14 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
   Result<LoadedBake> bake_b = LoadBake(path_b, threads);
   if (!bake_b.ok()) return prt::ReportError(prog, bake_b.status());
   // One camera, light and reference for all three panels: A's geometry, direction set and offset.
+  std::vector<std::string> warnings;
+  if (const std::string why = SurfaceDifference(bake_a->bake.scene, bake_b->bake.scene); !why.empty())
+    warnings.push_back("A and B are not bakes of the same surface: " + why +
+                       "; B's error is against A's reference");
+  if (bake_a->bake.info.bounces != bake_b->bake.info.bounces)
+    warnings.push_back("A has " + std::to_string(bake_a->bake.info.bounces) + " bounces and B " +
+                       std::to_string(bake_b->bake.info.bounces) + "; the reference includes A's");
+  for (const std::string& w : warnings) std::fprintf(stderr, "prts compare: warning: %s\n", w.c_str());
   Result<View> view =
       MakeView(a, bake_a->bake.scene, std::max(bake_a->bake.transfer.lmax, bake_b->bake.transfer.lmax));
   if (!view.ok()) return prt::ReportError(prog, view.status());
@@ -58,6 +94,7 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
       prt::WithCaption(Tonemapped(reference, exposure),
                        {"REFERENCE", std::to_string(bake_a->bake.info.meta.rays) + " RAYS PER PIXEL"}));
   report["reference"] = {{"rays_per_pixel", bake_a->bake.info.meta.rays}, {"exposure", exposure}};
+  report["warnings"] = warnings;
   const prt::Canvas figure = heatmaps.empty()
                                  ? prt::SideBySide(panels)
                                  : prt::Stacked({prt::SideBySide(panels), prt::SideBySide(heatmaps)});

@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   std::string path_b;
   const auto add_view_options = [&](CLI::App* cmd) {
     cmd->add_option("-o,--output", output, "the picture to write: .png (tone-mapped sRGB) or .exr (linear)")
+        ->check(prt::ImageFile())
         ->required();
     cmd->add_option("--env", view.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
         ->capture_default_str();
@@ -61,8 +62,7 @@ int main(int argc, char** argv) {
                     "samples per pixel axis (default 2; 1 where a reference is traced)");
     cmd->add_option("--error-scale", view.error_scale,
                     "relative error at the top of the heat map's colour bar")
-        ->check(prt::FiniteNumber())
-        ->check(CLI::PositiveNumber)
+        ->check(prt::PositiveNumber())
         ->capture_default_str();
     cmd->add_option("--threads", threads, "threads (0: all cores)");
     cmd->add_flag("--json", json, "print a JSON report on stdout");

@@ -23,31 +23,6 @@ Result<LoadedBake> LoadBake(const std::string& path, unsigned threads) {
   return out;
 }
 
-namespace {
-
-Status ParseNumbers(const std::string& flag, const std::string& text, std::vector<double>& out,
-                    size_t min_count, size_t max_count) {
-  out.clear();
-  size_t at = 0;
-  while (at <= text.size()) {
-    const size_t comma = std::min(text.find(',', at), text.size());
-    const std::string part = text.substr(at, comma - at);
-    char* end = nullptr;
-    const double v = std::strtod(part.c_str(), &end);
-    if (part.empty() || *end != '\0' || !std::isfinite(v))
-      return prt::InvalidInput(flag + " " + text + ": expected numbers separated by commas");
-    out.push_back(v);
-    at = comma + 1;
-  }
-  if (out.size() < min_count || out.size() > max_count)
-    return prt::InvalidInput(flag + " " + text + ": expected " + std::to_string(min_count) +
-                             (max_count > min_count ? " to " + std::to_string(max_count) : std::string()) +
-                             " numbers");
-  return Status::Ok();
-}
-
-}  // namespace
-
 Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
   View v;
   int w = 0, h = 0;
@@ -58,21 +33,12 @@ Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
   v.render.height = h;
   v.render.wireframe = a.wireframe;
   std::vector<double> n;
-  PRT_RETURN_IF_ERROR(ParseNumbers("--light-rotate", a.light_rotate, n, 1, 2));
+  PRT_RETURN_IF_ERROR(prt::ParseNumbers("--light-rotate", a.light_rotate, n, 1, 2));
   const double yaw = n[0], pitch = n.size() > 1 ? n[1] : 0.0;
-  if (a.camera != "auto") {
-    PRT_RETURN_IF_ERROR(ParseNumbers("--camera", a.camera, n, 9, 10));
-    prt::Camera c;
-    for (int i = 0; i < 3; ++i)
-      c.eye[i] = float(n[i]), c.target[i] = float(n[3 + i]), c.up[i] = float(n[6 + i]);
-    if (n.size() == 10) c.fov_degrees = float(n[9]);
-    if (Status s = prt::CheckCamera(c); !s.ok()) return prt::WithFlag("--camera " + a.camera, s);
-    v.render.camera = c;
-  } else {
-    v.render.camera = prt::AutoCamera(scene, 40, float(w) / float(h));
-  }
+  PRT_ASSIGN_OR_RETURN(v.render.camera, prt::ParseCamera(a.camera));
+  if (!v.render.camera) v.render.camera = prt::AutoCamera(scene, 40, float(w) / float(h));
   if (a.exposure != "auto") {
-    PRT_RETURN_IF_ERROR(ParseNumbers("--exposure", a.exposure, n, 1, 1));
+    PRT_RETURN_IF_ERROR(prt::ParseNumbers("--exposure", a.exposure, n, 1, 1));
     if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
     v.exposure = float(n[0]);
   }
