@@ -185,7 +185,16 @@ Result<Environment> ReadExrEnvironment(const std::string& path) {
   }
 }
 
-Result<Environment> LoadEnvironment(const std::string& spec) {
+Result<LatLongCentre> ParseLatLongCentre(const std::string& text) {
+  if (text == "+x") return LatLongCentre::kPlusX;
+  if (text == "-z") return LatLongCentre::kMinusZ;
+  return InvalidInput("environment centre '" + text +
+                      "': expected +x (Blender, three.js) or -z (prtbake before 2026-12)");
+}
+
+const char* LatLongCentreName(LatLongCentre centre) { return centre == LatLongCentre::kPlusX ? "+x" : "-z"; }
+
+Result<Environment> LoadEnvironment(const std::string& spec, LatLongCentre centre) {
   if (spec == "sky") return ProceduralSky();
   if (spec.rfind("constant:", 0) == 0) {
     const std::string number = spec.substr(9);
@@ -195,7 +204,9 @@ Result<Environment> LoadEnvironment(const std::string& spec) {
       return InvalidInput("environment '" + spec + "': expected constant:V with a finite V >= 0");
     return ConstantEnvironment(float(value));
   }
-  return ReadExrEnvironment(spec);
+  PRT_ASSIGN_OR_RETURN(Environment env, ReadExrEnvironment(spec));
+  env.centre = centre;
+  return env;
 }
 
 Status WritePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {

@@ -12,8 +12,13 @@
 namespace prt {
 
 // "sky" (built-in procedural sky), "constant:V" (radiance V everywhere) or a path to a 2:1
-// lat-long OpenEXR map (half or float; R,G,B or Y; negative pixels clamped to 0).
-Result<Environment> LoadEnvironment(const std::string& spec);
+// lat-long OpenEXR map (half or float; R,G,B or Y; negative pixels clamped to 0) whose image
+// centre looks along `centre` (environment.h; +x as in Blender and three.js by default).
+Result<Environment> LoadEnvironment(const std::string& spec, LatLongCentre centre = LatLongCentre::kPlusX);
+
+// "+x" or "-z" (the --env-centre flag's values) as a LatLongCentre, and back.
+Result<LatLongCentre> ParseLatLongCentre(const std::string& text);
+const char* LatLongCentreName(LatLongCentre centre);
 
 // The widest environment map read (its height is half).
 inline constexpr int64_t kMaxEnvironmentWidth = 8192;

@@ -42,6 +42,7 @@ namespace prt {
 struct BakeSource {
   std::string input;              // the mesh
   std::string env;                // the environment
+  std::string env_centre;         // where a map's image centre looks (+x, -z); empty for built-ins
   std::string output;             // the .prts file
   size_t degenerate_dropped = 0;  // triangles the loader dropped
 };

@@ -22,6 +22,7 @@ Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) 
                                        {"input", options.source.input},
                                        {"env", options.source.env},
                                        {"priority", PriorityName(priority)}};
+  if (!options.source.env_centre.empty()) provenance["env_centre"] = options.source.env_centre;
   if (const std::optional<Camera>& c = result.scene.camera)
     provenance["camera"] = {
         {"eye", c->eye}, {"target", c->target}, {"up", c->up}, {"fov_degrees", c->fov_degrees}};
@@ -42,6 +43,7 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
   j["rays_cast"] = result.rays_cast;
   j["seed"] = options.transfer.seed;
   j["env"] = options.source.env;
+  if (!options.source.env_centre.empty()) j["env_centre"] = options.source.env_centre;
   j["degenerate_dropped"] = options.source.degenerate_dropped;
   j["initial"] = {{"vertices", result.initial_vertices}, {"triangles", result.initial_triangles}};
   if (const std::optional<RefineOptions>& r = options.refine) {

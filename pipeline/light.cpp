@@ -27,11 +27,12 @@ ShLight ProjectEnvironment(const Environment& env, int lmax) {
     const double nodes[2] = {zmid - zhalf / std::sqrt(3.0), zmid + zhalf / std::sqrt(3.0)};
     const double solid_angle = 2 * kPi / env.width * (z0 - z1);
     for (int i = 0; i < env.width; ++i) {
-      const double phi = 2 * kPi * ((i + 0.5) / env.width - 0.5);
+      const double u = (i + 0.5) / env.width;
       std::fill(ypix.begin(), ypix.end(), 0.0);
       for (const double z : nodes) {
-        const double s = std::sqrt(std::max(0.0, 1 - z * z));
-        EvalSh(lmax, s * std::sin(phi), z, -s * std::cos(phi), y.data());
+        const std::array<double, 3> d =
+            LatLongDirection(env.centre, u, z, std::sqrt(std::max(0.0, 1 - z * z)));
+        EvalSh(lmax, d[0], d[1], d[2], y.data());
         for (int q = 0; q < k; ++q) ypix[q] += 0.5 * y[q];
       }
       const float* p = &env.rgb[(size_t(j) * env.width + i) * 3];

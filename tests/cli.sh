@@ -288,6 +288,12 @@ small_things)  # what users tripped on: stdout stats, picture names, value messa
   says "not bakes of the same surface"
   expect_exit 0 "$prts" compare a.prts a.prts -o c.png --size 32x24 --quiet
   if grep -q warning err.txt; then echo "a file compared with itself warns" >&2; exit 1; fi
+  expect_exit 2 "$prtbake" --env-centre +y --rays 16 --quiet -o x.prts
+  says "--env-centre"
+  expect_exit 0 "$prtbake" --env "$data/sky.exr" --rays 16 --quiet -o exr.prts
+  "$prts" info --json exr.prts | grep -q 'env_centre.*+x'
+  expect_exit 0 "$prtbake" --env "$data/sky.exr" --env-centre -z --rays 16 --quiet -o old.prts
+  "$prts" info --json old.prts | grep -q 'env_centre.*-z'
   ;;
 *)
   echo "unknown case $case_name" >&2

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -130,6 +132,74 @@ TEST(Sh, ProjectionOfASyntheticExrMatchesTheKnownCoefficients) {
     EXPECT_NEAR(l[0], a * std::sqrt(4 * kPi) * (c + 1), 1e-3 * (c + 1));
     EXPECT_NEAR(l[1], -b / c1 * (c + 1), 2e-3 * (c + 1));
     for (int i = 2; i < 9; ++i) EXPECT_NEAR(l[i], 0.0, 2e-3 * (c + 1)) << i;
+  }
+  std::filesystem::remove(path);
+}
+
+// A marker map: red at the image centre, green a quarter of the width to its right, blue at the
+// top. Read by default as Blender and three.js do (three.js's equirectUv, written out here:
+// u = atan2(z, x) / 2 pi + 0.5, v = asin(y) / pi + 0.5 with v = 1 the top row), red lies along +x
+// and green along +z; with --env-centre -z, red along -z and green along +x. Checked both by
+// looking up the map and by the direction of each colour's band-1 SH (Y_1 = c (-y, z, -x)).
+TEST(Sh, EnvironmentMarkersFaceWhereBlenderAndThreeJsPutThem) {
+  const int width = 256, height = 128;
+  std::vector<float> rgb(size_t(width) * height * 3, 0.0f);
+  const auto mark = [&](double u, double v, int channel) {
+    for (int dj = -3; dj < 3; ++dj)
+      for (int di = -3; di < 3; ++di) {
+        const int i = (int(u * width) + di + width) % width,
+                  j = std::clamp(int((1 - v) * height) + dj, 0, height - 1);
+        rgb[(size_t(j) * width + i) * 3 + channel] = 100.0f;
+      }
+  };
+  mark(0.5, 0.5, 0);
+  mark(0.75, 0.5, 1);
+  for (int i = 0; i < width; ++i) rgb[size_t(i) * 3 + 2] = 100.0f;  // the top row
+  const std::string path = (std::filesystem::temp_directory_path() / "prt_marker_test.exr").string();
+  ASSERT_TRUE(WriteExr(path, width, height, rgb).ok());
+  const auto dominant = [](const ShLight& l, int c) {
+    const float* k = &l.coeffs[size_t(c) * 4];
+    const double d[3] = {-k[3], -k[1], k[2]}, n = std::hypot(d[0], d[1], d[2]);
+    return std::array<double, 3>{d[0] / n, d[1] / n, d[2] / n};
+  };
+  const auto expect_along = [](const std::array<double, 3>& d, const std::array<double, 3>& want,
+                               const char* what) {
+    EXPECT_GT(d[0] * want[0] + d[1] * want[1] + d[2] * want[2], 0.99) << what;
+  };
+  for (const LatLongCentre centre : {LatLongCentre::kPlusX, LatLongCentre::kMinusZ}) {
+    Result<Environment> env = LoadEnvironment(path, centre);
+    ASSERT_TRUE(env.ok()) << env.status().message();
+    const bool plus_x = centre == LatLongCentre::kPlusX;
+    const std::array<double, 3> red =
+        plus_x ? std::array<double, 3>{1, 0, 0} : std::array<double, 3>{0, 0, -1};
+    const std::array<double, 3> green =
+        plus_x ? std::array<double, 3>{0, 0, 1} : std::array<double, 3>{1, 0, 0};
+    EXPECT_GT(Lookup(env.value(), red)[0], 50.0f);
+    EXPECT_GT(Lookup(env.value(), green)[1], 50.0f);
+    EXPECT_GT(Lookup(env.value(), {0, 1, 0})[2], 50.0f);
+    const ShLight light = ProjectEnvironment(env.value(), 1);
+    expect_along(dominant(light, 0), red, plus_x ? "red, +x" : "red, -z");
+    expect_along(dominant(light, 1), green, plus_x ? "green, +x" : "green, -z");
+    expect_along(dominant(light, 2), {0, 1, 0}, "blue");
+  }
+  // three.js's own mapping at random directions against the default Lookup, pixel for pixel:
+  // a map whose every pixel holds its own column index.
+  Environment columns;
+  columns.width = width;
+  columns.height = height;
+  columns.rgb.resize(size_t(width) * height * 3);
+  for (int j = 0; j < height; ++j)
+    for (int i = 0; i < width; ++i) columns.rgb[(size_t(j) * width + i) * 3] = float(i);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  for (int n = 0; n < 200; ++n) {
+    std::array<double, 3> d{g(rng), g(rng), g(rng)};
+    const double len = std::hypot(d[0], d[1], d[2]);
+    for (double& x : d) x /= len;
+    const double u = std::atan2(d[2], d[0]) / (2 * kPi) + 0.5;
+    const double column = u * width - 0.5;               // between pixel centres
+    if (column < 0.5 || column > width - 1.5) continue;  // away from the wrap
+    EXPECT_NEAR(Lookup(columns, d)[0], column, 1e-3) << "u " << u;
   }
   std::filesystem::remove(path);
 }

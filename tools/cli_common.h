@@ -30,6 +30,10 @@ Status WithFlag(const std::string& flag, const Status& status);
 Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::string>>& inputs,
                                 const std::vector<std::pair<std::string, std::string>>& outputs);
 
+// --env-centre, for every tool that takes --env.
+inline constexpr const char* kEnvCentreHelp =
+    "where an EXR map's image centre looks: +x (Blender, three.js) or -z (prtbake before 2026-12)";
+
 // A CLI11 check that the number is finite (CLI11's own range checks let NaN through).
 CLI::Validator FiniteNumber();
 // Finite and > 0, resp. >= 0, saying so (CLI11's own print DBL_MAX's 309 digits).

@@ -40,7 +40,7 @@ struct Args {
   int bounces = kBake.bounces;
   std::string refine_on = "direct";
   std::string albedo;
-  std::string env = "sky";
+  std::string env = "sky", env_centre = "+x";
   std::string render, export_ply, stats;
   std::string camera = "auto";
   int threads = 0;
@@ -129,6 +129,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
       args.max_memory_mib > 0 ? args.max_memory_mib * 1048576 : 0.9 * prt::PhysicalMemoryBytes();
   o.source.input = args.input;
   o.source.env = args.env;
+  if (args.env != "sky" && !args.env.starts_with("constant:")) o.source.env_centre = args.env_centre;
   o.source.output = args.output.empty() ? DefaultOutput(args.input) : args.output;
   return o;
 }
@@ -144,7 +145,8 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options) {
     for (size_t v = 0; v < scene.vertex_count(); ++v)
       for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
   }
-  Result<prt::Environment> env = prt::LoadEnvironment(args.env);
+  PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(args.env_centre));
+  Result<prt::Environment> env = prt::LoadEnvironment(args.env, centre);
   if (!env.ok()) return prt::WithFlag("--env", env.status());
   options.environment = std::move(env).value();
   return scene;
@@ -311,6 +313,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--albedo", args.albedo, "R,G,B in [0,1]: replaces the albedo of every vertex");
   app.add_option("--env", args.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
+      ->capture_default_str();
+  app.add_option("--env-centre", args.env_centre, prt::kEnvCentreHelp)
+      ->check(CLI::IsMember({"+x", "-z"}))
       ->capture_default_str();
   app.add_flag("--ground", args.ground, "add a ground plane under the input mesh");
   app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)")

@@ -9,9 +9,9 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::array<double, 3> PixelDirection(int width, int height, double i, double j) {
-  const double theta = kPi * j / height, phi = 2 * kPi * (i / width - 0.5);
-  return {std::sin(theta) * std::sin(phi), std::cos(theta), -std::sin(theta) * std::cos(phi)};
+std::array<double, 3> PixelDirection(const Environment& env, double i, double j) {
+  const double theta = kPi * j / env.height;
+  return LatLongDirection(env.centre, i / env.width, std::cos(theta), std::sin(theta));
 }
 
 double Smoothstep(double e0, double e1, double x) {
@@ -20,6 +20,19 @@ double Smoothstep(double e0, double e1, double x) {
 }
 
 }  // namespace
+
+std::array<double, 3> LatLongDirection(LatLongCentre centre, double u, double cos_theta, double sin_theta) {
+  const double phi = 2 * kPi * (u - 0.5), c = std::cos(phi), s = std::sin(phi);
+  if (centre == LatLongCentre::kPlusX) return {sin_theta * c, cos_theta, sin_theta * s};
+  return {sin_theta * s, cos_theta, -sin_theta * c};
+}
+
+double LatLongAzimuth(LatLongCentre centre, const std::array<double, 3>& dir) {
+  const double phi =
+      centre == LatLongCentre::kPlusX ? std::atan2(dir[2], dir[0]) : std::atan2(dir[0], -dir[2]);
+  const double u = phi / (2 * kPi) + 0.5;  // in [0, 1]
+  return u >= 1 ? u - 1 : u;
+}
 
 Environment ConstantEnvironment(float value) {
   Environment env;
@@ -40,13 +53,14 @@ Environment ProceduralSky() {
   Environment env;
   env.width = 512;
   env.height = 256;
+  env.centre = LatLongCentre::kMinusZ;  // as it was first drawn: the same sky, the same bits
   env.rgb.resize(size_t(env.width) * env.height * 3);
   const std::array<double, 3> sun = SkySunDirection();
   const double sun_radius = 2.5 * kPi / 180, sun_cos = std::cos(sun_radius);
   const double sun_cos_inner = std::cos(sun_radius * 0.8);
   for (int j = 0; j < env.height; ++j) {
     for (int i = 0; i < env.width; ++i) {
-      const std::array<double, 3> d = PixelDirection(env.width, env.height, i + 0.5, j + 0.5);
+      const std::array<double, 3> d = PixelDirection(env, i + 0.5, j + 0.5);
       double rgb[3];
       if (d[1] >= 0) {
         const double t = std::pow(d[1], 0.45);  // 0 at the horizon, 1 at the zenith
@@ -70,8 +84,7 @@ Environment ProceduralSky() {
 std::array<float, 3> Lookup(const Environment& env, const std::array<double, 3>& dir) {
   // Bilinear between pixel centres, wrapping in azimuth and clamping at the poles.
   const double theta = std::acos(std::clamp(dir[1], -1.0, 1.0));
-  const double phi = std::atan2(dir[0], -dir[2]);  // in (-pi, pi], 0 along -z
-  const double fx = (phi / (2 * kPi) + 0.5) * env.width - 0.5, fy = theta / kPi * env.height - 0.5;
+  const double fx = LatLongAzimuth(env.centre, dir) * env.width - 0.5, fy = theta / kPi * env.height - 0.5;
   const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
   const float ax = float(fx - x0), ay = float(fy - y0);
   std::array<float, 3> out{};

@@ -9,7 +9,8 @@ namespace prt::cli {
 
 // What render and compare share: the view, the light and the picture's settings.
 struct ViewArgs {
-  std::string env = "sky", light_rotate = "0", size = "960x720", camera = "auto", exposure = "auto";
+  std::string env = "sky", env_centre = "+x", light_rotate = "0", size = "960x720", camera = "auto",
+              exposure = "auto";
   std::string view = "radiance";
   bool wireframe = false, reference = false, heatmaps = false;
   int samples = 0;  // per axis; 0: 2 for interpolated radiance, 1 where a reference is traced
@@ -19,7 +20,8 @@ struct ViewArgs {
 int Info(const std::string& path, bool json);
 int Verify(const std::string& path, bool json, unsigned threads);
 int Extract(const std::string& path, uint32_t cluster, const std::string& output);
-int Export(const std::string& path, const std::string& output, const std::string& env, unsigned threads);
+int Export(const std::string& path, const std::string& output, const std::string& env,
+           const std::string& env_centre, unsigned threads);
 int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
            unsigned threads);
 int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,

@@ -13,7 +13,8 @@
 
 namespace prt::cli {
 
-int Export(const std::string& path, const std::string& output, const std::string& env, unsigned threads) {
+int Export(const std::string& path, const std::string& output, const std::string& env,
+           const std::string& env_centre, unsigned threads) {
   if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", env}}, {{"-o", output}}); !s.ok())
     return ReportError("prts export", s);
   if (const auto e = std::filesystem::path(output).extension(); e != ".glb" && e != ".ply")
@@ -23,7 +24,9 @@ int Export(const std::string& path, const std::string& output, const std::string
   if (!file.ok()) return prt::ReportError("prts export", file.status());
   prt::Result<prt::PrtsBake> bake = prt::AssembleBake(file.value(), threads);
   if (!bake.ok()) return prt::ReportError("prts export", bake.status());
-  prt::Result<prt::Environment> environment = prt::LoadEnvironment(env);
+  prt::Result<prt::LatLongCentre> centre = prt::ParseLatLongCentre(env_centre);
+  if (!centre.ok()) return prt::ReportError("prts export", prt::WithFlag("--env-centre", centre.status()));
+  prt::Result<prt::Environment> environment = prt::LoadEnvironment(env, centre.value());
   if (!environment.ok()) return prt::ReportError("prts export", prt::WithFlag("--env", environment.status()));
   const prt::ShLight light = prt::ProjectEnvironment(environment.value(), bake->transfer.lmax);
   const std::vector<uint8_t> colours = prt::VertexColours(prt::VertexRadiance(bake->transfer, light));

@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
   exporter->add_option("-o,--output", output, "the .glb or .ply file to write")->required();
   exporter->add_option("--env", env, "lighting for the vertex colours: sky | constant:V | FILE.exr")
       ->capture_default_str();
+  std::string env_centre = "+x";
+  exporter->add_option("--env-centre", env_centre, prt::kEnvCentreHelp)
+      ->check(CLI::IsMember({"+x", "-z"}))
+      ->capture_default_str();
   exporter->add_option("--threads", threads, "decoding threads (0: all cores)");
   ViewArgs view;
   bool quiet = false;
@@ -49,6 +53,9 @@ int main(int argc, char** argv) {
         ->check(prt::ImageFile())
         ->required();
     cmd->add_option("--env", view.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
+        ->capture_default_str();
+    cmd->add_option("--env-centre", view.env_centre, prt::kEnvCentreHelp)
+        ->check(CLI::IsMember({"+x", "-z"}))
         ->capture_default_str();
     cmd->add_option("--light-rotate", view.light_rotate,
                     "YAW[,PITCH] in degrees: rotates the lighting, not the mesh")
@@ -100,6 +107,6 @@ int main(int argc, char** argv) {
     if (*info) return Info(path, json);
     if (*verify) return Verify(path, json, threads);
     if (*extract) return Extract(path, cluster, output);
-    return Export(path, output, env, threads);
+    return Export(path, output, env, env_centre, threads);
   });
 }

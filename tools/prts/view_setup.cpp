@@ -42,7 +42,8 @@ Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
     if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
     v.exposure = float(n[0]);
   }
-  Result<prt::Environment> env = prt::LoadEnvironment(a.env);
+  PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(a.env_centre));
+  Result<prt::Environment> env = prt::LoadEnvironment(a.env, centre);
   if (!env.ok()) return prt::WithFlag("--env", env.status());
   v.light = prt::MakeViewLight(std::move(env).value(), lmax, yaw, pitch);
   return v;
