@@ -5,7 +5,8 @@ add_library(prts_status INTERFACE)
 target_include_directories(prts_status INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                  $<INSTALL_INTERFACE:include>)
 
-add_library(prts STATIC src/crc32c.cpp src/layout.cpp src/codec.cpp src/reader.cpp src/writer.cpp)
+add_library(prts STATIC src/crc32c.cpp src/layout.cpp src/codec.cpp src/reader.cpp src/writer.cpp
+                        src/sh_convention.cpp)
 add_library(prts::prts ALIAS prts)
 set_target_properties(prts PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(prts PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -295,6 +295,39 @@ small_things)  # what users tripped on: stdout stats, picture names, value messa
   expect_exit 0 "$prtbake" --env "$data/sky.exr" --env-centre -z --rays 16 --quiet -o old.prts
   "$prts" info --json old.prts | grep -q 'env_centre.*-z'
   ;;
+light)  # prts light: the bake's own projection, rotation and the engines' conventions, as JSON
+  "$prts" light constant:2 --json >c.json
+  "$prts" light sky --json >sky.json
+  "$prts" light sky --rotate 360,0 --json >turned.json
+  "$prts" light sky --rotate 90 --json >quarter.json
+  "$prts" light sky --convention three --json >three.json
+  "$prts" light "$data/sky.exr" --lmax 2 --json >exr.json
+  "$prts" light "$data/sky.exr" --lmax 2 --env-centre -z --json >exr_old.json
+  /usr/bin/python3 - <<'PY'
+import json, math
+load = lambda f: json.load(open(f))
+c = load("c.json")
+assert c["lmax"] == 3 and len(c["r"]) == 16, c
+assert abs(c["r"][0] - 2 * math.sqrt(4 * math.pi)) < 1e-4, c["r"][0]  # V sqrt(4 pi)
+assert max(abs(x) for x in c["r"][1:]) < 1e-4
+sky, turned, quarter, three = load("sky.json"), load("turned.json"), load("quarter.json"), load("three.json")
+assert all(abs(a - b) < 1e-4 for a, b in zip(sky["g"], turned["g"])), "a full turn changes the light"
+assert abs(sky["g"][0] - quarter["g"][0]) < 1e-5, "a turn about +y changes the mean"
+assert abs(sky["g"][3] - quarter["g"][3]) > 0.1, "a quarter turn leaves x's coefficient"
+signs = [1, -1, 1, -1, 1, -1, 1, -1, 1]
+assert all(abs(s * a - b) < 1e-6 for s, a, b in zip(signs, sky["g"], three["g"])), "three.js's signs"
+exr, old = load("exr.json"), load("exr_old.json")
+# The same picture turned a quarter about +y: band 1's (x, z) = (-l3, l2) turn by 90 degrees.
+assert abs(exr["r"][0] - old["r"][0]) < 1e-5 and abs(exr["r"][1] - old["r"][1]) < 1e-5
+a, b = (-exr["r"][3], exr["r"][2]), (-old["r"][3], old["r"][2])
+assert abs(math.hypot(*a) - math.hypot(*b)) < 1e-4 and abs(a[0] * b[0] + a[1] * b[1]) < 1e-4 * math.hypot(*a) ** 2
+PY
+  expect_exit 2 "$prts" light sky --lmax 3 --convention unity
+  says "the unity convention has 9 coefficients"
+  expect_exit 2 "$prts" light nosuch.exr
+  says "nosuch.exr"
+  expect_exit 0 "$prts" light sky --convention unity --unity-mirror z
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -14,7 +14,7 @@ target_link_libraries(prtbake PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohm
                                       prtbake_warnings)
 
 add_executable(prts_tool prts/main.cpp prts/info.cpp prts/verify.cpp prts/extract.cpp prts/export.cpp
-                         prts/view_setup.cpp prts/render.cpp prts/compare.cpp)
+                         prts/view_setup.cpp prts/render.cpp prts/compare.cpp prts/light.cpp)
 set_target_properties(prts_tool PROPERTIES OUTPUT_NAME prts)
 target_link_libraries(prts_tool PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohmann_json::nlohmann_json
                                         prtbake_warnings)

@@ -17,7 +17,14 @@ struct ViewArgs {
   double error_scale = 0.1;
 };
 
+struct LightArgs {
+  std::string env = "sky", env_centre = "+x", rotate = "0", convention = "prtbake", unity_mirror = "x";
+  int lmax = -1;  // -1: 3 in the format's convention, 2 in an engine's
+  bool json = false;
+};
+
 int Info(const std::string& path, bool json);
+int Light(const LightArgs& args);
 int Verify(const std::string& path, bool json, unsigned threads);
 int Extract(const std::string& path, uint32_t cluster, const std::string& output);
 int Export(const std::string& path, const std::string& output, const std::string& env,

@@ -93,6 +93,30 @@ int main(int argc, char** argv) {
   compare->add_option("b", path_b, "second .prts file")->required();
   add_view_options(compare);
   compare->add_flag("--heatmaps", view.heatmaps, "add a row with A's and B's error heat maps");
+  prt::cli::LightArgs light_args;
+  CLI::App* light = app.add_subcommand(
+      "light", "an environment's SH coefficients as a runtime multiplies them with the transfer (--json)");
+  light->add_option("env", light_args.env, "sky | constant:V | FILE.exr (2:1 lat-long, +y up)")->required();
+  light->add_option("--env-centre", light_args.env_centre, prt::kEnvCentreHelp)
+      ->check(CLI::IsMember({"+x", "-z"}))
+      ->capture_default_str();
+  light->add_option("--lmax", light_args.lmax, "highest band (default 3; 2 in an engine's convention)")
+      ->check(CLI::Range(0, 7));
+  light->add_option("--rotate", light_args.rotate, "YAW[,PITCH] in degrees, as prts render --light-rotate")
+      ->capture_default_str();
+  light
+      ->add_option(
+          "--convention", light_args.convention,
+          "prtbake (FORMAT.md) | three (SphericalHarmonics3, LightProbe) | unity (SphericalHarmonicsL2) | "
+          "filament (IndirectLight irradiance)")
+      ->check(CLI::IsMember({"prtbake", "three", "unity", "filament"}))
+      ->capture_default_str();
+  light
+      ->add_option("--unity-mirror", light_args.unity_mirror,
+                   "the axis Unity's importer negated: x (FBX, glTFast) or z")
+      ->check(CLI::IsMember({"x", "z"}))
+      ->capture_default_str();
+  light->add_flag("--json", light_args.json, "print JSON on stdout");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -105,6 +129,7 @@ int main(int argc, char** argv) {
     if (*render) return Render(path, output, view, json, quiet, threads);
     if (*compare) return Compare(path, path_b, output, view, json, quiet, threads);
     if (*info) return Info(path, json);
+    if (*light) return Light(light_args);
     if (*verify) return Verify(path, json, threads);
     if (*extract) return Extract(path, cluster, output);
     return Export(path, output, env, env_centre, threads);

@@ -1,0 +1,92 @@
+// prts light: an environment's SH coefficients exactly as a runtime multiplies them with a file's
+// transfer (the bake's own projection and rotation), or in an engine's convention.
+#include "pipeline/light.h"
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "io/image_io.h"
+#include "prts/sh_convention.h"
+#include "tools/cli_common.h"
+#include "tools/prts/commands.h"
+
+namespace prt::cli {
+
+using nlohmann::ordered_json;
+using prt::Result;
+using prt::Status;
+
+namespace {
+
+// What each convention's numbers are, for the report.
+const char* Meaning(const std::string& convention) {
+  if (convention == "prtbake")
+    return "radiance SH, FORMAT.md's SH convention 1: exit radiance L = sum_k l_k t_k per channel";
+  if (convention == "three")
+    return "radiance SH for three.js SphericalHarmonics3 or LightProbe.sh (no Condon-Shortley phase)";
+  if (convention == "unity")
+    return "Unity SphericalHarmonicsL2 (irradiance / pi, premultiplied by the basis constants, mirrored "
+           "frame)";
+  return "Filament IndirectLight irradiance (irradiance / pi, premultiplied; cmgen --sh-shader)";
+}
+
+}  // namespace
+
+int Light(const LightArgs& a) {
+  const char* prog = "prts light";
+  const bool engine = a.convention != "prtbake";
+  const int lmax = a.lmax >= 0 ? a.lmax : engine ? 2 : 3;
+  if (engine && lmax != 2)
+    return ReportError(prog, prt::InvalidInput("--lmax " + std::to_string(lmax) + ": the " + a.convention +
+                                               " convention has 9 coefficients (lmax 2)"));
+  Result<prt::LatLongCentre> centre = prt::ParseLatLongCentre(a.env_centre);
+  if (!centre.ok()) return ReportError(prog, prt::WithFlag("--env-centre", centre.status()));
+  Result<prt::Environment> env = prt::LoadEnvironment(a.env, centre.value());
+  if (!env.ok()) return ReportError(prog, env.status());
+  std::vector<double> angles;
+  if (Status s = prt::ParseNumbers("--rotate", a.rotate, angles, 1, 2); !s.ok()) return ReportError(prog, s);
+  const double yaw = angles[0], pitch = angles.size() > 1 ? angles[1] : 0.0;
+  const prt::ShLight light =
+      prt::RotateLight(prt::ProjectEnvironment(env.value(), lmax), prt::RotationYawPitch(yaw, pitch));
+  const int count = light.coeff_count();
+  std::vector<float> channels[3];
+  for (int c = 0; c < 3; ++c) {
+    const float* ours = &light.coeffs[size_t(c) * size_t(count)];
+    channels[c].resize(size_t(count));
+    if (a.convention == "three") {
+      prt::LightToThreeJs(ours, channels[c].data());
+    } else if (a.convention == "unity") {
+      prt::LightToUnity(ours, a.unity_mirror == "z" ? prt::MirrorAxis::kZ : prt::MirrorAxis::kX,
+                        channels[c].data());
+    } else if (a.convention == "filament") {
+      prt::LightToFilament(ours, channels[c].data());
+    } else {
+      channels[c].assign(ours, ours + count);
+    }
+  }
+  if (a.json) {
+    ordered_json report = {{"env", a.env},
+                           {"env_centre", a.env_centre},
+                           {"rotate", {yaw, pitch}},
+                           {"convention", a.convention},
+                           {"meaning", Meaning(a.convention)},
+                           {"lmax", lmax},
+                           {"r", channels[0]},
+                           {"g", channels[1]},
+                           {"b", channels[2]}};
+    if (a.convention == "unity") report["unity_mirror"] = a.unity_mirror;
+    std::printf("%s\n", report.dump(2).c_str());
+    return 0;
+  }
+  std::printf("%s, lmax %d, %s convention: %s\n", a.env.c_str(), lmax, a.convention.c_str(),
+              Meaning(a.convention));
+  std::printf("%3s %2s %3s %12s %12s %12s\n", "k", "l", "m", "r", "g", "b");
+  for (int k = 0, l = 0; k < count; ++k) {
+    if (k == (l + 1) * (l + 1)) ++l;
+    std::printf("%3d %2d %3d %12.6g %12.6g %12.6g\n", k, l, k - l * (l + 1), channels[0][size_t(k)],
+                channels[1][size_t(k)], channels[2][size_t(k)]);
+  }
+  return 0;
+}
+
+}  // namespace prt::cli
