@@ -13,11 +13,6 @@ namespace {
 constexpr int kFloat = 5126, kUnsignedInt = 5125;
 constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
 
-float SrgbToLinear(uint8_t byte) {
-  const float c = float(byte) / 255.0f;
-  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
-
 // Appends tightly packed accessors to one binary buffer.
 struct GlbBuilder {
   std::string bin;
@@ -39,7 +34,7 @@ struct GlbBuilder {
 }  // namespace
 
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<uint8_t>& colours) {
+                     const std::vector<float>& colours) {
   const size_t n = scene.vertex_count();
   if (n == 0 || scene.triangle_count() == 0) return InvalidInput(path + ": nothing to export (empty mesh)");
   GlbBuilder b;
@@ -56,9 +51,8 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
     for (int a = 0; a < 3; ++a) p[a] = len > 0 ? p[a] / len : (a == 1 ? 1.0f : 0.0f);
   }
   attributes["NORMAL"] = b.Add(normals.data(), 12 * n, kArrayBuffer, kFloat, n, "VEC3");
-  std::vector<float> linear(3 * n);
-  for (size_t i = 0; i < linear.size(); ++i) linear[i] = SrgbToLinear(colours[i]);
-  attributes["COLOR_0"] = b.Add(linear.data(), 4 * linear.size(), kArrayBuffer, kFloat, n, "VEC3");
+  if (colours.size() != 3 * n) return Internal(path + ": colours do not match the vertices");
+  attributes["COLOR_0"] = b.Add(colours.data(), 4 * colours.size(), kArrayBuffer, kFloat, n, "VEC3");
   const size_t k = size_t(transfer.coeff_count()), groups = (k + 3) / 4;
   const char* channel_names[3] = {"R", "G", "B"};
   std::vector<float> group(4 * n);

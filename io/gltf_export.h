@@ -1,10 +1,12 @@
 // The baked mesh as binary glTF 2.0 (.glb), for any glTF viewer:
-// - POSITION, NORMAL; COLOR_0 = the baked colours (linear float RGB) under the chosen light,
-//   shown as is through an unlit material (KHR_materials_unlit), so the bake is not relit;
+// - POSITION, NORMAL; COLOR_0 = the baked colours (linear float RGB in [0, 1]: exit radiance under
+//   the chosen light times a fixed exposure) shown as is through an unlit material
+//   (KHR_materials_unlit), so the bake is not relit;
 // - the exit transfer coefficients as application-specific attributes, four per VEC4 float
 //   accessor in coefficient order k = l(l+1)+m: _T0 (k 0-3), _T1 (k 4-7), ... for one channel,
 //   or _TR0.., _TG0.., _TB0.. for three; the last group is padded with zeros;
 // - triangles as 32-bit indices. The asset's `extras` record lmax, channels and the SH convention.
+// three.js's GLTFLoader lower-cases application-specific attribute names: _T0 arrives as _t0.
 #pragma once
 
 #include <cstdint>
@@ -16,8 +18,8 @@
 
 namespace prt {
 
-// `colours` holds 3 sRGB bytes per vertex. Written atomically.
+// `colours` holds 3 linear floats in [0, 1] per vertex (COLOR_0). Written atomically.
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<uint8_t>& colours);
+                     const std::vector<float>& colours);
 
 }  // namespace prt

@@ -284,9 +284,11 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   });
   // The file's STAT records the measurement, so compression follows it.
   const auto compress = node("compress", [&]() -> Status {
+    const std::optional<BakedLight> baked_light = DescribeLight(options, result);
     PRT_ASSIGN_OR_RETURN(result.written,
                          WritePrts(mesh, result.transfer, DescribeMetadata(options, result), options.compress,
-                                   DescribeBake(options, result).dump(), options.output, progress));
+                                   DescribeBake(options, result).dump(), options.output, progress,
+                                   baked_light ? &*baked_light : nullptr));
     return {};
   });
 
@@ -325,7 +327,10 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*light, *measure);
     last = measure.get();
   }
-  if (options.output) tbb::flow::make_edge(*last, *compress);
+  if (options.output) {
+    tbb::flow::make_edge(*last, *compress);
+    if (options.environment) tbb::flow::make_edge(*light, *compress);  // LGHT holds its projection
+  }
   start.try_put(tbb::flow::continue_msg());
   graph.wait_for_all();
 

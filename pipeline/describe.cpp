@@ -30,6 +30,18 @@ Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) 
   return meta;
 }
 
+std::optional<BakedLight> DescribeLight(const BakeOptions& options, const BakeResult& result) {
+  if (!options.environment) return std::nullopt;
+  BakedLight light;
+  light.source = options.source.env;
+  light.centre = options.source.env_centre == "+x"   ? LightCentre::kPlusX
+                 : options.source.env_centre == "-z" ? LightCentre::kMinusZ
+                                                     : LightCentre::kNone;
+  light.lmax = uint32_t(result.light.lmax);
+  light.coeffs = result.light.coeffs;
+  return light;
+}
+
 nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult& result) {
   nlohmann::ordered_json j;
   j["input"] = options.source.input;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "pipeline/bake.h"
 #include "prts/format.h"
@@ -13,6 +14,10 @@ namespace prt {
 // refinement's estimator and limits, and the provenance (tool, version, input, env, priority).
 // WritePrts fills in the counts, bounds and SH layout.
 Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result);
+
+// The LGHT chunk: the environment by its source name and centre, with its SH projection; empty
+// when the bake had no environment.
+std::optional<BakedLight> DescribeLight(const BakeOptions& options, const BakeResult& result);
 
 // What the bake made, with nothing that depends on time or thread count (it is the STAT chunk,
 // and files are byte-identical for any thread count): inputs, counts, the transfer and refinement

@@ -13,7 +13,7 @@ case $case_name in
 help)  # every tool answers --help with exit 0, and prtbake's names its options
   expect_exit 0 "$prtbake" --help
   for tool in "$prts" "$make_field"; do expect_exit 0 "$tool" --help; done
-  "$prtbake" --help | grep -q -- "--estimator"
+  "$prtbake" --help | contains "--estimator"
   ;;
 bad_input)  # each bad flag or input: exit 2 and a message naming it, and no output file
   expect_exit 2 "$prtbake" /nonexistent/mesh.obj --quiet -o x.prts
@@ -55,7 +55,7 @@ refined_bake)  # refinement and measurement show in the stats; measurement is it
   grep -q '"transfer_rms"' a.json
   grep -q '"rounds"' a.json
   grep -q '"measure"' a.json
-  "$prts" info --json a.prts | grep -q '"transfer_rms"'
+  "$prts" info --json a.prts | contains '"transfer_rms"'
   ;;
 threads_identical_output)  # byte-identical output for 1 and 2 threads (refinement, clustering, encoder)
   for t in 1 2; do
@@ -89,9 +89,9 @@ prtbench_smoke)  # the benchmark harness runs and reports what its JSON promises
   m=builtin:sphere-on-plane
   expect_exit 0 "$prtbench" throughput --mesh $m --rays 16 --repeats 1 --json >t.json
   for key in raw_mrays_per_s transfer_mrays_per_s '"ratio"'; do grep -q "$key" t.json; done
-  "$prtbench" stages --mesh $m --rays 16 --budget 2000 --json | grep -q not_ray_casting_share
-  "$prtbench" scaling --mesh $m --rays 16 --budget 2000 --json | grep -q speedup_2
-  "$prtbench" loader --mesh $m --budget 3000 --repeats 1 --json | grep -q overhead_vs_draco_same_payload
+  "$prtbench" stages --mesh $m --rays 16 --budget 2000 --json | contains not_ray_casting_share
+  "$prtbench" scaling --mesh $m --rays 16 --budget 2000 --json | contains speedup_2
+  "$prtbench" loader --mesh $m --budget 3000 --repeats 1 --json | contains overhead_vs_draco_same_payload
   ;;
 make_field_bakes)  # the large-scene generator's output bakes and verifies (small here)
   expect_exit 0 "$make_field" "$data/suzanne-draco.glb" -o f.obj --rows 3 --terrain 16
@@ -114,7 +114,7 @@ vertex_values)  # least squares by default, recorded in the stats and the file; 
   expect_exit 0 "$prtbake" --rays 64 --budget 1500 --vertex-values point --quiet --stats p.json -o p.prts
   grep -q '"vertex_values": "point"' p.json
   if grep -q '"least_squares"' p.json; then echo "a point bake reports a fit" >&2; exit 1; fi
-  "$prts" info --json l.prts | grep -q '"vertex_values": "least-squares"'
+  "$prts" info --json l.prts | contains '"vertex_values": "least-squares"'
   ;;
 outputs_are_not_inputs)  # no output may be an input (however spelled) or another output; nothing is written
   cp "$data/bunny.obj" m.obj
@@ -169,7 +169,7 @@ temporaries)  # outputs go through exclusively created temporaries: links are re
   "$prts" render out.prts -o same.exr --size 64x48 --light-rotate 90 --quiet & second=$!
   wait $first
   wait $second
-  exrheader same.exr | grep -q "dataWindow.*(0 0) - (63 47)"
+  exrheader same.exr | contains "dataWindow.*(0 0) - (63 47)"
   test -z "$(ls | grep tmp || true)"
   ;;
 special_files)  # only regular files are read: no endless device, no FIFO that blocks for ever
@@ -282,7 +282,7 @@ small_things)  # what users tripped on: stdout stats, picture names, value messa
   expect_exit 0 "$prtbake" --rays 16 --quiet --render auto.png -o x.prts
   expect_exit 0 "$prtbake" --rays 16 --quiet --render side.png --camera 4,1,0,0,0,0,0,1,0,30 -o x.prts
   if cmp -s auto.png side.png; then echo "--camera did not change the picture" >&2; exit 1; fi
-  "$prtbake" --help | grep -q "without --budget or --tolerance nothing is refined"
+  "$prtbake" --help | contains "without --budget or --tolerance nothing is refined"
   expect_exit 0 "$prtbake" builtin:sphere --rays 16 --quiet -o sphere.prts
   expect_exit 0 "$prts" compare a.prts sphere.prts -o c.png --size 32x24 --quiet
   says "not bakes of the same surface"
@@ -291,9 +291,9 @@ small_things)  # what users tripped on: stdout stats, picture names, value messa
   expect_exit 2 "$prtbake" --env-centre +y --rays 16 --quiet -o x.prts
   says "--env-centre"
   expect_exit 0 "$prtbake" --env "$data/sky.exr" --rays 16 --quiet -o exr.prts
-  "$prts" info --json exr.prts | grep -q 'env_centre.*+x'
+  "$prts" info --json exr.prts | contains 'env_centre.*+x'
   expect_exit 0 "$prtbake" --env "$data/sky.exr" --env-centre -z --rays 16 --quiet -o old.prts
-  "$prts" info --json old.prts | grep -q 'env_centre.*-z'
+  "$prts" info --json old.prts | contains 'env_centre.*-z'
   ;;
 light)  # prts light: the bake's own projection, rotation and the engines' conventions, as JSON
   "$prts" light constant:2 --json >c.json
@@ -327,6 +327,41 @@ PY
   expect_exit 2 "$prts" light nosuch.exr
   says "nosuch.exr"
   expect_exit 0 "$prts" light sky --convention unity --unity-mirror z
+  ;;
+exported_colours)  # linear colours at a fixed exposure, under the light the file was baked with by default
+  for a in 0.2 0.8; do
+    expect_exit 0 "$prtbake" builtin:sphere --albedo $a,$a,$a --env constant:1 --rays 256 --quiet -o s$a.prts
+    expect_exit 0 "$prts" export s$a.prts -o s$a.glb
+  done
+  expect_exit 0 "$prts" export s0.8.prts --env constant:1 -o same.glb
+  cmp s0.8.glb same.glb  # the file's own light is the default
+  expect_exit 0 "$prts" export s0.2.prts --env constant:4 -o bright.glb
+  expect_exit 0 "$prts" export s0.2.prts --exposure 2 -o exposed.glb
+  /usr/bin/python3 - <<'PY'
+import json, struct
+def colours(path):
+    data = open(path, "rb").read()
+    n = struct.unpack_from("<I", data, 12)[0]
+    gltf = json.loads(data[20:20 + n])
+    bin_start = 20 + n + 8
+    acc = gltf["accessors"][gltf["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"]]
+    view = gltf["bufferViews"][acc["bufferView"]]
+    at = bin_start + view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+    return struct.unpack_from("<%df" % (3 * acc["count"]), data, at)
+dark, light, bright, exposed = (colours(f) for f in ("s0.2.glb", "s0.8.glb", "bright.glb", "exposed.glb"))
+# A convex sphere under constant radiance 1 shows its albedo (the furnace), in linear, up to the
+# direction set's noise at 256 rays.
+assert all(abs(c / 0.2 - 1) < 0.02 for c in dark), (min(dark), max(dark))
+assert all(abs(c / 0.8 - 1) < 0.02 for c in light), (min(light), max(light))
+assert all(abs(c / 0.8 - 1) < 0.02 for c in bright), "constant:4 is four times constant:1"
+assert all(abs(e - 2 * d) < 1e-6 for e, d in zip(exposed, dark)), "--exposure scales linearly"
+PY
+  expect_exit 0 "$prtbake" builtin:box-on-plane --env constant:2 --rays 16 --quiet -o box.prts
+  expect_exit 0 "$prts" render box.prts -o own.png --size 64x48 --quiet
+  expect_exit 0 "$prts" render box.prts -o same.png --env constant:2 --size 64x48 --quiet
+  cmp own.png same.png
+  expect_exit 0 "$prts" render box.prts -o sky.png --env sky --size 64x48 --quiet
+  if cmp -s own.png sky.png; then echo "the default is still the built-in sky" >&2; exit 1; fi
   ;;
 *)
   echo "unknown case $case_name" >&2

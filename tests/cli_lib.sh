@@ -19,3 +19,11 @@ expect_exit() {
 says() {
   grep -qF -- "$1" err.txt || { echo "stderr lacks '$1':" >&2; cat err.txt >&2; exit 1; }
 }
+
+# `command | contains PATTERN`: like grep -q, but reads all of its input first, so the command never
+# dies of SIGPIPE (which pipefail would report as a failure) when the match comes early.
+contains() {
+  local all
+  all=$(cat)
+  grep -q -- "$1" <<<"$all"
+}

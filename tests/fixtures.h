@@ -20,11 +20,12 @@ inline Result<BakeResult> LoadAndBake(const std::string& source, const BakeOptio
   return RunBake(std::move(scene), options);
 }
 
-// The .prts bytes of `bake` as prtbake writes them (its META and STAT), with `compress`.
+// The .prts bytes of `bake` as prtbake writes them (its META, LGHT and STAT), with `compress`.
 inline Result<std::vector<uint8_t>> FileBytes(const BakeOptions& options, const BakeResult& bake,
                                               const CompressOptions& compress) {
+  const std::optional<BakedLight> light = DescribeLight(options, bake);
   return WritePrtsToMemory(bake.scene, bake.transfer, DescribeMetadata(options, bake), compress,
-                           DescribeBake(options, bake).dump());
+                           DescribeBake(options, bake).dump(), light ? &*light : nullptr);
 }
 
 }  // namespace prt::testing

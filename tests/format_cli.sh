@@ -14,15 +14,15 @@ default_name)  # no -o: the input's stem + .prts in the current directory, and i
   bake --budget 800
   test -s box-on-plane.prts
   "$prts" verify box-on-plane.prts
-  "$prts" verify --json box-on-plane.prts | grep -q '"valid": true'
+  "$prts" verify --json box-on-plane.prts | contains '"valid": true'
   ;;
 info_json)
   bake builtin:sphere -o s.prts
   "$prts" info --json s.prts >info.json
-  for key in '"version": "1.1"' '"lmax": 3' '"bounces": 0' '"chunks"' '"bytes_per_vertex"' '"sh_error_bound"' '"crc32c"'; do
+  for key in '"version": "1.2"' '"light"' '"lmax": 3' '"bounces": 0' '"chunks"' '"bytes_per_vertex"' '"sh_error_bound"' '"crc32c"'; do
     grep -q "$key" info.json || { echo "info --json lacks $key" >&2; exit 1; }
   done
-  "$prts" info s.prts | grep -q "bytes/vertex"
+  "$prts" info s.prts | contains "bytes/vertex"
   ;;
 verify_rejects_damage)  # one flipped byte in the middle: exit 2 and a message naming the chunk
   bake --budget 800 -o a.prts
@@ -75,7 +75,7 @@ render_outputs)  # requested sizes; PNG and EXR (readable by OpenEXR's exrheader
   "$prts" render a.prts -o r.png --size 123x77 --wireframe --quiet
   test "$(od -An -tx1 -j16 -N8 r.png | tr -d ' \n')" = "0000007b0000004d"  # IHDR width 123, height 77
   "$prts" render a.prts -o r.exr --size 64x40 --light-rotate 45,10 --quiet
-  exrheader r.exr | grep -q "dataWindow.*(0 0) - (63 39)"
+  exrheader r.exr | contains "dataWindow.*(0 0) - (63 39)"
   "$prts" render a.prts -o ref.png --size 64x48 --reference --quiet
   "$prts" render a.prts -o e.png --size 64x48 --view error --json --quiet >e.json
   grep -q '"rmse"' e.json

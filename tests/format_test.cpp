@@ -509,6 +509,69 @@ TEST(PrtsDamage, ABounceChunkOfTheWrongSizeIsRefused) {
                  "must hold one u32, the bounce count");
 }
 
+// The fixture with an LGHT chunk in place of its STAT: `payload`, CRCs repaired.
+std::vector<uint8_t> WithLightPayload(const Baked& small, std::span<const uint8_t> payload) {
+  std::vector<uint8_t> b = WithStatRetyped(small, kChunkLight, 0);
+  EXPECT_TRUE(ReplacePayload(b, StatEntry(small), payload));
+  return b;
+}
+
+std::vector<uint8_t> LightBytes(uint32_t lmax, uint32_t centre, const std::string& name, size_t floats,
+                                float value = 0.5f) {
+  std::vector<uint8_t> out(12 + name.size() + 4 * floats);
+  const uint32_t head[3] = {lmax, centre, uint32_t(name.size())};
+  std::memcpy(out.data(), head, 12);
+  std::memcpy(out.data() + 12, name.data(), name.size());
+  for (size_t i = 0; i < floats; ++i) std::memcpy(out.data() + 12 + name.size() + 4 * i, &value, 4);
+  return out;
+}
+
+TEST(PrtsDamage, ALightChunkIsCheckedFieldByField) {
+  ASSERT_BAKED(small, SmallFile());
+  EXPECT_TRUE(ReadEverything(WithLightPayload(small, LightBytes(1, 1, "sky", 12))).ok());
+  ExpectRejected(WithLightPayload(small, LightBytes(1, 1, "sky", 11)), StatusCode::kInvalidInput,
+                 "expected 3 name bytes and 12 coefficients");
+  ExpectRejected(WithLightPayload(small, LightBytes(8, 1, "sky", 243)), StatusCode::kInvalidInput, "lmax 8");
+  ExpectRejected(WithLightPayload(small, LightBytes(0, 3, "sky", 3)), StatusCode::kInvalidInput,
+                 "image centre 3");
+  ExpectRejected(WithLightPayload(small, LightBytes(0, 0, std::string(5000, 'a'), 3)),
+                 StatusCode::kInvalidInput, "a source name of 5000 bytes");
+  ExpectRejected(WithLightPayload(small, LightBytes(0, 0, "sky", 3, std::nanf(""))),
+                 StatusCode::kInvalidInput, "not finite");
+  std::vector<uint8_t> lying = LightBytes(0, 0, "sky", 3);
+  Store32(lying, 8, 0xfffffff0u);  // a name longer than the chunk
+  ExpectRejected(WithLightPayload(small, lying), StatusCode::kInvalidInput, "source name");
+  ExpectRejected(WithLightPayload(small, std::vector<uint8_t>(7)), StatusCode::kInvalidInput, "12-byte head");
+}
+
+// The light a bake was lit by comes back from the file as written, and the stream reader sees it.
+TEST(PrtsLight, TheBakesLightRoundTrips) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  BakeOptions o = DefaultBakeOptions(32);
+  o.environment = ProceduralSky();
+  o.source.env = "sky";
+  Result<BakeResult> bake = RunBake(std::move(scene).value(), o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  Result<std::vector<uint8_t>> bytes = testing::FileBytes(o, bake.value(), o.compress);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  ASSERT_TRUE(file->info().light.has_value());
+  const BakedLight& l = *file->info().light;
+  EXPECT_EQ(l.source, "sky");
+  EXPECT_EQ(l.centre, LightCentre::kNone);
+  EXPECT_EQ(int(l.lmax), bake->light.lmax);
+  EXPECT_EQ(l.coeffs, bake->light.coeffs);
+  EXPECT_EQ(file->info().minor, 2);
+  PrtsStreamReader stream(0);
+  ASSERT_TRUE(stream.Feed(bytes.value()).ok());
+  ASSERT_TRUE(stream.Finish().ok());
+  ASSERT_NE(stream.info(), nullptr);
+  ASSERT_TRUE(stream.info()->light.has_value());
+  EXPECT_EQ(stream.info()->light->coeffs, l.coeffs);
+}
+
 TEST(PrtsDamage, UnknownAncillaryChunkIsSkipped) {
   ASSERT_BAKED(small, SmallFile());
   EXPECT_TRUE(ReadEverything(WithStatRetyped(small, ChunkType("zzzz"), 0)).ok());

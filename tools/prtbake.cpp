@@ -170,8 +170,8 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
     seconds["render"] = clock.Seconds();
   }
   if (!args.export_ply.empty())
-    PRT_RETURN_IF_ERROR(
-        prt::WriteBakedPly(args.export_ply, bake.scene, bake.transfer, prt::VertexColours(radiance)));
+    PRT_RETURN_IF_ERROR(prt::WriteBakedPly(args.export_ply, bake.scene, bake.transfer,
+                                           prt::SrgbBytes(prt::ExposedColours(radiance, 1.0f))));
   return Status::Ok();
 }
 

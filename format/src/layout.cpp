@@ -32,7 +32,7 @@ bool Finite(float v) { return std::isfinite(v); }
 // Known chunk types and the highest version of each this reader understands.
 uint16_t KnownVersion(uint32_t type) {
   if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
-      type == kChunkGeometry || type == kChunkStats || type == kChunkBounces)
+      type == kChunkGeometry || type == kChunkStats || type == kChunkBounces || type == kChunkLight)
     return 1;
   return 0;
 }
@@ -314,6 +314,40 @@ Result<Quantization> ParseQuantization(std::span<const uint8_t> payload, uint64_
   for (float v : q.position_origin)
     if (!Finite(v)) return Bad(where, "non-finite position origin");
   return q;
+}
+
+std::vector<uint8_t> EncodeLight(const BakedLight& light) {
+  ByteWriter w;
+  w.Put<uint32_t>(light.lmax);
+  w.Put<uint32_t>(uint32_t(light.centre));
+  w.Put<uint32_t>(uint32_t(light.source.size()));
+  w.PutBytes({reinterpret_cast<const uint8_t*>(light.source.data()), light.source.size()});
+  for (const float v : light.coeffs) w.Put<float>(v);
+  return w.bytes;
+}
+
+Result<BakedLight> ParseLight(std::span<const uint8_t> payload, uint64_t offset) {
+  const std::string where = "chunk 'LGHT' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  BakedLight light;
+  light.lmax = r.Get<uint32_t>();
+  const uint32_t centre = r.Get<uint32_t>(), name_bytes = r.Get<uint32_t>();
+  if (r.overrun()) return Bad(where, "shorter than its 12-byte head");
+  if (light.lmax > 7) return Bad(where, "lmax " + std::to_string(light.lmax) + " (at most 7)");
+  if (centre > 2) return Bad(where, "image centre " + std::to_string(centre) + " (0 to 2)");
+  light.centre = LightCentre(centre);
+  if (name_bytes > kMaxLightSourceBytes)
+    return Bad(where, "a source name of " + std::to_string(name_bytes) + " bytes (at most 4096)");
+  const size_t count = 3 * size_t(ShCoeffCount(int(light.lmax)));
+  if (r.remaining() != name_bytes + 4 * count)
+    return Bad(where, "expected " + std::to_string(name_bytes) + " name bytes and " + std::to_string(count) +
+                          " coefficients, found " + std::to_string(r.remaining()) + " bytes");
+  const std::span<const uint8_t> name = r.GetBytes(name_bytes);
+  light.source.assign(name.begin(), name.end());
+  light.coeffs.resize(count);
+  for (float& v : light.coeffs)
+    if (v = r.Get<float>(); !Finite(v)) return Bad(where, "a coefficient is not finite");
+  return light;
 }
 
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters) {

@@ -97,6 +97,9 @@ std::vector<uint8_t> EncodeQuantization(const Quantization& quant);
 Result<Quantization> ParseQuantization(std::span<const uint8_t> payload, uint64_t offset,
                                        const Metadata& meta);
 
+std::vector<uint8_t> EncodeLight(const BakedLight& light);
+Result<BakedLight> ParseLight(std::span<const uint8_t> payload, uint64_t offset);
+
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters);
 Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,
                                                    const Metadata& meta);

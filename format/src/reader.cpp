@@ -58,6 +58,8 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
     if (payload.size() != 4)
       return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");
     std::memcpy(&info.bounces, payload.data(), 4);
+  } else if (entry.type == kChunkLight && entry.version == 1) {
+    PRT_ASSIGN_OR_RETURN(info.light, layout::ParseLight(payload, entry.offset));
   } else if (entry.type == kChunkStats && entry.version == 1) {
     info.stats_json.assign(payload.begin(), payload.end());
   }

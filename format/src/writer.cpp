@@ -26,6 +26,8 @@ std::vector<uint8_t> Frame(const ChunkEntry& entry, std::span<const uint8_t> pay
 
 }  // namespace
 
+std::vector<uint8_t> EncodeLightChunk(const BakedLight& light) { return layout::EncodeLight(light); }
+
 Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const Quantization& quant,
                                      uint32_t cluster_count, std::vector<uint32_t> ancillary) {
   if (quant.sh_min.size() != meta.sh_stride() || quant.sh_step.size() != meta.sh_stride())

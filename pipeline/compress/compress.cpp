@@ -104,10 +104,10 @@ Status CheckCompressOptions(const CompressOptions& options) {
 
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
                                                const Metadata& meta, const CompressOptions& options,
-                                               const std::string& stats_json) {
+                                               const std::string& stats_json, const BakedLight* light) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
   if (!file) return IoError("cannot create a temporary file for the .prts bytes");
-  PRT_RETURN_IF_ERROR(WritePrts(scene, transfer, meta, options, stats_json, file.get()).status());
+  PRT_RETURN_IF_ERROR(WritePrts(scene, transfer, meta, options, stats_json, file.get(), {}, light).status());
   std::vector<uint8_t> bytes;
   if (std::fseek(file.get(), 0, SEEK_END) != 0) return IoError("cannot seek the temporary .prts file");
   bytes.resize(size_t(std::ftell(file.get())));
@@ -123,7 +123,7 @@ Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, cons
 
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
-                                const ProgressFn& progress) {
+                                const ProgressFn& progress, const BakedLight* light) {
   PRT_RETURN_IF_ERROR(CheckCompressOptions(options));
   const Stopwatch clock;
   meta.lmax = uint32_t(transfer.lmax);
@@ -139,6 +139,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   const uint32_t clusters = uint32_t(clustering.cluster_count());
   std::vector<uint32_t> ancillary;
   if (transfer.bounces) ancillary.push_back(kChunkBounces);
+  if (light) ancillary.push_back(kChunkLight);
   if (!stats_json.empty()) ancillary.push_back(kChunkStats);
   PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
 
@@ -196,6 +197,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     PRT_RETURN_IF_ERROR(
         writer.AppendAncillary(kChunkBounces, {reinterpret_cast<const uint8_t*>(&bounces), 4}));
   }
+  if (light) PRT_RETURN_IF_ERROR(writer.AppendAncillary(kChunkLight, EncodeLightChunk(*light)));
   if (!stats_json.empty())
     PRT_RETURN_IF_ERROR(writer.AppendAncillary(
         kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));

@@ -43,15 +43,16 @@ struct CompressStats {
 
 // Writes `scene` with `transfer` as a .prts file to the seekable `out`. `meta` supplies the bake's
 // description; counts, bounds and SH layout are filled in here. `stats_json`, if not empty, is
-// stored as a STAT chunk. Same bytes for any thread count.
+// stored as a STAT chunk, and `light`, if given, as LGHT. Same bytes for any thread count.
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
-                                const ProgressFn& progress = {});
+                                const ProgressFn& progress = {}, const BakedLight* light = nullptr);
 
 // WritePrts into memory (through an unnamed temporary file): the file's bytes.
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
                                                const Metadata& meta, const CompressOptions& options,
-                                               const std::string& stats_json = "");
+                                               const std::string& stats_json = "",
+                                               const BakedLight* light = nullptr);
 
 // Fills META's record of how the transfer was traced (mode, rays, seed, ray offset), so that a
 // reader can trace the same directions again.

@@ -9,7 +9,7 @@ namespace prt::cli {
 
 // What render and compare share: the view, the light and the picture's settings.
 struct ViewArgs {
-  std::string env = "sky", env_centre = "+x", light_rotate = "0", size = "960x720", camera = "auto",
+  std::string env = "file", env_centre = "+x", light_rotate = "0", size = "960x720", camera = "auto",
               exposure = "auto";
   std::string view = "radiance";
   bool wireframe = false, reference = false, heatmaps = false;
@@ -27,8 +27,11 @@ int Info(const std::string& path, bool json);
 int Light(const LightArgs& args);
 int Verify(const std::string& path, bool json, unsigned threads);
 int Extract(const std::string& path, uint32_t cluster, const std::string& output);
-int Export(const std::string& path, const std::string& output, const std::string& env,
-           const std::string& env_centre, unsigned threads);
+struct ExportArgs {
+  std::string env = "file", env_centre = "+x", light_rotate = "0";
+  double exposure = 1;
+};
+int Export(const std::string& path, const std::string& output, const ExportArgs& args, unsigned threads);
 int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
            unsigned threads);
 int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,

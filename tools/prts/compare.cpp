@@ -60,8 +60,8 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
     warnings.push_back("A has " + std::to_string(bake_a->bake.info.bounces) + " bounces and B " +
                        std::to_string(bake_b->bake.info.bounces) + "; the reference includes A's");
   for (const std::string& w : warnings) std::fprintf(stderr, "prts compare: warning: %s\n", w.c_str());
-  Result<View> view =
-      MakeView(a, bake_a->bake.scene, std::max(bake_a->bake.transfer.lmax, bake_b->bake.transfer.lmax));
+  Result<View> view = MakeView(a, bake_a->bake.scene, bake_a->bake.info,
+                               std::max(bake_a->bake.transfer.lmax, bake_b->bake.transfer.lmax));
   if (!view.ok()) return prt::ReportError(prog, view.status());
   view->render.samples_per_axis = a.samples > 0 ? a.samples : 1;
   const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);

@@ -9,31 +9,33 @@
 #include "pipeline/light.h"
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
+#include "tools/prts/view_setup.h"
 #include "tools/view/render.h"
 
 namespace prt::cli {
 
-int Export(const std::string& path, const std::string& output, const std::string& env,
-           const std::string& env_centre, unsigned threads) {
-  if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", env}}, {{"-o", output}}); !s.ok())
-    return ReportError("prts export", s);
+int Export(const std::string& path, const std::string& output, const ExportArgs& a, unsigned threads) {
+  const char* prog = "prts export";
+  if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", a.env}}, {{"-o", output}}); !s.ok())
+    return ReportError(prog, s);
   if (const auto e = std::filesystem::path(output).extension(); e != ".glb" && e != ".ply")
-    return prt::ReportError("prts export",
-                            prt::InvalidInput("-o " + output + ": expected a .glb or .ply name"));
+    return prt::ReportError(prog, prt::InvalidInput("-o " + output + ": expected a .glb or .ply name"));
+  std::vector<double> angles;
+  if (Status s = prt::ParseNumbers("--light-rotate", a.light_rotate, angles, 1, 2); !s.ok())
+    return prt::ReportError(prog, s);
   prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
-  if (!file.ok()) return prt::ReportError("prts export", file.status());
+  if (!file.ok()) return prt::ReportError(prog, file.status());
   prt::Result<prt::PrtsBake> bake = prt::AssembleBake(file.value(), threads);
-  if (!bake.ok()) return prt::ReportError("prts export", bake.status());
-  prt::Result<prt::LatLongCentre> centre = prt::ParseLatLongCentre(env_centre);
-  if (!centre.ok()) return prt::ReportError("prts export", prt::WithFlag("--env-centre", centre.status()));
-  prt::Result<prt::Environment> environment = prt::LoadEnvironment(env, centre.value());
-  if (!environment.ok()) return prt::ReportError("prts export", prt::WithFlag("--env", environment.status()));
-  const prt::ShLight light = prt::ProjectEnvironment(environment.value(), bake->transfer.lmax);
-  const std::vector<uint8_t> colours = prt::VertexColours(prt::VertexRadiance(bake->transfer, light));
+  if (!bake.ok()) return prt::ReportError(prog, bake.status());
+  prt::Result<prt::ViewLight> light = FlagLight(a.env, a.env_centre, bake->info, bake->transfer.lmax,
+                                                angles[0], angles.size() > 1 ? angles[1] : 0.0);
+  if (!light.ok()) return prt::ReportError(prog, light.status());
+  const std::vector<float> colours =
+      prt::ExposedColours(prt::VertexRadiance(bake->transfer, light->light), float(a.exposure));
   const Status s = std::filesystem::path(output).extension() == ".glb"
                        ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours)
-                       : prt::WriteBakedPly(output, bake->scene, bake->transfer, colours);
-  if (!s.ok()) return prt::ReportError("prts export", s);
+                       : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours));
+  if (!s.ok()) return prt::ReportError(prog, s);
   return 0;
 }
 

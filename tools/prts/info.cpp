@@ -62,6 +62,18 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
                    {"clusters", m.cluster_count},
                    {"bounds", Bounds(m.bounds_lo, m.bounds_hi)},
                    {"provenance", provenance.is_discarded() ? ordered_json(m.provenance) : provenance}};
+  if (info.light) {
+    const prt::BakedLight& l = *info.light;
+    const size_t count = size_t(prt::ShCoeffCount(int(l.lmax)));
+    const auto channel = [&](int c) {
+      return std::vector<float>(l.coeffs.begin() + long(c * count), l.coeffs.begin() + long((c + 1) * count));
+    };
+    const char* centres[] = {"", "+x", "-z"};
+    j["light"] = {{"source", l.source}, {"env_centre", centres[uint32_t(l.centre)]},
+                  {"lmax", l.lmax},     {"meaning", "radiance SH (FORMAT.md): L = l . t"},
+                  {"r", channel(0)},    {"g", channel(1)},
+                  {"b", channel(2)}};
+  }
   const prt::Quantization& q = info.quant;
   double sh_bound = 0;
   for (float s : q.sh_step) sh_bound = std::max(sh_bound, double(s) / 2);
@@ -129,6 +141,9 @@ void PrintInfo(const ordered_json& j) {
       m["sh"]["coefficients"].get<uint32_t>(), m["sh"]["channels"].get<uint32_t>(),
       m["rays_per_vertex"].get<uint32_t>(), (unsigned long long)m["seed"].get<uint64_t>(),
       m["estimator"].get<std::string>().c_str());
+  if (j.contains("light"))
+    std::printf("  light: %s (lmax %u; prts info --json lists its SH)\n",
+                j["light"]["source"].get<std::string>().c_str(), j["light"]["lmax"].get<uint32_t>());
   std::printf(
       "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",
       q["position_bits"].get<uint32_t>(), q["position_error_bound"].get<double>(),

@@ -14,7 +14,7 @@ using namespace prt::cli;
 int main(int argc, char** argv) {
   CLI::App app{"prts: inspect, verify and convert .prts baked-transfer files"};
   app.require_subcommand(1);
-  std::string path, output, env = "sky";
+  std::string path, output;
   bool json = false;
   uint32_t cluster = 0;
   unsigned threads = 0;
@@ -38,10 +38,21 @@ int main(int argc, char** argv) {
       "export", "write the whole bake as binary glTF (.glb) or PLY (as prtbake --export-ply)");
   exporter->add_option("file", path, ".prts file")->required();
   exporter->add_option("-o,--output", output, "the .glb or .ply file to write")->required();
-  exporter->add_option("--env", env, "lighting for the vertex colours: sky | constant:V | FILE.exr")
+  prt::cli::ExportArgs export_args;
+  exporter
+      ->add_option(
+          "--env", export_args.env,
+          "lighting for the vertex colours: file (the light the bake was lit by) | sky | constant:V | "
+          "FILE.exr")
       ->capture_default_str();
-  std::string env_centre = "+x";
-  exporter->add_option("--env-centre", env_centre, prt::kEnvCentreHelp)
+  exporter
+      ->add_option("--exposure", export_args.exposure,
+                   "colour = exposure x linear exit radiance, clamped to 1")
+      ->check(prt::PositiveNumber())
+      ->capture_default_str();
+  exporter->add_option("--light-rotate", export_args.light_rotate, "YAW[,PITCH] in degrees, as prts render")
+      ->capture_default_str();
+  exporter->add_option("--env-centre", export_args.env_centre, prt::kEnvCentreHelp)
       ->check(CLI::IsMember({"+x", "-z"}))
       ->capture_default_str();
   exporter->add_option("--threads", threads, "decoding threads (0: all cores)");
@@ -52,7 +63,10 @@ int main(int argc, char** argv) {
     cmd->add_option("-o,--output", output, "the picture to write: .png (tone-mapped sRGB) or .exr (linear)")
         ->check(prt::ImageFile())
         ->required();
-    cmd->add_option("--env", view.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
+    cmd->add_option(
+           "--env", view.env,
+           "lighting: file (the light the bake was lit by) | sky | constant:V | FILE.exr (2:1 lat-long, "
+           "+y up)")
         ->capture_default_str();
     cmd->add_option("--env-centre", view.env_centre, prt::kEnvCentreHelp)
         ->check(CLI::IsMember({"+x", "-z"}))
@@ -132,6 +146,6 @@ int main(int argc, char** argv) {
     if (*light) return Light(light_args);
     if (*verify) return Verify(path, json, threads);
     if (*extract) return Extract(path, cluster, output);
-    return Export(path, output, env, env_centre, threads);
+    return Export(path, output, export_args, threads);
   });
 }

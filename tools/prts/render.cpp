@@ -24,7 +24,7 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
   Result<LoadedBake> loaded = LoadBake(path, threads);
   if (!loaded.ok()) return prt::ReportError(prog, loaded.status());
   const prt::PrtsBake& bake = loaded->bake;
-  Result<View> view = MakeView(a, bake.scene, bake.transfer.lmax);
+  Result<View> view = MakeView(a, bake.scene, bake.info, bake.transfer.lmax);
   if (!view.ok()) return prt::ReportError(prog, view.status());
   const bool traces = a.reference || a.view == "error";
   view->render.samples_per_axis = a.samples > 0 ? a.samples : (traces ? 1 : 2);

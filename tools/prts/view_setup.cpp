@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <numbers>
 
 #include "io/image_io.h"
 #include "tools/cli_common.h"
@@ -23,7 +24,64 @@ Result<LoadedBake> LoadBake(const std::string& path, unsigned threads) {
   return out;
 }
 
-Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
+namespace {
+
+// What to draw behind a mesh lit by the file's light: the map it names when that loads (the
+// built-ins always do), else its SH evaluated on a lat-long grid (a blurred stand-in).
+prt::Environment BackgroundOf(const prt::BakedLight& light) {
+  const prt::LatLongCentre centre =
+      light.centre == prt::LightCentre::kMinusZ ? prt::LatLongCentre::kMinusZ : prt::LatLongCentre::kPlusX;
+  if (Result<prt::Environment> env = prt::LoadEnvironment(light.source, centre); env.ok())
+    return std::move(env).value();
+  prt::Environment env;
+  env.width = 128;
+  env.height = 64;
+  env.rgb.resize(size_t(env.width) * size_t(env.height) * 3);
+  const int count = prt::ShCoeffCount(int(light.lmax));
+  std::vector<double> y(static_cast<size_t>(count));
+  for (int j = 0; j < env.height; ++j) {
+    const double theta = std::numbers::pi * (j + 0.5) / env.height;
+    for (int i = 0; i < env.width; ++i) {
+      const std::array<double, 3> d =
+          prt::LatLongDirection(env.centre, (i + 0.5) / env.width, std::cos(theta), std::sin(theta));
+      prt::EvalSh(int(light.lmax), d[0], d[1], d[2], y.data());
+      for (int c = 0; c < 3; ++c) {
+        double sum = 0;
+        for (int k = 0; k < count; ++k) sum += light.coeffs[size_t(c * count + k)] * y[size_t(k)];
+        env.rgb[(size_t(j) * size_t(env.width) + size_t(i)) * 3 + size_t(c)] = float(std::max(0.0, sum));
+      }
+    }
+  }
+  return env;
+}
+
+}  // namespace
+
+Result<prt::ViewLight> FlagLight(const std::string& env, const std::string& env_centre,
+                                 const prt::PrtsInfo& info, int lmax, double yaw, double pitch) {
+  if (env == "file" && info.light) {
+    const prt::BakedLight& baked = *info.light;
+    // Bands the bake did not project are zero; bands it did beyond `lmax` are dropped.
+    prt::ShLight sh;
+    sh.lmax = lmax;
+    const int count = sh.coeff_count(), have = prt::ShCoeffCount(int(baked.lmax));
+    sh.coeffs.assign(size_t(3 * count), 0.0f);
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < std::min(count, have); ++k)
+        sh.coeffs[size_t(c * count + k)] = baked.coeffs[size_t(c * have + k)];
+    return prt::MakeViewLight(BackgroundOf(baked), std::move(sh), yaw, pitch);
+  }
+  if (env == "file")
+    std::fprintf(stderr,
+                 "note: the file records no light (written before format 1.2); lit by the built-in sky\n");
+  const std::string spec = env == "file" ? "sky" : env;
+  PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(env_centre));
+  Result<prt::Environment> loaded = prt::LoadEnvironment(spec, centre);
+  if (!loaded.ok()) return prt::WithFlag("--env", loaded.status());
+  return prt::MakeViewLight(std::move(loaded).value(), lmax, yaw, pitch);
+}
+
+Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, const prt::PrtsInfo& info, int lmax) {
   View v;
   int w = 0, h = 0;
   char tail = 0;
@@ -42,10 +100,7 @@ Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, int lmax) {
     if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
     v.exposure = float(n[0]);
   }
-  PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(a.env_centre));
-  Result<prt::Environment> env = prt::LoadEnvironment(a.env, centre);
-  if (!env.ok()) return prt::WithFlag("--env", env.status());
-  v.light = prt::MakeViewLight(std::move(env).value(), lmax, yaw, pitch);
+  PRT_ASSIGN_OR_RETURN(v.light, FlagLight(a.env, a.env_centre, info, lmax, yaw, pitch));
   return v;
 }
 

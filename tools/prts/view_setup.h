@@ -31,8 +31,15 @@ struct View {
   std::optional<float> exposure;
 };
 
-// The view the flags in `a` describe for `scene`, lit up to band `lmax`; fails naming the flag.
-Result<View> MakeView(const ViewArgs& a, const Scene& scene, int lmax);
+// The light of --env `env`: "file" is the light `info` records (its LGHT chunk, as baked; files
+// without one are lit by the built-in sky, said on stderr), anything else LoadEnvironment's
+// spec read with `env_centre`. SH up to band `lmax`, rotated by yaw and pitch.
+Result<ViewLight> FlagLight(const std::string& env, const std::string& env_centre, const PrtsInfo& info,
+                            int lmax, double yaw, double pitch);
+
+// The view the flags in `a` describe for `scene` (baked as `info` says), lit up to band `lmax`;
+// fails naming the flag.
+Result<View> MakeView(const ViewArgs& a, const Scene& scene, const PrtsInfo& info, int lmax);
 
 Canvas Tonemapped(const Image& image, float exposure);
 bool IsExr(const std::string& path);

@@ -165,11 +165,16 @@ std::vector<uint8_t> ToneMap(const Image& image, float exposure) {
   return out;
 }
 
-std::vector<uint8_t> VertexColours(const std::vector<float>& radiance) {
-  Image as_image;
-  as_image.rgb = radiance;
-  as_image.hit.assign(radiance.size() / 3, 1);
-  return ToneMap(as_image, AutoExposure(as_image));
+std::vector<float> ExposedColours(const std::vector<float>& radiance, float exposure) {
+  std::vector<float> out(radiance.size());
+  for (size_t i = 0; i < radiance.size(); ++i) out[i] = std::clamp(radiance[i] * exposure, 0.0f, 1.0f);
+  return out;
+}
+
+std::vector<uint8_t> SrgbBytes(const std::vector<float>& linear) {
+  std::vector<uint8_t> out(linear.size());
+  for (size_t i = 0; i < linear.size(); ++i) out[i] = EncodeSrgb8(linear[i]);
+  return out;
 }
 
 }  // namespace prt

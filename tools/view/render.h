@@ -64,8 +64,10 @@ float FilmicCurve(float x);
 
 // Exit radiance of every vertex under `light` (3 floats per vertex).
 std::vector<float> VertexRadiance(const Transfer& transfer, const ShLight& light);
-// 8-bit sRGB vertex colours of `radiance` (3 per vertex), exposed so that the 95th percentile
-// vertex lands where AutoExposure puts it in a picture.
-std::vector<uint8_t> VertexColours(const std::vector<float>& radiance);
+// Vertex colours for export: `radiance` (3 per vertex) times `exposure`, clamped to [0, 1]. Linear
+// and not tone-mapped, so that assets baked and exported apart at one exposure match in one scene.
+std::vector<float> ExposedColours(const std::vector<float>& radiance, float exposure);
+// Linear values in [0, 1] as 8-bit sRGB.
+std::vector<uint8_t> SrgbBytes(const std::vector<float>& linear);
 
 }  // namespace prt

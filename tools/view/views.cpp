@@ -19,6 +19,14 @@ ViewLight MakeViewLight(Environment env, int lmax, double yaw_degrees, double pi
   return out;
 }
 
+ViewLight MakeViewLight(Environment background, ShLight light, double yaw_degrees, double pitch_degrees) {
+  ViewLight out;
+  out.rotation = RotationYawPitch(yaw_degrees, pitch_degrees);
+  out.light = RotateLight(light, out.rotation);
+  out.env = std::move(background);
+  return out;
+}
+
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
                          const ViewLight& light, const RenderOptions& options) {
   RenderOptions o = options;

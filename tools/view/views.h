@@ -21,6 +21,9 @@ struct ViewLight {
   ShLight light;
 };
 ViewLight MakeViewLight(Environment env, int lmax, double yaw_degrees, double pitch_degrees);
+// The same for a light already projected (`light`, e.g. a file's LGHT), with `background` drawn
+// behind the mesh.
+ViewLight MakeViewLight(Environment background, ShLight light, double yaw_degrees, double pitch_degrees);
 
 // Exit radiance l.t per vertex interpolated across triangles (what a runtime shows).
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,

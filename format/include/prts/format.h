@@ -17,7 +17,7 @@ namespace prt {
 // DOS `type`), LF (damaged by LF -> CR LF conversion).
 inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
 inline constexpr uint16_t kPrtsMajor = 1;
-inline constexpr uint16_t kPrtsMinor = 1;
+inline constexpr uint16_t kPrtsMinor = 2;
 inline constexpr size_t kHeaderSize = 48;
 inline constexpr size_t kChunkHeaderSize = 32;
 inline constexpr size_t kDirectoryEntrySize = 32;
@@ -42,9 +42,22 @@ inline constexpr uint32_t kChunkGeometry = ChunkType("GEOM");
 inline constexpr uint32_t kChunkStats = ChunkType("STAT");
 // Since 1.1: the interreflection passes the transfer holds (absent: 0, shadowed transfer only).
 inline constexpr uint32_t kChunkBounces = ChunkType("BNCE");
+// Since 1.2: the light the file was baked under (absent: not recorded).
+inline constexpr uint32_t kChunkLight = ChunkType("LGHT");
 inline constexpr uint16_t kChunkCritical = 1;  // chunk flag: a reader that does not know the type must refuse
 
 std::string ChunkTypeName(uint32_t type);
+
+// The LGHT chunk: the environment a bake was lit by, as the user named it, and its radiance SH
+// projection (FORMAT.md's convention, the light l of L = l . t, channel-major R, G, B).
+inline constexpr uint32_t kMaxLightSourceBytes = 4096;
+enum class LightCentre : uint32_t { kNone = 0, kPlusX = 1, kMinusZ = 2 };  // a map's image centre
+struct BakedLight {
+  std::string source;  // "sky", "constant:V" or the map's path as given (UTF-8)
+  LightCentre centre = LightCentre::kNone;
+  uint32_t lmax = 0;
+  std::vector<float> coeffs;  // 3 * (lmax + 1)^2
+};
 
 // CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), continuing from `crc` (0 to start).
 uint32_t Crc32c(std::span<const uint8_t> bytes, uint32_t crc = 0);

@@ -12,6 +12,9 @@
 
 namespace prt {
 
+// The LGHT chunk's payload for `light`.
+std::vector<uint8_t> EncodeLightChunk(const BakedLight& light);
+
 class PrtsWriter {
  public:
   // Reserves the prefix for `cluster_count` clusters and `ancillary` ancillary chunk types (appended
