@@ -96,7 +96,10 @@ Status CheckBakeOptions(const BakeOptions& options) {
     return InvalidInput(
         "refining on the total transfer needs bounces and refinement (a budget or tolerance)");
   PRT_RETURN_IF_ERROR(CheckLeastSquaresOptions(options.least_squares));
-  if (options.measure_samples && !options.environment)
+  if (options.projected_light && options.projected_light->lmax != t.lmax)
+    return InvalidInput("the projected light has lmax " + std::to_string(options.projected_light->lmax) +
+                        ", the transfer " + std::to_string(t.lmax));
+  if (options.measure_samples && !options.has_light())
     return InvalidInput("the error measurement needs an environment to light the radiance error");
   if (options.measure_samples > kMaxMeasureSamples)
     return InvalidInput("measurement samples " + std::to_string(options.measure_samples) + ": at most " +
@@ -192,7 +195,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
         graph, [&state, stage, work = std::move(work)](tbb::flow::continue_msg) { state.Run(stage, work); });
   };
   const auto light = node("light", [&]() -> Status {
-    result.light = ProjectEnvironment(*options.environment, options.transfer.lmax);
+    result.light = options.projected_light ? *options.projected_light
+                                           : ProjectEnvironment(*options.environment, options.transfer.lmax);
     return {};
   });
   const auto bvh = node("bvh", [&]() -> Status {
@@ -316,7 +320,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     last = fit.get();
   }
   if (options.refine) tbb::flow::make_edge(*last, *release);
-  if (options.environment) tbb::flow::make_edge(start, *light);
+  if (options.has_light()) tbb::flow::make_edge(start, *light);
   if (options.bounces) {
     tbb::flow::make_edge(*last, *bounce);
     if (options.refine) tbb::flow::make_edge(*final_bvh, *bounce);
@@ -329,7 +333,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   }
   if (options.output) {
     tbb::flow::make_edge(*last, *compress);
-    if (options.environment) tbb::flow::make_edge(*light, *compress);  // LGHT holds its projection
+    if (options.has_light()) tbb::flow::make_edge(*light, *compress);  // LGHT holds its projection
   }
   start.try_put(tbb::flow::continue_msg());
   graph.wait_for_all();

@@ -62,8 +62,12 @@ struct BakeOptions {
   // as without it. Off (the default), refinement sees the direct transfer (docs/METHOD.md section 8).
   bool refine_on_total = false;
   // The light, projected onto SH up to transfer.lmax by the light node (BakeResult::light).
-  // Empty: no light node.
+  // Empty: no light node, unless `projected_light` is given.
   std::optional<Environment> environment;
+  // The environment's projection when the caller already has it (a batch projects its one
+  // environment once): the light node takes it as is. Its lmax must be transfer.lmax.
+  std::optional<ShLight> projected_light;
+  bool has_light() const { return environment || projected_light; }
   // Interpolation error against ray-traced truth at this many points after refinement
   // (BakeResult::error); 0: no measure node. Its radiance error needs `environment`.
   size_t measure_samples = 0;

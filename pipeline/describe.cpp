@@ -31,7 +31,7 @@ Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) 
 }
 
 std::optional<BakedLight> DescribeLight(const BakeOptions& options, const BakeResult& result) {
-  if (!options.environment) return std::nullopt;
+  if (!options.has_light()) return std::nullopt;
   BakedLight light;
   light.source = options.source.env;
   light.centre = options.source.env_centre == "+x"   ? LightCentre::kPlusX

@@ -363,6 +363,30 @@ PY
   expect_exit 0 "$prts" render box.prts -o sky.png --env sky --size 64x48 --quiet
   if cmp -s own.png sky.png; then echo "the default is still the built-in sky" >&2; exit 1; fi
   ;;
+batch)  # several inputs into --out-dir: one failure reported, the rest baked as single bakes would be
+  printf 'builtin:room\n# skipped\n\nmissing.obj\n' >list.txt
+  expect_exit 2 "$prtbake" builtin:box-on-plane builtin:sphere --inputs-from list.txt --out-dir out --rays 16 --quiet
+  says "missing.obj: cannot open the file"
+  for stem in box-on-plane sphere room; do test -s out/$stem.prts && test -s out/$stem.stats.json; done
+  test ! -e out/missing.prts
+  expect_exit 0 "$prtbake" builtin:room --rays 16 --quiet -o room.prts
+  cmp room.prts out/room.prts
+  /usr/bin/python3 - <<'PY'
+import json
+s = json.load(open("out/summary.json"))
+assert (s["inputs"], s["baked"], s["failed"]) == (4, 3, 1), s
+assert [r["ok"] for r in s["results"]] == [True, True, True, False], s["results"]
+assert "cannot open" in s["results"][3]["error"]
+PY
+  expect_exit 0 "$prtbake" builtin:room builtin:sphere --out-dir ok --rays 16 --quiet
+  expect_exit 2 "$prtbake" builtin:room builtin:sphere --rays 16 --quiet
+  says "several inputs need --out-dir"
+  expect_exit 2 "$prtbake" builtin:room builtin:room --out-dir twice --rays 16 --quiet
+  says "would both write"
+  test ! -e twice/room.prts
+  expect_exit 2 "$prtbake" builtin:room --out-dir o2 --render x.png --rays 16 --quiet
+  says "--render: a batch writes"
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -18,6 +18,7 @@
 #include "pipeline/bake.h"
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/describe.h"
+#include "pipeline/light.h"
 #include "tools/cli_common.h"
 #include "tools/view/render.h"
 
@@ -33,7 +34,10 @@ const prt::CompressOptions kCompress;
 const prt::BakeOptions kBake;
 
 struct Args {
-  std::string input = "builtin:box-on-plane";
+  std::vector<std::string> inputs = {"builtin:box-on-plane"};
+  std::string inputs_from;  // a list file: one input per line
+  std::string out_dir;      // a batch: each input's .prts and stats go here
+  std::string input;        // the one being baked
   int lmax = kTransfer.lmax;
   int rays = kTransfer.rays;
   std::string transfer = prt::TransferModeName(kTransfer.mode);
@@ -134,7 +138,9 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   return o;
 }
 
-Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options) {
+// `light`, when given, is the environment already projected (a batch's, once for all inputs).
+Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
+                        const std::optional<prt::ShLight>& light) {
   prt::LoadReport report;
   PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, {}, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
@@ -144,6 +150,10 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options) {
     PRT_RETURN_IF_ERROR(ParseAlbedo(args.albedo, albedo));
     for (size_t v = 0; v < scene.vertex_count(); ++v)
       for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
+  }
+  if (light) {
+    options.projected_light = *light;
+    return scene;
   }
   PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(args.env_centre));
   Result<prt::Environment> env = prt::LoadEnvironment(args.env, centre);
@@ -175,22 +185,21 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
   return Status::Ok();
 }
 
-int Run(const Args& args) {
+// Bakes `args.input` into its outputs; the first failure, said as prtbake says it.
+Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light) {
   const prt::Stopwatch total;
   const prt::ProgressFn progress = prt::MakeProgressBar(!args.quiet);
   const auto say = [&](const std::string& line) {
     if (!args.quiet) std::fprintf(stderr, "%s\n", line.c_str());
   };
-  const auto fail = [](const Status& s) { return prt::ReportError("prtbake", s); };
   const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
   // parse
   Result<prt::BakeOptions> parsed = MakeOptions(args);
-  if (!parsed.ok()) return fail(parsed.status());
+  if (!parsed.ok()) return parsed.status();
   prt::BakeOptions& options = parsed.value();
   if (Result<std::optional<prt::Camera>> camera = prt::ParseCamera(args.camera); !camera.ok())
-    return fail(camera.status());
+    return camera.status();
 
   // Nothing is written over an input, and no two outputs are one file.
   if (Status s = prt::CheckOutputsAreNotInputs({{"mesh", args.input}, {"--env", args.env}},
@@ -199,12 +208,12 @@ int Run(const Args& args) {
                                                 {"--export-ply", args.export_ply},
                                                 {"--stats", args.stats == "-" ? "" : args.stats}});
       !s.ok())
-    return fail(s);
+    return s;
 
   // load
   const prt::Stopwatch loading;
-  Result<prt::Scene> scene = Load(args, options);
-  if (!scene.ok()) return fail(scene.status());
+  Result<prt::Scene> scene = Load(args, options, light);
+  if (!scene.ok()) return scene.status();
   std::map<std::string, double> seconds = {{"load", loading.Seconds()}};
   if (options.source.degenerate_dropped)
     say("dropped " + std::to_string(options.source.degenerate_dropped) + " degenerate triangles");
@@ -213,18 +222,18 @@ int Run(const Args& args) {
 
   // bake, into the .prts file
   prt::AtomicFile file(options.source.output);
-  if (Status s = file.Open(); !s.ok()) return fail(s);
+  if (Status s = file.Open(); !s.ok()) return s;
   options.output = file.file();
   Result<prt::BakeResult> baked = prt::RunBake(std::move(scene).value(), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) {
     const Status& s = baked.status();
-    return fail(
+    return (
         s.code() == prt::StatusCode::kOutOfMemory
             ? Status(s.code(), s.message() + " (--max-memory); lower --budget or --lmax, or split the scene")
             : s);
   }
-  if (Status s = file.Commit(); !s.ok()) return fail(s);
+  if (Status s = file.Commit(); !s.ok()) return s;
   const prt::BakeResult& bake = baked.value();
   const double tracing = bake.TracingSeconds();
   say("transfer: " + std::to_string(bake.rays_cast) + " rays in " + std::to_string(tracing) + " s (" +
@@ -248,7 +257,7 @@ int Run(const Args& args) {
       " bytes/vertex");
 
   // outputs
-  if (Status s = WriteOutputs(args, options, bake, seconds); !s.ok()) return fail(s);
+  if (Status s = WriteOutputs(args, options, bake, seconds); !s.ok()) return s;
   if (!args.render.empty()) say("wrote " + args.render);
   if (!args.export_ply.empty()) say("wrote " + args.export_ply);
   seconds["total"] = total.Seconds();
@@ -258,9 +267,107 @@ int Run(const Args& args) {
     if (Status s = prt::WriteFileAtomically(args.stats,
                                             prt::DescribeRun(options, bake, threads, seconds).dump(2) + "\n");
         !s.ok())
-      return fail(s);
+      return s;
   }
-  return 0;
+  return Status::Ok();
+}
+
+// The inputs of a batch: the positional ones, then the list file's lines (blank lines and lines
+// starting with # skipped).
+Result<std::vector<std::string>> BatchInputs(const Args& args) {
+  std::vector<std::string> inputs = args.inputs;
+  if (args.inputs_from.empty()) return inputs;
+  PRT_ASSIGN_OR_RETURN(const std::string text, prt::ReadFile(args.inputs_from, 1 << 24));
+  size_t at = 0;
+  while (at < text.size()) {
+    size_t end = text.find('\n', at);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(at, end - at);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t'))
+      line.pop_back();
+    if (!line.empty() && line[0] != '#') inputs.push_back(line);
+    at = end + 1;
+  }
+  return inputs;
+}
+
+// A batch: every input baked into --out-dir as STEM.prts with STEM.stats.json, under one
+// environment projected once; a failure is reported and the rest still baked. Writes
+// DIR/summary.json; exit 0 only when every input baked.
+int RunBatch(const Args& args) {
+  const auto fail = [](const Status& s) { return prt::ReportError("prtbake", s); };
+  for (const auto& [flag, value] :
+       {std::pair{"-o", args.output}, std::pair{"--render", args.render},
+        std::pair{"--export-ply", args.export_ply}, std::pair{"--stats", args.stats}})
+    if (!value.empty())
+      return fail(prt::InvalidInput(std::string(flag) +
+                                    ": a batch writes each input's .prts and stats into --out-dir; render or "
+                                    "export them with prts"));
+  Result<std::vector<std::string>> listed = BatchInputs(args);
+  if (!listed.ok()) return fail(prt::WithFlag("--inputs-from", listed.status()));
+  const std::vector<std::string>& inputs = listed.value();
+  if (inputs.empty()) return fail(prt::InvalidInput("the batch has no inputs"));
+  std::error_code ec;
+  std::filesystem::create_directories(args.out_dir, ec);
+  if (ec || !std::filesystem::is_directory(args.out_dir))
+    return fail(prt::InvalidInput("--out-dir " + args.out_dir + ": cannot create the directory"));
+  std::map<std::string, std::string> by_output;
+  for (const std::string& input : inputs) {
+    const std::string out = (std::filesystem::path(args.out_dir) / DefaultOutput(input)).string();
+    if (auto [it, fresh] = by_output.emplace(out, input); !fresh)
+      return fail(prt::InvalidInput(it->second + " and " + input + " would both write " + out));
+  }
+  // The environment, loaded and projected once for every input.
+  Result<prt::LatLongCentre> centre = prt::ParseLatLongCentre(args.env_centre);
+  if (!centre.ok()) return fail(prt::WithFlag("--env-centre", centre.status()));
+  Result<prt::Environment> env = prt::LoadEnvironment(args.env, centre.value());
+  if (!env.ok()) return fail(prt::WithFlag("--env", env.status()));
+  const std::optional<prt::ShLight> light = prt::ProjectEnvironment(env.value(), args.lmax);
+  nlohmann::ordered_json results = nlohmann::ordered_json::array();
+  size_t failed = 0;
+  int worst = 0;
+  const prt::Stopwatch total;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    Args job = args;
+    job.input = inputs[i];
+    job.output = (std::filesystem::path(args.out_dir) / DefaultOutput(job.input)).string();
+    job.stats = (std::filesystem::path(args.out_dir) / std::filesystem::path(job.output).stem()).string() +
+                ".stats.json";
+    if (!args.quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, inputs.size(), job.input.c_str());
+    const prt::Stopwatch clock;
+    const Status s = BakeOne(job, light);
+    nlohmann::ordered_json r = {{"input", job.input}, {"ok", s.ok()}, {"seconds", clock.Seconds()}};
+    if (s.ok()) {
+      r["output"] = job.output;
+      r["stats"] = job.stats;
+    } else {
+      ++failed;
+      worst = std::max(worst, prt::ReportError("prtbake", s));
+      r["error"] = s.message();
+    }
+    results.push_back(r);
+  }
+  const nlohmann::ordered_json summary = {{"inputs", inputs.size()},    {"baked", inputs.size() - failed},
+                                          {"failed", failed},           {"env", args.env},
+                                          {"seconds", total.Seconds()}, {"results", results}};
+  const std::string path = (std::filesystem::path(args.out_dir) / "summary.json").string();
+  if (Status s = prt::WriteFileAtomically(path, summary.dump(2) + "\n"); !s.ok()) return fail(s);
+  if (!args.quiet)
+    std::fprintf(stderr, "baked %zu of %zu inputs into %s (%s)\n", inputs.size() - failed, inputs.size(),
+                 args.out_dir.c_str(), path.c_str());
+  return worst;
+}
+
+int Run(const Args& args) {
+  const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+  if (!args.out_dir.empty()) return RunBatch(args);
+  if (args.inputs.size() != 1 || !args.inputs_from.empty())
+    return prt::ReportError("prtbake", prt::InvalidInput("several inputs need --out-dir (a batch)"));
+  Args one = args;
+  one.input = args.inputs[0];
+  const Status s = BakeOne(one, std::nullopt);
+  return s.ok() ? 0 : prt::ReportError("prtbake", s);
 }
 
 // CLI11 checks for what its own let through: NaN (every comparison with it is false) and
@@ -288,11 +395,17 @@ std::string EstimatorChoices() {
 int main(int argc, char** argv) {
   CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
   Args args;
-  app.add_option("input", args.input,
-                 "mesh file (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:room | "
-                 "builtin:sphere-on-plane | "
-                 "builtin:sphere")
+  app.add_option(
+         "input", args.inputs,
+         "mesh files (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:room | "
+         "builtin:sphere-on-plane | builtin:sphere | builtin:integrating-sphere; several need --out-dir")
       ->capture_default_str();
+  app.add_option(
+      "--out-dir", args.out_dir,
+      "bake a batch: each input to DIR/STEM.prts and DIR/STEM.stats.json, the environment projected "
+      "once, a failure reported and the rest still baked; DIR/summary.json lists them all");
+  app.add_option("--inputs-from", args.inputs_from,
+                 "with --out-dir: also bake the inputs listed in FILE, one per line");
   app.add_option("--lmax", args.lmax, "highest SH band l (coefficients: (lmax+1)^2)")
       ->check(CLI::Range(0, prt::kMaxLmax))
       ->capture_default_str();
