@@ -63,6 +63,10 @@ Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options) {
   }
   if (normal) m.corner_normal = m.corner_position;
   m.object_names = {"gltf"};
+  for (int i = 0; i < int(library.NumMaterials()); ++i)
+    if (library.GetMaterial(i)->GetTextureMapByType(draco::TextureMap::COLOR))
+      m.warnings.push_back(path + ": the baseColorTexture of material " + std::to_string(i) +
+                           " is not read; its baseColorFactor is the albedo");
   return m;
 }
 

@@ -43,6 +43,7 @@ Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes) {
 
 Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOptions& options,
                          LoadReport* report) {
+  if (report) report->warnings.insert(report->warnings.end(), mesh.warnings.begin(), mesh.warnings.end());
   const size_t position_count = mesh.positions.size() / 3;
   const size_t normal_count = mesh.normals.size() / 3;
   const size_t triangle_count = mesh.corner_position.size() / 3;
@@ -239,18 +240,20 @@ Result<Scene> LoadScene(const std::string& source, const LoadOptions& options, L
     PRT_ASSIGN_OR_RETURN(raw, BuiltinScene(source.substr(8)));
   } else if (ext == "gltf" || ext == "glb") {
     PRT_ASSIGN_OR_RETURN(raw, ReadGltf(source, options));
-  } else if (ext == "obj" || ext == "ply" || ext == "off") {
+  } else if (ext == "obj" || ext == "ply" || ext == "off" || ext == "stl") {
     PRT_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(source));
     if (ext == "obj") {
       PRT_ASSIGN_OR_RETURN(raw, ParseObj(bytes, source, options));
     } else if (ext == "ply") {
       PRT_ASSIGN_OR_RETURN(raw, ParsePly(bytes, source));
+    } else if (ext == "stl") {
+      PRT_ASSIGN_OR_RETURN(raw, ParseStl(bytes, source));
     } else {
       PRT_ASSIGN_OR_RETURN(raw, ParseOff(bytes, source));
     }
   } else {
     return Unsupported(source + ": unknown mesh format '" + ext +
-                       "' (expected .obj, .ply, .off, .gltf, .glb or builtin:NAME)");
+                       "' (expected .obj, .ply, .off, .stl, .gltf, .glb or builtin:NAME)");
   }
   return BuildScene(std::move(raw), source, options, report);
 }

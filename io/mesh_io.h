@@ -22,10 +22,11 @@ struct LoadOptions {
 struct LoadReport {
   size_t degenerate_dropped = 0;  // zero-area or repeated-index triangles
   bool normals_computed = false;
+  std::vector<std::string> warnings;  // what the input holds that the bake ignores, naming the file
 };
 
-// Reads OBJ (+MTL Kd), PLY (ascii/binary, vertex colours), OFF, glTF 2.0 (.gltf/.glb, also with
-// KHR_draco_mesh_compression) by extension, or a built-in scene ("builtin:box-on-plane",
+// Reads OBJ (+MTL Kd), PLY (ascii/binary, vertex colours), OFF, STL (binary/ascii), glTF 2.0 (.gltf/.glb,
+// also with KHR_draco_mesh_compression) by extension, or a built-in scene ("builtin:box-on-plane",
 // "builtin:room", "builtin:sphere-on-plane", "builtin:sphere"). All objects of a file become one scene.
 Result<Scene> LoadScene(const std::string& source, const LoadOptions& options = {},
                         LoadReport* report = nullptr);
@@ -40,7 +41,8 @@ struct RawMesh {
   std::vector<float> face_albedo;         // 3 per triangle, linear; may be empty
   std::vector<uint32_t> face_object;      // 1 per triangle; may be empty (all object 0)
   std::vector<std::string> object_names;
-  std::optional<Camera> camera;  // the view the file or built-in comes with
+  std::optional<Camera> camera;       // the view the file or built-in comes with
+  std::vector<std::string> warnings;  // what the parser ignored, each naming the file
 };
 
 // Validates the soup (indices in range, finite values), drops degenerate triangles, computes the
@@ -53,6 +55,7 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
 Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const LoadOptions& options);
 Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path);
 Result<RawMesh> ParseOff(const std::string& text, const std::string& path);
+Result<RawMesh> ParseStl(const std::string& bytes, const std::string& path);
 Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options);
 Result<RawMesh> BuiltinScene(const std::string& name);
 

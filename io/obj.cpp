@@ -14,7 +14,10 @@ namespace {
 
 // Kd of every material in an MTL file. A missing library is not an error (OBJ exporters often
 // name one that was not shipped); malformed lines, a special file or an absurd size are.
-Status ReadMtl(const std::string& path, std::map<std::string, std::array<float, 3>>& kd) {
+// Texture maps are not read: each material that names a diffuse map (map_Kd) is listed in
+// `textured`, so the caller can say that its Kd stands in for the texture.
+Status ReadMtl(const std::string& path, std::map<std::string, std::array<float, 3>>& kd,
+               std::vector<std::string>& textured) {
   Result<std::string> text = ReadFile(path, kMaxMaterialFileBytes);
   if (!text.ok()) return text.status().code() == StatusCode::kInvalidInput ? text.status() : Status::Ok();
   TextLexer lex(text.value());
@@ -32,6 +35,8 @@ Status ReadMtl(const std::string& path, std::map<std::string, std::array<float, 
         c = float(v);
       }
       kd[current] = rgb;
+    } else if (key == "map_Kd") {
+      textured.push_back(current + " (" + std::string(lex.Rest()) + ")");
     }
   }
   return Status::Ok();
@@ -58,6 +63,8 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
   std::vector<float> vertex_colour;
   uint32_t object = 0;
   bool object_used = false;
+  size_t lines = 0, points = 0;
+  std::vector<std::string> textured;
   m.object_names.push_back("default");
   TextLexer lex(text);
   std::vector<uint32_t> poly_p, poly_n;
@@ -126,7 +133,7 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
       }
     } else if (key == "mtllib") {
       const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-      PRT_RETURN_IF_ERROR(ReadMtl((dir / std::string(lex.Rest())).string(), materials));
+      PRT_RETURN_IF_ERROR(ReadMtl((dir / std::string(lex.Rest())).string(), materials, textured));
     } else if (key == "usemtl") {
       const auto it = materials.find(std::string(lex.Rest()));
       if (it != materials.end()) {
@@ -136,12 +143,22 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
     } else if (key == "curv" || key == "curv2" || key == "surf" || key == "cstype") {
       return Unsupported(
           AtLine(path, line, "free-form geometry ('" + std::string(key) + "') is not supported"));
-    } else if (key != "vt" && key != "vp" && key != "s" && key != "l" && key != "p" && key != "mg" &&
-               key != "usemap" && key != "maplib" && key != "lod" && key != "shadow_obj" &&
-               key != "trace_obj" && key != "bevel" && key != "c_interp" && key != "d_interp") {
+    } else if (key == "l" || key == "p") {
+      ++(key == "l" ? lines : points);
+    } else if (key != "vt" && key != "vp" && key != "s" && key != "mg" && key != "usemap" &&
+               key != "maplib" && key != "lod" && key != "shadow_obj" && key != "trace_obj" &&
+               key != "bevel" && key != "c_interp" && key != "d_interp") {
       return fail("unknown statement '" + std::string(key) + "'");
     }
   }
+  if (lines)
+    m.warnings.push_back(path + ": " + std::to_string(lines) + " line elements (l) ignored: only faces bake");
+  if (points)
+    m.warnings.push_back(path + ": " + std::to_string(points) +
+                         " point elements (p) ignored: only faces bake");
+  for (const std::string& t : textured)
+    m.warnings.push_back(path + ": the diffuse texture of material " + t +
+                         " is not read; its Kd is the albedo");
   // Per-vertex colours win over the default, materials win over both.
   if (any_vertex_colour && !any_material) {
     m.position_albedo = std::move(vertex_colour);

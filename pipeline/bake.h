@@ -40,11 +40,12 @@ namespace prt {
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
 // in the stats.
 struct BakeSource {
-  std::string input;              // the mesh
-  std::string env;                // the environment
-  std::string env_centre;         // where a map's image centre looks (+x, -z); empty for built-ins
-  std::string output;             // the .prts file
-  size_t degenerate_dropped = 0;  // triangles the loader dropped
+  std::string input;                  // the mesh
+  std::string env;                    // the environment
+  std::string env_centre;             // where a map's image centre looks (+x, -z); empty for built-ins
+  std::string output;                 // the .prts file
+  size_t degenerate_dropped = 0;      // triangles the loader dropped
+  std::vector<std::string> warnings;  // what the loader ignored in the input
 };
 
 struct BakeOptions {

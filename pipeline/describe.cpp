@@ -55,6 +55,7 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
   j["rays_cast"] = result.rays_cast;
   j["seed"] = options.transfer.seed;
   j["env"] = options.source.env;
+  if (!options.source.warnings.empty()) j["warnings"] = options.source.warnings;
   if (!options.source.env_centre.empty()) j["env_centre"] = options.source.env_centre;
   j["degenerate_dropped"] = options.source.degenerate_dropped;
   j["initial"] = {{"vertices", result.initial_vertices}, {"triangles", result.initial_triangles}};

@@ -214,6 +214,83 @@ TEST(Off, ReadsAPolygonMesh) {
   EXPECT_FALSE(LoadScene(Write("huge.off", "OFF\n999999999 1 0\n0 0 0\n")).ok());
 }
 
+// The OBJ cube written out as binary and as ASCII STL (one facet per triangle, no shared
+// vertices, facet normals zero as many exporters leave them) reads back as the same mesh: corners
+// welded, the hard edges split, normals computed pointing out.
+TEST(Stl, BinaryAndAsciiReadAsTheCubeTheyWereWrittenFrom) {
+  Result<Scene> cube = LoadScene(Write("cube_for_stl.obj", kCubeObj));
+  ASSERT_TRUE(cube.ok()) << cube.status().message();
+  std::string binary(80, ' '), ascii = "solid cube\n";
+  const uint32_t count = uint32_t(cube->triangle_count());
+  binary.append(reinterpret_cast<const char*>(&count), 4);
+  for (size_t t = 0; t < cube->triangle_count(); ++t) {
+    binary.append(12, '\0');
+    ascii += "  facet normal 0 0 0\n    outer loop\n";
+    for (int k = 0; k < 3; ++k) {
+      const float* p = &cube->positions[3 * cube->triangles[3 * t + k]];
+      binary.append(reinterpret_cast<const char*>(p), 12);
+      ascii += "      vertex " + std::to_string(p[0]) + " " + std::to_string(p[1]) + " " +
+               std::to_string(p[2]) + "\n";
+    }
+    binary.append(2, '\0');
+    ascii += "    endloop\n  endfacet\n";
+  }
+  ascii += "endsolid cube\n";
+  for (const auto& [name, bytes] : {std::pair{"cube_b.stl", binary}, std::pair{"cube_a.stl", ascii}}) {
+    LoadReport report;
+    Result<Scene> s = LoadScene(Write(name, bytes), {}, &report);
+    ASSERT_TRUE(s.ok()) << name << ": " << s.status().message();
+    EXPECT_EQ(s->triangle_count(), 12u) << name;
+    EXPECT_EQ(s->vertex_count(), 24u) << name;
+    EXPECT_TRUE(report.normals_computed);
+    for (size_t v = 0; v < s->vertex_count(); ++v) {
+      const float* n = &s->normals[3 * v];
+      const float* p = &s->positions[3 * v];
+      for (int a = 0; a < 3; ++a) {
+        if (std::abs(std::abs(n[a]) - 1) < 1e-6) {
+          EXPECT_EQ(n[a] > 0, p[a] > 0.5f) << name;
+        }
+      }
+    }
+  }
+  std::string cut = binary;
+  cut.resize(cut.size() - 7);
+  const auto says = [](const std::string& path, const std::string& words) {
+    Result<Scene> s = LoadScene(path);
+    ASSERT_FALSE(s.ok()) << path;
+    EXPECT_NE(s.status().message().find(words), std::string::npos) << s.status().message();
+  };
+  says(Write("cut.stl", cut), "a binary STL of 12 triangles is 684 bytes");
+  std::string nan = binary;
+  const float bad = std::nanf("");
+  std::memcpy(&nan[84 + 12], &bad, 4);
+  says(Write("nan.stl", nan), "triangle 0 has a NaN");
+  says(Write("open.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"), "ends inside a loop");
+  says(Write("stray.stl", "solid x\nvertex 0 0 0\nendsolid\n"), "stray.stl:2: a vertex outside");
+  says(Write("noend.stl", "solid x\n"), "no 'endsolid'");
+  says(Write("tiny.stl", "abc"), "too short for a binary STL");
+}
+
+// What the bake ignores is said, naming the file: lines, points, a diffuse texture map.
+TEST(Obj, IgnoredElementsAreWarnedAbout) {
+  Write("tex.mtl", "newmtl wood\nKd 0.5 0.4 0.3\nmap_Kd wood.png\n");
+  const std::string obj =
+      Write("ignored.obj",
+            "mtllib prt_io_test_tex.mtl\nusemtl wood\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n"
+            "l 1 2\nl 2 3\np 1\n");
+  LoadReport report;
+  Result<Scene> s = LoadScene(obj, {}, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_EQ(report.warnings.size(), 3u);
+  EXPECT_EQ(report.warnings[0], obj + ": 2 line elements (l) ignored: only faces bake");
+  EXPECT_EQ(report.warnings[1], obj + ": 1 point elements (p) ignored: only faces bake");
+  EXPECT_NE(report.warnings[2].find("the diffuse texture of material wood (wood.png) is not read"),
+            std::string::npos);
+  LoadReport clean;
+  ASSERT_TRUE(LoadScene(Write("clean.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), {}, &clean).ok());
+  EXPECT_TRUE(clean.warnings.empty());
+}
+
 TEST(Gltf, ReadsDracoCompressedGlb) {
   Result<Scene> s = LoadScene(std::string(PRT_TEST_DATA) + "/suzanne-draco.glb");
   ASSERT_TRUE(s.ok()) << s.status().message();

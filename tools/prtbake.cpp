@@ -144,6 +144,7 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
   prt::LoadReport report;
   PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, {}, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
+  options.source.warnings = report.warnings;
   if (args.ground) prt::AddGroundPlane(scene);
   if (!args.albedo.empty()) {
     float albedo[3];
@@ -215,6 +216,8 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light) {
   Result<prt::Scene> scene = Load(args, options, light);
   if (!scene.ok()) return scene.status();
   std::map<std::string, double> seconds = {{"load", loading.Seconds()}};
+  for (const std::string& w : options.source.warnings)
+    if (!args.quiet) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
   if (options.source.degenerate_dropped)
     say("dropped " + std::to_string(options.source.degenerate_dropped) + " degenerate triangles");
   say("loaded " + args.input + ": " + std::to_string(scene->vertex_count()) + " vertices, " +
@@ -397,7 +400,7 @@ int main(int argc, char** argv) {
   Args args;
   app.add_option(
          "input", args.inputs,
-         "mesh files (.obj .ply .off .gltf .glb) or builtin:box-on-plane | builtin:room | "
+         "mesh files (.obj .ply .off .stl .gltf .glb) or builtin:box-on-plane | builtin:room | "
          "builtin:sphere-on-plane | builtin:sphere | builtin:integrating-sphere; several need --out-dir")
       ->capture_default_str();
   app.add_option(

@@ -27,7 +27,7 @@ function(fuzz_target name)
 endfunction()
 
 set(reader_sources format/src/crc32c.cpp format/src/layout.cpp format/src/codec.cpp format/src/reader.cpp)
-set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp io/gltf_check.cpp
+set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/stl.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp io/gltf_check.cpp
                  pipeline/core/scene.cpp)
 set(mesh_libraries TBB::tbb draco::draco nlohmann_json::nlohmann_json)
 fuzz_target(prts_reader_fuzz SOURCES ${reader_sources} LIBRARIES draco::draco)

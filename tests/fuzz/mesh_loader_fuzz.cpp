@@ -1,5 +1,5 @@
 // libFuzzer target for the text and binary mesh parsers and the scene builder behind them. The first
-// input byte picks the format (OBJ, PLY, OFF); the rest is the file. Every input must end in a
+// input byte picks the format (OBJ, PLY, OFF, STL); the rest is the file. Every input must end in a
 // scene or a Status: no crash, no sanitizer report, no allocation past the malloc limit.
 #include <cstddef>
 #include <cstdint>
@@ -12,15 +12,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
   const prt::LoadOptions options;
   prt::Result<prt::RawMesh> raw = prt::InvalidInput("no format");
-  switch (data[0] % 3) {
+  switch (data[0] % 4) {
     case 0:
       raw = prt::ParseObj(bytes, "fuzz.obj", options);
       break;
     case 1:
       raw = prt::ParsePly(bytes, "fuzz.ply");
       break;
-    default:
+    case 2:
       raw = prt::ParseOff(bytes, "fuzz.off");
+      break;
+    default:
+      raw = prt::ParseStl(bytes, "fuzz.stl");
       break;
   }
   if (raw.ok()) {
