@@ -29,6 +29,9 @@ find_package(PNG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 find_package(Eigen3 3.4 CONFIG REQUIRED)
+# Debian's libstb-dev: stb's headers and a library with their implementations (textures).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 # Warnings are errors in our own code only; third-party headers come in as SYSTEM.
 add_library(prtbake_warnings INTERFACE)

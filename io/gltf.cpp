@@ -1,15 +1,58 @@
 // glTF 2.0 (.gltf/.glb), with or without KHR_draco_mesh_compression, through Draco's reader: it
 // flattens the node hierarchy (transforms applied) into one mesh and keeps a per-point material
-// index, whose baseColorFactor becomes the albedo. Debian's tinygltf is built without Draco, so
+// index, whose baseColorFactor becomes the albedo, times its baseColorTexture (PNG or JPEG, with the
+// sampler's wrap modes) where the material has one. Debian's tinygltf is built without Draco, so
 // this is the one path that reads both kinds.
 #include <draco/io/mesh_io.h>
 
+#include <algorithm>
+#include <cmath>
 #include <exception>
 
 #include "io/gltf_check.h"
 #include "io/mesh_io.h"
+#include "io/texture.h"
 
 namespace prt {
+namespace {
+
+Wrap WrapOf(draco::TextureMap::AxisWrappingMode mode) {
+  if (mode == draco::TextureMap::CLAMP_TO_EDGE) return Wrap::kClamp;
+  if (mode == draco::TextureMap::MIRRORED_REPEAT) return Wrap::kMirror;
+  return Wrap::kRepeat;
+}
+
+// Material i's base colour texture (-1: none) in `textures`, decoded once per material. A texture
+// that cannot be read is warned about and left out; a malformed one fails.
+Result<std::vector<int32_t>> MaterialTextures(const draco::MaterialLibrary& library, const std::string& path,
+                                              std::vector<Texture>& textures,
+                                              std::vector<std::string>& warnings) {
+  std::vector<int32_t> out(library.NumMaterials(), -1);
+  for (size_t i = 0; i < library.NumMaterials(); ++i) {
+    const draco::TextureMap* map = library.GetMaterial(int(i))->GetTextureMapByType(draco::TextureMap::COLOR);
+    if (!map || !map->texture()) continue;
+    const draco::SourceImage& image = map->texture()->source_image();
+    const std::string name = path + ": material " + std::to_string(i) + "'s baseColorTexture";
+    Result<Texture> texture = InvalidInput(name + " holds no image");
+    if (!image.encoded_data().empty()) {
+      texture = DecodeTexture(image.encoded_data(), name);
+    } else if (!image.filename().empty()) {
+      texture = ReadTexture(image.filename());
+    }
+    if (!texture.ok() && texture.status().code() == StatusCode::kIoError) {
+      warnings.push_back(name + " cannot be read; its baseColorFactor is the albedo");
+      continue;
+    }
+    PRT_RETURN_IF_ERROR(texture.status());
+    texture->wrap_s = WrapOf(map->wrapping_mode().s);
+    texture->wrap_t = WrapOf(map->wrapping_mode().t);
+    out[i] = int32_t(textures.size());
+    textures.push_back(std::move(texture).value());
+  }
+  return out;
+}
+
+}  // namespace
 
 Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options) {
   PRT_RETURN_IF_ERROR(CheckGltf(path));
@@ -63,10 +106,45 @@ Result<RawMesh> ReadGltf(const std::string& path, const LoadOptions& options) {
   }
   if (normal) m.corner_normal = m.corner_position;
   m.object_names = {"gltf"};
-  for (int i = 0; i < int(library.NumMaterials()); ++i)
-    if (library.GetMaterial(i)->GetTextureMapByType(draco::TextureMap::COLOR))
-      m.warnings.push_back(path + ": the baseColorTexture of material " + std::to_string(i) +
-                           " is not read; its baseColorFactor is the albedo");
+  // Base colour textures: each face's material (its first corner's point) and texture coordinates.
+  std::vector<Texture> textures;
+  PRT_ASSIGN_OR_RETURN(const std::vector<int32_t> texture_of,
+                       MaterialTextures(library, path, textures, m.warnings));
+  if (textures.empty()) return m;
+  const size_t faces = m.corner_position.size() / 3;
+  std::vector<float> uv(6 * faces, 0.0f);
+  std::vector<int32_t> face_texture(faces, -1);
+  m.face_albedo.resize(3 * faces);
+  size_t untextured = 0;
+  for (size_t f = 0; f < faces; ++f) {
+    const draco::Mesh::Face& face = mesh->face(draco::FaceIndex(uint32_t(f)));
+    std::copy_n(&m.position_albedo[3 * size_t(face[0].value())], 3, &m.face_albedo[3 * f]);
+    uint32_t index = 0;
+    if (material) material->ConvertValue<uint32_t>(material->mapped_index(face[0]), 1, &index);
+    if (index >= texture_of.size() || texture_of[index] < 0) continue;
+    const draco::TextureMap* map =
+        library.GetMaterial(int(index))->GetTextureMapByType(draco::TextureMap::COLOR);
+    const draco::PointAttribute* coords =
+        mesh->GetNamedAttribute(draco::GeometryAttribute::TEX_COORD, map->tex_coord_index());
+    if (!coords || coords->num_components() != 2) {
+      ++untextured;
+      continue;
+    }
+    face_texture[f] = texture_of[index];
+    for (int k = 0; k < 3; ++k) {
+      float* st = &uv[6 * f + 2 * size_t(k)];
+      coords->ConvertValue<float>(coords->mapped_index(face[k]), 2, st);
+      st[1] = 1 - st[1];  // Draco's reader turns glTF's v (down the image) into OBJ's (up); back
+      for (int a = 0; a < 2; ++a)
+        if (!std::isfinite(uv[6 * f + 2 * size_t(k) + size_t(a)]))
+          return InvalidInput(path + ": a texture coordinate is NaN or infinite");
+    }
+  }
+  if (untextured)
+    m.warnings.push_back(
+        path + ": " + std::to_string(untextured) +
+        " faces of textured materials have no texture coordinates; their baseColorFactor is the albedo");
+  BakeTextureAlbedo(m, uv, face_texture, textures);
   return m;
 }
 

@@ -49,7 +49,7 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
   const size_t triangle_count = mesh.corner_position.size() / 3;
   if (!AllFinite(mesh.positions)) return InvalidInput(source + ": a position is NaN or infinite");
   if (!AllFinite(mesh.normals)) return InvalidInput(source + ": a normal is NaN or infinite");
-  if (!AllFinite(mesh.position_albedo) || !AllFinite(mesh.face_albedo))
+  if (!AllFinite(mesh.position_albedo) || !AllFinite(mesh.face_albedo) || !AllFinite(mesh.corner_albedo))
     return InvalidInput(source + ": a colour is NaN or infinite");
   for (size_t i = 0; i < mesh.corner_position.size(); ++i) {
     if (mesh.corner_position[i] >= position_count)
@@ -178,7 +178,8 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
               }
               float* out = &corner_attributes[6 * (3 * (i - first) + k)];
               for (int a = 0; a < 3; ++a) out[a] = float(n[a] / len);
-              const float* albedo = !mesh.face_albedo.empty()       ? &mesh.face_albedo[3 * f]
+              const float* albedo = !mesh.corner_albedo.empty()     ? &mesh.corner_albedo[3 * (3 * f + k)]
+                                    : !mesh.face_albedo.empty()     ? &mesh.face_albedo[3 * f]
                                     : !mesh.position_albedo.empty() ? &mesh.position_albedo[3 * p]
                                                                     : options.default_albedo;
               for (int a = 0; a < 3; ++a) out[3 + a] = std::clamp(albedo[a], 0.0f, 1.0f);

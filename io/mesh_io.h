@@ -39,6 +39,7 @@ struct RawMesh {
   std::vector<uint32_t> corner_position;  // 3 per triangle
   std::vector<uint32_t> corner_normal;    // 3 per triangle, or empty when the file has no normals
   std::vector<float> face_albedo;         // 3 per triangle, linear; may be empty
+  std::vector<float> corner_albedo;       // 3 per corner, linear (textures); may be empty; wins
   std::vector<uint32_t> face_object;      // 1 per triangle; may be empty (all object 0)
   std::vector<std::string> object_names;
   std::optional<Camera> camera;       // the view the file or built-in comes with

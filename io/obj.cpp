@@ -1,6 +1,8 @@
-// Wavefront OBJ: v (with optional per-vertex colour), vn, f (any polygon, fan-triangulated,
-// negative indices), o/g as objects, usemtl + mtllib for the diffuse colour Kd as albedo.
-// Texture coordinates and other display statements are ignored; free-form geometry is refused.
+// Wavefront OBJ: v (with optional per-vertex colour), vt, vn, f (any polygon, fan-triangulated,
+// negative indices), o/g as objects, usemtl + mtllib for the albedo: the diffuse colour Kd, times
+// the diffuse texture map_Kd (PNG or JPEG, repeated, v = 0 at the image's bottom) where the face
+// has texture coordinates. Lines, points and other display statements are ignored with a warning;
+// free-form geometry is refused.
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -8,16 +10,22 @@
 
 #include "io/mesh_io.h"
 #include "io/text_lexer.h"
+#include "io/texture.h"
 
 namespace prt {
 namespace {
 
-// Kd of every material in an MTL file. A missing library is not an error (OBJ exporters often
-// name one that was not shipped); malformed lines, a special file or an absurd size are.
-// Texture maps are not read: each material that names a diffuse map (map_Kd) is listed in
-// `textured`, so the caller can say that its Kd stands in for the texture.
-Status ReadMtl(const std::string& path, std::map<std::string, std::array<float, 3>>& kd,
-               std::vector<std::string>& textured) {
+struct Material {
+  std::array<float, 3> kd = {1, 1, 1};
+  std::string map_kd;  // the diffuse texture's path, relative to the library's folder resolved
+};
+
+// The most textures one OBJ reads.
+constexpr size_t kMaxObjTextures = 4096;
+
+// The materials of an MTL file. A missing library is not an error (OBJ exporters often name one
+// that was not shipped); malformed lines, a special file or an absurd size are.
+Status ReadMtl(const std::string& path, std::map<std::string, Material>& materials) {
   Result<std::string> text = ReadFile(path, kMaxMaterialFileBytes);
   if (!text.ok()) return text.status().code() == StatusCode::kInvalidInput ? text.status() : Status::Ok();
   TextLexer lex(text.value());
@@ -34,9 +42,13 @@ Status ReadMtl(const std::string& path, std::map<std::string, std::array<float, 
           return InvalidInput(AtLine(path, lex.line_number(), "malformed Kd"));
         c = float(v);
       }
-      kd[current] = rgb;
+      materials[current].kd = rgb;
     } else if (key == "map_Kd") {
-      textured.push_back(current + " (" + std::string(lex.Rest()) + ")");
+      // Options (-s, -o, -clamp ...) come before the file name, which is the last word.
+      const std::string_view rest = lex.Rest();
+      const size_t space = rest.find_last_of(" \t");
+      const std::string name(space == std::string_view::npos ? rest : rest.substr(space + 1));
+      materials[current].map_kd = (std::filesystem::path(path).parent_path() / name).string();
     }
   }
   return Status::Ok();
@@ -56,18 +68,23 @@ bool ResolveIndex(std::string_view token, size_t count, uint32_t& index) {
 
 Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const LoadOptions& options) {
   RawMesh m;
-  std::map<std::string, std::array<float, 3>> materials;
+  std::map<std::string, Material> materials;
   std::array<float, 3> albedo = {options.default_albedo[0], options.default_albedo[1],
                                  options.default_albedo[2]};
   bool any_material = false, any_vertex_colour = false;
   std::vector<float> vertex_colour;
   uint32_t object = 0;
   bool object_used = false;
-  size_t lines = 0, points = 0;
-  std::vector<std::string> textured;
+  size_t lines = 0, points = 0, untextured_faces = 0;
+  std::vector<float> texcoords;  // 2 per vt
+  std::vector<Texture> textures;
+  std::map<std::string, int32_t> texture_of;  // by path; -1: missing (warned once)
+  int32_t texture = -1;                       // the current material's
+  std::vector<float> face_uv;                 // 6 per face: image (s, t) per corner
+  std::vector<int32_t> face_texture;
   m.object_names.push_back("default");
   TextLexer lex(text);
-  std::vector<uint32_t> poly_p, poly_n;
+  std::vector<uint32_t> poly_p, poly_n, poly_t;
   while (lex.NextLine()) {
     const size_t line = lex.line_number();
     const std::string_view key = lex.Token();
@@ -87,9 +104,18 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
         if (n == 6) any_vertex_colour = true;
         for (int i = 3; i < 6; ++i) vertex_colour.push_back(n == 6 ? float(value[i]) : albedo[i - 3]);
       }
+    } else if (key == "vt") {
+      double st[3] = {0, 0, 0};
+      int n = 0;
+      while (!lex.AtLineEnd() && n < 3)
+        if (!TextLexer::ParseDouble(lex.Token(), st[n++]) || !std::isfinite(st[n - 1]))
+          return fail("malformed number in 'vt'");
+      if (n < 1 || !lex.AtLineEnd()) return fail("'vt' needs 1 to 3 numbers");
+      texcoords.insert(texcoords.end(), {float(st[0]), float(1 - st[1])});  // v up; images run down
     } else if (key == "f") {
       poly_p.clear();
       poly_n.clear();
+      poly_t.clear();
       while (!lex.AtLineEnd()) {
         const std::string_view token = lex.Token();
         const size_t s1 = token.find('/');
@@ -99,6 +125,13 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
         poly_p.push_back(p);
         if (s1 != std::string_view::npos) {
           const size_t s2 = token.find('/', s1 + 1);
+          const std::string_view vt = token.substr(s1 + 1, s2 == std::string_view::npos ? s2 : s2 - s1 - 1);
+          if (!vt.empty()) {
+            uint32_t t;
+            if (!ResolveIndex(vt, texcoords.size() / 2, t))
+              return fail("bad texture coordinate index '" + std::string(token) + "'");
+            poly_t.push_back(t);
+          }
           if (s2 != std::string_view::npos) {
             uint32_t n;
             if (!ResolveIndex(token.substr(s2 + 1), m.normals.size() / 3, n))
@@ -119,6 +152,12 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
         if (has_normals) m.corner_normal.insert(m.corner_normal.end(), {poly_n[0], poly_n[i], poly_n[i + 1]});
         m.face_albedo.insert(m.face_albedo.end(), albedo.begin(), albedo.end());
         m.face_object.push_back(object);
+        const bool textured = texture >= 0 && poly_t.size() == poly_p.size();
+        face_texture.push_back(textured ? texture : -1);
+        for (const size_t c : {size_t(0), i, i + 1})
+          for (int a = 0; a < 2; ++a)
+            face_uv.push_back(textured ? texcoords[2 * poly_t[c] + size_t(a)] : 0.0f);
+        untextured_faces += texture >= 0 && !textured;
       }
       object_used = true;
     } else if (key == "o" || key == "g") {
@@ -133,21 +172,41 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
       }
     } else if (key == "mtllib") {
       const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-      PRT_RETURN_IF_ERROR(ReadMtl((dir / std::string(lex.Rest())).string(), materials, textured));
+      PRT_RETURN_IF_ERROR(ReadMtl((dir / std::string(lex.Rest())).string(), materials));
     } else if (key == "usemtl") {
-      const auto it = materials.find(std::string(lex.Rest()));
+      const std::string name(lex.Rest());
+      const auto it = materials.find(name);
+      texture = -1;
       if (it != materials.end()) {
-        albedo = it->second;
+        albedo = it->second.kd;
         any_material = true;
+        const std::string& map = it->second.map_kd;
+        if (!map.empty()) {
+          auto [known, fresh] = texture_of.emplace(map, -1);
+          if (fresh) {
+            Result<Texture> read = ReadTexture(map);
+            if (read.ok() && textures.size() < kMaxObjTextures) {
+              known->second = int32_t(textures.size());
+              textures.push_back(std::move(read).value());
+            } else if (read.ok() || read.status().code() == StatusCode::kIoError) {
+              m.warnings.push_back(path + ": the diffuse texture " + map + " of material " + name +
+                                   (read.ok() ? " is one too many" : " cannot be read") +
+                                   "; its Kd is the albedo");
+            } else {
+              return read.status();
+            }
+          }
+          texture = known->second;
+        }
       }
     } else if (key == "curv" || key == "curv2" || key == "surf" || key == "cstype") {
       return Unsupported(
           AtLine(path, line, "free-form geometry ('" + std::string(key) + "') is not supported"));
     } else if (key == "l" || key == "p") {
       ++(key == "l" ? lines : points);
-    } else if (key != "vt" && key != "vp" && key != "s" && key != "mg" && key != "usemap" &&
-               key != "maplib" && key != "lod" && key != "shadow_obj" && key != "trace_obj" &&
-               key != "bevel" && key != "c_interp" && key != "d_interp") {
+    } else if (key != "vp" && key != "s" && key != "mg" && key != "usemap" && key != "maplib" &&
+               key != "lod" && key != "shadow_obj" && key != "trace_obj" && key != "bevel" &&
+               key != "c_interp" && key != "d_interp") {
       return fail("unknown statement '" + std::string(key) + "'");
     }
   }
@@ -156,9 +215,10 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
   if (points)
     m.warnings.push_back(path + ": " + std::to_string(points) +
                          " point elements (p) ignored: only faces bake");
-  for (const std::string& t : textured)
-    m.warnings.push_back(path + ": the diffuse texture of material " + t +
-                         " is not read; its Kd is the albedo");
+  if (untextured_faces)
+    m.warnings.push_back(path + ": " + std::to_string(untextured_faces) +
+                         " faces of textured materials have no texture coordinates; their Kd is the albedo");
+  if (!textures.empty()) BakeTextureAlbedo(m, face_uv, face_texture, textures);
   // Per-vertex colours win over the default, materials win over both.
   if (any_vertex_colour && !any_material) {
     m.position_albedo = std::move(vertex_colour);

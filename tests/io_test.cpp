@@ -13,6 +13,7 @@
 #include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "io/ply_export.h"
+#include "io/texture.h"
 
 namespace prt {
 namespace {
@@ -271,7 +272,7 @@ TEST(Stl, BinaryAndAsciiReadAsTheCubeTheyWereWrittenFrom) {
   says(Write("tiny.stl", "abc"), "too short for a binary STL");
 }
 
-// What the bake ignores is said, naming the file: lines, points, a diffuse texture map.
+// What the bake ignores is said, naming the file: lines, points, a texture it cannot read.
 TEST(Obj, IgnoredElementsAreWarnedAbout) {
   Write("tex.mtl", "newmtl wood\nKd 0.5 0.4 0.3\nmap_Kd wood.png\n");
   const std::string obj =
@@ -282,13 +283,180 @@ TEST(Obj, IgnoredElementsAreWarnedAbout) {
   Result<Scene> s = LoadScene(obj, {}, &report);
   ASSERT_TRUE(s.ok()) << s.status().message();
   ASSERT_EQ(report.warnings.size(), 3u);
-  EXPECT_EQ(report.warnings[0], obj + ": 2 line elements (l) ignored: only faces bake");
-  EXPECT_EQ(report.warnings[1], obj + ": 1 point elements (p) ignored: only faces bake");
-  EXPECT_NE(report.warnings[2].find("the diffuse texture of material wood (wood.png) is not read"),
-            std::string::npos);
+  EXPECT_NE(report.warnings[0].find("wood.png of material wood cannot be read; its Kd is the albedo"),
+            std::string::npos)
+      << report.warnings[0];
+  EXPECT_EQ(report.warnings[1], obj + ": 2 line elements (l) ignored: only faces bake");
+  EXPECT_EQ(report.warnings[2], obj + ": 1 point elements (p) ignored: only faces bake");
   LoadReport clean;
   ASSERT_TRUE(LoadScene(Write("clean.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), {}, &clean).ok());
   EXPECT_TRUE(clean.warnings.empty());
+}
+
+// A grid of n x n quads over the unit square in the xz plane, with texture coordinates u = x and
+// v = z, all in material `material` of prt_io_test_`mtl`.
+std::string TexturedGrid(int n, const std::string& mtl, const std::string& material) {
+  std::string obj = "mtllib prt_io_test_" + mtl + "\nusemtl " + material + "\n";
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const std::string x = std::to_string(double(i) / n), z = std::to_string(double(j) / n);
+      obj += "v " + x + " 0 " + z + "\nvt " + x + " " + z + "\n";
+    }
+  const auto at = [&](int i, int j) { return std::to_string(j * (n + 1) + i + 1); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const std::string a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
+      obj += "f " + a + "/" + a + " " + d + "/" + d + " " + c + "/" + c + " " + b + "/" + b + "\n";
+    }
+  return obj;
+}
+
+// A texture of four quadrants, read through OBJ's map_Kd: v runs up the image, so the vertex at
+// (u, v) = (0.1, 0.1) shows the image's bottom-left quadrant; colours are sRGB-decoded and
+// multiplied by Kd; a vertex shows the texels around it, not the one under it.
+TEST(Texture, ObjMapKdIsFilteredSrgbTimesKd) {
+  const int size = 64;
+  std::vector<uint8_t> rgb(size_t(size) * size * 3);
+  const uint8_t quadrant[4][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 255}};  // TL, TR, BL, BR
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x)
+      for (int c = 0; c < 3; ++c)
+        rgb[(size_t(y) * size + x) * 3 + c] = quadrant[(y >= size / 2) * 2 + (x >= size / 2)][c];
+  ASSERT_TRUE(WritePng(TempPath("quadrants.png"), size, size, rgb).ok());
+  Write("quad.mtl", "newmtl q\nKd 0.5 1 1\nmap_Kd prt_io_test_quadrants.png\n");
+  LoadReport report;
+  Result<Scene> s = LoadScene(Write("quad_tex.obj", TexturedGrid(10, "quad.mtl", "q")), {}, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(report.warnings.empty()) << report.warnings[0];
+  const auto albedo_at = [&](float x, float z) {
+    for (size_t v = 0; v < s->vertex_count(); ++v)
+      if (std::abs(s->positions[3 * v] - x) < 1e-4f && std::abs(s->positions[3 * v + 2] - z) < 1e-4f)
+        return std::array<float, 3>{s->albedo[3 * v], s->albedo[3 * v + 1], s->albedo[3 * v + 2]};
+    return std::array<float, 3>{-1, -1, -1};
+  };
+  const std::array<float, 3> bottom_left = albedo_at(0.2f, 0.2f), top_right = albedo_at(0.8f, 0.8f);
+  EXPECT_NEAR(bottom_left[0], 0.0f, 1e-6f);  // blue, from the image's bottom-left
+  EXPECT_NEAR(bottom_left[2], 1.0f, 1e-6f);
+  EXPECT_NEAR(top_right[0], 0.0f, 1e-6f);  // green, from the image's top-right
+  EXPECT_NEAR(top_right[1], 1.0f, 1e-6f);
+  EXPECT_NEAR(albedo_at(0.8f, 0.2f)[0], 0.5f, 1e-6f);  // white times Kd
+  EXPECT_NEAR(albedo_at(0.2f, 0.8f)[0], 0.5f, 1e-6f);  // red times Kd
+  // On the boundary between red and green the vertex stands for both halves.
+  const std::array<float, 3> edge = albedo_at(0.5f, 0.8f);
+  EXPECT_NEAR(edge[0] / 0.5f + edge[1], 1.0f, 1e-3f);
+  EXPECT_GT(edge[0], 0.1f);
+  EXPECT_GT(edge[1], 0.2f);
+
+  // One-texel checks on a coarse grid: a point sample would be black or white, the filtered
+  // albedo is their mean; a mid-grey byte decodes through sRGB.
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x)
+      for (int c = 0; c < 3; ++c) rgb[(size_t(y) * size + x) * 3 + c] = (x + y) % 2 ? 255 : 0;
+  ASSERT_TRUE(WritePng(TempPath("checks.png"), size, size, rgb).ok());
+  std::fill(rgb.begin(), rgb.end(), uint8_t(128));
+  ASSERT_TRUE(WritePng(TempPath("grey.png"), size, size, rgb).ok());
+  Write(
+      "checks.mtl",
+      "newmtl c\nmap_Kd prt_io_test_checks.png\nnewmtl g\nKd 1 1 1\nmap_Kd -clamp on prt_io_test_grey.png\n");
+  Result<Scene> checks = LoadScene(Write("checks.obj", TexturedGrid(2, "checks.mtl", "c")));
+  ASSERT_TRUE(checks.ok()) << checks.status().message();
+  for (float a : checks->albedo) EXPECT_NEAR(a, 0.5f, 0.05f);
+  Result<Scene> grey = LoadScene(Write("grey.obj", TexturedGrid(2, "checks.mtl", "g")));
+  ASSERT_TRUE(grey.ok()) << grey.status().message();
+  for (float a : grey->albedo) EXPECT_NEAR(a, 0.2158605f, 1e-5f);  // sRGB 128/255
+}
+
+TEST(Texture, MissingBrokenAndHugeTexturesAreSaid) {
+  Write("missing.mtl", "newmtl m\nKd 0.3 0.3 0.3\nmap_Kd prt_io_test_nowhere.png\n");
+  LoadReport report;
+  Result<Scene> s = LoadScene(Write("missing.obj", TexturedGrid(1, "missing.mtl", "m")), {}, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_NE(
+      report.warnings[0].find("prt_io_test_nowhere.png of material m cannot be read; its Kd is the albedo"),
+      std::string::npos)
+      << report.warnings[0];
+  for (float a : s->albedo) EXPECT_FLOAT_EQ(a, 0.3f);
+  Write("broken.png", "\x89PNG\r\n\x1a\nnot really");
+  Write("broken.mtl", "newmtl b\nmap_Kd prt_io_test_broken.png\n");
+  Result<Scene> broken = LoadScene(Write("broken.obj", TexturedGrid(1, "broken.mtl", "b")));
+  ASSERT_FALSE(broken.ok());
+  EXPECT_NE(broken.status().message().find("prt_io_test_broken.png: a PNG chunk is cut short"),
+            std::string::npos)
+      << broken.status().message();
+  // PNG headers claiming 16385 x 1000 and 5000 x 5000 pixels: refused from the header (one side
+  // too long, too many pixels), nothing decoded.
+  std::vector<uint8_t> tiny(3, 200);
+  ASSERT_TRUE(WritePng(TempPath("tiny.png"), 1, 1, tiny).ok());
+  std::ifstream in(TempPath("tiny.png"), std::ios::binary);
+  const std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& [w, h] : {std::pair{16385u, 1000u}, std::pair{5000u, 5000u}}) {
+    std::string forged = png;
+    for (int b = 0; b < 4; ++b) {
+      forged[size_t(16 + b)] = char((w >> (24 - 8 * b)) & 0xff);
+      forged[size_t(20 + b)] = char((h >> (24 - 8 * b)) & 0xff);
+    }
+    Result<Texture> huge =
+        DecodeTexture({reinterpret_cast<const uint8_t*>(forged.data()), forged.size()}, "huge.png");
+    ASSERT_FALSE(huge.ok());
+    EXPECT_NE(huge.status().message().find(std::to_string(w) + "x" + std::to_string(h) +
+                                           " texture is past the limit"),
+              std::string::npos)
+        << huge.status().message();
+  }
+}
+
+// glTF: the baseColorTexture (uv (0, 0) at the image's top left) times baseColorFactor.
+TEST(Texture, GltfBaseColorTextureTimesFactor) {
+  const int size = 32;
+  std::vector<uint8_t> rgb(size_t(size) * size * 3);
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      uint8_t* p = &rgb[(size_t(y) * size + x) * 3];
+      p[0] = 200, p[1] = y < size / 2 ? 100 : 0, p[2] = 50;  // green only in the top half
+    }
+  ASSERT_TRUE(WritePng(TempPath("gltf_tex.png"), size, size, rgb).ok());
+  // A quad in the xz plane: positions, texture coordinates (v = z) and indices in one buffer.
+  const float positions[12] = {0, 0, 0, 1, 0, 0, 1, 0, 1, 0, 0, 1};
+  const float uv[8] = {0, 0, 1, 0, 1, 1, 0, 1};
+  const uint16_t indices[6] = {0, 2, 1, 0, 3, 2};
+  std::string bin(reinterpret_cast<const char*>(positions), sizeof positions);
+  bin.append(reinterpret_cast<const char*>(uv), sizeof uv);
+  bin.append(reinterpret_cast<const char*>(indices), sizeof indices);
+  Write("gltf_tex.bin", bin);
+  const std::string gltf = Write("tex.gltf", R"({
+  "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+  "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1, 1, 1], "baseColorTexture": {"index": 0}}}],
+  "textures": [{"source": 0, "sampler": 0}], "samplers": [{"wrapS": 33071, "wrapT": 33071}],
+  "images": [{"uri": "prt_io_test_gltf_tex.png"}],
+  "buffers": [{"uri": "prt_io_test_gltf_tex.bin", "byteLength": 92}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 32},
+                  {"buffer": 0, "byteOffset": 80, "byteLength": 12}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 0, 1]},
+                {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+                {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}]
+})");
+  LoadReport report;
+  Result<Scene> s = LoadScene(gltf, {}, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(report.warnings.empty()) << report.warnings[0];
+  const auto linear = [](double byte) {
+    const double c = byte / 255;
+    return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+  };
+  for (size_t v = 0; v < s->vertex_count(); ++v) {
+    const float* a = &s->albedo[3 * v];
+    EXPECT_NEAR(a[0], 0.5f * linear(200), 1e-5f);
+    EXPECT_NEAR(a[2], linear(50), 1e-5f);
+    // z = 0 is v = 0, the image's top: mostly green there, mostly none at z = 1 (each vertex
+    // stands for the texels nearer to it, here a good part of the image, clamped at the edges).
+    if (s->positions[3 * v + 2] < 0.5f) {
+      EXPECT_GT(a[1], 0.75f * linear(100)) << "vertex " << v;
+    } else {
+      EXPECT_LT(a[1], 0.25f * linear(100)) << "vertex " << v;
+    }
+  }
 }
 
 TEST(Gltf, ReadsDracoCompressedGlb) {

@@ -12,6 +12,8 @@ find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 find_package(Imath 3.1 CONFIG REQUIRED)
 find_package(OpenEXR 3.1 CONFIG REQUIRED)
 find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 set(sanitizers -fsanitize=fuzzer,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all)
 
@@ -27,12 +29,13 @@ function(fuzz_target name)
 endfunction()
 
 set(reader_sources format/src/crc32c.cpp format/src/layout.cpp format/src/codec.cpp format/src/reader.cpp)
-set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/stl.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp io/gltf_check.cpp
+set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/stl.cpp io/texture.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp io/gltf_check.cpp
                  pipeline/core/scene.cpp)
-set(mesh_libraries TBB::tbb draco::draco nlohmann_json::nlohmann_json)
+set(mesh_libraries TBB::tbb draco::draco nlohmann_json::nlohmann_json PkgConfig::STB)
 fuzz_target(prts_reader_fuzz SOURCES ${reader_sources} LIBRARIES draco::draco)
 fuzz_target(geom_payload_fuzz SOURCES ${reader_sources} LIBRARIES draco::draco)
 fuzz_target(mesh_loader_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
 fuzz_target(gltf_loader_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
+fuzz_target(texture_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
 fuzz_target(exr_loader_fuzz SOURCES io/image_io.cpp io/atomic_file.cpp pipeline/core/environment.cpp pipeline/core/sh.cpp
             LIBRARIES OpenEXR::OpenEXR PNG::PNG)

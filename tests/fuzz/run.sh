@@ -44,4 +44,6 @@ run_seeded geom_payload_fuzz geom_seeds 4
 run_seeded mesh_loader_fuzz mesh_seeds 256
 run_seeded exr_loader_fuzz exr_seeds 256
 run_seeded gltf_loader_fuzz gltf_seeds 256
+# A texture within the limits (2^24 pixels) takes up to 256 MiB in stb_image's inflate buffer.
+run_seeded texture_fuzz texture_seeds 512
 

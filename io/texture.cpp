@@ -1,0 +1,181 @@
+#include "io/texture.h"
+
+#include <stb_image.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <unordered_map>
+
+namespace prt {
+namespace {
+
+// sRGB bytes to linear values, by table.
+const std::array<float, 256>& SrgbToLinear() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) {
+      const double c = i / 255.0;
+      t[size_t(i)] = float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+    }
+    return t;
+  }();
+  return table;
+}
+
+// The texel index along an axis of `size` texels for the (possibly out-of-range) index i.
+int WrapIndex(int64_t i, int size, Wrap wrap) {
+  if (wrap == Wrap::kClamp) return int(std::clamp<int64_t>(i, 0, size - 1));
+  if (wrap == Wrap::kMirror) {
+    const int64_t period = 2 * int64_t(size), m = ((i % period) + period) % period;
+    return int(m < size ? m : period - 1 - m);
+  }
+  return int(((i % size) + size) % size);
+}
+
+double Cross(const float* a, const float* b, const float* c) {
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2], z = u[0] * v[1] - u[1] * v[0];
+  return std::sqrt(x * x + y * y + z * z);
+}
+
+// stb_image sizes its PNG buffer from each chunk's declared length before it reads the chunk,
+// so a few bytes declaring a 690 MB IDAT made it allocate that much (found by tests/fuzz's texture
+// target). Walking the chunks first, every length must fit in the bytes that follow it.
+Status CheckPngChunks(std::span<const uint8_t> bytes, const std::string& name) {
+  size_t at = 8;
+  while (at < bytes.size()) {
+    if (bytes.size() - at < 12)
+      return InvalidInput(name + ": a PNG chunk is cut short at byte " + std::to_string(at));
+    const uint64_t length = uint64_t(bytes[at]) << 24 | uint64_t(bytes[at + 1]) << 16 |
+                            uint64_t(bytes[at + 2]) << 8 | uint64_t(bytes[at + 3]);
+    if (length > bytes.size() - at - 12)
+      return InvalidInput(name + ": the PNG chunk at byte " + std::to_string(at) + " declares " +
+                          std::to_string(length) + " bytes, past the end of the file");
+    if (std::memcmp(&bytes[at + 4], "IEND", 4) == 0) return Status::Ok();
+    at += 12 + size_t(length);
+  }
+  return InvalidInput(name + ": the PNG has no IEND chunk");
+}
+
+}  // namespace
+
+Result<Texture> DecodeTexture(std::span<const uint8_t> bytes, const std::string& name) {
+  if (bytes.empty() || bytes.size() > size_t(INT32_MAX))
+    return InvalidInput(name + ": not an image of a usable size");
+  // stb_image reads a dozen formats; textures are PNG or JPEG, and only those reach it.
+  static constexpr uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  const bool png = bytes.size() >= 8 && std::memcmp(bytes.data(), kPng, 8) == 0;
+  const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff;
+  if (!png && !jpeg) return InvalidInput(name + ": not a PNG or JPEG image");
+  if (png) PRT_RETURN_IF_ERROR(CheckPngChunks(bytes, name));
+  int w = 0, h = 0, channels = 0;
+  if (!stbi_info_from_memory(bytes.data(), int(bytes.size()), &w, &h, &channels))
+    return InvalidInput(name + ": not a PNG or JPEG image (" + std::string(stbi_failure_reason()) + ")");
+  if (w < 1 || h < 1 || w > kMaxTextureSide || h > kMaxTextureSide || int64_t(w) * h > kMaxTexturePixels)
+    return InvalidInput(
+        name + ": a " + std::to_string(w) + "x" + std::to_string(h) +
+        " texture is past the limit (16384 a side, 2^24 pixels such as 4096 x 4096); scale it down");
+  int dw = 0, dh = 0;
+  stbi_uc* pixels = stbi_load_from_memory(bytes.data(), int(bytes.size()), &dw, &dh, &channels, 3);
+  if (!pixels)
+    return InvalidInput(name + ": the image does not decode (" + std::string(stbi_failure_reason()) + ")");
+  Texture t;
+  t.width = dw;
+  t.height = dh;
+  t.srgb.assign(pixels, pixels + size_t(dw) * size_t(dh) * 3);
+  stbi_image_free(pixels);
+  if (dw != w || dh != h)
+    return InvalidInput(name + ": the image's header and its pixels disagree on its size");
+  return t;
+}
+
+Result<Texture> ReadTexture(const std::string& path) {
+  PRT_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(path, kMaxTextureFileBytes));
+  return DecodeTexture({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()}, path);
+}
+
+std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
+  if (!std::isfinite(s) || !std::isfinite(t)) s = t = 0;
+  const double x = s * texture.width - 0.5, y = t * texture.height - 0.5;
+  const double fx = std::floor(x), fy = std::floor(y);
+  const float ax = float(x - fx), ay = float(y - fy);
+  // Far-out coordinates stay exact enough as 64-bit texel indices before wrapping.
+  const int64_t x0 = int64_t(std::clamp(fx, -1e15, 1e15)), y0 = int64_t(std::clamp(fy, -1e15, 1e15));
+  const std::array<float, 256>& linear = SrgbToLinear();
+  std::array<float, 3> out{};
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dx = 0; dx < 2; ++dx) {
+      const int px = WrapIndex(x0 + dx, texture.width, texture.wrap_s);
+      const int py = WrapIndex(y0 + dy, texture.height, texture.wrap_t);
+      const float w = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
+      const uint8_t* p = &texture.srgb[(size_t(py) * size_t(texture.width) + size_t(px)) * 3];
+      for (int c = 0; c < 3; ++c) out[c] += w * linear[p[c]];
+    }
+  return out;
+}
+
+void BakeTextureAlbedo(RawMesh& mesh, std::span<const float> uv, std::span<const int32_t> face_texture,
+                       const std::vector<Texture>& textures) {
+  const size_t faces = mesh.corner_position.size() / 3;
+  struct Sum {
+    double rgb[3] = {0, 0, 0};
+    double weight = 0;
+  };
+  std::unordered_map<uint64_t, Sum> sums;  // (position, texture)
+  const auto key = [](uint32_t position, int32_t texture) {
+    return uint64_t(position) << 20 | uint64_t(texture);
+  };
+  for (size_t f = 0; f < faces; ++f) {
+    const int32_t tex = face_texture[f];
+    if (tex < 0) continue;
+    const Texture& texture = textures[size_t(tex)];
+    const float* st = &uv[6 * f];
+    const uint32_t* corner = &mesh.corner_position[3 * f];
+    const double area =
+        Cross(&mesh.positions[3 * corner[0]], &mesh.positions[3 * corner[1]], &mesh.positions[3 * corner[2]]);
+    // Enough samples to see every texel the face covers, at least two per corner.
+    const double texels = 0.5 *
+                          std::abs((st[2] - st[0]) * (st[5] - st[1]) - (st[4] - st[0]) * (st[3] - st[1])) *
+                          texture.width * texture.height;
+    const int n = int(std::clamp(std::isfinite(texels) ? 2 * texels : 6.0, 6.0, 256.0));
+    Sum part[3];
+    for (int i = 0; i < n; ++i) {
+      // The R2 sequence folded into the triangle: evenly spread, the same every run.
+      double a = std::fmod(0.5 + 0.7548776662466927 * (i + 1), 1.0),
+             b = std::fmod(0.5 + 0.5698402909980532 * (i + 1), 1.0);
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      const double w[3] = {1 - a - b, a, b};
+      const int nearest = int(std::max_element(w, w + 3) - w);
+      const std::array<float, 3> c = SampleTexture(texture, w[0] * st[0] + w[1] * st[2] + w[2] * st[4],
+                                                   w[0] * st[1] + w[1] * st[3] + w[2] * st[5]);
+      for (int k = 0; k < 3; ++k) part[nearest].rgb[k] += c[k];
+      part[nearest].weight += 1;
+    }
+    for (int k = 0; k < 3; ++k) {
+      Sum& s = sums[key(corner[k], tex)];
+      if (part[k].weight == 0) {  // a sliver: the texel under the corner
+        const std::array<float, 3> c = SampleTexture(texture, st[2 * k], st[2 * k + 1]);
+        for (int j = 0; j < 3; ++j) part[k].rgb[j] = c[j];
+        part[k].weight = 1;
+      }
+      const double scale = (area > 0 ? area : 1e-30) / part[k].weight;
+      for (int j = 0; j < 3; ++j) s.rgb[j] += part[k].rgb[j] * scale;
+      s.weight += area > 0 ? area : 1e-30;
+    }
+  }
+  mesh.corner_albedo.resize(mesh.corner_position.size() * 3);
+  for (size_t f = 0; f < faces; ++f)
+    for (int k = 0; k < 3; ++k) {
+      float* out = &mesh.corner_albedo[3 * (3 * f + size_t(k))];
+      const float* factor = &mesh.face_albedo[3 * f];
+      if (face_texture[f] < 0) {
+        std::copy_n(factor, 3, out);
+        continue;
+      }
+      const Sum& s = sums[key(mesh.corner_position[3 * f + size_t(k)], face_texture[f])];
+      for (int j = 0; j < 3; ++j) out[j] = float(s.rgb[j] / s.weight) * factor[j];
+    }
+}
+
+}  // namespace prt
