@@ -10,7 +10,7 @@
 namespace prt {
 namespace {
 
-constexpr int kFloat = 5126, kUnsignedInt = 5125;
+constexpr int kFloat = 5126, kUnsignedInt = 5125, kByte = 5120, kShort = 5122, kUnsignedShort = 5123;
 constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
 
 // Appends tightly packed accessors to one binary buffer.
@@ -18,10 +18,12 @@ struct GlbBuilder {
   std::string bin;
   nlohmann::json views = nlohmann::json::array(), accessors = nlohmann::json::array();
 
+  // `stride`, when not 0, is the view's byteStride (quantized vertex attributes are padded to 4).
   int Add(const void* data, size_t bytes, int target, int component, size_t count, const char* type,
-          nlohmann::json extra = nlohmann::json::object()) {
+          nlohmann::json extra = nlohmann::json::object(), size_t stride = 0) {
     bin.resize((bin.size() + 3) / 4 * 4, '\0');  // 4-byte alignment of every view
     views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}, {"target", target}});
+    if (stride) views.back()["byteStride"] = stride;
     bin.append(static_cast<const char*>(data), bytes);
     nlohmann::json a = {
         {"bufferView", views.size() - 1}, {"componentType", component}, {"count", count}, {"type", type}};
@@ -34,15 +36,12 @@ struct GlbBuilder {
 }  // namespace
 
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<float>& colours) {
+                     const std::vector<float>& colours, bool quantize) {
   const size_t n = scene.vertex_count();
   if (n == 0 || scene.triangle_count() == 0) return InvalidInput(path + ": nothing to export (empty mesh)");
   GlbBuilder b;
   nlohmann::json attributes;
   const Bounds bounds = ComputeBounds(scene.positions);
-  attributes["POSITION"] = b.Add(scene.positions.data(), 12 * n, kArrayBuffer, kFloat, n, "VEC3",
-                                 {{"min", {bounds.lo[0], bounds.lo[1], bounds.lo[2]}},
-                                  {"max", {bounds.hi[0], bounds.hi[1], bounds.hi[2]}}});
   // glTF requires unit normals; decoded (quantized) normals are renormalised in float.
   std::vector<float> normals(scene.normals);
   for (size_t v = 0; v < n; ++v) {
@@ -50,9 +49,48 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
     const float len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     for (int a = 0; a < 3; ++a) p[a] = len > 0 ? p[a] / len : (a == 1 ? 1.0f : 0.0f);
   }
-  attributes["NORMAL"] = b.Add(normals.data(), 12 * n, kArrayBuffer, kFloat, n, "VEC3");
   if (colours.size() != 3 * n) return Internal(path + ": colours do not match the vertices");
-  attributes["COLOR_0"] = b.Add(colours.data(), 4 * colours.size(), kArrayBuffer, kFloat, n, "VEC3");
+  nlohmann::json node = {{"mesh", 0}, {"name", "prtbake"}};
+  if (quantize) {
+    // q = round((p - centre) / half * 32767), so p = centre + half * q / 32767: the node's
+    // translation and (uniform, so that normals need no correction) scale.
+    double centre[3], half = 0;
+    for (int a = 0; a < 3; ++a) {
+      centre[a] = 0.5 * (double(bounds.lo[a]) + bounds.hi[a]);
+      half = std::max(half, 0.5 * (double(bounds.hi[a]) - bounds.lo[a]));
+    }
+    if (!(half > 0)) half = 1;
+    std::vector<int16_t> q(4 * n, 0);
+    std::vector<uint16_t> c(4 * n, 0);
+    std::vector<int8_t> qn(4 * n, 0);
+    int lo[3] = {32767, 32767, 32767}, hi[3] = {-32767, -32767, -32767};
+    for (size_t v = 0; v < n; ++v)
+      for (int a = 0; a < 3; ++a) {
+        const double x = (scene.positions[3 * v + size_t(a)] - centre[a]) / half * 32767.0;
+        const int16_t value = int16_t(std::clamp(std::lround(x), -32767L, 32767L));
+        q[4 * v + size_t(a)] = value;
+        lo[a] = std::min(lo[a], int(value)), hi[a] = std::max(hi[a], int(value));
+        qn[4 * v + size_t(a)] =
+            int8_t(std::clamp(std::lround(normals[3 * v + size_t(a)] * 127.0f), -127L, 127L));
+        c[4 * v + size_t(a)] =
+            uint16_t(std::lround(std::clamp(colours[3 * v + size_t(a)], 0.0f, 1.0f) * 65535.0f));
+      }
+    attributes["POSITION"] =
+        b.Add(q.data(), 2 * q.size(), kArrayBuffer, kShort, n, "VEC3",
+              {{"normalized", true}, {"min", {lo[0], lo[1], lo[2]}}, {"max", {hi[0], hi[1], hi[2]}}}, 8);
+    attributes["NORMAL"] =
+        b.Add(qn.data(), qn.size(), kArrayBuffer, kByte, n, "VEC3", {{"normalized", true}}, 4);
+    attributes["COLOR_0"] =
+        b.Add(c.data(), 2 * c.size(), kArrayBuffer, kUnsignedShort, n, "VEC3", {{"normalized", true}}, 8);
+    node["translation"] = {centre[0], centre[1], centre[2]};
+    node["scale"] = {half / 32767.0, half / 32767.0, half / 32767.0};
+  } else {
+    attributes["POSITION"] = b.Add(scene.positions.data(), 12 * n, kArrayBuffer, kFloat, n, "VEC3",
+                                   {{"min", {bounds.lo[0], bounds.lo[1], bounds.lo[2]}},
+                                    {"max", {bounds.hi[0], bounds.hi[1], bounds.hi[2]}}});
+    attributes["NORMAL"] = b.Add(normals.data(), 12 * n, kArrayBuffer, kFloat, n, "VEC3");
+    attributes["COLOR_0"] = b.Add(colours.data(), 4 * colours.size(), kArrayBuffer, kFloat, n, "VEC3");
+  }
   const size_t k = size_t(transfer.coeff_count()), groups = (k + 3) / 4;
   const char* channel_names[3] = {"R", "G", "B"};
   std::vector<float> group(4 * n);
@@ -67,8 +105,15 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
           "_T" + std::string(transfer.channels == 1 ? "" : channel_names[c]) + std::to_string(g);
       attributes[name] = b.Add(group.data(), 4 * group.size(), kArrayBuffer, kFloat, n, "VEC4");
     }
-  const int indices = b.Add(scene.triangles.data(), 4 * scene.triangles.size(), kElementArrayBuffer,
-                            kUnsignedInt, scene.triangles.size(), "SCALAR");
+  int indices = 0;
+  if (quantize && n <= 65535) {
+    const std::vector<uint16_t> short_indices(scene.triangles.begin(), scene.triangles.end());
+    indices = b.Add(short_indices.data(), 2 * short_indices.size(), kElementArrayBuffer, kUnsignedShort,
+                    short_indices.size(), "SCALAR");
+  } else {
+    indices = b.Add(scene.triangles.data(), 4 * scene.triangles.size(), kElementArrayBuffer, kUnsignedInt,
+                    scene.triangles.size(), "SCALAR");
+  }
   b.bin.resize((b.bin.size() + 3) / 4 * 4, '\0');
 
   nlohmann::json gltf = {
@@ -83,10 +128,11 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
           {"prt_attributes", transfer.channels == 1
                                  ? "_T<g>: coefficients 4g..4g+3"
                                  : "_T<R|G|B><g>: that channel's coefficients 4g..4g+3"}}}}},
-      {"extensionsUsed", {"KHR_materials_unlit"}},
+      {"extensionsUsed", quantize ? nlohmann::json{"KHR_materials_unlit", "KHR_mesh_quantization"}
+                                  : nlohmann::json{"KHR_materials_unlit"}},
       {"scene", 0},
       {"scenes", {{{"nodes", {0}}}}},
-      {"nodes", {{{"mesh", 0}, {"name", "prtbake"}}}},
+      {"nodes", {node}},
       {"materials",
        {{{"name", "baked"},
          {"pbrMetallicRoughness",
@@ -98,6 +144,7 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
       {"buffers", {{{"byteLength", b.bin.size()}}}},
       {"bufferViews", b.views},
       {"accessors", b.accessors}};
+  if (quantize) gltf["extensionsRequired"] = {"KHR_mesh_quantization"};
   std::string json = gltf.dump();
   json.resize((json.size() + 3) / 4 * 4, ' ');
 

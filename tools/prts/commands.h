@@ -30,6 +30,7 @@ int Extract(const std::string& path, uint32_t cluster, const std::string& output
 struct ExportArgs {
   std::string env = "file", env_centre = "+x", light_rotate = "0";
   double exposure = 1;
+  bool quantize = false;  // .glb: KHR_mesh_quantization
 };
 int Export(const std::string& path, const std::string& output, const ExportArgs& args, unsigned threads);
 int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,

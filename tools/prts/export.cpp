@@ -33,7 +33,7 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
   const std::vector<float> colours =
       prt::ExposedColours(prt::VertexRadiance(bake->transfer, light->light), float(a.exposure));
   const Status s = std::filesystem::path(output).extension() == ".glb"
-                       ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours)
+                       ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours, a.quantize)
                        : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours));
   if (!s.ok()) return prt::ReportError(prog, s);
   return 0;

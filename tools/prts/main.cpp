@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
                    "colour = exposure x linear exit radiance, clamped to 1")
       ->check(prt::PositiveNumber())
       ->capture_default_str();
+  exporter->add_flag("--quantize", export_args.quantize,
+                     ".glb: 16-bit positions and colours, 8-bit normals (KHR_mesh_quantization, required)");
   exporter->add_option("--light-rotate", export_args.light_rotate, "YAW[,PITCH] in degrees, as prts render")
       ->capture_default_str();
   exporter->add_option("--env-centre", export_args.env_centre, prt::kEnvCentreHelp)
