@@ -18,6 +18,7 @@ namespace {
 struct Material {
   std::array<float, 3> kd = {1, 1, 1};
   std::string map_kd;  // the diffuse texture's path, relative to the library's folder resolved
+  bool clamp = false;  // map_Kd -clamp on: coordinates outside [0, 1] clamp (the default repeats)
 };
 
 // The most textures one OBJ reads.
@@ -49,6 +50,7 @@ Status ReadMtl(const std::string& path, std::map<std::string, Material>& materia
       const size_t space = rest.find_last_of(" \t");
       const std::string name(space == std::string_view::npos ? rest : rest.substr(space + 1));
       materials[current].map_kd = (std::filesystem::path(path).parent_path() / name).string();
+      materials[current].clamp = rest.find("-clamp on") != std::string_view::npos;
     }
   }
   return Status::Ok();
@@ -182,10 +184,11 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
         any_material = true;
         const std::string& map = it->second.map_kd;
         if (!map.empty()) {
-          auto [known, fresh] = texture_of.emplace(map, -1);
+          auto [known, fresh] = texture_of.emplace(map + (it->second.clamp ? " (clamped)" : ""), -1);
           if (fresh) {
             Result<Texture> read = ReadTexture(map);
             if (read.ok() && textures.size() < kMaxObjTextures) {
+              if (it->second.clamp) read->wrap_s = read->wrap_t = Wrap::kClamp;
               known->second = int32_t(textures.size());
               textures.push_back(std::move(read).value());
             } else if (read.ok() || read.status().code() == StatusCode::kIoError) {

@@ -366,6 +366,26 @@ TEST(Texture, ObjMapKdIsFilteredSrgbTimesKd) {
   for (float a : grey->albedo) EXPECT_NEAR(a, 0.2158605f, 1e-5f);  // sRGB 128/255
 }
 
+// OBJ's texture coordinates repeat unless map_Kd says -clamp on: u = 1.25 reads u = 0.25 (the
+// black left half) or the right edge (white).
+TEST(Texture, ObjRepeatsUnlessClamped) {
+  const int size = 16;
+  std::vector<uint8_t> rgb(size_t(size) * size * 3);
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x)
+      for (int c = 0; c < 3; ++c) rgb[(size_t(y) * size + x) * 3 + c] = x < size / 2 ? 0 : 255;
+  ASSERT_TRUE(WritePng(TempPath("halves.png"), size, size, rgb).ok());
+  Write("wrap.mtl",
+        "newmtl r\nmap_Kd prt_io_test_halves.png\nnewmtl c\nmap_Kd -clamp on prt_io_test_halves.png\n");
+  for (const auto& [material, want] : {std::pair{"r", 0.0f}, std::pair{"c", 1.0f}}) {
+    Result<Scene> s = LoadScene(Write(std::string("wrap_") + material + ".obj",
+                                      std::string("mtllib prt_io_test_wrap.mtl\nusemtl ") + material +
+                                          "\nv 0 0 0\nv 1 0 0\nv 0 0 1\nvt 1.25 0.5\nf 1/1 3/1 2/1\n"));
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    for (float a : s->albedo) EXPECT_NEAR(a, want, 1e-6f) << "material " << material;
+  }
+}
+
 TEST(Texture, MissingBrokenAndHugeTexturesAreSaid) {
   Write("missing.mtl", "newmtl m\nKd 0.3 0.3 0.3\nmap_Kd prt_io_test_nowhere.png\n");
   LoadReport report;
