@@ -6,6 +6,7 @@
 //   prtbench stages     [--json]   share of bake time per stage at 1024 rays per vertex
 //   prtbench growth     [--json]   time and peak memory for 10k, 100k, 1M output triangles
 //   prtbench loader     [--json]   .prts decode against Draco's decode of the same geometry
+//   prtbench convergence [--json]  error against the bake's converged answer per ray count, 1 thread
 //
 // Results and the machine they were measured on: docs/BENCHMARKS.md.
 #include <draco/compression/decode.h>
@@ -327,6 +328,88 @@ int Stages(const std::string& input, bool ground, int rays, size_t budget, bool 
   return 0;
 }
 
+// ---- convergence: error against the bake's own converged answer, per ray count -----------------
+
+// e = RMS over vertices of |t_N - t_ref|_2 (every coefficient and channel) / RMS over vertices of
+// |t_ref|'s constant terms; on one thread, the bake's transfer node timed apart from the fixed
+// cost (loading, the BVH, the light's projection, compression and writing).
+int Convergence(const std::string& input, int reference_rays, bool json) {
+  tbb::task_arena one(1);
+  one.execute([&] {
+    const Stopwatch loading;
+    const Scene scene = LoadOrDie(input, false);
+    const double load_s = loading.Seconds();
+    const auto bake = [&](int rays) {
+      BakeOptions o = DefaultBakeOptions(rays);
+      o.vertex_values = VertexValues::kPoint;
+      o.environment = ProceduralSky();
+      o.final_rays = false;
+      std::unique_ptr<std::FILE, int (*)(std::FILE*)> out(std::tmpfile(), &std::fclose);
+      o.output = out.get();
+      Result<BakeResult> r = RunBake(scene, o);
+      if (!r.ok()) {
+        std::fprintf(stderr, "prtbench: %s\n", r.status().message().c_str());
+        std::exit(2);
+      }
+      return std::move(r).value();
+    };
+    std::fprintf(stderr, "convergence: the reference at %d rays per vertex...\n", reference_rays);
+    const BakeResult ref = bake(reference_rays);
+    const size_t stride = ref.transfer.stride(), n = ref.scene.vertex_count();
+    double dc = 0;
+    for (size_t v = 0; v < n; ++v)
+      for (int c = 0; c < ref.transfer.channels; ++c) {
+        const double t0 = ref.transfer.vertex(v)[size_t(c) * size_t(ref.transfer.coeff_count())];
+        dc += t0 * t0;
+      }
+    dc = std::sqrt(dc / double(n));
+    ordered_json j = {{"mesh", input},
+                      {"vertices", n},
+                      {"lmax", ref.transfer.lmax},
+                      {"reference_rays", reference_rays},
+                      {"threads", 1},
+                      {"rows", ordered_json::array()}};
+    std::string table = Format(
+        "convergence on %s (%zu vertices, lmax %d, shadowed, 1 thread; reference %d rays)\n"
+        "  %6s %9s %10s %10s %10s\n",
+        input.c_str(), n, ref.transfer.lmax, reference_rays, "rays", "e", "transfer s", "fixed s", "total s");
+    std::vector<std::pair<double, double>> curve;  // (total s, e)
+    for (int rays = 64; rays <= 4096; rays *= 2) {
+      const BakeResult b = bake(rays);
+      double sum = 0;
+      for (size_t i = 0; i < n * stride; ++i) {
+        const double d = double(b.transfer.coeffs[i]) - ref.transfer.coeffs[i];
+        sum += d * d;
+      }
+      const double e = std::sqrt(sum / double(n)) / dc;
+      const double transfer_s = Get(b.seconds, "transfer"), total_s = b.wall_seconds + load_s;
+      curve.push_back({total_s, e});
+      j["rows"].push_back({{"rays", rays},
+                           {"e", e},
+                           {"transfer_s", transfer_s},
+                           {"fixed_s", total_s - transfer_s},
+                           {"total_s", total_s}});
+      table += Format("  %6d %8.3f%% %10.3f %10.3f %10.3f\n", rays, 100 * e, transfer_s, total_s - transfer_s,
+                      total_s);
+    }
+    // CPU time to reach an error: log-log interpolation between the measured rows.
+    for (const double target : {0.02, 0.01}) {
+      double at = NAN;
+      for (size_t i = 1; i < curve.size(); ++i)
+        if (curve[i - 1].second >= target && curve[i].second <= target) {
+          const double f =
+              std::log(curve[i - 1].second / target) / std::log(curve[i - 1].second / curve[i].second);
+          at = std::exp(std::log(curve[i - 1].first) + f * std::log(curve[i].first / curve[i - 1].first));
+          break;
+        }
+      j[target == 0.02 ? "seconds_to_2_percent" : "seconds_to_1_percent"] = at;
+      table += Format("  time to e = %.0f%%: %.3f s\n", 100 * target, at);
+    }
+    Emit(json, j, table);
+  });
+  return 0;
+}
+
 // ---- growth: each size in a child process, for its own peak memory -------------------------------
 
 int GrowthOne(const std::string& input, int rays, size_t budget) {
@@ -506,6 +589,14 @@ int main(int argc, char** argv) {
   CLI::App* growth_one = app.add_subcommand("growth-one", "one growth run (used by growth)");
   common(growth_one, 64, 10000);
   growth_one->group("");
+  CLI::App* convergence = app.add_subcommand(
+      "convergence", "error against the bake's own converged answer, 64 to 4096 rays, 1 thread");
+  int reference_rays = 32768;
+  convergence->add_option("--mesh", mesh, "input mesh")->capture_default_str();
+  convergence->add_option("--reference-rays", reference_rays, "the converged answer's rays per vertex")
+      ->check(CLI::Range(4096, 1048576))
+      ->capture_default_str();
+  convergence->add_flag("--json", json, "print one JSON object");
   CLI::App* loader = app.add_subcommand("loader", ".prts decode vs Draco decode");
   common(loader, 64, 200000);
   loader->add_option("--repeats", repeats, "best of N")->capture_default_str();
@@ -527,5 +618,6 @@ int main(int argc, char** argv) {
   if (*stages) return Stages(mesh, !no_ground, rays, budget, json);
   if (*growth) return Growth(argv[0], mesh, rays, json);
   if (*growth_one) return GrowthOne(mesh, rays, budget);
+  if (*convergence) return Convergence(mesh, reference_rays, json);
   return Loader(mesh, budget, repeats, json);
 }

@@ -92,6 +92,15 @@ prtbench_smoke)  # the benchmark harness runs and reports what its JSON promises
   "$prtbench" stages --mesh $m --rays 16 --budget 2000 --json | contains not_ray_casting_share
   "$prtbench" scaling --mesh $m --rays 16 --budget 2000 --json | contains speedup_2
   "$prtbench" loader --mesh $m --budget 3000 --repeats 1 --json | contains overhead_vs_draco_same_payload
+  "$prtbench" convergence --mesh builtin:box-on-plane --reference-rays 4096 --json >c.json 2>/dev/null
+  /usr/bin/python3 - <<'PY'
+import json
+c = json.load(open("c.json"))
+e = [r["e"] for r in c["rows"]]
+assert [r["rays"] for r in c["rows"]] == [64, 128, 256, 512, 1024, 2048, 4096]
+assert all(a > b for a, b in zip(e, e[1:-1])), e  # falls with rays (the last is the reference's own count)
+assert e[-1] == 0, "4096 rays against a 4096-ray reference is the same bake"
+PY
   ;;
 make_field_bakes)  # the large-scene generator's output bakes and verifies (small here)
   expect_exit 0 "$make_field" "$data/suzanne-draco.glb" -o f.obj --rows 3 --terrain 16
