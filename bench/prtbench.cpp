@@ -224,9 +224,9 @@ struct TimedBake {
   size_t rays = 0, vertices = 0, triangles = 0, bytes = 0;
 };
 
-// The bake as prtbake runs it: the task graph with the .prts file written by its compression node.
-TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
-  BakeOptions o = DefaultBakeOptions(rays, budget);
+// The bake as prtbake runs it: the task graph with the .prts file written by its compression node
+// (into a temporary file); exits on failure.
+BakeResult BakeIntoTemporary(const Scene& input, BakeOptions o) {
   o.final_rays = false;
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
   o.output = file.get();
@@ -235,14 +235,19 @@ TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
     std::fprintf(stderr, "prtbench: %s\n", bake.status().message().c_str());
     std::exit(2);
   }
+  return std::move(bake).value();
+}
+
+TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget) {
+  const BakeResult bake = BakeIntoTemporary(input, DefaultBakeOptions(rays, budget));
   TimedBake out;
-  out.seconds = bake->seconds;
-  out.timeline = bake->timeline;
-  out.wall = bake->wall_seconds;
-  out.rays = bake->rays_cast;
-  out.vertices = bake->scene.vertex_count();
-  out.triangles = bake->scene.triangle_count();
-  const CompressStats& compressed = bake->written;
+  out.seconds = bake.seconds;
+  out.timeline = bake.timeline;
+  out.wall = bake.wall_seconds;
+  out.rays = bake.rays_cast;
+  out.vertices = bake.scene.vertex_count();
+  out.triangles = bake.scene.triangle_count();
+  const CompressStats& compressed = bake.written;
   out.bytes = compressed.file_bytes;
   out.seconds["compress_prepare"] = compressed.seconds_prepare;
   out.seconds["compress_encoding_cpu"] = compressed.seconds_encoding;
@@ -343,15 +348,7 @@ int Convergence(const std::string& input, int reference_rays, bool json) {
       BakeOptions o = DefaultBakeOptions(rays);
       o.vertex_values = VertexValues::kPoint;
       o.environment = ProceduralSky();
-      o.final_rays = false;
-      std::unique_ptr<std::FILE, int (*)(std::FILE*)> out(std::tmpfile(), &std::fclose);
-      o.output = out.get();
-      Result<BakeResult> r = RunBake(scene, o);
-      if (!r.ok()) {
-        std::fprintf(stderr, "prtbench: %s\n", r.status().message().c_str());
-        std::exit(2);
-      }
-      return std::move(r).value();
+      return BakeIntoTemporary(scene, o);
     };
     std::fprintf(stderr, "convergence: the reference at %d rays per vertex...\n", reference_rays);
     const BakeResult ref = bake(reference_rays);
