@@ -14,6 +14,7 @@
 #include <new>
 #include <string>
 
+#include "io/image_io.h"
 #include "pipeline/core/stopwatch.h"
 
 namespace prt {
@@ -124,28 +125,30 @@ Result<std::optional<Camera>> ParseCamera(const std::string& text) {
   return std::optional<Camera>(c);
 }
 
-CLI::Validator PositiveNumber() {
+namespace {
+
+// A check that the whole text is one finite number for which `accept` holds; else "expected
+// `expected`, got TEXT".
+CLI::Validator NumberCheck(bool (*accept)(double), const std::string& expected, const std::string& name) {
   return CLI::Validator(
-      [](std::string& text) {
+      [accept, expected](std::string& text) {
         char* end = nullptr;
         const double v = std::strtod(text.c_str(), &end);
-        return std::isfinite(v) && end && *end == '\0' && v > 0
+        return std::isfinite(v) && end && *end == '\0' && accept(v)
                    ? std::string()
-                   : "expected a finite number greater than 0, got " + text;
+                   : "expected " + expected + ", got " + text;
       },
-      "POSITIVE");
+      name);
+}
+
+}  // namespace
+
+CLI::Validator PositiveNumber() {
+  return NumberCheck([](double v) { return v > 0; }, "a finite number greater than 0", "POSITIVE");
 }
 
 CLI::Validator NonNegativeNumber() {
-  return CLI::Validator(
-      [](std::string& text) {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        return std::isfinite(v) && end && *end == '\0' && v >= 0
-                   ? std::string()
-                   : "expected a finite number of at least 0, got " + text;
-      },
-      "NONNEGATIVE");
+  return NumberCheck([](double v) { return v >= 0; }, "a finite number of at least 0", "NONNEGATIVE");
 }
 
 CLI::Validator ImageFile() {
@@ -162,14 +165,15 @@ CLI::Validator ImageFile() {
 }
 
 CLI::Validator FiniteNumber() {
-  return CLI::Validator(
-      [](std::string& text) {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        return std::isfinite(v) && end && *end == '\0' ? std::string()
-                                                       : "expected a finite number, got " + text;
-      },
-      "FINITE");
+  return NumberCheck([](double) { return true; }, "a finite number", "FINITE");
+}
+
+Result<Environment> LoadEnvironmentFlags(const std::string& env, const std::string& env_centre) {
+  Result<LatLongCentre> centre = ParseLatLongCentre(env_centre);
+  if (!centre.ok()) return WithFlag("--env-centre", centre.status());
+  Result<Environment> loaded = LoadEnvironment(env, centre.value());
+  if (!loaded.ok()) return WithFlag("--env", loaded.status());
+  return loaded;
 }
 
 Status WithFlag(const std::string& flag, const Status& status) {
