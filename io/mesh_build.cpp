@@ -19,6 +19,8 @@ bool AllFinite(const std::vector<float>& values) {
 
 }  // namespace
 
+float SrgbToLinear(double c) { return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)); }
+
 Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes) {
   // Only regular files: a device (/dev/zero) would grow memory without end and a FIFO would block
   // for ever. The size is known before anything is allocated.

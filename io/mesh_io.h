@@ -69,6 +69,9 @@ inline constexpr uint64_t kMaxMaterialFileBytes = uint64_t(64) << 20;
 // regular file or is too large).
 Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes = kMaxMeshFileBytes);
 
+// An sRGB-encoded value in [0, 1] (a colour byte / 255) as linear.
+float SrgbToLinear(double encoded);
+
 // Appends a square ground plane under the scene (y = min y), sized `scale` times the scene's
 // horizontal extent and tessellated `cells` x `cells`, as a new object named "ground".
 void AddGroundPlane(Scene& scene, float scale = 3.0f, int cells = 10);

@@ -140,8 +140,6 @@ class BodyReader {
   size_t pos_ = 0;
 };
 
-float SrgbToLinear(double c) { return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)); }
-
 }  // namespace
 
 Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {

@@ -11,13 +11,10 @@ namespace prt {
 namespace {
 
 // sRGB bytes to linear values, by table.
-const std::array<float, 256>& SrgbToLinear() {
+const std::array<float, 256>& SrgbTable() {
   static const std::array<float, 256> table = [] {
     std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) {
-      const double c = i / 255.0;
-      t[size_t(i)] = float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
-    }
+    for (int i = 0; i < 256; ++i) t[size_t(i)] = SrgbToLinear(i / 255.0);
     return t;
   }();
   return table;
@@ -102,7 +99,7 @@ std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
   const float ax = float(x - fx), ay = float(y - fy);
   // Far-out coordinates stay exact enough as 64-bit texel indices before wrapping.
   const int64_t x0 = int64_t(std::clamp(fx, -1e15, 1e15)), y0 = int64_t(std::clamp(fy, -1e15, 1e15));
-  const std::array<float, 256>& linear = SrgbToLinear();
+  const std::array<float, 256>& linear = SrgbTable();
   std::array<float, 3> out{};
   for (int dy = 0; dy < 2; ++dy)
     for (int dx = 0; dx < 2; ++dx) {
