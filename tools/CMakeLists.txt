@@ -7,7 +7,7 @@ target_link_libraries(prt_view PUBLIC prt_pipeline PRIVATE prtbake_warnings)
 
 add_library(prt_cli STATIC cli_common.cpp)
 target_include_directories(prt_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prt_cli PUBLIC prts CLI11::CLI11 PRIVATE prt_core prtbake_warnings)
+target_link_libraries(prt_cli PUBLIC prts CLI11::CLI11 PRIVATE prt_core prt_io prtbake_warnings)
 
 add_executable(prtbake prtbake.cpp)
 target_link_libraries(prtbake PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohmann_json::nlohmann_json

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "pipeline/core/environment.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
 #include "prts/status.h"
@@ -33,6 +34,9 @@ Status CheckOutputsAreNotInputs(const std::vector<std::pair<std::string, std::st
 // --env-centre, for every tool that takes --env.
 inline constexpr const char* kEnvCentreHelp =
     "where an EXR map's image centre looks: +x (Blender, three.js) or -z (prtbake before 2026-12)";
+
+// The environment of the flags --env and --env-centre, failing with the flag's name.
+Result<Environment> LoadEnvironmentFlags(const std::string& env, const std::string& env_centre);
 
 // A CLI11 check that the number is finite (CLI11's own range checks let NaN through).
 CLI::Validator FiniteNumber();

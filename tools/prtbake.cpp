@@ -156,10 +156,7 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
     options.projected_light = *light;
     return scene;
   }
-  PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(args.env_centre));
-  Result<prt::Environment> env = prt::LoadEnvironment(args.env, centre);
-  if (!env.ok()) return prt::WithFlag("--env", env.status());
-  options.environment = std::move(env).value();
+  PRT_ASSIGN_OR_RETURN(options.environment, prt::LoadEnvironmentFlags(args.env, args.env_centre));
   return scene;
 }
 
@@ -321,10 +318,8 @@ int RunBatch(const Args& args) {
       return fail(prt::InvalidInput(it->second + " and " + input + " would both write " + out));
   }
   // The environment, loaded and projected once for every input.
-  Result<prt::LatLongCentre> centre = prt::ParseLatLongCentre(args.env_centre);
-  if (!centre.ok()) return fail(prt::WithFlag("--env-centre", centre.status()));
-  Result<prt::Environment> env = prt::LoadEnvironment(args.env, centre.value());
-  if (!env.ok()) return fail(prt::WithFlag("--env", env.status()));
+  Result<prt::Environment> env = prt::LoadEnvironmentFlags(args.env, args.env_centre);
+  if (!env.ok()) return fail(env.status());
   const std::optional<prt::ShLight> light = prt::ProjectEnvironment(env.value(), args.lmax);
   nlohmann::ordered_json results = nlohmann::ordered_json::array();
   size_t failed = 0;

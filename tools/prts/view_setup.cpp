@@ -75,10 +75,8 @@ Result<prt::ViewLight> FlagLight(const std::string& env, const std::string& env_
     std::fprintf(stderr,
                  "note: the file records no light (written before format 1.2); lit by the built-in sky\n");
   const std::string spec = env == "file" ? "sky" : env;
-  PRT_ASSIGN_OR_RETURN(const prt::LatLongCentre centre, prt::ParseLatLongCentre(env_centre));
-  Result<prt::Environment> loaded = prt::LoadEnvironment(spec, centre);
-  if (!loaded.ok()) return prt::WithFlag("--env", loaded.status());
-  return prt::MakeViewLight(std::move(loaded).value(), lmax, yaw, pitch);
+  PRT_ASSIGN_OR_RETURN(prt::Environment loaded, prt::LoadEnvironmentFlags(spec, env_centre));
+  return prt::MakeViewLight(std::move(loaded), lmax, yaw, pitch);
 }
 
 Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, const prt::PrtsInfo& info, int lmax) {
