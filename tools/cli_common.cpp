@@ -113,6 +113,12 @@ Status ParseNumbers(const std::string& flag, const std::string& text, std::vecto
   return Status::Ok();
 }
 
+Result<YawPitch> ParseYawPitch(const std::string& flag, const std::string& text) {
+  std::vector<double> n;
+  PRT_RETURN_IF_ERROR(ParseNumbers(flag, text, n, 1, 2));
+  return YawPitch{n[0], n.size() > 1 ? n[1] : 0.0};
+}
+
 Result<std::optional<Camera>> ParseCamera(const std::string& text) {
   if (text == "auto") return std::optional<Camera>();
   std::vector<double> n;

@@ -50,6 +50,12 @@ CLI::Validator ImageFile();
 // by commas, which go to `out`.
 Status ParseNumbers(const std::string& flag, const std::string& text, std::vector<double>& out,
                     size_t min_count, size_t max_count);
+// YAW[,PITCH] in degrees (pitch 0 when absent), as --light-rotate and --rotate take them.
+struct YawPitch {
+  double yaw = 0, pitch = 0;
+};
+Result<YawPitch> ParseYawPitch(const std::string& flag, const std::string& text);
+
 // "auto" (empty: the caller's automatic camera) or EYE,TARGET,UP[,FOV]: 9 or 10 numbers making a
 // camera CheckCamera accepts.
 Result<std::optional<Camera>> ParseCamera(const std::string& text);

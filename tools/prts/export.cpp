@@ -20,15 +20,14 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
     return ReportError(prog, s);
   if (const auto e = std::filesystem::path(output).extension(); e != ".glb" && e != ".ply")
     return prt::ReportError(prog, prt::InvalidInput("-o " + output + ": expected a .glb or .ply name"));
-  std::vector<double> angles;
-  if (Status s = prt::ParseNumbers("--light-rotate", a.light_rotate, angles, 1, 2); !s.ok())
-    return prt::ReportError(prog, s);
+  const Result<prt::YawPitch> turn = prt::ParseYawPitch("--light-rotate", a.light_rotate);
+  if (!turn.ok()) return prt::ReportError(prog, turn.status());
   prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
   if (!file.ok()) return prt::ReportError(prog, file.status());
   prt::Result<prt::PrtsBake> bake = prt::AssembleBake(file.value(), threads);
   if (!bake.ok()) return prt::ReportError(prog, bake.status());
-  prt::Result<prt::ViewLight> light = FlagLight(a.env, a.env_centre, bake->info, bake->transfer.lmax,
-                                                angles[0], angles.size() > 1 ? angles[1] : 0.0);
+  prt::Result<prt::ViewLight> light =
+      FlagLight(a.env, a.env_centre, bake->info, bake->transfer.lmax, turn->yaw, turn->pitch);
   if (!light.ok()) return prt::ReportError(prog, light.status());
   const std::vector<float> colours =
       prt::ExposedColours(prt::VertexRadiance(bake->transfer, light->light), float(a.exposure));

@@ -43,11 +43,10 @@ int Light(const LightArgs& a) {
   if (!centre.ok()) return ReportError(prog, prt::WithFlag("--env-centre", centre.status()));
   Result<prt::Environment> env = prt::LoadEnvironment(a.env, centre.value());
   if (!env.ok()) return ReportError(prog, env.status());
-  std::vector<double> angles;
-  if (Status s = prt::ParseNumbers("--rotate", a.rotate, angles, 1, 2); !s.ok()) return ReportError(prog, s);
-  const double yaw = angles[0], pitch = angles.size() > 1 ? angles[1] : 0.0;
-  const prt::ShLight light =
-      prt::RotateLight(prt::ProjectEnvironment(env.value(), lmax), prt::RotationYawPitch(yaw, pitch));
+  const Result<prt::YawPitch> turn = prt::ParseYawPitch("--rotate", a.rotate);
+  if (!turn.ok()) return ReportError(prog, turn.status());
+  const prt::ShLight light = prt::RotateLight(prt::ProjectEnvironment(env.value(), lmax),
+                                              prt::RotationYawPitch(turn->yaw, turn->pitch));
   const int count = light.coeff_count();
   std::vector<float> channels[3];
   for (int c = 0; c < 3; ++c) {
@@ -67,7 +66,7 @@ int Light(const LightArgs& a) {
   if (a.json) {
     ordered_json report = {{"env", a.env},
                            {"env_centre", a.env_centre},
-                           {"rotate", {yaw, pitch}},
+                           {"rotate", {turn->yaw, turn->pitch}},
                            {"convention", a.convention},
                            {"meaning", Meaning(a.convention)},
                            {"lmax", lmax},

@@ -88,17 +88,16 @@ Result<View> MakeView(const ViewArgs& a, const prt::Scene& scene, const prt::Prt
   v.render.width = w;
   v.render.height = h;
   v.render.wireframe = a.wireframe;
-  std::vector<double> n;
-  PRT_RETURN_IF_ERROR(prt::ParseNumbers("--light-rotate", a.light_rotate, n, 1, 2));
-  const double yaw = n[0], pitch = n.size() > 1 ? n[1] : 0.0;
+  PRT_ASSIGN_OR_RETURN(const prt::YawPitch turn, prt::ParseYawPitch("--light-rotate", a.light_rotate));
   PRT_ASSIGN_OR_RETURN(v.render.camera, prt::ParseCamera(a.camera));
   if (!v.render.camera) v.render.camera = prt::AutoCamera(scene, 40, float(w) / float(h));
   if (a.exposure != "auto") {
+    std::vector<double> n;
     PRT_RETURN_IF_ERROR(prt::ParseNumbers("--exposure", a.exposure, n, 1, 1));
     if (!(n[0] > 0)) return prt::InvalidInput("--exposure must be positive");
     v.exposure = float(n[0]);
   }
-  PRT_ASSIGN_OR_RETURN(v.light, FlagLight(a.env, a.env_centre, info, lmax, yaw, pitch));
+  PRT_ASSIGN_OR_RETURN(v.light, FlagLight(a.env, a.env_centre, info, lmax, turn.yaw, turn.pitch));
   return v;
 }
 
