@@ -311,11 +311,12 @@ int RunBatch(const Args& args) {
   std::filesystem::create_directories(args.out_dir, ec);
   if (ec || !std::filesystem::is_directory(args.out_dir))
     return fail(prt::InvalidInput("--out-dir " + args.out_dir + ": cannot create the directory"));
+  std::vector<std::string> outputs;  // inputs[i]'s .prts
   std::map<std::string, std::string> by_output;
   for (const std::string& input : inputs) {
-    const std::string out = (std::filesystem::path(args.out_dir) / DefaultOutput(input)).string();
-    if (auto [it, fresh] = by_output.emplace(out, input); !fresh)
-      return fail(prt::InvalidInput(it->second + " and " + input + " would both write " + out));
+    outputs.push_back((std::filesystem::path(args.out_dir) / DefaultOutput(input)).string());
+    if (auto [it, fresh] = by_output.emplace(outputs.back(), input); !fresh)
+      return fail(prt::InvalidInput(it->second + " and " + input + " would both write " + outputs.back()));
   }
   // The environment, loaded and projected once for every input.
   Result<prt::Environment> env = prt::LoadEnvironmentFlags(args.env, args.env_centre);
@@ -328,7 +329,7 @@ int RunBatch(const Args& args) {
   for (size_t i = 0; i < inputs.size(); ++i) {
     Args job = args;
     job.input = inputs[i];
-    job.output = (std::filesystem::path(args.out_dir) / DefaultOutput(job.input)).string();
+    job.output = outputs[i];
     job.stats = (std::filesystem::path(args.out_dir) / std::filesystem::path(job.output).stem()).string() +
                 ".stats.json";
     if (!args.quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, inputs.size(), job.input.c_str());
