@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <map>
+#include <tuple>
 
 #include "io/gltf_check.h"
 #include "io/mesh_io.h"
@@ -22,15 +24,23 @@ Wrap WrapOf(draco::TextureMap::AxisWrappingMode mode) {
   return Wrap::kRepeat;
 }
 
-// Material i's base colour texture (-1: none) in `textures`, decoded once per material. A texture
-// that cannot be read is warned about and left out; a malformed one fails.
+// Material i's base colour texture (-1: none) in `textures`, each image decoded once however many
+// materials sample it the same way. A texture that cannot be read is warned about and left out; a
+// malformed one fails.
 Result<std::vector<int32_t>> MaterialTextures(const draco::MaterialLibrary& library, const std::string& path,
                                               std::vector<Texture>& textures,
                                               std::vector<std::string>& warnings) {
   std::vector<int32_t> out(library.NumMaterials(), -1);
+  std::map<std::tuple<const draco::Texture*, Wrap, Wrap>, int32_t> decoded;
   for (size_t i = 0; i < library.NumMaterials(); ++i) {
     const draco::TextureMap* map = library.GetMaterial(int(i))->GetTextureMapByType(draco::TextureMap::COLOR);
     if (!map || !map->texture()) continue;
+    const auto key =
+        std::tuple{map->texture(), WrapOf(map->wrapping_mode().s), WrapOf(map->wrapping_mode().t)};
+    if (const auto it = decoded.find(key); it != decoded.end()) {
+      out[i] = it->second;
+      continue;
+    }
     const draco::SourceImage& image = map->texture()->source_image();
     const std::string name = path + ": material " + std::to_string(i) + "'s baseColorTexture";
     Result<Texture> texture = InvalidInput(name + " holds no image");
@@ -44,9 +54,9 @@ Result<std::vector<int32_t>> MaterialTextures(const draco::MaterialLibrary& libr
       continue;
     }
     PRT_RETURN_IF_ERROR(texture.status());
-    texture->wrap_s = WrapOf(map->wrapping_mode().s);
-    texture->wrap_t = WrapOf(map->wrapping_mode().t);
-    out[i] = int32_t(textures.size());
+    texture->wrap_s = std::get<1>(key);
+    texture->wrap_t = std::get<2>(key);
+    out[i] = decoded[key] = int32_t(textures.size());
     textures.push_back(std::move(texture).value());
   }
   return out;
