@@ -186,15 +186,19 @@ Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const
         if (!map.empty()) {
           auto [known, fresh] = texture_of.emplace(map + (it->second.clamp ? " (clamped)" : ""), -1);
           if (fresh) {
-            Result<Texture> read = ReadTexture(map);
-            if (read.ok() && textures.size() < kMaxObjTextures) {
+            // Past the limit a texture is not read at all, only warned about.
+            Result<Texture> read = textures.size() < kMaxObjTextures
+                                       ? ReadTexture(map)
+                                       : Result<Texture>(IoError(map + ": one texture too many"));
+            if (read.ok()) {
               if (it->second.clamp) read->wrap_s = read->wrap_t = Wrap::kClamp;
               known->second = int32_t(textures.size());
               textures.push_back(std::move(read).value());
-            } else if (read.ok() || read.status().code() == StatusCode::kIoError) {
-              m.warnings.push_back(path + ": the diffuse texture " + map + " of material " + name +
-                                   (read.ok() ? " is one too many" : " cannot be read") +
-                                   "; its Kd is the albedo");
+            } else if (read.status().code() == StatusCode::kIoError) {
+              m.warnings.push_back(
+                  path + ": the diffuse texture " + map + " of material " + name +
+                  (textures.size() < kMaxObjTextures ? " cannot be read" : " is one too many") +
+                  "; its Kd is the albedo");
             } else {
               return read.status();
             }
