@@ -54,3 +54,10 @@ set_tests_properties(fuzz.reader_and_loaders PROPERTIES TIMEOUT 500)
 # prts export -o .glb validates with the Khronos glTF validator (npm, installed on first use).
 add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_test.sh ${CMAKE_BINARY_DIR}
                                           $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
+# The web viewer (tools/viewer): its .prts reader against prts export and prts verify, the server,
+# and the page in a real browser.
+foreach(suite reader damage sh server browser)
+  add_test(NAME viewer.${suite} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh $<TARGET_FILE:prtbake>
+                                        $<TARGET_FILE:prts_tool> ${suite})
+endforeach()
+set_tests_properties(viewer.browser PROPERTIES TIMEOUT 400)

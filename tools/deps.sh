@@ -14,12 +14,22 @@ done
 # Node.js and npm run the glTF validator in the tests. A machine may have them from elsewhere
 # (e.g. NodeSource's nodejs, which conflicts with Debian's npm), so look for the commands.
 command -v node >/dev/null && command -v npm >/dev/null || missing+=(nodejs npm)
+# test.sh adds what only the tests need (a browser for the viewer's page).
+for p in ${test_packages[@]+"${test_packages[@]}"}; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
 if ((${#missing[@]})); then
   echo "installing: ${missing[*]}" >&2
   sudo=""
   [ "$(id -u)" -eq 0 ] || sudo="sudo"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+fi
+# The web viewer's packages (tools/viewer: three, draco3d, puppeteer-core), exactly as locked.
+viewer="$root/tools/viewer"
+if [ ! -f "$viewer/node_modules/.package-lock.json" ] || [ "$viewer/package-lock.json" -nt "$viewer/node_modules/.package-lock.json" ]; then
+  echo "installing the viewer's npm packages" >&2
+  npm ci --prefix "$viewer" --no-audit --no-fund --loglevel=error >&2
 fi
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)

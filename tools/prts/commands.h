@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace prt::cli {
 
@@ -19,13 +20,17 @@ struct ViewArgs {
 
 struct LightArgs {
   std::string env = "sky", env_centre = "+x", rotate = "0", convention = "prtbake", unity_mirror = "x";
+  std::string image;  // also write the map, +x-centred and unrotated, as this linear EXR
+  int image_width = 512;
   int lmax = -1;  // -1: 3 in the format's convention, 2 in an engine's
   bool json = false;
 };
 
 int Info(const std::string& path, bool json);
 int Light(const LightArgs& args);
-int Verify(const std::string& path, bool json, unsigned threads);
+// Verifies each file; with several, --json prints an array of the per-file objects. Exit code: 0
+// when every file is valid, else the first failure's.
+int Verify(const std::vector<std::string>& paths, bool json, unsigned threads);
 int Extract(const std::string& path, uint32_t cluster, const std::string& output);
 struct ExportArgs {
   std::string env = "file", env_centre = "+x", light_rotate = "0";

@@ -2,8 +2,10 @@
 // transfer (the bake's own projection and rotation), or in an engine's convention.
 #include "pipeline/light.h"
 
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "io/image_io.h"
 #include "prts/sh_convention.h"
@@ -30,6 +32,25 @@ const char* Meaning(const std::string& convention) {
   return "Filament IndirectLight irradiance (irradiance / pi, premultiplied; cmgen --sh-shader)";
 }
 
+// The environment resampled onto a +x-centred lat-long grid of width x width/2 (three.js's
+// equirectUv, the page's background), unrotated: a runtime turns it with the light.
+prt::Environment PlusXMap(const prt::Environment& env, int width) {
+  prt::Environment out;
+  out.width = width;
+  out.height = width / 2;
+  out.rgb.resize(size_t(out.width) * size_t(out.height) * 3);
+  for (int j = 0; j < out.height; ++j) {
+    const double theta = std::numbers::pi * (j + 0.5) / out.height;
+    for (int i = 0; i < out.width; ++i) {
+      const std::array<float, 3> v =
+          prt::Lookup(env, prt::LatLongDirection(prt::LatLongCentre::kPlusX, (i + 0.5) / out.width,
+                                                 std::cos(theta), std::sin(theta)));
+      std::copy(v.begin(), v.end(), &out.rgb[(size_t(j) * size_t(out.width) + size_t(i)) * 3]);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 int Light(const LightArgs& a) {
@@ -45,6 +66,11 @@ int Light(const LightArgs& a) {
   if (!env.ok()) return ReportError(prog, env.status());
   const Result<prt::YawPitch> turn = prt::ParseYawPitch("--rotate", a.rotate);
   if (!turn.ok()) return ReportError(prog, turn.status());
+  if (!a.image.empty()) {
+    const prt::Environment map = PlusXMap(env.value(), a.image_width);
+    if (Status s = prt::WriteExr(a.image, map.width, map.height, map.rgb); !s.ok())
+      return ReportError(prog, s);
+  }
   const prt::ShLight light = prt::RotateLight(prt::ProjectEnvironment(env.value(), lmax),
                                               prt::RotationYawPitch(turn->yaw, turn->pitch));
   const int count = light.coeff_count();

@@ -25,8 +25,9 @@ int main(int argc, char** argv) {
 
   CLI::App* verify =
       app.add_subcommand("verify", "check CRCs, decode every cluster, check seams; exit 0 if valid");
-  verify->add_option("file", path, ".prts file")->required();
-  verify->add_flag("--json", json, "print one JSON object");
+  std::vector<std::string> verify_paths;
+  verify->add_option("files", verify_paths, ".prts files")->required();
+  verify->add_flag("--json", json, "print one JSON object (an array of them for several files)");
   verify->add_option("--threads", threads, "decoding threads (0: all cores)");
 
   CLI::App* extract = app.add_subcommand("extract", "write one cluster's raw Draco mesh (.drc)");
@@ -133,6 +134,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"x", "z"}))
       ->capture_default_str();
   light->add_flag("--json", light_args.json, "print JSON on stdout");
+  light
+      ->add_option(
+          "--image", light_args.image,
+          "also write the map as a linear .exr: +x-centred lat-long (three.js's equirect), unrotated")
+      ->check(prt::ImageFile());
+  light->add_option("--image-width", light_args.image_width, "the --image map's width (height: half)")
+      ->check(CLI::Range(8, 8192))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -146,7 +155,7 @@ int main(int argc, char** argv) {
     if (*compare) return Compare(path, path_b, output, view, json, quiet, threads);
     if (*info) return Info(path, json);
     if (*light) return Light(light_args);
-    if (*verify) return Verify(path, json, threads);
+    if (*verify) return Verify(verify_paths, json, threads);
     if (*extract) return Extract(path, cluster, output);
     return Export(path, output, export_args, threads);
   });

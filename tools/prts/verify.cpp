@@ -82,12 +82,13 @@ Result<SeamReport> CheckSeams(const prt::PrtsInfo& info, const std::vector<prt::
 
 }  // namespace
 
-int Verify(const std::string& path, bool json, unsigned threads) {
+namespace {
+
+// One file: its JSON object, and its Status (reported on stderr here when it fails).
+std::pair<ordered_json, Status> VerifyOne(const std::string& path, bool json, unsigned threads) {
   const auto fail = [&](const Status& s) {
-    if (json)
-      std::printf("%s\n",
-                  ordered_json{{"file", path}, {"valid", false}, {"error", s.message()}}.dump(2).c_str());
-    return prt::ReportError("prts verify", s);
+    prt::ReportError("prts verify", s);
+    return std::pair{ordered_json{{"file", path}, {"valid", false}, {"error", s.message()}}, s};
   };
   prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
   if (!file.ok()) return fail(file.status());
@@ -98,20 +99,31 @@ int Verify(const std::string& path, bool json, unsigned threads) {
   if (!clusters.ok()) return fail(clusters.status());
   prt::Result<SeamReport> seams = CheckSeams(info, clusters.value());
   if (!seams.ok()) return fail(seams.status());
-  if (json)
-    std::printf("%s\n", ordered_json{{"file", path},
-                                     {"valid", true},
-                                     {"chunks", info.chunks.size()},
-                                     {"clusters", info.clusters.size()},
-                                     {"vertices", info.meta.vertex_count},
-                                     {"triangles", info.meta.triangle_count},
-                                     {"seam_positions", seams->shared_positions}}
-                            .dump(2)
-                            .c_str());
-  else
+  if (!json)
     std::printf("%s: valid (%zu chunks, CRCs match; %zu clusters decode; %zu seam positions match)\n",
                 path.c_str(), info.chunks.size(), info.clusters.size(), seams->shared_positions);
-  return 0;
+  return {ordered_json{{"file", path},
+                       {"valid", true},
+                       {"chunks", info.chunks.size()},
+                       {"clusters", info.clusters.size()},
+                       {"vertices", info.meta.vertex_count},
+                       {"triangles", info.meta.triangle_count},
+                       {"seam_positions", seams->shared_positions}},
+          Status::Ok()};
+}
+
+}  // namespace
+
+int Verify(const std::vector<std::string>& paths, bool json, unsigned threads) {
+  ordered_json reports = ordered_json::array();
+  Status first;
+  for (const std::string& path : paths) {
+    auto [report, status] = VerifyOne(path, json, threads);
+    if (first.ok() && !status.ok()) first = status;
+    reports.push_back(std::move(report));
+  }
+  if (json) std::printf("%s\n", (paths.size() == 1 ? reports[0] : reports).dump(2).c_str());
+  return first.exit_code();
 }
 
 }  // namespace prt::cli

@@ -1,0 +1,171 @@
+// The page in a real browser: Debian's chromium (CHROMIUM, default /usr/bin/chromium) driven by
+// puppeteer-core, WebGL on SwiftShader. The bunny is drawn (not blank), turning the light changes
+// the picture region by region as `prts render --light-rotate` changes its own, a throttled
+// download shows its first cluster before the last byte arrives, and damaged files end in a
+// message on the page, not a hang.
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { execFileSync } from "node:child_process";
+import { writeFileSync } from "node:fs";
+import { createRequire } from "node:module";
+import path from "node:path";
+import { startServer } from "../server/serve.js";
+import { DATA, PRTS, bake, readPng, scratch } from "./helpers.js";
+
+const puppeteer = createRequire(import.meta.url)("puppeteer-core");
+const dir = scratch();
+const W = 480;
+const H = 360;
+// Several clusters, so that a slow download has something to show early.
+const bunny = bake(dir, "bunny", [path.join(DATA, "bunny.obj"), "--ground", "--rays", "64", "--budget", "12000", "--cluster-vertices", "1200"]);
+
+let browser;
+const servers = [];
+before(async () => {
+  browser = await puppeteer.launch({
+    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+    headless: true,
+    args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox", "--disable-dev-shm-usage"],
+  });
+});
+after(async () => {
+  await browser?.close();
+  for (const s of servers) s.close();
+});
+
+async function serve(file, throttle = 0) {
+  const s = await startServer({ file, port: 0, host: "127.0.0.1", prts: PRTS, envs: [], throttle });
+  servers.push(s);
+  return `http://127.0.0.1:${s.address().port}/`;
+}
+
+// Opens the page and waits until it has loaded the file or given up on it.
+async function open(url, query) {
+  const page = await browser.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(e.message));
+  await page.setViewport({ width: W + 20, height: H + 20 });
+  await page.goto(`${url}?${query}`);
+  await page.waitForFunction(() => window.prtsViewer && window.prtsViewer.state !== "loading", { timeout: 120000 });
+  return { page, errors };
+}
+
+async function pixels(page) {
+  const { width, height, rgba } = await page.evaluate(() => window.prtsViewer.readPixels());
+  return { width, height, rgba: new Uint8Array(Buffer.from(rgba, "base64")) };
+}
+
+const luminance = (img, i) => 0.2126 * img.rgba[4 * i] + 0.7152 * img.rgba[4 * i + 1] + 0.0722 * img.rgba[4 * i + 2];
+
+// Mean brightness of each cell of an 8 x 6 grid over the pixels in `mask`.
+function regions(img, mask) {
+  const sums = new Float64Array(48);
+  const counts = new Float64Array(48);
+  for (let y = 0; y < img.height; ++y)
+    for (let x = 0; x < img.width; ++x) {
+      const i = y * img.width + x;
+      if (!mask[i]) continue;
+      const cell = Math.floor((6 * y) / img.height) * 8 + Math.floor((8 * x) / img.width);
+      sums[cell] += luminance(img, i);
+      ++counts[cell];
+    }
+  return Array.from(sums, (s, c) => (counts[c] > 400 ? s / counts[c] : null));
+}
+
+test("the page draws the bunny: most of the frame covered, shaded, not flat", async () => {
+  const url = await serve(bunny.path);
+  const { page, errors } = await open(url, `size=${W}x${H}&panel=0&background=0`);
+  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
+  const img = await pixels(page);
+  assert.equal(img.width, W);
+  let covered = 0;
+  const values = [];
+  for (let i = 0; i < W * H; ++i)
+    if (img.rgba[4 * i] + img.rgba[4 * i + 1] + img.rgba[4 * i + 2] > 0) {
+      ++covered;
+      values.push(luminance(img, i));
+    }
+  const mean = values.reduce((a, b) => a + b, 0) / values.length;
+  const sd = Math.sqrt(values.reduce((a, b) => a + (b - mean) ** 2, 0) / values.length);
+  assert.ok(covered > 0.2 * W * H && covered < 0.95 * W * H, `covered ${covered}`);
+  assert.ok(mean > 60 && mean < 250, `mean ${mean}`);
+  assert.ok(sd > 8, `standard deviation ${sd}: a flat picture`);
+  const report = await page.evaluate(() => window.prtsViewer);
+  assert.equal(report.clustersShown, report.clusters);
+  assert.ok(report.clusters > 3);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("turning the light changes the picture as prts render --light-rotate changes its own", async () => {
+  const url = await serve(bunny.path);
+  const exposure = 0.3; // below the tone curve's shoulder, so that changes show
+  const { page } = await open(url, `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  const ours = {};
+  const theirs = {};
+  for (const yaw of [0, 120]) {
+    await page.evaluate((y, e) => window.prtsViewer.setLight(y, 0, e), yaw, Math.log2(exposure));
+    ours[yaw] = await pixels(page);
+    const png = path.join(dir, `render-${yaw}.png`);
+    execFileSync(PRTS, ["render", bunny.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--light-rotate", String(yaw), "--quiet"]);
+    theirs[yaw] = readPng(png);
+  }
+  // Compare over the mesh only (the page drew no background), away from its silhouette.
+  const mask = new Uint8Array(W * H);
+  const lit = (img, i) => img.rgba[4 * i] + img.rgba[4 * i + 1] + img.rgba[4 * i + 2] > 0;
+  for (let y = 2; y < H - 2; ++y)
+    for (let x = 2; x < W - 2; ++x) {
+      let inside = true;
+      for (let dy = -2; dy <= 2 && inside; ++dy) for (let dx = -2; dx <= 2 && inside; ++dx) inside = lit(ours[0], (y + dy) * W + x + dx);
+      mask[y * W + x] = inside;
+    }
+  const r = (img) => regions(img, mask);
+  const [o0, o1, t0, t1] = [r(ours[0]), r(ours[120]), r(theirs[0]), r(theirs[120])];
+  const cells = o0.map((_, c) => c).filter((c) => o0[c] !== null);
+  assert.ok(cells.length >= 15, `${cells.length} cells cover the mesh`);
+  // The same picture before and after the turn, cell by cell, to within 3 of 255 grey levels.
+  for (const c of cells) {
+    assert.ok(Math.abs(o0[c] - t0[c]) < 3, `cell ${c} unturned: page ${o0[c].toFixed(1)}, prts render ${t0[c].toFixed(1)}`);
+    assert.ok(Math.abs(o1[c] - t1[c]) < 3, `cell ${c} turned: page ${o1[c].toFixed(1)}, prts render ${t1[c].toFixed(1)}`);
+  }
+  // And the change itself: where the light moved to and from, the same way in both.
+  const ourChange = cells.map((c) => o1[c] - o0[c]);
+  const theirChange = cells.map((c) => t1[c] - t0[c]);
+  const moved = theirChange.filter((d) => Math.abs(d) > 5).length;
+  assert.ok(moved >= 4, `the turn should visibly move the light (${moved} cells changed by more than 5 levels)`);
+  theirChange.forEach((d, i) => Math.abs(d) > 5 && assert.equal(Math.sign(ourChange[i]), Math.sign(d), `cell ${cells[i]}: ${ourChange[i]} against ${d}`));
+  await page.close();
+});
+
+test("on a slow download the first cluster is drawn before the last byte arrives", async () => {
+  // About 4 s for the file at this rate; the first cluster's bytes come in the first second.
+  const rate = Math.ceil(bunny.bytes.length / 4);
+  const url = await serve(bunny.path, rate);
+  const { page } = await open(url, `size=${W}x${H}&panel=0`);
+  const r = await page.evaluate(() => window.prtsViewer);
+  assert.equal(r.state, "ready", r.error);
+  assert.ok(r.firstClusterDrawnMs < r.loadedMs - 1000, `first cluster drawn at ${r.firstClusterDrawnMs} ms, file complete at ${r.loadedMs} ms`);
+  assert.ok(r.bytesAtFirstCluster < 0.6 * r.fileBytes, `${r.bytesAtFirstCluster} of ${r.fileBytes} bytes in when the first cluster was drawn`);
+  await page.close();
+});
+
+test("damaged and truncated files end in a message naming the damage", async () => {
+  const flipped = bunny.bytes.slice();
+  flipped[Math.floor(flipped.length / 2)] ^= 0x10;
+  const truncated = bunny.bytes.slice(0, Math.floor(bunny.bytes.length * 0.7));
+  const cases = [
+    ["flipped.prts", flipped, /chunk 'GEOM' #\d+ at byte \d+: payload CRC mismatch/],
+    ["truncated.prts", truncated, /input ended after \d+ bytes of the \d+ the header declares/],
+    ["text.prts", new TextEncoder().encode("not a prts file at all, just some text\n".repeat(4)), /not a \.prts file/],
+  ];
+  for (const [name, bytes, message] of cases) {
+    const file = path.join(dir, name);
+    writeFileSync(file, bytes);
+    const { page } = await open(await serve(file), "panel=1");
+    const r = await page.evaluate(() => ({ state: window.prtsViewer.state, error: window.prtsViewer.error, shown: document.getElementById("status").textContent }));
+    assert.equal(r.state, "error", name);
+    assert.match(r.error, message);
+    assert.equal(r.shown, r.error);
+    await page.close();
+  }
+});

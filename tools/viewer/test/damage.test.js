@@ -1,0 +1,172 @@
+// The damaged-file corpus, read by both readers: every prefix of a file, single-bit flips,
+// random edits behind repaired CRCs and the targeted edits of tests/format_test.cpp. Each file
+// gets the same verdict from the JS reader as from `prts verify`: valid or not, and when not, the
+// same place (the part of the message before ": " - "header", "chunk 'GEOM' #2 at byte 1234").
+import { test } from "node:test";
+import assert from "node:assert/strict";
+import { execFileSync } from "node:child_process";
+import { mkdirSync, writeFileSync } from "node:fs";
+import path from "node:path";
+import { readPrtsFile, checkSeams, PrtsError } from "../src/prts.js";
+import { loadDracoDecoderNode } from "../src/draco.js";
+import { PRTS, bake, scratch, entry, load32, load64, store32, store64, repairCrcs, replacePayload, rewriteDracoCount } from "./helpers.js";
+
+let draco = await loadDracoDecoderNode({ maxHeapBytes: 64 << 20 });
+const dir = scratch();
+// Small, so that every prefix is affordable: two clusters, a STAT and a LGHT chunk.
+const small = bake(dir, "small", ["builtin:box-on-plane", "--rays", "16", "--cluster-vertices", "64"]);
+
+function jsVerdict(bytes) {
+  try {
+    const { info, clusters } = readPrtsFile(bytes, draco);
+    checkSeams(info, clusters);
+    return "valid";
+  } catch (e) {
+    assert.ok(e instanceof PrtsError, `not a PrtsError: ${e.stack}`);
+    return e.where;
+  }
+}
+
+// `prts verify --json` on many files at once: one verdict per file, in order.
+function cppVerdicts(files) {
+  const out = [];
+  for (let i = 0; i < files.length; i += 1500) {
+    const batch = files.slice(i, i + 1500);
+    let stdout;
+    try {
+      stdout = execFileSync(PRTS, ["verify", "--json", "--threads", "1", ...batch], { stdio: ["ignore", "pipe", "ignore"], maxBuffer: 1 << 28 });
+    } catch (e) {
+      stdout = e.stdout;
+    }
+    let reports = JSON.parse(stdout);
+    if (!Array.isArray(reports)) reports = [reports];
+    for (const [k, r] of reports.entries()) {
+      if (r.valid) out.push("valid");
+      else {
+        const message = r.error.startsWith(`${batch[k]}: `) ? r.error.slice(batch[k].length + 2) : r.error;
+        const cut = message.indexOf(": ");
+        out.push(cut < 0 ? message : message.slice(0, cut));
+      }
+    }
+  }
+  return out;
+}
+
+async function compare(name, images) {
+  const folder = path.join(dir, name);
+  mkdirSync(folder, { recursive: true });
+  const files = images.map((bytes, i) => {
+    const f = path.join(folder, `${i}.prts`);
+    writeFileSync(f, bytes);
+    return f;
+  });
+  const cpp = cppVerdicts(files);
+  const js = [];
+  for (const bytes of images) {
+    if (draco.aborted) draco = await loadDracoDecoderNode({ maxHeapBytes: 64 << 20 });
+    js.push(jsVerdict(bytes));
+  }
+  const disagree = js.map((v, i) => [i, v, cpp[i]]).filter(([, a, b]) => a !== b);
+  assert.deepEqual(disagree.slice(0, 5), [], `${disagree.length} of ${images.length} verdicts differ ([index, JS, C++])`);
+  return js;
+}
+
+let seed = 12345;
+const random = () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+
+test("the intact file is valid to both", async () => {
+  assert.deepEqual(await compare("intact", [small.bytes]), ["valid"]);
+});
+
+test("every prefix is rejected by both, at the same place", async () => {
+  const prefixes = Array.from({ length: small.bytes.length }, (_, n) => small.bytes.slice(0, n));
+  const verdicts = await compare("prefix", prefixes);
+  assert.ok(verdicts.every((v) => v !== "valid"));
+});
+
+test("3000 single-bit flips are rejected by both, at the same place", async () => {
+  const flips = Array.from({ length: 3000 }, () => {
+    const b = small.bytes.slice();
+    const bit = Math.floor(random() * 8 * b.length);
+    b[bit >> 3] ^= 1 << (bit & 7);
+    return b;
+  });
+  assert.ok((await compare("flip", flips)).every((v) => v !== "valid"));
+});
+
+test("random edits behind repaired CRCs get the same verdict from both", async () => {
+  const edits = Array.from({ length: 1000 }, () => {
+    const b = small.bytes.slice();
+    for (let k = 0; k < 4; ++k) b[Math.floor(random() * b.length)] = Math.floor(random() * 256);
+    return repairCrcs(b);
+  });
+  const verdicts = await compare("repaired", edits);
+  assert.ok(verdicts.filter((v) => v !== "valid").length > 200, "most edits should be caught");
+});
+
+test("the targeted edits get the same verdict from both", async () => {
+  const b0 = small.bytes;
+  const edited = (edit) => {
+    const b = b0.slice();
+    edit(b);
+    return repairCrcs(b);
+  };
+  const chunks = load32(b0, 32);
+  const last = chunks - 1; // STAT, written last
+  const retyped = (type, flags) =>
+    edited((b) => {
+      for (const at of [entry(last), load64(b, entry(last) + 16)]) {
+        store32(b, at, type);
+        b[at + 6] = flags;
+      }
+    });
+  const type = (s) => [...s].reduce((v, c, i) => v + c.charCodeAt(0) * 256 ** i, 0);
+  const geomPayload = (i) => {
+    const at = load64(b0, entry(3 + i) + 16);
+    return b0.slice(at + 32, at + 32 + load64(b0, entry(3 + i) + 24));
+  };
+  const cases = {
+    "wrong magic": (() => {
+      const b = b0.slice();
+      b[0] = 0x58;
+      return b;
+    })(),
+    "text-mode line endings": Uint8Array.from([...b0.subarray(0, 4), ...b0.subarray(5)]),
+    "newer major version": edited((b) => (b[8] = 2)),
+    "newer minor version": edited((b) => (b[10] = 9)),
+    "unknown critical chunk": retyped(type("ZZZZ"), 1),
+    "unknown ancillary chunk": retyped(type("zzzz"), 0),
+    "bounce chunk of the wrong size": retyped(type("BNCE"), 0),
+    "chunk size beyond the file": edited((b) => store64(b, entry(3) + 24, 2 ** 40)),
+    "overlapping chunks": edited((b) => store64(b, entry(4) + 16, load64(b, entry(4) + 16) - 16)),
+    "absurd chunk count": edited((b) => store32(b, 32, 0xffffffff)),
+    "absurd cluster count": edited((b) => store32(b, load64(b, entry(0) + 16) + 32 + 52, 0x7fffffff)),
+    "bad Draco payload": edited((b) => {
+      const at = load64(b, entry(3) + 16) + 32;
+      for (let k = 0; k < 40; ++k) b[at + 8 + k] ^= 0x5a;
+    }),
+    "cluster table disagrees with Draco": edited((b) => {
+      const at = load64(b, entry(2) + 16) + 32;
+      store32(b, at + 4, load32(b, at + 4) + 1);
+      store32(b, at + 40, load32(b, at + 40) - 1);
+    }),
+    "Draco faces near 2^29": replacePayload(b0, 3, rewriteDracoCount(geomPayload(0), 1, 2 ** 29)),
+    "Draco vertices near 2^29": replacePayload(b0, 3, rewriteDracoCount(geomPayload(0), 0, 2 ** 29)),
+    "Draco symbols beyond the faces": replacePayload(b0, 4, rewriteDracoCount(geomPayload(1), 3, 2 ** 20)),
+    "Draco metadata flag": replacePayload(b0, 3, (() => {
+      const p = geomPayload(0);
+      p[10] |= 0x80;
+      return p;
+    })()),
+    "Draco bitstream 2.1": replacePayload(b0, 3, (() => {
+      const p = geomPayload(0);
+      p[6] = 1;
+      return p;
+    })()),
+    "Draco payload cut short": replacePayload(b0, 3, geomPayload(0).slice(0, 30)),
+  };
+  const names = Object.keys(cases);
+  const verdicts = await compare("targeted", Object.values(cases));
+  const expectValid = new Set(["newer minor version", "unknown ancillary chunk"]);
+  names.forEach((n, i) => assert.equal(verdicts[i] === "valid", expectValid.has(n), `${n}: ${verdicts[i]}`));
+});

@@ -1,0 +1,136 @@
+// The JavaScript reader against the C++ one on the same files: every vertex `prts export -o X.ply`
+// writes (the C++ reader's decode, seam copies welded) is a vertex the JS reader decodes, with the
+// same position, normal, albedo and SH coefficients, and the other way round.
+import { test } from "node:test";
+import assert from "node:assert/strict";
+import { execFileSync } from "node:child_process";
+import { readFileSync } from "node:fs";
+import path from "node:path";
+import { readPrtsFile, dequantizeSh, PrtsStreamReader, decodeCluster, coeffCount, PrtsError } from "../src/prts.js";
+import { loadDracoDecoderNode } from "../src/draco.js";
+import { BAKES, DATA, PRTS, bake, scratch } from "./helpers.js";
+
+const draco = await loadDracoDecoderNode();
+const dir = scratch();
+
+function readPly(file) {
+  const bytes = readFileSync(file);
+  const end = bytes.indexOf("end_header\n") + "end_header\n".length;
+  const header = bytes.subarray(0, end).toString("latin1").split("\n");
+  const vertices = Number(header.find((l) => l.startsWith("element vertex")).split(" ")[2]);
+  const faces = Number(header.find((l) => l.startsWith("element face")).split(" ")[2]);
+  const floats = header.filter((l) => l.startsWith("property float")).length; // 6 + stride
+  const row = 4 * floats + 3;
+  const v = new DataView(bytes.buffer, bytes.byteOffset + end);
+  const out = [];
+  for (let i = 0; i < vertices; ++i) {
+    const at = i * row;
+    const f = (k) => v.getFloat32(at + (k < 6 ? 4 * k : 4 * k + 3), true);
+    out.push({
+      position: [f(0), f(1), f(2)],
+      normal: [f(3), f(4), f(5)],
+      sh: Array.from({ length: floats - 6 }, (_, k) => f(6 + k)),
+    });
+  }
+  return { vertices: out, faces };
+}
+
+for (const [name, args] of Object.entries(BAKES)) {
+  test(`every vertex of the ${name} bake decodes as prts export writes it`, () => {
+    const file = bake(dir, name, args);
+    const ply = path.join(dir, `${name}.ply`);
+    execFileSync(PRTS, ["export", file.path, "-o", ply]);
+    const expected = readPly(ply);
+    const { info, clusters } = readPrtsFile(file.bytes, draco);
+    const { stride } = info.meta;
+    const { positionOrigin: o, positionStep: step, shStep } = info.quant;
+    assert.equal(expected.vertices[0].sh.length, stride);
+    const grid = (p) => p.map((x, k) => Math.round((x - o[k]) / step)).join(",");
+    const ours = new Map();
+    let triangles = 0;
+    for (const c of clusters) {
+      const sh = dequantizeSh(info, c);
+      triangles += c.triangles.length / 3;
+      for (let v = 0; v < c.vertexCount; ++v) {
+        const p = [...c.positions.subarray(3 * v, 3 * v + 3)];
+        const key = grid(p);
+        if (!ours.has(key)) ours.set(key, []);
+        ours.get(key).push({ position: p, normal: [...c.normals.subarray(3 * v, 3 * v + 3)], sh: sh.subarray(v * stride, (v + 1) * stride), used: false });
+      }
+    }
+    assert.equal(triangles, expected.faces);
+    assert.equal(triangles, info.meta.triangleCount);
+    let worstSh = 0;
+    for (const e of expected.vertices) {
+      const candidates = ours.get(grid(e.position));
+      assert.ok(candidates, `no decoded vertex at ${e.position}`);
+      const close = (c) =>
+        c.position.every((x, k) => Math.abs(x - e.position[k]) <= step / 2) &&
+        c.normal.every((x, k) => Math.abs(x - e.normal[k]) <= 1e-6) &&
+        c.sh.every((x, k) => Math.abs(x - e.sh[k]) <= shStep[k] / 2);
+      const match = candidates.filter(close);
+      assert.ok(match.length > 0, `vertex at ${e.position}: no decoded copy with its normal and SH`);
+      for (const m of match) {
+        m.used = true;
+        for (let k = 0; k < stride; ++k) worstSh = Math.max(worstSh, Math.abs(m.sh[k] - e.sh[k]));
+      }
+    }
+    // Every decoded vertex is one the C++ reader wrote (seam copies included).
+    for (const list of ours.values()) for (const c of list) assert.ok(c.used, `decoded vertex at ${c.position} is not in the export`);
+    // Both readers compute min + q * step in single precision: the same bits.
+    assert.equal(worstSh, 0);
+  });
+}
+
+test("the stream reader fed in slices of any size hands over the same clusters as the whole-file reader", () => {
+  const file = bake(dir, "grey", BAKES.grey);
+  const whole = readPrtsFile(file.bytes, draco);
+  let seed = 7;
+  const random = () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+  for (const largest of [1, 17, 4096, file.bytes.length]) {
+    const reader = new PrtsStreamReader();
+    const got = [];
+    let held = 0;
+    for (let at = 0; at < file.bytes.length; ) {
+      const n = Math.max(1, Math.floor(random() * largest));
+      for (const { index, payload } of reader.push(file.bytes.subarray(at, at + n))) got.push(decodeCluster(draco, reader.info, index, payload));
+      held = Math.max(held, reader.pendingLength);
+      at += n;
+    }
+    reader.finish();
+    assert.equal(got.length, whole.clusters.length);
+    got.forEach((c, i) => {
+      assert.equal(c.index, i);
+      assert.deepEqual(c.positions, whole.clusters[i].positions);
+      assert.deepEqual(c.codes, whole.clusters[i].codes);
+      assert.deepEqual(c.triangles, whole.clusters[i].triangles);
+    });
+    // It holds at most the largest chunk plus one slice, never the file.
+    const largestChunk = Math.max(...reader.info.chunks.map((e) => 32 + Math.ceil(e.size / 16) * 16), 32 + 32 * reader.info.chunks.length);
+    assert.ok(held <= largestChunk + largest, `held ${held} bytes`);
+  }
+});
+
+test("the file's light, bounces and statistics come through", () => {
+  const file = bake(dir, "bounced", ["builtin:box-on-plane", "--rays", "16", "--bounces", "1"]);
+  const { info } = readPrtsFile(file.bytes, draco);
+  const cpp = JSON.parse(execFileSync(PRTS, ["info", file.path, "--json"]));
+  assert.equal(info.bounces, 1);
+  assert.equal(info.light.source, "sky");
+  assert.equal(info.light.coeffs.length, 3 * coeffCount(info.light.lmax));
+  assert.equal(info.meta.vertexCount, cpp.metadata.vertices ?? cpp.metadata.vertex_count);
+  assert.ok(JSON.parse(info.stats).triangles > 0);
+});
+
+test("a cluster that needs more than the decoder's heap limit is refused, and the heap stays under it", async () => {
+  // One cluster of about 58k vertices: Draco needs some 35 MB of heap to decode it.
+  const file = bake(dir, "large", [path.join(DATA, "bunny.obj"), "--rays", "16", "--budget", "110000"]);
+  const capped = await loadDracoDecoderNode({ maxHeapBytes: 20 << 20 });
+  assert.throws(() => readPrtsFile(file.bytes, capped), (e) => e instanceof PrtsError && /'GEOM' #0 .*20 MB heap/.test(e.message));
+  // Emscripten grows by up to 20 % past a request it allows, so the bound is 1.2 x the limit.
+  assert.ok(capped.HEAPU8.length <= 1.2 * (20 << 20), `heap ${capped.HEAPU8.length}`);
+  // The aborted module says so instead of decoding garbage; a fresh one with room decodes the file.
+  assert.throws(() => readPrtsFile(file.bytes, capped), /aborted on an earlier stream/);
+  const roomy = await loadDracoDecoderNode({ maxHeapBytes: 128 << 20 });
+  assert.ok(readPrtsFile(file.bytes, roomy).clusters[0].vertexCount > 50000);
+});
