@@ -14,8 +14,10 @@ target_link_libraries(prtbake PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohm
                                       prtbake_warnings)
 
 add_executable(prts_tool prts/main.cpp prts/info.cpp prts/verify.cpp prts/extract.cpp prts/export.cpp
-                         prts/view_setup.cpp prts/render.cpp prts/compare.cpp prts/light.cpp)
+                         prts/view_setup.cpp prts/render.cpp prts/compare.cpp prts/light.cpp prts/serve.cpp)
 set_target_properties(prts_tool PROPERTIES OUTPUT_NAME prts)
+# `prts view` runs the web viewer's server from this checkout (PRTS_VIEWER overrides it).
+target_compile_definitions(prts_tool PRIVATE PRTS_VIEWER_DIR="${PROJECT_SOURCE_DIR}/tools/viewer")
 target_link_libraries(prts_tool PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohmann_json::nlohmann_json
                                         prtbake_warnings)
 

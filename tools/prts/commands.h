@@ -38,6 +38,14 @@ struct ExportArgs {
   bool quantize = false;  // .glb: KHR_mesh_quantization
 };
 int Export(const std::string& path, const std::string& output, const ExportArgs& args, unsigned threads);
+// prts view: the web viewer's server (tools/viewer/server/serve.js, run by Node.js) on FILE.
+struct ServeArgs {
+  int port = 8750;
+  std::string host = "127.0.0.1";
+  double throttle = 0;            // bytes per second for the .prts, 0: unthrottled
+  std::vector<std::string> envs;  // NAME=SPEC, more lights to choose from
+};
+int Serve(const std::string& path, const ServeArgs& args);
 int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
            unsigned threads);
 int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,

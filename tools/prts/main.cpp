@@ -1,5 +1,5 @@
 // prts: inspects, validates, converts and renders .prts files; one file per subcommand beside
-// this one (info, verify, extract, export, render, compare).
+// this one (info, verify, extract, export, render, compare, light, view).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -142,6 +142,21 @@ int main(int argc, char** argv) {
   light->add_option("--image-width", light_args.image_width, "the --image map's width (height: half)")
       ->check(CLI::Range(8, 8192))
       ->capture_default_str();
+  prt::cli::ServeArgs serve_args;
+  CLI::App* view_cmd = app.add_subcommand(
+      "view", "serve the web viewer and FILE on http://127.0.0.1:PORT/ (relight it in a browser)");
+  view_cmd->add_option("file", path, ".prts file")->required();
+  view_cmd->add_option("--port", serve_args.port, "port (0: any free one)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  view_cmd->add_option("--host", serve_args.host, "address to bind (the default serves this machine only)")
+      ->capture_default_str();
+  view_cmd->add_option("--env", serve_args.envs,
+                       "NAME=SPEC: one more light to choose from (sky | constant:V | MAP.exr)");
+  view_cmd
+      ->add_option("--throttle", serve_args.throttle,
+                   "send the file at this many bytes/s, chunked (0: at once)")
+      ->check(CLI::NonNegativeNumber);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -157,6 +172,7 @@ int main(int argc, char** argv) {
     if (*light) return Light(light_args);
     if (*verify) return Verify(verify_paths, json, threads);
     if (*extract) return Extract(path, cluster, output);
+    if (*view_cmd) return Serve(path, serve_args);
     return Export(path, output, export_args, threads);
   });
 }

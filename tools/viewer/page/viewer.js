@@ -35,6 +35,20 @@ const report = (window.prtsViewer = {
     Object.assign(state, { yaw, pitch, exposure: String(exposure) });
     applyLight();
   },
+  // Draws `n` frames, each finished on the GPU before the next, turning the light a little each
+  // time (so every frame relights); resolves with the mean milliseconds per frame.
+  measureFrames(n = 30) {
+    const gl = renderer.getContext();
+    const pixel = new Uint8Array(4);
+    const start = performance.now();
+    for (let i = 0; i < n; ++i) {
+      state.yaw = (state.yaw + 3) % 180;
+      applyLight();
+      draw();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+    }
+    return (performance.now() - start) / n;
+  },
   state: "loading",
   error: null,
   clustersShown: 0,
@@ -44,6 +58,9 @@ const report = (window.prtsViewer = {
   firstClusterDrawnMs: null,
   loadedMs: null,
   decodeMs: 0,
+  uploadMs: 0,
+  responseMs: null,
+  firstClusterDecodedMs: null,
   frames: 0,
 });
 
@@ -69,12 +86,14 @@ background.visible = false;
 scene.add(background);
 if (params.get("panel") === "0") $("panel").classList.add("hidden");
 
+let frameWanted = false; // a frame is requested and not yet drawn
 function resize() {
   const [w, h] = fixedSize ? [Number(fixedSize[1]), Number(fixedSize[2])] : [innerWidth, innerHeight];
   renderer.setSize(w, h, !fixedSize);
   if (fixedSize) Object.assign(canvas.style, { width: `${w}px`, height: `${h}px` });
   camera.aspect = w / h;
   camera.updateProjectionMatrix();
+  requestRender();
 }
 addEventListener("resize", resize);
 resize();
@@ -161,6 +180,7 @@ function applyLight() {
   const e = state.exposure === "auto" ? state.autoExposure : 2 ** Number(state.exposure);
   o.exposure = e;
   background.material.uniforms.uExposure.value = e;
+  requestRender();
   $("yaw-value").textContent = `${state.yaw}°`;
   $("pitch-value").textContent = `${state.pitch}°`;
   $("exposure-value").textContent = state.exposure === "auto" ? "auto" : `${Number(state.exposure) >= 0 ? "+" : ""}${state.exposure}`;
@@ -197,6 +217,7 @@ async function chooseLight(name) {
   const light = state.lights.find((l) => l.name === name) ?? state.lights[0];
   if (!light) return;
   state.light = light;
+  state.autoExposure = undefined; // chosen again for this light
   $("light").value = light.name;
   background.material.uniforms.uMap.value = await mapOf(light);
   background.visible = $("background").checked;
@@ -213,8 +234,14 @@ $("wireframe").checked = params.get("wireframe") === "1";
 $("yaw").addEventListener("input", (e) => ((state.yaw = Number(e.target.value)), applyLight()));
 $("pitch").addEventListener("input", (e) => ((state.pitch = Number(e.target.value)), applyLight()));
 $("exposure").addEventListener("input", (e) => ((state.exposure = e.target.value), applyLight()));
-$("background").addEventListener("change", (e) => (background.visible = e.target.checked && !!state.light));
-$("wireframe").addEventListener("change", (e) => state.object && (state.object.showWireframe = e.target.checked));
+$("background").addEventListener("change", (e) => {
+  background.visible = e.target.checked && !!state.light;
+  requestRender();
+});
+$("wireframe").addEventListener("change", (e) => {
+  if (state.object) state.object.showWireframe = e.target.checked;
+  requestRender();
+});
 $("light").addEventListener("change", (e) => chooseLight(e.target.value));
 // Shift-drag turns the light; the orbit controls get every other drag.
 let drag = null;
@@ -300,6 +327,7 @@ async function load() {
     loadLights(),
     fetch(url),
   ]);
+  report.responseMs = performance.now();
   if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
   const { lights } = served;
   if (served.file && !params.get("file")) $("title").textContent = served.file;
@@ -332,11 +360,14 @@ async function load() {
       if (info.meta.lmax !== state.object.lmax)
         $("status").textContent = `showing bands 0-${state.object.lmax} of ${info.meta.lmax} (WebGL attribute limit)`;
     },
-    onCluster(cluster) {
+    onCluster(cluster, _, { decodeMs }) {
       const t0 = performance.now();
       state.object.addCluster(cluster);
       state.decoded.push(cluster);
-      report.decodeMs += performance.now() - t0;
+      report.decodeMs += decodeMs;
+      report.uploadMs += performance.now() - t0;
+      report.firstClusterDecodedMs ??= performance.now();
+      requestRender();
       if (!state.light) chooseLight(params.get("light") ?? "file");
       ++report.clustersShown;
     },
@@ -348,33 +379,37 @@ async function load() {
   });
   report.loadedMs = performance.now();
   report.vertices = state.object?.vertexCount ?? 0;
-  $("status").textContent = `${info.meta.clusterCount} clusters in ${(report.loadedMs / 1000).toFixed(2)} s`;
+  const n = info.meta.clusterCount;
+  $("status").textContent = `${n} cluster${n === 1 ? "" : "s"} in ${(report.loadedMs / 1000).toFixed(2)} s`;
   report.state = "ready";
 }
 
 // ---- drawing --------------------------------------------------------------------------------
+// Frames are drawn on demand (a cluster arrived, the light or the camera moved), so an idle page
+// costs nothing.
 
-let frameStart = performance.now();
-const frameTimes = [];
-function frame() {
-  const now = performance.now();
-  frameTimes.push(now - frameStart);
-  if (frameTimes.length > 60) frameTimes.shift();
-  frameStart = now;
-  controls.update();
+function draw() {
   camera.updateMatrixWorld();
   background.material.uniforms.uInverseViewProjection.value
     .multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse)
     .invert();
   renderer.render(scene, camera);
   ++report.frames;
-  report.frameMs = frameTimes.reduce((a, b) => a + b, 0) / frameTimes.length;
   if (report.clustersShown > 0 && report.firstClusterDrawnMs === null) {
     report.firstClusterDrawnMs = performance.now();
     report.bytesAtFirstCluster = report.received;
   }
-  requestAnimationFrame(frame);
 }
-requestAnimationFrame(frame);
+
+function requestRender() {
+  if (frameWanted) return;
+  frameWanted = true;
+  requestAnimationFrame(() => {
+    frameWanted = false;
+    draw();
+  });
+}
+controls.addEventListener("change", requestRender);
+requestRender();
 
 load().catch((e) => fail(e.message ?? String(e)));

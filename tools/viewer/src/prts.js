@@ -749,8 +749,8 @@ export class PrtsStreamReader {
 
 /**
  * Reads a .prts from a ReadableStream of Uint8Array (a fetch() body), decoding each cluster as
- * soon as its chunk is in. Calls onInfo(info) once the prefix is in, onCluster(cluster, info) per
- * decoded cluster in index order, and onProgress(received, total) after every slice. Resolves
+ * soon as its chunk is in. Calls onInfo(info) once the prefix is in, onCluster(cluster, info,
+ * { decodeMs }) per decoded cluster in index order, and onProgress(received, total) after every slice. Resolves
  * with the info when the file is complete; rejects with a PrtsError on the first bad byte.
  * Between clusters it yields to the event loop, so a page keeps drawing while a file arrives.
  */
@@ -769,7 +769,9 @@ export async function streamPrts(stream, draco, { onInfo, onCluster, onProgress 
       }
       onProgress?.(reader.received, reader.header ? reader.header.fileSize : 0);
       for (const { index, payload } of ready) {
-        onCluster?.(decodeCluster(draco, reader.info, index, payload), reader.info);
+        const start = performance.now();
+        const cluster = decodeCluster(draco, reader.info, index, payload);
+        onCluster?.(cluster, reader.info, { decodeMs: performance.now() - start });
         await new Promise((resolve) => setTimeout(resolve, 0));
       }
     }

@@ -55,6 +55,20 @@ async function pixels(page) {
   return { width, height, rgba: new Uint8Array(Buffer.from(rgba, "base64")) };
 }
 
+// The pixels the mesh covers (the page drew no background: black), two pixels in from its
+// silhouette, where antialiasing differs between the two renderers.
+function meshInterior(img) {
+  const mask = new Uint8Array(img.width * img.height);
+  const lit = (i) => img.rgba[4 * i] + img.rgba[4 * i + 1] + img.rgba[4 * i + 2] > 0;
+  for (let y = 2; y < img.height - 2; ++y)
+    for (let x = 2; x < img.width - 2; ++x) {
+      let inside = true;
+      for (let dy = -2; dy <= 2 && inside; ++dy) for (let dx = -2; dx <= 2 && inside; ++dx) inside = lit((y + dy) * img.width + x + dx);
+      mask[y * img.width + x] = inside;
+    }
+  return mask;
+}
+
 const luminance = (img, i) => 0.2126 * img.rgba[4 * i] + 0.7152 * img.rgba[4 * i + 1] + 0.0722 * img.rgba[4 * i + 2];
 
 // Mean brightness of each cell of an 8 x 6 grid over the pixels in `mask`.
@@ -111,14 +125,7 @@ test("turning the light changes the picture as prts render --light-rotate change
     theirs[yaw] = readPng(png);
   }
   // Compare over the mesh only (the page drew no background), away from its silhouette.
-  const mask = new Uint8Array(W * H);
-  const lit = (img, i) => img.rgba[4 * i] + img.rgba[4 * i + 1] + img.rgba[4 * i + 2] > 0;
-  for (let y = 2; y < H - 2; ++y)
-    for (let x = 2; x < W - 2; ++x) {
-      let inside = true;
-      for (let dy = -2; dy <= 2 && inside; ++dy) for (let dx = -2; dx <= 2 && inside; ++dx) inside = lit(ours[0], (y + dy) * W + x + dx);
-      mask[y * W + x] = inside;
-    }
+  const mask = meshInterior(ours[0]);
   const r = (img) => regions(img, mask);
   const [o0, o1, t0, t1] = [r(ours[0]), r(ours[120]), r(theirs[0]), r(theirs[120])];
   const cells = o0.map((_, c) => c).filter((c) => o0[c] !== null);
@@ -134,6 +141,30 @@ test("turning the light changes the picture as prts render --light-rotate change
   const moved = theirChange.filter((d) => Math.abs(d) > 5).length;
   assert.ok(moved >= 4, `the turn should visibly move the light (${moved} cells changed by more than 5 levels)`);
   theirChange.forEach((d, i) => Math.abs(d) > 5 && assert.equal(Math.sign(ourChange[i]), Math.sign(d), `cell ${cells[i]}: ${ourChange[i]} against ${d}`));
+  await page.close();
+});
+
+test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, channel by channel", async () => {
+  const rgb = bake(dir, "rgb", ["builtin:sphere-on-plane", "--rays", "32", "--albedo", "0.9,0.3,0.2", "--lmax", "2", "--budget", "6000", "--cluster-vertices", "800"]);
+  const exposure = 0.5;
+  const { page } = await open(await serve(rgb.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}&yaw=30`);
+  const ours = await pixels(page);
+  const png = path.join(dir, "rgb.png");
+  execFileSync(PRTS, ["render", rgb.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--light-rotate", "30", "--quiet"]);
+  const theirs = readPng(png);
+  const mask = meshInterior(ours);
+  let compared = 0;
+  for (let channel = 0; channel < 3; ++channel) {
+    const one = (img) => ({ ...img, rgba: img.rgba.map((v, i) => (i % 4 === 3 ? 255 : i % 4 === channel ? v : 0)) });
+    const weights = [0.2126, 0.7152, 0.0722][channel];
+    const [a, b] = [regions(one(ours), mask), regions(one(theirs), mask)];
+    a.forEach((v, c) => {
+      if (v === null || b[c] === null) return;
+      ++compared;
+      assert.ok(Math.abs(v - b[c]) / weights < 4, `channel ${channel}, cell ${c}: page ${(v / weights).toFixed(1)}, prts render ${(b[c] / weights).toFixed(1)}`);
+    });
+  }
+  assert.ok(compared >= 30, `${compared} cells compared`);
   await page.close();
 });
 

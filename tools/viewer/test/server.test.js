@@ -165,3 +165,17 @@ test("started from the command line it prints where it serves and stops on SIGTE
   child.kill("SIGTERM");
   assert.equal(await new Promise((resolve) => child.on("exit", resolve)), 0);
 });
+
+test("prts view runs this server on the file and prints its address", async () => {
+  const child = spawn(PRTS, ["view", file.path, "--port", "0"]);
+  const line = await new Promise((resolve) => child.stdout.once("data", (d) => resolve(d.toString())));
+  const url = /at (http:\/\/127\.0\.0\.1:\d+\/)/.exec(line)[1];
+  const body = new Uint8Array(await (await fetch(url + "file.prts")).arrayBuffer());
+  assert.deepEqual(body, file.bytes);
+  assert.equal((await fetch(url + "lights.json").then((r) => r.json())).lights.length, 4);
+  child.kill("SIGTERM");
+  assert.equal(await new Promise((resolve) => child.on("exit", resolve)), 0);
+  const missing = spawnSync(PRTS, ["view", path.join(dir, "missing.prts")]);
+  assert.equal(missing.status, 2);
+  assert.match(missing.stderr.toString(), /prts view: error: .*missing\.prts/);
+});
