@@ -29,6 +29,8 @@ find_package(PNG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 find_package(Eigen3 3.4 CONFIG REQUIRED)
+# Optional: distributed baking (prtbake under mpirun or srun); without it prtbake runs alone.
+find_package(MPI COMPONENTS CXX)
 # Debian's libstb-dev: stb's headers and a library with their implementations (textures).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)

@@ -168,7 +168,7 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
 
 double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
 
-Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress) {
+Status CheckBake(const Scene& scene, const BakeOptions& options) {
   PRT_RETURN_IF_ERROR(CheckBakeOptions(options));
   if (Status s = CheckScene(scene); !s.ok())
     return Status(s.code(), (options.source.input.empty() ? "" : options.source.input + ": ") + s.message());
@@ -180,6 +180,11 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
                         std::to_string(int64_t(need / 1048576)) + " MiB, more than the " +
                         std::to_string(int64_t(options.max_memory_bytes / 1048576)) + " MiB allowed");
   }
+  return Status::Ok();
+}
+
+Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress) {
+  PRT_RETURN_IF_ERROR(CheckBake(scene, options));
   GraphState state;
   BakeResult result;
   result.scene = std::move(scene);
@@ -205,6 +210,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   });
   const auto transfer = node("transfer", [&]() -> Status {
     result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get());
+    result.context.distribution = options.distribution;
     result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
     return {};
   });
@@ -338,6 +344,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   start.try_put(tbb::flow::continue_msg());
   graph.wait_for_all();
 
+  // What the caller traces afterwards (renders) is its own process's work, not a collective.
+  result.context.distribution = nullptr;
   result.wall_seconds = state.Seconds();
   PRT_RETURN_IF_ERROR(state.failure());
   if (options.final_rays) result.rays = options.refine ? result.final_rays_.get() : result.surface_rays.get();

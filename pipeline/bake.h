@@ -81,6 +81,10 @@ struct BakeOptions {
   bool final_rays = true;
   // Refuse, before any work, a bake whose EstimatedPeakBytes exceeds this; 0: no limit.
   double max_memory_bytes = 0;
+  // Set: the ray stages are spread over the processes of a distributed bake, each of which runs
+  // this same bake (core/distribution.h); the result is the same on every process and the same
+  // as without. Null: this process traces everything.
+  Distribution* distribution = nullptr;
   BakeSource source;
 };
 
@@ -136,7 +140,12 @@ inline constexpr double kMaxCoordinate = 1e15, kMinExtent = 1e-5;
 // triangles, or coordinates outside the range above.
 Status CheckScene(const Scene& scene);
 
-// Runs the graph above on `scene` after CheckBakeOptions, CheckScene and the memory check. Fails with the
+// CheckBakeOptions, CheckScene (naming the input) and, with max_memory_bytes, the memory
+// estimate: what RunBake refuses before any work. A distributed bake runs it on every process
+// and agrees on the verdict before the first exchange.
+Status CheckBake(const Scene& scene, const BakeOptions& options);
+
+// Runs the graph above on `scene` after CheckBake. Fails with the
 // first failing node's status; once a node has failed, every node not yet started skips its
 // work (not only the failed node's successors).
 Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress = {});

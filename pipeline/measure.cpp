@@ -21,9 +21,14 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     total += TriangleArea(scene, t);
     cumulative[t] = total;
   }
-  std::vector<double> terr(samples), rerr(samples), tnorm(samples), rnorm(samples);
-  std::vector<size_t> rays(samples);
-  tbb::parallel_for(size_t(0), samples, [&](size_t i) {
+  // One record per sample, so that a distributed measurement gathers them in one exchange.
+  struct Sample {
+    double terr, rerr, tnorm, rnorm;
+    uint64_t rays;
+  };
+  std::vector<Sample> sample(samples);
+  const Block own = OwnBlock(ctx.distribution, samples);
+  tbb::parallel_for(own.lo, own.hi, [&](size_t i) {
     std::vector<float> weights(ctx.directions.size()), truth(stride), interp(stride, 0.0f);
     const double target = (double(i) + 0.5) / double(samples) * total;
     const size_t t = std::min<size_t>(
@@ -37,30 +42,32 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
       const float* tv = transfer.vertex(scene.triangles[3 * t + k]);
       for (size_t q = 0; q < stride; ++q) interp[q] += b[k] * tv[q];
     }
-    rays[i] = PointTransfer(ctx, p, n, albedo, truth.data(), weights);
+    Sample& out_i = sample[i];
+    out_i.rays = PointTransfer(ctx, p, n, albedo, truth.data(), weights);
     double d2 = 0;
     for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - truth[q]) * (interp[q] - truth[q]);
-    terr[i] = std::sqrt(d2);
-    tnorm[i] = Norm(truth.data(), stride);
+    out_i.terr = std::sqrt(d2);
+    out_i.tnorm = Norm(truth.data(), stride);
     const auto li = ExitRadiance(light, interp.data(), transfer.channels);
     const auto lt = ExitRadiance(light, truth.data(), transfer.channels);
     double r2 = 0, l2 = 0;
     for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
-    rerr[i] = std::sqrt(r2);
-    rnorm[i] = std::sqrt(l2);
+    out_i.rerr = std::sqrt(r2);
+    out_i.rnorm = std::sqrt(l2);
   });
-  double tscale = *std::max_element(tnorm.begin(), tnorm.end());
+  if (ctx.distribution) ctx.distribution->Gather(sample.data(), samples, sizeof(Sample), 1);
+  double tscale = 0, rscale = 1e-30;
+  for (const Sample& x : sample) tscale = std::max(tscale, x.tnorm), rscale = std::max(rscale, x.rnorm);
   for (size_t v = 0; v < scene.vertex_count(); ++v)
     tscale = std::max(tscale, Norm(transfer.vertex(v), stride));
-  const double rscale = std::max(*std::max_element(rnorm.begin(), rnorm.end()), 1e-30);
   tscale = std::max(tscale, 1e-30);
   double tsum = 0, rsum = 0;
-  for (size_t i = 0; i < samples; ++i) {  // index order: the same sums for any thread count
-    tsum += terr[i] * terr[i];
-    rsum += rerr[i] * rerr[i];
-    out.transfer_max = std::max(out.transfer_max, terr[i] / tscale);
-    out.radiance_max = std::max(out.radiance_max, rerr[i] / rscale);
-    out.rays_cast += rays[i];
+  for (const Sample& x : sample) {  // index order: the same sums for any thread or process count
+    tsum += x.terr * x.terr;
+    rsum += x.rerr * x.rerr;
+    out.transfer_max = std::max(out.transfer_max, x.terr / tscale);
+    out.radiance_max = std::max(out.radiance_max, x.rerr / rscale);
+    out.rays_cast += x.rays;
   }
   out.transfer_rms = std::sqrt(tsum / double(samples)) / tscale;
   out.radiance_rms = std::sqrt(rsum / double(samples)) / rscale;

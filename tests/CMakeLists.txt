@@ -61,3 +61,13 @@ foreach(suite reader damage sh server browser)
                                         $<TARGET_FILE:prts_tool> ${suite})
 endforeach()
 set_tests_properties(viewer.browser PROPERTIES TIMEOUT 400)
+# Distributed baking: prtbake under mpirun, byte-identical to one process (tests/mpi_test.sh).
+find_program(MPIRUN mpirun)
+if(MPI_CXX_FOUND AND MPIRUN)
+  foreach(case box_refined bunny clusters_bounces_measure stats_agree bad_input one_rank_fails killed_rank)
+    add_test(NAME mpi.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh ${case} $<TARGET_FILE:prtbake>
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/data)
+  endforeach()
+  # The ranks share this machine's cores with each other and the other tests.
+  set_tests_properties(mpi.clusters_bounces_measure mpi.killed_rank PROPERTIES RUN_SERIAL TRUE)
+endif()

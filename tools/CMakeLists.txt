@@ -9,9 +9,14 @@ add_library(prt_cli STATIC cli_common.cpp)
 target_include_directories(prt_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prt_cli PUBLIC prts CLI11::CLI11 PRIVATE prt_core prt_io prtbake_warnings)
 
-add_executable(prtbake prtbake.cpp)
+# prtbake runs alone or as the ranks of an MPI job (processes.cpp); MPI is built in when found.
+add_executable(prtbake prtbake.cpp processes.cpp)
 target_link_libraries(prtbake PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlohmann_json::nlohmann_json
                                       prtbake_warnings)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(prtbake PRIVATE PRTBAKE_WITH_MPI)
+  target_link_libraries(prtbake PRIVATE MPI::MPI_CXX)
+endif()
 
 add_executable(prts_tool prts/main.cpp prts/info.cpp prts/verify.cpp prts/extract.cpp prts/export.cpp
                          prts/view_setup.cpp prts/render.cpp prts/compare.cpp prts/light.cpp prts/serve.cpp)

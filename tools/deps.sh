@@ -6,7 +6,8 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 packages=(cmake ninja-build ccache g++ libembree-dev libcgal-dev libglm-dev libdraco-dev draco
   libopenexr-dev libimath-dev openexr libtbb-dev libcli11-dev nlohmann-json3-dev libzstd-dev
-  libgtest-dev libbenchmark-dev libpng-dev pkg-config clang libclang-rt-14-dev libeigen3-dev libstb-dev python3)
+  libgtest-dev libbenchmark-dev libpng-dev pkg-config clang libclang-rt-14-dev libeigen3-dev libstb-dev python3
+  libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

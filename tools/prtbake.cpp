@@ -20,6 +20,7 @@
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
 #include "tools/cli_common.h"
+#include "tools/processes.h"
 #include "tools/view/render.h"
 
 namespace {
@@ -183,12 +184,14 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
   return Status::Ok();
 }
 
-// Bakes `args.input` into its outputs; the first failure, said as prtbake says it.
-Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light) {
+// Bakes `args.input` into its outputs; the first failure, said as prtbake says it. Distributed,
+// every process runs this: the first one alone speaks and writes, the others trace their share.
+Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::Processes& processes) {
   const prt::Stopwatch total;
-  const prt::ProgressFn progress = prt::MakeProgressBar(!args.quiet);
+  const bool leader = processes.leader(), quiet = args.quiet || !leader;
+  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
   const auto say = [&](const std::string& line) {
-    if (!args.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+    if (!quiet) std::fprintf(stderr, "%s\n", line.c_str());
   };
   const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
 
@@ -208,32 +211,47 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light) {
       !s.ok())
     return s;
 
-  // load
+  // load; every process checks what it loaded, and they agree before the first exchange, so a
+  // file one process cannot read ends them all with one message
   const prt::Stopwatch loading;
   Result<prt::Scene> scene = Load(args, options, light);
-  if (!scene.ok()) return scene.status();
+  Status ready = scene.ok() ? prt::CheckBake(scene.value(), options) : scene.status();
+  std::optional<prt::AtomicFile> file;
+  if (ready.ok() && leader) {
+    file.emplace(options.source.output);
+    ready = file->Open();
+    options.output = file->file();
+  }
+  if (Status agreed = processes.Agree(ready); !agreed.ok()) return agreed;
+  options.distribution = processes.distribution();
   std::map<std::string, double> seconds = {{"load", loading.Seconds()}};
   for (const std::string& w : options.source.warnings)
-    if (!args.quiet) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
+    if (!quiet) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
   if (options.source.degenerate_dropped)
     say("dropped " + std::to_string(options.source.degenerate_dropped) + " degenerate triangles");
   say("loaded " + args.input + ": " + std::to_string(scene->vertex_count()) + " vertices, " +
       std::to_string(scene->triangle_count()) + " triangles");
 
-  // bake, into the .prts file
-  prt::AtomicFile file(options.source.output);
-  if (Status s = file.Open(); !s.ok()) return s;
-  options.output = file.file();
+  // bake, into the .prts file (the first process's)
   Result<prt::BakeResult> baked = prt::RunBake(std::move(scene).value(), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) {
     const Status& s = baked.status();
-    return (
+    const Status said =
         s.code() == prt::StatusCode::kOutOfMemory
             ? Status(s.code(), s.message() + " (--max-memory); lower --budget or --lmax, or split the scene")
-            : s);
+            : s;
+    // The checks above passed everywhere, so this is this process's alone, met while the others
+    // may be waiting for its share: it ends the job (the file is never committed).
+    if (processes.size() > 1) {
+      std::fprintf(stderr, "prtbake: error: process %d of %d: %s\n", processes.rank(), processes.size(),
+                   said.message().c_str());
+      processes.Abort(said.exit_code());
+    }
+    return said;
   }
-  if (Status s = file.Commit(); !s.ok()) return s;
+  if (!leader) return Status::Ok();
+  if (Status s = file->Commit(); !s.ok()) return s;
   const prt::BakeResult& bake = baked.value();
   const double tracing = bake.TracingSeconds();
   say("transfer: " + std::to_string(bake.rays_cast) + " rays in " + std::to_string(tracing) + " s (" +
@@ -261,13 +279,16 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light) {
   if (!args.render.empty()) say("wrote " + args.render);
   if (!args.export_ply.empty()) say("wrote " + args.export_ply);
   seconds["total"] = total.Seconds();
+  nlohmann::ordered_json run = prt::DescribeRun(options, bake, threads, seconds);
+  run["processes"] = processes.size();
+  if (const prt::Distribution* d = processes.distribution()) {
+    const prt::Distribution::Traffic t = d->traffic();
+    run["exchanges"] = {{"count", t.exchanges}, {"bytes_received", t.bytes_received}, {"seconds", t.seconds}};
+  }
   if (args.stats == "-") {
-    std::printf("%s\n", prt::DescribeRun(options, bake, threads, seconds).dump(2).c_str());
+    std::printf("%s\n", run.dump(2).c_str());
   } else if (!args.stats.empty()) {
-    if (Status s = prt::WriteFileAtomically(args.stats,
-                                            prt::DescribeRun(options, bake, threads, seconds).dump(2) + "\n");
-        !s.ok())
-      return s;
+    if (Status s = prt::WriteFileAtomically(args.stats, run.dump(2) + "\n"); !s.ok()) return s;
   }
   return Status::Ok();
 }
@@ -294,8 +315,12 @@ Result<std::vector<std::string>> BatchInputs(const Args& args) {
 // A batch: every input baked into --out-dir as STEM.prts with STEM.stats.json, under one
 // environment projected once; a failure is reported and the rest still baked. Writes
 // DIR/summary.json; exit 0 only when every input baked.
-int RunBatch(const Args& args) {
+int RunBatch(const Args& args, prt::Processes& processes) {
   const auto fail = [](const Status& s) { return prt::ReportError("prtbake", s); };
+  if (processes.size() > 1)
+    return processes.leader() ? fail(prt::Unsupported("--out-dir: a batch runs in one process; a distributed "
+                                                      "bake takes one input (run one job per input)"))
+                              : 2;
   for (const auto& [flag, value] :
        {std::pair{"-o", args.output}, std::pair{"--render", args.render},
         std::pair{"--export-ply", args.export_ply}, std::pair{"--stats", args.stats}})
@@ -334,7 +359,7 @@ int RunBatch(const Args& args) {
                 ".stats.json";
     if (!args.quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, inputs.size(), job.input.c_str());
     const prt::Stopwatch clock;
-    const Status s = BakeOne(job, light);
+    const Status s = BakeOne(job, light, processes);
     nlohmann::ordered_json r = {{"input", job.input}, {"ok", s.ok()}, {"seconds", clock.Seconds()}};
     if (s.ok()) {
       r["output"] = job.output;
@@ -357,16 +382,20 @@ int RunBatch(const Args& args) {
   return worst;
 }
 
-int Run(const Args& args) {
+int Run(const Args& args, prt::Processes& processes) {
   const int threads = args.threads > 0 ? args.threads : tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-  if (!args.out_dir.empty()) return RunBatch(args);
+  // Every process of a distributed bake meets the same failures in what follows; the first says it.
+  const auto fail = [&](const Status& s) {
+    return processes.leader() ? prt::ReportError("prtbake", s) : s.exit_code();
+  };
+  if (!args.out_dir.empty()) return RunBatch(args, processes);
   if (args.inputs.size() != 1 || !args.inputs_from.empty())
-    return prt::ReportError("prtbake", prt::InvalidInput("several inputs need --out-dir (a batch)"));
+    return fail(prt::InvalidInput("several inputs need --out-dir (a batch)"));
   Args one = args;
   one.input = args.inputs[0];
-  const Status s = BakeOne(one, std::nullopt);
-  return s.ok() ? 0 : prt::ReportError("prtbake", s);
+  const Status s = BakeOne(one, std::nullopt, processes);
+  return s.ok() ? 0 : fail(s);
 }
 
 // CLI11 checks for what its own let through: NaN (every comparison with it is false) and
@@ -392,6 +421,8 @@ std::string EstimatorChoices() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  Result<std::unique_ptr<prt::Processes>> processes = prt::Processes::Start(&argc, &argv);
+  if (!processes.ok()) return prt::ReportError("prtbake", processes.status());
   CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
   Args args;
   app.add_option(
@@ -495,10 +526,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (!processes.value()->leader()) return e.get_exit_code() == 0 ? 0 : 2;
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
   return prt::RunReportingExceptions(
-      "prtbake", [&] { return Run(args); },
+      "prtbake", [&] { return Run(args, *processes.value()); },
       ": lower --budget or --lmax (--max-memory refuses bakes estimated not to fit)");
 }

@@ -55,12 +55,13 @@ size_t BouncePass(const TransferContext& ctx, const RayScene& rays, const Scene&
   const size_t count = scene.vertex_count(), stride = prev.stride();
   next.resize(count * stride);
   constexpr size_t kGroup = RayScene::kPacket, kChunk = 8;
-  const size_t groups = (count + kGroup - 1) / kGroup;
+  const Block own = OwnBlock(ctx.distribution, count, kGroup);
+  const size_t first_group = own.lo / kGroup, groups = (own.hi + kGroup - 1) / kGroup;
   const DirectionSet& d = ctx.directions;
   const size_t n = d.size();
   std::atomic<size_t> cast_total{0}, done{0};
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, groups, kChunk), [&](const tbb::blocked_range<size_t>& range) {
+      tbb::blocked_range<size_t>(first_group, groups, kChunk), [&](const tbb::blocked_range<size_t>& range) {
         std::vector<double> sum(kGroup * stride);
         size_t cast = 0, points = 0;
         for (size_t g = range.begin(); g != range.end(); ++g) {
@@ -99,9 +100,11 @@ size_t BouncePass(const TransferContext& ctx, const RayScene& rays, const Scene&
         }
         cast_total += cast;
         const size_t now = done += points;
-        if (progress) progress(stage, now, count);
+        if (progress) progress(stage, now, own.size());
       });
-  return cast_total;
+  if (!ctx.distribution) return cast_total;
+  ctx.distribution->Gather(next.data(), count, stride * sizeof(float), kGroup);
+  return ctx.distribution->Sum(cast_total);
 }
 
 size_t PointGather(const TransferContext& ctx, const GatherSource& source, const float position[3],

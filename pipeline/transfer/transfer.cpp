@@ -232,12 +232,14 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
   // one Embree packet of parallel rays from nearby origins: coherent, so cheaper per ray than
   // single queries, and with the same answers (tested), so the grouping cannot change a result.
   constexpr size_t kGroup = RayScene::kPacket, kChunk = 8;  // groups per task
-  const size_t groups = (count + kGroup - 1) / kGroup;
+  // Distributed, this process traces its block of whole groups and gathers the rest.
+  const Block own = OwnBlock(ctx.distribution, count, kGroup);
+  const size_t first_group = own.lo / kGroup, groups = (own.hi + kGroup - 1) / kGroup;
   const bool shadowed = ctx.options.mode == TransferMode::kShadowed;
   const DirectionSet& d = ctx.directions;
   const size_t n = d.size();
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, groups, kChunk), [&](const tbb::blocked_range<size_t>& range) {
+      tbb::blocked_range<size_t>(first_group, groups, kChunk), [&](const tbb::blocked_range<size_t>& range) {
         std::vector<float> weights(kGroup * n);
         size_t cast = 0, points = 0;
         for (size_t g = range.begin(); g != range.end(); ++g) {
@@ -286,9 +288,11 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
         }
         rays += cast;
         const size_t now = done += points;
-        if (progress) progress(stage, now, count);
+        if (progress) progress(stage, now, own.size());
       });
-  return rays;
+  if (!ctx.distribution) return rays;
+  ctx.distribution->Gather(out, count, stride * sizeof(float), kGroup);
+  return ctx.distribution->Sum(rays);
 }
 
 size_t ComputeTransfer(const TransferContext& ctx, const Scene& scene, size_t first, Transfer& transfer,

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pipeline/core/directions.h"
+#include "pipeline/core/distribution.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
 #include "pipeline/transfer/raycast.h"
@@ -136,6 +137,9 @@ struct TransferContext {
   // Set: PointTransfer and TracePoints give the total transfer with this source's bounces
   // (refinement on the bounced transfer, its measurement, the reference); null: the direct one.
   const GatherSource* gather = nullptr;
+  // Set: TracePoints, the bounce passes and the measurement trace this process's block of their
+  // points and gather the rest from the other processes (core/distribution.h).
+  Distribution* distribution = nullptr;
 };
 
 // The origin of the ray in direction j from the point (position, unit normal) with `sectors`.

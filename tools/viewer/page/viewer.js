@@ -180,6 +180,7 @@ function applyLight() {
   const e = state.exposure === "auto" ? state.autoExposure : 2 ** Number(state.exposure);
   o.exposure = e;
   background.material.uniforms.uExposure.value = e;
+  Object.assign(report, { light: state.light.name, yaw: state.yaw, pitch: state.pitch, exposure: e });
   requestRender();
   $("yaw-value").textContent = `${state.yaw}°`;
   $("pitch-value").textContent = `${state.pitch}°`;
@@ -213,15 +214,19 @@ function autoExposure(object, light) {
   return k > 0 ? 0.7 / k : 1;
 }
 
+// Lights the mesh at once; the map behind it follows when it has loaded.
 async function chooseLight(name) {
   const light = state.lights.find((l) => l.name === name) ?? state.lights[0];
   if (!light) return;
   state.light = light;
   state.autoExposure = undefined; // chosen again for this light
   $("light").value = light.name;
-  background.material.uniforms.uMap.value = await mapOf(light);
-  background.visible = $("background").checked;
   applyLight();
+  const map = await mapOf(light);
+  if (state.light !== light) return; // another light was chosen meanwhile
+  background.material.uniforms.uMap.value = map;
+  background.visible = $("background").checked;
+  requestRender();
 }
 
 // ---- controls -------------------------------------------------------------------------------
@@ -368,7 +373,7 @@ async function load() {
       report.uploadMs += performance.now() - t0;
       report.firstClusterDecodedMs ??= performance.now();
       requestRender();
-      if (!state.light) chooseLight(params.get("light") ?? "file");
+      if (!state.light) state.lightChosen = chooseLight(params.get("light") ?? "file");
       ++report.clustersShown;
     },
     onProgress(received, total) {
@@ -378,6 +383,7 @@ async function load() {
     },
   });
   report.loadedMs = performance.now();
+  await state.lightChosen; // "ready" means lit, with its map behind
   report.vertices = state.object?.vertexCount ?? 0;
   const n = info.meta.clusterCount;
   $("status").textContent = `${n} cluster${n === 1 ? "" : "s"} in ${(report.loadedMs / 1000).toFixed(2)} s`;

@@ -149,6 +149,7 @@ test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, chan
   const exposure = 0.5;
   const { page } = await open(await serve(rgb.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}&yaw=30`);
   const ours = await pixels(page);
+  const shown = await page.evaluate(() => JSON.stringify(window.prtsViewer));
   const png = path.join(dir, "rgb.png");
   execFileSync(PRTS, ["render", rgb.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--light-rotate", "30", "--quiet"]);
   const theirs = readPng(png);
@@ -161,7 +162,7 @@ test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, chan
     a.forEach((v, c) => {
       if (v === null || b[c] === null) return;
       ++compared;
-      assert.ok(Math.abs(v - b[c]) / weights < 4, `channel ${channel}, cell ${c}: page ${(v / weights).toFixed(1)}, prts render ${(b[c] / weights).toFixed(1)}`);
+      assert.ok(Math.abs(v - b[c]) / weights < 4, `channel ${channel}, cell ${c}: page ${(v / weights).toFixed(1)}, prts render ${(b[c] / weights).toFixed(1)}; the page: ${shown}`);
     });
   }
   assert.ok(compared >= 30, `${compared} cells compared`);
