@@ -754,13 +754,24 @@ export class PrtsStreamReader {
  * with the info when the file is complete; rejects with a PrtsError on the first bad byte.
  * Between clusters it yields to the event loop, so a page keeps drawing while a file arrives.
  */
-export async function streamPrts(stream, draco, { onInfo, onCluster, onProgress } = {}) {
+export async function streamPrts(stream, draco, { onInfo, onCluster, onProgress, stallMs = 30000 } = {}) {
   const reader = new PrtsStreamReader();
   const source = stream.getReader();
   let announced = false;
+  // A download that stops sending is reported, not waited on for ever.
+  const read = () => {
+    let timer;
+    const stalled = new Promise((_, reject) => {
+      timer = setTimeout(
+        () => reject(bad(`the download stalled: no bytes for ${stallMs / 1000} s after byte ${reader.received}`)),
+        stallMs,
+      );
+    });
+    return Promise.race([source.read(), stalled]).finally(() => clearTimeout(timer));
+  };
   try {
     for (;;) {
-      const { value, done } = await source.read();
+      const { value, done } = await read();
       if (done) break;
       const ready = reader.push(value);
       if (reader.info && !announced) {

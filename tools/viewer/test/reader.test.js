@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import path from "node:path";
-import { readPrtsFile, dequantizeSh, PrtsStreamReader, decodeCluster, coeffCount, PrtsError } from "../src/prts.js";
+import { readPrtsFile, dequantizeSh, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
 import { BAKES, DATA, PRTS, bake, scratch } from "./helpers.js";
 
@@ -133,4 +133,24 @@ test("a cluster that needs more than the decoder's heap limit is refused, and th
   assert.throws(() => readPrtsFile(file.bytes, capped), /aborted on an earlier stream/);
   const roomy = await loadDracoDecoderNode({ maxHeapBytes: 128 << 20 });
   assert.ok(readPrtsFile(file.bytes, roomy).clusters[0].vertexCount > 50000);
+});
+
+test("streamPrts hands over clusters as their chunks arrive, and reports a stalled download", async () => {
+  const file = bake(dir, "grey", BAKES.grey);
+  const half = Math.floor(file.bytes.length / 2);
+  const shown = [];
+  // The first half arrives, then nothing more.
+  const stalled = new ReadableStream({
+    start(controller) {
+      controller.enqueue(file.bytes.slice(0, half));
+    },
+  });
+  const start = performance.now();
+  await assert.rejects(
+    streamPrts(stalled, draco, { onCluster: (c) => shown.push(c.index), stallMs: 300 }),
+    (e) => e instanceof PrtsError && new RegExp(`stalled: no bytes for 0.3 s after byte ${half}`).test(e.message),
+  );
+  assert.ok(performance.now() - start < 5000);
+  assert.ok(shown.length > 0, "the clusters inside the first half were handed over");
+  assert.ok(shown.length < readPrtsFile(file.bytes, draco).clusters.length);
 });
