@@ -298,7 +298,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     PRT_ASSIGN_OR_RETURN(result.written,
                          WritePrts(mesh, result.transfer, DescribeMetadata(options, result), options.compress,
                                    DescribeBake(options, result).dump(), options.output, progress,
-                                   baked_light ? &*baked_light : nullptr));
+                                   baked_light ? &*baked_light : nullptr, options.distribution));
     return {};
   });
 
@@ -337,7 +337,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*light, *measure);
     last = measure.get();
   }
-  if (options.output) {
+  // Distributed, every process encodes its share of the clusters; the one with the file writes.
+  if (options.output || (options.distribution && options.distribution->size() > 1)) {
     tbb::flow::make_edge(*last, *compress);
     if (options.has_light()) tbb::flow::make_edge(*light, *compress);  // LGHT holds its projection
   }

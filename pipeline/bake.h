@@ -74,7 +74,7 @@ struct BakeOptions {
   size_t measure_samples = 0;
   CompressOptions compress;
   // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
-  // compress node.
+  // compress node (distributed: this process encodes its share and another one writes).
   std::FILE* output = nullptr;
   // Build `BakeResult::rays` over the final mesh (renders need its triangles). Off saves a BVH
   // build after refinement; the input surface's structure (`context.rays`) is always kept.

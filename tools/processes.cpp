@@ -56,6 +56,36 @@ class MpiDistribution final : public Distribution {
     traffic_.seconds += clock.Seconds();
   }
 
+  // Item by item, point to point: a cluster's bytes fit MPI's int count where a whole block
+  // might not, and messages between two processes arrive in the order they were sent.
+  std::vector<std::vector<uint8_t>> GatherToFirst(std::vector<std::vector<uint8_t>> own,
+                                                  size_t count) override {
+    const Stopwatch clock;
+    std::vector<std::vector<uint8_t>> all;
+    if (rank_ != 0) {
+      for (std::vector<uint8_t>& item : own)
+        MPI_Send(item.data(), int(item.size()), MPI_BYTE, 0, 0, MPI_COMM_WORLD);
+    } else {
+      all = std::move(own);
+      all.resize(count);
+      for (int r = 1; r < size_; ++r) {
+        const Block b = BlockOf(count, r, size_);
+        for (size_t i = b.lo; i < b.hi; ++i) {
+          MPI_Status status;
+          MPI_Probe(r, 0, MPI_COMM_WORLD, &status);
+          int bytes = 0;
+          MPI_Get_count(&status, MPI_BYTE, &bytes);
+          all[i].resize(size_t(bytes));
+          MPI_Recv(all[i].data(), bytes, MPI_BYTE, r, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+          traffic_.bytes_received += uint64_t(bytes);
+        }
+      }
+    }
+    ++traffic_.exchanges;
+    traffic_.seconds += clock.Seconds();
+    return all;
+  }
+
   uint64_t Sum(uint64_t value) override {
     const Stopwatch clock;
     uint64_t total = 0;

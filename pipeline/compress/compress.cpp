@@ -1,5 +1,6 @@
 #include "pipeline/compress/compress.h"
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 
 #include "pipeline/compress/cluster.h"
@@ -51,6 +53,65 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
     std::copy_n(&scene.albedo[3 * size_t(ids[i])], 3, &w.albedo[3 * i]);
     std::copy_n(transfer.vertex(ids[i]), stride, &w.sh[stride * i]);
   }
+}
+
+// The chunks after the clusters, the directory's completion, and the file's figures.
+Status FinishFile(PrtsWriter& writer, const Transfer& transfer, const BakedLight* light,
+                  const std::string& stats_json, const Quantization& quant, CompressStats& stats) {
+  const Stopwatch finish;
+  if (transfer.bounces) {
+    const uint32_t bounces = uint32_t(transfer.bounces);
+    PRT_RETURN_IF_ERROR(
+        writer.AppendAncillary(kChunkBounces, {reinterpret_cast<const uint8_t*>(&bounces), 4}));
+  }
+  if (light) PRT_RETURN_IF_ERROR(writer.AppendAncillary(kChunkLight, EncodeLightChunk(*light)));
+  if (!stats_json.empty())
+    PRT_RETURN_IF_ERROR(writer.AppendAncillary(
+        kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));
+  PRT_RETURN_IF_ERROR(writer.Finish());
+  stats.seconds_writing += finish.Seconds();
+  stats.file_bytes = writer.bytes_written();
+  stats.position_error_bound = quant.position_step() / 2;
+  for (float step : quant.sh_step) stats.sh_error_bound = std::max(stats.sh_error_bound, double(step) / 2);
+  return Status::Ok();
+}
+
+// A distributed bake's clusters: each process encodes its block of them in parallel, and the
+// first process receives all of them, in order (the others get none). A cluster a process could
+// not encode travels as no bytes, and the first process reports it.
+Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Transfer& transfer,
+                                                 const Clustering& clustering, const Metadata& meta,
+                                                 const Quantization& quant, Distribution& distribution,
+                                                 CompressStats& stats) {
+  const size_t clusters = clustering.cluster_count();
+  const Block own = OwnBlock(&distribution, clusters);
+  std::vector<std::vector<uint8_t>> items(own.size());
+  std::vector<double> seconds(own.size());
+  tbb::parallel_for(own.lo, own.hi, [&](size_t c) {
+    const Stopwatch worker;
+    Work w;
+    w.index = uint32_t(c);
+    Extract(scene, transfer, clustering, w.index, w);
+    const Result<EncodedCluster> e =
+        EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh}, meta, quant);
+    if (e.ok()) {  // the table row, then the Draco bytes
+      std::vector<uint8_t>& item = items[c - own.lo];
+      item.resize(sizeof(ClusterInfo));
+      std::memcpy(item.data(), &e->info, sizeof(ClusterInfo));
+      item.insert(item.end(), e->bytes.begin(), e->bytes.end());
+    }
+    seconds[c - own.lo] = worker.Seconds();
+  });
+  for (double s : seconds) stats.seconds_encoding += s;
+  std::vector<std::vector<uint8_t>> all = distribution.GatherToFirst(std::move(items), clusters);
+  std::vector<EncodedCluster> out(all.size());
+  for (size_t c = 0; c < all.size(); ++c) {
+    if (all[c].size() < sizeof(ClusterInfo))
+      return Internal("cluster " + std::to_string(c) + " could not be encoded on the process that had it");
+    std::memcpy(&out[c].info, all[c].data(), sizeof(ClusterInfo));
+    out[c].bytes.assign(all[c].begin() + sizeof(ClusterInfo), all[c].end());
+  }
+  return out;
 }
 
 }  // namespace
@@ -123,7 +184,8 @@ Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, cons
 
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
-                                const ProgressFn& progress, const BakedLight* light) {
+                                const ProgressFn& progress, const BakedLight* light,
+                                Distribution* distribution) {
   PRT_RETURN_IF_ERROR(CheckCompressOptions(options));
   const Stopwatch clock;
   meta.lmax = uint32_t(transfer.lmax);
@@ -141,10 +203,26 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   if (transfer.bounces) ancillary.push_back(kChunkBounces);
   if (light) ancillary.push_back(kChunkLight);
   if (!stats_json.empty()) ancillary.push_back(kChunkStats);
-  PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
-
   CompressStats stats;
   stats.clusters = clusters;
+  if (distribution && distribution->size() > 1) {
+    stats.seconds_prepare = clock.Seconds();
+    PRT_ASSIGN_OR_RETURN(std::vector<EncodedCluster> encoded,
+                         EncodeSpread(scene, transfer, clustering, meta, quant, *distribution, stats));
+    if (!out) return stats;  // another process writes the file
+    PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
+    const Stopwatch writing;
+    for (const EncodedCluster& e : encoded) {
+      PRT_RETURN_IF_ERROR(writer.AppendCluster(e.info, e.bytes));
+      stats.geometry_bytes += e.bytes.size();
+      stats.vertices += e.info.vertex_count;
+      if (progress) progress("compress", size_t(&e - encoded.data()) + 1, clusters);
+    }
+    stats.seconds_writing += writing.Seconds();
+    PRT_RETURN_IF_ERROR(FinishFile(writer, transfer, light, stats_json, quant, stats));
+    return stats;
+  }
+  PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
   stats.seconds_prepare = clock.Seconds();
   Status failure;                   // written by the output stage only
   std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
@@ -191,21 +269,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
           tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel, encode) &
           tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
   PRT_RETURN_IF_ERROR(failure);
-  const Stopwatch finish;
-  if (transfer.bounces) {
-    const uint32_t bounces = uint32_t(transfer.bounces);
-    PRT_RETURN_IF_ERROR(
-        writer.AppendAncillary(kChunkBounces, {reinterpret_cast<const uint8_t*>(&bounces), 4}));
-  }
-  if (light) PRT_RETURN_IF_ERROR(writer.AppendAncillary(kChunkLight, EncodeLightChunk(*light)));
-  if (!stats_json.empty())
-    PRT_RETURN_IF_ERROR(writer.AppendAncillary(
-        kChunkStats, {reinterpret_cast<const uint8_t*>(stats_json.data()), stats_json.size()}));
-  PRT_RETURN_IF_ERROR(writer.Finish());
-  stats.seconds_writing += finish.Seconds();
-  stats.file_bytes = writer.bytes_written();
-  stats.position_error_bound = quant.position_step() / 2;
-  for (float step : quant.sh_step) stats.sh_error_bound = std::max(stats.sh_error_bound, double(step) / 2);
+  PRT_RETURN_IF_ERROR(FinishFile(writer, transfer, light, stats_json, quant, stats));
   return stats;
 }
 

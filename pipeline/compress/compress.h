@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/distribution.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
 #include "pipeline/transfer/transfer.h"
@@ -44,9 +45,13 @@ struct CompressStats {
 // Writes `scene` with `transfer` as a .prts file to the seekable `out`. `meta` supplies the bake's
 // description; counts, bounds and SH layout are filled in here. `stats_json`, if not empty, is
 // stored as a STAT chunk, and `light`, if given, as LGHT. Same bytes for any thread count.
+// With a `distribution` of several processes it is collective: each process encodes its block of
+// the clusters, and the first one, whose `out` must be set, receives and writes them all (the
+// others pass a null `out`). Same bytes for any process count.
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
-                                const ProgressFn& progress = {}, const BakedLight* light = nullptr);
+                                const ProgressFn& progress = {}, const BakedLight* light = nullptr,
+                                Distribution* distribution = nullptr);
 
 // WritePrts into memory (through an unnamed temporary file): the file's bytes.
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,

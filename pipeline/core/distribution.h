@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace prt {
 
@@ -38,6 +39,10 @@ class Distribution {
   virtual void Gather(void* data, size_t count, size_t item_bytes, size_t granule) = 0;
   // Collective: the sum of `value` over the processes.
   virtual uint64_t Sum(uint64_t value) = 0;
+  // Collective: `own` holds this process's items of BlockOf(count, rank, size), byte strings of
+  // any length, in order; the first process gets all `count` items in order, the others none.
+  virtual std::vector<std::vector<uint8_t>> GatherToFirst(std::vector<std::vector<uint8_t>> own,
+                                                          size_t count) = 0;
   // What this process has received from the others so far, in how many exchanges, and the
   // seconds it spent in them (moving the bytes and waiting for the slowest process).
   struct Traffic {
