@@ -54,6 +54,9 @@ per_round = x["bytes_received"] / max(1, two1["rounds"])
 print(f"  exchanged by each rank: {x['count']:,} exchanges, {x['bytes_received'] / 2**20:.1f} MiB received "
       f"({per_round / 2**20:.2f} MiB per refinement round on average), {x['seconds']:.2f} s in them")
 
+parts = ["load", "bvh", "transfer", "refine_transfer", "fit_tracing", "fit_solving", "compress"]
+for name, run in (("1 process x 2 threads", one2), ("2 ranks x 1 thread", two1), ("1 process x 1 thread", one1)):
+    print(f"  {name:21s}: " + ", ".join(f"{k} {run['seconds'].get(k, 0):.1f}" for k in parts))
 s = one1["seconds"]
 ray_parts = ["transfer", "refine_transfer", "fit_tracing", "bounce", "measure"]
 R = sum(s.get(k, 0.0) for k in ray_parts)

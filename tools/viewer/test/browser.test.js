@@ -107,7 +107,56 @@ test("the page draws the bunny: most of the frame covered, shaded, not flat", as
   const report = await page.evaluate(() => window.prtsViewer);
   assert.equal(report.clustersShown, report.clusters);
   assert.ok(report.clusters > 3);
+  // The panel says what the file is, as prts info does.
+  const info = JSON.parse(execFileSync(PRTS, ["info", bunny.path, "--json"]));
+  const facts = await page.evaluate(() => document.getElementById("facts").textContent);
+  assert.ok(facts.includes(info.metadata.vertices.toLocaleString("en-US")), facts);
+  assert.ok(facts.includes(String(info.clusters.length)), facts);
+  assert.ok(facts.includes(info.metadata.estimator), facts);
   assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("the environment behind turns with the light as prts render draws it, and the wireframe draws edges", async () => {
+  const url = await serve(bunny.path);
+  const exposure = 0.6;
+  const { page } = await open(url, `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  const bare = await pixels(page);
+  const behind = new Uint8Array(W * H);
+  for (let i = 0; i < W * H; ++i) behind[i] = bare.rgba[4 * i] + bare.rgba[4 * i + 1] + bare.rgba[4 * i + 2] === 0;
+  await page.evaluate(() => {
+    const box = document.getElementById("background");
+    box.checked = true;
+    box.dispatchEvent(new Event("change"));
+  });
+  for (const yaw of [0, 120]) {
+    await page.evaluate((y, e) => window.prtsViewer.setLight(y, 0, e), yaw, Math.log2(exposure));
+    const ours = regions(await pixels(page), behind);
+    const png = path.join(dir, `behind-${yaw}.png`);
+    execFileSync(PRTS, ["render", bunny.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--light-rotate", String(yaw), "--quiet"]);
+    const theirs = regions(readPng(png), behind);
+    let compared = 0;
+    ours.forEach((v, c) => {
+      if (v === null) return;
+      ++compared;
+      assert.ok(Math.abs(v - theirs[c]) < 6, `yaw ${yaw}, cell ${c}: page ${v.toFixed(1)}, prts render ${theirs[c].toFixed(1)}`);
+    });
+    assert.ok(compared >= 10, `${compared} background cells`);
+  }
+  // Edges darken the mesh: more dark pixels with the wireframe than without.
+  const dark = (img) => {
+    let n = 0;
+    for (let i = 0; i < W * H; ++i) if (!behind[i] && luminance(img, i) < 40) ++n;
+    return n;
+  };
+  const plain = dark(await pixels(page));
+  await page.evaluate(() => {
+    const box = document.getElementById("wireframe");
+    box.checked = true;
+    box.dispatchEvent(new Event("change"));
+  });
+  const wired = dark(await pixels(page));
+  assert.ok(wired > plain + 0.02 * W * H, `dark pixels: ${plain} without the wireframe, ${wired} with`);
   await page.close();
 });
 
