@@ -213,6 +213,13 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
 
   // load; every process checks what it loaded, and they agree before the first exchange, so a
   // file one process cannot read ends them all with one message
+  // An estimate over the limit says how to get under it.
+  const auto with_hint = [](const Status& s) {
+    return s.code() == prt::StatusCode::kOutOfMemory
+               ? Status(s.code(),
+                        s.message() + " (--max-memory); lower --budget or --lmax, or split the scene")
+               : s;
+  };
   const prt::Stopwatch loading;
   Result<prt::Scene> scene = Load(args, options, light);
   Status ready = scene.ok() ? prt::CheckBake(scene.value(), options) : scene.status();
@@ -222,7 +229,7 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
     ready = file->Open();
     options.output = file->file();
   }
-  if (Status agreed = processes.Agree(ready); !agreed.ok()) return agreed;
+  if (Status agreed = processes.Agree(ready); !agreed.ok()) return with_hint(agreed);
   options.distribution = processes.distribution();
   std::map<std::string, double> seconds = {{"load", loading.Seconds()}};
   for (const std::string& w : options.source.warnings)
@@ -236,11 +243,7 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   Result<prt::BakeResult> baked = prt::RunBake(std::move(scene).value(), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) {
-    const Status& s = baked.status();
-    const Status said =
-        s.code() == prt::StatusCode::kOutOfMemory
-            ? Status(s.code(), s.message() + " (--max-memory); lower --budget or --lmax, or split the scene")
-            : s;
+    const Status said = with_hint(baked.status());
     // The checks above passed everywhere, so this is this process's alone, met while the others
     // may be waiting for its share: it ends the job (the file is never committed).
     if (processes.size() > 1) {

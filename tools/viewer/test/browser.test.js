@@ -143,20 +143,26 @@ test("the environment behind turns with the light as prts render draws it, and t
     });
     assert.ok(compared >= 10, `${compared} background cells`);
   }
-  // Edges darken the mesh: more dark pixels with the wireframe than without.
-  const dark = (img) => {
-    let n = 0;
-    for (let i = 0; i < W * H; ++i) if (!behind[i] && luminance(img, i) < 40) ++n;
-    return n;
-  };
-  const plain = dark(await pixels(page));
+  // Edges darken the mesh where they run and nowhere brighten it.
+  const plain = await pixels(page);
   await page.evaluate(() => {
     const box = document.getElementById("wireframe");
     box.checked = true;
     box.dispatchEvent(new Event("change"));
   });
-  const wired = dark(await pixels(page));
-  assert.ok(wired > plain + 0.02 * W * H, `dark pixels: ${plain} without the wireframe, ${wired} with`);
+  const wired = await pixels(page);
+  let mesh = 0;
+  let darker = 0;
+  let brighter = 0;
+  for (let i = 0; i < W * H; ++i) {
+    if (behind[i]) continue;
+    ++mesh;
+    const d = luminance(wired, i) - luminance(plain, i);
+    darker += d < -15;
+    brighter += d > 15;
+  }
+  assert.ok(darker > 0.05 * mesh, `${darker} of ${mesh} mesh pixels darkened by the wireframe`);
+  assert.ok(brighter < 0.001 * mesh, `${brighter} mesh pixels brightened by the wireframe`);
   await page.close();
 });
 
