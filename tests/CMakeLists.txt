@@ -37,7 +37,7 @@ endforeach()
 # The .prts outputs through the command-line tools.
 add_test(NAME prts.help COMMAND prts_tool --help)
 add_test(NAME prts.info_help COMMAND prts_tool info --help)
-foreach(case default_name info_json verify_rejects_damage extract_draco_decoder export_matches_prtbake
+foreach(case default_name info_json verify_rejects_damage verify_many light_image extract_draco_decoder export_matches_prtbake
              no_partial_output bad_files render_outputs compare_json render_bad_args)
   add_test(NAME prts.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_cli.sh ${case}
                                      $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
@@ -64,7 +64,8 @@ set_tests_properties(viewer.browser PROPERTIES TIMEOUT 400)
 # Distributed baking: prtbake under mpirun, byte-identical to one process (tests/mpi_test.sh).
 find_program(MPIRUN mpirun)
 if(MPI_CXX_FOUND AND MPIRUN)
-  foreach(case box_refined bunny clusters_bounces_measure stats_agree bad_input one_rank_fails killed_rank)
+  foreach(case box_refined bunny clusters_bounces_measure stats_agree bad_input batch_refused one_rank_fails
+               killed_rank)
     add_test(NAME mpi.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh ${case} $<TARGET_FILE:prtbake>
                                       ${CMAKE_CURRENT_SOURCE_DIR}/data)
   endforeach()

@@ -91,6 +91,27 @@ compare_json)  # the adaptive bake beats the uniform one against the shared refe
   a=$(tr -d ' \n' <c.json | sed -n 's/.*"b":{[^}]*"error":{"rmse":\([0-9.e-]*\).*/\1/p')
   awk -v u="$u" -v a="$a" 'BEGIN { exit !(u > a && a > 0) }'
   ;;
+verify_many)  # several files in one call: one verdict each, exit 2 if any is bad
+  bake --budget 800 -o a.prts
+  head -c 1000 a.prts >cut.prts
+  "$prts" verify a.prts a.prts | contains "a.prts: valid"
+  expect_exit 2 "$prts" verify --json a.prts cut.prts
+  says "cut.prts"
+  set +e
+  "$prts" verify --json a.prts cut.prts 2>/dev/null >both.json
+  set -e
+  /usr/bin/python3 - both.json <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert [x["valid"] for x in r] == [True, False], r
+assert r[1]["file"] == "cut.prts" and "truncated" in r[1]["error"], r
+PY
+  ;;
+light_image)  # prts light --image: the map as a +x-centred lat-long EXR of the asked width
+  "$prts" light sky --image sky.exr --image-width 64 >/dev/null
+  exrheader sky.exr | contains "dataWindow (type box2i): (0 0) - (63 31)"
+  expect_exit 2 "$prts" light sky --image sky.txt
+  ;;
 render_bad_args)
   bake -o a.prts
   for args in "--size 0x10" "--size abc" "--view bogus" "--camera 1,2,3" "--exposure -1" "--light-rotate x" \

@@ -54,6 +54,11 @@ bad_input)  # every rank fails the same way: exit 2, one message
   says "missing.obj"
   test "$(grep -c 'prtbake: error' err.txt)" -eq 1 || { cat err.txt >&2; exit 1; }
   ;;
+batch_refused)  # a batch is one process's work: refused on every rank with one message
+  expect_exit 2 mpi 2 builtin:box-on-plane builtin:sphere --out-dir out
+  says "--out-dir"
+  test "$(grep -c 'prtbake: error' err.txt)" -eq 1 || { cat err.txt >&2; exit 1; }
+  ;;
 one_rank_fails)  # only the first rank writes, and it cannot: every rank ends with its message
   expect_exit 2 mpi 2 --rays 32 -o "$d/no/such/dir/out.prts"
   says "no/such/dir"
