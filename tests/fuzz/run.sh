@@ -36,11 +36,13 @@ run_seeded() {  # NAME SEEDS MALLOC_LIMIT_MB: a fuzzer from its committed seeds
   "$build/fuzz/$1" "$dir" -seed=1 -max_total_time="$((seconds / 2))" -malloc_limit_mb="$3" -rss_limit_mb=2048 -timeout=10 \
     -print_final_stats=1 -artifact_prefix="$build/fuzz/$1-" 2>&1 | tail -n 6
 }
-# The GEOM seeds' clusters hold at most 100 vertices: decoding one needs kilobytes, so 4 MB in
-# one allocation means Draco was sized by a count the cluster table does not promise.
+# The GEOM seeds' clusters hold at most 100 vertices: decoding one needs kilobytes, so more than
+# 5 MB in one allocation means Draco was sized by a count the cluster table does not promise. (Not
+# 4: Draco's rANS decoder builds a lookup table of up to 2^20 four-byte entries, exactly 4 MiB, for
+# a stream that declares wide symbols, whatever its size; geom_seeds/oom-rans-symbol-table is one.)
 mkdir -p "$build/fuzz/corpus-geom_payload_fuzz"
 cp "$seeds"/*.prts "$build/fuzz/corpus-geom_payload_fuzz/"
-run_seeded geom_payload_fuzz geom_seeds 4
+run_seeded geom_payload_fuzz geom_seeds 5
 run_seeded mesh_loader_fuzz mesh_seeds 256
 run_seeded exr_loader_fuzz exr_seeds 256
 run_seeded gltf_loader_fuzz gltf_seeds 256
