@@ -211,8 +211,6 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
       !s.ok())
     return s;
 
-  // load; every process checks what it loaded, and they agree before the first exchange, so a
-  // file one process cannot read ends them all with one message
   // An estimate over the limit says how to get under it.
   const auto with_hint = [](const Status& s) {
     return s.code() == prt::StatusCode::kOutOfMemory
@@ -220,6 +218,9 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
                         s.message() + " (--max-memory); lower --budget or --lmax, or split the scene")
                : s;
   };
+
+  // load; every process checks what it loaded, and they agree before the first exchange, so a
+  // file one process cannot read ends them all with one message
   const prt::Stopwatch loading;
   Result<prt::Scene> scene = Load(args, options, light);
   Status ready = scene.ok() ? prt::CheckBake(scene.value(), options) : scene.status();

@@ -55,6 +55,22 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
   }
 }
 
+// Extracts and encodes cluster w.index into w.encoded, timing it.
+void EncodeWork(const Scene& scene, const Transfer& transfer, const Clustering& clustering,
+                const Metadata& meta, const Quantization& quant, Work& w) {
+  const Stopwatch worker;
+  Extract(scene, transfer, clustering, w.index, w);
+  w.encoded = EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh}, meta, quant);
+  w.seconds = worker.Seconds();
+}
+
+// Appends one encoded cluster to the file and counts it.
+Status AppendEncoded(PrtsWriter& writer, const EncodedCluster& e, CompressStats& stats) {
+  stats.geometry_bytes += e.bytes.size();
+  stats.vertices += e.info.vertex_count;
+  return writer.AppendCluster(e.info, e.bytes);
+}
+
 // The chunks after the clusters, the directory's completion, and the file's figures.
 Status FinishFile(PrtsWriter& writer, const Transfer& transfer, const BakedLight* light,
                   const std::string& stats_json, const Quantization& quant, CompressStats& stats) {
@@ -88,19 +104,17 @@ Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Trans
   std::vector<std::vector<uint8_t>> items(own.size());
   std::vector<double> seconds(own.size());
   tbb::parallel_for(own.lo, own.hi, [&](size_t c) {
-    const Stopwatch worker;
     Work w;
     w.index = uint32_t(c);
-    Extract(scene, transfer, clustering, w.index, w);
-    const Result<EncodedCluster> e =
-        EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh}, meta, quant);
-    if (e.ok()) {  // the table row, then the Draco bytes
+    EncodeWork(scene, transfer, clustering, meta, quant, w);
+    if (w.encoded.ok()) {  // the table row, then the Draco bytes
+      const EncodedCluster& e = w.encoded.value();
       std::vector<uint8_t>& item = items[c - own.lo];
       item.resize(sizeof(ClusterInfo));
-      std::memcpy(item.data(), &e->info, sizeof(ClusterInfo));
-      item.insert(item.end(), e->bytes.begin(), e->bytes.end());
+      std::memcpy(item.data(), &e.info, sizeof(ClusterInfo));
+      item.insert(item.end(), e.bytes.begin(), e.bytes.end());
     }
-    seconds[c - own.lo] = worker.Seconds();
+    seconds[c - own.lo] = w.seconds;
   });
   for (double s : seconds) stats.seconds_encoding += s;
   std::vector<std::vector<uint8_t>> all = distribution.GatherToFirst(std::move(items), clusters);
@@ -212,11 +226,9 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     if (!out) return stats;  // another process writes the file
     PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
     const Stopwatch writing;
-    for (const EncodedCluster& e : encoded) {
-      PRT_RETURN_IF_ERROR(writer.AppendCluster(e.info, e.bytes));
-      stats.geometry_bytes += e.bytes.size();
-      stats.vertices += e.info.vertex_count;
-      if (progress) progress("compress", size_t(&e - encoded.data()) + 1, clusters);
+    for (size_t c = 0; c < encoded.size(); ++c) {
+      PRT_RETURN_IF_ERROR(AppendEncoded(writer, encoded[c], stats));
+      if (progress) progress("compress", c + 1, clusters);
     }
     stats.seconds_writing += writing.Seconds();
     PRT_RETURN_IF_ERROR(FinishFile(writer, transfer, light, stats_json, quant, stats));
@@ -241,24 +253,14 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     return w;
   };
   const auto encode = [&](std::shared_ptr<Work> w) {
-    const Stopwatch worker;
-    Extract(scene, transfer, clustering, w->index, *w);
-    w->encoded = EncodeCluster({w->positions, w->normals, w->albedo, w->triangles, w->sh}, meta, quant);
-    w->seconds = worker.Seconds();
+    EncodeWork(scene, transfer, clustering, meta, quant, *w);
     return w;
   };
   const auto write = [&](std::shared_ptr<Work> w) {
     if (failed) return;
     const Stopwatch writing;
     stats.seconds_encoding += w->seconds;
-    if (!w->encoded.ok()) {
-      failure = w->encoded.status();
-    } else {
-      const EncodedCluster& e = w->encoded.value();
-      failure = writer.AppendCluster(e.info, e.bytes);
-      stats.geometry_bytes += e.bytes.size();
-      stats.vertices += e.info.vertex_count;
-    }
+    failure = w->encoded.ok() ? AppendEncoded(writer, w->encoded.value(), stats) : w->encoded.status();
     failed = !failure.ok();
     stats.seconds_writing += writing.Seconds();
     if (progress) progress("compress", ++done, clusters);

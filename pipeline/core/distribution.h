@@ -1,4 +1,4 @@
-// A bake spread over several processes (MPI ranks, tools/mpi): every process holds the whole
+// A bake spread over several processes (MPI ranks, tools/processes.h): every process holds the whole
 // scene and state, each ray stage splits its independent points into contiguous blocks, one per
 // process, and gathers the results so that every process again holds all of them. The stages'
 // decisions (refinement's queue, the fit's solve) then run identically everywhere. A point's
@@ -55,6 +55,16 @@ class Distribution {
 // This process's block of `count` items (all of them without a distribution).
 inline Block OwnBlock(const Distribution* d, size_t count, size_t granule = 1) {
   return d ? BlockOf(count, d->rank(), d->size(), granule) : Block{0, count};
+}
+
+// The end of a stage that traced OwnBlock(d, count, granule) of its `count` items into `data`:
+// every process gets every item, and the rays all processes cast (`cast`, this one's). Without a
+// distribution the items are all here already.
+inline uint64_t ShareResults(Distribution* d, void* data, size_t count, size_t item_bytes, size_t granule,
+                             uint64_t cast) {
+  if (!d) return cast;
+  d->Gather(data, count, item_bytes, granule);
+  return d->Sum(cast);
 }
 
 }  // namespace prt

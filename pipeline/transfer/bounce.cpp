@@ -102,9 +102,7 @@ size_t BouncePass(const TransferContext& ctx, const RayScene& rays, const Scene&
         const size_t now = done += points;
         if (progress) progress(stage, now, own.size());
       });
-  if (!ctx.distribution) return cast_total;
-  ctx.distribution->Gather(next.data(), count, stride * sizeof(float), kGroup);
-  return ctx.distribution->Sum(cast_total);
+  return ShareResults(ctx.distribution, next.data(), count, stride * sizeof(float), kGroup, cast_total);
 }
 
 size_t PointGather(const TransferContext& ctx, const GatherSource& source, const float position[3],

@@ -290,9 +290,7 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
         const size_t now = done += points;
         if (progress) progress(stage, now, own.size());
       });
-  if (!ctx.distribution) return rays;
-  ctx.distribution->Gather(out, count, stride * sizeof(float), kGroup);
-  return ctx.distribution->Sum(rays);
+  return ShareResults(ctx.distribution, out, count, stride * sizeof(float), kGroup, rays);
 }
 
 size_t ComputeTransfer(const TransferContext& ctx, const Scene& scene, size_t first, Transfer& transfer,

@@ -11,7 +11,7 @@ import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { EXRLoader } from "three/addons/loaders/EXRLoader.js";
 import { streamPrts, describe, ESTIMATORS, TRANSFER_MODES } from "/src/prts.js";
 import { loadDracoDecoder } from "/src/draco.js";
-import { rotateLight, evalSh } from "/src/sh.js";
+import { rotateLight, rotationYawPitch, evalSh } from "/src/sh.js";
 import { PrtsObject, makeBackground, autoCamera, provenanceCamera } from "/src/three_prts.js";
 
 const params = new URLSearchParams(location.search);
@@ -171,11 +171,7 @@ function applyLight() {
   const turned = rotateLight(state.light, state.yaw, state.pitch);
   o.setLight(turned);
   // The map is looked up along R^T d (R: yaw then pitch), as prts render draws its background.
-  const a = (state.yaw * Math.PI) / 180;
-  const b = (state.pitch * Math.PI) / 180;
-  const ryaw = new THREE.Matrix3().set(Math.cos(a), 0, Math.sin(a), 0, 1, 0, -Math.sin(a), 0, Math.cos(a));
-  const rpitch = new THREE.Matrix3().set(1, 0, 0, 0, Math.cos(b), -Math.sin(b), 0, Math.sin(b), Math.cos(b));
-  background.material.uniforms.uToMap.value.multiplyMatrices(ryaw, rpitch).transpose();
+  background.material.uniforms.uToMap.value.set(...rotationYawPitch(state.yaw, state.pitch)).transpose();
   if (state.exposure === "auto") state.autoExposure ??= autoExposure(o, turned);
   const e = state.exposure === "auto" ? state.autoExposure : 2 ** Number(state.exposure);
   o.exposure = e;

@@ -9,7 +9,7 @@ import { mkdirSync, writeFileSync } from "node:fs";
 import path from "node:path";
 import { readPrtsFile, checkSeams, PrtsError } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
-import { PRTS, bake, scratch, entry, load32, load64, store32, store64, repairCrcs, replacePayload, rewriteDracoCount } from "./helpers.js";
+import { PRTS, bake, scratch, entry, load32, load64, store32, store64, repairCrcs, replacePayload, rewriteDracoCount, seededRandom } from "./helpers.js";
 
 let draco = await loadDracoDecoderNode({ maxHeapBytes: 64 << 20 });
 const dir = scratch();
@@ -71,8 +71,7 @@ async function compare(name, images) {
   return js;
 }
 
-let seed = 12345;
-const random = () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+const random = seededRandom(12345);
 
 test("the intact file is valid to both", async () => {
   assert.deepEqual(await compare("intact", [small.bytes]), ["valid"]);

@@ -36,6 +36,11 @@ export const BAKES = {
   bunny: [path.join(DATA, "bunny.obj"), "--ground", "--rays", "64", "--budget", "12000"],
 };
 
+/** A seeded generator of numbers in [0, 1) (a linear congruential one: the same cases every run). */
+export function seededRandom(seed) {
+  return () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+}
+
 const view = (b) => new DataView(b.buffer, b.byteOffset, b.byteLength);
 export const load32 = (b, at) => view(b).getUint32(at, true);
 export const load64 = (b, at) => Number(view(b).getBigUint64(at, true));

@@ -8,7 +8,7 @@ import { readFileSync } from "node:fs";
 import path from "node:path";
 import { readPrtsFile, dequantizeSh, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
-import { BAKES, DATA, PRTS, bake, scratch } from "./helpers.js";
+import { BAKES, DATA, PRTS, bake, scratch, seededRandom } from "./helpers.js";
 
 const draco = await loadDracoDecoderNode();
 const dir = scratch();
@@ -85,8 +85,7 @@ for (const [name, args] of Object.entries(BAKES)) {
 test("the stream reader fed in slices of any size hands over the same clusters as the whole-file reader", () => {
   const file = bake(dir, "grey", BAKES.grey);
   const whole = readPrtsFile(file.bytes, draco);
-  let seed = 7;
-  const random = () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+  const random = seededRandom(7);
   for (const largest of [1, 17, 4096, file.bytes.length]) {
     const reader = new PrtsStreamReader();
     const got = [];

@@ -4,10 +4,9 @@ import { test } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { evalSh, rotateLight, rotationYawPitch } from "../src/sh.js";
-import { PRTS } from "./helpers.js";
+import { PRTS, seededRandom } from "./helpers.js";
 
-let seed = 99;
-const random = () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+const random = seededRandom(99);
 function direction() {
   const z = 2 * random() - 1;
   const phi = 2 * Math.PI * random();
