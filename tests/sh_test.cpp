@@ -214,6 +214,43 @@ TEST(Sh, NegativePixelsAreClampedBeforeProjection) {
   EXPECT_GT(a.coeffs[0], 0.0f);
 }
 
+// The projection's row factorisation and frame rotation against the plain sum it replaces: per
+// pixel, per Gauss-Legendre node, EvalSh at the node's world direction. Random radiance, every
+// band up to kMaxLmax, both map centres, a width that is not a power of two.
+TEST(Sh, FactorisedProjectionMatchesThePerPixelSum) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> radiance(0.0f, 4.0f);
+  for (const LatLongCentre centre : {LatLongCentre::kPlusX, LatLongCentre::kMinusZ}) {
+    Environment env;
+    env.width = 90;
+    env.height = 44;
+    env.centre = centre;
+    env.rgb.resize(size_t(env.width) * env.height * 3);
+    for (float& v : env.rgb) v = radiance(rng);
+    const int lmax = kMaxLmax, k = ShCoeffCount(lmax);
+    std::vector<double> slow(size_t(3) * k, 0.0), y(k);
+    for (int j = 0; j < env.height; ++j) {
+      const double z0 = std::cos(kPi * j / env.height), z1 = std::cos(kPi * (j + 1) / env.height);
+      const double zmid = 0.5 * (z0 + z1), zhalf = 0.5 * (z0 - z1), solid = 2 * kPi / env.width * (z0 - z1);
+      for (int i = 0; i < env.width; ++i)
+        for (const double z : {zmid - zhalf / std::sqrt(3.0), zmid + zhalf / std::sqrt(3.0)}) {
+          const std::array<double, 3> d =
+              LatLongDirection(centre, (i + 0.5) / env.width, z, std::sqrt(1 - z * z));
+          EvalSh(lmax, d[0], d[1], d[2], y.data());
+          for (int c = 0; c < 3; ++c)
+            for (int q = 0; q < k; ++q)
+              slow[size_t(c) * k + q] += 0.5 * solid * env.rgb[(size_t(j) * env.width + i) * 3 + c] * y[q];
+        }
+    }
+    const ShLight fast = ProjectEnvironment(env, lmax);
+    ASSERT_EQ(fast.coeffs.size(), slow.size());
+    for (size_t q = 0; q < slow.size(); ++q)
+      EXPECT_NEAR(fast.coeffs[q], slow[q], 2e-6 * std::abs(slow[0]) + 1e-6)
+          << "coefficient " << q % k << " channel " << q / k
+          << (centre == LatLongCentre::kPlusX ? " +x" : " -z");
+  }
+}
+
 TEST(Sh, ConstantEnvironmentProjectsOntoDcOnly) {
   const ShLight light = ProjectEnvironment(ConstantEnvironment(1.0f), 3);
   EXPECT_NEAR(light.coeffs[0], std::sqrt(4 * kPi), 1e-5);

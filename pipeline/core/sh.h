@@ -22,8 +22,9 @@ Mat3 Transpose(const Mat3& m);
 std::array<double, 3> Apply(const Mat3& m, const std::array<double, 3>& v);
 
 // The linear map taking the SH coefficients of a function f to those of f rotated by R,
-// i.e. of g(w) = f(R^-1 w), for any rotation and any lmax. Block-diagonal: one (2l+1)^2 block per
-// band, because rotation maps each band onto itself.
+// i.e. of g(w) = f(R^-1 w), for any rotation and any lmax. R may also be a reflection (any
+// orthogonal matrix): the map is built from R alone by an exact quadrature. Block-diagonal: one (2l+1)^2
+// block per band, because rotation maps each band onto itself.
 class ShRotation {
  public:
   ShRotation(const Mat3& rotation, int lmax);
