@@ -644,10 +644,14 @@ TEST(PrtsDracoPayload, EditingHelperKeepsAnUneditedFileIdentical) {
   ASSERT_BAKED(small, SmallFile());
   EXPECT_EQ(WithEditedPayload(small.file, 1, [](auto&) {}), small.file);
   // A longer payload moves the chunks behind it, and the file still reads.
-  const std::vector<uint8_t> longer =
-      WithEditedPayload(small.file, 0, [](auto& p) { p.resize(p.size() + 37, 0); });
+  size_t before = 0;
+  const std::vector<uint8_t> longer = WithEditedPayload(small.file, 0, [&](auto& p) {
+    before = p.size();
+    p.resize(p.size() + 37, 0);
+  });
   ASSERT_FALSE(longer.empty());
-  EXPECT_EQ(longer.size(), small.file.size() + 48);
+  const auto padded = [](size_t n) { return (n + kAlignment - 1) / kAlignment * kAlignment; };
+  EXPECT_EQ(longer.size(), small.file.size() + padded(before + 37) - padded(before));
   EXPECT_TRUE(ReadEverything(longer).ok());
 }
 
