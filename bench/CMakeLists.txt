@@ -17,3 +17,9 @@ target_link_libraries(prt_kernels PRIVATE prt_io prt_pipeline benchmark::benchma
 add_executable(side_copies side_copies.cpp)
 target_link_libraries(side_copies PRIVATE prt_io prt_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
                                           prtbake_warnings)
+
+# The direction-set experiment (docs/BENCHMARKS.md, "Direction sets tried").
+add_executable(direction_sets direction_sets.cpp)
+target_compile_definitions(direction_sets PRIVATE PRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(direction_sets PRIVATE prt_io prt_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
+                                             prtbake_warnings)

@@ -9,11 +9,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::array<double, 3> PixelDirection(const Environment& env, double i, double j) {
-  const double theta = kPi * j / env.height;
-  return LatLongDirection(env.centre, i / env.width, std::cos(theta), std::sin(theta));
-}
-
 double Smoothstep(double e0, double e1, double x) {
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
   return t * t * (3 - 2 * t);
@@ -58,19 +53,25 @@ Environment ProceduralSky() {
   const std::array<double, 3> sun = SkySunDirection();
   const double sun_radius = 2.5 * kPi / 180, sun_cos = std::cos(sun_radius);
   const double sun_cos_inner = std::cos(sun_radius * 0.8);
+  // A pixel's direction is {sin t * A[0], cos t, sin t * A[2]} for its column's A at the equator:
+  // LatLongDirection's products, so the same bits, without trigonometry per pixel.
+  std::vector<std::array<double, 3>> column(env.width);
+  for (int i = 0; i < env.width; ++i) column[i] = LatLongDirection(env.centre, (i + 0.5) / env.width, 0, 1);
   for (int j = 0; j < env.height; ++j) {
+    const double theta = kPi * (j + 0.5) / env.height, cos_t = std::cos(theta), sin_t = std::sin(theta);
+    double row[3];  // the gradient depends on the elevation alone
+    if (cos_t >= 0) {
+      const double t = std::pow(cos_t, 0.45);  // 0 at the horizon, 1 at the zenith
+      const double horizon[3] = {0.85, 0.88, 0.92}, zenith[3] = {0.22, 0.42, 0.85};
+      for (int c = 0; c < 3; ++c) row[c] = horizon[c] + (zenith[c] - horizon[c]) * t;
+    } else {
+      const double t = Smoothstep(0.0, -0.3, cos_t);
+      const double near[3] = {0.45, 0.42, 0.38}, far[3] = {0.18, 0.16, 0.14};
+      for (int c = 0; c < 3; ++c) row[c] = near[c] + (far[c] - near[c]) * t;
+    }
     for (int i = 0; i < env.width; ++i) {
-      const std::array<double, 3> d = PixelDirection(env, i + 0.5, j + 0.5);
-      double rgb[3];
-      if (d[1] >= 0) {
-        const double t = std::pow(d[1], 0.45);  // 0 at the horizon, 1 at the zenith
-        const double horizon[3] = {0.85, 0.88, 0.92}, zenith[3] = {0.22, 0.42, 0.85};
-        for (int c = 0; c < 3; ++c) rgb[c] = horizon[c] + (zenith[c] - horizon[c]) * t;
-      } else {
-        const double t = Smoothstep(0.0, -0.3, d[1]);
-        const double near[3] = {0.45, 0.42, 0.38}, far[3] = {0.18, 0.16, 0.14};
-        for (int c = 0; c < 3; ++c) rgb[c] = near[c] + (far[c] - near[c]) * t;
-      }
+      const std::array<double, 3> d = {sin_t * column[i][0], cos_t, sin_t * column[i][2]};
+      double rgb[3] = {row[0], row[1], row[2]};
       const double cos_sun = d[0] * sun[0] + d[1] * sun[1] + d[2] * sun[2];
       const double disk = Smoothstep(sun_cos, sun_cos_inner, cos_sun);
       const double sun_rgb[3] = {1.0, 0.93, 0.82};

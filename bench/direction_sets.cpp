@@ -1,0 +1,246 @@
+// The direction-set experiment (docs/BENCHMARKS.md, "Direction sets tried"): would another set of
+// directions reach the same transfer error with fewer rays than the bake's shared spherical
+// Fibonacci lattice (pipeline/core/directions.h)?
+//
+// Each candidate traces the same vertices, from the same contact-robust origins (RayOrigin with
+// the bake's sectors), shadowed, lmax 3, grey albedo 1, and is measured against its own converged
+// answer at --reference-rays, as prtbench convergence measures the bake. The candidates that live
+// in a vertex's own frame (z along its normal, F = Rz(a) Ry(b)) evaluate the SH at each world
+// direction here; a bake would project over one local table and turn the result by the SH rotation
+// of F, which gives the same numbers up to rounding, so the errors here are the errors such a bake
+// would have. Only the error per ray is compared: a ray costs the same in every set.
+//
+//   build/bin/direction_sets [--mesh M] [--reference-rays R] [--json]
+#include <tbb/parallel_for.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "io/mesh_io.h"
+#include "pipeline/core/sh.h"
+#include "pipeline/transfer/transfer.h"
+
+namespace {
+
+using namespace prt;
+using nlohmann::ordered_json;
+
+constexpr int kLmax = 3, kCoeffs = 16;
+constexpr double kPi = std::numbers::pi, kGolden = std::numbers::phi - 1;
+
+// A set in the vertex's frame: directions with z > 0, each with its factor c_j (the cosine when the
+// density is uniform, 1 when it is the cosine itself) and the set's weight, so that
+// integral V max(0, n.w) f(w) dw ~= weight * sum_j c_j V_j f(w_j).
+struct LocalSet {
+  std::vector<std::array<double, 3>> dirs;
+  std::vector<double> factor;
+  double weight = 0;
+};
+
+// The disc's Fibonacci spiral (ring j at r^2 = (j + 1/2) / n, the golden angle apart) lifted to the
+// hemisphere by Malley's method: cosine-distributed, its centre on the normal.
+LocalSet CosineSpiral(int n) {
+  LocalSet s;
+  for (int j = 0; j < n; ++j) {
+    const double r2 = (j + 0.5) / n, r = std::sqrt(r2), phi = 2 * kPi * std::fmod(j * kGolden, 1.0);
+    s.dirs.push_back({r * std::cos(phi), r * std::sin(phi), std::sqrt(1 - r2)});
+    s.factor.push_back(1);
+  }
+  s.weight = kPi / n;
+  return s;
+}
+
+// A golden-ratio lattice in the unit square, mapped to the disc by Shirley and Chiu's concentric
+// map (no spiral centre, little distortion), lifted by Malley's method: cosine-distributed.
+LocalSet CosineSquare(int n) {
+  LocalSet s;
+  for (int j = 0; j < n; ++j) {
+    const double u = 2 * (j + 0.5) / n - 1, v = 2 * std::fmod(j * kGolden + 0.5, 1.0) - 1;
+    double r = 0, phi = 0;
+    if (std::abs(u) > std::abs(v)) {
+      r = u, phi = kPi / 4 * (v / u);
+    } else if (v != 0) {
+      r = v, phi = kPi / 2 - kPi / 4 * (u / v);
+    }
+    const double x = r * std::cos(phi), y = r * std::sin(phi);
+    s.dirs.push_back({x, y, std::sqrt(std::max(0.0, 1 - x * x - y * y))});
+    s.factor.push_back(1);
+  }
+  s.weight = kPi / n;
+  return s;
+}
+
+// The upper half of the bake's 2n-point spherical Fibonacci lattice, with its pole on the normal
+// (uniform in z, one point per band), each weighted by its cosine.
+LocalSet UniformSpiral(int n) {
+  LocalSet s;
+  for (int j = 0; j < n; ++j) {
+    const double z = 1 - (j + 0.5) / n, r = std::sqrt(1 - z * z), phi = 2 * kPi * std::fmod(j * kGolden, 1.0);
+    s.dirs.push_back({r * std::cos(phi), r * std::sin(phi), z});
+    s.factor.push_back(z);
+  }
+  s.weight = 2 * kPi / n;
+  return s;
+}
+
+// The bake's own lattice of 2n points turned by the bake's rotation for seed 1, read in the vertex's
+// frame: the points above the frame's horizon (about n), each weighted by its cosine. The world
+// set's quality, but the same half for every vertex, so a tracer loops over n directions, not 2n.
+LocalSet TurnedLattice(int n) {
+  const DirectionSet world = MakeDirectionSet(2 * n, 0, 1);
+  LocalSet s;
+  for (size_t j = 0; j < world.size(); ++j)
+    if (world.z[j] > 0) {
+      s.dirs.push_back({world.x[j], world.y[j], world.z[j]});
+      s.factor.push_back(world.z[j]);
+    }
+  s.weight = world.weight;
+  return s;
+}
+
+struct Candidate {
+  const char* name;
+  LocalSet (*make)(int);  // null: the bake's world set, traced by PointTransfer
+};
+constexpr Candidate kCandidates[] = {{"bake: world spherical Fibonacci", nullptr},
+                                     {"cosine: disc spiral", CosineSpiral},
+                                     {"cosine: square lattice", CosineSquare},
+                                     {"uniform: spiral, pole on the normal", UniformSpiral},
+                                     {"uniform: the bake's lattice turned", TurnedLattice}};
+
+// Transfer of every vertex (kCoeffs per vertex) with `rays` directions above the horizon.
+std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene& rays,
+                          const PointSectors& sectors, int n) {
+  TransferOptions o;
+  o.lmax = kLmax;
+  o.rays = n;
+  const TransferContext ctx = MakeTransferContext(o, scene, &rays);  // the origins' offsets and sectors
+  const LocalSet local = c.make ? c.make(n) : LocalSet{};
+  std::vector<double> out(scene.vertex_count() * kCoeffs);
+  tbb::parallel_for(size_t(0), scene.vertex_count(), [&](size_t v) {
+    const float* p = &scene.positions[3 * v];
+    const float* nrm = &scene.normals[3 * v];
+    const float white[3] = {1, 1, 1};
+    if (!c.make) {
+      std::vector<float> weights(ctx.directions.size()), t(kCoeffs);
+      PointTransfer(ctx, p, nrm, white, t.data(), weights, ViewOf(sectors, v));
+      for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = t[k];
+      return;
+    }
+    const double s = std::hypot(double(nrm[0]), double(nrm[1])), len = std::hypot(s, double(nrm[2]));
+    const double cb = nrm[2] / len, sb = s / len, ca = s > 0 ? nrm[0] / s : 1, sa = s > 0 ? nrm[1] / s : 0;
+    const double frame[3][3] = {{ca * cb, sa * cb, -sb}, {-sa, ca, 0}, {ca * sb, sa * sb, cb}};  // t, s, n
+    double sum[kCoeffs] = {}, y[kCoeffs];
+    for (size_t j = 0; j < local.dirs.size(); ++j) {
+      double w[3];
+      for (int a = 0; a < 3; ++a)
+        w[a] =
+            local.dirs[j][0] * frame[0][a] + local.dirs[j][1] * frame[1][a] + local.dirs[j][2] * frame[2][a];
+      const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+      const float dir[3] = {float(w[0] / norm), float(w[1] / norm), float(w[2] / norm)};
+      float origin[3];
+      RayOrigin(ctx, p, nrm, ViewOf(sectors, v), j, origin);
+      if (rays.Occluded(origin, dir, 0.0f)) continue;
+      EvalSh(kLmax, w[0] / norm, w[1] / norm, w[2] / norm, y);
+      for (int k = 0; k < kCoeffs; ++k) sum[k] += local.factor[j] * y[k];
+    }
+    for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = sum[k] * local.weight / kPi;
+  });
+  return out;
+}
+
+// prtbench convergence's e: RMS over vertices of the coefficient error over RMS of the reference t0.
+double RelativeError(const std::vector<double>& t, const std::vector<double>& ref) {
+  double sum = 0, dc = 0;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    sum += (t[i] - ref[i]) * (t[i] - ref[i]);
+    if (i % kCoeffs == 0) dc += ref[i] * ref[i];
+  }
+  return std::sqrt(sum / dc);
+}
+
+// Rays to reach `target`: log-log interpolation between the rows.
+double RaysTo(const std::vector<std::pair<int, double>>& rows, double target) {
+  for (size_t i = 1; i < rows.size(); ++i)
+    if (rows[i - 1].second >= target && rows[i].second <= target) {
+      const double f = std::log(rows[i - 1].second / target) / std::log(rows[i - 1].second / rows[i].second);
+      return std::exp(std::log(double(rows[i - 1].first)) +
+                      f * std::log(double(rows[i].first) / rows[i - 1].first));
+    }
+  return NAN;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "direction sets against the bake's: transfer error per ray, each against its own converged answer"};
+  std::string mesh = std::string(PRT_SOURCE_DIR) + "/tests/data/bunny.obj";
+  int reference_rays = 8192;
+  bool json = false;
+  app.add_option("--mesh", mesh, "input mesh")->capture_default_str();
+  app.add_option("--reference-rays", reference_rays, "rays of each set's converged answer")
+      ->check(CLI::Range(2048, 65536))
+      ->capture_default_str();
+  app.add_flag("--json", json, "print one JSON object");
+  CLI11_PARSE(app, argc, argv);
+  Result<Scene> scene = LoadScene(mesh);
+  if (!scene.ok()) {
+    std::fprintf(stderr, "direction_sets: %s\n", scene.status().message().c_str());
+    return 2;
+  }
+  Result<std::unique_ptr<RayScene>> rays = RayScene::Build(scene->positions, scene->triangles);
+  if (!rays.ok()) {
+    std::fprintf(stderr, "direction_sets: %s\n", rays.status().message().c_str());
+    return 2;
+  }
+  const float offset = kRayOffsetScale * ComputeBounds(scene->positions).diagonal();
+  const Scene& mesh_scene = scene.value();
+  const RayScene& ray_scene = *rays.value();
+  const PointSectors sectors = VertexSectors(mesh_scene, 0, offset);
+  std::FILE* table = json ? stderr : stdout;  // with --json, stdout holds the JSON alone
+  ordered_json j = {{"mesh", mesh},
+                    {"vertices", scene->vertex_count()},
+                    {"lmax", kLmax},
+                    {"reference_rays", reference_rays},
+                    {"candidates", ordered_json::array()}};
+  std::fprintf(table,
+               "direction sets on %s (%zu vertices, shadowed, lmax 3; each against itself at %d rays)\n",
+               mesh.c_str(), mesh_scene.vertex_count(), reference_rays);
+  std::fprintf(table, "  %-38s %8s %8s %8s %8s %8s %8s %9s %9s %8s\n", "set", "64", "128", "256", "512",
+               "1024", "2048", "rays@2%", "rays@1%", "ref gap");
+  std::vector<double> bake_reference;
+  double bake_rays_2 = NAN, bake_rays_1 = NAN;
+  for (const Candidate& c : kCandidates) {
+    std::fprintf(stderr, "direction_sets: %s...\n", c.name);
+    const std::vector<double> ref = Trace(c, mesh_scene, ray_scene, sectors, reference_rays);
+    if (bake_reference.empty()) bake_reference = ref;
+    std::vector<std::pair<int, double>> rows;
+    ordered_json r = {{"set", c.name}, {"rows", ordered_json::array()}};
+    std::fprintf(table, "  %-38s", c.name);
+    for (int n = 64; n <= 2048; n *= 2) {
+      const double e = RelativeError(Trace(c, mesh_scene, ray_scene, sectors, n), ref);
+      rows.push_back({n, e});
+      r["rows"].push_back({{"rays", n}, {"e", e}});
+      std::fprintf(table, " %7.3f%%", 100 * e);
+    }
+    const double at2 = RaysTo(rows, 0.02), at1 = RaysTo(rows, 0.01), gap = RelativeError(ref, bake_reference);
+    if (!c.make) bake_rays_2 = at2, bake_rays_1 = at1;
+    r["rays_to_2_percent"] = at2;
+    r["rays_to_1_percent"] = at1;
+    r["rays_over_the_bakes_to_2_percent"] = at2 / bake_rays_2;
+    r["rays_over_the_bakes_to_1_percent"] = at1 / bake_rays_1;
+    r["reference_gap"] = gap;
+    std::fprintf(table, " %9.0f %9.0f %7.3f%%\n", at2, at1, 100 * gap);
+    j["candidates"].push_back(r);
+  }
+  if (json) std::printf("%s\n", j.dump(2).c_str());
+  return 0;
+}
