@@ -110,6 +110,7 @@ void Row(const std::string& name, const BakeResult& bake, const ErrorStats& inte
   for (uint32_t bits : {8u, 10u, 12u, 16u}) {
     CompressOptions options;
     options.sh_bits = bits;
+    options.measure_sh_bytes = true;
     Result<std::vector<uint8_t>> bytes = WritePrtsToMemory(bake.scene, t, Metadata{}, options);
     if (!bytes.ok()) return;
     Result<PrtsFile> file = PrtsFile::FromMemory(std::move(bytes).value());

@@ -37,7 +37,7 @@ endforeach()
 # The .prts outputs through the command-line tools.
 add_test(NAME prts.help COMMAND prts_tool --help)
 add_test(NAME prts.info_help COMMAND prts_tool info --help)
-foreach(case default_name info_json verify_rejects_damage verify_many light_image extract_draco_decoder export_matches_prtbake
+foreach(case default_name info_json sh_bytes_measured_on_request verify_rejects_damage verify_many light_image extract_draco_decoder export_matches_prtbake
              no_partial_output bad_files render_outputs compare_json render_bad_args)
   add_test(NAME prts.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_cli.sh ${case}
                                      $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)

@@ -24,6 +24,14 @@ info_json)
   done
   "$prts" info s.prts | contains "bytes/vertex"
   ;;
+sh_bytes_measured_on_request)  # CTAB's SH bytes: 0 (null in info) unless --measure-sh-bytes
+  bake builtin:sphere -o plain.prts
+  bake builtin:sphere -o measured.prts --measure-sh-bytes
+  "$prts" info --json plain.prts | contains '"sh": null'
+  "$prts" info plain.prts | contains "geometry and SH"
+  "$prts" info --json measured.prts | contains '"sh_bytes": [1-9]'
+  "$prts" info measured.prts | contains " SH + framing"
+  ;;
 verify_rejects_damage)  # one flipped byte in the middle: exit 2 and a message naming the chunk
   bake --budget 800 -o a.prts
   size=$(stat -c %s a.prts)

@@ -292,6 +292,28 @@ TEST(PrtsCodec, NonManifoldVerticesNeverPushAClusterPast65535) {
   EXPECT_EQ(d->triangle_count(), 2u * 13107u);
 }
 
+// Measuring the SH bytes encodes the mesh without SH beside it: the payload and the rest of the
+// table row stay the same, and the measured share is some but not all of the payload.
+TEST(PrtsCodec, MeasuringShBytesLeavesThePayloadAlone) {
+  Metadata meta;
+  meta.lmax = 0;
+  meta.channels = 1;
+  Quantization q;
+  q.position_origin[0] = q.position_origin[2] = -1;
+  q.position_range = 260;
+  const BowTies ties(300);
+  FitShQuantization(ties.sh, 1, 10, q);
+  Result<EncodedCluster> plain = EncodeCluster(ties.Geometry(), meta, q);
+  Result<EncodedCluster> measured = EncodeCluster(ties.Geometry(), meta, q, true);
+  ASSERT_TRUE(plain.ok() && measured.ok());
+  EXPECT_EQ(plain->bytes, measured->bytes);
+  EXPECT_EQ(plain->info.sh_bytes, 0u) << "0: not measured";
+  EXPECT_GT(measured->info.sh_bytes, 0u);
+  EXPECT_LT(measured->info.sh_bytes, measured->bytes.size());
+  EXPECT_EQ(plain->info.vertex_count, measured->info.vertex_count);
+  EXPECT_EQ(plain->info.triangle_count, measured->info.triangle_count);
+}
+
 std::vector<DecodedCluster> DecodeAllOrDie(const std::vector<uint8_t>& bytes) {
   Result<PrtsFile> file = PrtsFile::FromBorrowed(bytes);
   EXPECT_TRUE(file.ok());

@@ -66,6 +66,7 @@ struct Args {
   std::string output;  // empty: input stem + .prts
   uint32_t sh_bits = kCompress.sh_bits, position_bits = kCompress.position_bits,
            cluster_vertices = kCompress.cluster_vertices;
+  bool measure_sh_bytes = false;
   double max_memory_mib = 0;  // 0: 90% of physical memory
 };
 
@@ -129,6 +130,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   o.compress.sh_bits = args.sh_bits;
   o.compress.position_bits = args.position_bits;
   o.compress.cluster_vertices = args.cluster_vertices;
+  o.compress.measure_sh_bytes = args.measure_sh_bytes;
   o.final_rays = !args.render.empty();
   o.max_memory_bytes =
       args.max_memory_mib > 0 ? args.max_memory_mib * 1048576 : 0.9 * prt::PhysicalMemoryBytes();
@@ -527,6 +529,10 @@ int main(int argc, char** argv) {
   app.add_option("--cluster-vertices", args.cluster_vertices, "most vertices per cluster")
       ->check(CLI::Range(prt::kMinClusterVertices, prt::kMaxClusterVertices))
       ->capture_default_str();
+  app.add_flag(
+      "--measure-sh-bytes", args.measure_sh_bytes,
+      "record each cluster's SH bytes in the file (prts info's split of geometry and SH): encodes every "
+      "cluster twice");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -126,12 +126,13 @@ std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, 
 }  // namespace
 
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
-                                     const Quantization& quant) {
+                                     const Quantization& quant, bool measure_sh_bytes) {
   const size_t n = cluster.positions.size() / 3;
   if (n > kMaxClusterVertices || cluster.normals.size() != 3 * n || cluster.albedo.size() != 3 * n ||
       cluster.sh.size() != n * meta.sh_stride())
     return Internal("EncodeCluster: inconsistent cluster arrays");
-  const std::unique_ptr<draco::Mesh> geometry = BuildMesh(cluster, meta, quant, false);
+  const std::unique_ptr<draco::Mesh> geometry =
+      measure_sh_bytes ? BuildMesh(cluster, meta, quant, false) : nullptr;
   const std::unique_ptr<draco::Mesh> full = BuildMesh(cluster, meta, quant, true);
   // Edgebreaker compresses best but splits non-manifold vertices, which can push a cluster past
   // 65535 vertices; the sequential method keeps the points as given and is the fallback.
@@ -143,10 +144,13 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
     encoder.SetEncodingMethod(method);
     draco::EncoderBuffer buffer;
     // Geometry alone first, to measure what the SH attributes add.
-    if (const draco::Status s = encoder.EncodeMeshToBuffer(*geometry, &buffer); !s.ok())
-      return Internal(std::string("Draco encoding failed: ") + s.error_msg());
-    const size_t geometry_only = buffer.size();
-    buffer.Clear();
+    size_t geometry_only = 0;
+    if (geometry) {
+      if (const draco::Status s = encoder.EncodeMeshToBuffer(*geometry, &buffer); !s.ok())
+        return Internal(std::string("Draco encoding failed: ") + s.error_msg());
+      geometry_only = buffer.size();
+      buffer.Clear();
+    }
     if (const draco::Status s = encoder.EncodeMeshToBuffer(*full, &buffer); !s.ok())
       return Internal(std::string("Draco encoding failed: ") + s.error_msg());
     // The table row a reader will check against is what Draco decodes.
@@ -163,7 +167,7 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
                      reinterpret_cast<const uint8_t*>(buffer.data()) + buffer.size());
     out.info.vertex_count = back.num_points();
     out.info.triangle_count = back.num_faces();
-    out.info.sh_bytes = uint32_t(buffer.size() - std::min(buffer.size(), geometry_only));
+    out.info.sh_bytes = geometry ? uint32_t(buffer.size() - std::min(buffer.size(), geometry_only)) : 0;
     const draco::PointAttribute* pos = back.GetNamedAttribute(draco::GeometryAttribute::POSITION);
     std::fill_n(out.info.bounds_lo, 3, INFINITY);
     std::fill_n(out.info.bounds_hi, 3, -INFINITY);

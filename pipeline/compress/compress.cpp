@@ -57,10 +57,11 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
 
 // Extracts and encodes cluster w.index into w.encoded, timing it.
 void EncodeWork(const Scene& scene, const Transfer& transfer, const Clustering& clustering,
-                const Metadata& meta, const Quantization& quant, Work& w) {
+                const Metadata& meta, const Quantization& quant, bool measure_sh_bytes, Work& w) {
   const Stopwatch worker;
   Extract(scene, transfer, clustering, w.index, w);
-  w.encoded = EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh}, meta, quant);
+  w.encoded =
+      EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh}, meta, quant, measure_sh_bytes);
   w.seconds = worker.Seconds();
 }
 
@@ -97,8 +98,8 @@ Status FinishFile(PrtsWriter& writer, const Transfer& transfer, const BakedLight
 // not encode travels as no bytes, and the first process reports it.
 Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Transfer& transfer,
                                                  const Clustering& clustering, const Metadata& meta,
-                                                 const Quantization& quant, Distribution& distribution,
-                                                 CompressStats& stats) {
+                                                 const Quantization& quant, bool measure_sh_bytes,
+                                                 Distribution& distribution, CompressStats& stats) {
   const size_t clusters = clustering.cluster_count();
   const Block own = OwnBlock(&distribution, clusters);
   std::vector<std::vector<uint8_t>> items(own.size());
@@ -106,7 +107,7 @@ Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Trans
   tbb::parallel_for(own.lo, own.hi, [&](size_t c) {
     Work w;
     w.index = uint32_t(c);
-    EncodeWork(scene, transfer, clustering, meta, quant, w);
+    EncodeWork(scene, transfer, clustering, meta, quant, measure_sh_bytes, w);
     if (w.encoded.ok()) {  // the table row, then the Draco bytes
       const EncodedCluster& e = w.encoded.value();
       std::vector<uint8_t>& item = items[c - own.lo];
@@ -222,7 +223,8 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   if (distribution && distribution->size() > 1) {
     stats.seconds_prepare = clock.Seconds();
     PRT_ASSIGN_OR_RETURN(std::vector<EncodedCluster> encoded,
-                         EncodeSpread(scene, transfer, clustering, meta, quant, *distribution, stats));
+                         EncodeSpread(scene, transfer, clustering, meta, quant, options.measure_sh_bytes,
+                                      *distribution, stats));
     if (!out) return stats;  // another process writes the file
     PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
     const Stopwatch writing;
@@ -253,7 +255,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     return w;
   };
   const auto encode = [&](std::shared_ptr<Work> w) {
-    EncodeWork(scene, transfer, clustering, meta, quant, *w);
+    EncodeWork(scene, transfer, clustering, meta, quant, options.measure_sh_bytes, *w);
     return w;
   };
   const auto write = [&](std::shared_ptr<Work> w) {

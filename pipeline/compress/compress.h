@@ -25,6 +25,9 @@ struct CompressOptions {
   uint32_t normal_bits = 10;
   uint32_t sh_bits = 10;  // bits per quantized SH coefficient, range fitted per coefficient
   uint32_t cluster_vertices = kMaxClusterVertices;  // most vertices per cluster
+  // Record each cluster's SH bytes in CTAB (an informative field; measuring it encodes every
+  // cluster twice, so it is off unless asked for).
+  bool measure_sh_bytes = false;
 };
 
 // Fails, naming the quantity, when an option is outside the range above.

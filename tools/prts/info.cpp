@@ -100,24 +100,29 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
   j["chunks"] = chunks;
   ordered_json clusters = ordered_json::array();
   uint64_t payload = 0, sh = 0;
+  bool sh_measured = !info.clusters.empty();  // 0 SH bytes: the writer did not measure them
   for (size_t i = 0; i < info.clusters.size(); ++i) {
     const prt::ClusterInfo& c = info.clusters[i];
     const uint64_t bytes = info.chunks[info.cluster_chunk[i]].size;
     payload += bytes;
     sh += c.sh_bytes;
+    sh_measured &= c.sh_bytes > 0;
     clusters.push_back({{"vertices", c.vertex_count},
                         {"triangles", c.triangle_count},
                         {"bytes", bytes},
-                        {"sh_bytes", c.sh_bytes},
+                        {"sh_bytes", c.sh_bytes ? ordered_json(c.sh_bytes) : ordered_json(nullptr)},
                         {"bounds", Bounds(c.bounds_lo, c.bounds_hi)}});
   }
   j["clusters"] = clusters;
   const double v = double(std::max<uint64_t>(m.vertex_count, 1));
   const double raw = double(3 + 3 + 3) * 4 + double(m.sh_stride()) * 4;
-  j["bytes_per_vertex"] = {{"file", double(info.file_size) / v},
-                           {"geometry", double(payload - sh) / v},
-                           {"sh", double(sh) / v},
-                           {"raw_float32", raw}};
+  // Without the writer's measurement the GEOM payloads are one figure: geometry and SH together.
+  j["bytes_per_vertex"] = {
+      {"file", double(info.file_size) / v},
+      {"geometry", sh_measured ? ordered_json(double(payload - sh) / v) : ordered_json(nullptr)},
+      {"sh", sh_measured ? ordered_json(double(sh) / v) : ordered_json(nullptr)},
+      {"geometry_and_sh", double(payload) / v},
+      {"raw_float32", raw}};
   if (!info.stats_json.empty()) {
     ordered_json stats = ordered_json::parse(info.stats_json, nullptr, false);
     if (!stats.is_discarded()) j["stats"] = stats;
@@ -148,9 +153,16 @@ void PrintInfo(const ordered_json& j) {
       "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",
       q["position_bits"].get<uint32_t>(), q["position_error_bound"].get<double>(),
       q["normal_bits"].get<uint32_t>(), q["sh_bits"].get<uint32_t>(), q["sh_error_bound"].get<double>());
-  std::printf("  bytes/vertex: %.2f in the file = %.2f geometry + %.2f SH + framing (raw float32: %.0f)\n",
-              b["file"].get<double>(), b["geometry"].get<double>(), b["sh"].get<double>(),
-              b["raw_float32"].get<double>());
+  if (b["sh"].is_null())
+    std::printf(
+        "  bytes/vertex: %.2f in the file = %.2f geometry and SH + framing (raw float32: %.0f; the split: "
+        "prtbake "
+        "--measure-sh-bytes)\n",
+        b["file"].get<double>(), b["geometry_and_sh"].get<double>(), b["raw_float32"].get<double>());
+  else
+    std::printf("  bytes/vertex: %.2f in the file = %.2f geometry + %.2f SH + framing (raw float32: %.0f)\n",
+                b["file"].get<double>(), b["geometry"].get<double>(), b["sh"].get<double>(),
+                b["raw_float32"].get<double>());
   std::printf("  chunks:\n");
   size_t shown = 0;
   for (const auto& c : j["chunks"]) {

@@ -28,8 +28,10 @@ struct EncodedCluster {
 // integer generic attribute holding the SH coefficients quantized with quant's per-coefficient
 // ranges. Draco reorders vertices; since the SH travel as attributes of the same points, they stay
 // bound to their vertices by construction. Decodes its own output to fill `info` and to check it.
+// With `measure_sh_bytes` it also encodes the mesh without SH, to fill info.sh_bytes (the
+// difference; about 40 % more encoding time); without, info.sh_bytes is 0: not measured.
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
-                                     const Quantization& quant);
+                                     const Quantization& quant, bool measure_sh_bytes = false);
 
 // Decodes a GEOM payload. Validates the Draco stream against META, QUAN and the cluster's table row
 // (counts, attributes, component types, index range, values on the grid and in range) and reports
