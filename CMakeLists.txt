@@ -30,6 +30,9 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 # Optional: distributed baking (prtbake under mpirun or srun); without it prtbake runs alone.
+# MPI's C API only: the deprecated C++ bindings' library would be loaded, and cost start-up time,
+# on every run.
+set(MPI_CXX_SKIP_MPICXX TRUE)
 find_package(MPI COMPONENTS CXX)
 # Debian's libstb-dev: stb's headers and a library with their implementations (textures).
 find_package(PkgConfig REQUIRED)

@@ -105,15 +105,34 @@ LocalSet TurnedLattice(int n) {
   return s;
 }
 
+// The bake's lattice of 2n points turned by a rotation of the vertex's own (seeded by its id), in
+// the world: neighbouring vertices sample different directions, scrambling the set across them.
+LocalSet ScrambledLattice(int n, size_t vertex, const float normal[3]) {
+  const DirectionSet world = MakeDirectionSet(2 * n, 0, 0x9e3779b97f4a7c15ull * (vertex + 1));
+  LocalSet s;
+  for (size_t j = 0; j < world.size(); ++j) {
+    const double c = normal[0] * world.x[j] + normal[1] * world.y[j] + normal[2] * world.z[j];
+    if (c > 0) {
+      s.dirs.push_back({world.x[j], world.y[j], world.z[j]});
+      s.factor.push_back(c);
+    }
+  }
+  s.weight = world.weight;
+  return s;
+}
+
 struct Candidate {
   const char* name;
-  LocalSet (*make)(int);  // null: the bake's world set, traced by PointTransfer
+  LocalSet (*make)(int);  // in the vertex's frame; null: a world set (below)
+  // Without `make`: null for the bake's own set, traced by PointTransfer, else a world set per vertex.
+  LocalSet (*make_world)(int, size_t, const float*) = nullptr;
 };
 constexpr Candidate kCandidates[] = {{"bake: world spherical Fibonacci", nullptr},
                                      {"cosine: disc spiral", CosineSpiral},
                                      {"cosine: square lattice", CosineSquare},
                                      {"uniform: spiral, pole on the normal", UniformSpiral},
-                                     {"uniform: the bake's lattice turned", TurnedLattice}};
+                                     {"uniform: the bake's lattice turned", TurnedLattice},
+                                     {"world: lattice turned per vertex", nullptr, ScrambledLattice}};
 
 // Transfer of every vertex (kCoeffs per vertex) with `rays` directions above the horizon.
 std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene& rays,
@@ -128,30 +147,33 @@ std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene
     const float* p = &scene.positions[3 * v];
     const float* nrm = &scene.normals[3 * v];
     const float white[3] = {1, 1, 1};
-    if (!c.make) {
+    if (!c.make && !c.make_world) {
       std::vector<float> weights(ctx.directions.size()), t(kCoeffs);
       PointTransfer(ctx, p, nrm, white, t.data(), weights, ViewOf(sectors, v));
       for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = t[k];
       return;
     }
+    const LocalSet own = c.make_world ? c.make_world(n, v, nrm) : LocalSet{};
+    const LocalSet& set = c.make_world ? own : local;
     const double s = std::hypot(double(nrm[0]), double(nrm[1])), len = std::hypot(s, double(nrm[2]));
     const double cb = nrm[2] / len, sb = s / len, ca = s > 0 ? nrm[0] / s : 1, sa = s > 0 ? nrm[1] / s : 0;
-    const double frame[3][3] = {{ca * cb, sa * cb, -sb}, {-sa, ca, 0}, {ca * sb, sa * sb, cb}};  // t, s, n
+    const double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    const double tangent[3][3] = {{ca * cb, sa * cb, -sb}, {-sa, ca, 0}, {ca * sb, sa * sb, cb}};  // t, s, n
+    const auto& frame = c.make_world ? identity : tangent;
     double sum[kCoeffs] = {}, y[kCoeffs];
-    for (size_t j = 0; j < local.dirs.size(); ++j) {
+    for (size_t j = 0; j < set.dirs.size(); ++j) {
       double w[3];
       for (int a = 0; a < 3; ++a)
-        w[a] =
-            local.dirs[j][0] * frame[0][a] + local.dirs[j][1] * frame[1][a] + local.dirs[j][2] * frame[2][a];
+        w[a] = set.dirs[j][0] * frame[0][a] + set.dirs[j][1] * frame[1][a] + set.dirs[j][2] * frame[2][a];
       const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
       const float dir[3] = {float(w[0] / norm), float(w[1] / norm), float(w[2] / norm)};
       float origin[3];
       RayOrigin(ctx, p, nrm, ViewOf(sectors, v), j, origin);
       if (rays.Occluded(origin, dir, 0.0f)) continue;
       EvalSh(kLmax, w[0] / norm, w[1] / norm, w[2] / norm, y);
-      for (int k = 0; k < kCoeffs; ++k) sum[k] += local.factor[j] * y[k];
+      for (int k = 0; k < kCoeffs; ++k) sum[k] += set.factor[j] * y[k];
     }
-    for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = sum[k] * local.weight / kPi;
+    for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = sum[k] * set.weight / kPi;
   });
   return out;
 }
@@ -232,7 +254,7 @@ int main(int argc, char** argv) {
       std::fprintf(table, " %7.3f%%", 100 * e);
     }
     const double at2 = RaysTo(rows, 0.02), at1 = RaysTo(rows, 0.01), gap = RelativeError(ref, bake_reference);
-    if (!c.make) bake_rays_2 = at2, bake_rays_1 = at1;
+    if (!c.make && !c.make_world) bake_rays_2 = at2, bake_rays_1 = at1;
     r["rays_to_2_percent"] = at2;
     r["rays_to_1_percent"] = at1;
     r["rays_over_the_bakes_to_2_percent"] = at2 / bake_rays_2;
