@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -105,10 +106,10 @@ LocalSet TurnedLattice(int n) {
   return s;
 }
 
-// The bake's lattice of 2n points turned by a rotation of the vertex's own (seeded by its id), in
-// the world: neighbouring vertices sample different directions, scrambling the set across them.
-LocalSet ScrambledLattice(int n, size_t vertex, const float normal[3]) {
-  const DirectionSet world = MakeDirectionSet(2 * n, 0, 0x9e3779b97f4a7c15ull * (vertex + 1));
+// The 2n-point lattice turned by the rotation `seed` draws, in the world: the points above the
+// vertex's horizon, each weighted by its cosine.
+LocalSet WorldLattice(int n, uint64_t seed, const float normal[3]) {
+  const DirectionSet world = MakeDirectionSet(2 * n, 0, seed);
   LocalSet s;
   for (size_t j = 0; j < world.size(); ++j) {
     const double c = normal[0] * world.x[j] + normal[1] * world.y[j] + normal[2] * world.z[j];
@@ -121,22 +122,37 @@ LocalSet ScrambledLattice(int n, size_t vertex, const float normal[3]) {
   return s;
 }
 
+// The bake's own lattice (seed 1).
+LocalSet BakeLattice(int n, size_t, const float normal[3]) { return WorldLattice(n, 1, normal); }
+
+// The lattice turned by a rotation of the vertex's own (seeded by its id): neighbouring vertices
+// sample different directions, scrambling the set across them.
+LocalSet ScrambledLattice(int n, size_t vertex, const float normal[3]) {
+  return WorldLattice(n, 0x9e3779b97f4a7c15ull * (vertex + 1), normal);
+}
+
 struct Candidate {
   const char* name;
   LocalSet (*make)(int);  // in the vertex's frame; null: a world set (below)
   // Without `make`: null for the bake's own set, traced by PointTransfer, else a world set per vertex.
   LocalSet (*make_world)(int, size_t, const float*) = nullptr;
+  // Estimate only what is blocked: T = (1/pi) (integral max(0, n.w) Y dw - weight sum_blocked c_j Y_j),
+  // the first term exact by Funk-Hecke (lambda_l Y(n)). Exact where nothing is blocked.
+  bool control_variate = false;
 };
 constexpr Candidate kCandidates[] = {{"bake: world spherical Fibonacci", nullptr},
                                      {"cosine: disc spiral", CosineSpiral},
                                      {"cosine: square lattice", CosineSquare},
                                      {"uniform: spiral, pole on the normal", UniformSpiral},
                                      {"uniform: the bake's lattice turned", TurnedLattice},
-                                     {"world: lattice turned per vertex", nullptr, ScrambledLattice}};
+                                     {"world: lattice turned per vertex", nullptr, ScrambledLattice},
+                                     {"world: the bake's, control variate", nullptr, BakeLattice, true}};
 
 // Transfer of every vertex (kCoeffs per vertex) with `rays` directions above the horizon.
+// Transfer of every vertex; with the bake's set, `unblocked` counts the vertices none of whose rays
+// was blocked (the ones a per-vertex adaptive ray count could stop early on).
 std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene& rays,
-                          const PointSectors& sectors, int n) {
+                          const PointSectors& sectors, int n, std::atomic<size_t>* unblocked = nullptr) {
   TransferOptions o;
   o.lmax = kLmax;
   o.rays = n;
@@ -151,6 +167,13 @@ std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene
       std::vector<float> weights(ctx.directions.size()), t(kCoeffs);
       PointTransfer(ctx, p, nrm, white, t.data(), weights, ViewOf(sectors, v));
       for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = t[k];
+      bool open = true;  // every direction above the horizon kept its cosine weight
+      for (size_t j = 0; j < weights.size(); ++j) {
+        const float cosine =
+            nrm[0] * ctx.directions.x[j] + nrm[1] * ctx.directions.y[j] + nrm[2] * ctx.directions.z[j];
+        open &= !(cosine > 0) || weights[j] > 0;
+      }
+      if (unblocked && open) ++*unblocked;
       return;
     }
     const LocalSet own = c.make_world ? c.make_world(n, v, nrm) : LocalSet{};
@@ -160,7 +183,7 @@ std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene
     const double identity[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
     const double tangent[3][3] = {{ca * cb, sa * cb, -sb}, {-sa, ca, 0}, {ca * sb, sa * sb, cb}};  // t, s, n
     const auto& frame = c.make_world ? identity : tangent;
-    double sum[kCoeffs] = {}, y[kCoeffs];
+    double sum[kCoeffs] = {}, all[kCoeffs] = {}, y[kCoeffs];
     for (size_t j = 0; j < set.dirs.size(); ++j) {
       double w[3];
       for (int a = 0; a < 3; ++a)
@@ -169,11 +192,19 @@ std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene
       const float dir[3] = {float(w[0] / norm), float(w[1] / norm), float(w[2] / norm)};
       float origin[3];
       RayOrigin(ctx, p, nrm, ViewOf(sectors, v), j, origin);
-      if (rays.Occluded(origin, dir, 0.0f)) continue;
       EvalSh(kLmax, w[0] / norm, w[1] / norm, w[2] / norm, y);
+      for (int k = 0; k < kCoeffs; ++k) all[k] += set.factor[j] * y[k];
+      if (rays.Occluded(origin, dir, 0.0f)) continue;
       for (int k = 0; k < kCoeffs; ++k) sum[k] += set.factor[j] * y[k];
     }
-    for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = sum[k] * set.weight / kPi;
+    double correction[kCoeffs] = {};  // exact unshadowed integral minus its estimate
+    if (c.control_variate) {
+      const double lambda[kLmax + 1] = {kPi, 2 * kPi / 3, kPi / 4, 0};  // the clamped cosine's
+      EvalSh(kLmax, nrm[0] / len, nrm[1] / len, nrm[2] / len, y);
+      for (int k = 0; k < kCoeffs; ++k)
+        correction[k] = lambda[int(std::sqrt(k + 0.5))] * y[k] - set.weight * all[k];
+    }
+    for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = (sum[k] * set.weight + correction[k]) / kPi;
   });
   return out;
 }
@@ -247,20 +278,32 @@ int main(int argc, char** argv) {
     std::vector<std::pair<int, double>> rows;
     ordered_json r = {{"set", c.name}, {"rows", ordered_json::array()}};
     std::fprintf(table, "  %-38s", c.name);
+    const bool bake = !c.make && !c.make_world;
+    std::vector<double> unblocked_share;
     for (int n = 64; n <= 2048; n *= 2) {
-      const double e = RelativeError(Trace(c, mesh_scene, ray_scene, sectors, n), ref);
+      std::atomic<size_t> unblocked{0};
+      const double e = RelativeError(Trace(c, mesh_scene, ray_scene, sectors, n, &unblocked), ref);
       rows.push_back({n, e});
       r["rows"].push_back({{"rays", n}, {"e", e}});
+      if (bake) {
+        unblocked_share.push_back(double(unblocked) / double(mesh_scene.vertex_count()));
+        r["rows"].back()["unblocked_vertices"] = unblocked_share.back();
+      }
       std::fprintf(table, " %7.3f%%", 100 * e);
     }
     const double at2 = RaysTo(rows, 0.02), at1 = RaysTo(rows, 0.01), gap = RelativeError(ref, bake_reference);
-    if (!c.make && !c.make_world) bake_rays_2 = at2, bake_rays_1 = at1;
+    if (bake) bake_rays_2 = at2, bake_rays_1 = at1;
     r["rays_to_2_percent"] = at2;
     r["rays_to_1_percent"] = at1;
     r["rays_over_the_bakes_to_2_percent"] = at2 / bake_rays_2;
     r["rays_over_the_bakes_to_1_percent"] = at1 / bake_rays_1;
     r["reference_gap"] = gap;
     std::fprintf(table, " %9.0f %9.0f %7.3f%%\n", at2, at1, 100 * gap);
+    if (bake) {
+      std::fprintf(table, "  %-38s", "  vertices with no ray blocked");
+      for (const double share : unblocked_share) std::fprintf(table, " %7.1f%%", 100 * share);
+      std::fprintf(table, "\n");
+    }
     j["candidates"].push_back(r);
   }
   if (json) std::printf("%s\n", j.dump(2).c_str());
