@@ -219,6 +219,25 @@ double RelativeError(const std::vector<double>& t, const std::vector<double>& re
   return std::sqrt(sum / dc);
 }
 
+// An upper bound on what a per-vertex ray count could gain: each vertex's error taken as
+// e_i(m) = c_i m^-0.75, c_i read off its actual error at n rays (which a real bake would have to
+// estimate), and the same mean of n rays spread as n_i ~ c_i^0.8, which minimises sum_i c_i^2 n_i^-1.5.
+// Returns the factor on the rays that the uniform count needs for the same RMS error.
+double OracleRayFactor(const std::vector<double>& t, const std::vector<double>& ref) {
+  const size_t vertices = ref.size() / kCoeffs;
+  std::vector<double> c2(vertices);
+  double uniform = 0, weights = 0;
+  for (size_t v = 0; v < vertices; ++v) {
+    for (int k = 0; k < kCoeffs; ++k) c2[v] += std::pow(t[v * kCoeffs + k] - ref[v * kCoeffs + k], 2);
+    uniform += c2[v];
+    weights += std::pow(c2[v], 0.4);  // c_i^0.8
+  }
+  double adaptive = 0;  // sum c_i^2 (n_i / n)^-1.5, with n_i / n = V c_i^0.8 / sum c^0.8
+  for (size_t v = 0; v < vertices; ++v)
+    if (c2[v] > 0) adaptive += c2[v] * std::pow(double(vertices) * std::pow(c2[v], 0.4) / weights, -1.5);
+  return std::pow(std::sqrt(adaptive / uniform), 1 / 0.75);
+}
+
 // Rays to reach `target`: log-log interpolation between the rows.
 double RaysTo(const std::vector<std::pair<int, double>>& rows, double target) {
   for (size_t i = 1; i < rows.size(); ++i)
@@ -279,15 +298,18 @@ int main(int argc, char** argv) {
     ordered_json r = {{"set", c.name}, {"rows", ordered_json::array()}};
     std::fprintf(table, "  %-38s", c.name);
     const bool bake = !c.make && !c.make_world;
-    std::vector<double> unblocked_share;
+    std::vector<double> unblocked_share, oracle;
     for (int n = 64; n <= 2048; n *= 2) {
       std::atomic<size_t> unblocked{0};
-      const double e = RelativeError(Trace(c, mesh_scene, ray_scene, sectors, n, &unblocked), ref);
+      const std::vector<double> t = Trace(c, mesh_scene, ray_scene, sectors, n, &unblocked);
+      const double e = RelativeError(t, ref);
       rows.push_back({n, e});
       r["rows"].push_back({{"rays", n}, {"e", e}});
       if (bake) {
         unblocked_share.push_back(double(unblocked) / double(mesh_scene.vertex_count()));
+        oracle.push_back(OracleRayFactor(t, ref));
         r["rows"].back()["unblocked_vertices"] = unblocked_share.back();
+        r["rows"].back()["oracle_adaptive_ray_factor"] = oracle.back();
       }
       std::fprintf(table, " %7.3f%%", 100 * e);
     }
@@ -302,6 +324,8 @@ int main(int argc, char** argv) {
     if (bake) {
       std::fprintf(table, "  %-38s", "  vertices with no ray blocked");
       for (const double share : unblocked_share) std::fprintf(table, " %7.1f%%", 100 * share);
+      std::fprintf(table, "\n  %-38s", "  rays with an oracle's count per vertex");
+      for (const double factor : oracle) std::fprintf(table, " %7.2fx", factor);
       std::fprintf(table, "\n");
     }
     j["candidates"].push_back(r);
