@@ -238,6 +238,67 @@ double OracleRayFactor(const std::vector<double>& t, const std::vector<double>& 
   return std::pow(std::sqrt(adaptive / uniform), 1 / 0.75);
 }
 
+// A per-vertex ray count a bake could run: a pilot of n/4 rays (at least 16) whose two halves (the
+// lattice's even and odd directions) disagree by d_i, then each vertex traced afresh with the bake's
+// set of n_i rays, n_i ~ d_i^0.8 spending the rest of the mean n, rounded to a power of two in
+// [16, 8192]. The pilot's rays are counted and its estimate discarded. Returns the transfer and the
+// mean rays per vertex it cast.
+std::pair<std::vector<double>, double> AdaptiveTrace(const Scene& scene, const RayScene& rays,
+                                                     const PointSectors& sectors, int n) {
+  const size_t vertices = scene.vertex_count();
+  const auto context = [&](int count) {
+    TransferOptions o;
+    o.lmax = kLmax;
+    o.rays = count;
+    return MakeTransferContext(o, scene, &rays);
+  };
+  const int pilot = std::max(16, n / 4);
+  const TransferContext pilot_ctx = context(pilot);
+  std::vector<double> disagreement(vertices);
+  tbb::parallel_for(size_t(0), vertices, [&](size_t v) {
+    const float* p = &scene.positions[3 * v];
+    const float* nrm = &scene.normals[3 * v];
+    const DirectionSet& d = pilot_ctx.directions;
+    double half[2][kCoeffs] = {}, y[kCoeffs];
+    for (size_t j = 0; j < d.size(); ++j) {
+      const float cosine = nrm[0] * d.x[j] + nrm[1] * d.y[j] + nrm[2] * d.z[j];
+      if (!(cosine > 0)) continue;
+      const float dir[3] = {d.x[j], d.y[j], d.z[j]};
+      float origin[3];
+      RayOrigin(pilot_ctx, p, nrm, ViewOf(sectors, v), j, origin);
+      if (rays.Occluded(origin, dir, 0.0f)) continue;
+      EvalSh(kLmax, d.x[j], d.y[j], d.z[j], y);
+      for (int k = 0; k < kCoeffs; ++k) half[j % 2][k] += cosine * y[k];
+    }
+    double sum = 0;
+    for (int k = 0; k < kCoeffs; ++k) sum += std::pow(half[0][k] - half[1][k], 2);
+    disagreement[v] = std::sqrt(sum);
+  });
+  double weights = 0;
+  for (const double d : disagreement) weights += std::pow(d, 0.8);
+  const double rest = std::max(0, n - pilot);
+  std::vector<int> count(vertices);
+  double cast = 0;
+  for (size_t v = 0; v < vertices; ++v) {
+    const double share = weights > 0 ? double(vertices) * std::pow(disagreement[v], 0.8) / weights : 1.0;
+    const double want = std::clamp(rest * share, 16.0, 8192.0);
+    count[v] = 1 << int(std::lround(std::log2(want)));
+    cast += pilot + count[v];
+  }
+  std::vector<TransferContext> contexts;  // one per power of two, 16 to 8192
+  for (int c = 16; c <= 8192; c *= 2) contexts.push_back(context(c));
+  std::vector<double> out(vertices * kCoeffs);
+  tbb::parallel_for(size_t(0), vertices, [&](size_t v) {
+    const TransferContext& ctx = contexts[size_t(std::log2(count[v]) - 4)];
+    std::vector<float> weights_scratch(ctx.directions.size()), t(kCoeffs);
+    const float white[3] = {1, 1, 1};
+    PointTransfer(ctx, &scene.positions[3 * v], &scene.normals[3 * v], white, t.data(), weights_scratch,
+                  ViewOf(sectors, v));
+    for (int k = 0; k < kCoeffs; ++k) out[v * kCoeffs + k] = t[k];
+  });
+  return {out, cast / double(vertices)};
+}
+
 // Rays to reach `target`: log-log interpolation between the rows.
 double RaysTo(const std::vector<std::pair<int, double>>& rows, double target) {
   for (size_t i = 1; i < rows.size(); ++i)
@@ -322,6 +383,30 @@ int main(int argc, char** argv) {
     r["reference_gap"] = gap;
     std::fprintf(table, " %9.0f %9.0f %7.3f%%\n", at2, at1, 100 * gap);
     if (bake) {
+      // The adaptive count against the same reference, at the same mean rays per vertex.
+      std::fprintf(stderr, "direction_sets: adaptive ray counts...\n");
+      std::vector<std::pair<int, double>> adaptive;
+      ordered_json a = {{"set", "bake's set, adaptive count per vertex"}, {"rows", ordered_json::array()}};
+      std::string errors, used;
+      for (int n = 64; n <= 2048; n *= 2) {
+        const auto [t, mean] = AdaptiveTrace(mesh_scene, ray_scene, sectors, n);
+        const double e = RelativeError(t, ref);
+        adaptive.push_back({int(std::lround(mean)), e});
+        a["rows"].push_back({{"rays", n}, {"mean_rays_cast", mean}, {"e", e}});
+        char cell[32];
+        std::snprintf(cell, sizeof cell, " %7.3f%%", 100 * e);
+        errors += cell;
+        std::snprintf(cell, sizeof cell, " %8.0f", mean);
+        used += cell;
+      }
+      const double a2 = RaysTo(adaptive, 0.02), a1 = RaysTo(adaptive, 0.01);
+      a["rays_to_2_percent"] = a2;
+      a["rays_to_1_percent"] = a1;
+      a["rays_over_the_bakes_to_2_percent"] = a2 / at2;
+      a["rays_over_the_bakes_to_1_percent"] = a1 / at1;
+      j["adaptive"] = a;
+      std::fprintf(table, "  %-38s%s %9.0f %9.0f\n  %-38s%s\n", "  adaptive count (pilot + allocation)",
+                   errors.c_str(), a2, a1, "    its mean rays cast per vertex", used.c_str());
       std::fprintf(table, "  %-38s", "  vertices with no ray blocked");
       for (const double share : unblocked_share) std::fprintf(table, " %7.1f%%", 100 * share);
       std::fprintf(table, "\n  %-38s", "  rays with an oracle's count per vertex");
