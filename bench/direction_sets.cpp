@@ -10,6 +10,10 @@
 // of F, which gives the same numbers up to rounding, so the errors here are the errors such a bake
 // would have. Only the error per ray is compared: a ray costs the same in every set.
 //
+// Under the bake's own row it also asks whether the rays could be spread unevenly: the share of
+// vertices with no blocked ray, an oracle's per-vertex count (a bound), and a pilot-based count a
+// bake could actually run (AdaptiveTrace).
+//
 //   build/bin/direction_sets [--mesh M] [--reference-rays R] [--json]
 #include <tbb/parallel_for.h>
 
