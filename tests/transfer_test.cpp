@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -234,6 +235,46 @@ TEST(Transfer, PacketedStageEqualsPointTransferBitForBit) {
   std::fill(tail.coeffs.begin() + 13 * tail.stride(), tail.coeffs.end(), 0.0f);
   ComputeTransfer(ctx, scene.value(), 13, tail);
   EXPECT_EQ(tail.coeffs, transfer.coeffs);
+}
+
+// SpatialOrder is a permutation that walks a line in order however its points arrive, and a batch
+// traced in any order gives each point the same bits: packets are grouped by it, not by the batch.
+TEST(Transfer, SpatialOrderIsAPermutationAndTheBatchOrderDoesNotMatter) {
+  std::vector<float> line;
+  for (int i = 99; i >= 0; --i) line.insert(line.end(), {float(i), 0.5f, -2.0f});  // given backwards
+  const std::vector<uint32_t> order = SpatialOrder(line);
+  ASSERT_EQ(order.size(), 100u);
+  for (size_t i = 0; i < order.size(); ++i) EXPECT_EQ(order[i], 99 - i) << "position " << i;
+  Result<Scene> scene = LoadScene("builtin:sphere-on-plane");
+  ASSERT_TRUE(scene.ok());
+  std::vector<uint32_t> all = SpatialOrder(scene->positions);
+  std::vector<uint32_t> sorted = all;
+  std::sort(sorted.begin(), sorted.end());
+  for (size_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i], i);
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 64;
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  const size_t n = scene->vertex_count(),
+               stride = size_t(ctx.channels) * size_t(ctx.directions.coeff_count());
+  std::vector<float> in_order(n * stride), shuffled(n * stride);
+  TracePoints(ctx, scene->positions, scene->normals, scene->albedo, nullptr, in_order.data());
+  std::vector<uint32_t> permutation(n);
+  for (size_t i = 0; i < n; ++i)
+    permutation[i] = uint32_t((i * 7919) % n);  // 7919 is prime, n is not its multiple
+  ASSERT_NE(n % 7919, 0u);
+  std::vector<float> p(3 * n), nn(3 * n), a(3 * n);
+  for (size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      p[3 * i + c] = scene->positions[3 * permutation[i] + c];
+      nn[3 * i + c] = scene->normals[3 * permutation[i] + c];
+      a[3 * i + c] = scene->albedo[3 * permutation[i] + c];
+    }
+  TracePoints(ctx, p, nn, a, nullptr, shuffled.data());
+  for (size_t i = 0; i < n; ++i)
+    ASSERT_EQ(std::memcmp(&shuffled[i * stride], &in_order[permutation[i] * stride], 4 * stride), 0)
+        << "point " << i;
 }
 
 TEST(Transfer, OneAndTwoThreadsGiveIdenticalBytes) {

@@ -69,7 +69,9 @@ size_t BouncePass(const TransferContext& ctx, const RayScene& rays, const Scene&
           std::fill(sum.begin(), sum.end(), 0.0);
           SectorView view[kGroup] = {};
           float base[kGroup][3] = {};
-          PacketBases(ctx, scene.positions, scene.normals, &sectors, lo, hi, view, base);
+          uint32_t point[kGroup];
+          for (size_t v = lo; v < hi; ++v) point[v - lo] = uint32_t(v);
+          PacketBases(ctx, scene.positions, scene.normals, &sectors, {point, hi - lo}, view, base);
           for (size_t j = 0; j < n; ++j) {
             float origin[3][kGroup] = {}, dir[3][kGroup] = {}, cosine[kGroup] = {};
             bool active[kGroup] = {}, any = false;

@@ -141,12 +141,40 @@ void StepIntoSector(const TransferContext& ctx, const float base[3], const Secto
 }
 
 void PacketBases(const TransferContext& ctx, std::span<const float> positions, std::span<const float> normals,
-                 const PointSectors* sectors, size_t lo, size_t hi, SectorView view[RayScene::kPacket],
-                 float base[RayScene::kPacket][3]) {
-  for (size_t v = lo; v < hi; ++v) {
-    if (sectors) view[v - lo] = ViewOf(*sectors, v);
-    for (int a = 0; a < 3; ++a) base[v - lo][a] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
+                 const PointSectors* sectors, std::span<const uint32_t> points,
+                 SectorView view[RayScene::kPacket], float base[RayScene::kPacket][3]) {
+  for (size_t i = 0; i < points.size(); ++i) {
+    const size_t v = points[i];
+    if (sectors) view[i] = ViewOf(*sectors, v);
+    for (int a = 0; a < 3; ++a) base[i][a] = positions[3 * v + a] + ctx.ray_offset * normals[3 * v + a];
   }
+}
+
+std::vector<uint32_t> SpatialOrder(std::span<const float> positions) {
+  const size_t count = positions.size() / 3;
+  float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t v = 0; v < count; ++v)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], positions[3 * v + a]);
+      hi[a] = std::max(hi[a], positions[3 * v + a]);
+    }
+  std::vector<uint64_t> key(count);  // Morton code << 32 | index: sorting it sorts by code, then index
+  for (size_t v = 0; v < count; ++v) {
+    uint64_t code = 0;
+    uint32_t cell[3];
+    for (int a = 0; a < 3; ++a) {
+      const float extent = hi[a] - lo[a];
+      const float t = extent > 0 ? (positions[3 * v + a] - lo[a]) / extent : 0.0f;
+      cell[a] = uint32_t(std::clamp(t, 0.0f, 1.0f) * 1023.0f);
+    }
+    for (int bit = 9; bit >= 0; --bit)
+      for (int a = 0; a < 3; ++a) code = code << 1 | ((cell[a] >> bit) & 1u);
+    key[v] = code << 32 | v;
+  }
+  std::sort(key.begin(), key.end());
+  std::vector<uint32_t> order(count);
+  for (size_t i = 0; i < count; ++i) order[i] = uint32_t(key[i] & 0xffffffffu);
+  return order;
 }
 
 void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
@@ -228,11 +256,19 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
   const size_t count = positions.size() / 3,
                stride = size_t(ctx.channels) * size_t(ctx.directions.coeff_count());
   std::atomic<size_t> rays{0}, done{0};
-  // Points go in groups of kPacket neighbours in batch order. One direction for the whole group is
-  // one Embree packet of parallel rays from nearby origins: coherent, so cheaper per ray than
-  // single queries, and with the same answers (tested), so the grouping cannot change a result.
+  // Points go in groups of kPacket neighbours in space (SpatialOrder). One direction for the whole
+  // group is one Embree packet of parallel rays from nearby origins: coherent, so cheaper per ray
+  // than single queries, and with the same answers (tested), so the grouping cannot change a result.
+  // Distributed, this process traces its block of whole groups in batch order and gathers the rest
+  // (the blocks are index ranges of `out`).
   constexpr size_t kGroup = RayScene::kPacket, kChunk = 8;  // groups per task
-  // Distributed, this process traces its block of whole groups and gathers the rest.
+  std::vector<uint32_t> order;
+  if (ctx.distribution) {
+    order.resize(count);
+    for (size_t i = 0; i < count; ++i) order[i] = uint32_t(i);
+  } else {
+    order = SpatialOrder(positions);
+  }
   const Block own = OwnBlock(ctx.distribution, count, kGroup);
   const size_t first_group = own.lo / kGroup, groups = (own.hi + kGroup - 1) / kGroup;
   const bool shadowed = ctx.options.mode == TransferMode::kShadowed;
@@ -243,19 +279,20 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
         std::vector<float> weights(kGroup * n);
         size_t cast = 0, points = 0;
         for (size_t g = range.begin(); g != range.end(); ++g) {
-          const size_t lo = g * kGroup, hi = std::min(count, lo + kGroup);
+          const size_t lo = g * kGroup, hi = std::min(count, lo + kGroup), lanes = hi - lo;
+          const std::span<const uint32_t> point(&order[lo], lanes);
           float origin[3][kGroup] = {}, dir[3][kGroup] = {};
           bool active[kGroup], occluded[kGroup];
           // RayOrigin's two steps, the first once per point: the same bits.
           SectorView view[kGroup] = {};
           float base[kGroup][3] = {};
-          PacketBases(ctx, positions, normals, sectors, lo, hi, view, base);
+          PacketBases(ctx, positions, normals, sectors, point, view, base);
           for (size_t j = 0; j < n; ++j) {
             bool any = false;
             for (size_t i = 0; i < kGroup; ++i) {
-              const size_t v = lo + i;
               float w = 0;
-              if (v < hi) {
+              if (i < lanes) {
+                const size_t v = point[i];
                 const float c =
                     normals[3 * v] * d.x[j] + normals[3 * v + 1] * d.y[j] + normals[3 * v + 2] * d.z[j];
                 w = c > 0 ? c : 0.0f;
@@ -279,12 +316,13 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
               if (occluded[i]) weights[i * n + j] = 0;
             }
           }
-          for (size_t v = lo; v < hi; ++v) {
-            Project(ctx, &weights[(v - lo) * n], &albedo[3 * v], out + v * stride);
-            cast += AddGathered(ctx, &positions[3 * v], &normals[3 * v], &albedo[3 * v], view[v - lo],
+          for (size_t i = 0; i < lanes; ++i) {
+            const size_t v = point[i];
+            Project(ctx, &weights[i * n], &albedo[3 * v], out + v * stride);
+            cast += AddGathered(ctx, &positions[3 * v], &normals[3 * v], &albedo[3 * v], view[i],
                                 out + v * stride);
           }
-          points += hi - lo;
+          points += lanes;
         }
         rays += cast;
         const size_t now = done += points;

@@ -151,12 +151,17 @@ void RayOrigin(const TransferContext& ctx, const float position[3], const float 
 void StepIntoSector(const TransferContext& ctx, const float base[3], const SectorView& sectors, size_t j,
                     float origin[3]);
 
-// RayOrigin's first step for the points [lo, hi) (at most RayScene::kPacket) of a packet group:
-// view[i] and base[i] of point lo + i are its sectors (none without `sectors`) and its position
-// moved along its normal by the ray offset. Packet loops then call StepIntoSector per direction.
+// RayOrigin's first step for the points of a packet group (at most RayScene::kPacket): view[i] and
+// base[i] of point points[i] are its sectors (none without `sectors`) and its position moved along
+// its normal by the ray offset. Packet loops then call StepIntoSector per direction.
 void PacketBases(const TransferContext& ctx, std::span<const float> positions, std::span<const float> normals,
-                 const PointSectors* sectors, size_t lo, size_t hi, SectorView view[RayScene::kPacket],
-                 float base[RayScene::kPacket][3]);
+                 const PointSectors* sectors, std::span<const uint32_t> points,
+                 SectorView view[RayScene::kPacket], float base[RayScene::kPacket][3]);
+
+// The points [0, count) in an order that keeps neighbours in space together: by the Morton code of
+// their position on a 1024^3 grid over their bounds, ties by index. Packets of consecutive points
+// in this order are coherent whatever order a batch arrives in.
+std::vector<uint32_t> SpatialOrder(std::span<const float> positions);
 
 TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays);
 
