@@ -48,7 +48,7 @@ void ScaleGathered(const TransferContext& ctx, const float albedo[3], const doub
 }  // namespace
 
 // next[p] = (rho_p / pi) (4 pi / N) sum_j max(0, n_p.w_j) front(q_j) t_prev(q_j), in
-// groups of kPacket neighbouring vertices, one packet per direction (as TracePoints).
+// groups of kPacket neighbouring vertices (PacketOrder), one packet per direction (as TracePoints).
 size_t BouncePass(const TransferContext& ctx, const RayScene& rays, const Scene& scene,
                   const PointSectors& sectors, const Transfer& prev, std::vector<float>& next,
                   const ProgressFn& progress, const std::string& stage) {
@@ -57,53 +57,54 @@ size_t BouncePass(const TransferContext& ctx, const RayScene& rays, const Scene&
   constexpr size_t kGroup = RayScene::kPacket, kChunk = 8;
   const Block own = OwnBlock(ctx.distribution, count, kGroup);
   const size_t first_group = own.lo / kGroup, groups = (own.hi + kGroup - 1) / kGroup;
+  const std::vector<uint32_t> order = PacketOrder(ctx, scene.positions);
   const DirectionSet& d = ctx.directions;
   const size_t n = d.size();
   std::atomic<size_t> cast_total{0}, done{0};
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(first_group, groups, kChunk), [&](const tbb::blocked_range<size_t>& range) {
-        std::vector<double> sum(kGroup * stride);
-        size_t cast = 0, points = 0;
-        for (size_t g = range.begin(); g != range.end(); ++g) {
-          const size_t lo = g * kGroup, hi = std::min(count, lo + kGroup);
-          std::fill(sum.begin(), sum.end(), 0.0);
-          SectorView view[kGroup] = {};
-          float base[kGroup][3] = {};
-          uint32_t point[kGroup];
-          for (size_t v = lo; v < hi; ++v) point[v - lo] = uint32_t(v);
-          PacketBases(ctx, scene.positions, scene.normals, &sectors, {point, hi - lo}, view, base);
-          for (size_t j = 0; j < n; ++j) {
-            float origin[3][kGroup] = {}, dir[3][kGroup] = {}, cosine[kGroup] = {};
-            bool active[kGroup] = {}, any = false;
-            for (size_t i = 0; i < kGroup && lo + i < hi; ++i) {
-              const float* nv = &scene.normals[3 * (lo + i)];
-              cosine[i] = nv[0] * d.x[j] + nv[1] * d.y[j] + nv[2] * d.z[j];
-              active[i] = cosine[i] > 0;
-              any |= active[i];
-              if (active[i]) {
-                float o[3];
-                StepIntoSector(ctx, base[i], view[i], j, o);
-                for (int a = 0; a < 3; ++a) origin[a][i] = o[a];
-              }
-              dir[0][i] = d.x[j], dir[1][i] = d.y[j], dir[2][i] = d.z[j];
-            }
-            if (!any) continue;
-            Hit hits[kGroup];
-            rays.Intersect8(active, origin, dir, 0.0f, hits);
-            for (size_t i = 0; i < kGroup; ++i) {
-              cast += active[i];
-              const float ray[3] = {dir[0][i], dir[1][i], dir[2][i]};
-              GatherHit(scene, prev, hits[i], ray, cosine[i], &sum[i * stride]);
-            }
-          }
-          for (size_t v = lo; v < hi; ++v)
-            ScaleGathered(ctx, &scene.albedo[3 * v], &sum[(v - lo) * stride], &next[v * stride]);
-          points += hi - lo;
-        }
-        cast_total += cast;
-        const size_t now = done += points;
-        if (progress) progress(stage, now, own.size());
-      });
+  tbb::parallel_for(tbb::blocked_range<size_t>(first_group, groups, kChunk),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      std::vector<double> sum(kGroup * stride);
+                      size_t cast = 0, points = 0;
+                      for (size_t g = range.begin(); g != range.end(); ++g) {
+                        const size_t lo = g * kGroup, hi = std::min(count, lo + kGroup), lanes = hi - lo;
+                        const std::span<const uint32_t> point(&order[lo], lanes);
+                        std::fill(sum.begin(), sum.end(), 0.0);
+                        SectorView view[kGroup] = {};
+                        float base[kGroup][3] = {};
+                        PacketBases(ctx, scene.positions, scene.normals, &sectors, point, view, base);
+                        for (size_t j = 0; j < n; ++j) {
+                          float origin[3][kGroup] = {}, dir[3][kGroup] = {}, cosine[kGroup] = {};
+                          bool active[kGroup] = {}, any = false;
+                          for (size_t i = 0; i < lanes; ++i) {
+                            const float* nv = &scene.normals[3 * size_t(point[i])];
+                            cosine[i] = nv[0] * d.x[j] + nv[1] * d.y[j] + nv[2] * d.z[j];
+                            active[i] = cosine[i] > 0;
+                            any |= active[i];
+                            if (active[i]) {
+                              float o[3];
+                              StepIntoSector(ctx, base[i], view[i], j, o);
+                              for (int a = 0; a < 3; ++a) origin[a][i] = o[a];
+                            }
+                            dir[0][i] = d.x[j], dir[1][i] = d.y[j], dir[2][i] = d.z[j];
+                          }
+                          if (!any) continue;
+                          Hit hits[kGroup];
+                          rays.Intersect8(active, origin, dir, 0.0f, hits);
+                          for (size_t i = 0; i < kGroup; ++i) {
+                            cast += active[i];
+                            const float ray[3] = {dir[0][i], dir[1][i], dir[2][i]};
+                            GatherHit(scene, prev, hits[i], ray, cosine[i], &sum[i * stride]);
+                          }
+                        }
+                        for (size_t i = 0; i < lanes; ++i)
+                          ScaleGathered(ctx, &scene.albedo[3 * size_t(point[i])], &sum[i * stride],
+                                        &next[point[i] * stride]);
+                        points += lanes;
+                      }
+                      cast_total += cast;
+                      const size_t now = done += points;
+                      if (progress) progress(stage, now, own.size());
+                    });
   return ShareResults(ctx.distribution, next.data(), count, stride * sizeof(float), kGroup, cast_total);
 }
 

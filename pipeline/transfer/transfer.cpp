@@ -177,6 +177,13 @@ std::vector<uint32_t> SpatialOrder(std::span<const float> positions) {
   return order;
 }
 
+std::vector<uint32_t> PacketOrder(const TransferContext& ctx, std::span<const float> positions) {
+  if (!ctx.distribution) return SpatialOrder(positions);
+  std::vector<uint32_t> order(positions.size() / 3);
+  for (size_t i = 0; i < order.size(); ++i) order[i] = uint32_t(i);
+  return order;
+}
+
 void RayOrigin(const TransferContext& ctx, const float position[3], const float normal[3], SectorView sectors,
                size_t j, float origin[3]) {
   float base[3];
@@ -262,13 +269,7 @@ size_t TracePoints(const TransferContext& ctx, std::span<const float> positions,
   // Distributed, this process traces its block of whole groups in batch order and gathers the rest
   // (the blocks are index ranges of `out`).
   constexpr size_t kGroup = RayScene::kPacket, kChunk = 8;  // groups per task
-  std::vector<uint32_t> order;
-  if (ctx.distribution) {
-    order.resize(count);
-    for (size_t i = 0; i < count; ++i) order[i] = uint32_t(i);
-  } else {
-    order = SpatialOrder(positions);
-  }
+  const std::vector<uint32_t> order = PacketOrder(ctx, positions);
   const Block own = OwnBlock(ctx.distribution, count, kGroup);
   const size_t first_group = own.lo / kGroup, groups = (own.hi + kGroup - 1) / kGroup;
   const bool shadowed = ctx.options.mode == TransferMode::kShadowed;

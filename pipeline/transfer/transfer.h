@@ -162,6 +162,9 @@ void PacketBases(const TransferContext& ctx, std::span<const float> positions, s
 // their position on a 1024^3 grid over their bounds, ties by index. Packets of consecutive points
 // in this order are coherent whatever order a batch arrives in.
 std::vector<uint32_t> SpatialOrder(std::span<const float> positions);
+// The order the packet loops (TracePoints, BouncePass) group points in: SpatialOrder, or the
+// points as given in a distributed bake, whose blocks are index ranges of the results.
+std::vector<uint32_t> PacketOrder(const TransferContext& ctx, std::span<const float> positions);
 
 TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays);
 
