@@ -10,7 +10,7 @@ float Bounds::diagonal() const {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-Bounds ComputeBounds(const std::vector<float>& positions) {
+Bounds ComputeBounds(std::span<const float> positions) {
   Bounds b;
   if (positions.empty()) return b;
   for (int a = 0; a < 3; ++a) b.lo[a] = b.hi[a] = positions[a];

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -60,7 +61,7 @@ struct Bounds {
   float hi[3] = {0, 0, 0};
   float diagonal() const;
 };
-Bounds ComputeBounds(const std::vector<float>& positions);
+Bounds ComputeBounds(std::span<const float> positions);
 
 // The unnormalised normal of triangle (a, b, c), (b - a) x (c - a) in double: it points to the side
 // from which the corners turn counter-clockwise, and its length is twice the area.

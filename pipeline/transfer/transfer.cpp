@@ -152,19 +152,14 @@ void PacketBases(const TransferContext& ctx, std::span<const float> positions, s
 
 std::vector<uint32_t> SpatialOrder(std::span<const float> positions) {
   const size_t count = positions.size() / 3;
-  float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (size_t v = 0; v < count; ++v)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], positions[3 * v + a]);
-      hi[a] = std::max(hi[a], positions[3 * v + a]);
-    }
+  const Bounds b = ComputeBounds(positions);
   std::vector<uint64_t> key(count);  // Morton code << 32 | index: sorting it sorts by code, then index
   for (size_t v = 0; v < count; ++v) {
     uint64_t code = 0;
     uint32_t cell[3];
     for (int a = 0; a < 3; ++a) {
-      const float extent = hi[a] - lo[a];
-      const float t = extent > 0 ? (positions[3 * v + a] - lo[a]) / extent : 0.0f;
+      const float extent = b.hi[a] - b.lo[a];
+      const float t = extent > 0 ? (positions[3 * v + a] - b.lo[a]) / extent : 0.0f;
       cell[a] = uint32_t(std::clamp(t, 0.0f, 1.0f) * 1023.0f);
     }
     for (int bit = 9; bit >= 0; --bit)
