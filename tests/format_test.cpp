@@ -271,15 +271,24 @@ struct BowTies {
   ClusterGeometry Geometry() const { return {positions, normals, albedo, triangles, sh}; }
 };
 
-TEST(PrtsCodec, NonManifoldVerticesNeverPushAClusterPast65535) {
+// META and QUAN for bow ties: one grey coefficient, a grid over the strip, SH ranges fitted to `ties`.
+struct BowTieCodec {
   Metadata meta;
-  meta.lmax = 0;
-  meta.channels = 1;
-  Quantization q;
-  q.position_origin[0] = q.position_origin[2] = -1;
-  q.position_range = 260;
+  Quantization quant;
+  explicit BowTieCodec(const BowTies& ties) {
+    meta.lmax = 0;
+    meta.channels = 1;
+    quant.position_origin[0] = quant.position_origin[2] = -1;
+    quant.position_range = 260;
+    FitShQuantization(ties.sh, 1, 10, quant);
+  }
+};
+
+TEST(PrtsCodec, NonManifoldVerticesNeverPushAClusterPast65535) {
   const BowTies small(100);
-  FitShQuantization(small.sh, 1, 10, q);
+  const BowTieCodec codec(small);
+  const Metadata& meta = codec.meta;
+  const Quantization& q = codec.quant;
   Result<EncodedCluster> split = EncodeCluster(small.Geometry(), meta, q);
   ASSERT_TRUE(split.ok());
   EXPECT_EQ(split->info.vertex_count, 600u) << "edgebreaker splits each shared vertex";
@@ -295,16 +304,10 @@ TEST(PrtsCodec, NonManifoldVerticesNeverPushAClusterPast65535) {
 // Measuring the SH bytes encodes the mesh without SH beside it: the payload and the rest of the
 // table row stay the same, and the measured share is some but not all of the payload.
 TEST(PrtsCodec, MeasuringShBytesLeavesThePayloadAlone) {
-  Metadata meta;
-  meta.lmax = 0;
-  meta.channels = 1;
-  Quantization q;
-  q.position_origin[0] = q.position_origin[2] = -1;
-  q.position_range = 260;
   const BowTies ties(300);
-  FitShQuantization(ties.sh, 1, 10, q);
-  Result<EncodedCluster> plain = EncodeCluster(ties.Geometry(), meta, q);
-  Result<EncodedCluster> measured = EncodeCluster(ties.Geometry(), meta, q, true);
+  const BowTieCodec codec(ties);
+  Result<EncodedCluster> plain = EncodeCluster(ties.Geometry(), codec.meta, codec.quant);
+  Result<EncodedCluster> measured = EncodeCluster(ties.Geometry(), codec.meta, codec.quant, true);
   ASSERT_TRUE(plain.ok() && measured.ok());
   EXPECT_EQ(plain->bytes, measured->bytes);
   EXPECT_EQ(plain->info.sh_bytes, 0u) << "0: not measured";

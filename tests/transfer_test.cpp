@@ -260,10 +260,9 @@ TEST(Transfer, SpatialOrderIsAPermutationAndTheBatchOrderDoesNotMatter) {
                stride = size_t(ctx.channels) * size_t(ctx.directions.coeff_count());
   std::vector<float> in_order(n * stride), shuffled(n * stride);
   TracePoints(ctx, scene->positions, scene->normals, scene->albedo, nullptr, in_order.data());
+  ASSERT_NE(n % 7919, 0u);  // 7919 is prime, so i -> 7919 i mod n permutes [0, n)
   std::vector<uint32_t> permutation(n);
-  for (size_t i = 0; i < n; ++i)
-    permutation[i] = uint32_t((i * 7919) % n);  // 7919 is prime, n is not its multiple
-  ASSERT_NE(n % 7919, 0u);
+  for (size_t i = 0; i < n; ++i) permutation[i] = uint32_t((i * 7919) % n);
   std::vector<float> p(3 * n), nn(3 * n), a(3 * n);
   for (size_t i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c) {
