@@ -208,32 +208,28 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     PRT_ASSIGN_OR_RETURN(result.surface_rays, RayScene::Build(mesh.positions, mesh.triangles));
     return {};
   });
+  // The ray stages' calls: this bake's processes, its progress bar.
+  const StageCall call{.distribution = options.distribution, .progress = progress};
   const auto transfer = node("transfer", [&]() -> Status {
     result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get());
-    result.context.distribution = options.distribution;
-    result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
+    result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, call);
     return {};
   });
-  // refine_on_total: the input mesh's own bounces, kept as the gather source of refinement's
-  // points (a copy of the input mesh, which refinement changes).
+  // refine_on_total: the input mesh's own bounces, refinement's gather source (over a copy of the
+  // input mesh, which refinement changes, and its BVH).
   Scene input_mesh;
   Transfer input_through;
-  GatherSource input_source{&input_mesh, nullptr, &input_through};
   const auto input_bounce = node("input_bounce", [&]() -> Status {
     input_mesh = mesh;
-    input_source.rays = result.surface_rays.get();
-    PRT_ASSIGN_OR_RETURN(BounceStats s,
-                         AddBounces(result.context, *result.surface_rays, input_mesh, options.bounces,
-                                    result.transfer, progress, &input_through));
+    PRT_ASSIGN_OR_RETURN(BounceStats s, AddBounces(result.context, *result.surface_rays, input_mesh,
+                                                   options.bounces, result.transfer, call, &input_through));
     for (size_t r : s.rays) result.rays_cast += r;
-    result.context.gather = &input_source;
     return {};
   });
   // After refinement on the total: the final mesh's direct transfer, for the bounce node.
   const auto direct = node("direct", [&]() -> Status {
-    result.context.gather = nullptr;
     result.transfer = Transfer{};
-    result.rays_cast += ComputeTransfer(result.context, mesh, 0, result.transfer, progress);
+    result.rays_cast += ComputeTransfer(result.context, mesh, 0, result.transfer, call);
     input_mesh = Scene{};
     input_through = Transfer{};
     return {};
@@ -243,7 +239,9 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     return {};
   });
   const auto refine = node("refine", [&]() -> Status {
-    result.refine = refinement->Run(result.context, result.transfer, progress);
+    const GatherSource input_source{&input_mesh, result.surface_rays.get(), &input_through};
+    result.refine = refinement->Run(result.context, result.transfer, call,
+                                    options.refine_on_total ? &input_source : nullptr);
     result.rays_cast += result.refine.rays_cast;
     state.AddSeconds("scoring", result.refine.seconds_scoring);
     state.AddSeconds("splitting", result.refine.seconds_splitting);
@@ -267,7 +265,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     if (refinement && !options.refine_on_total)
       reuse = [&](uint32_t a, uint32_t b) { return refinement->MidpointSample(a, b); };
     result.least_squares =
-        FitVertexValues(result.context, mesh, result.transfer, options.least_squares, reuse, progress);
+        FitVertexValues(result.context, mesh, result.transfer, options.least_squares, reuse, call);
     state.AddSeconds("fit_tracing", result.least_squares.seconds_tracing);
     state.AddSeconds("fit_solving", result.least_squares.seconds_solving);
     return {};
@@ -277,18 +275,17 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   // gathers its last reflection from `final_through` (bounce.h) over the final mesh.
   Transfer final_through;
   const auto measure = node("measure", [&]() -> Status {
-    TransferContext ctx = result.context;
     const GatherSource source{&mesh, options.refine ? result.final_rays_.get() : result.surface_rays.get(),
                               &final_through};
-    if (options.bounces) ctx.gather = &source;
-    result.error = MeasureError(ctx, mesh, result.transfer, result.light, options.measure_samples);
+    result.error = MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples,
+                                options.distribution, options.bounces ? &source : nullptr);
     final_through = Transfer{};
     return {};
   });
   const auto bounce = node("bounce", [&]() -> Status {
     const RayScene& rays = options.refine ? *result.final_rays_ : *result.surface_rays;
     PRT_ASSIGN_OR_RETURN(result.bounce,
-                         AddBounces(result.context, rays, mesh, options.bounces, result.transfer, progress,
+                         AddBounces(result.context, rays, mesh, options.bounces, result.transfer, call,
                                     options.measure_samples ? &final_through : nullptr));
     return {};
   });
@@ -345,8 +342,6 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   start.try_put(tbb::flow::continue_msg());
   graph.wait_for_all();
 
-  // What the caller traces afterwards (renders) is its own process's work, not a collective.
-  result.context.distribution = nullptr;
   result.wall_seconds = state.Seconds();
   PRT_RETURN_IF_ERROR(state.failure());
   if (options.final_rays) result.rays = options.refine ? result.final_rays_.get() : result.surface_rays.get();

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "pipeline/bake.h"
+#include "pipeline/bake_options.h"
 #include "prts/format.h"
 
 namespace prt {

@@ -5,61 +5,82 @@
 #include <algorithm>
 #include <cmath>
 
-#include "pipeline/refine/scoring.h"
-
 namespace prt {
+namespace {
 
-ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                        const ShLight& light, size_t samples) {
-  ErrorStats out;
-  out.samples = samples;
-  const size_t triangles = scene.triangle_count(), stride = transfer.stride();
-  if (samples == 0 || triangles == 0) return out;
-  std::vector<double> cumulative(triangles);
+// Samples are traced this many at a time: bounded memory, enough points to keep every core busy.
+constexpr size_t kChunk = 1 << 15;
+
+}  // namespace
+
+std::vector<double> CumulativeArea(const Scene& scene) {
+  std::vector<double> cumulative(scene.triangle_count());
   double total = 0;
-  for (size_t t = 0; t < triangles; ++t) {
-    total += TriangleArea(scene, t);
-    cumulative[t] = total;
-  }
-  // One record per sample, so that a distributed measurement gathers them in one exchange.
-  struct Sample {
-    double terr, rerr, tnorm, rnorm;
-    uint64_t rays;
-  };
-  std::vector<Sample> sample(samples);
-  const Block own = OwnBlock(ctx.distribution, samples);
-  tbb::parallel_for(own.lo, own.hi, [&](size_t i) {
-    std::vector<float> weights(ctx.directions.size()), truth(stride), interp(stride, 0.0f);
-    const double target = (double(i) + 0.5) / double(samples) * total;
+  for (size_t t = 0; t < cumulative.size(); ++t) cumulative[t] = total += TriangleArea(scene, t);
+  return cumulative;
+}
+
+SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumulative, size_t total,
+                            size_t first, size_t count) {
+  SurfaceSamples s;
+  s.triangle.resize(count);
+  s.barycentrics.resize(count);
+  s.positions.resize(3 * count), s.normals.resize(3 * count), s.albedo.resize(3 * count);
+  const double area = cumulative.empty() ? 0.0 : cumulative.back();
+  tbb::parallel_for(size_t(0), count, [&](size_t k) {
+    const size_t i = first + k;
+    const double target = (double(i) + 0.5) / double(total) * area;
     const size_t t = std::min<size_t>(
         size_t(std::lower_bound(cumulative.begin(), cumulative.end(), target) - cumulative.begin()),
-        triangles - 1);
+        cumulative.size() - 1);
     const std::array<double, 3> r2b = R2Barycentrics(i);
-    const float b[3] = {float(r2b[0]), float(r2b[1]), float(r2b[2])};
-    float p[3], n[3], albedo[3];
-    SurfaceAttributes(scene, t, b, p, n, albedo);
-    for (int k = 0; k < 3; ++k) {
-      const float* tv = transfer.vertex(scene.triangles[3 * t + k]);
-      for (size_t q = 0; q < stride; ++q) interp[q] += b[k] * tv[q];
-    }
-    Sample& out_i = sample[i];
-    out_i.rays = PointTransfer(ctx, p, n, albedo, truth.data(), weights);
-    double d2 = 0;
-    for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - truth[q]) * (interp[q] - truth[q]);
-    out_i.terr = std::sqrt(d2);
-    out_i.tnorm = Norm(truth.data(), stride);
-    const auto li = ExitRadiance(light, interp.data(), transfer.channels);
-    const auto lt = ExitRadiance(light, truth.data(), transfer.channels);
-    double r2 = 0, l2 = 0;
-    for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
-    out_i.rerr = std::sqrt(r2);
-    out_i.rnorm = std::sqrt(l2);
+    s.triangle[k] = uint32_t(t);
+    s.barycentrics[k] = {float(r2b[0]), float(r2b[1]), float(r2b[2])};
+    SurfaceAttributes(scene, t, s.barycentrics[k].data(), &s.positions[3 * k], &s.normals[3 * k],
+                      &s.albedo[3 * k]);
   });
-  if (ctx.distribution) ctx.distribution->Gather(sample.data(), samples, sizeof(Sample), 1);
-  double tscale = 0, rscale = 1e-30;
+  return s;
+}
+
+ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
+                        const ShLight& light, size_t samples, Distribution* distribution,
+                        const GatherSource* gather) {
+  ErrorStats out;
+  out.samples = samples;
+  const size_t stride = transfer.stride();
+  if (samples == 0 || scene.triangle_count() == 0) return out;
+  const std::vector<double> cumulative = CumulativeArea(scene);
+  // Per sample: the errors and the truth's norms, kept so that the sums below run in index order.
+  struct Sample {
+    double terr, rerr, tnorm, rnorm;
+  };
+  std::vector<Sample> sample(samples);
+  std::vector<float> truth;
+  for (size_t first = 0; first < samples; first += kChunk) {
+    const size_t count = std::min(kChunk, samples - first);
+    const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
+    truth.resize(count * stride);
+    out.rays_cast += TracePoints(ctx, {at.positions, at.normals}, at.albedo, truth.data(),
+                                 {.distribution = distribution, .label = "measure"}, gather);
+    tbb::parallel_for(size_t(0), count, [&](size_t k) {
+      float interp[kMaxChannels * ShCoeffCount(kMaxLmax)] = {};
+      const size_t t = at.triangle[k];
+      for (int c = 0; c < 3; ++c) {
+        const float* tv = transfer.vertex(scene.triangles[3 * t + c]);
+        for (size_t q = 0; q < stride; ++q) interp[q] += at.barycentrics[k][c] * tv[q];
+      }
+      const float* true_t = &truth[k * stride];
+      double d2 = 0;
+      for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - true_t[q]) * (interp[q] - true_t[q]);
+      const auto li = ExitRadiance(light, interp, transfer.channels);
+      const auto lt = ExitRadiance(light, true_t, transfer.channels);
+      double r2 = 0, l2 = 0;
+      for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
+      sample[first + k] = {std::sqrt(d2), std::sqrt(r2), Norm(true_t, stride), std::sqrt(l2)};
+    });
+  }
+  double tscale = LargestNorm(transfer), rscale = 1e-30;
   for (const Sample& x : sample) tscale = std::max(tscale, x.tnorm), rscale = std::max(rscale, x.rnorm);
-  for (size_t v = 0; v < scene.vertex_count(); ++v)
-    tscale = std::max(tscale, Norm(transfer.vertex(v), stride));
   tscale = std::max(tscale, 1e-30);
   double tsum = 0, rsum = 0;
   for (const Sample& x : sample) {  // index order: the same sums for any thread or process count
@@ -67,7 +88,6 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     rsum += x.rerr * x.rerr;
     out.transfer_max = std::max(out.transfer_max, x.terr / tscale);
     out.radiance_max = std::max(out.radiance_max, x.rerr / rscale);
-    out.rays_cast += x.rays;
   }
   out.transfer_rms = std::sqrt(tsum / double(samples)) / tscale;
   out.radiance_rms = std::sqrt(rsum / double(samples)) / rscale;

@@ -1,10 +1,14 @@
 // Interpolation error against ground truth: sample points spread over the surface by area,
-// the exact exit transfer traced there (same direction set and offset as the bake), compared
-// with the barycentric interpolation of the vertex values a runtime would show.
+// the exact exit transfer traced there (same direction set and offset as the bake, through the
+// packet driver), compared with the barycentric interpolation of the vertex values a runtime
+// would show.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <vector>
 
+#include "pipeline/core/distribution.h"
 #include "pipeline/core/environment.h"
 #include "pipeline/transfer/transfer.h"
 
@@ -23,9 +27,25 @@ struct ErrorStats {
 // The most measurement points a bake accepts (each traces a vertex's worth of rays).
 inline constexpr size_t kMaxMeasureSamples = size_t(1) << 26;
 
+// Where measurement samples [first, first + count) of `total` lie: sample i is in the triangle
+// where (i + 1/2) / total of the surface's cumulative area falls (`cumulative`, per triangle, as
+// CumulativeArea gives), at the R2 sequence's i-th point inside it.
+struct SurfaceSamples {
+  std::vector<uint32_t> triangle;
+  std::vector<std::array<float, 3>> barycentrics;
+  std::vector<float> positions, normals, albedo;  // 3 each per sample
+  size_t size() const { return triangle.size(); }
+};
+std::vector<double> CumulativeArea(const Scene& scene);
+SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumulative, size_t total,
+                            size_t first, size_t count);
+
 // `samples` points: a stratified pass over the cumulative triangle area with an R2 low-discrepancy
-// sequence inside each triangle; deterministic and the same for any thread count.
+// sequence inside each triangle; deterministic and the same for any thread or process count.
+// With `gather`, the truth is the total transfer through its bounces (bounce.h); distributed, every
+// process traces its share of each chunk of samples.
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                        const ShLight& light, size_t samples);
+                        const ShLight& light, size_t samples, Distribution* distribution = nullptr,
+                        const GatherSource* gather = nullptr);
 
 }  // namespace prt

@@ -132,6 +132,49 @@ TEST(Bake, MeasureNodeEqualsTheMeasurementRunAfterwards) {
   EXPECT_EQ(bake->error.rays_cast, again.rays_cast);
 }
 
+// The measurement traces its samples through the packet driver; here the same statistics from
+// scratch, one sample and one ray at a time (PointTransfer at each PlaceSamples point against the
+// interpolated vertex values): the same bits, and the same rays.
+TEST(Bake, MeasurementEqualsASampleBySampleSlowPath) {
+  BakeOptions o = RefinedOptions(1200);
+  o.environment = ProceduralSky();
+  Result<BakeResult> bake = BakeBox(o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const BakeResult& b = bake.value();
+  const size_t samples = 700, stride = b.transfer.stride();
+  const ErrorStats fast = MeasureError(b.context, b.scene, b.transfer, b.light, samples);
+  const SurfaceSamples at = PlaceSamples(b.scene, CumulativeArea(b.scene), samples, 0, samples);
+  std::vector<float> weights(b.context.directions.size()), truth(stride), interp(stride);
+  double tscale = 0, rscale = 1e-30, tsum = 0, rmax = 0;
+  std::vector<double> terr(samples), rerr(samples);
+  size_t rays = 0;
+  for (size_t v = 0; v < b.scene.vertex_count(); ++v)
+    tscale = std::max(tscale, Norm(b.transfer.vertex(v), stride));
+  for (size_t i = 0; i < samples; ++i) {
+    rays += PointTransfer(b.context, &at.positions[3 * i], &at.normals[3 * i], &at.albedo[3 * i],
+                          truth.data(), weights);
+    std::fill(interp.begin(), interp.end(), 0.0f);
+    for (int c = 0; c < 3; ++c)
+      for (size_t q = 0; q < stride; ++q)
+        interp[q] += at.barycentrics[i][c] * b.transfer.vertex(b.scene.triangles[3 * at.triangle[i] + c])[q];
+    double d2 = 0;
+    for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - truth[q]) * (interp[q] - truth[q]);
+    terr[i] = std::sqrt(d2);
+    tscale = std::max(tscale, Norm(truth.data(), stride));
+    const auto li = ExitRadiance(b.light, interp.data(), b.transfer.channels);
+    const auto lt = ExitRadiance(b.light, truth.data(), b.transfer.channels);
+    double r2 = 0, l2 = 0;
+    for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
+    rerr[i] = std::sqrt(r2);
+    rscale = std::max(rscale, std::sqrt(l2));
+  }
+  for (size_t i = 0; i < samples; ++i) tsum += terr[i] * terr[i], rmax = std::max(rmax, rerr[i] / rscale);
+  EXPECT_EQ(fast.rays_cast, rays);
+  EXPECT_EQ(fast.transfer_rms, std::sqrt(tsum / double(samples)) / tscale);
+  EXPECT_EQ(fast.radiance_max, rmax);
+  EXPECT_GT(fast.transfer_rms, 0);
+}
+
 TEST(Bake, AWriteErrorFailsTheBakeWithItsMessage) {
   BakeOptions o = RefinedOptions(2000);
   TempFile full(std::fopen("/dev/full", "w+b"), &std::fclose);  // every write: no space left

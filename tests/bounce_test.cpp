@@ -162,6 +162,31 @@ TEST(Bounce, PointGatherAtAVertexGivesThePassesBits) {
   EXPECT_GT(gathered, b.scene.vertex_count() / 6) << "most of the room's vertices see another wall";
 }
 
+// The total transfer through the packet driver (occlusion and the gathered reflection in one
+// pass) against PointTransfer with the same source, one ray at a time: the same bits and rays,
+// at vertices with their sectors and at points inside triangles without.
+TEST(Bounce, PacketedTotalTransferEqualsPointTransferWithItsGather) {
+  Result<BakeResult> bake = Bake("builtin:room", 64);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const BakeResult& b = bake.value();
+  const GatherSource source{&b.scene, b.rays, &b.transfer};
+  const size_t stride = b.transfer.stride(), n = b.scene.vertex_count();
+  const PointSectors sectors = VertexSectors(b.scene, 0, b.context.ray_offset);
+  std::vector<float> packed(n * stride), one(stride), weights(b.context.directions.size());
+  const size_t cast = TracePoints(b.context, {b.scene.positions, b.scene.normals, &sectors}, b.scene.albedo,
+                                  packed.data(), {}, &source);
+  size_t single_cast = 0, brighter = 0;
+  for (size_t v = 0; v < n; ++v) {
+    single_cast += PointTransfer(b.context, &b.scene.positions[3 * v], &b.scene.normals[3 * v],
+                                 &b.scene.albedo[3 * v], one.data(), weights, ViewOf(sectors, v), &source);
+    ASSERT_EQ(0, std::memcmp(one.data(), &packed[v * stride], stride * sizeof(float))) << "vertex " << v;
+    brighter += one[0] > b.transfer.vertex(v)[0];
+  }
+  EXPECT_EQ(cast, single_cast);
+  EXPECT_GT(cast, 2 * n * 32) << "every direction above the horizon casts an occlusion and a gather ray";
+  EXPECT_GT(brighter, n / 2) << "the gathered reflection adds light at most of the room's vertices";
+}
+
 TEST(Bounce, PassesGatherFromTheDirectTransferOnly) {
   Result<BakeResult> bake = Bake("builtin:room", 32);
   ASSERT_TRUE(bake.ok()) << bake.status().message();

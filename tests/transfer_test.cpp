@@ -259,7 +259,7 @@ TEST(Transfer, SpatialOrderIsAPermutationAndTheBatchOrderDoesNotMatter) {
   const size_t n = scene->vertex_count(),
                stride = size_t(ctx.channels) * size_t(ctx.directions.coeff_count());
   std::vector<float> in_order(n * stride), shuffled(n * stride);
-  TracePoints(ctx, scene->positions, scene->normals, scene->albedo, nullptr, in_order.data());
+  TracePoints(ctx, {scene->positions, scene->normals}, scene->albedo, in_order.data());
   ASSERT_NE(n % 7919, 0u);  // 7919 is prime, so i -> 7919 i mod n permutes [0, n)
   std::vector<uint32_t> permutation(n);
   for (size_t i = 0; i < n; ++i) permutation[i] = uint32_t((i * 7919) % n);
@@ -270,7 +270,7 @@ TEST(Transfer, SpatialOrderIsAPermutationAndTheBatchOrderDoesNotMatter) {
       nn[3 * i + c] = scene->normals[3 * permutation[i] + c];
       a[3 * i + c] = scene->albedo[3 * permutation[i] + c];
     }
-  TracePoints(ctx, p, nn, a, nullptr, shuffled.data());
+  TracePoints(ctx, {p, nn}, a, shuffled.data());
   for (size_t i = 0; i < n; ++i)
     ASSERT_EQ(std::memcmp(&shuffled[i * stride], &in_order[permutation[i] * stride], 4 * stride), 0)
         << "point " << i;

@@ -5,6 +5,19 @@
 
 namespace prt {
 
+double Norm(const float* t, size_t stride) {
+  double s = 0;
+  for (size_t i = 0; i < stride; ++i) s += double(t[i]) * t[i];
+  return std::sqrt(s);
+}
+
+double LargestNorm(const Transfer& transfer) {
+  double largest = 0;
+  const size_t stride = transfer.stride(), vertices = stride ? transfer.coeffs.size() / stride : 0;
+  for (size_t v = 0; v < vertices; ++v) largest = std::max(largest, Norm(transfer.vertex(v), stride));
+  return largest;
+}
+
 float Bounds::diagonal() const {
   const float dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
   return std::sqrt(dx * dx + dy * dy + dz * dz);

@@ -40,6 +40,9 @@ struct Scene {
   size_t triangle_count() const { return triangles.size() / 3; }
 };
 
+// A transfer holds one channel (grey albedo everywhere) or three (RGB).
+inline constexpr int kMaxChannels = 3;
+
 // Per-vertex exit transfer t_p = (rho_p / pi) * integral V(w) max(0, n.w) Y(w) dw.
 // Layout: vertex-major, then channel, then coefficient: t(v, c, k) at (v * channels + c) * coeffs + k,
 // so the dot product l.t of one vertex and channel runs over contiguous memory.
@@ -54,6 +57,12 @@ struct Transfer {
   const float* vertex(size_t v) const { return coeffs.data() + v * stride(); }
   float* vertex(size_t v) { return coeffs.data() + v * stride(); }
 };
+
+// The L2 norm of `stride` floats: a transfer vector's, over every coefficient and channel, which
+// bounds its radiance under any light of unit power (Cauchy-Schwarz).
+double Norm(const float* t, size_t stride);
+// The largest Norm of any vertex of `transfer` (0 when it has none).
+double LargestNorm(const Transfer& transfer);
 
 // Axis-aligned bounds of the scene's vertices; `diagonal` is 0 for an empty scene.
 struct Bounds {

@@ -98,10 +98,11 @@ struct Batch {
   }
 };
 
-size_t Trace(const TransferContext& ctx, Batch& batch, size_t stride, std::vector<float>& out) {
+size_t Trace(const TransferContext& ctx, const StageCall& call, Batch& batch, size_t stride,
+             std::vector<float>& out) {
   out.resize(batch.size() * stride);
-  return TracePoints(ctx, batch.positions, batch.normals, batch.albedo,
-                     batch.with_sectors ? &batch.sectors : nullptr, out.data(), {}, "least squares");
+  return TracePoints(ctx, {batch.positions, batch.normals, batch.with_sectors ? &batch.sectors : nullptr},
+                     batch.albedo, out.data(), {.distribution = call.distribution, .label = "least squares"});
 }
 
 }  // namespace
@@ -127,7 +128,7 @@ Status CheckLeastSquaresOptions(const LeastSquaresOptions& o) {
 
 LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
                                   const LeastSquaresOptions& options, const MidpointSamples& reuse,
-                                  const ProgressFn& progress) {
+                                  const StageCall& call) {
   LeastSquaresStats stats;
   Stopwatch clock;
   const size_t vertices = scene.vertex_count(), triangles = scene.triangle_count(),
@@ -167,7 +168,7 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
   size_t done = 0;
   const auto report = [&](size_t n) {
     done += n;
-    if (progress) progress("least squares", done, total_samples);
+    if (call.progress) call.progress("least squares", done, total_samples);
   };
 
   // Edge midpoints: phi = 1/2 at both ends. Reused where refinement traced them, else traced from
@@ -184,7 +185,7 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
     eq.AddRhs(b, w / 2, f);
   };
   const auto flush_edges = [&] {
-    stats.rays_cast += Trace(ctx, batch, stride, values);
+    stats.rays_cast += Trace(ctx, call, batch, stride, values);
     for (size_t i = 0; i < batch_edges.size(); ++i) add_edge_sample(batch_edges[i], &values[i * stride]);
     report(batch_edges.size());
     batch.Clear();
@@ -224,7 +225,7 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
   };
   std::vector<InteriorSample> batch_points;
   const auto flush_interior = [&] {
-    stats.rays_cast += Trace(ctx, batch, stride, values);
+    stats.rays_cast += Trace(ctx, call, batch, stride, values);
     for (size_t i = 0; i < batch_points.size(); ++i) {
       const size_t t = batch_points[i].triangle;
       const std::array<float, 3>& l = batch_points[i].bary;

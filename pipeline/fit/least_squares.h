@@ -33,7 +33,6 @@
 #include <functional>
 #include <string_view>
 
-#include "pipeline/core/progress.h"
 #include "pipeline/transfer/transfer.h"
 
 namespace prt {
@@ -76,10 +75,10 @@ using MidpointSamples = std::function<const float*(uint32_t a, uint32_t b)>;
 Status CheckLeastSquaresOptions(const LeastSquaresOptions& options);
 
 // Replaces every vertex value of `transfer` (which holds the point values) by the least-squares
-// fit above over `scene`, tracing the samples with `ctx` and reusing `reuse`'s. Deterministic: the
-// same values for any thread count.
+// fit above over `scene`, tracing the samples with `ctx` as `call` says and reusing `reuse`'s.
+// Deterministic: the same values for any thread or process count.
 LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
                                   const LeastSquaresOptions& options, const MidpointSamples& reuse = {},
-                                  const ProgressFn& progress = {});
+                                  const StageCall& call = {});
 
 }  // namespace prt

@@ -54,7 +54,8 @@ class Refiner {
  public:
   // Builds the connectivity; reads only the mesh's positions and triangles.
   Refiner(const RefineOptions& options, Scene& scene);
-  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress);
+  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
+                  const GatherSource* gather);
   const float* MidpointSample(uint32_t a, uint32_t b) const {
     const uint32_t* sample = sample_of_.Find(PairKey(a, b));
     return sample ? &samples_[size_t(*sample) * stride_] : nullptr;
@@ -70,8 +71,11 @@ class Refiner {
                     PointSectors& sectors) const;
   void TraceNewVertices(size_t first);
   // Traces the midpoints of the splittable triangles' edges that have no sample yet; reports
-  // progress when given (the initial scoring, which traces as long as the initial transfer).
-  void SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress = {});
+  // progress when asked (the initial scoring, which traces as long as the initial transfer).
+  void SampleMidpoints(const std::vector<uint32_t>& triangles, bool report = false);
+  // How this process traces a batch of points, with progress when `report`.
+  size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, std::string_view label,
+               bool report);
   void Score(const std::vector<uint32_t>& triangles);
   bool Splittable(uint32_t t) const;
   uint32_t Corner(uint32_t t, int k) const { return scene_.triangles[3 * size_t(t) + k]; }
@@ -86,6 +90,8 @@ class Refiner {
   const NewVertexFn on_new_vertex_;
   // Set by Run.
   const TransferContext* ctx_ = nullptr;
+  const StageCall* call_ = nullptr;
+  const GatherSource* gather_ = nullptr;
   Transfer* transfer_ = nullptr;
   size_t stride_ = 0;
   double t_scale_ = 0;
@@ -159,7 +165,7 @@ void Refiner::TraceNewVertices(size_t first) {
     AddEdgePoint(Pos(uint32_t(v)), edge[0], edge[1], edge.subspan(2), sectors);
   }
   std::vector<float> out(pending.size() * stride_);
-  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, &sectors, out.data());
+  stats_.rays_cast += Trace({positions, normals, &sectors}, albedo, out.data(), "new vertices", false);
   for (size_t i = 0; i < pending.size(); ++i) {
     std::copy_n(&out[i * stride_], stride_, transfer_->vertex(pending[i]));
     traced_[pending[i]] = 1;
@@ -169,7 +175,14 @@ void Refiner::TraceNewVertices(size_t first) {
   opposite_begin_.assign(scene_.vertex_count(), 0);
 }
 
-void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const ProgressFn& progress) {
+size_t Refiner::Trace(const PointSet& points, std::span<const float> albedo, float* out,
+                      std::string_view label, bool report) {
+  StageCall call{.distribution = call_->distribution, .label = label};
+  if (report) call.progress = call_->progress;
+  return TracePoints(*ctx_, points, albedo, out, call, gather_);
+}
+
+void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool report) {
   std::vector<std::pair<uint32_t, uint32_t>> missing;
   for (uint32_t t : triangles) {
     if (!Splittable(t)) continue;
@@ -191,8 +204,8 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, const Prog
     AddEdgePoint(&positions[3 * i], missing[i].first, missing[i].second,
                  std::span<const uint32_t>(opposite.data(), opposite.size()), sectors);
   }
-  stats_.rays_cast += TracePoints(*ctx_, positions, normals, albedo, &sectors, &samples_[base * stride_],
-                                  progress, "midpoint samples");
+  stats_.rays_cast +=
+      Trace({positions, normals, &sectors}, albedo, &samples_[base * stride_], "midpoint samples", report);
   stats_.midpoint_samples += missing.size();
 }
 
@@ -224,20 +237,22 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
       queue_.push({keys[i], triangles[i], bisection_.version(triangles[i])});
 }
 
-RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
+RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
+                         const GatherSource* gather) {
   ctx_ = &ctx;
+  call_ = &call;
+  gather_ = gather;
   transfer_ = &transfer;
   stride_ = transfer.stride();
   Stopwatch t;
-  for (size_t v = 0; v < scene_.vertex_count(); ++v)
-    t_scale_ = std::max(t_scale_, Norm(transfer_->vertex(v), stride_));
+  t_scale_ = LargestNorm(transfer);
   if (t_scale_ == 0) t_scale_ = 1;
   stats_.seconds_splitting += t.Seconds();
 
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t.Restart();
-  if (Sampled()) SampleMidpoints(all, progress);
+  if (Sampled()) SampleMidpoints(all, true);
   stats_.seconds_transfer += t.Seconds();
   t.Restart();
   Score(all);
@@ -280,10 +295,10 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const P
     t.Restart();
     Score(touched);
     stats_.seconds_scoring += t.Seconds();
-    if (progress) {
+    if (call.progress) {
       const size_t goal =
           options_.budget ? budget - initial : scene_.triangle_count() - initial + queue_.size();
-      progress("refine", std::min(goal, scene_.triangle_count() - initial), goal);
+      call.progress("refine", std::min(goal, scene_.triangle_count() - initial), goal);
     }
   }
   if (options_.budget && scene_.triangle_count() > options_.budget)
@@ -298,15 +313,16 @@ Refinement::Refinement(const RefineOptions& options, Scene& scene)
 
 Refinement::~Refinement() = default;
 
-RefineStats Refinement::Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress) {
-  return impl_->Run(ctx, transfer, progress);
+RefineStats Refinement::Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
+                            const GatherSource* gather) {
+  return impl_->Run(ctx, transfer, call, gather);
 }
 
 const float* Refinement::MidpointSample(uint32_t a, uint32_t b) const { return impl_->MidpointSample(a, b); }
 
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
-                   const ProgressFn& progress) {
-  return Refinement(options, scene).Run(ctx, transfer, progress);
+                   const StageCall& call) {
+  return Refinement(options, scene).Run(ctx, transfer, call);
 }
 
 }  // namespace prt

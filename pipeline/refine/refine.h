@@ -11,7 +11,6 @@
 #include <optional>
 #include <string_view>
 
-#include "pipeline/core/progress.h"
 #include "pipeline/refine/scoring.h"
 #include "pipeline/transfer/transfer.h"
 
@@ -82,8 +81,11 @@ class Refinement {
   Refinement(const RefineOptions& options, Scene& scene);
   ~Refinement();
   // Refines the scene in place and extends `transfer` (which must hold every vertex's transfer) to
-  // the new vertices. Call once. Deterministic: the same result for any thread count.
-  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const ProgressFn& progress = {});
+  // the new vertices, tracing as `call` says (its progress reports the refinement and the initial
+  // midpoint samples) and, with `gather`, the total transfer through its bounces. Call once.
+  // Deterministic: the same result for any thread or process count.
+  RefineStats Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call = {},
+                  const GatherSource* gather = nullptr);
   // After Run: the transfer traced at the midpoint of vertices a and b (the sampled estimator's
   // cache), or null. Valid while this object lives.
   const float* MidpointSample(uint32_t a, uint32_t b) const;
@@ -95,6 +97,6 @@ class Refinement {
 // Both steps in one call: refines `scene` in place and extends `transfer` (which must hold every
 // vertex's transfer) to the new vertices. Deterministic: the same result for any thread count.
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
-                   const ProgressFn& progress = {});
+                   const StageCall& call = {});
 
 }  // namespace prt

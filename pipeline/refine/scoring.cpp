@@ -19,12 +19,6 @@ Result<Estimator> ParseEstimator(std::string_view name) {
 
 const char* EstimatorName(Estimator e) { return EstimatorName(FileEstimator(uint32_t(e))); }
 
-double Norm(const float* t, size_t stride) {
-  double s = 0;
-  for (size_t i = 0; i < stride; ++i) s += double(t[i]) * t[i];
-  return std::sqrt(s);
-}
-
 double EdgeError(Estimator e, const float* t1, const float* t2, const float* t_mid, size_t stride,
                  const float n1[3], const float n2[3], double t_scale) {
   double diff = 0;

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <string_view>
 
+#include "pipeline/core/scene.h"  // Norm
 #include "prts/format.h"
 
 namespace prt {
@@ -37,8 +38,5 @@ inline constexpr double kCurvatureMinAngle = 0.2;
 // the scene's largest |t| (only kRelative reads it).
 double EdgeError(Estimator e, const float* t1, const float* t2, const float* t_mid, size_t stride,
                  const float n1[3], const float n2[3], double t_scale);
-
-// L2 norm of `stride` floats.
-double Norm(const float* t, size_t stride);
 
 }  // namespace prt

@@ -22,7 +22,6 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
 #include "pipeline/transfer/transfer.h"
 
@@ -37,19 +36,28 @@ struct BounceStats {
   std::vector<double> mean_added;  // per pass: the mean over vertices of channel 0's t_0 added
 };
 
+// The gather's step for one ray, shared by BouncePass, PointGather and the total transfer: adds to
+// sum[stride] the source's transfer `through` at `hit` (interpolated at its barycentrics), weighted
+// by `cosine` (n_p . w at the gathering point), unless the ray missed or reached the back of a
+// surface.
+void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum);
+
+// The gather's end: out = (rho / pi) (4 pi / N) sum, channel c scaled by albedo[c].
+void ScaleGathered(const TransferContext& ctx, const float albedo[3], const double* sum, float* out);
+
 // One pass into next[stride per vertex]: the light gathered at `scene`'s vertices from `prev`
 // (t^(k-1), per vertex) over one more reflection, t^k, tracing against `final_rays` (a RayScene
-// over exactly `scene`'s triangles) from the vertices' `sectors` (VertexSectors). Returns the rays
-// cast. The same for any thread count.
+// over exactly `scene`'s triangles) from the vertices' `sectors` (VertexSectors), through the
+// packet driver. Returns the rays cast. The same for any thread count.
 size_t BouncePass(const TransferContext& ctx, const RayScene& final_rays, const Scene& scene,
                   const PointSectors& sectors, const Transfer& prev, std::vector<float>& next,
-                  const ProgressFn& progress = {}, const std::string& stage = "bounce");
+                  const StageCall& call = {.label = "bounce"});
 
 // BouncePass at one point (position, unit normal, albedo; `sectors` as for RayOrigin) with single
 // rays: out[stride] is the light gathered from `source.through` over one reflection, tracing
-// against `source.rays` (ctx.rays and ctx.gather are not used). `sum` is caller-owned scratch of
-// stride doubles. Returns the rays cast. At a vertex of the source's scene, with its VertexSectors,
-// it gives BouncePass's bits (tested).
+// against `source.rays` (ctx.rays is not used). `sum` is caller-owned scratch of stride doubles.
+// Returns the rays cast. At a vertex of the source's scene, with its VertexSectors, it gives
+// BouncePass's bits (tested).
 size_t PointGather(const TransferContext& ctx, const GatherSource& source, const float position[3],
                    const float normal[3], const float albedo[3], float* out, std::span<double> sum,
                    SectorView sectors = {});
@@ -58,8 +66,9 @@ size_t PointGather(const TransferContext& ctx, const GatherSource& source, const
 // `ctx`, which must hold no bounces yet (each pass gathers from the previous pass alone, which is
 // not kept afterwards); fails otherwise. `through`, when given, receives the total before the last
 // pass, T^(N-1) (the direct transfer for N <= 1): a GatherSource for points off the vertices.
+// Each pass runs as `call` says, labelled "bounce K".
 Result<BounceStats> AddBounces(const TransferContext& ctx, const RayScene& final_rays, const Scene& scene,
-                               int bounces, Transfer& transfer, const ProgressFn& progress = {},
+                               int bounces, Transfer& transfer, const StageCall& call = {},
                                Transfer* through = nullptr);
 
 }  // namespace prt

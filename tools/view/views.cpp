@@ -38,21 +38,19 @@ Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& 
                       const RenderOptions& options, const ProgressFn& progress) {
   const Metadata& meta = info.meta;
   const TransferOptions t = TransferOptionsOf(meta);
-  TransferContext ctx = MakeTransferContext(t, scene, &rays);
-  ctx.ray_offset = meta.ray_offset;
-  ctx.channels = int(meta.channels);
+  const TransferContext ctx = MakeTransferContext(t, &rays, meta.ray_offset, int(meta.channels));
   // With N bounces a point's transfer is its direct transfer plus one gather from T^(N-1), the
   // total through N - 1 bounces (the passes are linear), which is traced here on the file's own
   // vertices so the reference does not lean on the transfer it is checking.
   Transfer through;
-  GatherSource source{&scene, &rays, &through};
+  const GatherSource source{&scene, &rays, &through};
   if (info.bounces > 0) {
-    ComputeTransfer(ctx, scene, 0, through, progress);
-    if (Result<BounceStats> s = AddBounces(ctx, rays, scene, int(info.bounces) - 1, through, progress);
-        !s.ok())
+    const StageCall call{.progress = progress};
+    ComputeTransfer(ctx, scene, 0, through, call);
+    if (Result<BounceStats> s = AddBounces(ctx, rays, scene, int(info.bounces) - 1, through, call); !s.ok())
       std::abort();  // unreachable: `through` was just traced without bounces
-    ctx.gather = &source;
   }
+  const GatherSource* gather = info.bounces > 0 ? &source : nullptr;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     // Per-thread scratch, sized for this context on first use by each thread.
     thread_local std::vector<float> weights, transfer;
@@ -68,7 +66,7 @@ Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& 
       }
     const float len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
     for (float& n : normal) n /= std::max(len, 1e-20f);
-    PointTransfer(ctx, point.data(), normal, albedo, transfer.data(), weights);
+    PointTransfer(ctx, point.data(), normal, albedo, transfer.data(), weights, {}, gather);
     std::array<float, 3> rgb = ExitRadiance(light.light, transfer.data(), ctx.channels);
     for (float& c : rgb) c = std::max(0.0f, c);
     return rgb;

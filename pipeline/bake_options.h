@@ -1,0 +1,116 @@
+// The bake's options and result: what a caller asks of RunBake (bake.h) and what it gets back,
+// and what describe.h turns into META, STAT and the stats JSON.
+#pragma once
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pipeline/compress/compress.h"
+#include "pipeline/core/distribution.h"
+#include "pipeline/core/environment.h"
+#include "pipeline/core/progress.h"
+#include "pipeline/fit/least_squares.h"
+#include "pipeline/measure.h"
+#include "pipeline/refine/refine.h"
+#include "pipeline/transfer/bounce.h"
+#include "pipeline/transfer/raycast.h"
+#include "pipeline/transfer/transfer.h"
+
+namespace prt {
+
+// Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
+// in the stats.
+struct BakeSource {
+  std::string input;                  // the mesh
+  std::string env;                    // the environment
+  std::string env_centre;             // where a map's image centre looks (+x, -z); empty for built-ins
+  std::string output;                 // the .prts file
+  size_t degenerate_dropped = 0;      // triangles the loader dropped
+  std::vector<std::string> warnings;  // what the loader ignored in the input
+};
+
+struct BakeOptions {
+  TransferOptions transfer;
+  std::optional<RefineOptions> refine;  // empty: keep the input mesh
+  // How the final mesh's vertex values are chosen; least squares adds the fit node.
+  VertexValues vertex_values = VertexValues::kLeastSquares;
+  LeastSquaresOptions least_squares;
+  // Interreflection passes added to the shadowed transfer of the final mesh (bounce.h); 0: none.
+  // Measurement follows the bounce node and measures the total.
+  int bounces = 0;
+  // With bounces and refinement: refine on the total transfer rather than the direct one. The
+  // input mesh's bounces are traced first and every new vertex and midpoint sample adds a gather
+  // from them (twice the rays); the final mesh's direct transfer is then traced again and bounced
+  // as without it. Off (the default), refinement sees the direct transfer (docs/METHOD.md section 8).
+  bool refine_on_total = false;
+  // The light, projected onto SH up to transfer.lmax by the light node (BakeResult::light).
+  // Empty: no light node, unless `projected_light` is given.
+  std::optional<Environment> environment;
+  // The environment's projection when the caller already has it (a batch projects its one
+  // environment once): the light node takes it as is. Its lmax must be transfer.lmax.
+  std::optional<ShLight> projected_light;
+  bool has_light() const { return environment || projected_light; }
+  // Interpolation error against ray-traced truth at this many points after refinement
+  // (BakeResult::error); 0: no measure node. Its radiance error needs `environment`.
+  size_t measure_samples = 0;
+  CompressOptions compress;
+  // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
+  // compress node (distributed: this process encodes its share and another one writes).
+  std::FILE* output = nullptr;
+  // Build `BakeResult::rays` over the final mesh (renders need its triangles). Off saves a BVH
+  // build after refinement; the input surface's structure (`context.rays`) is always kept.
+  bool final_rays = true;
+  // Refuse, before any work, a bake whose EstimatedPeakBytes exceeds this; 0: no limit.
+  double max_memory_bytes = 0;
+  // Set: the ray stages are spread over the processes of a distributed bake, each of which runs
+  // this same bake (core/distribution.h); the result is the same on every process and the same
+  // as without. Null: this process traces everything.
+  Distribution* distribution = nullptr;
+  BakeSource source;
+};
+
+// Options with `rays` rays per vertex and, when `budget` is not 0, refinement to `budget`
+// triangles at the default limits; everything else at its default.
+BakeOptions DefaultBakeOptions(int rays, size_t budget = 0);
+
+// One node's run, in seconds since the bake began.
+struct StageSpan {
+  std::string stage;
+  double start = 0, end = 0;
+};
+
+struct BakeResult {
+  Scene scene;  // the final mesh
+  Transfer transfer;
+  ShLight light;  // with BakeOptions::environment
+  // Over the input mesh. Refinement does not move the surface (new vertices lie on their
+  // parents), so this answers every transfer query on the final mesh too.
+  std::unique_ptr<RayScene> surface_rays;
+  // Over the final mesh when `final_rays` (the same object as surface_rays when nothing was
+  // refined), else null.
+  const RayScene* rays = nullptr;
+  TransferContext context;  // what traced the transfer (direction set, offset; surface_rays)
+  size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
+  size_t initial_vertices = 0, initial_triangles = 0;
+  RefineStats refine;
+  LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
+  BounceStats bounce;                     // with BakeOptions::bounces
+  ErrorStats error;                       // with BakeOptions::measure_samples
+  CompressStats written;                  // with BakeOptions::output
+  std::map<std::string, double> seconds;  // per node (inside refine and compress: their parts)
+  std::vector<StageSpan> timeline;        // every node of the graph, by start time
+  double wall_seconds = 0;                // the whole graph
+
+  // Seconds spent tracing rays_cast: the initial transfer and refinement's share.
+  double TracingSeconds() const;
+
+ private:
+  friend Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const ProgressFn& progress);
+  std::unique_ptr<RayScene> final_rays_;
+};
+
+}  // namespace prt
