@@ -1,3 +1,5 @@
+#include "io/mesh_build.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -43,12 +45,8 @@ Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes) {
   return bytes;
 }
 
-Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOptions& options,
-                         LoadReport* report) {
-  if (report) report->warnings.insert(report->warnings.end(), mesh.warnings.begin(), mesh.warnings.end());
-  const size_t position_count = mesh.positions.size() / 3;
-  const size_t normal_count = mesh.normals.size() / 3;
-  const size_t triangle_count = mesh.corner_position.size() / 3;
+Status CheckRawMesh(const RawMesh& mesh, const std::string& source) {
+  const size_t position_count = mesh.positions.size() / 3, normal_count = mesh.normals.size() / 3;
   if (!AllFinite(mesh.positions)) return InvalidInput(source + ": a position is NaN or infinite");
   if (!AllFinite(mesh.normals)) return InvalidInput(source + ": a normal is NaN or infinite");
   if (!AllFinite(mesh.position_albedo) || !AllFinite(mesh.face_albedo) || !AllFinite(mesh.corner_albedo))
@@ -61,12 +59,14 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
       return InvalidInput(source + ": triangle " + std::to_string(i / 3) + " uses normal " +
                           std::to_string(mesh.corner_normal[i]) + " of " + std::to_string(normal_count));
   }
+  return Status::Ok();
+}
 
-  // Drop degenerate triangles: repeated indices, or an area negligible against the edges'.
-  std::vector<uint32_t> kept;       // triangle ids of the raw mesh
-  std::vector<double> face_normal;  // unnormalised: length = twice the area
-  kept.reserve(triangle_count);
-  face_normal.reserve(triangle_count * 3);
+KeptFaces KeepNondegenerateFaces(const RawMesh& mesh) {
+  const size_t triangle_count = mesh.corner_position.size() / 3;
+  KeptFaces kept;
+  kept.face.reserve(triangle_count);
+  kept.normal.reserve(triangle_count * 3);
   for (size_t f = 0; f < triangle_count; ++f) {
     const uint32_t* c = &mesh.corner_position[3 * f];
     if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
@@ -82,104 +82,146 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
       longest = std::max(longest, l2);
     }
     if (!(area2 > 1e-12 * longest)) continue;
-    kept.push_back(uint32_t(f));
-    face_normal.insert(face_normal.end(), n.begin(), n.end());
+    kept.face.push_back(uint32_t(f));
+    kept.normal.insert(kept.normal.end(), n.begin(), n.end());
   }
+  return kept;
+}
+
+namespace {
+
+double Length(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+// Faces around a position beyond this many are not compared with each other: no modelled surface
+// has thousands of faces at a crease vertex, and past it corners keep their face's normal, so the
+// time stays linear whatever the valence.
+constexpr uint32_t kMaxCreaseValence = 1024;
+
+}  // namespace
+
+CornerNormals::CornerNormals(const RawMesh& mesh, const KeptFaces& kept, float crease_degrees)
+    : mesh_(mesh),
+      kept_(kept),
+      computed_(mesh.corner_normal.empty()),
+      crease_cos_(std::cos(crease_degrees * std::numbers::pi / 180)) {
+  if (!computed_) return;
+  const size_t position_count = mesh.positions.size() / 3;
+  start_.assign(position_count + 1, 0);
+  for (uint32_t f : kept.face)
+    for (int k = 0; k < 3; ++k) ++start_[mesh.corner_position[3 * f + k] + 1];
+  for (size_t p = 0; p < position_count; ++p) start_[p + 1] += start_[p];
+  incident_.resize(start_.back());
+  std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (uint32_t i = 0; i < kept.size(); ++i)
+    for (int k = 0; k < 3; ++k) incident_[fill[mesh.corner_position[3 * kept.face[i] + k]]++] = i;
+  // A position whose faces all lie within half the crease angle of their mean normal has them all
+  // within the crease angle of each other: every corner there gets the sum of all of them.
+  smooth_.assign(position_count, 0);
+  smooth_sum_.assign(3 * position_count, 0.0);
+  const double half_crease_cos = std::cos(crease_degrees * std::numbers::pi / 360);
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, position_count, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+          double sum[3] = {0, 0, 0}, unit[3] = {0, 0, 0};
+          for (uint32_t j = start_[p]; j < start_[p + 1]; ++j) {
+            const double* g = &kept.normal[3 * incident_[j]];
+            const double gl = Length(g);
+            for (int a = 0; a < 3; ++a) sum[a] += g[a], unit[a] += g[a] / gl;
+          }
+          const double ul = Length(unit);
+          bool all_close = ul > 0;
+          for (uint32_t j = start_[p]; all_close && j < start_[p + 1]; ++j) {
+            const double* g = &kept.normal[3 * incident_[j]];
+            all_close =
+                (unit[0] * g[0] + unit[1] * g[1] + unit[2] * g[2]) >= half_crease_cos * ul * Length(g);
+          }
+          smooth_[p] = all_close;
+          for (int a = 0; a < 3; ++a) smooth_sum_[3 * p + a] = sum[a];
+        }
+      });
+}
+
+void CornerNormals::Normal(size_t i, int k, float out[3]) const {
+  const uint32_t f = kept_.face[i];
+  const uint32_t p = mesh_.corner_position[3 * f + k];
+  const double* fn = &kept_.normal[3 * i];
+  double n[3] = {0, 0, 0};
+  if (!computed_) {
+    const float* given = &mesh_.normals[3 * mesh_.corner_normal[3 * f + k]];
+    n[0] = given[0], n[1] = given[1], n[2] = given[2];
+  }
+  double len = Length(n);
+  if (len == 0 && computed_ && smooth_[p]) {
+    for (int a = 0; a < 3; ++a) n[a] = smooth_sum_[3 * p + a];
+    len = Length(n);
+  }
+  if (len == 0) {  // computed (or a zero normal in the file): the faces within the crease angle
+    const double fl = Length(fn);
+    const bool compare = computed_ && start_[p + 1] - start_[p] <= kMaxCreaseValence;
+    for (uint32_t j = compare ? start_[p] : 0; compare && j < start_[p + 1]; ++j) {
+      const double* gn = &kept_.normal[3 * incident_[j]];
+      if ((fn[0] * gn[0] + fn[1] * gn[1] + fn[2] * gn[2]) >= crease_cos_ * fl * Length(gn))
+        for (int a = 0; a < 3; ++a) n[a] += gn[a];  // area-weighted: |gn| = 2 * area
+    }
+    len = Length(n);
+    if (len == 0) {
+      for (int a = 0; a < 3; ++a) n[a] = fn[a];
+      len = fl;
+    }
+  }
+  for (int a = 0; a < 3; ++a) out[a] = float(n[a] / len);
+}
+
+VertexWelder::VertexWelder(const RawMesh& mesh, Scene& scene)
+    : mesh_(mesh), scene_(scene), first_vertex_(mesh.positions.size() / 3, UINT32_MAX) {}
+
+void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t object) {
+  uint32_t v = first_vertex_[p];
+  for (; v != UINT32_MAX; v = next_vertex_[v]) {
+    const float *n = &scene_.normals[3 * size_t(v)], *c = &scene_.albedo[3 * size_t(v)];
+    if (n[0] == attributes[0] && n[1] == attributes[1] && n[2] == attributes[2] && c[0] == attributes[3] &&
+        c[1] == attributes[4] && c[2] == attributes[5] && scene_.object_id[v] == object)
+      break;
+  }
+  if (v == UINT32_MAX) {
+    v = uint32_t(scene_.vertex_count());
+    next_vertex_.push_back(first_vertex_[p]);
+    first_vertex_[p] = v;
+    scene_.positions.insert(scene_.positions.end(), &mesh_.positions[3 * p], &mesh_.positions[3 * p] + 3);
+    scene_.normals.insert(scene_.normals.end(), attributes, attributes + 3);
+    scene_.albedo.insert(scene_.albedo.end(), attributes + 3, attributes + 6);
+    scene_.object_id.push_back(object);
+  }
+  scene_.triangles.push_back(v);
+}
+
+Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOptions& options,
+                         LoadReport* report) {
+  if (report) report->warnings.insert(report->warnings.end(), mesh.warnings.begin(), mesh.warnings.end());
+  PRT_RETURN_IF_ERROR(CheckRawMesh(mesh, source));
+
+  const size_t triangle_count = mesh.corner_position.size() / 3;
+  const KeptFaces kept = KeepNondegenerateFaces(mesh);
   if (report) report->degenerate_dropped = triangle_count - kept.size();
-  if (kept.empty())
+  if (kept.face.empty())
     return InvalidInput(
         source + ": no triangles" +
         (triangle_count ? " (all " + std::to_string(triangle_count) + " degenerate)" : std::string()));
+  if (report) report->normals_computed = mesh.corner_normal.empty();
+  const CornerNormals normals(mesh, kept, options.crease_degrees);
 
-  // Corners of faces around each position (CSR), to average normals where the file has none.
-  const bool compute_normals = mesh.corner_normal.empty();
-  if (report) report->normals_computed = compute_normals;
-  std::vector<uint32_t> start(position_count + 1, 0), incident;
-  if (compute_normals) {
-    for (uint32_t f : kept)
-      for (int k = 0; k < 3; ++k) ++start[mesh.corner_position[3 * f + k] + 1];
-    for (size_t p = 0; p < position_count; ++p) start[p + 1] += start[p];
-    incident.resize(start.back());
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    for (uint32_t i = 0; i < kept.size(); ++i)
-      for (int k = 0; k < 3; ++k) incident[fill[mesh.corner_position[3 * kept[i] + k]]++] = i;
-  }
-  const double crease_cos = std::cos(options.crease_degrees * std::numbers::pi / 180);
-  // Linear time whatever the valence. A position whose faces all lie within half the crease angle
-  // of their mean normal has them all within the crease angle of each other, so every corner there
-  // gets the sum of all of them, computed once (the usual case: a smooth surface, a flat fan). Only
-  // the other positions compare face with face, and only up to kMaxCreaseValence faces; beyond
-  // that (no modelled surface has thousands of faces at a crease vertex) corners keep their face's
-  // normal.
-  constexpr uint32_t kMaxCreaseValence = 1024;
-  std::vector<uint8_t> smooth;
-  std::vector<double> smooth_sum;
-  if (compute_normals) {
-    smooth.assign(position_count, 0);
-    smooth_sum.assign(3 * position_count, 0.0);
-    const double half_crease_cos = std::cos(options.crease_degrees * std::numbers::pi / 360);
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, position_count, 4096), [&](const tbb::blocked_range<size_t>& r) {
-          for (size_t p = r.begin(); p != r.end(); ++p) {
-            double sum[3] = {0, 0, 0}, unit[3] = {0, 0, 0};
-            for (uint32_t j = start[p]; j < start[p + 1]; ++j) {
-              const double* g = &face_normal[3 * incident[j]];
-              const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-              for (int a = 0; a < 3; ++a) sum[a] += g[a], unit[a] += g[a] / gl;
-            }
-            const double ul = std::sqrt(unit[0] * unit[0] + unit[1] * unit[1] + unit[2] * unit[2]);
-            bool all_close = ul > 0;
-            for (uint32_t j = start[p]; all_close && j < start[p + 1]; ++j) {
-              const double* g = &face_normal[3 * incident[j]];
-              const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-              all_close = (unit[0] * g[0] + unit[1] * g[1] + unit[2] * g[2]) >= half_crease_cos * ul * gl;
-            }
-            smooth[p] = all_close;
-            for (int a = 0; a < 3; ++a) smooth_sum[3 * p + a] = sum[a];
-          }
-        });
-  }
-
-  // Each corner's normal and albedo (nx ny nz r g b) for faces kept[first, last), in parallel: a
-  // computed normal sums the faces around the position that lie within the crease angle of the
-  // corner's face.
+  // Each corner's normal and albedo (nx ny nz r g b) for kept faces [first, last), in parallel.
   std::vector<float> corner_attributes;
   const auto compute_corners = [&](size_t first, size_t last) {
     corner_attributes.resize(6 * 3 * (last - first));
     tbb::parallel_for(
         tbb::blocked_range<size_t>(first, last, 1024), [&](const tbb::blocked_range<size_t>& r) {
           for (size_t i = r.begin(); i != r.end(); ++i) {
-            const uint32_t f = kept[i];
-            const double* fn = &face_normal[3 * i];
-            const double fl = std::sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2]);
+            const uint32_t f = kept.face[i];
             for (int k = 0; k < 3; ++k) {
-              const uint32_t p = mesh.corner_position[3 * f + k];
-              double n[3] = {0, 0, 0};
-              if (!compute_normals) {
-                const float* given = &mesh.normals[3 * mesh.corner_normal[3 * f + k]];
-                n[0] = given[0], n[1] = given[1], n[2] = given[2];
-              }
-              double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-              if (len == 0 && compute_normals && smooth[p]) {
-                for (int a = 0; a < 3; ++a) n[a] = smooth_sum[3 * p + a];
-                len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-              }
-              if (len == 0) {  // computed (or a zero normal in the file): faces within the crease angle
-                const bool compare = compute_normals && start[p + 1] - start[p] <= kMaxCreaseValence;
-                for (uint32_t j = start[p]; compare && j < start[p + 1]; ++j) {
-                  const double* gn = &face_normal[3 * incident[j]];
-                  const double gl = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
-                  if ((fn[0] * gn[0] + fn[1] * gn[1] + fn[2] * gn[2]) >= crease_cos * fl * gl)
-                    for (int a = 0; a < 3; ++a) n[a] += gn[a];  // area-weighted: |gn| = 2 * area
-                }
-                len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                if (len == 0) {
-                  for (int a = 0; a < 3; ++a) n[a] = fn[a];
-                  len = fl;
-                }
-              }
               float* out = &corner_attributes[6 * (3 * (i - first) + k)];
-              for (int a = 0; a < 3; ++a) out[a] = float(n[a] / len);
+              normals.Normal(i, k, out);
+              const uint32_t p = mesh.corner_position[3 * f + k];
               const float* albedo = !mesh.corner_albedo.empty()     ? &mesh.corner_albedo[3 * (3 * f + k)]
                                     : !mesh.face_albedo.empty()     ? &mesh.face_albedo[3 * f]
                                     : !mesh.position_albedo.empty() ? &mesh.position_albedo[3 * p]
@@ -194,39 +236,17 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
   scene.object_names = mesh.object_names;
   scene.camera = mesh.camera;
   if (scene.object_names.empty()) scene.object_names.push_back("object");
-  // One vertex per distinct (position, normal, albedo, object), numbered in order of first use.
-  // Only corners at one position can merge, so each position keeps a short chain of its vertices
-  // (compared with ==, so +0 and -0 merge).
-  std::vector<uint32_t> first_vertex(position_count, UINT32_MAX), next_vertex;
   scene.triangles.reserve(kept.size() * 3);
+  VertexWelder welder(mesh, scene);
   // In blocks, so that the corners' attributes take a few MiB whatever the mesh's size.
   constexpr size_t kBlock = size_t(1) << 16;
   for (uint32_t i = 0; i < kept.size(); ++i) {
     if (i % kBlock == 0) compute_corners(i, std::min(kept.size(), i + kBlock));
-    const uint32_t f = kept[i];
+    const uint32_t f = kept.face[i];
     const uint32_t object = mesh.face_object.empty() ? 0 : mesh.face_object[f];
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t p = mesh.corner_position[3 * f + k];
-      const float* attributes = &corner_attributes[6 * (3 * size_t(i % kBlock) + k)];
-      uint32_t v = first_vertex[p];
-      for (; v != UINT32_MAX; v = next_vertex[v]) {
-        const float *n = &scene.normals[3 * size_t(v)], *c = &scene.albedo[3 * size_t(v)];
-        if (n[0] == attributes[0] && n[1] == attributes[1] && n[2] == attributes[2] &&
-            c[0] == attributes[3] && c[1] == attributes[4] && c[2] == attributes[5] &&
-            scene.object_id[v] == object)
-          break;
-      }
-      if (v == UINT32_MAX) {
-        v = uint32_t(scene.vertex_count());
-        next_vertex.push_back(first_vertex[p]);
-        first_vertex[p] = v;
-        scene.positions.insert(scene.positions.end(), &mesh.positions[3 * p], &mesh.positions[3 * p] + 3);
-        scene.normals.insert(scene.normals.end(), attributes, attributes + 3);
-        scene.albedo.insert(scene.albedo.end(), attributes + 3, attributes + 6);
-        scene.object_id.push_back(object);
-      }
-      scene.triangles.push_back(v);
-    }
+    for (int k = 0; k < 3; ++k)
+      welder.AddCorner(mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)],
+                       object);
   }
   return scene;
 }
