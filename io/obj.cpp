@@ -66,172 +66,219 @@ bool ResolveIndex(std::string_view token, size_t count, uint32_t& index) {
   return true;
 }
 
+// The parser's state across lines: what has been read, the current material and object, and what
+// is ignored (counted, to be warned about once).
+class ObjParser {
+ public:
+  ObjParser(const std::string& path, const LoadOptions& options)
+      : path_(path),
+        albedo_{options.default_albedo[0], options.default_albedo[1], options.default_albedo[2]} {
+    m_.object_names.push_back("default");
+  }
+
+  // One statement, its key already read from `lex`.
+  Status Statement(std::string_view key, TextLexer& lex) {
+    line_ = lex.line_number();
+    if (key == "v" || key == "vn") return Vertex(key, lex);
+    if (key == "vt") return TextureCoordinate(lex);
+    if (key == "f") return Face(lex);
+    if (key == "o" || key == "g") return Object(lex);
+    if (key == "mtllib")
+      return ReadMtl((std::filesystem::path(path_).parent_path() / std::string(lex.Rest())).string(),
+                     materials_);
+    if (key == "usemtl") return UseMaterial(std::string(lex.Rest()));
+    if (key == "curv" || key == "curv2" || key == "surf" || key == "cstype")
+      return Unsupported(
+          AtLine(path_, line_, "free-form geometry ('" + std::string(key) + "') is not supported"));
+    if (key == "l" || key == "p") {
+      ++(key == "l" ? lines_ : points_);
+      return Status::Ok();
+    }
+    for (const char* ignored : {"vp", "s", "mg", "usemap", "maplib", "lod", "shadow_obj", "trace_obj",
+                                "bevel", "c_interp", "d_interp"})
+      if (key == ignored) return Status::Ok();
+    return Fail("unknown statement '" + std::string(key) + "'");
+  }
+
+  // The mesh, once every line is read: warnings for what was ignored, the textures' albedo.
+  RawMesh Finish() && {
+    if (lines_)
+      m_.warnings.push_back(path_ + ": " + std::to_string(lines_) +
+                            " line elements (l) ignored: only faces bake");
+    if (points_)
+      m_.warnings.push_back(path_ + ": " + std::to_string(points_) +
+                            " point elements (p) ignored: only faces bake");
+    if (untextured_faces_)
+      m_.warnings.push_back(
+          path_ + ": " + std::to_string(untextured_faces_) +
+          " faces of textured materials have no texture coordinates; their Kd is the albedo");
+    if (!textures_.empty()) BakeTextureAlbedo(m_, face_uv_, face_texture_, textures_);
+    // Per-vertex colours win over the default, materials win over both.
+    if (any_vertex_colour_ && !any_material_) {
+      m_.position_albedo = std::move(vertex_colour_);
+      m_.face_albedo.clear();
+    }
+    return std::move(m_);
+  }
+
+ private:
+  Status Fail(const std::string& what) const { return InvalidInput(AtLine(path_, line_, what)); }
+
+  // v x y z [r g b], vn x y z: finite numbers; a vertex without colour takes the current albedo
+  // in case another vertex has one.
+  Status Vertex(std::string_view key, TextLexer& lex) {
+    double value[6];
+    int n = 0;
+    while (!lex.AtLineEnd() && n < 6)
+      if (!TextLexer::ParseDouble(lex.Token(), value[n++]))
+        return Fail("malformed number in '" + std::string(key) + "'");
+    if (!lex.AtLineEnd() || n < 3) return Fail(std::string(1, '\'').append(key).append("' needs 3 numbers"));
+    for (int i = 0; i < n; ++i)
+      if (!std::isfinite(value[i])) return Fail("NaN or infinite value");
+    std::vector<float>& out = key == "v" ? m_.positions : m_.normals;
+    for (int i = 0; i < 3; ++i) out.push_back(float(value[i]));
+    if (key == "v") {
+      if (n == 6) any_vertex_colour_ = true;
+      for (int i = 3; i < 6; ++i) vertex_colour_.push_back(n == 6 ? float(value[i]) : albedo_[i - 3]);
+    }
+    return Status::Ok();
+  }
+
+  // vt u [v [w]]: kept as image coordinates (v up; images run down).
+  Status TextureCoordinate(TextLexer& lex) {
+    double st[3] = {0, 0, 0};
+    int n = 0;
+    while (!lex.AtLineEnd() && n < 3)
+      if (!TextLexer::ParseDouble(lex.Token(), st[n++]) || !std::isfinite(st[n - 1]))
+        return Fail("malformed number in 'vt'");
+    if (n < 1 || !lex.AtLineEnd()) return Fail("'vt' needs 1 to 3 numbers");
+    texcoords_.insert(texcoords_.end(), {float(st[0]), float(1 - st[1])});
+    return Status::Ok();
+  }
+
+  // f v[/vt[/vn]] ...: any polygon, fan-triangulated, with the current material and object.
+  Status Face(TextLexer& lex) {
+    poly_p_.clear();
+    poly_n_.clear();
+    poly_t_.clear();
+    while (!lex.AtLineEnd()) {
+      const std::string_view token = lex.Token();
+      const size_t s1 = token.find('/');
+      uint32_t p;
+      if (!ResolveIndex(token.substr(0, s1), m_.positions.size() / 3, p))
+        return Fail("bad vertex index '" + std::string(token) + "'");
+      poly_p_.push_back(p);
+      if (s1 == std::string_view::npos) continue;
+      const size_t s2 = token.find('/', s1 + 1);
+      const std::string_view vt = token.substr(s1 + 1, s2 == std::string_view::npos ? s2 : s2 - s1 - 1);
+      if (!vt.empty()) {
+        uint32_t t;
+        if (!ResolveIndex(vt, texcoords_.size() / 2, t))
+          return Fail("bad texture coordinate index '" + std::string(token) + "'");
+        poly_t_.push_back(t);
+      }
+      if (s2 != std::string_view::npos) {
+        uint32_t n;
+        if (!ResolveIndex(token.substr(s2 + 1), m_.normals.size() / 3, n))
+          return Fail("bad normal index '" + std::string(token) + "'");
+        poly_n_.push_back(n);
+      }
+    }
+    if (poly_p_.size() < 3) return Fail("a face needs at least 3 vertices");
+    const bool has_normals = poly_n_.size() == poly_p_.size();
+    if (!poly_n_.empty() && !has_normals) return Fail("some corners of a face have normals, some not");
+    // Refuse rather than invent normals for half of the faces.
+    if (!m_.corner_position.empty() && has_normals != !m_.corner_normal.empty())
+      return Fail("faces with and without normals are mixed in one file");
+    const bool textured = texture_ >= 0 && poly_t_.size() == poly_p_.size();
+    for (size_t i = 1; i + 1 < poly_p_.size(); ++i) {
+      m_.corner_position.insert(m_.corner_position.end(), {poly_p_[0], poly_p_[i], poly_p_[i + 1]});
+      if (has_normals)
+        m_.corner_normal.insert(m_.corner_normal.end(), {poly_n_[0], poly_n_[i], poly_n_[i + 1]});
+      m_.face_albedo.insert(m_.face_albedo.end(), albedo_.begin(), albedo_.end());
+      m_.face_object.push_back(object_);
+      face_texture_.push_back(textured ? texture_ : -1);
+      for (const size_t c : {size_t(0), i, i + 1})
+        for (int a = 0; a < 2; ++a)
+          face_uv_.push_back(textured ? texcoords_[2 * poly_t_[c] + size_t(a)] : 0.0f);
+      untextured_faces_ += texture_ >= 0 && !textured;
+    }
+    object_used_ = true;
+    return Status::Ok();
+  }
+
+  // o NAME / g NAME: a new object once the current one has faces, else the current one renamed.
+  Status Object(TextLexer& lex) {
+    std::string name(lex.Rest());
+    if (name.empty()) name = "unnamed";
+    if (object_used_) {
+      object_ = uint32_t(m_.object_names.size());
+      m_.object_names.push_back(name);
+      object_used_ = false;
+    } else {
+      m_.object_names[object_] = name;
+    }
+    return Status::Ok();
+  }
+
+  // usemtl NAME: its Kd becomes the albedo and its map_Kd (decoded once per path and wrap mode)
+  // the texture; an unknown name keeps the current albedo and clears the texture.
+  Status UseMaterial(const std::string& name) {
+    const auto it = materials_.find(name);
+    texture_ = -1;
+    if (it == materials_.end()) return Status::Ok();
+    albedo_ = it->second.kd;
+    any_material_ = true;
+    const std::string& map = it->second.map_kd;
+    if (map.empty()) return Status::Ok();
+    auto [known, fresh] = texture_of_.emplace(map + (it->second.clamp ? " (clamped)" : ""), -1);
+    if (fresh) {
+      // Past the limit a texture is not read at all, only warned about.
+      Result<Texture> read = textures_.size() < kMaxObjTextures
+                                 ? ReadTexture(map)
+                                 : Result<Texture>(IoError(map + ": one texture too many"));
+      if (read.ok()) {
+        if (it->second.clamp) read->wrap_s = read->wrap_t = Wrap::kClamp;
+        known->second = int32_t(textures_.size());
+        textures_.push_back(std::move(read).value());
+      } else if (read.status().code() == StatusCode::kIoError) {
+        m_.warnings.push_back(path_ + ": the diffuse texture " + map + " of material " + name +
+                              (textures_.size() < kMaxObjTextures ? " cannot be read" : " is one too many") +
+                              "; its Kd is the albedo");
+      } else {
+        return read.status();
+      }
+    }
+    texture_ = known->second;
+    return Status::Ok();
+  }
+
+  const std::string& path_;
+  RawMesh m_;
+  size_t line_ = 0;
+  std::map<std::string, Material> materials_;
+  std::array<float, 3> albedo_;
+  bool any_material_ = false, any_vertex_colour_ = false;
+  std::vector<float> vertex_colour_;
+  uint32_t object_ = 0;
+  bool object_used_ = false;
+  size_t lines_ = 0, points_ = 0, untextured_faces_ = 0;
+  std::vector<float> texcoords_;  // 2 per vt
+  std::vector<Texture> textures_;
+  std::map<std::string, int32_t> texture_of_;  // by path; -1: missing (warned once)
+  int32_t texture_ = -1;                       // the current material's
+  std::vector<float> face_uv_;                 // 6 per face: image (s, t) per corner
+  std::vector<int32_t> face_texture_;
+  std::vector<uint32_t> poly_p_, poly_n_, poly_t_;  // the face being read
+};
+
 }  // namespace
 
 Result<RawMesh> ParseObj(const std::string& text, const std::string& path, const LoadOptions& options) {
-  RawMesh m;
-  std::map<std::string, Material> materials;
-  std::array<float, 3> albedo = {options.default_albedo[0], options.default_albedo[1],
-                                 options.default_albedo[2]};
-  bool any_material = false, any_vertex_colour = false;
-  std::vector<float> vertex_colour;
-  uint32_t object = 0;
-  bool object_used = false;
-  size_t lines = 0, points = 0, untextured_faces = 0;
-  std::vector<float> texcoords;  // 2 per vt
-  std::vector<Texture> textures;
-  std::map<std::string, int32_t> texture_of;  // by path; -1: missing (warned once)
-  int32_t texture = -1;                       // the current material's
-  std::vector<float> face_uv;                 // 6 per face: image (s, t) per corner
-  std::vector<int32_t> face_texture;
-  m.object_names.push_back("default");
+  ObjParser parser(path, options);
   TextLexer lex(text);
-  std::vector<uint32_t> poly_p, poly_n, poly_t;
-  while (lex.NextLine()) {
-    const size_t line = lex.line_number();
-    const std::string_view key = lex.Token();
-    const auto fail = [&](const std::string& what) { return InvalidInput(AtLine(path, line, what)); };
-    if (key == "v" || key == "vn") {
-      double value[6];
-      int n = 0;
-      while (!lex.AtLineEnd() && n < 6)
-        if (!TextLexer::ParseDouble(lex.Token(), value[n++]))
-          return fail("malformed number in '" + std::string(key) + "'");
-      if (!lex.AtLineEnd() || n < 3) return fail("'" + std::string(key) + "' needs 3 numbers");
-      for (int i = 0; i < n; ++i)
-        if (!std::isfinite(value[i])) return fail("NaN or infinite value");
-      std::vector<float>& out = key == "v" ? m.positions : m.normals;
-      for (int i = 0; i < 3; ++i) out.push_back(float(value[i]));
-      if (key == "v") {
-        if (n == 6) any_vertex_colour = true;
-        for (int i = 3; i < 6; ++i) vertex_colour.push_back(n == 6 ? float(value[i]) : albedo[i - 3]);
-      }
-    } else if (key == "vt") {
-      double st[3] = {0, 0, 0};
-      int n = 0;
-      while (!lex.AtLineEnd() && n < 3)
-        if (!TextLexer::ParseDouble(lex.Token(), st[n++]) || !std::isfinite(st[n - 1]))
-          return fail("malformed number in 'vt'");
-      if (n < 1 || !lex.AtLineEnd()) return fail("'vt' needs 1 to 3 numbers");
-      texcoords.insert(texcoords.end(), {float(st[0]), float(1 - st[1])});  // v up; images run down
-    } else if (key == "f") {
-      poly_p.clear();
-      poly_n.clear();
-      poly_t.clear();
-      while (!lex.AtLineEnd()) {
-        const std::string_view token = lex.Token();
-        const size_t s1 = token.find('/');
-        uint32_t p;
-        if (!ResolveIndex(token.substr(0, s1), m.positions.size() / 3, p))
-          return fail("bad vertex index '" + std::string(token) + "'");
-        poly_p.push_back(p);
-        if (s1 != std::string_view::npos) {
-          const size_t s2 = token.find('/', s1 + 1);
-          const std::string_view vt = token.substr(s1 + 1, s2 == std::string_view::npos ? s2 : s2 - s1 - 1);
-          if (!vt.empty()) {
-            uint32_t t;
-            if (!ResolveIndex(vt, texcoords.size() / 2, t))
-              return fail("bad texture coordinate index '" + std::string(token) + "'");
-            poly_t.push_back(t);
-          }
-          if (s2 != std::string_view::npos) {
-            uint32_t n;
-            if (!ResolveIndex(token.substr(s2 + 1), m.normals.size() / 3, n))
-              return fail("bad normal index '" + std::string(token) + "'");
-            poly_n.push_back(n);
-          }
-        }
-      }
-      if (poly_p.size() < 3) return fail("a face needs at least 3 vertices");
-      const bool has_normals = poly_n.size() == poly_p.size();
-      if (!poly_n.empty() && !has_normals) return fail("some corners of a face have normals, some not");
-      if (!m.corner_position.empty() && has_normals != !m.corner_normal.empty()) {
-        // Refuse rather than invent normals for half of the faces.
-        return fail("faces with and without normals are mixed in one file");
-      }
-      for (size_t i = 1; i + 1 < poly_p.size(); ++i) {
-        m.corner_position.insert(m.corner_position.end(), {poly_p[0], poly_p[i], poly_p[i + 1]});
-        if (has_normals) m.corner_normal.insert(m.corner_normal.end(), {poly_n[0], poly_n[i], poly_n[i + 1]});
-        m.face_albedo.insert(m.face_albedo.end(), albedo.begin(), albedo.end());
-        m.face_object.push_back(object);
-        const bool textured = texture >= 0 && poly_t.size() == poly_p.size();
-        face_texture.push_back(textured ? texture : -1);
-        for (const size_t c : {size_t(0), i, i + 1})
-          for (int a = 0; a < 2; ++a)
-            face_uv.push_back(textured ? texcoords[2 * poly_t[c] + size_t(a)] : 0.0f);
-        untextured_faces += texture >= 0 && !textured;
-      }
-      object_used = true;
-    } else if (key == "o" || key == "g") {
-      std::string name(lex.Rest());
-      if (name.empty()) name = "unnamed";
-      if (object_used) {
-        object = uint32_t(m.object_names.size());
-        m.object_names.push_back(name);
-        object_used = false;
-      } else {
-        m.object_names[object] = name;
-      }
-    } else if (key == "mtllib") {
-      const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-      PRT_RETURN_IF_ERROR(ReadMtl((dir / std::string(lex.Rest())).string(), materials));
-    } else if (key == "usemtl") {
-      const std::string name(lex.Rest());
-      const auto it = materials.find(name);
-      texture = -1;
-      if (it != materials.end()) {
-        albedo = it->second.kd;
-        any_material = true;
-        const std::string& map = it->second.map_kd;
-        if (!map.empty()) {
-          auto [known, fresh] = texture_of.emplace(map + (it->second.clamp ? " (clamped)" : ""), -1);
-          if (fresh) {
-            // Past the limit a texture is not read at all, only warned about.
-            Result<Texture> read = textures.size() < kMaxObjTextures
-                                       ? ReadTexture(map)
-                                       : Result<Texture>(IoError(map + ": one texture too many"));
-            if (read.ok()) {
-              if (it->second.clamp) read->wrap_s = read->wrap_t = Wrap::kClamp;
-              known->second = int32_t(textures.size());
-              textures.push_back(std::move(read).value());
-            } else if (read.status().code() == StatusCode::kIoError) {
-              m.warnings.push_back(
-                  path + ": the diffuse texture " + map + " of material " + name +
-                  (textures.size() < kMaxObjTextures ? " cannot be read" : " is one too many") +
-                  "; its Kd is the albedo");
-            } else {
-              return read.status();
-            }
-          }
-          texture = known->second;
-        }
-      }
-    } else if (key == "curv" || key == "curv2" || key == "surf" || key == "cstype") {
-      return Unsupported(
-          AtLine(path, line, "free-form geometry ('" + std::string(key) + "') is not supported"));
-    } else if (key == "l" || key == "p") {
-      ++(key == "l" ? lines : points);
-    } else if (key != "vp" && key != "s" && key != "mg" && key != "usemap" && key != "maplib" &&
-               key != "lod" && key != "shadow_obj" && key != "trace_obj" && key != "bevel" &&
-               key != "c_interp" && key != "d_interp") {
-      return fail("unknown statement '" + std::string(key) + "'");
-    }
-  }
-  if (lines)
-    m.warnings.push_back(path + ": " + std::to_string(lines) + " line elements (l) ignored: only faces bake");
-  if (points)
-    m.warnings.push_back(path + ": " + std::to_string(points) +
-                         " point elements (p) ignored: only faces bake");
-  if (untextured_faces)
-    m.warnings.push_back(path + ": " + std::to_string(untextured_faces) +
-                         " faces of textured materials have no texture coordinates; their Kd is the albedo");
-  if (!textures.empty()) BakeTextureAlbedo(m, face_uv, face_texture, textures);
-  // Per-vertex colours win over the default, materials win over both.
-  if (any_vertex_colour && !any_material) {
-    m.position_albedo = std::move(vertex_colour);
-    m.face_albedo.clear();
-  }
-  return m;
+  while (lex.NextLine()) PRT_RETURN_IF_ERROR(parser.Statement(lex.Token(), lex));
+  return std::move(parser).Finish();
 }
 
 }  // namespace prt

@@ -140,22 +140,25 @@ class BodyReader {
   size_t pos_ = 0;
 };
 
-}  // namespace
+// The header: the body's encoding, its elements in order, where the body starts.
+struct Header {
+  Encoding encoding = Encoding::kAscii;
+  std::vector<Element> elements;
+  size_t body_start = 0;
+};
 
-Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
+Result<Header> ParseHeader(const std::string& bytes, const std::string& path) {
   const auto fail = [&](const std::string& what) { return InvalidInput(path + ": " + what); };
   if (bytes.rfind("ply", 0) != 0) return fail("not a PLY file (no 'ply' magic)");
   const size_t marker = bytes.find("end_header");
   if (marker == std::string::npos || marker > (1u << 20)) return fail("no 'end_header' in the header");
-  size_t body_start = bytes.find('\n', marker);
-  if (body_start == std::string::npos) return fail("nothing after 'end_header'");
-  ++body_start;
-
+  Header h;
+  h.body_start = bytes.find('\n', marker);
+  if (h.body_start == std::string::npos) return fail("nothing after 'end_header'");
+  ++h.body_start;
   TextLexer lex(std::string_view(bytes).substr(0, marker));
   lex.NextLine();  // "ply"
-  Encoding encoding = Encoding::kAscii;
   bool have_format = false;
-  std::vector<Element> elements;
   while (lex.NextLine('\0')) {
     const size_t line = lex.line_number();
     const std::string_view key = lex.Token();
@@ -163,11 +166,11 @@ Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
     if (key == "format") {
       const std::string_view f = lex.Token();
       if (f == "ascii")
-        encoding = Encoding::kAscii;
+        h.encoding = Encoding::kAscii;
       else if (f == "binary_little_endian")
-        encoding = Encoding::kLittle;
+        h.encoding = Encoding::kLittle;
       else if (f == "binary_big_endian")
-        encoding = Encoding::kBig;
+        h.encoding = Encoding::kBig;
       else
         return bad("unknown format '" + std::string(f) + "'");
       have_format = true;
@@ -177,9 +180,9 @@ Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
       int64_t count;
       if (!TextLexer::ParseInt(lex.Token(), count) || count < 0) return bad("bad element count");
       e.count = uint64_t(count);
-      elements.push_back(std::move(e));
+      h.elements.push_back(std::move(e));
     } else if (key == "property") {
-      if (elements.empty()) return bad("property before any element");
+      if (h.elements.empty()) return bad("property before any element");
       Property p;
       std::string_view t = lex.Token();
       if (t == "list") {
@@ -193,100 +196,133 @@ Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
         if (p.type == Type::kNone) return bad("unknown property type '" + std::string(t) + "'");
       }
       p.name = std::string(lex.Token());
-      elements.back().properties.push_back(std::move(p));
+      h.elements.back().properties.push_back(std::move(p));
     } else if (key != "comment" && key != "obj_info") {
       return bad("unknown header line '" + std::string(key) + "'");
     }
   }
   if (!have_format) return fail("the header has no 'format' line");
+  return h;
+}
 
-  RawMesh m;
-  BodyReader body(std::string_view(bytes).substr(body_start), encoding);
-  bool have_vertices = false;
-  for (const Element& e : elements) {
-    // The smallest number of bytes one row can take: bounds the count before we allocate.
-    size_t min_row = 0;
-    for (const Property& p : e.properties)
-      min_row +=
-          encoding == Encoding::kAscii ? 2 : TypeSize(p.count_type != Type::kNone ? p.count_type : p.type);
-    if (min_row == 0 && e.count > 0) return fail("element '" + e.name + "' has no properties");
-    if (e.count > body.remaining() / std::max<size_t>(min_row, 1))
-      return fail("element '" + e.name + "' claims " + std::to_string(e.count) +
-                  " rows but the file holds at most " + std::to_string(body.remaining() / min_row));
-    const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
-    int slot_of[9];  // x y z nx ny nz red green blue -> property index
-    const char* wanted[9] = {"x", "y", "z", "nx", "ny", "nz", "red", "green", "blue"};
-    for (int s = 0; s < 9; ++s) {
-      slot_of[s] = -1;
-      for (size_t i = 0; i < e.properties.size(); ++i)
-        if (e.properties[i].name == wanted[s] && e.properties[i].count_type == Type::kNone)
-          slot_of[s] = int(i);
-    }
-    const bool has_normals = slot_of[3] >= 0 && slot_of[4] >= 0 && slot_of[5] >= 0;
-    const bool has_colour = slot_of[6] >= 0 && slot_of[7] >= 0 && slot_of[8] >= 0;
-    int index_list = -1;
+// Where an element's properties of interest are: the scalar slots x y z nx ny nz red green blue
+// (-1: absent) and the face's index list.
+struct Layout {
+  int slot[9];
+  bool normals = false, colour = false;
+  int index_list = -1;
+};
+
+Layout Locate(const Element& e) {
+  Layout l;
+  const char* wanted[9] = {"x", "y", "z", "nx", "ny", "nz", "red", "green", "blue"};
+  for (int s = 0; s < 9; ++s) {
+    l.slot[s] = -1;
     for (size_t i = 0; i < e.properties.size(); ++i)
-      if ((e.properties[i].name == "vertex_indices" || e.properties[i].name == "vertex_index") &&
-          e.properties[i].count_type != Type::kNone)
-        index_list = int(i);
-    if (is_vertex) {
-      if (slot_of[0] < 0 || slot_of[1] < 0 || slot_of[2] < 0) return fail("vertex element lacks x, y or z");
-      have_vertices = true;
-      m.positions.reserve(e.count * 3);
-      if (has_normals) m.normals.reserve(e.count * 3);
-      if (has_colour) m.position_albedo.reserve(e.count * 3);
+      if (e.properties[i].name == wanted[s] && e.properties[i].count_type == Type::kNone) l.slot[s] = int(i);
+  }
+  l.normals = l.slot[3] >= 0 && l.slot[4] >= 0 && l.slot[5] >= 0;
+  l.colour = l.slot[6] >= 0 && l.slot[7] >= 0 && l.slot[8] >= 0;
+  for (size_t i = 0; i < e.properties.size(); ++i)
+    if ((e.properties[i].name == "vertex_indices" || e.properties[i].name == "vertex_index") &&
+        e.properties[i].count_type != Type::kNone)
+      l.index_list = int(i);
+  return l;
+}
+
+// Fails unless the body left can hold `e`'s rows at the fewest bytes a row can take: bounds the
+// count before anything is allocated for it.
+Status CheckRowCount(const Element& e, Encoding encoding, const BodyReader& body, const std::string& path) {
+  size_t min_row = 0;
+  for (const Property& p : e.properties)
+    min_row +=
+        encoding == Encoding::kAscii ? 2 : TypeSize(p.count_type != Type::kNone ? p.count_type : p.type);
+  if (min_row == 0 && e.count > 0) return InvalidInput(path + ": element '" + e.name + "' has no properties");
+  if (e.count > body.remaining() / std::max<size_t>(min_row, 1))
+    return InvalidInput(path + ": element '" + e.name + "' claims " + std::to_string(e.count) +
+                        " rows but the file holds at most " + std::to_string(body.remaining() / min_row));
+  return Status::Ok();
+}
+
+// A colour property's value as linear: 8- and 16-bit integers are sRGB, floats linear already.
+float LinearColour(Type type, double value) {
+  if (type == Type::kFloat32 || type == Type::kFloat64) return float(value);
+  return SrgbToLinear(value / (type == Type::kUint8 ? 255.0 : 65535.0));
+}
+
+// Reads element `e`'s rows from `body`: a vertex element's positions (normals, colours) and a
+// face element's polygons (fan-triangulated) into `m`; any other element is read past.
+Status ReadElement(const Element& e, const Layout& l, BodyReader& body, RawMesh& m, const std::string& path) {
+  const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
+  std::vector<double> row(e.properties.size());
+  std::vector<uint32_t> poly;
+  const auto fail = [&](const std::string& what) { return InvalidInput(path + ": " + what); };
+  for (uint64_t r = 0; r < e.count; ++r) {
+    const auto truncated = [&] {
+      return fail("element '" + e.name + "' row " + std::to_string(r) +
+                  ": truncated or malformed data near body byte " + std::to_string(body.offset()));
+    };
+    for (size_t i = 0; i < e.properties.size(); ++i) {
+      const Property& p = e.properties[i];
+      if (p.count_type == Type::kNone) {
+        if (!body.Read(p.type, row[i])) return truncated();
+        continue;
+      }
+      double n;
+      // Every item takes at least one byte; compared as a double first, since an ASCII count can be
+      // beyond what a size_t holds.
+      if (!body.Read(p.count_type, n) || !(n >= 0) || n > double(body.remaining())) return truncated();
+      const size_t count = size_t(n);
+      const bool keep = is_face && int(i) == l.index_list;
+      if (keep) poly.clear();
+      for (size_t k = 0; k < count; ++k) {
+        double v;
+        if (!body.Read(p.type, v)) return truncated();
+        if (keep) {
+          if (!(v >= 0 && v < 4294967295.0)) return fail("face " + std::to_string(r) + ": bad vertex index");
+          poly.push_back(uint32_t(v));
+        }
+      }
     }
-    if (is_face && index_list < 0) return fail("face element lacks a vertex_indices list");
-    std::vector<double> row(e.properties.size());
-    std::vector<uint32_t> poly;
-    for (uint64_t r = 0; r < e.count; ++r) {
-      const auto truncated = [&] {
-        return fail("element '" + e.name + "' row " + std::to_string(r) +
-                    ": truncated or malformed data near body byte " + std::to_string(body.offset()));
-      };
-      for (size_t i = 0; i < e.properties.size(); ++i) {
-        const Property& p = e.properties[i];
-        if (p.count_type == Type::kNone) {
-          if (!body.Read(p.type, row[i])) return truncated();
-          continue;
-        }
-        double n;
-        // Every item takes at least one byte; compared as a double first, since an ASCII count can be
-        // beyond what a size_t holds.
-        if (!body.Read(p.count_type, n) || !(n >= 0) || n > double(body.remaining())) return truncated();
-        const size_t count = size_t(n);
-        const bool keep = is_face && int(i) == index_list;
-        if (keep) poly.clear();
-        for (size_t k = 0; k < count; ++k) {
-          double v;
-          if (!body.Read(p.type, v)) return truncated();
-          if (keep) {
-            if (!(v >= 0 && v < 4294967295.0))
-              return fail("face " + std::to_string(r) + ": bad vertex index");
-            poly.push_back(uint32_t(v));
-          }
-        }
-      }
-      if (is_vertex) {
-        for (int s = 0; s < 3; ++s) m.positions.push_back(float(row[slot_of[s]]));
-        if (has_normals)
-          for (int s = 3; s < 6; ++s) m.normals.push_back(float(row[slot_of[s]]));
-        if (has_colour)
-          for (int s = 6; s < 9; ++s) {
-            const Type t = e.properties[slot_of[s]].type;
-            const double c = row[slot_of[s]];
-            m.position_albedo.push_back(t == Type::kFloat32 || t == Type::kFloat64 ? float(c)
-                                        : t == Type::kUint8                        ? SrgbToLinear(c / 255.0)
-                                                            : SrgbToLinear(c / 65535.0));
-          }
-      } else if (is_face) {
-        if (poly.size() < 3) return fail("face " + std::to_string(r) + " has fewer than 3 vertices");
-        for (size_t k = 1; k + 1 < poly.size(); ++k)
-          m.corner_position.insert(m.corner_position.end(), {poly[0], poly[k], poly[k + 1]});
-      }
+    if (is_vertex) {
+      for (int s = 0; s < 3; ++s) m.positions.push_back(float(row[l.slot[s]]));
+      if (l.normals)
+        for (int s = 3; s < 6; ++s) m.normals.push_back(float(row[l.slot[s]]));
+      if (l.colour)
+        for (int s = 6; s < 9; ++s)
+          m.position_albedo.push_back(LinearColour(e.properties[l.slot[s]].type, row[l.slot[s]]));
+    } else if (is_face) {
+      if (poly.size() < 3) return fail("face " + std::to_string(r) + " has fewer than 3 vertices");
+      for (size_t k = 1; k + 1 < poly.size(); ++k)
+        m.corner_position.insert(m.corner_position.end(), {poly[0], poly[k], poly[k + 1]});
     }
   }
-  if (!have_vertices) return fail("no vertex element");
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<RawMesh> ParsePly(const std::string& bytes, const std::string& path) {
+  PRT_ASSIGN_OR_RETURN(const Header header, ParseHeader(bytes, path));
+  RawMesh m;
+  BodyReader body(std::string_view(bytes).substr(header.body_start), header.encoding);
+  bool have_vertices = false;
+  for (const Element& e : header.elements) {
+    PRT_RETURN_IF_ERROR(CheckRowCount(e, header.encoding, body, path));
+    const Layout layout = Locate(e);
+    if (e.name == "vertex") {
+      if (layout.slot[0] < 0 || layout.slot[1] < 0 || layout.slot[2] < 0)
+        return InvalidInput(path + ": vertex element lacks x, y or z");
+      have_vertices = true;
+      m.positions.reserve(e.count * 3);
+      if (layout.normals) m.normals.reserve(e.count * 3);
+      if (layout.colour) m.position_albedo.reserve(e.count * 3);
+    }
+    if (e.name == "face" && layout.index_list < 0)
+      return InvalidInput(path + ": face element lacks a vertex_indices list");
+    PRT_RETURN_IF_ERROR(ReadElement(e, layout, body, m, path));
+  }
+  if (!have_vertices) return InvalidInput(path + ": no vertex element");
   if (!m.normals.empty()) m.corner_normal = m.corner_position;
   return m;
 }
