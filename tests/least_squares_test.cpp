@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
 
 #include "tests/fixtures.h"
 
@@ -71,6 +72,85 @@ TEST(LeastSquares, SameBytesForAnyThreadCount) {
   }
   ASSERT_EQ(coeffs[0].size(), coeffs[1].size());
   EXPECT_EQ(0, std::memcmp(coeffs[0].data(), coeffs[1].data(), coeffs[0].size() * sizeof(float)));
+}
+
+// The assembled system against its definition, computed densely from scratch on a small mesh
+// (the box on the plane's ground alone would do; the whole scene has hard-edge copies and shared
+// edges): with one interior sample per triangle (its centroid) every triangle of area A has four
+// samples of weight A / 4, its three edge midpoints (phi = 1/2 at the edge's ends) and its centroid
+// (phi = 1/3 at each corner), so M_ij = sum over triangles and samples of w phi_i phi_j, plus the
+// regulariser lambda W_e (x_a - x_b)^2 with W_e the weights of the midpoint samples on edge e.
+// The right-hand side at vertex i is sum w phi_i t(s), with t(s) traced one point at a time.
+TEST(LeastSquares, TheAssembledSystemIsItsDefinition) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  const Scene& s = scene.value();
+  TransferOptions t;
+  t.rays = 32;
+  t.lmax = 1;
+  t.mode = TransferMode::kUnshadowed;
+  const TransferContext ctx = MakeTransferContext(t, s, nullptr);
+  Transfer point;
+  ComputeTransfer(ctx, s, 0, point);
+  LeastSquaresOptions o;
+  o.density = 0;
+  o.min_interior_samples = 0;
+  o.smoothness = 0.25;
+  LeastSquaresStats stats;
+  const FitSystem sys = AssembleFit(ctx, s, point, o, {}, {}, stats);
+  const size_t n = s.vertex_count(), stride = point.stride();
+  ASSERT_EQ(sys.vertices(), n);
+
+  std::vector<double> dense(n * n, 0.0), rhs(n * stride, 0.0);
+  std::map<std::pair<uint32_t, uint32_t>, double> edge_weight;
+  std::vector<float> value(stride), weights(ctx.directions.size());
+  const auto add = [&](const uint32_t* v, const double* phi, double w, const float* f) {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) dense[v[i] * n + v[j]] += w * phi[i] * phi[j];
+      for (size_t c = 0; c < stride; ++c) rhs[v[i] * stride + c] += w * phi[i] * f[c];
+    }
+  };
+  for (size_t tri = 0; tri < s.triangle_count(); ++tri) {
+    const uint32_t* v = &s.triangles[3 * tri];
+    const double w = TriangleArea(s, tri) / 4;
+    const double centroid[3] = {1.0f / 3, 1.0f / 3, 1.0f / 3};  // as the fit holds them, in float
+    float p[3], nn[3], albedo[3];
+    const float b[3] = {1.0f / 3, 1.0f / 3, 1.0f / 3};
+    SurfaceAttributes(s, tri, b, p, nn, albedo);
+    PointTransfer(ctx, p, nn, albedo, value.data(), weights);
+    add(v, centroid, w, value.data());
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = std::min(v[k], v[(k + 1) % 3]), c = std::max(v[k], v[(k + 1) % 3]);
+      edge_weight[{a, c}] += w;
+    }
+  }
+  for (const auto& [edge, w] : edge_weight) {
+    const uint32_t ends[3] = {edge.first, edge.second, 0};
+    const double phi[3] = {0.5, 0.5, 0};
+    float p[3], nn[3], albedo[3];
+    MidpointAttributes(s, edge.first, edge.second, p, nn, albedo);
+    PointTransfer(ctx, p, nn, albedo, value.data(), weights);
+    add(ends, phi, w, value.data());
+    const double r = o.smoothness * w;
+    dense[edge.first * n + edge.first] += r, dense[edge.second * n + edge.second] += r;
+    dense[edge.first * n + edge.second] -= r, dense[edge.second * n + edge.first] -= r;
+  }
+
+  size_t nonzero = 0;
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<double> row(n, 0.0);
+    for (int k = sys.row_start[i]; k < sys.row_start[i + 1]; ++k) {
+      ASSERT_TRUE(k == sys.row_start[i] || sys.column[k] > sys.column[k - 1]) << "row " << i << " ascending";
+      row[sys.column[k]] = sys.value[k];
+    }
+    for (size_t j = 0; j < n; ++j) {
+      ASSERT_NEAR(row[j], dense[i * n + j], 1e-12 * std::abs(dense[i * n + i])) << i << ", " << j;
+      nonzero += dense[i * n + j] != 0;
+    }
+    for (size_t c = 0; c < stride; ++c) ASSERT_NEAR(sys.rhs[i * stride + c], rhs[i * stride + c], 1e-9) << i;
+  }
+  EXPECT_EQ(stats.samples, edge_weight.size() + s.triangle_count());
+  EXPECT_GT(nonzero, 3 * n) << "the matrix couples neighbours";
 }
 
 TEST(LeastSquares, NamesAndOptionsAreChecked) {

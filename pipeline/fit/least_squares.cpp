@@ -86,24 +86,22 @@ struct NormalEquations {
   }
 };
 
-// Traces the points in `batch` and hands each one's value to `use` in order.
+// A chunk of sample points to trace: their attributes and, for edge midpoints, their sectors.
 struct Batch {
   std::vector<float> positions, normals, albedo;
   PointSectors sectors;
   bool with_sectors = false;
   size_t size() const { return positions.size() / 3; }
+  void Add(const float p[3], const float n[3], const float c[3]) {
+    positions.insert(positions.end(), p, p + 3);
+    normals.insert(normals.end(), n, n + 3);
+    albedo.insert(albedo.end(), c, c + 3);
+  }
   void Clear() {
     positions.clear(), normals.clear(), albedo.clear();
     sectors = PointSectors{};
   }
 };
-
-size_t Trace(const TransferContext& ctx, const StageCall& call, Batch& batch, size_t stride,
-             std::vector<float>& out) {
-  out.resize(batch.size() * stride);
-  return TracePoints(ctx, {batch.positions, batch.normals, batch.with_sectors ? &batch.sectors : nullptr},
-                     batch.albedo, out.data(), {.distribution = call.distribution, .label = "least squares"});
-}
 
 }  // namespace
 
@@ -126,140 +124,166 @@ Status CheckLeastSquaresOptions(const LeastSquaresOptions& o) {
   return Status::Ok();
 }
 
-LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
-                                  const LeastSquaresOptions& options, const MidpointSamples& reuse,
-                                  const StageCall& call) {
-  LeastSquaresStats stats;
-  Stopwatch clock;
-  const size_t vertices = scene.vertex_count(), triangles = scene.triangle_count(),
-               stride = transfer.stride();
-  if (vertices == 0 || triangles == 0) return stats;
+namespace {
 
-  // Each triangle's interior sample count and its points' weight A / (3 + n).
+// Per triangle: how many interior samples it gets, and every one of its samples' weight A / (3 + n).
+struct Quadrature {
+  std::vector<uint32_t> interior;
+  std::vector<double> weight;
+  size_t interior_samples = 0;
+};
+
+Quadrature TriangleQuadrature(const Scene& scene, const LeastSquaresOptions& options) {
+  const size_t triangles = scene.triangle_count();
   std::vector<double> area(triangles);
   double total_area = 0;
   for (size_t t = 0; t < triangles; ++t) total_area += area[t] = TriangleArea(scene, t);
   const double mean_area = total_area / double(triangles);
   const double density = std::max(options.density, double(options.min_interior_samples) / double(triangles));
-  std::vector<uint32_t> interior(triangles);
-  std::vector<double> weight(triangles);
+  Quadrature q;
+  q.interior.resize(triangles);
+  q.weight.resize(triangles);
   for (size_t t = 0; t < triangles; ++t) {
     const double share = mean_area > 0 ? density * area[t] / mean_area : 1.0;
-    interior[t] = std::clamp<uint32_t>(uint32_t(std::llround(share)), 1, kMaxInterior);
-    weight[t] = area[t] / (3.0 + interior[t]);
+    q.interior[t] = std::clamp<uint32_t>(uint32_t(std::llround(share)), 1, kMaxInterior);
+    q.weight[t] = area[t] / (3.0 + q.interior[t]);
+    q.interior_samples += q.interior[t];
   }
+  return q;
+}
 
-  const Edges edges = BuildEdges(scene);
-  NormalEquations eq;
-  eq.stride = stride;
-  eq.diagonal.assign(vertices, 0.0);
-  eq.off.assign(edges.size(), 0.0);
-  eq.rhs.assign(vertices * stride, 0.0);
-  std::vector<double> edge_weight(edges.size(), 0.0);
-  for (size_t e = 0; e < edges.size(); ++e)
-    for (uint32_t h = edges.first[e]; h < edges.first[e + 1]; ++h)
-      edge_weight[e] += weight[edges.half[h].triangle];
-  const size_t total_samples = edges.size() + [&] {
-    size_t n = 0;
-    for (uint32_t c : interior) n += c;
-    return n;
-  }();
-  stats.samples = total_samples;
-  size_t done = 0;
-  const auto report = [&](size_t n) {
-    done += n;
-    if (call.progress) call.progress("least squares", done, total_samples);
-  };
+// The sums the samples feed, with progress: traced in chunks of kChunk points, added in a fixed
+// order (reused samples at once, traced ones chunk by chunk), so the same for any thread count.
+class SampleSums {
+ public:
+  SampleSums(const TransferContext& ctx, const Scene& scene, const Edges& edges, const Quadrature& q,
+             const StageCall& call, size_t stride, LeastSquaresStats& stats)
+      : ctx_(ctx), scene_(scene), edges_(edges), q_(q), call_(call), stats_(stats) {
+    eq.stride = stride;
+    eq.diagonal.assign(scene.vertex_count(), 0.0);
+    eq.off.assign(edges.size(), 0.0);
+    eq.rhs.assign(scene.vertex_count() * stride, 0.0);
+    edge_weight.assign(edges.size(), 0.0);
+    for (size_t e = 0; e < edges.size(); ++e)
+      for (uint32_t h = edges.first[e]; h < edges.first[e + 1]; ++h)
+        edge_weight[e] += q.weight[edges.half[h].triangle];
+    stats.samples = edges.size() + q.interior_samples;
+  }
 
   // Edge midpoints: phi = 1/2 at both ends. Reused where refinement traced them, else traced from
   // the faces on either side.
-  Batch batch;
-  batch.with_sectors = true;
-  std::vector<uint32_t> batch_edges;
-  std::vector<float> values;
-  const auto add_edge_sample = [&](size_t e, const float* f) {
+  void EdgeMidpoints(const MidpointSamples& reuse) {
+    batch_.with_sectors = true;
+    std::vector<uint32_t> pending;
+    const auto flush = [&] {
+      Trace();
+      for (size_t i = 0; i < pending.size(); ++i) AddEdgeSample(pending[i], &values_[i * eq.stride]);
+      Report(pending.size());
+      pending.clear();
+    };
+    for (size_t e = 0; e < edges_.size(); ++e) {
+      const uint32_t a = edges_.a[e], b = edges_.b[e];
+      if (const float* known = reuse ? reuse(a, b) : nullptr) {
+        AddEdgeSample(e, known);
+        ++stats_.reused_samples;
+        Report(1);
+        continue;
+      }
+      float p[3], n[3], c[3];
+      MidpointAttributes(scene_, a, b, p, n, c);
+      batch_.Add(p, n, c);
+      for (uint32_t h = edges_.first[e]; h < edges_.first[e + 1]; ++h) {
+        const size_t t = edges_.half[h].triangle;
+        const uint32_t opposite = scene_.triangles[3 * t + (edges_.half[h].corner + 2) % 3];
+        AddEdgeSectors(p, &scene_.positions[3 * size_t(a)], &scene_.positions[3 * size_t(b)],
+                       &scene_.positions[3 * size_t(opposite)], ctx_.ray_offset, batch_.sectors);
+      }
+      batch_.sectors.EndPoint();
+      pending.push_back(uint32_t(e));
+      if (pending.size() == kChunk) flush();
+    }
+    if (!pending.empty()) flush();
+  }
+
+  // Interior points: phi = their barycentrics; inside one face, so no sectors.
+  void InteriorPoints() {
+    batch_.with_sectors = false;
+    struct Pending {
+      uint32_t triangle;
+      std::array<float, 3> bary;
+    };
+    std::vector<Pending> pending;
+    const auto flush = [&] {
+      Trace();
+      for (size_t i = 0; i < pending.size(); ++i)
+        AddInteriorSample(pending[i].triangle, pending[i].bary, &values_[i * eq.stride]);
+      Report(pending.size());
+      pending.clear();
+    };
+    for (size_t t = 0; t < scene_.triangle_count(); ++t) {
+      for (uint32_t i = 0; i < q_.interior[t]; ++i) {
+        const std::array<float, 3> l = InteriorPoint(i, q_.interior[t]);
+        float p[3], n[3], c[3];
+        SurfaceAttributes(scene_, t, l.data(), p, n, c);
+        batch_.Add(p, n, c);
+        pending.push_back({uint32_t(t), l});
+        if (pending.size() == kChunk) flush();
+      }
+    }
+    if (!pending.empty()) flush();
+  }
+
+  NormalEquations eq;
+  std::vector<double> edge_weight;
+
+ private:
+  void AddEdgeSample(size_t e, const float* f) {
     const double w = edge_weight[e];
-    const uint32_t a = edges.a[e], b = edges.b[e];
+    const uint32_t a = edges_.a[e], b = edges_.b[e];
     eq.diagonal[a] += w / 4, eq.diagonal[b] += w / 4, eq.off[e] += w / 4;
     eq.AddRhs(a, w / 2, f);
     eq.AddRhs(b, w / 2, f);
-  };
-  const auto flush_edges = [&] {
-    stats.rays_cast += Trace(ctx, call, batch, stride, values);
-    for (size_t i = 0; i < batch_edges.size(); ++i) add_edge_sample(batch_edges[i], &values[i * stride]);
-    report(batch_edges.size());
-    batch.Clear();
-    batch_edges.clear();
-  };
-  for (size_t e = 0; e < edges.size(); ++e) {
-    const uint32_t a = edges.a[e], b = edges.b[e];
-    if (const float* known = reuse ? reuse(a, b) : nullptr) {
-      // Summed now, the traced ones batch by batch: a fixed order, whatever the thread count.
-      add_edge_sample(e, known);
-      ++stats.reused_samples;
-      report(1);
-      continue;
-    }
-    float p[3], n[3], c[3];
-    MidpointAttributes(scene, a, b, p, n, c);
-    batch.positions.insert(batch.positions.end(), p, p + 3);
-    batch.normals.insert(batch.normals.end(), n, n + 3);
-    batch.albedo.insert(batch.albedo.end(), c, c + 3);
-    for (uint32_t h = edges.first[e]; h < edges.first[e + 1]; ++h) {
-      const size_t t = edges.half[h].triangle;
-      const uint32_t opposite = scene.triangles[3 * t + (edges.half[h].corner + 2) % 3];
-      AddEdgeSectors(p, &scene.positions[3 * size_t(a)], &scene.positions[3 * size_t(b)],
-                     &scene.positions[3 * size_t(opposite)], ctx.ray_offset, batch.sectors);
-    }
-    batch.sectors.EndPoint();
-    batch_edges.push_back(uint32_t(e));
-    if (batch_edges.size() == kChunk) flush_edges();
   }
-  if (!batch_edges.empty()) flush_edges();
-
-  // Interior points: phi = their barycentrics; inside one face, so no sectors.
-  batch.with_sectors = false;
-  struct InteriorSample {
-    uint32_t triangle;
-    std::array<float, 3> bary;
-  };
-  std::vector<InteriorSample> batch_points;
-  const auto flush_interior = [&] {
-    stats.rays_cast += Trace(ctx, call, batch, stride, values);
-    for (size_t i = 0; i < batch_points.size(); ++i) {
-      const size_t t = batch_points[i].triangle;
-      const std::array<float, 3>& l = batch_points[i].bary;
-      const double w = weight[t];
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t v = scene.triangles[3 * t + k];
-        eq.diagonal[v] += w * l[k] * l[k];
-        eq.off[edges.of_corner[3 * t + k]] += w * l[k] * l[(k + 1) % 3];
-        eq.AddRhs(v, w * l[k], &values[i * stride]);
-      }
-    }
-    report(batch_points.size());
-    batch.Clear();
-    batch_points.clear();
-  };
-  for (size_t t = 0; t < triangles; ++t) {
-    for (uint32_t i = 0; i < interior[t]; ++i) {
-      const std::array<float, 3> l = InteriorPoint(i, interior[t]);
-      float p[3], n[3], c[3];
-      SurfaceAttributes(scene, t, l.data(), p, n, c);
-      batch.positions.insert(batch.positions.end(), p, p + 3);
-      batch.normals.insert(batch.normals.end(), n, n + 3);
-      batch.albedo.insert(batch.albedo.end(), c, c + 3);
-      batch_points.push_back({uint32_t(t), l});
-      if (batch_points.size() == kChunk) flush_interior();
+  void AddInteriorSample(size_t t, const std::array<float, 3>& l, const float* f) {
+    const double w = q_.weight[t];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = scene_.triangles[3 * t + k];
+      eq.diagonal[v] += w * l[k] * l[k];
+      eq.off[edges_.of_corner[3 * t + k]] += w * l[k] * l[(k + 1) % 3];
+      eq.AddRhs(v, w * l[k], f);
     }
   }
-  if (!batch_points.empty()) flush_interior();
-  stats.seconds_tracing = clock.Seconds();
-  clock.Restart();
+  void Trace() {
+    values_.resize(batch_.size() * eq.stride);
+    stats_.rays_cast += TracePoints(
+        ctx_, {batch_.positions, batch_.normals, batch_.with_sectors ? &batch_.sectors : nullptr},
+        batch_.albedo, values_.data(), {.distribution = call_.distribution, .label = "least squares"});
+    batch_.Clear();
+  }
+  void Report(size_t n) {
+    done_ += n;
+    if (call_.progress) call_.progress("least squares", done_, stats_.samples);
+  }
 
-  // The regulariser, then the matrix row by row: the diagonal and each edge's value both ways.
+  const TransferContext& ctx_;
+  const Scene& scene_;
+  const Edges& edges_;
+  const Quadrature& q_;
+  const StageCall& call_;
+  LeastSquaresStats& stats_;
+  Batch batch_;
+  std::vector<float> values_;
+  size_t done_ = 0;
+};
+
+// The regulariser added to `eq`, then its matrix as CSR rows: the diagonal and each edge's value
+// both ways. A vertex no triangle of positive area reaches gets the identity's row and its point
+// value.
+FitSystem AssembleRows(NormalEquations& eq, const std::vector<double>& edge_weight, const Edges& edges,
+                       const Transfer& transfer, double smoothness) {
+  const size_t vertices = eq.diagonal.size(), stride = eq.stride;
   for (size_t e = 0; e < edges.size(); ++e) {
-    const double r = options.smoothness * edge_weight[e];
+    const double r = smoothness * edge_weight[e];
     eq.diagonal[edges.a[e]] += r, eq.diagonal[edges.b[e]] += r, eq.off[e] -= r;
   }
   std::vector<uint32_t> row_start(vertices + 1, 0);
@@ -275,36 +299,61 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
       neighbour[fill[edges.b[e]]++] = {edges.a[e], uint32_t(e)};
     }
   }
-  using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
-  const auto n = Eigen::Index(vertices);
-  Matrix m(n, n);
-  m.reserve(Eigen::Index(vertices + neighbour.size()));
-  // A vertex no triangle of positive area reaches keeps its point value (a 1 on the diagonal and
-  // its value on the right).
   std::vector<uint8_t> isolated(vertices, 0);
   for (size_t v = 0; v < vertices; ++v) {
-    if (!(eq.diagonal[v] > 0)) {
-      isolated[v] = 1;
-      eq.diagonal[v] = 1;
-      for (size_t c = 0; c < stride; ++c) eq.rhs[v * stride + c] = transfer.vertex(v)[c];
-    }
+    if (eq.diagonal[v] > 0) continue;
+    isolated[v] = 1;
+    eq.diagonal[v] = 1;
+    for (size_t c = 0; c < stride; ++c) eq.rhs[v * stride + c] = transfer.vertex(v)[c];
+  }
+  FitSystem out;
+  out.stride = stride;
+  out.row_start.reserve(vertices + 1);
+  out.column.reserve(vertices + neighbour.size());
+  out.value.reserve(vertices + neighbour.size());
+  out.row_start.push_back(0);
+  for (size_t v = 0; v < vertices; ++v) {
     std::sort(neighbour.begin() + row_start[v], neighbour.begin() + row_start[v + 1]);
-    m.startVec(Eigen::Index(v));
     bool diagonal_done = false;
     for (uint32_t i = row_start[v]; i < row_start[v + 1]; ++i) {
       const auto [column, e] = neighbour[i];
       if (!diagonal_done && column > v) {
-        m.insertBack(Eigen::Index(v), Eigen::Index(v)) = eq.diagonal[v];
+        out.column.push_back(int(v)), out.value.push_back(eq.diagonal[v]);
         diagonal_done = true;
       }
-      m.insertBack(Eigen::Index(v), Eigen::Index(column)) = isolated[v] || isolated[column] ? 0.0 : eq.off[e];
+      out.column.push_back(int(column));
+      out.value.push_back(isolated[v] || isolated[column] ? 0.0 : eq.off[e]);
     }
-    if (!diagonal_done) m.insertBack(Eigen::Index(v), Eigen::Index(v)) = eq.diagonal[v];
+    if (!diagonal_done) out.column.push_back(int(v)), out.value.push_back(eq.diagonal[v]);
+    out.row_start.push_back(int(out.column.size()));
   }
-  m.finalize();
-  std::vector<double>().swap(eq.off);
-  std::vector<double>().swap(eq.diagonal);
+  out.rhs = std::move(eq.rhs);
+  return out;
+}
 
+}  // namespace
+
+FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
+                      const LeastSquaresOptions& options, const MidpointSamples& reuse, const StageCall& call,
+                      LeastSquaresStats& stats) {
+  const Stopwatch clock;
+  const Quadrature q = TriangleQuadrature(scene, options);
+  const Edges edges = BuildEdges(scene);
+  SampleSums sums(ctx, scene, edges, q, call, transfer.stride(), stats);
+  sums.EdgeMidpoints(reuse);
+  sums.InteriorPoints();
+  stats.seconds_tracing = clock.Seconds();
+  return AssembleRows(sums.eq, sums.edge_weight, edges, transfer, options.smoothness);
+}
+
+void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOptions& options,
+              LeastSquaresStats& stats) {
+  const Stopwatch clock;
+  using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+  const size_t vertices = system.vertices(), stride = system.stride;
+  const auto n = Eigen::Index(vertices);
+  const Eigen::Map<const Matrix> m(n, n, Eigen::Index(system.value.size()), system.row_start.data(),
+                                   system.column.data(), system.value.data());
   // One solve per column (a coefficient of a channel), each serial, so the result does not depend
   // on how the columns are spread over threads.
   std::vector<size_t> iterations(stride, 0);
@@ -316,7 +365,7 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
     cg.compute(m);
     Eigen::VectorXd b(n), guess(n);
     for (size_t v = 0; v < vertices; ++v) {
-      b[Eigen::Index(v)] = eq.rhs[v * stride + c];
+      b[Eigen::Index(v)] = system.rhs[v * stride + c];
       guess[Eigen::Index(v)] = transfer.vertex(v)[c];
     }
     const Eigen::VectorXd x = cg.solveWithGuess(b, guess);
@@ -327,6 +376,14 @@ LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene
   stats.iterations = *std::max_element(iterations.begin(), iterations.end());
   stats.residual = *std::max_element(residual.begin(), residual.end());
   stats.seconds_solving = clock.Seconds();
+}
+
+LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
+                                  const LeastSquaresOptions& options, const MidpointSamples& reuse,
+                                  const StageCall& call) {
+  LeastSquaresStats stats;
+  if (scene.vertex_count() == 0 || scene.triangle_count() == 0) return stats;
+  SolveFit(AssembleFit(ctx, scene, transfer, options, reuse, call, stats), transfer, options, stats);
   return stats;
 }
 

@@ -32,6 +32,7 @@
 #include <cstdint>
 #include <functional>
 #include <string_view>
+#include <vector>
 
 #include "pipeline/transfer/transfer.h"
 
@@ -73,6 +74,31 @@ using MidpointSamples = std::function<const float*(uint32_t a, uint32_t b)>;
 
 // Fails, naming the quantity, when an option is out of range.
 Status CheckLeastSquaresOptions(const LeastSquaresOptions& options);
+
+// The fit's linear system before the solve: the sparse symmetric matrix M + lambda L with one row
+// per vertex (CSR: row v's columns, ascending, are column[row_start[v] .. row_start[v + 1]) and
+// their values), and the right-hand sides b, `stride` columns per vertex. A vertex no triangle of
+// positive area reaches has the row of the identity and its point value on the right, so that it
+// keeps it.
+struct FitSystem {
+  std::vector<int> row_start, column;
+  std::vector<double> value;
+  std::vector<double> rhs;
+  size_t stride = 0;
+  size_t vertices() const { return row_start.empty() ? 0 : row_start.size() - 1; }
+};
+
+// The quadrature's samples traced (or reused) and summed into the system for `scene`, whose
+// vertices hold the point values `transfer`. Fills the sample and ray counts and the tracing time
+// of `stats`.
+FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
+                      const LeastSquaresOptions& options, const MidpointSamples& reuse, const StageCall& call,
+                      LeastSquaresStats& stats);
+
+// Solves `system` column by column (conjugate gradient with a diagonal preconditioner, started from
+// `transfer`'s values) into `transfer`. Fills the iterations, residual and solving time of `stats`.
+void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOptions& options,
+              LeastSquaresStats& stats);
 
 // Replaces every vertex value of `transfer` (which holds the point values) by the least-squares
 // fit above over `scene`, tracing the samples with `ctx` as `call` says and reusing `reuse`'s.
