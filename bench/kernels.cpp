@@ -10,16 +10,18 @@
 #include "pipeline/bake.h"
 #include "pipeline/core/environment.h"
 #include "pipeline/core/sh.h"
+#include "pipeline/describe.h"
 #include "pipeline/light.h"
 #include "pipeline/refine/scoring.h"
 #include "prts/codec.h"
+#include "prts/reader.h"
 
 namespace prt {
 namespace {
 
 void BM_EvalSh(benchmark::State& state) {
   const int lmax = int(state.range(0));
-  double out[64];
+  double out[ShCoeffCount(kMaxLmax)];
   double z = 0.3;
   for (auto _ : state) {
     z = z > 0.9 ? -0.9 : z + 1e-3;
@@ -130,6 +132,39 @@ void BM_PointTransfer(benchmark::State& state) {
   state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PointTransfer);
+
+// A whole .prts file of N small clusters (64 vertices at most) fed to PrtsStreamReader as one
+// slice and read to the end: the reader's cost per chunk must not grow with the bytes behind it
+// (Complexity reports the fit; it was quadratic while parsed chunks were erased from the front).
+void BM_StreamOneSlice(benchmark::State& state) {
+  Scene scene = LoadScene("builtin:sphere").value();
+  BakeOptions o = DefaultBakeOptions(16, size_t(state.range(0)));
+  o.transfer.mode = TransferMode::kUnshadowed;
+  o.transfer.lmax = 1;
+  o.vertex_values = VertexValues::kPoint;
+  const BakeResult b = RunBake(std::move(scene), o).value();
+  CompressOptions c;
+  c.cluster_vertices = kMinClusterVertices;
+  const std::vector<uint8_t> file = WritePrtsToMemory(b.scene, b.transfer, DescribeMetadata(o, b), c).value();
+  size_t clusters = 0;
+  for (auto _ : state) {
+    PrtsStreamReader reader(0);
+    if (!reader.Feed(file).ok() || !reader.Finish().ok()) state.SkipWithError("the file does not read");
+    for (;;) {
+      Result<std::optional<DecodedCluster>> next = reader.Next();
+      if (!next.ok() || !next.value()) break;
+      ++clusters;
+    }
+  }
+  state.SetComplexityN(state.range(0));
+  state.SetItemsProcessed(int64_t(clusters));
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(file.size()));
+}
+BENCHMARK(BM_StreamOneSlice)
+    ->RangeMultiplier(4)
+    ->Range(4096, 262144)
+    ->Complexity()
+    ->Unit(benchmark::kMillisecond);
 
 // The splitting machinery alone: uniform (area-ordered) refinement of the box scene to N
 // triangles, with unshadowed transfer so that new vertices cast no rays. Includes building the

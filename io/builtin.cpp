@@ -162,6 +162,12 @@ void AddBlock(RawMesh& m, float x, float z, float half, float height, float degr
 
 }  // namespace
 
+std::string BuiltinSceneNames(const std::string& separator, const std::string& prefix) {
+  std::string out;
+  for (const char* name : kBuiltinScenes) out += (out.empty() ? "" : separator) + prefix + name;
+  return out;
+}
+
 Result<RawMesh> BuiltinScene(const std::string& name) {
   RawMesh m;
   if (name == "box-on-plane") {
@@ -217,9 +223,7 @@ Result<RawMesh> BuiltinScene(const std::string& name) {
     m.object_names = {"integrating sphere"};
     AddIntegratingSphere(m, 0.1f, 40, 96, 0);
   } else {
-    return InvalidInput(
-        "builtin:" + name +
-        ": no such built-in scene (box-on-plane, room, sphere-on-plane, sphere, integrating-sphere)");
+    return InvalidInput("builtin:" + name + ": no such built-in scene (" + BuiltinSceneNames() + ")");
   }
   return m;
 }

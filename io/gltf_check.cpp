@@ -422,7 +422,9 @@ class Checker {
 }  // namespace
 
 Status CheckGltf(const std::string& path) {
-  PRT_ASSIGN_OR_RETURN(const std::string file, ReadFile(path));
+  const Result<std::string> read = ReadFile(path);
+  if (!read.ok()) return read.status();
+  const std::string& file = read.value();
   const bool glb = file.size() >= 4 && file.compare(0, 4, "glTF") == 0;
   std::string json_text, bin;
   if (glb) {

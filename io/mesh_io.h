@@ -25,9 +25,15 @@ struct LoadReport {
   std::vector<std::string> warnings;  // what the input holds that the bake ignores, naming the file
 };
 
+// The built-in scenes, each read as "builtin:NAME" (builtin.cpp describes them).
+inline constexpr const char* kBuiltinScenes[] = {"box-on-plane", "room", "sphere-on-plane", "sphere",
+                                                 "integrating-sphere"};
+// Their names as prose: "box-on-plane, room, ..." joined by `separator`, each after `prefix`.
+std::string BuiltinSceneNames(const std::string& separator = ", ", const std::string& prefix = "");
+
 // Reads OBJ (+MTL Kd), PLY (ascii/binary, vertex colours), OFF, STL (binary/ascii), glTF 2.0 (.gltf/.glb,
-// also with KHR_draco_mesh_compression) by extension, or a built-in scene ("builtin:box-on-plane",
-// "builtin:room", "builtin:sphere-on-plane", "builtin:sphere"). All objects of a file become one scene.
+// also with KHR_draco_mesh_compression) by extension, or a built-in scene (builtin:NAME of
+// kBuiltinScenes). All objects of a file become one scene.
 Result<Scene> LoadScene(const std::string& source, const LoadOptions& options = {},
                         LoadReport* report = nullptr);
 

@@ -365,6 +365,41 @@ TEST(PrtsStream, AnySliceSizeYieldsTheSameClustersInOrder) {
     }
 }
 
+// One slice holding the whole of a file of many small chunks (over 150 clusters of at most 64 vertices):
+// the reader parses them all from that one buffer and yields every cluster, the same as the
+// whole-file reader, also when the slice boundaries fall one byte into each chunk.
+TEST(PrtsStream, OneLargeSliceOfManySmallChunks) {
+  ASSERT_BAKED(b, BakeToMemory("builtin:sphere", 12000, kMinClusterVertices, false));
+  Result<PrtsFile> file = PrtsFile::FromBorrowed(b.file);
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  ASSERT_GT(file->info().clusters.size(), 150u);
+  const std::vector<DecodedCluster> expected = DecodeAllOrDie(b.file);
+  // The whole file at once, then: the first chunk's offset + 1 bytes, and the rest in one slice.
+  for (const size_t first_slice : {b.file.size(), size_t(file->info().chunks[1].offset + 1)}) {
+    PrtsStreamReader reader(0);
+    ASSERT_TRUE(reader.Feed({b.file.data(), first_slice}).ok());
+    if (first_slice < b.file.size()) {
+      ASSERT_TRUE(reader.Feed({b.file.data() + first_slice, b.file.size() - first_slice}).ok());
+    }
+    ASSERT_TRUE(reader.Finish().ok());
+    std::vector<DecodedCluster> got;
+    for (;;) {
+      Result<std::optional<DecodedCluster>> next = reader.Next();
+      ASSERT_TRUE(next.ok()) << next.status().message();
+      if (!next.value()) break;
+      got.push_back(std::move(*next.value()));
+    }
+    ASSERT_EQ(got.size(), expected.size());
+    for (size_t i = 0; i < got.size(); ++i) ExpectSame(got[i], expected[i]);
+  }
+}
+
+// Using the value of a failed Result is a programming error that ends the process, saying so.
+TEST(StatusDeathTest, TheValueOfAFailedResultEndsTheProcess) {
+  EXPECT_DEATH((void)Result<int>(InvalidInput("no value here")).value(),
+               "value of a failed Result was used: no value here");
+}
+
 TEST(PrtsStream, ClustersArriveBeforeTheEndOfTheFile) {
   ASSERT_BAKED(b, SmallFile());
   Result<PrtsFile> file = PrtsFile::FromBorrowed(b.file);

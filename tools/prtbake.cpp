@@ -431,10 +431,9 @@ int main(int argc, char** argv) {
   if (!processes.ok()) return prt::ReportError("prtbake", processes.status());
   CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
   Args args;
-  app.add_option(
-         "input", args.inputs,
-         "mesh files (.obj .ply .off .stl .gltf .glb) or builtin:box-on-plane | builtin:room | "
-         "builtin:sphere-on-plane | builtin:sphere | builtin:integrating-sphere; several need --out-dir")
+  app.add_option("input", args.inputs,
+                 "mesh files (.obj .ply .off .stl .gltf .glb) or " +
+                     prt::BuiltinSceneNames(" | ", "builtin:") + "; several need --out-dir")
       ->capture_default_str();
   app.add_option(
       "--out-dir", args.out_dir,

@@ -84,12 +84,16 @@ Result<DecodedCluster> DecodeFromInfo(const PrtsInfo& info, uint32_t index,
 Result<PrtsInfo> ParseDirectoryChunk(const layout::Header& header, std::span<const uint8_t> framed) {
   PRT_ASSIGN_OR_RETURN(const ChunkEntry dir, layout::ParseChunkHeader(framed, kHeaderSize));
   if (dir.type != kChunkDirectory || !(dir.flags & kChunkCritical) || dir.version != 1)
-    return InvalidInput("chunk at byte 48: expected the directory ('PDIR', version 1, critical)");
+    return InvalidInput("chunk at byte " + std::to_string(kHeaderSize) +
+                        ": expected the directory ('PDIR', version 1, critical)");
   if (dir.size != uint64_t(header.chunk_count) * kDirectoryEntrySize)
-    return InvalidInput("chunk 'PDIR' at byte 48: size disagrees with the header's chunk count");
-  if (framed.size() < kChunkHeaderSize + dir.size) return InvalidInput("chunk 'PDIR' at byte 48: truncated");
+    return InvalidInput("chunk 'PDIR' at byte " + std::to_string(kHeaderSize) +
+                        ": size disagrees with the header's chunk count");
+  if (framed.size() < kChunkHeaderSize + dir.size)
+    return InvalidInput("chunk 'PDIR' at byte " + std::to_string(kHeaderSize) + ": truncated");
   const auto payload = framed.subspan(kChunkHeaderSize, dir.size);
-  if (Crc32c(payload) != dir.crc) return InvalidInput("chunk 'PDIR' at byte 48: payload CRC mismatch");
+  if (Crc32c(payload) != dir.crc)
+    return InvalidInput("chunk 'PDIR' at byte " + std::to_string(kHeaderSize) + ": payload CRC mismatch");
   PrtsInfo info;
   info.major = header.major;
   info.minor = header.minor;
@@ -197,7 +201,12 @@ struct PrtsStreamReader::State {
   enum class Phase { kHeader, kDirectory, kChunks, kDone };
   Phase phase = Phase::kHeader;
   layout::Header header;
-  std::vector<uint8_t> pending;  // bytes from file offset `consumed` on, not yet parsed
+  // Bytes received and not yet parsed: pending[head ..] is the file from offset `consumed` on. The
+  // parsed prefix is dropped only once it is at least half of the buffer, so that parsing many
+  // small chunks from one large slice stays linear rather than moving the rest after each one.
+  std::vector<uint8_t> pending;
+  size_t head = 0;
+  std::span<const uint8_t> Unparsed() const { return std::span<const uint8_t>(pending).subspan(head); }
   uint64_t consumed = 0;
   size_t next_chunk = 0;
   bool have_prefix = false;
@@ -247,18 +256,19 @@ struct PrtsStreamReader::State {
   Status Advance() {
     for (;;) {
       if (phase == Phase::kHeader) {
-        if (pending.size() < kHeaderSize) return Status::Ok();
-        PRT_ASSIGN_OR_RETURN(header, layout::ParseHeader(pending));
+        if (Unparsed().size() < kHeaderSize) return Status::Ok();
+        PRT_ASSIGN_OR_RETURN(header, layout::ParseHeader(Unparsed()));
         Drop(kHeaderSize);
         phase = Phase::kDirectory;
       } else if (phase == Phase::kDirectory) {
         const uint64_t need =
             kChunkHeaderSize + layout::AlignUp(uint64_t(header.chunk_count) * kDirectoryEntrySize);
-        if (pending.size() < kChunkHeaderSize) return Status::Ok();
+        if (Unparsed().size() < kChunkHeaderSize) return Status::Ok();
         if (kHeaderSize + need > header.file_size)
-          return InvalidInput("chunk 'PDIR' at byte 48: runs past the end of the file");
-        if (pending.size() < need) return Status::Ok();
-        PRT_ASSIGN_OR_RETURN(PrtsInfo parsed, ParseDirectoryChunk(header, pending));
+          return InvalidInput("chunk 'PDIR' at byte " + std::to_string(kHeaderSize) +
+                              ": runs past the end of the file");
+        if (Unparsed().size() < need) return Status::Ok();
+        PRT_ASSIGN_OR_RETURN(PrtsInfo parsed, ParseDirectoryChunk(header, Unparsed()));
         info.major = parsed.major;
         info.minor = parsed.minor;
         info.file_size = parsed.file_size;
@@ -272,8 +282,8 @@ struct PrtsStreamReader::State {
         }
         const ChunkEntry& e = info.chunks[next_chunk];
         const uint64_t need = layout::ChunkSpan(e.size);
-        if (pending.size() < need) return Status::Ok();
-        const std::span<const uint8_t> framed(pending.data(), need);
+        if (Unparsed().size() < need) return Status::Ok();
+        const std::span<const uint8_t> framed = Unparsed().first(need);
         PRT_RETURN_IF_ERROR(CheckFramedChunk(e, framed));
         const auto payload = framed.subspan(kChunkHeaderSize, e.size);
         if (e.type == kChunkGeometry) {
@@ -289,7 +299,7 @@ struct PrtsStreamReader::State {
         Drop(need);
         ++next_chunk;
       } else {
-        if (!pending.empty())
+        if (!Unparsed().empty())
           return InvalidInput("trailing bytes after the end of the file at byte " + std::to_string(consumed));
         return Status::Ok();
       }
@@ -297,8 +307,12 @@ struct PrtsStreamReader::State {
   }
 
   void Drop(uint64_t n) {
-    pending.erase(pending.begin(), pending.begin() + std::ptrdiff_t(n));
+    head += size_t(n);
     consumed += n;
+    if (head >= pending.size() - head) {
+      pending.erase(pending.begin(), pending.begin() + std::ptrdiff_t(head));
+      head = 0;
+    }
   }
 
   // Locked. What Next/Poll return when no decoded cluster is waiting, if anything.
@@ -341,7 +355,8 @@ Status PrtsStreamReader::Feed(std::span<const uint8_t> bytes) {
   if (s.finished) return Internal("PrtsStreamReader: Feed after Finish");
   // Never hold more than the header says the file has.
   Status st;
-  if (s.phase != State::Phase::kHeader && s.consumed + s.pending.size() + bytes.size() > s.header.file_size) {
+  if (s.phase != State::Phase::kHeader &&
+      s.consumed + s.Unparsed().size() + bytes.size() > s.header.file_size) {
     st = InvalidInput("trailing bytes after the " + std::to_string(s.header.file_size) +
                       " bytes the header declares");
   } else {
@@ -362,7 +377,7 @@ Status PrtsStreamReader::Finish() {
     std::lock_guard lock(s.mutex);
     s.finished = true;
     if (s.failure.ok() && s.phase != State::Phase::kDone) {
-      const uint64_t have = s.consumed + s.pending.size();
+      const uint64_t have = s.consumed + s.Unparsed().size();
       s.failure =
           InvalidInput("input ended after " + std::to_string(have) + " bytes" +
                        (s.phase == State::Phase::kHeader

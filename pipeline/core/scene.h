@@ -64,6 +64,12 @@ double Norm(const float* t, size_t stride);
 // The largest Norm of any vertex of `transfer` (0 when it has none).
 double LargestNorm(const Transfer& transfer);
 
+// The key of the unordered pair {a, b} of vertex (or position) ids: the same for (a, b) and (b, a),
+// ordered by the smaller id first.
+inline uint64_t PairKey(uint32_t a, uint32_t b) {
+  return a < b ? uint64_t(a) << 32 | b : uint64_t(b) << 32 | a;
+}
+
 // Axis-aligned bounds of the scene's vertices; `diagonal` is 0 for an empty scene.
 struct Bounds {
   float lo[3] = {0, 0, 0};

@@ -21,11 +21,6 @@ constexpr size_t kChunk = 1 << 15;
 // The most interior samples one triangle gets, however large it is.
 constexpr uint32_t kMaxInterior = 64;
 
-uint64_t VertexPairKey(uint32_t a, uint32_t b) {
-  if (a > b) std::swap(a, b);
-  return (uint64_t(a) << 32) | b;
-}
-
 struct HalfEdge {
   uint64_t key;
   uint32_t triangle;
@@ -47,7 +42,7 @@ Edges BuildEdges(const Scene& scene) {
   e.half.resize(3 * triangles);
   for (size_t t = 0; t < triangles; ++t)
     for (uint32_t k = 0; k < 3; ++k)
-      e.half[3 * t + k] = {VertexPairKey(scene.triangles[3 * t + k], scene.triangles[3 * t + (k + 1) % 3]),
+      e.half[3 * t + k] = {PairKey(scene.triangles[3 * t + k], scene.triangles[3 * t + (k + 1) % 3]),
                            uint32_t(t), k};
   tbb::parallel_sort(e.half.begin(), e.half.end(), [](const HalfEdge& x, const HalfEdge& y) {
     return x.key != y.key             ? x.key < y.key

@@ -82,10 +82,4 @@ class Bisection {
   size_t splits_ = 0, refused_splits_ = 0;
 };
 
-// The key of the unordered pair {a, b}: the same for (a, b) and (b, a).
-inline uint64_t PairKey(uint32_t a, uint32_t b) {
-  if (a > b) std::swap(a, b);
-  return (uint64_t(a) << 32) | b;
-}
-
 }  // namespace prt

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cassert>
+#include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 #include <utility>
@@ -54,13 +56,29 @@ class [[nodiscard]] Result {
 
   bool ok() const { return status_.ok(); }
   const Status& status() const { return status_; }
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T&& value() && { return std::move(*value_); }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
+  // The value; asking a failed Result for it is a programming error, which ends the process with
+  // the status's message (in every build, not only with assertions on).
+  T& value() & {
+    if (!value_) Unchecked();
+    return *value_;
+  }
+  const T& value() const& {
+    if (!value_) Unchecked();
+    return *value_;
+  }
+  T&& value() && {
+    if (!value_) Unchecked();
+    return std::move(*value_);
+  }
+  T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
 
  private:
+  [[noreturn, gnu::cold, gnu::noinline]] void Unchecked() const {
+    std::fprintf(stderr, "internal error: the value of a failed Result was used: %s\n",
+                 status_.message().c_str());
+    std::abort();
+  }
   Status status_;
   std::optional<T> value_;
 };
