@@ -94,9 +94,7 @@ size_t SplitDisagreeingVertices(const TransferContext& ctx, const Transfer& tran
 }
 
 Status Write(const std::string& path, const BakeOptions& options, const BakeResult& bake) {
-  PRT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes,
-                       WritePrtsToMemory(bake.scene, bake.transfer, DescribeMetadata(options, bake),
-                                         options.compress, DescribeBake(options, bake).dump()));
+  PRT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, WriteBakeToMemory(options, bake, options.compress));
   return WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 

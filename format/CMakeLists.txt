@@ -1,9 +1,6 @@
 # The .prts format: the shared error type, the container layout, the Draco cluster codec, the
 # writer and the readers. Depends on Draco only (no Embree, CGAL or TBB), so that runtime loaders
 # can take it alone: `find_package(prts)` after `cmake --install`.
-add_library(prts_status INTERFACE)
-target_include_directories(prts_status INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                                 $<INSTALL_INTERFACE:include>)
 
 add_library(prts STATIC src/crc32c.cpp src/layout.cpp src/codec.cpp src/reader.cpp src/writer.cpp
                         src/sh_convention.cpp)
@@ -26,3 +23,9 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/prtsConfigVersion.c
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/prtsConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/prtsConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/prts COMPONENT prts)
+
+# The bounded Draco decoder (src/bounded_draco.h) for this tree's other untrusted Draco input, the
+# glTF check in io/: a header of the build tree, never installed, not part of the loader's API.
+add_library(prts_bounded_draco INTERFACE)
+target_include_directories(prts_bounded_draco INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(prts_bounded_draco INTERFACE prts draco::draco)

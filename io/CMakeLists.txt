@@ -4,5 +4,5 @@
 add_library(prt_io STATIC mesh_build.cpp obj.cpp ply.cpp off.cpp stl.cpp texture.cpp gltf.cpp gltf_check.cpp builtin.cpp
                           atomic_file.cpp image_io.cpp ply_export.cpp prts_scene.cpp gltf_export.cpp)
 target_include_directories(prt_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prt_io PUBLIC prt_core PRIVATE TBB::tbb draco::draco OpenEXR::OpenEXR PNG::PNG
+target_link_libraries(prt_io PUBLIC prt_core PRIVATE prts_bounded_draco TBB::tbb draco::draco OpenEXR::OpenEXR PNG::PNG
                                                      nlohmann_json::nlohmann_json PkgConfig::STB prtbake_warnings)

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "format/src/bounded_draco.h"
+#include "bounded_draco.h"  // prts_bounded_draco
 #include "io/mesh_io.h"
 
 namespace prt {

@@ -291,11 +291,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   });
   // The file's STAT records the measurement, so compression follows it.
   const auto compress = node("compress", [&]() -> Status {
-    const std::optional<BakedLight> baked_light = DescribeLight(options, result);
-    PRT_ASSIGN_OR_RETURN(result.written,
-                         WritePrts(mesh, result.transfer, DescribeMetadata(options, result), options.compress,
-                                   DescribeBake(options, result).dump(), options.output, progress,
-                                   baked_light ? &*baked_light : nullptr, options.distribution));
+    PRT_ASSIGN_OR_RETURN(result.written, WriteBake(options, result, options.compress, options.output, progress,
+                                                   options.distribution));
     return {};
   });
 

@@ -10,6 +10,22 @@ FileEstimator EstimatorCode(const std::optional<RefineOptions>& refine) {
 
 }  // namespace
 
+void DescribeTransfer(const TransferContext& ctx, Metadata& meta) {
+  meta.transfer_mode = FileTransferMode(uint32_t(ctx.options.mode));
+  meta.rays = uint32_t(ctx.options.rays);
+  meta.seed = ctx.options.seed;
+  meta.ray_offset = ctx.ray_offset;
+}
+
+TransferOptions TransferOptionsOf(const Metadata& meta) {
+  TransferOptions t;
+  t.lmax = int(meta.lmax);
+  t.rays = int(meta.rays);
+  t.mode = TransferMode(uint32_t(meta.transfer_mode));
+  t.seed = meta.seed;
+  return t;
+}
+
 Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) {
   Metadata meta;
   DescribeTransfer(result.context, meta);
@@ -114,6 +130,21 @@ nlohmann::ordered_json DescribeRun(const BakeOptions& options, const BakeResult&
   j["seconds"] = seconds;
   if (options.bounces) j["bounce"]["seconds"] = result.bounce.seconds;
   return j;
+}
+
+Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& result,
+                                const CompressOptions& compress, std::FILE* out, const ProgressFn& progress,
+                                Distribution* distribution) {
+  const std::optional<BakedLight> light = DescribeLight(options, result);
+  return WritePrts(result.scene, result.transfer, DescribeMetadata(options, result), compress,
+                   DescribeBake(options, result).dump(), out, progress, light ? &*light : nullptr, distribution);
+}
+
+Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const BakeResult& result,
+                                               const CompressOptions& compress) {
+  const std::optional<BakedLight> light = DescribeLight(options, result);
+  return WritePrtsToMemory(result.scene, result.transfer, DescribeMetadata(options, result), compress,
+                           DescribeBake(options, result).dump(), light ? &*light : nullptr);
 }
 
 }  // namespace prt

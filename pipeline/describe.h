@@ -10,6 +10,12 @@
 
 namespace prt {
 
+// Fills META's record of how the transfer was traced (mode, rays, seed, ray offset), so that a
+// reader can trace the same directions again.
+void DescribeTransfer(const TransferContext& ctx, Metadata& meta);
+// The transfer options that reproduce the direction set META records (for reference renders).
+TransferOptions TransferOptionsOf(const Metadata& meta);
+
 // META's record of the bake: how the transfer was traced (mode, rays, seed, ray offset), the
 // refinement's estimator and limits, and the provenance (tool, version, input, env, priority).
 // WritePrts fills in the counts, bounds and SH layout.
@@ -29,5 +35,14 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
 // (`caller_seconds`: loading, rendering, the total) merged in.
 nlohmann::ordered_json DescribeRun(const BakeOptions& options, const BakeResult& result, int threads,
                                    const std::map<std::string, double>& caller_seconds);
+
+// The bake as a .prts file: its mesh and transfer through WritePrts with the META, LGHT and STAT
+// above, encoded with `compress`, written to the seekable `out` (a distributed bake: see WritePrts).
+Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& result,
+                                const CompressOptions& compress, std::FILE* out, const ProgressFn& progress = {},
+                                Distribution* distribution = nullptr);
+// WriteBake into memory: the file's bytes.
+Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const BakeResult& result,
+                                               const CompressOptions& compress);
 
 }  // namespace prt

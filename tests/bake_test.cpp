@@ -287,7 +287,7 @@ TEST(Bake, BouncesRunOnTheRefinedMeshAndTheFileSaysSo) {
   for (const StageSpan& s : bake->timeline) start[s.stage] = s.start;
   EXPECT_GT(start["bounce"], start["final_bvh"]);
   EXPECT_GT(start["bounce"], start["fit"]);
-  Result<std::vector<uint8_t>> bytes = testing::FileBytes(o, bake.value(), o.compress);
+  Result<std::vector<uint8_t>> bytes = WriteBakeToMemory(o, bake.value(), o.compress);
   ASSERT_TRUE(bytes.ok()) << bytes.status().message();
   Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());
   ASSERT_TRUE(file.ok()) << file.status().message();
@@ -295,7 +295,7 @@ TEST(Bake, BouncesRunOnTheRefinedMeshAndTheFileSaysSo) {
   EXPECT_EQ(file->info().minor, kPrtsMinor);
   // Without bounces there is no BNCE chunk, and the reader says 0.
   bake->transfer.bounces = 0;
-  bytes = testing::FileBytes(o, bake.value(), o.compress);
+  bytes = WriteBakeToMemory(o, bake.value(), o.compress);
   ASSERT_TRUE(bytes.ok());
   file = PrtsFile::FromMemory(bytes.value());
   ASSERT_TRUE(file.ok());

@@ -9,7 +9,6 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
-#include "pipeline/compress/compress.h"
 #include "pipeline/describe.h"
 
 namespace prt::testing {
@@ -18,14 +17,6 @@ namespace prt::testing {
 inline Result<BakeResult> LoadAndBake(const std::string& source, const BakeOptions& options) {
   PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
   return RunBake(std::move(scene), options);
-}
-
-// The .prts bytes of `bake` as prtbake writes them (its META, LGHT and STAT), with `compress`.
-inline Result<std::vector<uint8_t>> FileBytes(const BakeOptions& options, const BakeResult& bake,
-                                              const CompressOptions& compress) {
-  const std::optional<BakedLight> light = DescribeLight(options, bake);
-  return WritePrtsToMemory(bake.scene, bake.transfer, DescribeMetadata(options, bake), compress,
-                           DescribeBake(options, bake).dump(), light ? &*light : nullptr);
 }
 
 }  // namespace prt::testing

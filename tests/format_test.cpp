@@ -613,7 +613,7 @@ TEST(PrtsLight, TheBakesLightRoundTrips) {
   o.source.env = "sky";
   Result<BakeResult> bake = RunBake(std::move(scene).value(), o);
   ASSERT_TRUE(bake.ok()) << bake.status().message();
-  Result<std::vector<uint8_t>> bytes = testing::FileBytes(o, bake.value(), o.compress);
+  Result<std::vector<uint8_t>> bytes = WriteBakeToMemory(o, bake.value(), o.compress);
   ASSERT_TRUE(bytes.ok()) << bytes.status().message();
   Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());
   ASSERT_TRUE(file.ok()) << file.status().message();

@@ -18,7 +18,7 @@ struct FileBake {
 // Bakes `scene`, writes it as .prts, reads it back as one mesh with its ray-casting structure.
 Result<FileBake> ThroughFile(Scene scene, const BakeOptions& options) {
   PRT_ASSIGN_OR_RETURN(BakeResult bake, RunBake(std::move(scene), options));
-  PRT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, testing::FileBytes(options, bake, CompressOptions{}));
+  PRT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, WriteBakeToMemory(options, bake, CompressOptions{}));
   PRT_ASSIGN_OR_RETURN(PrtsFile file, PrtsFile::FromMemory(std::move(bytes)));
   FileBake out;
   PRT_ASSIGN_OR_RETURN(out.bake, AssembleBake(file));

@@ -149,22 +149,6 @@ Quantization QuantizationFor(const Bounds& b, const Transfer& transfer, const Co
 
 }  // namespace
 
-void DescribeTransfer(const TransferContext& ctx, Metadata& meta) {
-  meta.transfer_mode = FileTransferMode(uint32_t(ctx.options.mode));
-  meta.rays = uint32_t(ctx.options.rays);
-  meta.seed = ctx.options.seed;
-  meta.ray_offset = ctx.ray_offset;
-}
-
-TransferOptions TransferOptionsOf(const Metadata& meta) {
-  TransferOptions t;
-  t.lmax = int(meta.lmax);
-  t.rays = int(meta.rays);
-  t.mode = TransferMode(uint32_t(meta.transfer_mode));
-  t.seed = meta.seed;
-  return t;
-}
-
 Status CheckCompressOptions(const CompressOptions& options) {
   if (options.sh_bits < kMinShBits || options.sh_bits > kMaxShBits)
     return InvalidInput("SH bits " + std::to_string(options.sh_bits) + ": must be " +

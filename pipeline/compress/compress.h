@@ -62,12 +62,6 @@ Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfe
                                                const std::string& stats_json = "",
                                                const BakedLight* light = nullptr);
 
-// Fills META's record of how the transfer was traced (mode, rays, seed, ray offset), so that a
-// reader can trace the same directions again.
-void DescribeTransfer(const TransferContext& ctx, Metadata& meta);
-// The transfer options that reproduce the direction set META records (for reference renders).
-TransferOptions TransferOptionsOf(const Metadata& meta);
-
 // The quantization WritePrts uses for `scene` and `transfer`.
 Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options);
 

@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "pipeline/compress/compress.h"
+#include "pipeline/describe.h"
 #include "pipeline/light.h"
 #include "pipeline/transfer/bounce.h"
 
