@@ -203,4 +203,14 @@ int RunReportingExceptions(const std::string& program, const std::function<int()
   }
 }
 
+std::optional<int> ParseOrExit(CLI::App& app, int argc, char** argv, bool speak) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (!speak) return e.get_exit_code() == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return std::nullopt;
+}
+
 }  // namespace prt

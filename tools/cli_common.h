@@ -60,6 +60,11 @@ Result<YawPitch> ParseYawPitch(const std::string& flag, const std::string& text)
 // camera CheckCamera accepts.
 Result<std::optional<Camera>> ParseCamera(const std::string& text);
 
+// Parses the command line into `app`'s options. Returns the exit code to end with when parsing
+// ends the run: 0 after --help (printed), 2 after a usage error (said, when `speak`); nothing when
+// the tool goes on.
+std::optional<int> ParseOrExit(CLI::App& app, int argc, char** argv, bool speak = true);
+
 // Prints "prog: message" to stderr and returns the status's exit code.
 int ReportError(const std::string& program, const Status& status);
 

@@ -36,12 +36,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 8192))
       ->capture_default_str();
   app.add_option("--seed", seed, "seed of the copies' turns and sizes")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> ended = prt::ParseOrExit(app, argc, argv)) return *ended;
   return prt::RunReportingExceptions("make_field", [&] {
     prt::Result<prt::Scene> loaded = prt::LoadScene(mesh);
     if (!loaded.ok()) return prt::ReportError("make_field", loaded.status());

@@ -532,13 +532,9 @@ int main(int argc, char** argv) {
       "--measure-sh-bytes", args.measure_sh_bytes,
       "record each cluster's SH bytes in the file (prts info's split of geometry and SH): encodes every "
       "cluster twice");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (!processes.value()->leader()) return e.get_exit_code() == 0 ? 0 : 2;
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  // Only the first process of a distributed run speaks.
+  if (const std::optional<int> ended = prt::ParseOrExit(app, argc, argv, processes.value()->leader()))
+    return *ended;
   return prt::RunReportingExceptions(
       "prtbake", [&] { return Run(args, *processes.value()); },
       ": lower --budget or --lmax (--max-memory refuses bakes estimated not to fit)");

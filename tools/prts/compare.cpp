@@ -39,8 +39,6 @@ std::string SurfaceDifference(const prt::Scene& a, const prt::Scene& b) {
   return "";
 }
 
-}  // namespace
-
 int Compare(const std::string& path_a, const std::string& path_b, const std::string& output,
             const ViewArgs& a, bool json, bool quiet, unsigned threads) {
   if (Status s = CheckOutputsAreNotInputs({{"a", path_a}, {"b", path_b}, {"--env", a.env}}, {{"-o", output}});
@@ -106,6 +104,21 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
                 prt::Percent(report["a"]["error"]["rmse"].get<double>()).c_str(), path_b.c_str(),
                 prt::Percent(report["b"]["error"]["rmse"].get<double>()).c_str());
   return 0;
+}
+
+}  // namespace
+
+Command AddCompare(CLI::App& prts, Shared& shared) {
+  auto a = std::make_shared<ViewArgs>();
+  CLI::App* cmd = prts.add_subcommand("compare", "A | B | reference side by side, with each one's error");
+  cmd->add_option("a", a->path, "first .prts file (its geometry and direction set make the reference)")
+      ->required();
+  cmd->add_option("b", a->path_b, "second .prts file")->required();
+  AddViewOptions(*cmd, *a, shared);
+  cmd->add_flag("--heatmaps", a->heatmaps, "add a row with A's and B's error heat maps");
+  return {cmd, [=, &shared] {
+            return Compare(a->path, a->path_b, a->output, *a, a->json, a->quiet, shared.threads);
+          }};
 }
 
 }  // namespace prt::cli

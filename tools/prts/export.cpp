@@ -14,6 +14,15 @@
 
 namespace prt::cli {
 
+namespace {
+
+struct ExportArgs {
+  std::string path, output;
+  std::string env = "file", env_centre = "+x", light_rotate = "0";
+  double exposure = 1;
+  bool quantize = false;  // .glb: KHR_mesh_quantization
+};
+
 int Export(const std::string& path, const std::string& output, const ExportArgs& a, unsigned threads) {
   const char* prog = "prts export";
   if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", a.env}}, {{"-o", output}}); !s.ok())
@@ -36,6 +45,33 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
                        : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours));
   if (!s.ok()) return prt::ReportError(prog, s);
   return 0;
+}
+
+}  // namespace
+
+Command AddExport(CLI::App& prts, Shared& shared) {
+  auto a = std::make_shared<ExportArgs>();
+  CLI::App* cmd = prts.add_subcommand(
+      "export", "write the whole bake as binary glTF (.glb) or PLY (as prtbake --export-ply)");
+  cmd->add_option("file", a->path, ".prts file")->required();
+  cmd->add_option("-o,--output", a->output, "the .glb or .ply file to write")->required();
+  cmd->add_option(
+         "--env", a->env,
+         "lighting for the vertex colours: file (the light the bake was lit by) | sky | constant:V | "
+         "FILE.exr")
+      ->capture_default_str();
+  cmd->add_option("--exposure", a->exposure, "colour = exposure x linear exit radiance, clamped to 1")
+      ->check(prt::PositiveNumber())
+      ->capture_default_str();
+  cmd->add_flag("--quantize", a->quantize,
+                ".glb: 16-bit positions and colours, 8-bit normals (KHR_mesh_quantization, required)");
+  cmd->add_option("--light-rotate", a->light_rotate, "YAW[,PITCH] in degrees, as prts render")
+      ->capture_default_str();
+  cmd->add_option("--env-centre", a->env_centre, prt::kEnvCentreHelp)
+      ->check(CLI::IsMember({"+x", "-z"}))
+      ->capture_default_str();
+  cmd->add_option("--threads", shared.threads, "decoding threads (0: all cores)");
+  return {cmd, [=, &shared] { return Export(a->path, a->output, *a, shared.threads); }};
 }
 
 }  // namespace prt::cli

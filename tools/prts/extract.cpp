@@ -8,6 +8,8 @@
 
 namespace prt::cli {
 
+namespace {
+
 int Extract(const std::string& path, uint32_t cluster, const std::string& output) {
   if (Status s = CheckOutputsAreNotInputs({{"file", path}}, {{"-o", output}}); !s.ok())
     return ReportError("prts extract", s);
@@ -24,6 +26,21 @@ int Extract(const std::string& path, uint32_t cluster, const std::string& output
   if (Status s = prt::WriteFileAtomically(output, std::string(payload.begin(), payload.end())); !s.ok())
     return prt::ReportError("prts extract", s);
   return 0;
+}
+
+}  // namespace
+
+Command AddExtract(CLI::App& prts, Shared&) {
+  struct Args {
+    std::string path, output;
+    uint32_t cluster = 0;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = prts.add_subcommand("extract", "write one cluster's raw Draco mesh (.drc)");
+  cmd->add_option("file", a->path, ".prts file")->required();
+  cmd->add_option("--cluster", a->cluster, "cluster index")->required();
+  cmd->add_option("-o,--output", a->output, "the .drc file to write")->required();
+  return {cmd, [=] { return Extract(a->path, a->cluster, a->output); }};
 }
 
 }  // namespace prt::cli

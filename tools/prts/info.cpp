@@ -179,6 +179,8 @@ void PrintInfo(const ordered_json& j) {
 
 }  // namespace
 
+namespace {
+
 int Info(const std::string& path, bool json) {
   prt::Result<prt::PrtsFile> file = prt::PrtsFile::Open(path);
   if (!file.ok()) return prt::ReportError("prts info", file.status());
@@ -188,6 +190,17 @@ int Info(const std::string& path, bool json) {
   else
     PrintInfo(j);
   return 0;
+}
+
+}  // namespace
+
+Command AddInfo(CLI::App& prts, Shared&) {
+  auto path = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* cmd = prts.add_subcommand("info", "header, metadata, chunks, clusters, sizes and error bounds");
+  cmd->add_option("file", *path, ".prts file")->required();
+  cmd->add_flag("--json", *json, "print one JSON object");
+  return {cmd, [=] { return Info(*path, *json); }};
 }
 
 }  // namespace prt::cli

@@ -51,7 +51,13 @@ prt::Environment PlusXMap(const prt::Environment& env, int width) {
   return out;
 }
 
-}  // namespace
+struct LightArgs {
+  std::string env = "sky", env_centre = "+x", rotate = "0", convention = "prtbake", unity_mirror = "x";
+  std::string image;  // also write the map, +x-centred and unrotated, as this linear EXR
+  int image_width = 512;
+  int lmax = -1;  // -1: 3 in the format's convention, 2 in an engine's
+  bool json = false;
+};
 
 int Light(const LightArgs& a) {
   const char* prog = "prts light";
@@ -112,6 +118,40 @@ int Light(const LightArgs& a) {
                 channels[1][size_t(k)], channels[2][size_t(k)]);
   }
   return 0;
+}
+
+}  // namespace
+
+Command AddLight(CLI::App& prts, Shared&) {
+  auto a = std::make_shared<LightArgs>();
+  CLI::App* cmd = prts.add_subcommand(
+      "light", "an environment's SH coefficients as a runtime multiplies them with the transfer (--json)");
+  cmd->add_option("env", a->env, "sky | constant:V | FILE.exr (2:1 lat-long, +y up)")->required();
+  cmd->add_option("--env-centre", a->env_centre, prt::kEnvCentreHelp)
+      ->check(CLI::IsMember({"+x", "-z"}))
+      ->capture_default_str();
+  cmd->add_option("--lmax", a->lmax, "highest band (default 3; 2 in an engine's convention)")
+      ->check(CLI::Range(0, 7));
+  cmd->add_option("--rotate", a->rotate, "YAW[,PITCH] in degrees, as prts render --light-rotate")
+      ->capture_default_str();
+  cmd->add_option(
+         "--convention", a->convention,
+         "prtbake (FORMAT.md) | three (SphericalHarmonics3, LightProbe) | unity (SphericalHarmonicsL2) | "
+         "filament (IndirectLight irradiance)")
+      ->check(CLI::IsMember({"prtbake", "three", "unity", "filament"}))
+      ->capture_default_str();
+  cmd->add_option("--unity-mirror", a->unity_mirror,
+                  "the axis Unity's importer negated: x (FBX, glTFast) or z")
+      ->check(CLI::IsMember({"x", "z"}))
+      ->capture_default_str();
+  cmd->add_flag("--json", a->json, "print JSON on stdout");
+  cmd->add_option("--image", a->image,
+                  "also write the map as a linear .exr: +x-centred lat-long (three.js's equirect), unrotated")
+      ->check(prt::ImageFile());
+  cmd->add_option("--image-width", a->image_width, "the --image map's width (height: half)")
+      ->check(CLI::Range(8, 8192))
+      ->capture_default_str();
+  return {cmd, [=] { return Light(*a); }};
 }
 
 }  // namespace prt::cli

@@ -13,6 +13,8 @@ using nlohmann::ordered_json;
 using prt::Result;
 using prt::Status;
 
+namespace {
+
 int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
            unsigned threads) {
   if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", a.env}}, {{"-o", output}}); !s.ok())
@@ -68,6 +70,22 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
   if (!written.ok()) return prt::ReportError(prog, written);
   if (json) std::printf("%s\n", report.dump(2).c_str());
   return 0;
+}
+
+}  // namespace
+
+Command AddRender(CLI::App& prts, Shared& shared) {
+  auto a = std::make_shared<ViewArgs>();
+  CLI::App* cmd =
+      prts.add_subcommand("render", "render a bake: radiance, ground-truth reference, error or density");
+  cmd->add_option("file", a->path, ".prts file")->required();
+  AddViewOptions(*cmd, *a, shared);
+  cmd->add_option("--view", a->view, "radiance | error (against the reference) | density (vertices per area)")
+      ->capture_default_str();
+  cmd->add_flag("--wireframe", a->wireframe, "draw the mesh's edges");
+  cmd->add_flag("--reference", a->reference,
+                "ray trace the exact transfer per pixel (the bake's directions)");
+  return {cmd, [=, &shared] { return Render(a->path, a->output, *a, a->json, a->quiet, shared.threads); }};
 }
 
 }  // namespace prt::cli

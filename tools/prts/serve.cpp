@@ -15,6 +15,16 @@
 
 namespace prt::cli {
 
+namespace {
+
+struct ServeArgs {
+  std::string path;
+  int port = 8750;
+  std::string host = "127.0.0.1";
+  double throttle = 0;            // bytes per second for the .prts, 0: unthrottled
+  std::vector<std::string> envs;  // NAME=SPEC, more lights to choose from
+};
+
 int Serve(const std::string& path, const ServeArgs& a) {
   const char* prog = "prts view";
   namespace fs = std::filesystem;
@@ -39,6 +49,24 @@ int Serve(const std::string& path, const ServeArgs& a) {
   argv.push_back(nullptr);
   ::execvp("node", argv.data());
   return ReportError(prog, prt::IoError(std::string("cannot run node (Node.js): ") + std::strerror(errno)));
+}
+
+}  // namespace
+
+Command AddView(CLI::App& prts, Shared&) {
+  auto a = std::make_shared<ServeArgs>();
+  CLI::App* cmd = prts.add_subcommand(
+      "view", "serve the web viewer and FILE on http://127.0.0.1:PORT/ (relight it in a browser)");
+  cmd->add_option("file", a->path, ".prts file")->required();
+  cmd->add_option("--port", a->port, "port (0: any free one)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  cmd->add_option("--host", a->host, "address to bind (the default serves this machine only)")
+      ->capture_default_str();
+  cmd->add_option("--env", a->envs, "NAME=SPEC: one more light to choose from (sky | constant:V | MAP.exr)");
+  cmd->add_option("--throttle", a->throttle, "send the file at this many bytes/s, chunked (0: at once)")
+      ->check(CLI::NonNegativeNumber);
+  return {cmd, [=] { return Serve(a->path, *a); }};
 }
 
 }  // namespace prt::cli

@@ -114,6 +114,8 @@ std::pair<ordered_json, Status> VerifyOne(const std::string& path, bool json, un
 
 }  // namespace
 
+namespace {
+
 int Verify(const std::vector<std::string>& paths, bool json, unsigned threads) {
   ordered_json reports = ordered_json::array();
   Status first;
@@ -124,6 +126,19 @@ int Verify(const std::vector<std::string>& paths, bool json, unsigned threads) {
   }
   if (json) std::printf("%s\n", (paths.size() == 1 ? reports[0] : reports).dump(2).c_str());
   return first.exit_code();
+}
+
+}  // namespace
+
+Command AddVerify(CLI::App& prts, Shared& shared) {
+  auto paths = std::make_shared<std::vector<std::string>>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* cmd =
+      prts.add_subcommand("verify", "check CRCs, decode every cluster, check seams; exit 0 if valid");
+  cmd->add_option("files", *paths, ".prts files")->required();
+  cmd->add_flag("--json", *json, "print one JSON object (an array of them for several files)");
+  cmd->add_option("--threads", shared.threads, "decoding threads (0: all cores)");
+  return {cmd, [=, &shared] { return Verify(*paths, *json, shared.threads); }};
 }
 
 }  // namespace prt::cli

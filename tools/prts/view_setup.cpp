@@ -124,4 +124,33 @@ ordered_json ErrorJson(const prt::ErrorSummary& e) {
   return {{"rmse", e.rmse}, {"max", e.max}, {"pixels", e.pixels}};
 }
 
+void AddViewOptions(CLI::App& cmd, ViewArgs& view, Shared& shared) {
+  cmd.add_option("-o,--output", view.output, "the picture to write: .png (tone-mapped sRGB) or .exr (linear)")
+      ->check(prt::ImageFile())
+      ->required();
+  cmd.add_option(
+         "--env", view.env,
+         "lighting: file (the light the bake was lit by) | sky | constant:V | FILE.exr (2:1 lat-long, "
+         "+y up)")
+      ->capture_default_str();
+  cmd.add_option("--env-centre", view.env_centre, prt::kEnvCentreHelp)
+      ->check(CLI::IsMember({"+x", "-z"}))
+      ->capture_default_str();
+  cmd.add_option("--light-rotate", view.light_rotate,
+                 "YAW[,PITCH] in degrees: rotates the lighting, not the mesh")
+      ->capture_default_str();
+  cmd.add_option("--size", view.size, "WxH in pixels")->capture_default_str();
+  cmd.add_option("--camera", view.camera, "auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")
+      ->capture_default_str();
+  cmd.add_option("--exposure", view.exposure, "E | auto (the 95th percentile to 0.7)")->capture_default_str();
+  cmd.add_option("--samples", view.samples,
+                 "samples per pixel axis (default 2; 1 where a reference is traced)");
+  cmd.add_option("--error-scale", view.error_scale, "relative error at the top of the heat map's colour bar")
+      ->check(prt::PositiveNumber())
+      ->capture_default_str();
+  cmd.add_option("--threads", shared.threads, "threads (0: all cores)");
+  cmd.add_flag("--json", view.json, "print a JSON report on stdout");
+  cmd.add_flag("--quiet", view.quiet, "no progress on stderr");
+}
+
 }  // namespace prt::cli

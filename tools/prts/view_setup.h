@@ -10,11 +10,25 @@
 
 #include "io/prts_scene.h"
 #include "pipeline/transfer/raycast.h"
-#include "tools/prts/commands.h"
+#include "tools/prts/commands.h"  // Shared
 #include "tools/view/render.h"
 #include "tools/view/views.h"
 
 namespace prt::cli {
+
+// What render and compare share: the files, the picture, the view, the light.
+struct ViewArgs {
+  std::string path, path_b, output;
+  std::string env = "file", env_centre = "+x", light_rotate = "0", size = "960x720", camera = "auto",
+              exposure = "auto";
+  std::string view = "radiance";
+  bool wireframe = false, reference = false, heatmaps = false, json = false, quiet = false;
+  int samples = 0;  // per axis; 0: 2 for interpolated radiance, 1 where a reference is traced
+  double error_scale = 0.1;
+};
+
+// The flags of ViewArgs that render and compare both take, on `cmd`.
+void AddViewOptions(CLI::App& cmd, ViewArgs& view, Shared& shared);
 
 struct LoadedBake {
   PrtsBake bake;

@@ -4,9 +4,9 @@
 # ray-traced reference, with error heat maps and wireframes. Writes docs/figures/paper-*.png and
 # docs/FIGURES.md (the RMSE table with the commands). About a minute on 2 cores.
 #
-#   bash bench/paper_figures.sh [RAYS]
+#   bash bench/experiments/paper_figures.sh [RAYS]
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 bin="$root/build/bin"
 [ -x "$bin/prts" ] || { echo "build first: bash tools/test.sh" >&2; exit 1; }
 data="$root/tests/data"
@@ -44,7 +44,7 @@ done
 {
   echo "# The paper's figure: uniform against adaptive at the same triangle count"
   echo
-  echo "Made by \`bash bench/paper_figures.sh $rays\` ($(date -u +%Y-%m-%d), $(nproc) cores): $rays rays per vertex,"
+  echo "Made by \`bash bench/experiments/paper_figures.sh $rays\` ($(date -u +%Y-%m-%d), $(nproc) cores): $rays rays per vertex,"
   echo "the sampled estimator, contact-robust origins and least-squares vertex values (the defaults), ${size} pixels,"
   echo "the reference traced per pixel with each bake's own direction set."
   echo "RMSE and max are of |interpolated - reference| (RGB) per pixel, relative to the reference's peak."

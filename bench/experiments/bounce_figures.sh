@@ -4,9 +4,9 @@
 # and refining on the direct transfer against refining on the total (room and bunny). Writes
 # docs/figures/bounce-*.png and docs/INTERREFLECTION.md. About five minutes on 2 cores.
 #
-#   bash bench/bounce_figures.sh [RAYS]
+#   bash bench/experiments/bounce_figures.sh [RAYS]
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 bin="$root/build/bin"
 [ -x "$bin/prts" ] || { echo "build first: bash tools/test.sh" >&2; exit 1; }
 rays=${1:-512}
@@ -79,7 +79,7 @@ def floor_redness(name):
 
 print("# Interreflection: the room with bounces, and where refinement looks")
 print()
-print(f"Made by `bash bench/bounce_figures.sh {rays}` ({day}, {cores} cores): {rays} rays per vertex, the")
+print(f"Made by `bash bench/experiments/bounce_figures.sh {rays}` ({day}, {cores} cores): {rays} rays per vertex, the")
 print(f"defaults otherwise (sampled estimator, least-squares vertex values), the built-in sky, {size} pixels.")
 print("Each error is against the bake's own per-pixel reference, which includes the file's bounces (one")
 print("gather per pixel from the transfer through N - 1 bounces, docs/METHOD.md section 8), and against")

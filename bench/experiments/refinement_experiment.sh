@@ -3,9 +3,9 @@
 # several triangle budgets, on the box on a plane, the sphere on a plane and the bunny on a plane.
 # Writes build/experiment/*.json, docs/RESULTS.md, docs/figures/error_vs_*.png and wireframes.
 #
-#   bash bench/refinement_experiment.sh [RAYS] [SAMPLES]     (defaults 512 rays, 20000 samples)
+#   bash bench/experiments/refinement_experiment.sh [RAYS] [SAMPLES]     (defaults 512 rays, 20000 samples)
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 rays=${1:-512}
 samples=${2:-20000}
 bin="$root/build/bin/prtbake"
@@ -47,4 +47,4 @@ for m in uniform curvature sampled; do
   [ -f "$bunny" ] && "$bin" "$bunny" --ground --rays "$rays" --budget 10000 "${flags[@]}" --quiet --wireframe \
     --render "$figures/bunny-10000-$m.png" -o "$out/bunny-10000-$m.prts"
 done
-/usr/bin/python3 "$root/bench/summarise_experiment.py" "$out" "$root/docs" "$rays" "$samples"
+/usr/bin/python3 "$root/bench/experiments/summarise_experiment.py" "$out" "$root/docs" "$rays" "$samples"

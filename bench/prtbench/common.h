@@ -1,0 +1,91 @@
+// What prtbench's subcommands share: registering a subcommand, loading the scene, printing a table
+// or JSON, and a bake timed as prtbake runs it. One file per subcommand beside this one.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "io/mesh_io.h"
+#include "pipeline/bake.h"
+
+namespace prt::bench {
+
+using nlohmann::ordered_json;
+
+// A registered subcommand: chosen when `*app` is true after parsing.
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+// What the subcommands share: --threads (0: all), applied by main before a run, and argv[0].
+struct Shared {
+  int threads = 0;
+  std::string self;
+};
+
+// The flags most subcommands take, with their defaults per subcommand.
+struct BakeArgs {
+  std::string mesh;
+  int rays = 1024;
+  size_t budget = 0;
+  bool json = false;
+};
+// Registers --mesh, --rays, --budget, --threads and --json on `cmd` into `args`, whose values are
+// the defaults.
+void AddBakeOptions(CLI::App& cmd, BakeArgs& args, Shared& shared);
+
+Command AddThroughput(CLI::App& app, Shared& shared);
+Command AddScaling(CLI::App& app, Shared& shared);
+Command AddStages(CLI::App& app, Shared& shared);
+Command AddGrowth(CLI::App& app, Shared& shared);
+Command AddGrowthOne(CLI::App& app, Shared& shared);
+Command AddConvergence(CLI::App& app, Shared& shared);
+Command AddLoader(CLI::App& app, Shared& shared);
+Command AddStream(CLI::App& app, Shared& shared);
+
+// The threads the bench runs on.
+int ThreadCount();
+// The bunny from the source tree, or a built-in scene when the tree is not there.
+std::string DefaultMesh();
+// How a table names the scene.
+std::string MeshName(const std::string& input, bool ground);
+// The scene, with a ground plane under it when `ground`; exits 2 saying why when it cannot load.
+Scene LoadOrDie(const std::string& input, bool ground);
+// Prints `j` as JSON when `json`, else `table`.
+void Emit(bool json, const ordered_json& j, const std::string& table);
+
+// printf into a string (a table row).
+template <class... Args>
+std::string Format(const char* fmt, Args... args) {
+  char buf[2048];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
+
+struct TimedBake {
+  std::map<std::string, double> seconds;
+  std::vector<StageSpan> timeline;
+  double wall = 0;  // the graph, from the first node's start to the last node's end
+  size_t rays = 0, vertices = 0, triangles = 0, bytes = 0;
+};
+
+// The bake as prtbake runs it: the task graph with the .prts file written by its compression node
+// (into a temporary file); exits on failure.
+BakeResult BakeIntoTemporary(const Scene& input, BakeOptions o);
+// BakeIntoTemporary at the default options with `rays` and `budget`, its stage seconds kept.
+TimedBake BakeAndWrite(const Scene& input, int rays, size_t budget);
+// m[key], 0 when absent.
+double Get(const std::map<std::string, double>& m, const char* key);
+
+// Node durations and, inside refine and compress, their parts. Nodes can overlap, so these need not
+// add up to the wall time; compress_encoding_cpu is summed over the workers that encode in parallel.
+inline constexpr const char* kStages[] = {
+    "bvh",   "connectivity", "transfer",         "refine_transfer",       "scoring",         "splitting",
+    "queue", "compress",     "compress_prepare", "compress_encoding_cpu", "compress_writing"};
+
+}  // namespace prt::bench

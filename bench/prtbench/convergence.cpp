@@ -1,0 +1,104 @@
+// prtbench convergence: the error against the bake's own converged answer per ray count, on one
+// thread, and the seconds to reach 2 % and 1 %.
+#include <tbb/task_arena.h>
+
+#include <cmath>
+
+#include "bench/prtbench/common.h"
+#include "pipeline/core/stopwatch.h"
+
+namespace prt::bench {
+namespace {
+
+// e = RMS over vertices of |t_N - t_ref|_2 (every coefficient and channel) / RMS over vertices of
+// |t_ref|'s constant terms; on one thread, the bake's transfer node timed apart from the fixed
+// cost (loading, the BVH, the light's projection, compression and writing).
+int Convergence(const std::string& input, int reference_rays, bool json) {
+  tbb::task_arena one(1);
+  one.execute([&] {
+    const Stopwatch loading;
+    const Scene scene = LoadOrDie(input, false);
+    const double load_s = loading.Seconds();
+    const auto bake = [&](int rays) {
+      BakeOptions o = DefaultBakeOptions(rays);
+      o.vertex_values = VertexValues::kPoint;
+      o.environment = ProceduralSky();
+      return BakeIntoTemporary(scene, o);
+    };
+    std::fprintf(stderr, "convergence: the reference at %d rays per vertex...\n", reference_rays);
+    const BakeResult ref = bake(reference_rays);
+    const size_t stride = ref.transfer.stride(), n = ref.scene.vertex_count();
+    double dc = 0;
+    for (size_t v = 0; v < n; ++v)
+      for (int c = 0; c < ref.transfer.channels; ++c) {
+        const double t0 = ref.transfer.vertex(v)[size_t(c) * size_t(ref.transfer.coeff_count())];
+        dc += t0 * t0;
+      }
+    dc = std::sqrt(dc / double(n));
+    ordered_json j = {{"mesh", input},
+                      {"vertices", n},
+                      {"lmax", ref.transfer.lmax},
+                      {"reference_rays", reference_rays},
+                      {"threads", 1},
+                      {"rows", ordered_json::array()}};
+    std::string table = Format(
+        "convergence on %s (%zu vertices, lmax %d, shadowed, 1 thread; reference %d rays)\n"
+        "  %6s %9s %10s %10s %10s\n",
+        input.c_str(), n, ref.transfer.lmax, reference_rays, "rays", "e", "transfer s", "fixed s", "total s");
+    std::vector<std::pair<double, double>> curve;  // (total s, e)
+    for (int rays = 64; rays <= 4096; rays *= 2) {
+      const BakeResult b = bake(rays);
+      double sum = 0;
+      for (size_t i = 0; i < n * stride; ++i) {
+        const double d = double(b.transfer.coeffs[i]) - ref.transfer.coeffs[i];
+        sum += d * d;
+      }
+      const double e = std::sqrt(sum / double(n)) / dc;
+      const double transfer_s = Get(b.seconds, "transfer"), total_s = b.wall_seconds + load_s;
+      curve.push_back({total_s, e});
+      j["rows"].push_back({{"rays", rays},
+                           {"e", e},
+                           {"transfer_s", transfer_s},
+                           {"fixed_s", total_s - transfer_s},
+                           {"total_s", total_s}});
+      table += Format("  %6d %8.3f%% %10.3f %10.3f %10.3f\n", rays, 100 * e, transfer_s, total_s - transfer_s,
+                      total_s);
+    }
+    // CPU time to reach an error: log-log interpolation between the measured rows.
+    for (const double target : {0.02, 0.01}) {
+      double at = NAN;
+      for (size_t i = 1; i < curve.size(); ++i)
+        if (curve[i - 1].second >= target && curve[i].second <= target) {
+          const double f =
+              std::log(curve[i - 1].second / target) / std::log(curve[i - 1].second / curve[i].second);
+          at = std::exp(std::log(curve[i - 1].first) + f * std::log(curve[i].first / curve[i - 1].first));
+          break;
+        }
+      j[target == 0.02 ? "seconds_to_2_percent" : "seconds_to_1_percent"] = at;
+      table += Format("  time to e = %.0f%%: %.3f s\n", 100 * target, at);
+    }
+    Emit(json, j, table);
+  });
+  return 0;
+}
+
+}  // namespace
+
+Command AddConvergence(CLI::App& app, Shared&) {
+  struct Args {
+    std::string mesh = DefaultMesh();
+    int reference_rays = 32768;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "convergence", "error against the bake's own converged answer, 64 to 4096 rays, 1 thread");
+  cmd->add_option("--mesh", a->mesh, "input mesh")->capture_default_str();
+  cmd->add_option("--reference-rays", a->reference_rays, "the converged answer's rays per vertex")
+      ->check(CLI::Range(4096, 1048576))
+      ->capture_default_str();
+  cmd->add_flag("--json", a->json, "print one JSON object");
+  return {cmd, [a] { return Convergence(a->mesh, a->reference_rays, a->json); }};
+}
+
+}  // namespace prt::bench
