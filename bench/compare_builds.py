@@ -11,7 +11,9 @@ For each mesh (default: the bunny and the box scene) and each round, in turn for
   stats' per-stage seconds, so the process's fixed cost (start-up, loading, the sky, the BVH, the light's
   projection, compression, writing) is its wall time minus the transfer stage.
 
-Prints medians over the rounds and their ratios (after / before). Build directories are CMake build trees
+Prints medians over the rounds and their ratios (after / before). With `--throughput`, instead, each round runs
+`prtbench throughput --json` (one thread unless `--threads`) with each build in turn and prints the medians of
+its ratios against raw Embree: the transfer stage, a bounce pass and (where the build has it) the measurement. Build directories are CMake build trees
 with bin/prtbake and bin/prtbench (for example a `git worktree` of the earlier commit, built in Release).
 """
 import argparse
@@ -53,6 +55,41 @@ def process(build, mesh, scratch):
     return row
 
 
+def throughput(build, mesh, threads):
+    out = subprocess.run(
+        [os.path.join(build, "bin", "prtbench"), "throughput", "--mesh", mesh, "--json", "--repeats", "2",
+         "--threads", str(threads)], capture_output=True, text=True, check=True).stdout
+    j = json.loads(out)
+    return {key: j[key] for key in ("ratio", "bounce_ratio", "measure_ratio") if key in j}
+
+
+def compare_throughput(args, meshes, builds):
+    samples = {}
+    for rnd in range(args.rounds):
+        for mesh in meshes:
+            print(f"compare_builds: throughput round {rnd + 1}/{args.rounds}, {os.path.basename(mesh)}",
+                  file=sys.stderr)
+            for name, build in builds.items():
+                for key, value in throughput(build, mesh, args.threads).items():
+                    samples.setdefault((mesh, name, key), []).append(value)
+    result = {"before": args.before, "after": args.after, "rounds": args.rounds, "threads": args.threads,
+              "meshes": {}}
+    for mesh in meshes:
+        keys = sorted({k for (m, _, k) in samples if m == mesh})
+        result["meshes"][mesh] = {
+            key: {name: statistics.median(samples[(mesh, name, key)]) if (mesh, name, key) in samples else None
+                  for name in builds} for key in keys}
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return
+    for mesh, rows in result["meshes"].items():
+        print(f"{mesh}: against raw Embree on the same rays, {args.threads} thread(s), medians of {args.rounds} "
+              "rounds")
+        for key, r in rows.items():
+            cells = "  ".join("    -   " if v is None else f"{v:8.3f}" for v in r.values())
+            print(f"  {key:14s} before, after: {cells}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("before")
@@ -61,9 +98,15 @@ def main():
                         help="mesh (repeatable; default: tests/data/bunny.obj and builtin:box-on-plane)")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--throughput", action="store_true",
+                        help="compare prtbench throughput's ratios against raw Embree instead")
+    parser.add_argument("--threads", type=int, default=1, help="threads for --throughput")
     args = parser.parse_args()
     meshes = args.mesh or [os.path.join(HERE, "..", "tests", "data", "bunny.obj"), "builtin:box-on-plane"]
     builds = {"before": args.before, "after": args.after}
+    if args.throughput:
+        compare_throughput(args, meshes, builds)
+        return
     samples = {}
     with tempfile.TemporaryDirectory() as scratch:
         for rnd in range(args.rounds):

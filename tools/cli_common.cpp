@@ -203,6 +203,12 @@ int RunReportingExceptions(const std::string& program, const std::function<int()
   }
 }
 
+const Subcommand* Chosen(const std::vector<Subcommand>& commands) {
+  for (const Subcommand& c : commands)
+    if (*c.app) return &c;
+  return nullptr;
+}
+
 std::optional<int> ParseOrExit(CLI::App& app, int argc, char** argv, bool speak) {
   try {
     app.parse(argc, argv);

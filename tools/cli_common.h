@@ -60,6 +60,15 @@ Result<YawPitch> ParseYawPitch(const std::string& flag, const std::string& text)
 // camera CheckCamera accepts.
 Result<std::optional<Camera>> ParseCamera(const std::string& text);
 
+// A subcommand a tool registered (its flags on `app`) and what runs it; chosen when `*app` is true
+// after parsing.
+struct Subcommand {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+// The one the command line chose, or null.
+const Subcommand* Chosen(const std::vector<Subcommand>& commands);
+
 // Parses the command line into `app`'s options. Returns the exit code to end with when parsing
 // ends the run: 0 after --help (printed), 2 after a usage error (said, when `speak`); nothing when
 // the tool goes on.

@@ -7,13 +7,21 @@
 
 namespace prt::bench {
 
-void AddBakeOptions(CLI::App& cmd, BakeArgs& args, Shared& shared) {
-  cmd.add_option("--mesh", args.mesh, "input mesh")->capture_default_str();
-  cmd.add_option("--rays", args.rays, "rays per vertex")->capture_default_str();
-  cmd.add_option("--budget", args.budget, "refine to this many triangles (0: no refinement)")
+std::shared_ptr<BakeArgs> AddBakeCommand(CLI::App& app, Shared& shared, const char* name, const char* help,
+                                         BakeArgs defaults, unsigned extras, CLI::App*& cmd) {
+  auto args = std::make_shared<BakeArgs>(std::move(defaults));
+  cmd = app.add_subcommand(name, help);
+  cmd->add_option("--mesh", args->mesh, "input mesh")->capture_default_str();
+  cmd->add_option("--rays", args->rays, "rays per vertex")->capture_default_str();
+  cmd->add_option("--budget", args->budget, "refine to this many triangles (0: no refinement)")
       ->capture_default_str();
-  cmd.add_option("--threads", shared.threads, "threads (0: all)");
-  cmd.add_flag("--json", args.json, "print one JSON object");
+  cmd->add_option("--threads", shared.threads, "threads (0: all)");
+  cmd->add_flag("--json", args->json, "print one JSON object");
+  if (extras & kRepeats) cmd->add_option("--repeats", args->repeats, "best of N")->capture_default_str();
+  if (extras & kNoGround)
+    cmd->add_flag("--no-ground", args->no_ground,
+                  "bake the mesh as it is (default: with a ground plane under it)");
+  return args;
 }
 
 int ThreadCount() {

@@ -6,38 +6,44 @@
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
+#include "tools/cli_common.h"
 
 namespace prt::bench {
 
 using nlohmann::ordered_json;
 
-// A registered subcommand: chosen when `*app` is true after parsing.
-struct Command {
-  CLI::App* app = nullptr;
-  std::function<int()> run;
-};
+// The bunny from the source tree, or a built-in scene when the tree is not there.
+std::string DefaultMesh();
+
+using Command = Subcommand;
 // What the subcommands share: --threads (0: all), applied by main before a run, and argv[0].
 struct Shared {
   int threads = 0;
   std::string self;
 };
 
-// The flags most subcommands take, with their defaults per subcommand.
+// The flags most subcommands take; a subcommand sets its own defaults.
 struct BakeArgs {
-  std::string mesh;
+  std::string mesh = DefaultMesh();
   int rays = 1024;
   size_t budget = 0;
+  int repeats = 3;
+  bool no_ground = false;
   bool json = false;
 };
-// Registers --mesh, --rays, --budget, --threads and --json on `cmd` into `args`, whose values are
-// the defaults.
-void AddBakeOptions(CLI::App& cmd, BakeArgs& args, Shared& shared);
+// Which of the optional flags a subcommand takes besides --mesh, --rays, --budget, --threads, --json.
+enum BakeFlags : unsigned { kNoExtras = 0, kRepeats = 1, kNoGround = 2 };
+// Registers the subcommand `name` with those flags, starting from `defaults`; the values go to the
+// returned arguments, which its run reads.
+std::shared_ptr<BakeArgs> AddBakeCommand(CLI::App& app, Shared& shared, const char* name, const char* help,
+                                         BakeArgs defaults, unsigned extras, CLI::App*& cmd);
 
 Command AddThroughput(CLI::App& app, Shared& shared);
 Command AddScaling(CLI::App& app, Shared& shared);
@@ -50,8 +56,6 @@ Command AddStream(CLI::App& app, Shared& shared);
 
 // The threads the bench runs on.
 int ThreadCount();
-// The bunny from the source tree, or a built-in scene when the tree is not there.
-std::string DefaultMesh();
 // How a table names the scene.
 std::string MeshName(const std::string& input, bool ground);
 // The scene, with a ground plane under it when `ground`; exits 2 saying why when it cannot load.

@@ -78,21 +78,16 @@ int Growth(const char* self, const std::string& input, int rays, bool json) {
 }  // namespace
 
 Command AddGrowth(CLI::App& app, Shared& shared) {
-  auto a = std::make_shared<BakeArgs>();
-  a->mesh = DefaultMesh();
-  a->rays = 64;
-  CLI::App* cmd = app.add_subcommand("growth", "time and peak memory for 10k, 100k, 1M triangles");
-  AddBakeOptions(*cmd, *a, shared);
+  CLI::App* cmd;
+  const auto a = AddBakeCommand(app, shared, "growth", "time and peak memory for 10k, 100k, 1M triangles",
+                                {.rays = 64}, kNoExtras, cmd);
   return {cmd, [a, &shared] { return Growth(shared.self.c_str(), a->mesh, a->rays, a->json); }};
 }
 
 Command AddGrowthOne(CLI::App& app, Shared& shared) {
-  auto a = std::make_shared<BakeArgs>();
-  a->mesh = DefaultMesh();
-  a->rays = 64;
-  a->budget = 10000;
-  CLI::App* cmd = app.add_subcommand("growth-one", "one growth run (used by growth)");
-  AddBakeOptions(*cmd, *a, shared);
+  CLI::App* cmd;
+  const auto a = AddBakeCommand(app, shared, "growth-one", "one growth run (used by growth)",
+                                {.rays = 64, .budget = 10000}, kNoExtras, cmd);
   cmd->group("");
   return {cmd, [a] { return GrowthOne(a->mesh, a->rays, a->budget); }};
 }

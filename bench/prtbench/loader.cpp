@@ -97,16 +97,9 @@ int Loader(const std::string& input, size_t budget, int repeats, bool json) {
 }  // namespace
 
 Command AddLoader(CLI::App& app, Shared& shared) {
-  struct Args : BakeArgs {
-    int repeats = 3;
-  };
-  auto a = std::make_shared<Args>();
-  a->mesh = DefaultMesh();
-  a->rays = 64;
-  a->budget = 200000;
-  CLI::App* cmd = app.add_subcommand("loader", ".prts decode vs Draco decode");
-  AddBakeOptions(*cmd, *a, shared);
-  cmd->add_option("--repeats", a->repeats, "best of N")->capture_default_str();
+  CLI::App* cmd;
+  const auto a = AddBakeCommand(app, shared, "loader", ".prts decode vs Draco decode",
+                                {.rays = 64, .budget = 200000}, kRepeats, cmd);
   return {cmd, [a] { return Loader(a->mesh, a->budget, a->repeats, a->json); }};
 }
 

@@ -31,7 +31,6 @@ int main(int argc, char** argv) {
   tbb::global_control limit(
       tbb::global_control::max_allowed_parallelism,
       shared.threads > 0 ? size_t(shared.threads) : size_t(tbb::info::default_concurrency()));
-  for (const Command& c : commands)
-    if (*c.app) return c.run();
-  return 2;  // unreachable: CLI11 requires one subcommand
+  const Command* chosen = prt::Chosen(commands);
+  return chosen ? chosen->run() : 2;  // CLI11 requires one subcommand
 }

@@ -44,16 +44,9 @@ int Scaling(const std::string& input, bool ground, int rays, size_t budget, bool
 }  // namespace
 
 Command AddScaling(CLI::App& app, Shared& shared) {
-  struct Args : BakeArgs {
-    bool no_ground = false;
-  };
-  auto a = std::make_shared<Args>();
-  a->mesh = DefaultMesh();
-  a->budget = 30000;
-  CLI::App* cmd = app.add_subcommand("scaling", "1 vs 2 (and all) threads, per stage");
-  AddBakeOptions(*cmd, *a, shared);
-  cmd->add_flag("--no-ground", a->no_ground,
-                "bake the mesh as it is (default: with a ground plane under it)");
+  CLI::App* cmd;
+  const auto a = AddBakeCommand(app, shared, "scaling", "1 vs 2 (and all) threads, per stage",
+                                {.budget = 30000}, kNoGround, cmd);
   return {cmd, [a] { return Scaling(a->mesh, !a->no_ground, a->rays, a->budget, a->json); }};
 }
 

@@ -40,16 +40,9 @@ int Stages(const std::string& input, bool ground, int rays, size_t budget, bool 
 }  // namespace
 
 Command AddStages(CLI::App& app, Shared& shared) {
-  struct Args : BakeArgs {
-    bool no_ground = false;
-  };
-  auto a = std::make_shared<Args>();
-  a->mesh = DefaultMesh();
-  a->budget = 30000;
-  CLI::App* cmd = app.add_subcommand("stages", "share of bake time per stage");
-  AddBakeOptions(*cmd, *a, shared);
-  cmd->add_flag("--no-ground", a->no_ground,
-                "bake the mesh as it is (default: with a ground plane under it)");
+  CLI::App* cmd;
+  const auto a = AddBakeCommand(app, shared, "stages", "share of bake time per stage", {.budget = 30000},
+                                kNoGround, cmd);
   return {cmd, [a] { return Stages(a->mesh, !a->no_ground, a->rays, a->budget, a->json); }};
 }
 

@@ -194,14 +194,9 @@ int Throughput(const std::string& input, int rays_per_vertex, int repeats, bool 
 }  // namespace
 
 Command AddThroughput(CLI::App& app, Shared& shared) {
-  struct Args : BakeArgs {
-    int repeats = 3;
-  };
-  auto a = std::make_shared<Args>();
-  a->mesh = DefaultMesh();
-  CLI::App* cmd = app.add_subcommand("throughput", "transfer stage vs raw Embree on the same rays");
-  AddBakeOptions(*cmd, *a, shared);
-  cmd->add_option("--repeats", a->repeats, "best of N")->capture_default_str();
+  CLI::App* cmd;
+  const auto a = AddBakeCommand(app, shared, "throughput", "transfer stage vs raw Embree on the same rays",
+                                {}, kRepeats, cmd);
   return {cmd, [a] { return Throughput(a->mesh, a->rays, a->repeats, a->json); }};
 }
 

@@ -3,16 +3,11 @@
 // returns the process's exit code (0, or the failing Status's: 2 for bad input, 1 for a bug).
 #pragma once
 
-#include <CLI/CLI.hpp>
-#include <functional>
+#include "tools/cli_common.h"
 
 namespace prt::cli {
 
-// A registered subcommand: chosen when `*app` is true after parsing.
-struct Command {
-  CLI::App* app = nullptr;
-  std::function<int()> run;
-};
+using Command = Subcommand;
 
 // What the subcommands share: --threads (0: all cores), which main applies before a run.
 struct Shared {
