@@ -52,8 +52,9 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
   if (colours.size() != 3 * n) return Internal(path + ": colours do not match the vertices");
   nlohmann::json node = {{"mesh", 0}, {"name", "prtbake"}};
   if (quantize) {
-    // q = round((p - centre) / half * 32767), so p = centre + half * q / 32767: the node's
-    // translation and (uniform, so that normals need no correction) scale.
+    // q = round((p - centre) / half * 32767). A normalized SHORT reads as q / 32767 in [-1, 1], so
+    // p = centre + half * (q / 32767): the node's translation and (uniform, so that normals need no
+    // correction) scale `half`.
     double centre[3], half = 0;
     for (int a = 0; a < 3; ++a) {
       centre[a] = 0.5 * (double(bounds.lo[a]) + bounds.hi[a]);
@@ -83,7 +84,7 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
     attributes["COLOR_0"] =
         b.Add(c.data(), 2 * c.size(), kArrayBuffer, kUnsignedShort, n, "VEC3", {{"normalized", true}}, 8);
     node["translation"] = {centre[0], centre[1], centre[2]};
-    node["scale"] = {half / 32767.0, half / 32767.0, half / 32767.0};
+    node["scale"] = {half, half, half};
   } else {
     attributes["POSITION"] = b.Add(scene.positions.data(), 12 * n, kArrayBuffer, kFloat, n, "VEC3",
                                    {{"min", {bounds.lo[0], bounds.lo[1], bounds.lo[2]}},

@@ -20,7 +20,8 @@ namespace prt {
 
 // `colours` holds 3 linear floats in [0, 1] per vertex (COLOR_0). Written atomically.
 // `quantize`: KHR_mesh_quantization (required by the file): positions as normalized 16-bit integers
-// on the mesh's bounding cube, which the node's translation and uniform scale undo; normals as
+// on the mesh's bounding cube (read as q / 32767 in [-1, 1]), which the node's translation and
+// uniform scale (the cube's half extent) undo; normals as
 // normalized bytes; colours as normalized 16-bit; 16-bit indices when they fit. The transfer stays
 // float. About half the bytes of the geometry; three.js's GLTFLoader reads it as is.
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,

@@ -25,8 +25,8 @@ test "$(stat -c %s "$d/rgb-q.glb")" -lt "$(stat -c %s "$d/rgb.glb")"
 # The custom attributes are there: 16 coefficients in 4 groups; 9 per channel in 3 groups of RGB.
 grep -aq '"_T3"' "$d/grey.glb"
 grep -aq '"_TB2"' "$d/rgb.glb"
-# Dequantized through the node's transform, positions, normals and colours match the float export
-# within half a quantization step.
+# Dequantized as glTF says (a normalized SHORT is q / 32767) and moved by the node's translation and
+# scale, positions, normals and colours match the float export within half a quantization step.
 /usr/bin/python3 - "$d/rgb.glb" "$d/rgb-q.glb" <<'PY'
 import json, struct, sys
 def read(path):
@@ -46,7 +46,7 @@ def attribute(gltf, bin_, name):
 f, fb = read(sys.argv[1])
 q, qb = read(sys.argv[2])
 node = q["nodes"][0]
-t, s = node["translation"], node["scale"][0] * 32767
+t, s = node["translation"], node["scale"][0]
 half_step = s / 32767 / 2 * 1.01
 for a, b in zip(attribute(f, fb, "POSITION"), attribute(q, qb, "POSITION")):
     assert all(abs(a[k] - (t[k] + s * b[k])) <= half_step for k in range(3)), (a, b)
