@@ -11,12 +11,18 @@
 
 namespace prt {
 
+// The most texels one load decodes in all (LoadOptions::max_texture_texels' default): 2^27, 384 MiB
+// of 8-bit RGB, eight 4096 x 4096 textures.
+inline constexpr uint64_t kDefaultMaxTextureTexels = uint64_t(1) << 27;
+
 struct LoadOptions {
   // Computed normals are smoothed across faces meeting at less than this angle; sharper edges
   // stay split into vertex copies (same position, different normals). Normals given by the file
   // are kept as they are.
   float crease_degrees = 60.0f;
   float default_albedo[3] = {0.8f, 0.8f, 0.8f};  // where the file gives no colour
+  // Textures decoded in all, over every distinct image the input names; past it the load fails.
+  uint64_t max_texture_texels = kDefaultMaxTextureTexels;
 };
 
 struct LoadReport {

@@ -3,6 +3,7 @@
 // the diffuse texture map_Kd (PNG or JPEG, repeated, v = 0 at the image's bottom) where the face
 // has texture coordinates. Lines, points and other display statements are ignored with a warning;
 // free-form geometry is refused.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -48,8 +49,11 @@ Status ReadMtl(const std::string& path, std::map<std::string, Material>& materia
       // Options (-s, -o, -clamp ...) come before the file name, which is the last word.
       const std::string_view rest = lex.Rest();
       const size_t space = rest.find_last_of(" \t");
-      const std::string name(space == std::string_view::npos ? rest : rest.substr(space + 1));
-      materials[current].map_kd = (std::filesystem::path(path).parent_path() / name).string();
+      std::string name(space == std::string_view::npos ? rest : rest.substr(space + 1));
+      // Exporters on Windows write `.\tex.jpg` or `maps\tex.png`: a backslash is a separator there.
+      std::replace(name.begin(), name.end(), '\\', '/');
+      materials[current].map_kd =
+          (std::filesystem::path(path).parent_path() / name).lexically_normal().string();
       materials[current].clamp = rest.find("-clamp on") != std::string_view::npos;
     }
   }
@@ -72,6 +76,7 @@ class ObjParser {
  public:
   ObjParser(const std::string& path, const LoadOptions& options)
       : path_(path),
+        cache_(options.max_texture_texels),
         albedo_{options.default_albedo[0], options.default_albedo[1], options.default_albedo[2]} {
     m_.object_names.push_back("default");
   }
@@ -235,7 +240,7 @@ class ObjParser {
     if (fresh) {
       // Past the limit a texture is not read at all, only warned about.
       Result<Texture> read = textures_.size() < kMaxObjTextures
-                                 ? ReadTexture(map)
+                                 ? cache_.File(map)
                                  : Result<Texture>(IoError(map + ": one texture too many"));
       if (read.ok()) {
         if (it->second.clamp) read->wrap_s = read->wrap_t = Wrap::kClamp;
@@ -254,6 +259,7 @@ class ObjParser {
   }
 
   const std::string& path_;
+  TextureCache cache_;  // each distinct file decoded once, under the load's texel budget
   RawMesh m_;
   size_t line_ = 0;
   std::map<std::string, Material> materials_;

@@ -1,6 +1,7 @@
 #include "io/texture.h"
 
 #include <stb_image.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
@@ -80,16 +81,50 @@ Result<Texture> DecodeTexture(std::span<const uint8_t> bytes, const std::string&
   Texture t;
   t.width = dw;
   t.height = dh;
-  t.srgb.assign(pixels, pixels + size_t(dw) * size_t(dh) * 3);
+  t.srgb = std::make_shared<const std::vector<uint8_t>>(pixels, pixels + size_t(dw) * size_t(dh) * 3);
+  t.encoded = std::make_shared<const std::vector<uint8_t>>(bytes.begin(), bytes.end());
   stbi_image_free(pixels);
   if (dw != w || dh != h)
     return InvalidInput(name + ": the image's header and its pixels disagree on its size");
   return t;
 }
 
-Result<Texture> ReadTexture(const std::string& path) {
+Result<Texture> TextureCache::Decoded(std::span<const uint8_t> bytes, const std::string& name) {
+  // The header's size first, so that the budget is kept before any pixel is decoded.
+  int w = 0, h = 0, channels = 0;
+  if (bytes.size() <= size_t(INT32_MAX) &&
+      stbi_info_from_memory(bytes.data(), int(bytes.size()), &w, &h, &channels) && w > 0 && h > 0 &&
+      texels_ + uint64_t(w) * uint64_t(h) > max_texels_)
+    return InvalidInput(name + ": decoding this " + std::to_string(w) + "x" + std::to_string(h) +
+                        " texture would take the textures past " + std::to_string(max_texels_ >> 20) +
+                        " Mi texels (" + std::to_string(3 * (max_texels_ >> 20)) +
+                        " MiB) in all; scale them down or raise --max-memory");
+  PRT_ASSIGN_OR_RETURN(Texture t, DecodeTexture(bytes, name));
+  texels_ += uint64_t(t.width) * uint64_t(t.height);
+  return t;
+}
+
+Result<Texture> TextureCache::File(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return IoError(path + ": cannot open the file");
+  if (!S_ISREG(st.st_mode)) return InvalidInput(path + ": not a regular file");
+  const std::pair<uint64_t, uint64_t> id{uint64_t(st.st_dev), uint64_t(st.st_ino)};
+  if (const auto it = files_.find(id); it != files_.end()) return it->second;
   PRT_ASSIGN_OR_RETURN(const std::string bytes, ReadFile(path, kMaxTextureFileBytes));
-  return DecodeTexture({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()}, path);
+  PRT_ASSIGN_OR_RETURN(Texture t,
+                       Decoded({reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()}, path));
+  return files_[id] = std::move(t);
+}
+
+Result<Texture> TextureCache::Bytes(std::span<const uint8_t> bytes, const std::string& name) {
+  const std::string_view view(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  std::vector<Texture>& same_key = blobs_[{std::hash<std::string_view>{}(view), bytes.size()}];
+  for (const Texture& t : same_key)
+    if (std::string_view(reinterpret_cast<const char*>(t.encoded->data()), t.encoded->size()) == view)
+      return t;
+  PRT_ASSIGN_OR_RETURN(Texture t, Decoded(bytes, name));
+  same_key.push_back(t);
+  return t;
 }
 
 std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
@@ -106,7 +141,7 @@ std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
       const int px = WrapIndex(x0 + dx, texture.width, texture.wrap_s);
       const int py = WrapIndex(y0 + dy, texture.height, texture.wrap_t);
       const float w = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
-      const uint8_t* p = &texture.srgb[(size_t(py) * size_t(texture.width) + size_t(px)) * 3];
+      const uint8_t* p = &(*texture.srgb)[(size_t(py) * size_t(texture.width) + size_t(px)) * 3];
       for (int c = 0; c < 3; ++c) out[c] += w * linear[p[c]];
     }
   return out;

@@ -5,6 +5,8 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -16,10 +18,15 @@ namespace prt {
 // What a texture coordinate outside [0, 1] reads (glTF's sampler wrap modes; OBJ repeats).
 enum class Wrap { kRepeat, kClamp, kMirror };
 
+// A decoded texture as a material samples it: the pixels (shared by every material that samples
+// the same image) and the wrap modes of this use.
 struct Texture {
   int width = 0, height = 0;
-  std::vector<uint8_t> srgb;  // 3 bytes per pixel as stored (sRGB), row 0 at the image's top
+  // 3 bytes per pixel as stored (sRGB), row 0 at the image's top.
+  std::shared_ptr<const std::vector<uint8_t>> srgb;
   Wrap wrap_s = Wrap::kRepeat, wrap_t = Wrap::kRepeat;
+  // The image as the input holds it (PNG or JPEG bytes), for a bake that keeps its textures.
+  std::shared_ptr<const std::vector<uint8_t>> encoded;
 };
 
 // The largest texture decoded: 16384 pixels a side and 2^24 pixels (4096 x 4096). It is kept as
@@ -33,7 +40,30 @@ inline constexpr uint64_t kMaxTextureFileBytes = uint64_t(256) << 20;
 // Decodes a PNG or JPEG held in `bytes`; `name` is said in messages. Fails (never crashes or
 // allocates for the pixels) on a malformed header or a size past the limits above.
 Result<Texture> DecodeTexture(std::span<const uint8_t> bytes, const std::string& name);
-Result<Texture> ReadTexture(const std::string& path);
+
+// The textures of one load. Each distinct image is decoded once however many materials, spellings
+// or references name it: a file by its identity on disk (device and inode, so `a/../t.png`, a link
+// and `t.png` are one), embedded bytes by their content. The texels decoded in all stay under a
+// budget, so that references cannot amplify one small image into gigabytes.
+class TextureCache {
+ public:
+  explicit TextureCache(uint64_t max_texels = kDefaultMaxTextureTexels) : max_texels_(max_texels) {}
+  // The image file at `path`, checked before any byte is read (a regular file of at most
+  // kMaxTextureFileBytes). IoError when it cannot be opened (a missing file: callers warn and go
+  // on); InvalidInput when it is not a regular file, too large, malformed or over the budget.
+  Result<Texture> File(const std::string& path);
+  // An image held in memory (a glTF bufferView or data uri); `name` says where in messages.
+  Result<Texture> Bytes(std::span<const uint8_t> bytes, const std::string& name);
+  uint64_t texels() const { return texels_; }
+
+ private:
+  Result<Texture> Decoded(std::span<const uint8_t> bytes, const std::string& name);
+
+  uint64_t max_texels_, texels_ = 0;
+  std::map<std::pair<uint64_t, uint64_t>, Texture> files_;  // by (device, inode)
+  // By content: (hash, size) to the textures of that key, told apart by their encoded bytes.
+  std::map<std::pair<size_t, size_t>, std::vector<Texture>> blobs_;
+};
 
 // Bilinear lookup of linear RGB (texels sRGB-decoded first) at image coordinates (s, t) in [0, 1]
 // across, t = 0 at the top, wrapped.

@@ -386,6 +386,45 @@ TEST(Texture, ObjRepeatsUnlessClamped) {
   }
 }
 
+// 80 materials naming one texture 80 ways (backslashes as Windows exporters write them, ./, a
+// detour through the parent folder): the file is decoded once, so a budget of one image's texels
+// holds, and every face gets the texture.
+TEST(Texture, ObjDecodesEachFileOnceHoweverItIsSpelled) {
+  std::vector<uint8_t> rgb(4 * 3, 0);
+  for (size_t i = 0; i < rgb.size(); i += 3) rgb[i] = 255;
+  ASSERT_TRUE(WritePng(TempPath("once.png"), 2, 2, rgb).ok());
+  const std::string folder = std::filesystem::path(TempPath("")).parent_path().filename().string();
+  std::string mtl, obj = "mtllib prt_io_test_many.mtl\nvt 0.5 0.5\n";
+  for (int i = 0; i < 80; ++i) {
+    const std::string spellings[4] = {"prt_io_test_once.png", ".\\prt_io_test_once.png",
+                                      "./prt_io_test_once.png", "../" + folder + "/prt_io_test_once.png"};
+    mtl += "newmtl m" + std::to_string(i) + "\nmap_Kd " + spellings[i % 4] + "\n";
+    obj +=
+        "v 0 " + std::to_string(i) + " 0\nv 1 " + std::to_string(i) + " 0\nv 0 " + std::to_string(i) + " 1\n";
+    obj += "usemtl m" + std::to_string(i) + "\nf " + std::to_string(3 * i + 1) + "/1 " +
+           std::to_string(3 * i + 3) + "/1 " + std::to_string(3 * i + 2) + "/1\n";
+  }
+  Write("many.mtl", mtl);
+  LoadOptions tight;
+  tight.max_texture_texels = 4;
+  LoadReport report;
+  Result<Scene> s = LoadScene(Write("many.obj", obj), tight, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(report.warnings.empty()) << report.warnings[0];
+  for (size_t v = 0; v < s->vertex_count(); ++v) EXPECT_EQ(s->albedo[3 * v], 1.0f) << "vertex " << v;
+  // A second file is more than the budget allows: refused, saying why.
+  ASSERT_TRUE(WritePng(TempPath("other.png"), 2, 2, rgb).ok());
+  Write("two.mtl", "newmtl a\nmap_Kd prt_io_test_once.png\nnewmtl b\nmap_Kd prt_io_test_other.png\n");
+  Result<Scene> over = LoadScene(
+      Write("two.obj",
+            "mtllib prt_io_test_two.mtl\nvt 0 0\nv 0 0 0\nv 1 0 0\nv 0 0 1\nusemtl a\nf 1/1 3/1 2/1\n"
+            "usemtl b\nf 1/1 2/1 3/1\n"),
+      tight);
+  ASSERT_FALSE(over.ok());
+  EXPECT_NE(over.status().message().find("would take the textures past"), std::string::npos)
+      << over.status().message();
+}
+
 TEST(Texture, MissingBrokenAndHugeTexturesAreSaid) {
   Write("missing.mtl", "newmtl m\nKd 0.3 0.3 0.3\nmap_Kd prt_io_test_nowhere.png\n");
   LoadReport report;

@@ -1,6 +1,6 @@
 // libFuzzer target for glTF: the first input byte picks .glb or .gltf, the rest is the file, read
 // the way the bake reads one (through a file: Draco's reader opens by name). Every input must end
-// in a mesh or a Status, within the malloc limit: the validation in io/gltf_check.cpp stands between
+// in a mesh or a Status, within the malloc limit: the validation in io/gltf.cpp stands between
 // the file and Draco's reader.
 #include <unistd.h>
 
