@@ -303,6 +303,14 @@ small_things)  # what users tripped on: stdout stats, picture names, value messa
   "$prts" info --json exr.prts | contains 'env_centre.*+x'
   expect_exit 0 "$prtbake" --env "$data/sky.exr" --env-centre -z --rays 16 --quiet -o old.prts
   "$prts" info --json old.prts | contains 'env_centre.*-z'
+  # A bare prtbake says how to use it and writes nothing.
+  mkdir bare
+  (cd bare && expect_exit 2 "$prtbake" && mv err.txt .. && test -z "$(ls)")
+  says "no input: name a mesh file or builtin:NAME"
+  # A budget at or below the input's triangles refines nothing, says so, and traces no midpoint.
+  expect_exit 0 "$prtbake" --rays 16 --budget 100 -o low.prts --stats low.json
+  says "--budget 100 is at or below the input's 240 triangles: nothing is refined"
+  /usr/bin/python3 -c 'import json; j = json.load(open("low.json")); assert j["midpoint_samples"] == 0 and j["rounds"] == 0, j'
   ;;
 light)  # prts light: the bake's own projection, rotation and the engines' conventions, as JSON
   "$prts" light constant:2 --json >c.json
@@ -395,6 +403,24 @@ PY
   test ! -e twice/room.prts
   expect_exit 2 "$prtbake" builtin:room --out-dir o2 --render x.png --rays 16 --quiet
   says "--render: a batch writes"
+  # Inputs of one stem: folders mirrored under --out-dir where they differ, the extension kept where
+  # they share one (glTF sample folders are full of BoxTextured.gltf).
+  mkdir -p x/a x/b
+  "$prtbake" builtin:sphere --rays 16 --quiet --export-ply x/a/ball.ply -o x/s.prts
+  cp x/a/ball.ply x/b/ball.ply && cp "$data/bunny.obj" x/b/ball.obj
+  expect_exit 0 "$prtbake" x/a/ball.ply x/b/ball.ply x/b/ball.obj builtin:room --out-dir same --rays 16 --quiet
+  for f in same/a/ball.prts same/b/ball.ply.prts same/b/ball.obj.prts same/room.prts same/a/ball.stats.json; do
+    test -s $f || { echo "missing $f" >&2; exit 1; }
+  done
+  "$prts" verify same/a/ball.prts same/b/ball.ply.prts same/b/ball.obj.prts >/dev/null
+  # A list alone bakes what it lists (the single bake's default input does not leak in); an empty
+  # list is an empty batch.
+  printf 'builtin:sphere\n' >one.txt
+  expect_exit 0 "$prtbake" --inputs-from one.txt --out-dir listed --rays 16 --quiet
+  test -s listed/sphere.prts && test ! -e listed/box-on-plane.prts
+  : >empty.txt
+  expect_exit 2 "$prtbake" --inputs-from empty.txt --out-dir none --rays 16 --quiet
+  says "the batch has no inputs"
   ;;
 *)
   echo "unknown case $case_name" >&2

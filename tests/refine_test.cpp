@@ -176,6 +176,20 @@ TEST(Refine, AdaptiveBeatsUniformOnTheBoxSceneAtTheSameBudget) {
   EXPECT_LT(rms[0], 0.65 * rms[1]) << "adaptive " << rms[0] << " uniform " << rms[1];
 }
 
+// A budget the input already meets refines nothing and traces no midpoint: the bake casts the
+// initial transfer's rays and no more.
+TEST(Refine, ABudgetAtOrBelowTheInputsCountTracesNoMidpoint) {
+  for (const size_t budget : {size_t(100), size_t(240)}) {  // the box on its plane has 240 triangles
+    RefineOptions r;
+    r.budget = budget;
+    auto bake = BakeRefined("builtin:box-on-plane", r, 64);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    EXPECT_EQ(bake->scene.triangle_count(), 240u);
+    EXPECT_EQ(bake->refine.midpoint_samples, 0u) << "budget " << budget;
+    EXPECT_EQ(bake->refine.rays_cast, 0u) << "budget " << budget;
+  }
+}
+
 TEST(Refine, BudgetIsMetWithinOneLongestEdgePath) {
   for (size_t budget : {500u, 1234u, 4000u}) {
     RefineOptions r;

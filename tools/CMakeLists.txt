@@ -29,3 +29,22 @@ target_link_libraries(prts_tool PRIVATE prt_io prt_view prt_cli CLI11::CLI11 nlo
 # The large-scene generator (a field of mesh copies on terrain).
 add_executable(make_field make_field.cpp)
 target_link_libraries(make_field PRIVATE prt_io prt_cli CLI11::CLI11 prtbake_warnings)
+
+# Installed (cmake --install BUILD --prefix P --component tools): the three tools, and the web viewer
+# that `prts view` serves from P/share/prtbake/viewer: its page, reader and server, the parts of
+# three and draco3d the page loads (from tools/viewer/node_modules, which tools/deps.sh fills), and
+# the built-in lights' maps.
+include(GNUInstallDirs)
+install(TARGETS prtbake prts_tool make_field RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
+set(viewer_install ${CMAKE_INSTALL_DATADIR}/prtbake/viewer)
+install(DIRECTORY viewer/page viewer/src viewer/server DESTINATION ${viewer_install} COMPONENT tools)
+install(FILES viewer/package.json viewer/README.md DESTINATION ${viewer_install} COMPONENT tools)
+install(FILES ${PROJECT_SOURCE_DIR}/tests/data/studio.exr ${PROJECT_SOURCE_DIR}/tests/data/forest.exr
+        DESTINATION ${viewer_install}/lights COMPONENT tools)
+install(DIRECTORY viewer/node_modules/three/build DESTINATION ${viewer_install}/node_modules/three COMPONENT tools
+        OPTIONAL)
+install(DIRECTORY viewer/node_modules/three/examples/jsm DESTINATION ${viewer_install}/node_modules/three/examples
+        COMPONENT tools OPTIONAL)
+install(FILES viewer/node_modules/three/package.json DESTINATION ${viewer_install}/node_modules/three
+        COMPONENT tools OPTIONAL)
+install(DIRECTORY viewer/node_modules/draco3d DESTINATION ${viewer_install}/node_modules COMPONENT tools OPTIONAL)

@@ -28,6 +28,9 @@ namespace {
 using prt::Result;
 using prt::Status;
 
+// What a single bake bakes when it is given options but no input: the demo scene.
+constexpr const char* kDefaultInput = "builtin:box-on-plane";
+
 // The flags; their defaults are the options' own (pipeline/bake.h and what it includes).
 const prt::TransferOptions kTransfer;
 const prt::RefineOptions kRefine;
@@ -35,10 +38,10 @@ const prt::CompressOptions kCompress;
 const prt::BakeOptions kBake;
 
 struct Args {
-  std::vector<std::string> inputs = {"builtin:box-on-plane"};
-  std::string inputs_from;  // a list file: one input per line
-  std::string out_dir;      // a batch: each input's .prts and stats go here
-  std::string input;        // the one being baked
+  std::vector<std::string> inputs;  // empty: kDefaultInput, for a single bake
+  std::string inputs_from;          // a list file: one input per line
+  std::string out_dir;              // a batch: each input's .prts and stats go here
+  std::string input;                // the one being baked
   int lmax = kTransfer.lmax;
   int rays = kTransfer.rays;
   std::string transfer = prt::TransferModeName(kTransfer.mode);
@@ -173,7 +176,7 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
     ro.wireframe = args.wireframe;
     PRT_ASSIGN_OR_RETURN(ro.camera, prt::ParseCamera(args.camera));
     const prt::Image image = prt::RenderRadiance(bake.scene, *bake.rays, radiance, &*options.environment, ro);
-    const float exposure = prt::AutoExposure(image);
+    const float exposure = prt::SurfaceExposure(bake.scene, radiance);
     PRT_RETURN_IF_ERROR(
         std::filesystem::path(args.render).extension() == ".exr"
             ? prt::WriteExr(args.render, image.width, image.height, image.rgb)
@@ -241,6 +244,10 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
     say("dropped " + std::to_string(options.source.degenerate_dropped) + " degenerate triangles");
   say("loaded " + args.input + ": " + std::to_string(scene->vertex_count()) + " vertices, " +
       std::to_string(scene->triangle_count()) + " triangles");
+  if (options.refine && options.refine->budget && options.refine->budget <= scene->triangle_count())
+    say("prtbake: warning: --budget " + std::to_string(options.refine->budget) +
+        " is at or below the input's " + std::to_string(scene->triangle_count()) +
+        " triangles: nothing is refined");
 
   // bake, into the .prts file (the first process's)
   Result<prt::BakeResult> baked = prt::RunBake(std::move(scene).value(), options, progress);
@@ -318,6 +325,48 @@ Result<std::vector<std::string>> BatchInputs(const Args& args) {
   return inputs;
 }
 
+// Where a batch writes each input's .prts (its stats beside it, .stats.json for .prts): DIR/STEM.prts,
+// STEM the file's name without its extension (a built-in's name). Inputs whose stems collide keep
+// their folders below the deepest folder all of them share (a/Box.gltf and b/Box.gltf: DIR/a/Box.prts
+// and DIR/b/Box.prts), and those still colliding, in one folder, keep their extension too
+// (box.obj, box.glb: DIR/box.obj.prts, DIR/box.glb.prts). The same input twice still collides.
+std::vector<std::string> BatchOutputs(const std::vector<std::string>& inputs, const std::string& dir) {
+  namespace fs = std::filesystem;
+  const auto stem = [](const std::string& input) { return fs::path(DefaultOutput(input)).stem().string(); };
+  const auto folder = [](const std::string& input) {
+    if (input.starts_with("builtin:")) return fs::path("builtin");
+    std::error_code ec;
+    const fs::path absolute = fs::absolute(input, ec);
+    return (ec ? fs::path(input) : absolute).lexically_normal().parent_path();
+  };
+  std::map<std::string, std::vector<size_t>> by_stem;
+  for (size_t i = 0; i < inputs.size(); ++i) by_stem[stem(inputs[i])].push_back(i);
+  std::vector<std::string> out(inputs.size());
+  for (const auto& [name, group] : by_stem) {
+    if (group.size() == 1) {
+      out[group[0]] = (fs::path(dir) / (name + ".prts")).string();
+      continue;
+    }
+    // The deepest folder every input of the group is in.
+    fs::path common = folder(inputs[group[0]]);
+    for (size_t i : group) {
+      const fs::path f = folder(inputs[i]);
+      fs::path shared;
+      for (auto a = common.begin(), b = f.begin(); a != common.end() && b != f.end() && *a == *b; ++a, ++b)
+        shared /= *a;
+      common = shared;
+    }
+    std::map<std::string, int> in_folder;
+    for (size_t i : group) ++in_folder[folder(inputs[i]).string()];
+    for (size_t i : group) {
+      const fs::path f = folder(inputs[i]);
+      const std::string file = in_folder[f.string()] > 1 ? fs::path(inputs[i]).filename().string() : name;
+      out[i] = (fs::path(dir) / f.lexically_relative(common) / (file + ".prts")).lexically_normal().string();
+    }
+  }
+  return out;
+}
+
 // A batch: every input baked into --out-dir as STEM.prts with STEM.stats.json, under one
 // environment projected once; a failure is reported and the rest still baked. Writes
 // DIR/summary.json; exit 0 only when every input baked.
@@ -342,12 +391,12 @@ int RunBatch(const Args& args, prt::Processes& processes) {
   std::filesystem::create_directories(args.out_dir, ec);
   if (ec || !std::filesystem::is_directory(args.out_dir))
     return fail(prt::InvalidInput("--out-dir " + args.out_dir + ": cannot create the directory"));
-  std::vector<std::string> outputs;  // inputs[i]'s .prts
+  const std::vector<std::string> outputs = BatchOutputs(inputs, args.out_dir);  // inputs[i]'s .prts
   std::map<std::string, std::string> by_output;
-  for (const std::string& input : inputs) {
-    outputs.push_back((std::filesystem::path(args.out_dir) / DefaultOutput(input)).string());
-    if (auto [it, fresh] = by_output.emplace(outputs.back(), input); !fresh)
-      return fail(prt::InvalidInput(it->second + " and " + input + " would both write " + outputs.back()));
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    if (auto [it, fresh] = by_output.emplace(outputs[i], inputs[i]); !fresh)
+      return fail(prt::InvalidInput(it->second + " and " + inputs[i] + " would both write " + outputs[i]));
+    std::filesystem::create_directories(std::filesystem::path(outputs[i]).parent_path(), ec);
   }
   // The environment, loaded and projected once for every input.
   Result<prt::Environment> env = prt::LoadEnvironmentFlags(args.env, args.env_centre);
@@ -361,8 +410,7 @@ int RunBatch(const Args& args, prt::Processes& processes) {
     Args job = args;
     job.input = inputs[i];
     job.output = outputs[i];
-    job.stats = (std::filesystem::path(args.out_dir) / std::filesystem::path(job.output).stem()).string() +
-                ".stats.json";
+    job.stats = std::filesystem::path(job.output).replace_extension(".stats.json").string();
     if (!args.quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, inputs.size(), job.input.c_str());
     const prt::Stopwatch clock;
     const Status s = BakeOne(job, light, processes);
@@ -396,10 +444,10 @@ int Run(const Args& args, prt::Processes& processes) {
     return processes.leader() ? prt::ReportError("prtbake", s) : s.exit_code();
   };
   if (!args.out_dir.empty()) return RunBatch(args, processes);
-  if (args.inputs.size() != 1 || !args.inputs_from.empty())
+  if (args.inputs.size() > 1 || !args.inputs_from.empty())
     return fail(prt::InvalidInput("several inputs need --out-dir (a batch)"));
   Args one = args;
-  one.input = args.inputs[0];
+  one.input = args.inputs.empty() ? kDefaultInput : args.inputs[0];
   const Status s = BakeOne(one, std::nullopt, processes);
   return s.ok() ? 0 : fail(s);
 }
@@ -431,14 +479,25 @@ int main(int argc, char** argv) {
   if (!processes.ok()) return prt::ReportError("prtbake", processes.status());
   CLI::App app{"prtbake: bake precomputed radiance transfer (per-vertex SH exit transfer) onto a mesh"};
   Args args;
+  // A bare prtbake says how to use it rather than bake the demo scene into the current folder.
+  if (argc == 1) {
+    if (processes.value()->leader())
+      std::fprintf(stderr,
+                   "prtbake: no input: name a mesh file or builtin:NAME, e.g. prtbake %s -o box.prts "
+                   "(prtbake --help lists every option)\n",
+                   kDefaultInput);
+    return 2;
+  }
   app.add_option("input", args.inputs,
                  "mesh files (.obj .ply .off .stl .gltf .glb) or " +
-                     prt::BuiltinSceneNames(" | ", "builtin:") + "; several need --out-dir")
-      ->capture_default_str();
+                     prt::BuiltinSceneNames(" | ", "builtin:") +
+                     "; several need --out-dir; none: " + kDefaultInput + " (with at least one option)");
   app.add_option(
       "--out-dir", args.out_dir,
-      "bake a batch: each input to DIR/STEM.prts and DIR/STEM.stats.json, the environment projected "
-      "once, a failure reported and the rest still baked; DIR/summary.json lists them all");
+      "bake a batch: each input to DIR/STEM.prts and DIR/STEM.stats.json (inputs of one stem in "
+      "different folders: those folders mirrored under DIR; in one folder: DIR/STEM.EXT.prts), the "
+      "environment projected once, a failure reported and the rest still baked; DIR/summary.json "
+      "lists them all");
   app.add_option("--inputs-from", args.inputs_from,
                  "with --out-dir: also bake the inputs listed in FILE, one per line");
   app.add_option("--lmax", args.lmax, "highest SH band l (coefficients: (lmax+1)^2)")

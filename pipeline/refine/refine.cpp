@@ -249,6 +249,8 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
   if (t_scale_ == 0) t_scale_ = 1;
   stats_.seconds_splitting += t.Seconds();
 
+  // A budget the mesh already meets refines nothing: no midpoint is worth tracing.
+  if (options_.budget && scene_.triangle_count() >= options_.budget) return stats_;
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t.Restart();

@@ -66,7 +66,10 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
   const prt::Image reference = prt::RenderReference(bake_a->bake.scene, bake_a->bake.info, *bake_a->rays,
                                                     view->light, view->render, progress);
   prt::FinishProgress();
-  const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(reference);
+  const float exposure =
+      view->exposure ? *view->exposure
+                     : prt::SurfaceExposure(bake_a->bake.scene,
+                                            prt::VertexRadiance(bake_a->bake.transfer, view->light.light));
   std::vector<prt::Canvas> panels, heatmaps;
   ordered_json report;
   for (const auto& [name, loaded, path] :

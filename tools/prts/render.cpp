@@ -62,7 +62,10 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
         a.reference ? prt::RenderReference(bake.scene, bake.info, rays, view->light, view->render, progress)
                     : prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
     prt::FinishProgress();
-    const float exposure = view->exposure ? *view->exposure : prt::AutoExposure(image);
+    const float exposure =
+        view->exposure
+            ? *view->exposure
+            : prt::SurfaceExposure(bake.scene, prt::VertexRadiance(bake.transfer, view->light.light));
     report["exposure"] = exposure;
     written = IsExr(output) ? prt::WriteExr(output, image.width, image.height, image.rgb)
                             : WriteCanvas(output, Tonemapped(image, exposure));

@@ -28,20 +28,27 @@ struct ServeArgs {
 int Serve(const std::string& path, const ServeArgs& a) {
   const char* prog = "prts view";
   namespace fs = std::filesystem;
-  const char* override_dir = std::getenv("PRTS_VIEWER");
-  const fs::path viewer = override_dir ? fs::path(override_dir) : fs::path(PRTS_VIEWER_DIR);
-  const fs::path script = viewer / "server" / "serve.js";
   std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  // PRTS_VIEWER, else the viewer installed beside this prts (P/bin/prts, P/share/prtbake/viewer),
+  // else the checkout this prts was built from.
+  const fs::path installed =
+      ec ? fs::path() : self.parent_path().parent_path() / "share" / "prtbake" / "viewer";
+  const char* override_dir = std::getenv("PRTS_VIEWER");
+  const fs::path viewer = override_dir                                            ? fs::path(override_dir)
+                          : !installed.empty() && fs::is_directory(installed, ec) ? installed
+                                                                                  : fs::path(PRTS_VIEWER_DIR);
+  const fs::path script = viewer / "server" / "serve.js";
   if (!fs::is_regular_file(script, ec))
     return ReportError(prog, prt::IoError(script.string() + ": the viewer is not there (set PRTS_VIEWER)"));
   if (!fs::is_directory(viewer / "node_modules" / "three", ec))
-    return ReportError(
-        prog, prt::IoError("the viewer's npm packages are missing: run npm ci --prefix " + viewer.string()));
+    return ReportError(prog, prt::IoError("the viewer's npm packages are missing from " + viewer.string() +
+                                          ": run npm ci --omit=dev --prefix " + viewer.string() +
+                                          " (README, 'In a browser')"));
   if (!fs::is_regular_file(path, ec)) return ReportError(prog, prt::IoError(path + ": not a regular file"));
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   std::vector<std::string> args = {"node",   script.string(), path, "--port", std::to_string(a.port),
                                    "--host", a.host};
-  if (!ec) args.insert(args.end(), {"--prts", self.string()});
+  if (!self.empty()) args.insert(args.end(), {"--prts", self.string()});
   if (a.throttle > 0) args.insert(args.end(), {"--throttle", std::to_string(a.throttle)});
   for (const std::string& e : a.envs) args.insert(args.end(), {"--env", e});
   std::vector<char*> argv;

@@ -142,7 +142,9 @@ void AddViewOptions(CLI::App& cmd, ViewArgs& view, Shared& shared) {
   cmd.add_option("--size", view.size, "WxH in pixels")->capture_default_str();
   cmd.add_option("--camera", view.camera, "auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")
       ->capture_default_str();
-  cmd.add_option("--exposure", view.exposure, "E | auto (the 95th percentile to 0.7)")->capture_default_str();
+  cmd.add_option("--exposure", view.exposure,
+                 "E | auto (the surface's 95th percentile of luminance to 0.7, as the web viewer)")
+      ->capture_default_str();
   cmd.add_option("--samples", view.samples,
                  "samples per pixel axis (default 2; 1 where a reference is traced)");
   cmd.add_option("--error-scale", view.error_scale, "relative error at the top of the heat map's colour bar")

@@ -135,17 +135,27 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
   return RenderSurface(scene, rays, InterpolatingShader(scene, vertex_radiance), background, options);
 }
 
-float AutoExposure(const Image& image) {
-  std::vector<float> lum;
-  for (size_t i = 0; i < image.hit.size(); ++i)
-    if (image.hit[i]) {
-      const float* p = &image.rgb[3 * i];
-      lum.push_back(0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2]);
-    }
-  if (lum.empty()) return 1.0f;
-  const size_t k = lum.size() * 95 / 100;
-  std::nth_element(lum.begin(), lum.begin() + k, lum.end());
-  return lum[k] > 0 ? 0.7f / lum[k] : 1.0f;
+float SurfaceExposure(const Scene& scene, const std::vector<float>& vertex_radiance) {
+  const size_t n = scene.vertex_count();
+  std::vector<double> weight(n, 0.0);
+  double total = 0;
+  for (size_t t = 0; t < scene.triangle_count(); ++t) {
+    const double third = TriangleArea(scene, t) / 3;
+    for (int k = 0; k < 3; ++k) weight[scene.triangles[3 * t + size_t(k)]] += third;
+    total += 3 * third;
+  }
+  std::vector<std::pair<float, double>> lum(n);  // (luminance, weight)
+  for (size_t v = 0; v < n; ++v) {
+    const float* p = &vertex_radiance[3 * v];
+    lum[v] = {0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2], weight[v]};
+  }
+  std::sort(lum.begin(), lum.end());
+  double below = 0;
+  for (const auto& [l, w] : lum) {
+    below += w;
+    if (below >= 0.95 * total) return l > 0 ? 0.7f / l : 1.0f;
+  }
+  return 1.0f;
 }
 
 float FilmicCurve(float x) {

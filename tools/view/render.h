@@ -54,9 +54,14 @@ SurfaceShader InterpolatingShader(const Scene& scene, const std::vector<float>& 
 Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector<float>& vertex_radiance,
                      const Environment* background, const RenderOptions& options);
 
-// The exposure that maps the 95th percentile luminance of the hit pixels to 0.7 (which the
-// filmic curve shows at about 60% grey), leaving headroom so shadows keep their contrast.
-float AutoExposure(const Image& image);
+// What --exposure auto means, in prts render, prtbake --render and the web viewer alike: the
+// exposure that maps the 95th percentile of exit radiance luminance over the surface to 0.7 (which
+// the filmic curve shows at about 60% grey, leaving headroom so shadows keep their contrast). Each
+// vertex stands for a third of the area of its triangles, so the percentile is the surface's, not
+// the vertices': a refined corner does not outvote a plain wall. It depends on the file and the
+// light, not on the camera, so every picture of one bake under one light has the same exposure.
+// `vertex_radiance`: 3 floats per vertex.
+float SurfaceExposure(const Scene& scene, const std::vector<float>& vertex_radiance);
 // Exposure, a filmic curve (Narkowicz's ACES fit) and sRGB encoding to 8 bits.
 std::vector<uint8_t> ToneMap(const Image& image, float exposure);
 uint8_t EncodeSrgb8(float linear);

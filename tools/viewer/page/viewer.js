@@ -183,31 +183,52 @@ function applyLight() {
   $("exposure-value").textContent = state.exposure === "auto" ? "auto" : `${Number(state.exposure) >= 0 ? "+" : ""}${state.exposure}`;
 }
 
-// As prts render's auto exposure: the 95th percentile of luminance to 0.7, here over the
-// vertices of the clusters shown so far (fixed once chosen, so the picture does not pump).
+// What --exposure auto means in prts render (tools/view/render.h, SurfaceExposure): the 95th
+// percentile of exit radiance luminance over the surface, each vertex standing for a third of its
+// triangles' area, mapped to 0.7. Over the clusters shown so far, and once more when the file is
+// complete (so that a finished page and prts render agree); a seam vertex in two clusters counts
+// once with its two shares of area, as the percentile is over area.
 function autoExposure(object, light) {
-  const lum = [];
+  const samples = [];
+  let total = 0;
   const { stride, coeffs, channels } = object.info.meta;
   const { shMin, shStep } = object.info.quant;
   const count = (light.lmax + 1) ** 2;
   const used = Math.min(count, coeffs);
   for (const cluster of state.decoded) {
-    for (let p = 0; p < cluster.vertexCount; p += 4) {
+    const weight = new Float64Array(cluster.vertexCount);
+    const p = cluster.positions;
+    const t = cluster.triangles;
+    for (let f = 0; f < t.length; f += 3) {
+      const [a, b, c] = [3 * t[f], 3 * t[f + 1], 3 * t[f + 2]];
+      const u = [p[b] - p[a], p[b + 1] - p[a + 1], p[b + 2] - p[a + 2]];
+      const v = [p[c] - p[a], p[c + 1] - p[a + 1], p[c + 2] - p[a + 2]];
+      const n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+      const third = Math.hypot(...n) / 6;
+      weight[t[f]] += third;
+      weight[t[f + 1]] += third;
+      weight[t[f + 2]] += third;
+      total += 3 * third;
+    }
+    for (let q = 0; q < cluster.vertexCount; ++q) {
       const rgb = [0, 0, 0];
       for (let c = 0; c < 3; ++c) {
-        const t = channels === 1 ? 0 : c;
+        const ch = channels === 1 ? 0 : c;
         for (let k = 0; k < used; ++k) {
-          const r = t * coeffs + k;
-          rgb[c] += light.coeffs[c * count + k] * (shMin[r] + cluster.codes[p * stride + r] * shStep[r]);
+          const r = ch * coeffs + k;
+          rgb[c] += light.coeffs[c * count + k] * (shMin[r] + cluster.codes[q * stride + r] * shStep[r]);
         }
       }
-      lum.push(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]);
+      samples.push([0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2], weight[q]]);
     }
   }
-  if (!lum.length) return 1;
-  lum.sort((x, y) => x - y);
-  const k = lum[Math.floor((lum.length * 95) / 100)];
-  return k > 0 ? 0.7 / k : 1;
+  samples.sort((x, y) => x[0] - y[0]);
+  let below = 0;
+  for (const [l, w] of samples) {
+    below += w;
+    if (below >= 0.95 * total) return l > 0 ? 0.7 / l : 1;
+  }
+  return 1;
 }
 
 // Lights the mesh at once; the map behind it follows when it has loaded.
@@ -380,6 +401,8 @@ async function load() {
   });
   report.loadedMs = performance.now();
   await state.lightChosen; // "ready" means lit, with its map behind
+  state.autoExposure = undefined; // over the whole file now
+  applyLight();
   report.vertices = state.object?.vertexCount ?? 0;
   const n = info.meta.clusterCount;
   $("status").textContent = `${n} cluster${n === 1 ? "" : "s"} in ${(report.loadedMs / 1000).toFixed(2)} s`;

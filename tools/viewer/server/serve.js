@@ -8,6 +8,11 @@
 // (symlinks resolved) leaves its folder is not served. No directory is ever listed. Range
 // requests are answered with 206; --throttle B sends the .prts at B bytes/s in chunked encoding,
 // as a slow download would arrive.
+//
+// A server a user leaves running survives any request: only origin-form targets ("/path") are
+// answered (absolute-form, authority-form and malformed ones get 400), and whatever fails inside a
+// handler (a file moved away, an unreadable one) becomes a 4xx/5xx response. The temporary folder
+// of the lights goes away however the server ends: closed, interrupted, terminated or failing.
 import { createServer } from "node:http";
 import { execFile } from "node:child_process";
 import { mkdtempSync, realpathSync, rmSync, statSync, createReadStream, openSync, readSync, closeSync } from "node:fs";
@@ -57,12 +62,22 @@ function parseArgs(argv) {
   return a;
 }
 
+// A built-in light's map: in the viewer's own lights/ (an installed viewer) or, in a checkout, the
+// repository's test data it is copied from at install.
+function builtInMap(name) {
+  const own = path.join(viewer, "lights", name);
+  try {
+    if (statSync(own).isFile()) return own;
+  } catch {}
+  return path.join(repo, "tests/data", name);
+}
+
 // The lights to choose from: the file's own (read by the page from its LGHT chunk) and these,
 // each projected by `prts light` at the file's lmax, with the map written beside it.
 const BUILT_IN_LIGHTS = [
   { name: "sky", spec: "sky" },
-  { name: "studio", spec: path.join(repo, "tests/data/studio.exr") },
-  { name: "forest", spec: path.join(repo, "tests/data/forest.exr") },
+  { name: "studio", spec: builtInMap("studio.exr") },
+  { name: "forest", spec: builtInMap("forest.exr") },
   { name: "white", spec: "constant:1" },
 ];
 
@@ -90,7 +105,8 @@ async function makeLights(args, cache) {
     try {
       const { stdout } = await run(args.prts, ["light", spec, "--lmax", String(lmax), "--json", "--image", image]);
       const sh = JSON.parse(stdout);
-      out.push({ name, source: spec.startsWith(repo) ? path.relative(repo, spec) : spec, lmax, r: sh.r, g: sh.g, b: sh.b, map: `/lights/${name}.exr` });
+      const source = spec.startsWith(viewer) || spec.startsWith(repo) ? path.basename(spec) : spec;
+      out.push({ name, source, lmax, r: sh.r, g: sh.g, b: sh.b, map: `/lights/${name}.exr` });
     } catch (e) {
       process.stderr.write(`prts view: light ${name} (${spec}) skipped: ${String(e.stderr || e.message).trim()}\n`);
     }
@@ -177,8 +193,21 @@ function parseRange(header, size) {
   return { start, end };
 }
 
+// The response to a request that cannot be answered as asked, unless one is already under way
+// (then the connection is dropped).
+function fail(res, status, text) {
+  if (res.headersSent) return res.destroy();
+  res.writeHead(status, { "Content-Type": "text/plain" });
+  res.end(text + "\n");
+}
+
 function sendFile(req, res, file, type, throttle) {
-  const size = statSync(file).size;
+  let size;
+  try {
+    size = statSync(file).size;
+  } catch {
+    return fail(res, 404, "not found");
+  }
   const headers = { "Content-Type": type, "Accept-Ranges": "bytes", "Cache-Control": "no-store", "X-Content-Type-Options": "nosniff" };
   let start = 0;
   let end = size - 1;
@@ -198,7 +227,11 @@ function sendFile(req, res, file, type, throttle) {
   if (!throttle) headers["Content-Length"] = String(end - start + 1);
   res.writeHead(status, headers);
   if (req.method === "HEAD" || size === 0) return res.end();
-  if (!throttle) return createReadStream(file, { start, end }).pipe(res);
+  if (!throttle) {
+    const stream = createReadStream(file, { start, end });
+    stream.on("error", () => res.destroy());
+    return stream.pipe(res);
+  }
   // Throttled: a tenth of the rate every 100 ms, each slice its own HTTP chunk.
   const slice = Math.max(1, Math.floor(throttle / 10));
   const stream = createReadStream(file, { start, end, highWaterMark: slice });
@@ -216,25 +249,34 @@ export async function startServer(args) {
   const file = realpathSync(args.file);
   if (!statSync(file).isFile()) throw new Error(`${args.file}: not a regular file`);
   const cache = mkdtempSync(path.join(tmpdir(), "prts-view-"));
-  const lights = await makeLights({ ...args, file }, cache);
+  const removeCache = () => rmSync(cache, { recursive: true, force: true });
+  // Whatever ends the process (exit, an uncaught error, a signal handled below) removes it.
+  process.once("exit", removeCache);
+  let lights;
+  try {
+    lights = await makeLights({ ...args, file }, cache);
+  } catch (e) {
+    removeCache();
+    throw e;
+  }
   const root = args.root ?? viewer; // the tests serve a copy with planted symlinks
   const folders = servedFolders(root);
   const lightFiles = new Map(lights.map((l) => [l.map, path.join(cache, `${l.name}.exr`)]));
   const name = path.basename(args.file);
-  const server = createServer((req, res) => {
-    const url = new URL(req.url, "http://viewer.invalid");
+  const answer = (req, res) => {
+    // Origin-form only: "/path?query". An absolute-form target (http://host/path) would bypass the
+    // Host check below; authority-form (host:port) is CONNECT's; anything else is malformed.
+    if (typeof req.url !== "string" || !req.url.startsWith("/") || req.url.startsWith("//"))
+      return fail(res, 400, "bad request target");
     // A page elsewhere that points a DNS name at 127.0.0.1 must not read the file: on loopback
     // only loopback host names are answered.
     const host = (req.headers.host ?? "").replace(/:\d+$/, "");
-    if (args.host === "127.0.0.1" && !["127.0.0.1", "localhost", "[::1]"].includes(host)) {
-      res.writeHead(403);
-      return res.end("forbidden host\n");
-    }
+    if (args.host === "127.0.0.1" && !["127.0.0.1", "localhost", "[::1]"].includes(host)) return fail(res, 403, "forbidden host");
     if (req.method !== "GET" && req.method !== "HEAD") {
       res.writeHead(405, { Allow: "GET, HEAD" });
       return res.end();
     }
-    const p = url.pathname;
+    const p = req.url.split("?")[0];
     if (p === "/" || p === "/index.html") return sendFile(req, res, path.join(root, "page/index.html"), TYPES[".html"], 0);
     if (p === "/file.prts") return sendFile(req, res, file, "application/octet-stream", args.throttle);
     if (p === "/lights.json") {
@@ -243,18 +285,37 @@ export async function startServer(args) {
       return res.end(body);
     }
     if (lightFiles.has(p)) return sendFile(req, res, lightFiles.get(p), "application/octet-stream", 0);
-    const target = resolveRequest(req.url.split("?")[0], folders);
-    if (!target) {
-      res.writeHead(404, { "Content-Type": "text/plain" });
-      return res.end("not found\n");
-    }
+    const target = resolveRequest(p, folders);
+    if (!target) return fail(res, 404, "not found");
     sendFile(req, res, target, TYPES[path.extname(target)] ?? "application/octet-stream", 0);
+  };
+  const server = createServer((req, res) => {
+    try {
+      answer(req, res);
+    } catch (e) {
+      fail(res, 500, `internal error: ${e.message}`);
+    }
   });
-  await new Promise((resolve, reject) => {
-    server.once("error", reject);
-    server.listen(args.port, args.host, resolve);
+  // CONNECT (authority-form) is no request for this server; Node hands it over apart.
+  server.on("connect", (_, socket) => socket.end("HTTP/1.1 405 Method Not Allowed\r\nAllow: GET, HEAD\r\nConnection: close\r\n\r\n"));
+  // A request Node's parser cannot read at all: 400 on that connection, the server goes on.
+  server.on("clientError", (_, socket) => {
+    if (socket.writable) socket.end("HTTP/1.1 400 Bad Request\r\nConnection: close\r\n\r\n");
+    else socket.destroy();
   });
-  server.on("close", () => rmSync(cache, { recursive: true, force: true }));
+  try {
+    await new Promise((resolve, reject) => {
+      server.once("error", reject);
+      server.listen(args.port, args.host, resolve);
+    });
+  } catch (e) {
+    removeCache();
+    throw e;
+  }
+  server.on("close", () => {
+    removeCache();
+    process.removeListener("exit", removeCache);
+  });
   return server;
 }
 
@@ -271,9 +332,14 @@ if (process.argv[1] && realpathSync(process.argv[1]) === fileURLToPath(import.me
     const { port } = server.address();
     const shown = args.host.includes(":") ? `[${args.host}]` : args.host;
     console.log(`prts view: serving ${args.file} at http://${shown}:${port}/`);
-    const stop = () => server.close(() => process.exit(0));
+    // Open connections (a page still streaming) must not keep a stopped server alive.
+    const stop = () => {
+      server.close(() => process.exit(0));
+      server.closeAllConnections?.();
+    };
     process.on("SIGINT", stop);
     process.on("SIGTERM", stop);
+    process.on("SIGHUP", stop);
   } catch (e) {
     process.stderr.write(`prts view: error: ${e.message}\n`);
     process.exit(2);

@@ -224,6 +224,21 @@ test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, chan
   await page.close();
 });
 
+// One rule for --exposure auto (tools/view/render.h, SurfaceExposure): the surface's 95th
+// percentile of luminance. The page, with every cluster in, and prts render give the same number
+// for the same file and light.
+test("auto exposure is the one prts render chooses for the same file and light", async () => {
+  const url = await serve(bunny.path);
+  for (const [light, env] of [["file", "file"], ["studio", path.join(DATA, "studio.exr")]]) {
+    const { page } = await open(url, `size=${W}x${H}&panel=0&background=0&light=${light}`);
+    const shown = await page.evaluate(() => window.prtsViewer.exposure);
+    const png = path.join(dir, `auto-${light}.png`);
+    const rendered = JSON.parse(execFileSync(PRTS, ["render", bunny.path, "-o", png, "--env", env, "--size", `${W}x${H}`, "--json", "--quiet"]));
+    assert.ok(Math.abs(shown / rendered.exposure - 1) < 0.005, `${light}: page ${shown}, prts render ${rendered.exposure}`);
+    await page.close();
+  }
+});
+
 test("on a slow download the first cluster is drawn before the last byte arrives", async () => {
   // About 4 s for the file at this rate; the first cluster's bytes come in the first second.
   const rate = Math.ceil(bunny.bytes.length / 4);

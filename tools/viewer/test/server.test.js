@@ -3,7 +3,8 @@
 import { test, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, spawnSync } from "node:child_process";
-import { cpSync, mkdirSync, readFileSync, symlinkSync, writeFileSync } from "node:fs";
+import { cpSync, existsSync, mkdirSync, readFileSync, readdirSync, renameSync, symlinkSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import net from "node:net";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
@@ -84,9 +85,79 @@ test("traversal, absolute, encoded and backslashed paths are 404", async () => {
   ];
   for (const p of attempts) {
     const r = await raw(p);
-    assert.equal(r.status, 404, `${p}: ${r.status}`);
+    // 400 for targets that are not origin-form ("//etc/passwd", "http://..."), 404 for the rest.
+    assert.ok([400, 404].includes(r.status), `${p}: ${r.status}`);
     assert.ok(!r.body.includes("secret") && !r.body.includes("root:"), p);
   }
+});
+
+// Request lines that once ended the server (GET // threw in URL parsing, before the Host check):
+// each is answered, and the server answers the next request as before.
+test("malformed, absolute-form and authority-form targets are 400 and the server goes on", async () => {
+  const cases = [
+    ["GET", "//", 400], ["GET", "//file.prts", 400], ["GET", "http://127.0.0.1/file.prts", 400],
+    ["GET", "http://attacker.example/file.prts", 400], ["GET", "127.0.0.1:80", 400], ["CONNECT", "127.0.0.1:80", 405],
+    ["OPTIONS", "*", 400], ["GET", "file.prts", 400], ["GET", "/%", 404], ["GET", "/?", 200],
+  ];
+  for (const [method, target, status] of cases) {
+    const r = await raw(target, { method });
+    assert.equal(r.status, status, `${method} ${target}`);
+    assert.equal((await raw("/")).status, 200, `after ${method} ${target}`);
+  }
+});
+
+// A bounded property: 400 request targets of random bytes from an alphabet of the characters
+// that matter to URL parsing; every one gets an HTTP status (or, for what Node's parser refuses,
+// a closed connection) and the server still serves the page afterwards.
+test("random request targets never end the server", async () => {
+  let seed = 12345;
+  const next = () => (seed = (seed * 1103515245 + 12345) % 2147483648) / 2147483648;
+  const alphabet = ["/", "/", "%", "2e", "2f", "5c", "00", ".", "..", ":", "?", "#", "@", "[", "]", "\\", "a", "file.prts", "http:", "~", "%zz"];
+  for (let i = 0; i < 400; ++i) {
+    let target = next() < 0.8 ? "/" : "";
+    const n = 1 + Math.floor(next() * 8);
+    for (let k = 0; k < n; ++k) target += alphabet[Math.floor(next() * alphabet.length)];
+    const r = await raw(target).catch(() => ({ status: 0 }));
+    assert.ok(r.status === 0 || (r.status >= 200 && r.status < 600) || Number.isNaN(r.status), `${target}: ${r.status}`);
+  }
+  assert.equal((await raw("/")).status, 200);
+});
+
+test("a served file moved away is 404, and the server goes on", async () => {
+  const moving = bake(dir, "moving", BAKES.grey);
+  const s = await startServer({ file: moving.path, port: 0, host: "127.0.0.1", prts: PRTS, envs: [], throttle: 0 });
+  try {
+    const at = (p) => fetch(`http://127.0.0.1:${s.address().port}${p}`);
+    assert.equal((await at("/file.prts")).status, 200);
+    renameSync(moving.path, moving.path + ".moved");
+    assert.equal((await at("/file.prts")).status, 404);
+    assert.equal((await at("/")).status, 200);
+  } finally {
+    s.close();
+  }
+});
+
+test("the lights' temporary folder goes away however the server ends", async () => {
+  const folders = () => new Set(readdirSync(tmpdir()).filter((f) => f.startsWith("prts-view-")));
+  for (const signal of ["SIGTERM", "SIGINT", "SIGHUP"]) {
+    const before = folders();
+    const child = spawn("node", [path.join(viewer, "server/serve.js"), file.path, "--port", "0", "--prts", PRTS]);
+    const line = await new Promise((resolve) => child.stdout.once("data", (d) => resolve(d.toString())));
+    const url = /at (http:\/\/127\.0\.0\.1:\d+\/)/.exec(line)[1];
+    const made = [...folders()].filter((f) => !before.has(f));
+    assert.equal(made.length, 1, `${signal}: one folder made`);
+    // A request that once killed it, then the signal: it stops cleanly and removes its folder.
+    await fetch(url + "lights.json");
+    child.kill(signal);
+    assert.equal(await new Promise((resolve) => child.on("exit", resolve)), 0, signal);
+    assert.ok(!existsSync(path.join(tmpdir(), made[0])), `${signal}: ${made[0]} is left behind`);
+  }
+  // A server closed from its own process removes it too.
+  const before = folders();
+  const s = await startServer({ file: file.path, port: 0, host: "127.0.0.1", prts: PRTS, envs: [], throttle: 0 });
+  const made = [...folders()].filter((f) => !before.has(f));
+  await new Promise((resolve) => s.close(resolve));
+  assert.ok(made.length === 1 && !existsSync(path.join(tmpdir(), made[0])));
 });
 
 test("symlinks out of a served folder and directories are 404, never listed", async () => {
