@@ -281,19 +281,25 @@ Result<Scene> LoadScene(const std::string& source, const LoadOptions& options, L
   return BuildScene(std::move(raw), source, options, report);
 }
 
-void AddGroundPlane(Scene& scene, float scale, int cells) {
+void AddGroundPlane(Scene& scene, const GroundPlane& ground) {
+  const float scale = ground.scale;
+  const int cells = ground.cells;
   const Bounds b = ComputeBounds(scene.positions);
   const float cx = 0.5f * (b.lo[0] + b.hi[0]), cz = 0.5f * (b.lo[2] + b.hi[2]);
   const float half = 0.5f * scale * std::max(b.hi[0] - b.lo[0], b.hi[2] - b.lo[2]);
   const uint32_t object = uint32_t(scene.object_names.size());
   scene.object_names.push_back("ground");
+  if (ground.occluder || !scene.object_occluder.empty()) {
+    scene.object_occluder.resize(object, 0);
+    scene.object_occluder.push_back(ground.occluder);
+  }
   const uint32_t base = uint32_t(scene.vertex_count());
   for (int j = 0; j <= cells; ++j) {
     for (int i = 0; i <= cells; ++i) {
       scene.positions.insert(scene.positions.end(), {cx - half + 2 * half * float(i) / float(cells), b.lo[1],
                                                      cz - half + 2 * half * float(j) / float(cells)});
       scene.normals.insert(scene.normals.end(), {0.0f, 1.0f, 0.0f});
-      scene.albedo.insert(scene.albedo.end(), {0.8f, 0.8f, 0.8f});
+      scene.albedo.insert(scene.albedo.end(), ground.albedo.begin(), ground.albedo.end());
       scene.object_id.push_back(object);
     }
   }

@@ -2,6 +2,7 @@
 // first problem as a Status naming the file (and line, where there is one).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -84,8 +85,16 @@ Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes = kMaxM
 // An sRGB-encoded value in [0, 1] (a colour byte / 255) as linear.
 float SrgbToLinear(double encoded);
 
-// Appends a square ground plane under the scene (y = min y), sized `scale` times the scene's
-// horizontal extent and tessellated `cells` x `cells`, as a new object named "ground".
-void AddGroundPlane(Scene& scene, float scale = 3.0f, int cells = 10);
+// A square ground plane under the scene (at its lowest y), `scale` times its horizontal extent,
+// tessellated `cells` x `cells`, of `albedo`; an `occluder` ground shadows and reflects but is not
+// refined, measured or written (Scene::object_occluder).
+struct GroundPlane {
+  float scale = 3.0f;
+  int cells = 10;
+  std::array<float, 3> albedo = {0.8f, 0.8f, 0.8f};
+  bool occluder = false;
+};
+// Appends `ground` to `scene` as a new object named "ground".
+void AddGroundPlane(Scene& scene, const GroundPlane& ground = {});
 
 }  // namespace prt

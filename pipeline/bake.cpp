@@ -290,9 +290,20 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     return {};
   });
   // The file's STAT records the measurement, so compression follows it.
+  // Occluders are traced against to the end (bounces, the measurement) and then left out of what
+  // the bake gives: the file, its description and BakeResult hold the rest alone.
+  bool stripped = false;
+  const auto strip = [&] {
+    if (stripped || !mesh.has_occluders()) return;
+    Transfer visible;
+    mesh = WithoutOccluders(mesh, result.transfer, visible);
+    result.transfer = std::move(visible);
+    stripped = true;
+  };
   const auto compress = node("compress", [&]() -> Status {
-    PRT_ASSIGN_OR_RETURN(result.written, WriteBake(options, result, options.compress, options.output, progress,
-                                                   options.distribution));
+    strip();
+    PRT_ASSIGN_OR_RETURN(result.written, WriteBake(options, result, options.compress, options.output,
+                                                   progress, options.distribution));
     return {};
   });
 
@@ -334,6 +345,10 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   // Distributed, every process encodes its share of the clusters; the one with the file writes.
   if (options.output || (options.distribution && options.distribution->size() > 1)) {
     tbb::flow::make_edge(*last, *compress);
+    // It changes the mesh when it leaves occluders out, so nothing may still be reading it.
+    if (options.refine && (options.final_rays || options.bounces) && mesh.has_occluders())
+      tbb::flow::make_edge(*final_bvh, *compress);
+    if (options.refine && mesh.has_occluders()) tbb::flow::make_edge(*release, *compress);
     if (options.has_light()) tbb::flow::make_edge(*light, *compress);  // LGHT holds its projection
   }
   start.try_put(tbb::flow::continue_msg());
@@ -341,7 +356,15 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
 
   result.wall_seconds = state.Seconds();
   PRT_RETURN_IF_ERROR(state.failure());
-  if (options.final_rays) result.rays = options.refine ? result.final_rays_.get() : result.surface_rays.get();
+  const bool had_occluders = stripped || mesh.has_occluders();
+  strip();  // unless the compress node did
+  if (options.final_rays && had_occluders) {
+    // Renders see what the file holds: a BVH over the mesh without its occluders.
+    PRT_ASSIGN_OR_RETURN(result.final_rays_, RayScene::Build(mesh.positions, mesh.triangles));
+    result.rays = result.final_rays_.get();
+  } else if (options.final_rays) {
+    result.rays = options.refine ? result.final_rays_.get() : result.surface_rays.get();
+  }
   result.timeline = std::move(state).timeline();
   result.seconds = std::move(state).seconds();
   return result;

@@ -2,6 +2,7 @@
 // and what describe.h turns into META, STAT and the stats JSON.
 #pragma once
 
+#include <array>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -25,11 +26,21 @@ namespace prt {
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
 // in the stats.
 struct BakeSource {
-  std::string input;                  // the mesh
-  std::string env;                    // the environment
-  std::string env_centre;             // where a map's image centre looks (+x, -z); empty for built-ins
-  std::string output;                 // the .prts file
-  size_t degenerate_dropped = 0;      // triangles the loader dropped
+  std::string input;              // the mesh
+  std::string env;                // the environment
+  std::string env_centre;         // where a map's image centre looks (+x, -z); empty for built-ins
+  std::string output;             // the .prts file
+  size_t degenerate_dropped = 0;  // triangles the loader dropped
+  // A ground plane the tool put under the input (prtbake --ground, --ground-occluder), as io's
+  // GroundPlane describes it: recorded in the provenance, so that a reference render can put an
+  // occluding one back under the file's mesh.
+  struct Ground {
+    bool occluder = false;
+    float scale = 3;
+    int cells = 10;
+    std::array<float, 3> albedo = {0.8f, 0.8f, 0.8f};
+  };
+  std::optional<Ground> ground;
   std::vector<std::string> warnings;  // what the loader ignored in the input
 };
 
@@ -84,7 +95,7 @@ struct StageSpan {
 };
 
 struct BakeResult {
-  Scene scene;  // the final mesh
+  Scene scene;  // the final mesh, without its occluders (Scene::object_occluder)
   Transfer transfer;
   ShLight light;  // with BakeOptions::environment
   // Over the input mesh. Refinement does not move the surface (new vertices lie on their

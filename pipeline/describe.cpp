@@ -39,6 +39,11 @@ Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) 
                                        {"env", options.source.env},
                                        {"priority", PriorityName(priority)}};
   if (!options.source.env_centre.empty()) provenance["env_centre"] = options.source.env_centre;
+  if (const std::optional<BakeSource::Ground>& g = options.source.ground)
+    provenance["ground"] = {{"kind", g->occluder ? "occluder" : "mesh"},
+                            {"scale", g->scale},
+                            {"cells", g->cells},
+                            {"albedo", g->albedo}};
   if (const std::optional<Camera>& c = result.scene.camera)
     provenance["camera"] = {
         {"eye", c->eye}, {"target", c->target}, {"up", c->up}, {"fov_degrees", c->fov_degrees}};
@@ -137,7 +142,8 @@ Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& re
                                 Distribution* distribution) {
   const std::optional<BakedLight> light = DescribeLight(options, result);
   return WritePrts(result.scene, result.transfer, DescribeMetadata(options, result), compress,
-                   DescribeBake(options, result).dump(), out, progress, light ? &*light : nullptr, distribution);
+                   DescribeBake(options, result).dump(), out, progress, light ? &*light : nullptr,
+                   distribution);
 }
 
 Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const BakeResult& result,

@@ -39,8 +39,8 @@ nlohmann::ordered_json DescribeRun(const BakeOptions& options, const BakeResult&
 // The bake as a .prts file: its mesh and transfer through WritePrts with the META, LGHT and STAT
 // above, encoded with `compress`, written to the seekable `out` (a distributed bake: see WritePrts).
 Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& result,
-                                const CompressOptions& compress, std::FILE* out, const ProgressFn& progress = {},
-                                Distribution* distribution = nullptr);
+                                const CompressOptions& compress, std::FILE* out,
+                                const ProgressFn& progress = {}, Distribution* distribution = nullptr);
 // WriteBake into memory: the file's bytes.
 Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const BakeResult& result,
                                                const CompressOptions& compress);

@@ -16,7 +16,9 @@ constexpr size_t kChunk = 1 << 15;
 std::vector<double> CumulativeArea(const Scene& scene) {
   std::vector<double> cumulative(scene.triangle_count());
   double total = 0;
-  for (size_t t = 0; t < cumulative.size(); ++t) cumulative[t] = total += TriangleArea(scene, t);
+  // Occluders are not measured: no area, so no sample falls on them.
+  for (size_t t = 0; t < cumulative.size(); ++t)
+    cumulative[t] = total += scene.occluder_triangle(t) ? 0.0 : TriangleArea(scene, t);
   return cumulative;
 }
 

@@ -29,7 +29,7 @@ inline constexpr size_t kMaxMeasureSamples = size_t(1) << 26;
 
 // Where measurement samples [first, first + count) of `total` lie: sample i is in the triangle
 // where (i + 1/2) / total of the surface's cumulative area falls (`cumulative`, per triangle, as
-// CumulativeArea gives), at the R2 sequence's i-th point inside it.
+// CumulativeArea gives: occluders count no area), at the R2 sequence's i-th point inside it.
 struct SurfaceSamples {
   std::vector<uint32_t> triangle;
   std::vector<std::array<float, 3>> barycentrics;

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 
+#include "io/mesh_io.h"
 #include "pipeline/light.h"
 #include "prts/reader.h"
 #include "tests/fixtures.h"
@@ -173,6 +174,46 @@ TEST(Bake, MeasurementEqualsASampleBySampleSlowPath) {
   EXPECT_EQ(fast.transfer_rms, std::sqrt(tsum / double(samples)) / tscale);
   EXPECT_EQ(fast.radiance_max, rmax);
   EXPECT_GT(fast.transfer_rms, 0);
+}
+
+// An occluding ground shadows and reflects exactly as a baked one does: the sphere's own vertices
+// get the same bits either way, direct and bounced. But it is neither refined nor counted in the
+// budget nor written: the result and the file hold the sphere alone, refined to the budget.
+TEST(Bake, AnOccludingGroundShadowsButIsNotRefinedCountedOrWritten) {
+  const auto bake = [](bool occluder, size_t budget, int bounces) {
+    Result<Scene> scene = LoadScene("builtin:sphere");
+    if (!scene.ok()) return Result<BakeResult>(scene.status());
+    GroundPlane g;
+    g.occluder = occluder;
+    g.albedo = {0.9f, 0.5f, 0.2f};
+    AddGroundPlane(scene.value(), g);
+    BakeOptions o = DefaultBakeOptions(64, budget);
+    o.vertex_values = VertexValues::kPoint;
+    o.bounces = bounces;
+    return RunBake(std::move(scene).value(), o);
+  };
+  Result<Scene> sphere = LoadScene("builtin:sphere");
+  ASSERT_TRUE(sphere.ok());
+  const size_t n = sphere->vertex_count();
+  for (int bounces : {0, 1}) {
+    Result<BakeResult> mesh = bake(false, 0, bounces), occluder = bake(true, 0, bounces);
+    ASSERT_TRUE(mesh.ok() && occluder.ok());
+    ASSERT_EQ(occluder->scene.vertex_count(), n) << "the ground is not in the result";
+    EXPECT_EQ(occluder->scene.triangle_count(), sphere->triangle_count());
+    const size_t stride = mesh->transfer.stride();
+    EXPECT_EQ(0, std::memcmp(mesh->transfer.coeffs.data(), occluder->transfer.coeffs.data(), n * stride * 4))
+        << bounces << " bounces: the sphere's transfer differs";
+    EXPECT_NE(mesh->transfer.channels, 1) << "the ground's colour reaches the sphere";
+  }
+  // Refined to a budget: every triangle of it on the sphere, none written for the ground.
+  Result<BakeResult> refined = bake(true, 3000, 0);
+  ASSERT_TRUE(refined.ok()) << refined.status().message();
+  EXPECT_GE(refined->scene.triangle_count(), 3000u);
+  EXPECT_LT(refined->scene.triangle_count(), 3100u);
+  for (float y : refined->scene.positions) ASSERT_TRUE(std::isfinite(y));
+  const Bounds b = ComputeBounds(refined->scene.positions);
+  EXPECT_LT(b.hi[0] - b.lo[0], 2.01f) << "only the unit sphere is left";
+  ASSERT_NE(refined->rays, nullptr);
 }
 
 TEST(Bake, AWriteErrorFailsTheBakeWithItsMessage) {

@@ -25,7 +25,14 @@ bad_input)  # each bad flag or input: exit 2 and a message naming it, and no out
   expect_exit 2 "$prtbake" --env constant:x --quiet -o x.prts
   says "--env"
   expect_exit 2 "$prtbake" --budget 500 --estimator bogus --quiet -o x.prts
-  says "--estimator: estimator 'bogus'"
+  says "--estimator: 'bogus' is not one of relative | absolute | curvature | sampled"
+  # Checked even where the option would not be used (no --budget), and a near miss is named.
+  expect_exit 2 "$prtbake" --estimator samplde --quiet -o x.prts
+  says "did you mean sampled?"
+  expect_exit 2 "$prtbake" --budjet 500 --quiet -o x.prts
+  says "--budjet: did you mean --budget?"
+  expect_exit 2 "$prts" render x.prts -o x.png --view eror
+  says "did you mean error?"
   expect_exit 2 "$prtbake" --budget 500 --priority bogus --quiet -o x.prts
   says "--priority"
   expect_exit 2 "$prtbake" --transfer bogus --quiet -o x.prts
@@ -37,7 +44,7 @@ bad_input)  # each bad flag or input: exit 2 and a message naming it, and no out
   expect_exit 2 "$prtbake" --sh-bits 7 -o x.prts
   says "--sh-bits"
   expect_exit 2 "$prtbake" --vertex-values bogus --quiet -o x.prts
-  says "--vertex-values: vertex values 'bogus'"
+  says "--vertex-values: 'bogus' is not one of point | least-squares"
   expect_exit 2 "$prtbake" --lsq-density nan --quiet -o x.prts
   says "--lsq-density"
   test ! -e x.prts
@@ -421,6 +428,35 @@ PY
   : >empty.txt
   expect_exit 2 "$prtbake" --inputs-from empty.txt --out-dir none --rays 16 --quiet
   says "the batch has no inputs"
+  ;;
+real_assets)  # what a first user of real assets met: textures by Windows paths, glTF 1.0, counts, grounds
+  expect_exit 0 "$prtbake" --rays 16 --quiet -o a.prts
+  expect_exit 0 "$prts" render a.prts -o tex.png --size 16x16 --quiet  # any PNG will do as a texture
+  mkdir -p maps
+  mv tex.png maps/tex.png
+  printf 'newmtl m\nmap_Kd maps\\tex.png\n' >win.mtl
+  printf 'mtllib win.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 3/3 2/2\n' >win.obj
+  expect_exit 0 "$prtbake" win.obj --rays 16 -o win.prts --stats win.json
+  if grep -q "cannot be read" err.txt; then echo "map_Kd maps\\tex.png was not read" >&2; exit 1; fi
+  printf '{"asset": {"version": "1.0"}, "buffers": {"b": {"uri": "b.bin", "byteLength": 4}}}' >old.gltf
+  expect_exit 2 "$prtbake" old.gltf --rays 16 --quiet -o old.prts
+  says "glTF 1.0 is not supported (only glTF 2.0)"
+  expect_exit 0 "$prtbake" --budget=1.5k --rays 16 --quiet -o k.prts --stats k.json
+  /usr/bin/python3 -c 'import json; t = json.load(open("k.json"))["triangles"]; assert 1500 <= t < 1600, t'
+  expect_exit 2 "$prtbake" --budget 5x --rays 16 --quiet -o x.prts
+  says "expected a whole number such as 5000, 5k or 2.5M, got 5x"
+  # An occluding ground: every triangle of the budget on the asset, none of the ground in the file,
+  # and the reference render puts it back (its error stays as small as with the ground baked).
+  expect_exit 0 "$prtbake" builtin:sphere --ground-occluder --ground-albedo 0.2,0.6,0.2 --albedo 0.9,0.9,0.9 \
+    --budget 3000 --rays 64 --quiet -o occ.prts --stats occ.json
+  /usr/bin/python3 -c 'import json; j = json.load(open("occ.json")); assert 3000 <= j["triangles"] < 3100, j["triangles"]'
+  "$prts" info occ.prts --json | contains '"kind": *"occluder"'
+  "$prts" render occ.prts --view error --json --size 64x48 --quiet -o err.png >err.json
+  /usr/bin/python3 -c 'import json; e = json.load(open("err.json"))["error"]["rmse"]; assert e < 0.03, e'
+  expect_exit 2 "$prtbake" --ground-albedo 1,0,0 --rays 16 --quiet -o x.prts
+  says "--ground-albedo needs --ground or --ground-occluder"
+  expect_exit 2 "$prtbake" --ground --ground-occluder --rays 16 --quiet -o x.prts
+  says "one ground or the other"
   ;;
 *)
   echo "unknown case $case_name" >&2

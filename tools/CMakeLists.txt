@@ -3,7 +3,7 @@
 # of a bake (renderer, reference, error and density views, captions) that tools and tests share.
 add_library(prt_view STATIC view/render.cpp view/views.cpp view/figure.cpp)
 target_include_directories(prt_view PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(prt_view PUBLIC prt_pipeline PRIVATE prtbake_warnings)
+target_link_libraries(prt_view PUBLIC prt_pipeline prt_io PRIVATE nlohmann_json::nlohmann_json prtbake_warnings)
 
 add_library(prt_cli STATIC cli_common.cpp)
 target_include_directories(prt_cli PUBLIC ${PROJECT_SOURCE_DIR})

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cmath>
@@ -209,9 +210,82 @@ const Subcommand* Chosen(const std::vector<Subcommand>& commands) {
   return nullptr;
 }
 
+std::string Nearest(const std::string& word, const std::vector<std::string>& candidates) {
+  const auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+      size_t diagonal = row[0];
+      row[0] = i;
+      for (size_t j = 1; j <= b.size(); ++j) {
+        const size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+        diagonal = up;
+      }
+    }
+    return row[b.size()];
+  };
+  std::string best;
+  size_t best_distance = std::min<size_t>(3, std::max<size_t>(1, word.size() / 3)) + 1;
+  for (const std::string& c : candidates)
+    if (const size_t d = distance(word, c); d < best_distance) best = c, best_distance = d;
+  return best;
+}
+
+CLI::Validator Count() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double scale = 1;
+        std::string digits = text;
+        if (!digits.empty() && (digits.back() == 'k' || digits.back() == 'K')) scale = 1e3, digits.pop_back();
+        if (!digits.empty() && digits.back() == 'M') scale = 1e6, digits.pop_back();
+        char* end = nullptr;
+        const double value = digits.empty() ? NAN : std::strtod(digits.c_str(), &end) * scale;
+        if (digits.empty() || *end || !(value >= 0) || value > 1e18 || value != std::floor(value))
+          return "expected a whole number such as 5000, 5k or 2.5M, got " + text;
+        text = std::to_string(uint64_t(value));
+        return {};
+      },
+      "COUNT");
+}
+
+CLI::Validator OneOf(std::vector<std::string> choices) {
+  std::string joined;
+  for (const std::string& c : choices) joined += (joined.empty() ? "" : " | ") + c;
+  return CLI::Validator(
+      [choices, joined](std::string& text) -> std::string {
+        if (std::find(choices.begin(), choices.end(), text) != choices.end()) return {};
+        const std::string near = Nearest(text, choices);
+        return "'" + text + "' is not one of " + joined +
+               (near.empty() ? "" : "; did you mean " + near + "?");
+      },
+      "");
+}
+
 std::optional<int> ParseOrExit(CLI::App& app, int argc, char** argv, bool speak) {
   try {
     app.parse(argc, argv);
+  } catch (const CLI::ExtrasError& e) {
+    if (!speak) return 2;
+    // An option nobody registered: the nearest one that is, among the chosen subcommand's and the app's.
+    std::vector<std::string> names;
+    const CLI::App* chosen = &app;
+    for (const CLI::App* sub : app.get_subcommands()) chosen = sub;
+    for (const CLI::App* a : std::initializer_list<const CLI::App*>{&app, chosen})
+      for (const CLI::Option* o : a->get_options())
+        for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
+    std::string suggestion;
+    for (int i = 1; i < argc && suggestion.empty(); ++i) {
+      const std::string arg = argv[i];
+      if (arg.rfind("--", 0) != 0) continue;
+      const std::string flag = arg.substr(0, arg.find('='));
+      if (std::find(names.begin(), names.end(), flag) != names.end()) continue;
+      if (const std::string near = Nearest(flag, names); !near.empty())
+        suggestion = flag + ": did you mean " + near + "?";
+    }
+    const int code = app.exit(e);
+    if (!suggestion.empty()) std::fprintf(stderr, "%s\n", suggestion.c_str());
+    return code == 0 ? 0 : 2;
   } catch (const CLI::ParseError& e) {
     if (!speak) return e.get_exit_code() == 0 ? 0 : 2;
     return app.exit(e) == 0 ? 0 : 2;

@@ -43,6 +43,16 @@ CLI::Validator FiniteNumber();
 // Finite and > 0, resp. >= 0, saying so (CLI11's own print DBL_MAX's 309 digits).
 CLI::Validator PositiveNumber();
 CLI::Validator NonNegativeNumber();
+// A count given plainly or with a k (thousand) or M (million) suffix: 5000, 5k, 2.5M. Transforms
+// the text to the whole number; fails saying so otherwise (CLI11 alone said "not in range").
+CLI::Validator Count();
+// One of `choices`, checked when the command line is parsed whether or not the option it belongs
+// to is used; a near miss is suggested ("did you mean sampled?").
+CLI::Validator OneOf(std::vector<std::string> choices);
+// The one of `candidates` closest to `word` by edit distance, when close enough to be a slip (at
+// most a third of its letters, and at most 3), else empty.
+std::string Nearest(const std::string& word, const std::vector<std::string>& candidates);
+
 // A picture's file name: .png or .exr (any case), since those are the formats written.
 CLI::Validator ImageFile();
 

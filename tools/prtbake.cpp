@@ -54,7 +54,8 @@ struct Args {
   int threads = 0;
   uint64_t seed = kTransfer.seed;
   bool quiet = false;
-  bool ground = false;
+  bool ground = false, ground_occluder = false;
+  std::string ground_albedo;
   size_t budget = 0;
   double tolerance = 0;
   std::string estimator = prt::EstimatorName(kRefine.estimator);
@@ -73,16 +74,25 @@ struct Args {
   double max_memory_mib = 0;  // 0: 90% of physical memory
 };
 
-Status ParseAlbedo(const std::string& text, float out[3]) {
+Status ParseAlbedo(const std::string& flag, const std::string& text, float out[3]) {
   float v[3];
   char tail = 0;
   if (std::sscanf(text.c_str(), "%f,%f,%f%c", &v[0], &v[1], &v[2], &tail) != 3)
-    return prt::InvalidInput("--albedo " + text + ": expected R,G,B");
+    return prt::InvalidInput(flag + " " + text + ": expected R,G,B");
   for (int i = 0; i < 3; ++i) {
     if (!(v[i] >= 0 && v[i] <= 1))
-      return prt::InvalidInput("--albedo " + text + ": components must be in [0, 1]");
+      return prt::InvalidInput(flag + " " + text + ": components must be in [0, 1]");
     out[i] = v[i];
   }
+  return Status::Ok();
+}
+
+// --albedo: every vertex of the scene so far.
+Status PaintAlbedo(const std::string& text, prt::Scene& scene) {
+  float albedo[3];
+  PRT_RETURN_IF_ERROR(ParseAlbedo("--albedo", text, albedo));
+  for (size_t v = 0; v < scene.vertex_count(); ++v)
+    for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
   return Status::Ok();
 }
 
@@ -151,12 +161,24 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
   PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, {}, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
   options.source.warnings = report.warnings;
-  if (args.ground) prt::AddGroundPlane(scene);
-  if (!args.albedo.empty()) {
-    float albedo[3];
-    PRT_RETURN_IF_ERROR(ParseAlbedo(args.albedo, albedo));
-    for (size_t v = 0; v < scene.vertex_count(); ++v)
-      for (int c = 0; c < 3; ++c) scene.albedo[3 * v + c] = albedo[c];
+  if (args.ground && args.ground_occluder)
+    return prt::InvalidInput("--ground and --ground-occluder: one ground or the other");
+  if (!args.ground_albedo.empty() && !args.ground && !args.ground_occluder)
+    return prt::InvalidInput("--ground-albedo needs --ground or --ground-occluder");
+  if (args.ground || args.ground_occluder) {
+    prt::GroundPlane g;
+    g.occluder = args.ground_occluder;
+    if (!args.ground_albedo.empty()) {
+      float rgb[3];
+      PRT_RETURN_IF_ERROR(ParseAlbedo("--ground-albedo", args.ground_albedo, rgb));
+      std::copy_n(rgb, 3, g.albedo.begin());
+    }
+    // The asset's own albedo first (--albedo), so that the ground keeps its own.
+    if (!args.albedo.empty()) PRT_RETURN_IF_ERROR(PaintAlbedo(args.albedo, scene));
+    prt::AddGroundPlane(scene, g);
+    options.source.ground = prt::BakeSource::Ground{g.occluder, g.scale, g.cells, g.albedo};
+  } else if (!args.albedo.empty()) {
+    PRT_RETURN_IF_ERROR(PaintAlbedo(args.albedo, scene));
   }
   if (light) {
     options.projected_light = *light;
@@ -465,6 +487,14 @@ const CLI::Validator kWholeUint64(
     },
     "UINT64");
 
+// The names of `values`, as `name` gives them.
+template <class T, size_t N>
+std::vector<std::string> Names(const T (&values)[N], const char* (*name)(T)) {
+  std::vector<std::string> out;
+  for (T v : values) out.push_back(name(v));
+  return out;
+}
+
 std::string EstimatorChoices() {
   std::string s;
   for (prt::Estimator e : prt::kEstimators)
@@ -507,7 +537,9 @@ int main(int argc, char** argv) {
                  "rays per vertex above its horizon (the shared direction set holds twice as many)")
       ->check(CLI::Range(prt::kMinRays, prt::kMaxRays))
       ->capture_default_str();
-  app.add_option("--transfer", args.transfer, "transfer mode: unshadowed | shadowed")->capture_default_str();
+  app.add_option("--transfer", args.transfer, "transfer mode: unshadowed | shadowed")
+      ->check(prt::OneOf({"unshadowed", "shadowed"}))
+      ->capture_default_str();
   app.add_option("--bounces", args.bounces,
                  "interreflection passes added to the shadowed transfer of the final mesh (colour bleeds "
                  "with coloured albedo)")
@@ -516,15 +548,20 @@ int main(int argc, char** argv) {
   app.add_option("--refine-on", args.refine_on,
                  "with --bounces: refine where the direct transfer changes (then bounce the final mesh) or "
                  "where the total does (twice the refinement's rays; docs/METHOD.md section 8)")
-      ->check(CLI::IsMember({"direct", "total"}))
+      ->check(prt::OneOf({"direct", "total"}))
       ->capture_default_str();
   app.add_option("--albedo", args.albedo, "R,G,B in [0,1]: replaces the albedo of every vertex");
   app.add_option("--env", args.env, "lighting: sky | constant:V | FILE.exr (2:1 lat-long, +y up)")
       ->capture_default_str();
   app.add_option("--env-centre", args.env_centre, prt::kEnvCentreHelp)
-      ->check(CLI::IsMember({"+x", "-z"}))
+      ->check(prt::OneOf({"+x", "-z"}))
       ->capture_default_str();
-  app.add_flag("--ground", args.ground, "add a ground plane under the input mesh");
+  app.add_flag("--ground", args.ground,
+               "add a ground plane under the input mesh, baked, refined and written with it");
+  app.add_flag("--ground-occluder", args.ground_occluder,
+               "add a ground plane that only shadows and reflects: not refined, not in --budget, not written "
+               "(the file holds the asset alone; its provenance records the ground for reference renders)");
+  app.add_option("--ground-albedo", args.ground_albedo, "R,G,B of the ground plane (default 0.8,0.8,0.8)");
   app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)")
       ->check(prt::ImageFile());
   app.add_option("--camera", args.camera, "--render's camera: auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")
@@ -542,12 +579,14 @@ int main(int argc, char** argv) {
   app.add_option(
          "--budget", args.budget,
          "refine until the mesh has this many triangles (without --budget or --tolerance nothing is refined)")
+      ->transform(prt::Count())
       ->check(CLI::Range(size_t(1), size_t(1) << 31));
   app.add_option("--tolerance", args.tolerance,
                  "refine until every triangle's error (relative to the largest |t|) is at most this; with "
                  "'sampled' it bounds the radiance error under any unit-power light")
       ->check(prt::PositiveNumber());
   app.add_option("--estimator", args.estimator, "edge error estimate: " + EstimatorChoices())
+      ->check(prt::OneOf(Names(prt::kEstimators, prt::EstimatorName)))
       ->capture_default_str();
   app.add_flag("--uniform", args.uniform, "refine by triangle area only (the uniform baseline)");
   app.add_option("--min-edge", args.min_edge,
@@ -559,15 +598,18 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--measure", args.measure,
                  "measure interpolation error at N area-distributed points (stats: error)")
+      ->transform(prt::Count())
       ->check(CLI::Range(size_t(1), prt::kMaxMeasureSamples));
   app.add_option(
          "--priority", args.priority,
          "queue order: error-area (error x sqrt(area), lowers RMS error fastest) or error (the paper's)")
+      ->check(prt::OneOf({std::begin(prt::kPriorityNames), std::end(prt::kPriorityNames)}))
       ->capture_default_str();
   app.add_flag("--wireframe", args.wireframe, "draw the mesh's edges over --render");
   app.add_option("--vertex-values", args.vertex_values,
                  "point (the traced value at each vertex) | least-squares (the values whose interpolation "
                  "fits samples over the whole surface best, docs/METHOD.md)")
+      ->check(prt::OneOf({std::begin(prt::kVertexValuesNames), std::end(prt::kVertexValuesNames)}))
       ->capture_default_str();
   app.add_option("--lsq-density", args.lsq_density,
                  "least-squares interior samples per triangle of mean area (at least one per triangle)")

@@ -103,4 +103,36 @@ void SurfaceAttributes(const Scene& scene, size_t t, const float b[3], float pos
     normal[a] = len > 0 ? normal[a] / len : scene.normals[3 * size_t(corner[0]) + a];
 }
 
+bool Scene::has_occluders() const {
+  return std::any_of(object_occluder.begin(), object_occluder.end(), [](uint8_t o) { return o != 0; });
+}
+
+Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer) {
+  Scene out;
+  out.object_names = scene.object_names;
+  out.camera = scene.camera;
+  visible_transfer = transfer;
+  visible_transfer.coeffs.clear();
+  const size_t stride = transfer.stride();
+  std::vector<uint32_t> renumbered(scene.vertex_count(), UINT32_MAX);
+  for (size_t t = 0; t < scene.triangle_count(); ++t) {
+    if (scene.occluder_triangle(t)) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = scene.triangles[3 * t + size_t(k)];
+      if (renumbered[v] == UINT32_MAX) {
+        renumbered[v] = uint32_t(out.vertex_count());
+        for (const auto& [from, to] :
+             {std::pair{&scene.positions, &out.positions}, std::pair{&scene.normals, &out.normals},
+              std::pair{&scene.albedo, &out.albedo}})
+          to->insert(to->end(), from->begin() + 3 * v, from->begin() + 3 * v + 3);
+        out.object_id.push_back(scene.object_id[v]);
+        visible_transfer.coeffs.insert(visible_transfer.coeffs.end(), transfer.vertex(v),
+                                       transfer.vertex(v) + stride);
+      }
+      out.triangles.push_back(renumbered[v]);
+    }
+  }
+  return out;
+}
+
 }  // namespace prt

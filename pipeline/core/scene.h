@@ -34,11 +34,21 @@ struct Scene {
   // Per triangle, 3 vertex ids, counter-clockwise seen from the side the normals face.
   std::vector<uint32_t> triangles;
   std::vector<std::string> object_names;  // indexed by object id
-  std::optional<Camera> camera;           // the view the scene comes with, if any (a built-in's)
+  // Per object (empty: none): 1 when the object only occludes. It shadows and reflects light onto
+  // the rest, but is not refined, measured or written: a ground the asset stands on.
+  std::vector<uint8_t> object_occluder;
+  std::optional<Camera> camera;  // the view the scene comes with, if any (a built-in's)
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
+  bool has_occluders() const;
+  // Whether triangle t belongs to an occluder object (its first corner's object).
+  bool occluder_triangle(size_t t) const {
+    const uint32_t object = object_id[triangles[3 * t]];
+    return object < object_occluder.size() && object_occluder[object];
+  }
 };
+
 
 // A transfer holds one channel (grey albedo everywhere) or three (RGB).
 inline constexpr int kMaxChannels = 3;
@@ -69,6 +79,10 @@ double LargestNorm(const Transfer& transfer);
 inline uint64_t PairKey(uint32_t a, uint32_t b) {
   return a < b ? uint64_t(a) << 32 | b : uint64_t(b) << 32 | a;
 }
+
+// The part of `scene` that is written (every object but the occluders) and its vertices' rows of
+// `transfer`, renumbered in order. Returns the scene and fills `visible_transfer`.
+Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer);
 
 // Axis-aligned bounds of the scene's vertices; `diagonal` is 0 for an empty scene.
 struct Bounds {

@@ -82,6 +82,8 @@ class Refiner {
   const float* Pos(uint32_t v) const { return &scene_.positions[3 * size_t(v)]; }
   double Area(uint32_t t) const { return TriangleArea(scene_, t); }
   bool Sampled() const { return !options_.uniform && options_.estimator == Estimator::kSampled; }
+  // The triangles the budget counts: all but the occluders'.
+  size_t Counted() const { return scene_.triangle_count() - occluder_triangles_; }
 
   const RefineOptions options_;
   const double min_edge_;
@@ -106,6 +108,7 @@ class Refiner {
   FlatTable<uint32_t> sample_of_;
   std::vector<float> samples_;
   RefineStats stats_;
+  size_t occluder_triangles_ = 0;
 };
 
 Refiner::Refiner(const RefineOptions& options, Scene& scene)
@@ -145,7 +148,8 @@ void Refiner::AddEdgePoint(const float p[3], uint32_t a, uint32_t b, std::span<c
 }
 
 bool Refiner::Splittable(uint32_t t) const {
-  if (bisection_.frozen(t) || bisection_.depth(t) >= options_.max_depth) return false;
+  if (bisection_.frozen(t) || bisection_.depth(t) >= options_.max_depth || scene_.occluder_triangle(t))
+    return false;
   return bisection_.LongestEdgeLength2(t) >= min_edge_ * min_edge_;
 }
 
@@ -250,7 +254,11 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
   stats_.seconds_splitting += t.Seconds();
 
   // A budget the mesh already meets refines nothing: no midpoint is worth tracing.
-  if (options_.budget && scene_.triangle_count() >= options_.budget) return stats_;
+  // Occluders are never split, and the budget is the rest's.
+  occluder_triangles_ = 0;
+  for (size_t tri = 0; tri < scene_.triangle_count(); ++tri)
+    occluder_triangles_ += scene_.occluder_triangle(tri);
+  if (options_.budget && Counted() >= options_.budget) return stats_;
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t.Restart();
@@ -261,8 +269,8 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
   stats_.seconds_scoring += t.Seconds();
 
   const size_t budget = options_.budget ? options_.budget : SIZE_MAX;
-  const size_t initial = scene_.triangle_count();
-  while (!queue_.empty() && scene_.triangle_count() < budget) {
+  const size_t initial = Counted();
+  while (!queue_.empty() && Counted() < budget) {
     ++stats_.rounds;
     // A batch proportional to the queue, so rounds stay few while the queue is large and the
     // order stays close to strict worst-first as it drains.
@@ -279,7 +287,7 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
     stats_.seconds_queue += t.Seconds();
     t.Restart();
     for (const QueueEntry& e : popped) {
-      if (scene_.triangle_count() >= budget) {
+      if (Counted() >= budget) {
         queue_.push(e);  // keep it for a later call's accounting; the loop ends below
         break;
       }
@@ -298,13 +306,11 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
     Score(touched);
     stats_.seconds_scoring += t.Seconds();
     if (call.progress) {
-      const size_t goal =
-          options_.budget ? budget - initial : scene_.triangle_count() - initial + queue_.size();
-      call.progress("refine", std::min(goal, scene_.triangle_count() - initial), goal);
+      const size_t goal = options_.budget ? budget - initial : Counted() - initial + queue_.size();
+      call.progress("refine", std::min(goal, Counted() - initial), goal);
     }
   }
-  if (options_.budget && scene_.triangle_count() > options_.budget)
-    stats_.overshoot = scene_.triangle_count() - options_.budget;
+  if (options_.budget && Counted() > options_.budget) stats_.overshoot = Counted() - options_.budget;
   stats_.splits = bisection_.splits();
   stats_.refused_splits = bisection_.refused_splits();
   return stats_;

@@ -39,7 +39,7 @@ inline constexpr double kDefaultMinEdgeFraction = 1e-3;
 inline constexpr int kMaxDepth = 60;
 
 struct RefineOptions {
-  size_t budget = 0;     // stop once the mesh has at least this many triangles (0: no limit)
+  size_t budget = 0;     // stop once the mesh has at least this many triangles, occluders' aside (0: no limit)
   double tolerance = 0;  // stop once every triangle's error is at most this (0: none); relative
                          // to the scene's largest |t| for every estimator
   Estimator estimator = Estimator::kSampled;

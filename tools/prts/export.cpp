@@ -68,7 +68,7 @@ Command AddExport(CLI::App& prts, Shared& shared) {
   cmd->add_option("--light-rotate", a->light_rotate, "YAW[,PITCH] in degrees, as prts render")
       ->capture_default_str();
   cmd->add_option("--env-centre", a->env_centre, prt::kEnvCentreHelp)
-      ->check(CLI::IsMember({"+x", "-z"}))
+      ->check(prt::OneOf({"+x", "-z"}))
       ->capture_default_str();
   cmd->add_option("--threads", shared.threads, "decoding threads (0: all cores)");
   return {cmd, [=, &shared] { return Export(a->path, a->output, *a, shared.threads); }};

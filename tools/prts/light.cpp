@@ -128,7 +128,7 @@ Command AddLight(CLI::App& prts, Shared&) {
       "light", "an environment's SH coefficients as a runtime multiplies them with the transfer (--json)");
   cmd->add_option("env", a->env, "sky | constant:V | FILE.exr (2:1 lat-long, +y up)")->required();
   cmd->add_option("--env-centre", a->env_centre, prt::kEnvCentreHelp)
-      ->check(CLI::IsMember({"+x", "-z"}))
+      ->check(prt::OneOf({"+x", "-z"}))
       ->capture_default_str();
   cmd->add_option("--lmax", a->lmax, "highest band (default 3; 2 in an engine's convention)")
       ->check(CLI::Range(0, 7));
@@ -138,11 +138,11 @@ Command AddLight(CLI::App& prts, Shared&) {
          "--convention", a->convention,
          "prtbake (FORMAT.md) | three (SphericalHarmonics3, LightProbe) | unity (SphericalHarmonicsL2) | "
          "filament (IndirectLight irradiance)")
-      ->check(CLI::IsMember({"prtbake", "three", "unity", "filament"}))
+      ->check(prt::OneOf({"prtbake", "three", "unity", "filament"}))
       ->capture_default_str();
   cmd->add_option("--unity-mirror", a->unity_mirror,
                   "the axis Unity's importer negated: x (FBX, glTFast) or z")
-      ->check(CLI::IsMember({"x", "z"}))
+      ->check(prt::OneOf({"x", "z"}))
       ->capture_default_str();
   cmd->add_flag("--json", a->json, "print JSON on stdout");
   cmd->add_option("--image", a->image,

@@ -84,6 +84,7 @@ Command AddRender(CLI::App& prts, Shared& shared) {
   cmd->add_option("file", a->path, ".prts file")->required();
   AddViewOptions(*cmd, *a, shared);
   cmd->add_option("--view", a->view, "radiance | error (against the reference) | density (vertices per area)")
+      ->check(prt::OneOf({"radiance", "error", "density"}))
       ->capture_default_str();
   cmd->add_flag("--wireframe", a->wireframe, "draw the mesh's edges");
   cmd->add_flag("--reference", a->reference,

@@ -134,7 +134,7 @@ void AddViewOptions(CLI::App& cmd, ViewArgs& view, Shared& shared) {
          "+y up)")
       ->capture_default_str();
   cmd.add_option("--env-centre", view.env_centre, prt::kEnvCentreHelp)
-      ->check(CLI::IsMember({"+x", "-z"}))
+      ->check(prt::OneOf({"+x", "-z"}))
       ->capture_default_str();
   cmd.add_option("--light-rotate", view.light_rotate,
                  "YAW[,PITCH] in degrees: rotates the lighting, not the mesh")

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
+#include "io/mesh_io.h"
 #include "pipeline/compress/compress.h"
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
@@ -35,20 +37,48 @@ Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const Ray
   return RenderRadiance(scene, rays, VertexRadiance(transfer, light.light), &light.env, o);
 }
 
+std::optional<GroundPlane> OccludingGround(const PrtsInfo& info) {
+  const nlohmann::json p = nlohmann::json::parse(info.meta.provenance, nullptr, false);
+  if (!p.is_object() || !p.contains("ground") || !p["ground"].is_object()) return std::nullopt;
+  const nlohmann::json& g = p["ground"];
+  if (g.value("kind", "") != "occluder") return std::nullopt;
+  GroundPlane ground;
+  ground.occluder = true;
+  if (g.contains("scale") && g["scale"].is_number())
+    ground.scale = std::clamp(g["scale"].get<float>(), 0.01f, 100.0f);
+  if (g.contains("cells") && g["cells"].is_number_integer())
+    ground.cells = std::clamp(g["cells"].get<int>(), 1, 1000);
+  if (g.contains("albedo") && g["albedo"].is_array() && g["albedo"].size() == 3)
+    for (int c = 0; c < 3; ++c)
+      if (g["albedo"][c].is_number()) ground.albedo[c] = std::clamp(g["albedo"][c].get<float>(), 0.0f, 1.0f);
+  return ground;
+}
+
 Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress) {
   const Metadata& meta = info.meta;
   const TransferOptions t = TransferOptionsOf(meta);
-  const TransferContext ctx = MakeTransferContext(t, &rays, meta.ray_offset, int(meta.channels));
+  // A bake over an occluding ground (prtbake --ground-occluder) wrote the asset alone and recorded
+  // the ground: it is put back for the transfer's rays, not the camera's.
+  Scene traced = scene;
+  std::unique_ptr<RayScene> traced_rays;
+  if (const std::optional<GroundPlane> ground = OccludingGround(info)) {
+    AddGroundPlane(traced, *ground);
+    Result<std::unique_ptr<RayScene>> built = RayScene::Build(traced.positions, traced.triangles);
+    if (built.ok()) traced_rays = std::move(built).value();
+  }
+  const RayScene& transfer_rays = traced_rays ? *traced_rays : rays;
+  const TransferContext ctx = MakeTransferContext(t, &transfer_rays, meta.ray_offset, int(meta.channels));
   // With N bounces a point's transfer is its direct transfer plus one gather from T^(N-1), the
   // total through N - 1 bounces (the passes are linear), which is traced here on the file's own
-  // vertices so the reference does not lean on the transfer it is checking.
+  // vertices (and the ground's) so the reference does not lean on the transfer it is checking.
   Transfer through;
-  const GatherSource source{&scene, &rays, &through};
+  const GatherSource source{&traced, &transfer_rays, &through};
   if (info.bounces > 0) {
     const StageCall call{.progress = progress};
-    ComputeTransfer(ctx, scene, 0, through, call);
-    if (Result<BounceStats> s = AddBounces(ctx, rays, scene, int(info.bounces) - 1, through, call); !s.ok())
+    ComputeTransfer(ctx, traced, 0, through, call);
+    if (Result<BounceStats> s = AddBounces(ctx, transfer_rays, traced, int(info.bounces) - 1, through, call);
+        !s.ok())
       std::abort();  // unreachable: `through` was just traced without bounces
   }
   const GatherSource* gather = info.bounces > 0 ? &source : nullptr;

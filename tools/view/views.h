@@ -3,8 +3,10 @@
 // colour-mapped pictures.
 #pragma once
 
+#include <optional>
 #include <string>
 
+#include "io/mesh_io.h"
 #include "pipeline/transfer/transfer.h"
 #include "prts/format.h"
 #include "prts/reader.h"
@@ -36,6 +38,10 @@ Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const Ray
 // nearest hits (PointGather) from T^(N-1): the direct transfer plus N - 1 bounce passes, traced
 // first on the file's vertices. So it checks how the final transfer interpolates across
 // triangles, not the N - 1 passes it shares with the bake (docs/METHOD.md section 8).
+// The occluding ground a file was baked over (its provenance's "ground" of kind "occluder", which
+// prtbake --ground-occluder records), or none.
+std::optional<GroundPlane> OccludingGround(const PrtsInfo& info);
+
 Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress = {});
 
