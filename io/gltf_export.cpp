@@ -36,7 +36,7 @@ struct GlbBuilder {
 }  // namespace
 
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<float>& colours, bool quantize) {
+                     const std::vector<float>& colours, bool quantize, const GlbLight* light) {
   const size_t n = scene.vertex_count();
   if (n == 0 || scene.triangle_count() == 0) return InvalidInput(path + ": nothing to export (empty mesh)");
   GlbBuilder b;
@@ -146,6 +146,21 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
       {"bufferViews", b.views},
       {"accessors", b.accessors}};
   if (quantize) gltf["extensionsRequired"] = {"KHR_mesh_quantization"};
+  if (light) {
+    const int count = light->light.coeff_count();
+    const auto channel = [&](int c) {
+      return std::vector<float>(light->light.coeffs.begin() + c * count,
+                                light->light.coeffs.begin() + (c + 1) * count);
+    };
+    gltf["asset"]["extras"]["prt_light"] = {
+        {"source", light->source},
+        {"lmax", light->light.lmax},
+        {"r", channel(0)},
+        {"g", channel(1)},
+        {"b", channel(2)},
+        {"exposure", light->exposure},
+        {"convention", "this file's SH (prt_sh): dot it with _T* per channel for the exit radiance"}};
+  }
   std::string json = gltf.dump();
   json.resize((json.size() + 3) / 4 * 4, ' ');
 

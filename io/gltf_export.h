@@ -5,7 +5,8 @@
 // - the exit transfer coefficients as application-specific attributes, four per VEC4 float
 //   accessor in coefficient order k = l(l+1)+m: _T0 (k 0-3), _T1 (k 4-7), ... for one channel,
 //   or _TR0.., _TG0.., _TB0.. for three; the last group is padded with zeros;
-// - triangles as 32-bit indices. The asset's `extras` record lmax, channels and the SH convention.
+// - triangles as 32-bit indices. The asset's `extras` record lmax, channels, the SH convention and
+//   the light that goes with the transfer (prt_light).
 // three.js's GLTFLoader lower-cases application-specific attribute names: _T0 arrives as _t0.
 #pragma once
 
@@ -13,10 +14,20 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/environment.h"
 #include "pipeline/core/scene.h"
 #include "prts/status.h"
 
 namespace prt {
+
+// What the glb says about the light beside the transfer, in the asset's extras (prt_light): the
+// light the colours were made with, in this format's SH convention, which is the light a runtime
+// dots with _T* (L = l . t per channel), and the exposure the colours have.
+struct GlbLight {
+  std::string source;  // sky, constant:V or the map's name
+  ShLight light;
+  float exposure = 1;
+};
 
 // `colours` holds 3 linear floats in [0, 1] per vertex (COLOR_0). Written atomically.
 // `quantize`: KHR_mesh_quantization (required by the file): positions as normalized 16-bit integers
@@ -25,6 +36,6 @@ namespace prt {
 // normalized bytes; colours as normalized 16-bit; 16-bit indices when they fit. The transfer stays
 // float. About half the bytes of the geometry; three.js's GLTFLoader reads it as is.
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<float>& colours, bool quantize = false);
+                     const std::vector<float>& colours, bool quantize = false, const GlbLight* light = nullptr);
 
 }  // namespace prt

@@ -58,11 +58,11 @@ add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_
                                           $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
 # The web viewer (tools/viewer): its .prts reader against prts export and prts verify, the server,
 # and the page in a real browser.
-foreach(suite reader damage sh server browser)
+foreach(suite reader damage sh server browser gltf)
   add_test(NAME viewer.${suite} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh $<TARGET_FILE:prtbake>
                                         $<TARGET_FILE:prts_tool> ${suite})
 endforeach()
-set_tests_properties(viewer.browser PROPERTIES TIMEOUT 400)
+set_tests_properties(viewer.browser viewer.gltf PROPERTIES TIMEOUT 400)
 # Distributed baking: prtbake under mpirun, byte-identical to one process (tests/mpi_test.sh).
 find_program(MPIRUN mpirun)
 if(MPI_CXX_FOUND AND MPIRUN)

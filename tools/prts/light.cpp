@@ -25,11 +25,16 @@ const char* Meaning(const std::string& convention) {
   if (convention == "prtbake")
     return "radiance SH, FORMAT.md's SH convention 1: exit radiance L = sum_k l_k t_k per channel";
   if (convention == "three")
-    return "radiance SH for three.js SphericalHarmonics3 or LightProbe.sh (no Condon-Shortley phase)";
+    return "a probe for three.js's own objects: SphericalHarmonics3 or LightProbe.sh (no Condon-Shortley "
+           "phase); "
+           "not the light to dot with a bake's transfer";
   if (convention == "unity")
-    return "Unity SphericalHarmonicsL2 (irradiance / pi, premultiplied by the basis constants, mirrored "
-           "frame)";
-  return "Filament IndirectLight irradiance (irradiance / pi, premultiplied; cmgen --sh-shader)";
+    return "a probe for Unity's own objects: SphericalHarmonicsL2 (irradiance / pi, premultiplied by the "
+           "basis "
+           "constants, mirrored frame); not the light to dot with a bake's transfer";
+  return "a probe for Filament's own objects: IndirectLight irradiance (irradiance / pi, premultiplied; "
+         "cmgen "
+         "--sh-shader); not the light to dot with a bake's transfer";
 }
 
 // The environment resampled onto a +x-centred lat-long grid of width x width/2 (three.js's
@@ -95,6 +100,12 @@ int Light(const LightArgs& a) {
       channels[c].assign(ours, ours + count);
     }
   }
+  // The engines' conventions are probes; the mistake they invite is dotting one with the transfer.
+  if (engine)
+    std::fprintf(stderr,
+                 "prts light: note: the %s convention is a probe for that engine's own objects; a bake's "
+                 "transfer (.prts, the glb's _T*) is lit by the default convention (docs/ENGINES.md)\n",
+                 a.convention.c_str());
   if (a.json) {
     ordered_json report = {{"env", a.env},
                            {"env_centre", a.env_centre},

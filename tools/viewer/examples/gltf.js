@@ -1,0 +1,55 @@
+// The smallest three.js integration of a prtbake glb (prts export): GLTFLoader, a shader that dots
+// the light with the transfer per vertex, and the light the glb carries. README.md beside this file
+// gives the conventions it follows. Query: ?file=URL&size=WxH&camera=EYE,TARGET,UP,FOV&exposure=E
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+
+const q = new URLSearchParams(location.search);
+const [w, h] = (q.get("size") ?? "640x480").split("x").map(Number);
+const gltf = await new GLTFLoader().loadAsync(q.get("file"));
+const extras = gltf.parser.json.asset.extras;
+const { lmax, r, g, b } = extras.prt_light; // this format's SH, the light that goes with _T*
+const channels = extras.prt_channels, groups = Math.ceil((extras.prt_lmax + 1) ** 2 / 4);
+const names = channels === 1 ? [""] : ["r", "g", "b"];
+// Four coefficients per vec4 attribute, as the glb groups them; the light zero-padded to match.
+const padded = (l) => Array.from({ length: 4 * groups }, (_, i) => (i < (lmax + 1) ** 2 ? l[i] : 0));
+const light = [r, g, b].flatMap((l) => {
+  const p = padded(l);
+  return Array.from({ length: groups }, (_, k) => new THREE.Vector4(...p.slice(4 * k, 4 * k + 4)));
+});
+const attrs = names.flatMap((n) => Array.from({ length: groups }, (_, k) => `_t${n}${k}`));
+const sum = (c) => Array.from({ length: groups }, (_, k) => `dot(uLight[${c * groups + k}], _t${names[channels === 1 ? 0 : c]}${k})`).join(" + ");
+const material = new THREE.ShaderMaterial({
+  glslVersion: THREE.GLSL3,
+  uniforms: { uLight: { value: light }, uExposure: { value: Number(q.get("exposure") ?? 1) } },
+  vertexShader: `${attrs.map((a) => `in vec4 ${a};`).join("\n")}
+uniform vec4 uLight[${3 * groups}];
+out vec3 vRadiance;
+void main() {
+  vRadiance = vec3(${sum(0)}, ${sum(1)}, ${sum(2)});
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`,
+  // prts render's tone curve: exposure, Narkowicz's ACES fit, sRGB.
+  fragmentShader: `precision highp float;
+in vec3 vRadiance;
+uniform float uExposure;
+out vec4 colour;
+void main() {
+  vec3 x = max(vRadiance * uExposure, 0.0);
+  vec3 f = clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+  colour = vec4(mix(12.92 * f, 1.055 * pow(f, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, f)), 1.0);
+}`,
+});
+gltf.scene.traverse((o) => o.isMesh && (o.material = material));
+const [ex, ey, ez, tx, ty, tz, ux, uy, uz, fov] = q.get("camera").split(",").map(Number);
+const camera = new THREE.PerspectiveCamera(fov, w / h, 0.01, 1e4); // fov is vertical, as prts render's
+camera.position.set(ex, ey, ez);
+camera.up.set(ux, uy, uz);
+camera.lookAt(tx, ty, tz);
+const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+renderer.outputColorSpace = THREE.LinearSRGBColorSpace; // the shader encodes sRGB itself
+renderer.setPixelRatio(1);
+renderer.setSize(w, h);
+document.body.append(renderer.domElement);
+renderer.render(gltf.scene, camera);
+window.rendered = true;
