@@ -278,7 +278,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     const GatherSource source{&mesh, options.refine ? result.final_rays_.get() : result.surface_rays.get(),
                               &final_through};
     result.error = MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples,
-                                options.distribution, options.bounces ? &source : nullptr);
+                                call, options.bounces ? &source : nullptr);
     final_through = Transfer{};
     return {};
   });

@@ -45,7 +45,7 @@ SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumul
 }
 
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                        const ShLight& light, size_t samples, Distribution* distribution,
+                        const ShLight& light, size_t samples, const StageCall& call,
                         const GatherSource* gather) {
   ErrorStats out;
   out.samples = samples;
@@ -62,8 +62,12 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     const size_t count = std::min(kChunk, samples - first);
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
     truth.resize(count * stride);
-    out.rays_cast += TracePoints(ctx, {at.positions, at.normals}, at.albedo, truth.data(),
-                                 {.distribution = distribution, .label = "measure"}, gather);
+    StageCall chunk{.distribution = call.distribution, .label = "measure"};
+    if (call.progress)
+      chunk.progress = [&, first](std::string_view label, size_t done, size_t) {
+        call.progress(label, first + done, samples);
+      };
+    out.rays_cast += TracePoints(ctx, {at.positions, at.normals}, at.albedo, truth.data(), chunk, gather);
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
       float interp[kMaxChannels * ShCoeffCount(kMaxLmax)] = {};
       const size_t t = at.triangle[k];

@@ -42,10 +42,10 @@ SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumul
 
 // `samples` points: a stratified pass over the cumulative triangle area with an R2 low-discrepancy
 // sequence inside each triangle; deterministic and the same for any thread or process count.
-// With `gather`, the truth is the total transfer through its bounces (bounce.h); distributed, every
-// process traces its share of each chunk of samples.
+// With `gather`, the truth is the total transfer through its bounces (bounce.h); distributed as `call`
+// says, every process traces its share of each chunk of samples. Progress is reported as "measure".
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                        const ShLight& light, size_t samples, Distribution* distribution = nullptr,
+                        const ShLight& light, size_t samples, const StageCall& call = {},
                         const GatherSource* gather = nullptr);
 
 }  // namespace prt

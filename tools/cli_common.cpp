@@ -24,40 +24,55 @@ std::atomic<bool> g_drawn{false};
 std::mutex g_mutex;
 }  // namespace
 
-ProgressFn MakeProgressBar(bool enabled) {
+ProgressFn MakeProgressBar(bool enabled, ProgressPlan plan) {
   if (!enabled) return {};
   // On a terminal: a bar redrawn every 1%; in a log: a line every 10%. Both with an ETA from the
-  // stage's rate so far.
+  // stage's rate so far and, with a plan, the run's share and time left from its rate so far.
   const bool terminal = isatty(STDERR_FILENO);
   struct State {
     std::atomic<int> last{-1};
     std::string stage;
-    Stopwatch clock;
+    Stopwatch clock, run;
+    ProgressPlan plan;
+    double planned = 0, finished = 0;  // all the plan's work; that of the stages gone by
   };
   auto state = std::make_shared<State>();
+  for (const auto& [label, work] : plan) state->planned += work;
+  state->plan = std::move(plan);
   return [state, terminal](std::string_view stage, size_t done, size_t total) {
     const int percent = total ? int(100 * done / total) : 100;
     const int step = terminal ? percent : percent / 10 * 10;
     std::unique_lock lock(g_mutex, std::try_to_lock);
     if (!lock) return;
     if (state->stage != stage) {
+      if (const auto it = state->plan.find(state->stage); it != state->plan.end())
+        state->finished += it->second;
       state->stage = std::string(stage);
       state->clock.Restart();
       state->last = -1;
     }
     if (step == state->last.exchange(step)) return;
     const double elapsed = state->clock.Seconds();
-    char eta[32] = "";
+    char eta[32] = "", overall[48] = "";
     if (done > 0 && done < total)
       std::snprintf(eta, sizeof eta, "  ETA %.0f s", elapsed * double(total - done) / double(done));
+    if (const auto it = state->plan.find(stage); it != state->plan.end() && state->planned > 0) {
+      const double share =
+          std::min(1.0, (state->finished + it->second * (total ? double(done) / double(total) : 1.0)) /
+                            state->planned);
+      const double so_far = state->run.Seconds();
+      if (share > 0.01 && share < 1)
+        std::snprintf(overall, sizeof overall, "  | all %.0f%%, %.0f s left", 100 * share,
+                      so_far * (1 - share) / share);
+    }
     if (terminal) {
-      const int width = 40, filled = width * percent / 100;
-      std::fprintf(stderr, "\r%-10.*s [%.*s%*s] %3d%%%-12s", int(stage.size()), stage.data(), filled,
-                   "########################################", width - filled, "", percent, eta);
+      const int width = 30, filled = width * percent / 100;
+      std::fprintf(stderr, "\r%-16.*s [%.*s%*s] %3d%%%-12s%-28s", int(stage.size()), stage.data(), filled,
+                   "##############################", width - filled, "", percent, eta, overall);
       g_drawn = true;
     } else {
-      std::fprintf(stderr, "%.*s: %d%% (%zu of %zu)%s\n", int(stage.size()), stage.data(), step, done, total,
-                   eta);
+      std::fprintf(stderr, "%.*s: %d%% (%zu of %zu)%s%s\n", int(stage.size()), stage.data(), step, done,
+                   total, eta, overall);
     }
   };
 }

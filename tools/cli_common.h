@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -15,9 +16,14 @@
 
 namespace prt {
 
+// The work a run's stages are expected to take, by the label each reports its progress under, in
+// one unit for all (points traced): with it, the bar also shows the whole run's share and the time
+// left across the stages still to come.
+using ProgressPlan = std::map<std::string, double, std::less<>>;
+
 // Progress on stderr when `enabled`, with an ETA: a bar redrawn every 1% on a terminal, a line
 // every 10% otherwise (logs of batch bakes). Safe to call from worker threads.
-ProgressFn MakeProgressBar(bool enabled);
+ProgressFn MakeProgressBar(bool enabled, ProgressPlan plan = {});
 // Ends the bar's line if one was drawn.
 void FinishProgress();
 

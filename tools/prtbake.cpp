@@ -211,12 +211,34 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
   return Status::Ok();
 }
 
+// What each stage of the bake of `scene` under `options` is expected to trace, in points, by the
+// label it reports progress under: the whole bake's share and time left on the progress bar. A
+// model, not a promise: refinement's new triangles each bring about half a vertex and one and a
+// half midpoint samples, the fit samples every edge the refinement did not and about one point per
+// triangle (at least 16384), a bounce pass gathers at every vertex.
+prt::ProgressPlan BakePlan(const prt::Scene& scene, const prt::BakeOptions& o) {
+  const double v0 = double(scene.vertex_count()), t0 = double(scene.triangle_count());
+  const double t1 = o.refine && o.refine->budget ? std::max(t0, double(o.refine->budget)) : t0;
+  const double v1 = v0 + (t1 - t0) / 2;
+  const bool sampled = o.refine && !o.refine->uniform && o.refine->estimator == prt::Estimator::kSampled;
+  prt::ProgressPlan plan = {{"transfer", v0}};
+  if (o.refine) {
+    if (sampled) plan["midpoint samples"] = 1.5 * t0;
+    plan["refine"] = (sampled ? 2.0 : 0.5) * (t1 - t0);
+  }
+  if (o.vertex_values == prt::VertexValues::kLeastSquares)
+    plan["least squares"] = (sampled ? 0.3 : 1.5) * t1 + std::max(t1 * o.least_squares.density, 16384.0);
+  for (int k = 1; k <= o.bounces; ++k) plan["bounce " + std::to_string(k)] = v1;
+  if (o.measure_samples) plan["measure"] = double(o.measure_samples);
+  plan["compress"] = v1 / 50;
+  return plan;
+}
+
 // Bakes `args.input` into its outputs; the first failure, said as prtbake says it. Distributed,
 // every process runs this: the first one alone speaks and writes, the others trace their share.
 Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::Processes& processes) {
   const prt::Stopwatch total;
   const bool leader = processes.leader(), quiet = args.quiet || !leader;
-  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet);
   const auto say = [&](const std::string& line) {
     if (!quiet) std::fprintf(stderr, "%s\n", line.c_str());
   };
@@ -272,6 +294,7 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
         " triangles: nothing is refined");
 
   // bake, into the .prts file (the first process's)
+  const prt::ProgressFn progress = prt::MakeProgressBar(!quiet, BakePlan(scene.value(), options));
   Result<prt::BakeResult> baked = prt::RunBake(std::move(scene).value(), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) {
