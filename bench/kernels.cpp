@@ -96,7 +96,13 @@ struct WholeCluster {
   Quantization quant;
   ClusterGeometry geometry;
   explicit WholeCluster(const BakeResult& b)
-      : geometry{b.scene.positions, b.scene.normals, b.scene.albedo, b.scene.triangles, b.transfer.coeffs} {
+      : geometry{b.scene.positions,
+                 b.scene.normals,
+                 b.scene.albedo,
+                 b.scene.triangles,
+                 b.transfer.coeffs,
+                 {},
+                 {}} {
     meta.lmax = uint32_t(b.transfer.lmax);
     meta.channels = uint32_t(b.transfer.channels);
     quant.position_range = 10;

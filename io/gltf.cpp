@@ -111,6 +111,7 @@ constexpr Mat4 kIdentity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 
 // What a material's base colour is, resolved from the document.
 struct BaseColour {
+  std::string name;
   std::array<float, 3> factor = {1, 1, 1};
   int32_t texture = -1;  // into the reader's textures
   uint64_t tex_coord = 0;
@@ -136,7 +137,8 @@ class GltfReader {
         doc_(std::move(doc)),
         bin_(std::move(bin)),
         glb_(glb),
-        textures_cache_(options.max_texture_texels) {
+        textures_cache_(options.max_texture_texels),
+        keep_textures_(options.keep_textures) {
     std::copy_n(options.default_albedo, 3, default_albedo_.begin());
   }
 
@@ -174,6 +176,7 @@ class GltfReader {
     mesh_.object_names = {"gltf"};
     if (std::any_of(face_texture_.begin(), face_texture_.end(), [](int32_t t) { return t >= 0; }))
       BakeTextureAlbedo(mesh_, face_uv_, face_texture_, textures_);
+    if (keep_textures_) KeepTextures();
     return std::move(mesh_);
   }
 
@@ -727,8 +730,10 @@ class GltfReader {
     const BaseColour& colour = base_colour_[material];
     PRT_ASSIGN_OR_RETURN(Primitive p, ReadPrimitive(prim, colour.tex_coord, where));
     const size_t base = mesh_.positions.size() / 3, count = p.positions.size() / 3;
-    // Points by M; normals by the inverse transpose of its 3x3 part (the cofactors, up to the
-    // determinant's scale, which normalising removes); a mirroring M turns the winding around.
+    // Points by M; normals by the inverse transpose of its 3x3 part A: the cofactor matrix, which
+    // is det(A) A^-T, the determinant's scale and sign removed by normalising (a mirroring M turns the
+    // winding around instead). c below is the adjugate, row-major, det(A)
+    // A^-1, so the cofactor matrix is read down its columns.
     const double c[9] = {m[5] * m[10] - m[6] * m[9], m[6] * m[8] - m[4] * m[10], m[4] * m[9] - m[5] * m[8],
                          m[2] * m[9] - m[1] * m[10], m[0] * m[10] - m[2] * m[8], m[1] * m[8] - m[0] * m[9],
                          m[1] * m[6] - m[2] * m[5],  m[2] * m[4] - m[0] * m[6],  m[0] * m[5] - m[1] * m[4]};
@@ -746,9 +751,9 @@ class GltfReader {
         const float* q = &p.normals[3 * v];
         double n[3];
         for (int row = 0; row < 3; ++row)
-          n[row] = c[3 * row] * q[0] + c[3 * row + 1] * q[1] + c[3 * row + 2] * q[2];
-        const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        for (double x : n) mesh_.normals.push_back(len > 0 ? float(x / len) : 0.0f);
+          n[row] = c[row] * q[0] + c[3 + row] * q[1] + c[6 + row] * q[2];  // c holds the adjugate
+        const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) * (det < 0 ? -1 : 1);
+        for (double x : n) mesh_.normals.push_back(len != 0 ? float(x / len) : 0.0f);
       }
     }
     const bool textured = colour.texture >= 0 && !p.uv.empty();
@@ -764,6 +769,8 @@ class GltfReader {
       }
       mesh_.face_albedo.insert(mesh_.face_albedo.end(), colour.factor.begin(), colour.factor.end());
       face_texture_.push_back(textured ? colour.texture : -1);
+      // A face of a textured material without coordinates keeps the material's colour alone.
+      face_material_.push_back(uint32_t(2 * material + (colour.texture >= 0 && !textured)));
       for (uint32_t corner : k) {
         double u = 0, v = 0;
         if (textured) {
@@ -779,6 +786,33 @@ class GltfReader {
     return Status::Ok();
   }
 
+  // The materials and images as they are, for a bake that keeps its textures: material i of the
+  // document is scene materials 2i (as given) and 2i + 1 (its faces without texture coordinates,
+  // its colour alone); the images are the decoded textures' own bytes, each once.
+  void KeepTextures() {
+    std::map<const std::vector<uint8_t>*, int32_t> image_of;
+    std::vector<SurfaceMaterial> materials;
+    for (size_t i = 0; i < base_colour_.size(); ++i) {
+      const BaseColour& c = base_colour_[i];
+      SurfaceMaterial m;
+      m.name = i + 1 < base_colour_.size() ? c.name : "default";
+      m.base_colour = c.factor;
+      SurfaceMaterial plain = m;
+      if (c.texture >= 0) {
+        const Texture& t = textures_[size_t(c.texture)];
+        const auto [it, fresh] = image_of.emplace(t.encoded.get(), int32_t(mesh_.images.size()));
+        if (fresh) mesh_.images.push_back({"image " + std::to_string(it->second), *t.encoded});
+        m.image = it->second;
+        m.wrap_s = uint8_t(t.wrap_s), m.wrap_t = uint8_t(t.wrap_t);
+      }
+      materials.push_back(m);
+      materials.push_back(plain);
+    }
+    mesh_.materials = std::move(materials);
+    mesh_.face_material = std::move(face_material_);
+    mesh_.corner_uv = face_uv_;
+  }
+
   // Each material's base colour, and the load's default albedo last for primitives without one; its
   // texture read and decoded (once per distinct image) unless it cannot be, which is warned about.
   Status Materials() {
@@ -791,6 +825,8 @@ class GltfReader {
       const json& mat = (*materials)[i];
       const std::string where = "materials[" + std::to_string(i) + "]";
       BaseColour colour;
+      colour.name = mat.contains("name") && mat["name"].is_string() ? mat["name"].get<std::string>()
+                                                                    : "material " + std::to_string(i);
       const json* pbr = mat.contains("pbrMetallicRoughness") && mat["pbrMetallicRoughness"].is_object()
                             ? &mat["pbrMetallicRoughness"]
                             : nullptr;
@@ -892,6 +928,7 @@ class GltfReader {
   std::string bin_;
   bool glb_;
   TextureCache textures_cache_;
+  const bool keep_textures_;
   std::array<float, 3> default_albedo_;
   std::vector<uint64_t> buffer_length_;
   std::vector<std::string> buffer_bytes_;
@@ -908,6 +945,7 @@ class GltfReader {
   RawMesh mesh_;
   std::vector<float> face_uv_;
   std::vector<int32_t> face_texture_;
+  std::vector<uint32_t> face_material_;  // 2 x the document's material (+1: without coordinates)
   bool any_normals_missing_ = false;
   size_t ignored_primitives_ = 0, untextured_ = 0;
 };

@@ -106,14 +106,65 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
           "_T" + std::string(transfer.channels == 1 ? "" : channel_names[c]) + std::to_string(g);
       attributes[name] = b.Add(group.data(), 4 * group.size(), kArrayBuffer, kFloat, n, "VEC4");
     }
-  int indices = 0;
-  if (quantize && n <= 65535) {
-    const std::vector<uint16_t> short_indices(scene.triangles.begin(), scene.triangles.end());
-    indices = b.Add(short_indices.data(), 2 * short_indices.size(), kElementArrayBuffer, kUnsignedShort,
-                    short_indices.size(), "SCALAR");
+  const auto add_indices = [&](const std::vector<uint32_t>& triangles) {
+    if (quantize && n <= 65535) {
+      const std::vector<uint16_t> short_indices(triangles.begin(), triangles.end());
+      return b.Add(short_indices.data(), 2 * short_indices.size(), kElementArrayBuffer, kUnsignedShort,
+                   short_indices.size(), "SCALAR");
+    }
+    return b.Add(triangles.data(), 4 * triangles.size(), kElementArrayBuffer, kUnsignedInt, triangles.size(),
+                 "SCALAR");
+  };
+  const nlohmann::json unlit = {{"KHR_materials_unlit", nlohmann::json::object()}};
+  nlohmann::json primitives = nlohmann::json::array(), materials = nlohmann::json::array();
+  nlohmann::json textures = nlohmann::json::array(), images = nlohmann::json::array();
+  nlohmann::json samplers = nlohmann::json::array();
+  if (scene.textured()) {
+    // One primitive per material: its colour and image multiply COLOR_0, the baked lighting of the
+    // material-free surface, as glTF multiplies a base colour by the vertex colour.
+    attributes["TEXCOORD_0"] = b.Add(scene.uv.data(), 4 * scene.uv.size(), kArrayBuffer, kFloat, n, "VEC2");
+    std::vector<std::vector<uint32_t>> by_material(scene.materials.size());
+    for (size_t t = 0; t < scene.triangle_count(); ++t) {
+      const uint32_t* tri = &scene.triangles[3 * t];
+      by_material[scene.material[tri[0]]].insert(by_material[scene.material[tri[0]]].end(), tri, tri + 3);
+    }
+    for (const SceneImage& image : scene.images) {
+      const bool jpeg = image.bytes.size() >= 2 && image.bytes[0] == 0xff && image.bytes[1] == 0xd8;
+      b.bin.resize((b.bin.size() + 3) / 4 * 4, '\0');
+      b.views.push_back({{"buffer", 0}, {"byteOffset", b.bin.size()}, {"byteLength", image.bytes.size()}});
+      b.bin.append(reinterpret_cast<const char*>(image.bytes.data()), image.bytes.size());
+      images.push_back({{"name", image.name},
+                        {"bufferView", b.views.size() - 1},
+                        {"mimeType", jpeg ? "image/jpeg" : "image/png"}});
+    }
+    const int wrap_modes[3] = {10497, 33071, 33648};  // repeat, clamp to edge, mirrored repeat
+    for (size_t m = 0; m < scene.materials.size(); ++m) {
+      const SurfaceMaterial& mat = scene.materials[m];
+      nlohmann::json pbr = {
+          {"baseColorFactor", {mat.base_colour[0], mat.base_colour[1], mat.base_colour[2], 1}},
+          {"metallicFactor", 0},
+          {"roughnessFactor", 1}};
+      if (mat.image >= 0) {
+        samplers.push_back({{"wrapS", wrap_modes[mat.wrap_s]}, {"wrapT", wrap_modes[mat.wrap_t]}});
+        textures.push_back({{"source", mat.image}, {"sampler", samplers.size() - 1}});
+        pbr["baseColorTexture"] = {{"index", textures.size() - 1}};
+      }
+      materials.push_back({{"name", mat.name}, {"pbrMetallicRoughness", pbr}, {"extensions", unlit}});
+      if (!by_material[m].empty())
+        primitives.push_back({{"attributes", attributes},
+                              {"indices", add_indices(by_material[m])},
+                              {"material", m},
+                              {"mode", 4}});
+    }
   } else {
-    indices = b.Add(scene.triangles.data(), 4 * scene.triangles.size(), kElementArrayBuffer, kUnsignedInt,
-                    scene.triangles.size(), "SCALAR");
+    materials.push_back({{"name", "baked"},
+                         {"pbrMetallicRoughness",
+                          {{"baseColorFactor", {1, 1, 1, 1}}, {"metallicFactor", 0}, {"roughnessFactor", 1}}},
+                         {"extensions", unlit}});
+    primitives.push_back({{"attributes", attributes},
+                          {"indices", add_indices(scene.triangles)},
+                          {"material", 0},
+                          {"mode", 4}});
   }
   b.bin.resize((b.bin.size() + 3) / 4 * 4, '\0');
 
@@ -134,18 +185,17 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
       {"scene", 0},
       {"scenes", {{{"nodes", {0}}}}},
       {"nodes", {node}},
-      {"materials",
-       {{{"name", "baked"},
-         {"pbrMetallicRoughness",
-          {{"baseColorFactor", {1, 1, 1, 1}}, {"metallicFactor", 0}, {"roughnessFactor", 1}}},
-         {"extensions", {{"KHR_materials_unlit", nlohmann::json::object()}}}}}},
-      {"meshes",
-       {{{"primitives",
-          {{{"attributes", attributes}, {"indices", indices}, {"material", 0}, {"mode", 4}}}}}}},
+      {"materials", materials},
+      {"meshes", {{{"primitives", primitives}}}},
       {"buffers", {{{"byteLength", b.bin.size()}}}},
       {"bufferViews", b.views},
       {"accessors", b.accessors}};
   if (quantize) gltf["extensionsRequired"] = {"KHR_mesh_quantization"};
+  if (!images.empty()) {
+    gltf["images"] = images;
+    gltf["textures"] = textures;
+    gltf["samplers"] = samplers;
+  }
   if (light) {
     const int count = light->light.coeff_count();
     const auto channel = [&](int c) {

@@ -5,6 +5,9 @@
 // - the exit transfer coefficients as application-specific attributes, four per VEC4 float
 //   accessor in coefficient order k = l(l+1)+m: _T0 (k 0-3), _T1 (k 4-7), ... for one channel,
 //   or _TR0.., _TG0.., _TB0.. for three; the last group is padded with zeros;
+// - a textured bake (Scene::textured): TEXCOORD_0, and one primitive per material whose unlit
+//   material has the input's base colour and image, which glTF multiplies with COLOR_0 (the baked
+//   lighting of the material-free surface), the images embedded as they came;
 // - triangles as 32-bit indices. The asset's `extras` record lmax, channels, the SH convention and
 //   the light that goes with the transfer (prt_light).
 // three.js's GLTFLoader lower-cases application-specific attribute names: _T0 arrives as _t0.
@@ -36,6 +39,7 @@ struct GlbLight {
 // normalized bytes; colours as normalized 16-bit; 16-bit indices when they fit. The transfer stays
 // float. About half the bytes of the geometry; three.js's GLTFLoader reads it as is.
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<float>& colours, bool quantize = false, const GlbLight* light = nullptr);
+                     const std::vector<float>& colours, bool quantize = false,
+                     const GlbLight* light = nullptr);
 
 }  // namespace prt

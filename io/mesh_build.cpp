@@ -51,6 +51,16 @@ Status CheckRawMesh(const RawMesh& mesh, const std::string& source) {
   if (!AllFinite(mesh.normals)) return InvalidInput(source + ": a normal is NaN or infinite");
   if (!AllFinite(mesh.position_albedo) || !AllFinite(mesh.face_albedo) || !AllFinite(mesh.corner_albedo))
     return InvalidInput(source + ": a colour is NaN or infinite");
+  if (!mesh.materials.empty()) {
+    if (mesh.corner_uv.size() != 2 * mesh.corner_position.size() ||
+        mesh.face_material.size() != mesh.corner_position.size() / 3)
+      return Internal(source + ": texture coordinates or materials do not match the triangles");
+    if (!AllFinite(mesh.corner_uv)) return InvalidInput(source + ": a texture coordinate is NaN or infinite");
+    for (uint32_t m : mesh.face_material)
+      if (m >= mesh.materials.size()) return Internal(source + ": a triangle names no material");
+    for (const SurfaceMaterial& m : mesh.materials)
+      if (m.image >= int32_t(mesh.images.size())) return Internal(source + ": a material names no image");
+  }
   for (size_t i = 0; i < mesh.corner_position.size(); ++i) {
     if (mesh.corner_position[i] >= position_count)
       return InvalidInput(source + ": triangle " + std::to_string(i / 3) + " uses vertex " +
@@ -175,12 +185,15 @@ void CornerNormals::Normal(size_t i, int k, float out[3]) const {
 VertexWelder::VertexWelder(const RawMesh& mesh, Scene& scene)
     : mesh_(mesh), scene_(scene), first_vertex_(mesh.positions.size() / 3, UINT32_MAX) {}
 
-void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t object) {
+void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t object, const float* uv,
+                             uint32_t material) {
   uint32_t v = first_vertex_[p];
   for (; v != UINT32_MAX; v = next_vertex_[v]) {
     const float *n = &scene_.normals[3 * size_t(v)], *c = &scene_.albedo[3 * size_t(v)];
     if (n[0] == attributes[0] && n[1] == attributes[1] && n[2] == attributes[2] && c[0] == attributes[3] &&
-        c[1] == attributes[4] && c[2] == attributes[5] && scene_.object_id[v] == object)
+        c[1] == attributes[4] && c[2] == attributes[5] && scene_.object_id[v] == object &&
+        (!uv || (scene_.uv[2 * size_t(v)] == uv[0] && scene_.uv[2 * size_t(v) + 1] == uv[1] &&
+                 scene_.material[v] == material)))
       break;
   }
   if (v == UINT32_MAX) {
@@ -191,6 +204,10 @@ void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t obj
     scene_.normals.insert(scene_.normals.end(), attributes, attributes + 3);
     scene_.albedo.insert(scene_.albedo.end(), attributes + 3, attributes + 6);
     scene_.object_id.push_back(object);
+    if (uv) {
+      scene_.uv.insert(scene_.uv.end(), uv, uv + 2);
+      scene_.material.push_back(material);
+    }
   }
   scene_.triangles.push_back(v);
 }
@@ -235,6 +252,11 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
   Scene scene;
   scene.object_names = mesh.object_names;
   scene.camera = mesh.camera;
+  const bool textured = !mesh.materials.empty();
+  if (textured) {
+    scene.materials = std::move(mesh.materials);
+    scene.images = std::move(mesh.images);
+  }
   if (scene.object_names.empty()) scene.object_names.push_back("object");
   scene.triangles.reserve(kept.size() * 3);
   VertexWelder welder(mesh, scene);
@@ -246,9 +268,37 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     const uint32_t object = mesh.face_object.empty() ? 0 : mesh.face_object[f];
     for (int k = 0; k < 3; ++k)
       welder.AddCorner(mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)],
-                       object);
+                       object, textured ? &mesh.corner_uv[2 * (3 * size_t(f) + k)] : nullptr,
+                       textured ? mesh.face_material[f] : 0);
   }
+  if (textured) DropUnusedMaterials(scene);
   return scene;
+}
+
+void DropUnusedMaterials(Scene& scene) {
+  constexpr uint32_t kUnused = UINT32_MAX;
+  std::vector<uint32_t> material_to(scene.materials.size(), kUnused);
+  std::vector<uint32_t> image_to(scene.images.size(), kUnused);
+  std::vector<SurfaceMaterial> materials;
+  std::vector<SceneImage> images;
+  for (uint32_t& m : scene.material) {
+    if (material_to[m] == kUnused) {
+      material_to[m] = uint32_t(materials.size());
+      SurfaceMaterial kept = std::move(scene.materials[m]);
+      if (kept.image >= 0) {
+        uint32_t& to = image_to[size_t(kept.image)];
+        if (to == kUnused) {
+          to = uint32_t(images.size());
+          images.push_back(std::move(scene.images[size_t(kept.image)]));
+        }
+        kept.image = int32_t(to);
+      }
+      materials.push_back(std::move(kept));
+    }
+    m = material_to[m];
+  }
+  scene.materials = std::move(materials);
+  scene.images = std::move(images);
 }
 
 Result<Scene> LoadScene(const std::string& source, const LoadOptions& options, LoadReport* report) {
@@ -289,6 +339,14 @@ void AddGroundPlane(Scene& scene, const GroundPlane& ground) {
   const float half = 0.5f * scale * std::max(b.hi[0] - b.lo[0], b.hi[2] - b.lo[2]);
   const uint32_t object = uint32_t(scene.object_names.size());
   scene.object_names.push_back("ground");
+  // A scene that keeps its textures gives the ground a material of its own: its albedo, no image.
+  const uint32_t material = uint32_t(scene.materials.size());
+  if (scene.textured()) {
+    SurfaceMaterial m;
+    m.name = "ground";
+    m.base_colour = ground.albedo;
+    scene.materials.push_back(m);
+  }
   if (ground.occluder || !scene.object_occluder.empty()) {
     scene.object_occluder.resize(object, 0);
     scene.object_occluder.push_back(ground.occluder);
@@ -300,6 +358,10 @@ void AddGroundPlane(Scene& scene, const GroundPlane& ground) {
                                                      cz - half + 2 * half * float(j) / float(cells)});
       scene.normals.insert(scene.normals.end(), {0.0f, 1.0f, 0.0f});
       scene.albedo.insert(scene.albedo.end(), ground.albedo.begin(), ground.albedo.end());
+      if (scene.textured()) {
+        scene.uv.insert(scene.uv.end(), {0.0f, 0.0f});
+        scene.material.push_back(material);
+      }
       scene.object_id.push_back(object);
     }
   }

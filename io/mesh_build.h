@@ -46,20 +46,26 @@ class CornerNormals {
   std::vector<double> smooth_sum_;          // per position: the sum of its faces' normals
 };
 
-// One vertex per distinct (position, normal, albedo, object), numbered in order of first use, fed
-// corner by corner (compared with ==, so +0 and -0 merge; only corners at one position can
-// merge, so each position keeps a short chain of its vertices).
+// One vertex per distinct (position, normal, albedo, object, and kept texture coordinate and
+// material), numbered in order of first use, fed corner by corner (compared with ==, so +0 and -0
+// merge; only corners at one position can merge, so each position keeps a short chain of its
+// vertices).
 class VertexWelder {
  public:
   VertexWelder(const RawMesh& mesh, Scene& scene);
   // Appends to scene.triangles the vertex of a corner at raw position `position` with
   // `attributes` (nx ny nz r g b) of object `object`, made if it is new.
-  void AddCorner(uint32_t position, const float attributes[6], uint32_t object);
+  void AddCorner(uint32_t position, const float attributes[6], uint32_t object, const float* uv = nullptr,
+                 uint32_t material = 0);
 
  private:
   const RawMesh& mesh_;
   Scene& scene_;
   std::vector<uint32_t> first_vertex_, next_vertex_;
 };
+
+// Keeps only the materials some vertex uses and the images those use, numbered in order of first
+// use, and renumbers the vertices' materials: a bake carries no material no surface shows.
+void DropUnusedMaterials(Scene& scene);
 
 }  // namespace prt

@@ -24,6 +24,10 @@ struct LoadOptions {
   float default_albedo[3] = {0.8f, 0.8f, 0.8f};  // where the file gives no colour
   // Textures decoded in all, over every distinct image the input names; past it the load fails.
   uint64_t max_texture_texels = kDefaultMaxTextureTexels;
+  // Keep the input's texture coordinates, materials and images in the scene (Scene::uv,
+  // material, materials, images), splitting vertices along texture seams; the albedo is still
+  // each vertex's texture average, the reflectance bounced light takes.
+  bool keep_textures = false;
 };
 
 struct LoadReport {
@@ -54,6 +58,12 @@ struct RawMesh {
   std::vector<float> face_albedo;         // 3 per triangle, linear; may be empty
   std::vector<float> corner_albedo;       // 3 per corner, linear (textures); may be empty; wins
   std::vector<uint32_t> face_object;      // 1 per triangle; may be empty (all object 0)
+  // With LoadOptions::keep_textures: 2 per corner (image coordinates, (0, 0) at the top left) and 1
+  // per triangle into `materials`, which sample `images`; all empty otherwise.
+  std::vector<float> corner_uv;
+  std::vector<uint32_t> face_material;
+  std::vector<SurfaceMaterial> materials;
+  std::vector<SceneImage> images;
   std::vector<std::string> object_names;
   std::optional<Camera> camera;       // the view the file or built-in comes with
   std::vector<std::string> warnings;  // what the parser ignored, each naming the file

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <tuple>
 
 #include "io/mesh_io.h"
 #include "io/text_lexer.h"
@@ -77,7 +78,8 @@ class ObjParser {
   ObjParser(const std::string& path, const LoadOptions& options)
       : path_(path),
         cache_(options.max_texture_texels),
-        albedo_{options.default_albedo[0], options.default_albedo[1], options.default_albedo[2]} {
+        albedo_{options.default_albedo[0], options.default_albedo[1], options.default_albedo[2]},
+        keep_textures_(options.keep_textures) {
     m_.object_names.push_back("default");
   }
 
@@ -118,6 +120,11 @@ class ObjParser {
           path_ + ": " + std::to_string(untextured_faces_) +
           " faces of textured materials have no texture coordinates; their Kd is the albedo");
     if (!textures_.empty()) BakeTextureAlbedo(m_, face_uv_, face_texture_, textures_);
+    if (keep_textures_) {
+      m_.corner_uv = std::move(face_uv_);
+      m_.face_material = std::move(face_material_);
+      m_.materials = std::move(kept_);
+    }
     // Per-vertex colours win over the default, materials win over both.
     if (any_vertex_colour_ && !any_material_) {
       m_.position_albedo = std::move(vertex_colour_);
@@ -203,6 +210,7 @@ class ObjParser {
       m_.face_albedo.insert(m_.face_albedo.end(), albedo_.begin(), albedo_.end());
       m_.face_object.push_back(object_);
       face_texture_.push_back(textured ? texture_ : -1);
+      if (keep_textures_) face_material_.push_back(KeptMaterial(textured));
       for (const size_t c : {size_t(0), i, i + 1})
         for (int a = 0; a < 2; ++a)
           face_uv_.push_back(textured ? texcoords_[2 * poly_t_[c] + size_t(a)] : 0.0f);
@@ -226,11 +234,31 @@ class ObjParser {
     return Status::Ok();
   }
 
+  // The kept material of the faces being read: the current one, with its texture when the face has
+  // coordinates for it and without otherwise; made on first use, its image kept once.
+  uint32_t KeptMaterial(bool textured) {
+    const auto key = std::tuple{material_name_, albedo_, textured ? texture_ : -1};
+    if (const auto it = kept_of_.find(key); it != kept_of_.end()) return it->second;
+    SurfaceMaterial m;
+    m.name = material_name_;
+    m.base_colour = albedo_;
+    if (textured) {
+      const Texture& t = textures_[size_t(texture_)];
+      const auto [image, fresh] = image_of_.emplace(t.encoded.get(), int32_t(m_.images.size()));
+      if (fresh) m_.images.push_back({texture_path_[size_t(texture_)], *t.encoded});
+      m.image = image->second;
+      m.wrap_s = uint8_t(t.wrap_s), m.wrap_t = uint8_t(t.wrap_t);
+    }
+    kept_.push_back(m);
+    return kept_of_[key] = uint32_t(kept_.size() - 1);
+  }
+
   // usemtl NAME: its Kd becomes the albedo and its map_Kd (decoded once per path and wrap mode)
   // the texture; an unknown name keeps the current albedo and clears the texture.
   Status UseMaterial(const std::string& name) {
     const auto it = materials_.find(name);
     texture_ = -1;
+    material_name_ = name;
     if (it == materials_.end()) return Status::Ok();
     albedo_ = it->second.kd;
     any_material_ = true;
@@ -246,6 +274,7 @@ class ObjParser {
         if (it->second.clamp) read->wrap_s = read->wrap_t = Wrap::kClamp;
         known->second = int32_t(textures_.size());
         textures_.push_back(std::move(read).value());
+        texture_path_.push_back(std::filesystem::path(map).filename().string());
       } else if (read.status().code() == StatusCode::kIoError) {
         m_.warnings.push_back(path_ + ": the diffuse texture " + map + " of material " + name +
                               (textures_.size() < kMaxObjTextures ? " cannot be read" : " is one too many") +
@@ -276,6 +305,14 @@ class ObjParser {
   std::vector<float> face_uv_;                 // 6 per face: image (s, t) per corner
   std::vector<int32_t> face_texture_;
   std::vector<uint32_t> poly_p_, poly_n_, poly_t_;  // the face being read
+  // With keep_textures: the materials as faces use them, each face's, and the images kept.
+  const bool keep_textures_;
+  std::string material_name_ = "default";
+  std::vector<SurfaceMaterial> kept_;
+  std::map<std::tuple<std::string, std::array<float, 3>, int32_t>, uint32_t> kept_of_;
+  std::map<const std::vector<uint8_t>*, int32_t> image_of_;
+  std::vector<std::string> texture_path_;  // per texture: its file's name
+  std::vector<uint32_t> face_material_;
 };
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "io/prts_scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -51,8 +52,7 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
   for (const DecodedCluster& c : clusters) {
     std::vector<uint32_t> remap(c.vertex_count());
     for (size_t v = 0; v < c.vertex_count(); ++v) {
-      key.assign(reinterpret_cast<const char*>(&c.positions[3 * v]), 12);
-      key.append(reinterpret_cast<const char*>(&c.normals[3 * v]), 12);
+      c.VertexIdentity(v, key);
       key.append(reinterpret_cast<const char*>(&c.albedo[3 * v]), 12);
       key.append(reinterpret_cast<const char*>(&c.sh[stride * v]), 4 * stride);
       const auto [it, inserted] = seen.emplace(key, uint32_t(out.scene.vertex_count()));
@@ -66,10 +66,24 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
       out.scene.albedo.insert(out.scene.albedo.end(), &c.albedo[3 * v], &c.albedo[3 * v + 3]);
       out.scene.object_id.push_back(0);
       out.transfer.coeffs.insert(out.transfer.coeffs.end(), &c.sh[stride * v], &c.sh[stride * (v + 1)]);
+      if (!c.uv.empty()) {
+        out.scene.uv.insert(out.scene.uv.end(), &c.uv[2 * v], &c.uv[2 * v + 2]);
+        out.scene.material.push_back(c.material[v]);
+      }
     }
     for (uint32_t v : c.triangles) out.scene.triangles.push_back(remap[v]);
   }
   out.scene.camera = CameraOf(meta.provenance);
+  for (const FileMaterial& m : out.info.materials.materials) {
+    SurfaceMaterial sm;
+    sm.name = m.name;
+    std::copy_n(m.base_colour, 3, sm.base_colour.begin());
+    sm.image = m.image;
+    sm.wrap_s = uint8_t(m.wrap_s), sm.wrap_t = uint8_t(m.wrap_t);
+    out.scene.materials.push_back(sm);
+  }
+  for (const FileImage& image : out.info.materials.images)
+    out.scene.images.push_back({image.name, image.bytes});
   return out;
 }
 

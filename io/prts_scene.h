@@ -11,13 +11,14 @@ namespace prt {
 
 struct PrtsBake {
   PrtsInfo info;
-  Scene scene;  // one object; albedo as stored
+  Scene scene;  // one object; albedo as stored; a textured bake's uv, materials and images
   Transfer transfer;
   size_t welded = 0;  // seam copies merged
 };
 
 // Decodes every cluster of `file` and concatenates them, merging vertices that are bit-identical
-// in position, normal, albedo and SH (the copies of a vertex on a cluster seam).
+// in position, normal, albedo, SH and (textured) texture coordinate and material: the copies of a
+// vertex on a cluster seam.
 Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads = 0);
 
 }  // namespace prt

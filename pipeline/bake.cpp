@@ -211,7 +211,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   // The ray stages' calls: this bake's processes, its progress bar.
   const StageCall call{.distribution = options.distribution, .progress = progress};
   const auto transfer = node("transfer", [&]() -> Status {
-    result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get());
+    result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get(), options.bounces);
     result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, call);
     return {};
   });

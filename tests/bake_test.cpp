@@ -333,7 +333,7 @@ TEST(Bake, BouncesRunOnTheRefinedMeshAndTheFileSaysSo) {
   Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());
   ASSERT_TRUE(file.ok()) << file.status().message();
   EXPECT_EQ(file->info().bounces, 2u);
-  EXPECT_EQ(file->info().minor, kPrtsMinor);
+  EXPECT_EQ(file->info().minor, kPrtsMinorWithoutMaterials);  // untextured
   // Without bounces there is no BNCE chunk, and the reader says 0.
   bake->transfer.bounces = 0;
   bytes = WriteBakeToMemory(o, bake.value(), o.compress);

@@ -220,5 +220,53 @@ TEST(Bounce, OneAndTwoThreadsGiveTheSameBits) {
   EXPECT_EQ(one->bounce.rays, two->bounce.rays);
 }
 
+// A scene that keeps its textures traces the transfer of a white receiver (the runtime multiplies
+// the surface's albedo back in), while light bounced off a surface still takes that surface's
+// albedo. So, on the same mesh and rays, the plain scene's transfer is the vertex albedo times the
+// textured one's, channel by channel: direct alone (a grey textured transfer) and with bounces.
+TEST(Bounce, ATexturedScenesTransferTimesTheAlbedoIsThePlainScenes) {
+  Result<Scene> loaded = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(loaded.ok());
+  Scene plain = loaded.value();
+  for (size_t v = 0; v < plain.vertex_count(); ++v) {  // colours that vary over the surface
+    plain.albedo[3 * v] = 0.3f + 0.1f * std::abs(plain.positions[3 * v]);
+    plain.albedo[3 * v + 1] = 0.6f;
+    plain.albedo[3 * v + 2] = 0.2f + 0.5f * float(v % 2);
+  }
+  Scene textured = plain;
+  textured.materials = {SurfaceMaterial{}};
+  textured.material.assign(plain.vertex_count(), 0);
+  textured.uv.assign(2 * plain.vertex_count(), 0.0f);
+  auto rays = RayScene::Build(plain.positions, plain.triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 64;
+  for (const int bounces : {0, 2}) {
+    Transfer with, without;
+    const TransferContext plain_ctx = MakeTransferContext(o, plain, rays.value().get(), bounces);
+    const TransferContext textured_ctx = MakeTransferContext(o, textured, rays.value().get(), bounces);
+    ASSERT_EQ(plain_ctx.channels, 3);
+    ASSERT_EQ(textured_ctx.channels, bounces ? 3 : 1) << "grey unless bounced light brings colour";
+    ComputeTransfer(plain_ctx, plain, 0, with);
+    ComputeTransfer(textured_ctx, textured, 0, without);
+    if (bounces) {
+      ASSERT_TRUE(AddBounces(plain_ctx, *rays.value(), plain, bounces, with).ok());
+      ASSERT_TRUE(AddBounces(textured_ctx, *rays.value(), textured, bounces, without).ok());
+    }
+    const size_t k = size_t(with.coeff_count());
+    const double scale = LargestNorm(with);
+    double worst = 0;
+    for (size_t v = 0; v < plain.vertex_count(); ++v)
+      for (size_t c = 0; c < 3; ++c)
+        for (size_t i = 0; i < k; ++i) {
+          const double expected =
+              double(plain.albedo[3 * v + c]) * without.vertex(v)[(bounces ? c : 0) * k + i];
+          worst = std::max(worst, std::abs(with.vertex(v)[c * k + i] - expected));
+        }
+    EXPECT_LT(worst, 1e-5 * scale) << bounces << " bounces";
+    EXPECT_GT(scale, 0.1);
+  }
+}
+
 }  // namespace
 }  // namespace prt

@@ -42,7 +42,7 @@ std::string Base64(const std::string& bytes) {
 }
 
 // A document of quads in the xz plane (each its own mesh and node), one buffer embedded as a data
-// uri: quad q has positions, texture coordinates and 6 indices.
+// uri: quad q has positions, normals (+y), texture coordinates and 6 indices.
 struct Doc {
   json gltf = {{"asset", {{"version", "2.0"}}},
                {"scene", 0},
@@ -70,12 +70,14 @@ struct Doc {
   void Quad(float y, int material, json node = json::object(), int mode = 4) {
     const float p[12] = {0, y, 0, 1, y, 0, 1, y, 1, 0, y, 1};
     const float uv[8] = {0, 0, 1, 0, 1, 1, 0, 1};
+    const float up[12] = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
     // Counter-clockwise from +y: 0, 3, 2 and 0, 2, 1; a strip or fan of the same two triangles.
     const uint16_t triangles[6] = {0, 3, 2, 0, 2, 1}, strip[4] = {0, 3, 1, 2}, fan[4] = {0, 3, 2, 1};
     const uint16_t* idx = mode == 4 ? triangles : mode == 5 ? strip : fan;
     const size_t n = mode == 4 ? 6 : 4;
     json prim = {{"attributes",
                   {{"POSITION", Accessor(p, sizeof p, 5126, 4, "VEC3")},
+                   {"NORMAL", Accessor(up, sizeof up, 5126, 4, "VEC3")},
                    {"TEXCOORD_0", Accessor(uv, sizeof uv, 5126, 4, "VEC2")}}},
                  {"indices", Accessor(idx, 2 * n, 5123, n, "SCALAR")},
                  {"mode", mode}};
@@ -132,19 +134,22 @@ TEST(GltfReader, EachPrimitiveGetsItsOwnMaterialWhateverTheOrder) {
   EXPECT_EQ(AlbedoAt(s.value(), 0), (std::array<float, 3>{0, 0, 0.9f}));
   EXPECT_EQ(AlbedoAt(s.value(), 1), (std::array<float, 3>{0.9f, 0, 0}));
   EXPECT_EQ(AlbedoAt(s.value(), 2), (std::array<float, 3>{0, 0.9f, 0}));
-  EXPECT_EQ(AlbedoAt(s.value(), 3), (std::array<float, 3>{0.8f, 0.8f, 0.8f})) << "no material: the default albedo";
+  EXPECT_EQ(AlbedoAt(s.value(), 3), (std::array<float, 3>{0.8f, 0.8f, 0.8f}))
+      << "no material: the default albedo";
 }
 
 TEST(GltfReader, NodeTransformsMoveTurnAndMirror) {
   Doc d;
   // Moved up by 5 and scaled by 2; turned 90 degrees about x (the quad's +y normal to +z); mirrored
-  // in x (the winding turns, so the faces still face +y).
+  // in x (the winding turns, so the faces still face +y); sheared, x += y, which leaves the plane's
+  // normal +y (a normal taken through the matrix itself or its inverse would lean).
   d.Quad(0, -1, {{"translation", {0, 5, 0}}, {"scale", {2, 2, 2}}});
   d.Quad(0, -1, {{"translation", {0, 10, 0}}, {"rotation", {std::sin(M_PI / 4), 0, 0, std::cos(M_PI / 4)}}});
   d.Quad(0, -1, {{"matrix", {-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 20, 0, 1}}});
+  d.Quad(0, -1, {{"matrix", {1, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0, 0, 30, 0, 1}}});
   Result<Scene> s = LoadScene(d.Write("transforms.gltf"));
   ASSERT_TRUE(s.ok()) << s.status().message();
-  size_t seen[3] = {0, 0, 0};
+  size_t seen[4] = {0, 0, 0, 0};
   for (size_t t = 0; t < s->triangle_count(); ++t) {
     const float* a = &s->positions[3 * s->triangles[3 * t]];
     const std::array<double, 3> n = TriangleNormal(a, &s->positions[3 * s->triangles[3 * t + 1]],
@@ -158,16 +163,24 @@ TEST(GltfReader, NodeTransformsMoveTurnAndMirror) {
       ++seen[1];
       EXPECT_GT(n[2], 0.9) << "turned to face +z";
       EXPECT_NEAR(vn[2], 1, 1e-6);
-    } else {
+    } else if (a[1] < 25) {
       ++seen[2];
       EXPECT_NEAR(a[1], 20, 1e-5f);
       EXPECT_LE(a[0], 0) << "mirrored to -x";
       EXPECT_GT(n[1], 0) << "the mirrored quad still faces up: its winding was turned";
+      EXPECT_NEAR(vn[1], 1, 1e-6) << "and so do its normals";
+    } else {
+      ++seen[3];
+      EXPECT_NEAR(a[1], 30, 1e-5f);
+      EXPECT_GT(n[1], 0);
+      EXPECT_NEAR(vn[0], 0, 1e-6) << "the sheared plane's normal is still +y";
+      EXPECT_NEAR(vn[1], 1, 1e-6);
     }
   }
   EXPECT_EQ(seen[0], 2u);
   EXPECT_EQ(seen[1], 2u);
   EXPECT_EQ(seen[2], 2u);
+  EXPECT_EQ(seen[3], 2u);
 }
 
 TEST(GltfReader, StripsAndFansAreTrianglesFacingTheSameWay) {

@@ -2,6 +2,9 @@
 // interpolation, error ordering, scalar views.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "io/mesh_io.h"
 #include "io/prts_scene.h"
 #include "tests/fixtures.h"
@@ -114,6 +117,65 @@ TEST(View, UnshadowedPlaneReferenceEqualsInterpolation) {
   const ErrorSummary e = CompareToReference(shown, reference);
   EXPECT_GT(e.pixels, shown.hit.size() / 8);
   EXPECT_LT(e.max, 2e-3);
+}
+
+// The checker cube of tests/data/textured-boxes.glb (make_textured_boxes.py): on its +z face the
+// texture coordinate is (2x + 1, 2 - 2y), the image's 4 x 4 cells repeated twice, its top-left cell
+// red and the checks cream and teal. Baked keeping the textures, refined and read back from the
+// file: the refined vertices keep that mapping (each new one halfway along its edge), the picture
+// shows the red cell at the face's top left with a teal one right of it, and the interpolated
+// picture agrees with the traced reference.
+TEST(View, ATexturedBakeThroughTheFileKeepsItsImageWhereTheInputPutIt) {
+  LoadOptions load;
+  load.keep_textures = true;
+  Result<Scene> scene = LoadScene(std::string(PRT_TEST_DATA) + "/textured-boxes.glb", load);
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  ASSERT_EQ(scene->materials.size(), 2u);
+  EXPECT_EQ(scene->materials[0].name, "checker");
+  EXPECT_EQ(scene->materials[1].name, "orange");
+  ASSERT_EQ(scene->images.size(), 1u);
+  BakeOptions o = DefaultBakeOptions(64, 3000);
+  ASSERT_THROUGH_FILE(b, ThroughFile(std::move(scene).value(), o));
+  const Scene& s = b.bake.scene;
+  ASSERT_TRUE(s.textured());
+  ASSERT_EQ(s.materials.size(), 2u);
+  const double slack = b.bake.info.materials.uv_step() + 4 * b.bake.info.quant.position_step();
+  size_t on_face = 0;
+  for (size_t v = 0; v < s.vertex_count(); ++v) {
+    if (s.material[v] != 0 || s.normals[3 * v + 2] < 0.99f) continue;
+    ++on_face;
+    const float x = s.positions[3 * v], y = s.positions[3 * v + 1];
+    ASSERT_NEAR(s.uv[2 * v], 2 * x + 1, slack) << "vertex " << v;
+    ASSERT_NEAR(s.uv[2 * v + 1], 2 - 2 * y, slack) << "vertex " << v;
+  }
+  EXPECT_GT(on_face, 40u) << "the face was refined";
+
+  const ViewLight light = MakeViewLight(ConstantEnvironment(1.0f), 3, 0, 0);
+  RenderOptions ro = Small();
+  ro.width = ro.height = 128;
+  // Square on to the +z face (x, y in [-0.5, 0.5] x [0, 1], at z = 0.5) from 3 units away: it
+  // fills 95 % of the picture both ways.
+  ro.camera = Camera{{0, 0.5f, 3.5f}, {0, 0.5f, 0}, {0, 1, 0}, 20};
+  const Image shown = RenderInterpolated(s, b.bake.transfer, *b.rays, light, ro);
+  // The pixel at the centre of the face's cell (i, j) from its top left (cells an eighth wide).
+  const auto cell = [&](int i, int j) {
+    const double x = -0.5 + (i + 0.5) / 8, y = 1 - (j + 0.5) / 8;
+    const double half = 3 * std::tan(10 * std::numbers::pi / 180);  // the face is at z = 0.5
+    const int px = int((0.5 + x / (2 * half)) * ro.width),
+              py = int((0.5 - (y - 0.5) / (2 * half)) * ro.height);
+    const float* p = &shown.rgb[3 * (size_t(py) * size_t(ro.width) + size_t(px))];
+    return std::array<float, 3>{p[0], p[1], p[2]};
+  };
+  const auto red = cell(0, 0), teal = cell(1, 0), cream = cell(1, 1), repeat = cell(4, 4);
+  EXPECT_GT(red[0], 3 * red[1]) << "the top-left cell is red";
+  EXPECT_GT(teal[2], 3 * teal[0]) << "teal right of it (no mirrored or flipped lookup)";
+  EXPECT_GT(cream[0], 3 * teal[0]) << "cream below that";
+  EXPECT_GT(repeat[0], 3 * repeat[1]) << "the image repeats halfway across the face";
+
+  const Image reference = RenderReference(s, b.bake.info, *b.rays, light, ro);
+  const ErrorSummary e = CompareToReference(shown, reference);
+  EXPECT_GT(e.pixels, shown.hit.size() / 4);
+  EXPECT_LT(e.rmse, 0.03);
 }
 
 // Looking down into the integrating sphere (builtin:integrating-sphere: f = 0.1, the opening at

@@ -55,6 +55,7 @@ struct Args {
   uint64_t seed = kTransfer.seed;
   bool quiet = false;
   bool ground = false, ground_occluder = false;
+  bool keep_textures = false;
   std::string ground_albedo;
   size_t budget = 0;
   double tolerance = 0;
@@ -158,9 +159,13 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
 Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
                         const std::optional<prt::ShLight>& light) {
   prt::LoadReport report;
-  PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, {}, &report));
+  prt::LoadOptions load;
+  load.keep_textures = args.keep_textures;
+  PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, load, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
   options.source.warnings = report.warnings;
+  if (args.keep_textures && !args.albedo.empty())
+    return prt::InvalidInput("--albedo and --keep-textures: the kept materials are the albedo");
   if (args.ground && args.ground_occluder)
     return prt::InvalidInput("--ground and --ground-occluder: one ground or the other");
   if (!args.ground_albedo.empty() && !args.ground && !args.ground_occluder)
@@ -585,6 +590,11 @@ int main(int argc, char** argv) {
                "add a ground plane that only shadows and reflects: not refined, not in --budget, not written "
                "(the file holds the asset alone; its provenance records the ground for reference renders)");
   app.add_option("--ground-albedo", args.ground_albedo, "R,G,B of the ground plane (default 0.8,0.8,0.8)");
+  app.add_flag(
+      "--keep-textures", args.keep_textures,
+      "keep the input's materials as they are: the transfer leaves the surface's own albedo out, and the "
+      ".prts carries texture coordinates, materials and images (format 1.3), which prts render, the viewer "
+      "and the exported glb multiply back in, texel by texel");
   app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)")
       ->check(prt::ImageFile());
   app.add_option("--camera", args.camera, "--render's camera: auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")

@@ -58,7 +58,8 @@ namespace {
 
 // The cluster as a Draco mesh with identity point-to-value maps; with or without the SH.
 std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Metadata& meta,
-                                       const Quantization& quant, bool with_sh) {
+                                       const Quantization& quant, bool with_sh,
+                                       const MaterialTable* materials) {
   const size_t n = cluster.positions.size() / 3;
   const uint32_t coeffs = meta.coeff_count(), stride = meta.sh_stride();
   auto mesh = std::make_unique<draco::Mesh>();
@@ -82,10 +83,9 @@ std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Met
       rgb[k] = uint16_t(std::lround(std::clamp(double(cluster.albedo[3 * v + k]), 0.0, 1.0) * kAlbedoScale));
     mesh->attribute(colour)->SetAttributeValue(vi, rgb);
   }
-  if (!with_sh) return mesh;
   std::vector<uint16_t> q16(coeffs);
   std::vector<uint8_t> q8(coeffs);
-  for (uint32_t c = 0; c < meta.channels; ++c) {
+  for (uint32_t c = 0; c < meta.channels && with_sh; ++c) {
     const int sh = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, int(coeffs), ShType(quant), n);
     for (size_t v = 0; v < n; ++v) {
       for (uint32_t k = 0; k < coeffs; ++k) {
@@ -97,23 +97,46 @@ std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Met
       mesh->attribute(sh)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), value);
     }
   }
+  if (!materials) return mesh;
+  // A textured bake's: after the SH, the texture coordinate and the material of every vertex.
+  const int uv = AddAttribute(*mesh, draco::GeometryAttribute::TEX_COORD, 2, draco::DT_FLOAT32, n);
+  const int material = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, 1, draco::DT_UINT16, n);
+  for (size_t v = 0; v < n; ++v) {
+    const draco::AttributeValueIndex vi{uint32_t(v)};
+    mesh->attribute(uv)->SetAttributeValue(vi, &cluster.uv[2 * v]);
+    const uint16_t m = uint16_t(cluster.material[v]);
+    mesh->attribute(material)->SetAttributeValue(vi, &m);
+  }
   return mesh;
 }
 
 // Empty if `pc` has exactly this format's attributes: 3-component positions and normals, 16-bit
 // albedo, and per channel one generic attribute of coeff_count components in quant's SH type.
-std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, const Quantization& quant) {
+// With `materials`, also one 2-component float texture coordinate and, after the SH, one 16-bit
+// generic attribute of one component: the material.
+std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, const Quantization& quant,
+                             const MaterialTable* materials) {
   const auto one = [&](draco::GeometryAttribute::Type type, draco::DataType data_type, int components) {
     const draco::PointAttribute* a = pc.GetNamedAttribute(type);
     return pc.NumNamedAttributes(type) == 1 && a->num_components() == components &&
            (data_type == draco::DT_INVALID || a->data_type() == data_type);
   };
-  if (pc.num_attributes() != int32_t(3 + meta.channels) ||
+  const int32_t textured = materials ? 1 : 0;
+  if (materials && (!one(draco::GeometryAttribute::TEX_COORD, draco::DT_INVALID, 2) ||
+                    pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels) + 1))
+    return "Draco mesh of a textured bake lacks a 2-component texture coordinate or its material";
+  if (materials) {
+    const draco::PointAttribute* m =
+        pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(meta.channels));
+    if (m->num_components() != 1 || m->data_type() != draco::DT_UINT16)
+      return "the material attribute is not one 16-bit component";
+  }
+  if (pc.num_attributes() != int32_t(3 + meta.channels) + 2 * textured ||
       !one(draco::GeometryAttribute::POSITION, draco::DT_INVALID, 3) ||
       !one(draco::GeometryAttribute::NORMAL, draco::DT_INVALID, 3) ||
       !one(draco::GeometryAttribute::COLOR, draco::DT_UINT16, 3))
     return "Draco mesh lacks 3-component positions, normals or 16-bit albedo, or has other attributes";
-  if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels))
+  if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels) + textured)
     return "expected " + std::to_string(meta.channels) + " SH attributes";
   for (uint32_t c = 0; c < meta.channels; ++c) {
     const draco::PointAttribute* sh = pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(c));
@@ -126,14 +149,16 @@ std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, 
 }  // namespace
 
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
-                                     const Quantization& quant, bool measure_sh_bytes) {
+                                     const Quantization& quant, bool measure_sh_bytes,
+                                     const MaterialTable* materials) {
   const size_t n = cluster.positions.size() / 3;
   if (n > kMaxClusterVertices || cluster.normals.size() != 3 * n || cluster.albedo.size() != 3 * n ||
-      cluster.sh.size() != n * meta.sh_stride())
+      cluster.sh.size() != n * meta.sh_stride() ||
+      (materials && (cluster.uv.size() != 2 * n || cluster.material.size() != n)))
     return Internal("EncodeCluster: inconsistent cluster arrays");
   const std::unique_ptr<draco::Mesh> geometry =
-      measure_sh_bytes ? BuildMesh(cluster, meta, quant, false) : nullptr;
-  const std::unique_ptr<draco::Mesh> full = BuildMesh(cluster, meta, quant, true);
+      measure_sh_bytes ? BuildMesh(cluster, meta, quant, false, materials) : nullptr;
+  const std::unique_ptr<draco::Mesh> full = BuildMesh(cluster, meta, quant, true, materials);
   // Edgebreaker compresses best but splits non-manifold vertices, which can push a cluster past
   // 65535 vertices; the sequential method keeps the points as given and is the fallback.
   for (const int method : {draco::MESH_EDGEBREAKER_ENCODING, draco::MESH_SEQUENTIAL_ENCODING}) {
@@ -141,6 +166,9 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
     encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, int(quant.position_bits), 3,
                                              quant.position_origin, quant.position_range);
     encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, int(quant.normal_bits));
+    if (materials)
+      encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::TEX_COORD, int(materials->uv_bits),
+                                               2, materials->uv_origin, materials->uv_range);
     encoder.SetEncodingMethod(method);
     draco::EncoderBuffer buffer;
     // Geometry alone first, to measure what the SH attributes add.
@@ -186,7 +214,7 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
 
 Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,
                                      const Quantization& quant, const ClusterInfo& info, uint32_t index,
-                                     const std::string& where) {
+                                     const std::string& where, const MaterialTable* materials) {
   const auto bad = [&](const std::string& what) { return InvalidInput(where + what); };
   // The cluster table's counts are bounded (65535 vertices, 4 triangles per vertex) and add up to
   // META's totals, so they may size Draco's buffers.
@@ -194,8 +222,11 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   limits.faces = info.triangle_count;
   limits.points = info.vertex_count;
   limits.promised_by = "the cluster table";
-  limits.attribute_connectivities = 2 + meta.channels;  // one per attribute but the positions
-  limits.attributes = [&](const draco::PointCloud& pc) { return AttributeProblem(pc, meta, quant); };
+  limits.attribute_connectivities =
+      2 + meta.channels + (materials ? 2 : 0);  // one per attribute but positions
+  limits.attributes = [&](const draco::PointCloud& pc) {
+    return AttributeProblem(pc, meta, quant, materials);
+  };
   Result<std::unique_ptr<draco::Mesh>> decoded = draco_bounds::DecodeMesh(payload, limits);
   if (!decoded.ok()) return bad(decoded.status().message());
   const draco::Mesh& mesh = *decoded.value();
@@ -211,6 +242,10 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   std::vector<const draco::PointAttribute*> sh(meta.channels);
   for (uint32_t c = 0; c < meta.channels; ++c)
     sh[c] = mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(c));
+  const draco::PointAttribute* tex =
+      materials ? mesh.GetNamedAttribute(draco::GeometryAttribute::TEX_COORD) : nullptr;
+  const draco::PointAttribute* mat =
+      materials ? mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(meta.channels)) : nullptr;
   // ConvertValue does not bound-check its index; the point-to-value maps come from the payload.
   const auto mapped = [&](const draco::PointAttribute* a, uint32_t p, draco::AttributeValueIndex& out) {
     out = a->mapped_index(draco::PointIndex(p));
@@ -223,6 +258,7 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   out.normals.resize(3 * size_t(n));
   out.albedo.resize(3 * size_t(n));
   out.sh.resize(size_t(n) * stride);
+  if (materials) out.uv.resize(2 * size_t(n)), out.material.resize(n);
   // Decoded positions lie on the grid; a value off the cube means a damaged or foreign stream.
   const double slack = quant.position_step();
   std::vector<uint16_t> q(coeffs);
@@ -256,6 +292,22 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
         out.sh[size_t(p) * stride + r] = quant.sh_min[r] + float(q[k]) * quant.sh_step[r];
       }
     }
+    if (!materials) continue;
+    // Texture coordinates lie on the table's grid, materials below its count.
+    const double uv_slack = materials->uv_step();
+    if (!mapped(tex, p, vi) || !tex->ConvertValue<float>(vi, 2, &out.uv[2 * size_t(p)]))
+      return bad("vertex " + std::to_string(p) + ": bad texture coordinate");
+    for (int k = 0; k < 2; ++k) {
+      const float x = out.uv[2 * size_t(p) + k];
+      if (!std::isfinite(x) || x < materials->uv_origin[k] - uv_slack ||
+          x > double(materials->uv_origin[k]) + materials->uv_range + uv_slack)
+        return bad("vertex " + std::to_string(p) + ": texture coordinate outside the material table's grid");
+    }
+    uint16_t m = 0;
+    if (!mapped(mat, p, vi) || !mat->ConvertValue<uint16_t>(vi, 1, &m) || m >= materials->materials.size())
+      return bad("vertex " + std::to_string(p) + ": material " + std::to_string(m) +
+                 " is not in the table (" + std::to_string(materials->materials.size()) + ")");
+    out.material[p] = m;
   }
   out.triangles.resize(3 * size_t(mesh.num_faces()));
   for (uint32_t f = 0; f < mesh.num_faces(); ++f) {

@@ -1,5 +1,6 @@
 #include "layout.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 
@@ -32,7 +33,8 @@ bool Finite(float v) { return std::isfinite(v); }
 // Known chunk types and the highest version of each this reader understands.
 uint16_t KnownVersion(uint32_t type) {
   if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
-      type == kChunkGeometry || type == kChunkStats || type == kChunkBounces || type == kChunkLight)
+      type == kChunkGeometry || type == kChunkStats || type == kChunkBounces || type == kChunkLight ||
+      type == kChunkMaterials)
     return 1;
   return 0;
 }
@@ -181,6 +183,8 @@ Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload,
         return Bad(at, "expected '" + ChunkTypeName(kRequired[i]) + "' (the file starts META, QUAN, CTAB)");
     } else if (e.type == kChunkMetadata || e.type == kChunkQuantization || e.type == kChunkClusterTable) {
       return Bad(at, "a second '" + ChunkTypeName(e.type) + "' chunk");
+    } else if (e.type == kChunkMaterials && i != 3) {
+      return Bad(at, "the material table must follow CTAB, once, before every cluster");
     }
     const uint16_t known = KnownVersion(e.type);
     if ((known == 0 || e.version > known) && (e.flags & kChunkCritical))
@@ -348,6 +352,110 @@ Result<BakedLight> ParseLight(std::span<const uint8_t> payload, uint64_t offset)
   for (float& v : light.coeffs)
     if (v = r.Get<float>(); !Finite(v)) return Bad(where, "a coefficient is not finite");
   return light;
+}
+
+std::vector<uint8_t> EncodeMaterials(const MaterialTable& t) {
+  ByteWriter w;
+  const auto text = [&](const std::string& s) {
+    w.Put<uint32_t>(uint32_t(s.size()));
+    w.PutBytes({reinterpret_cast<const uint8_t*>(s.data()), s.size()});
+  };
+  w.Put<uint32_t>(t.uv_bits);
+  w.Put<float>(t.uv_origin[0]);
+  w.Put<float>(t.uv_origin[1]);
+  w.Put<float>(t.uv_range);
+  w.Put<uint32_t>(uint32_t(t.materials.size()));
+  for (const FileMaterial& m : t.materials) {
+    text(m.name);
+    for (float c : m.base_colour) w.Put<float>(c);
+    w.Put<int32_t>(m.image);
+    w.Put<uint32_t>(m.wrap_s);
+    w.Put<uint32_t>(m.wrap_t);
+  }
+  w.Put<uint32_t>(uint32_t(t.images.size()));
+  for (const FileImage& image : t.images) {
+    w.Put<uint32_t>(uint32_t(image.kind));
+    text(image.name);
+    w.Put<uint64_t>(image.bytes.size());
+    w.PutBytes(image.bytes);
+  }
+  return std::move(w.bytes);
+}
+
+Result<MaterialTable> ParseMaterials(std::span<const uint8_t> payload, uint64_t offset) {
+  const std::string where = "chunk 'MATL' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  MaterialTable t;
+  // A name: at most kMaxNameBytes, inside the payload.
+  const auto text = [&](const std::string& at, std::string& out) -> Status {
+    const uint32_t n = r.Get<uint32_t>();
+    if (r.overrun() || n > kMaxNameBytes || n > r.remaining())
+      return Bad(at, "a name of " + std::to_string(n) + " bytes (at most " + std::to_string(kMaxNameBytes) +
+                         ", inside the chunk)");
+    const auto bytes = r.GetBytes(n);
+    out.assign(bytes.begin(), bytes.end());
+    return Status::Ok();
+  };
+  t.uv_bits = r.Get<uint32_t>();
+  t.uv_origin[0] = r.Get<float>();
+  t.uv_origin[1] = r.Get<float>();
+  t.uv_range = r.Get<float>();
+  const uint32_t materials = r.Get<uint32_t>();
+  if (r.overrun()) return Bad(where, "shorter than its 20-byte head");
+  if (t.uv_bits < 1 || t.uv_bits > 30)
+    return Bad(where, "texture coordinate bits " + std::to_string(t.uv_bits));
+  if (!Finite(t.uv_origin[0]) || !Finite(t.uv_origin[1]) || !(t.uv_range > 0) || !Finite(t.uv_range))
+    return Bad(where, "the texture coordinates' grid is not finite and positive");
+  // Every material takes at least 28 bytes: the count is bounded by the payload before anything is
+  // allocated for it.
+  if (materials == 0 || materials > kMaxMaterials || materials > r.remaining() / 28)
+    return Bad(where, std::to_string(materials) + " materials (1 to 65535, 28 bytes each at least)");
+  t.materials.resize(materials);
+  for (uint32_t i = 0; i < materials; ++i) {
+    FileMaterial& m = t.materials[i];
+    const std::string at = where + "material " + std::to_string(i) + ": ";
+    PRT_RETURN_IF_ERROR(text(at, m.name));
+    for (float& c : m.base_colour) c = r.Get<float>();
+    m.image = r.Get<int32_t>();
+    m.wrap_s = r.Get<uint32_t>();
+    m.wrap_t = r.Get<uint32_t>();
+    if (r.overrun()) return Bad(at, "cut short");
+    for (float c : m.base_colour)
+      if (!(c >= 0 && c <= 1)) return Bad(at, "a base colour outside [0, 1]");
+    if (m.wrap_s > 2 || m.wrap_t > 2)
+      return Bad(at,
+                 "wrap modes " + std::to_string(m.wrap_s) + ", " + std::to_string(m.wrap_t) + " (0 to 2)");
+  }
+  const uint32_t images = r.Get<uint32_t>();
+  if (r.overrun() || images > materials || images > r.remaining() / 16)
+    return Bad(where, std::to_string(images) + " images for " + std::to_string(materials) + " materials");
+  t.images.resize(images);
+  for (uint32_t i = 0; i < images; ++i) {
+    FileImage& image = t.images[i];
+    const std::string at = where + "image " + std::to_string(i) + ": ";
+    const uint32_t kind = r.Get<uint32_t>();
+    if (kind != uint32_t(ImageKind::kPng) && kind != uint32_t(ImageKind::kJpeg))
+      return Bad(at, "kind " + std::to_string(kind) + " (1 PNG, 2 JPEG)");
+    image.kind = ImageKind(kind);
+    PRT_RETURN_IF_ERROR(text(at, image.name));
+    const uint64_t bytes = r.Get<uint64_t>();
+    if (r.overrun() || bytes > kMaxImageBytes || bytes > r.remaining())
+      return Bad(at, std::to_string(bytes) + " bytes (at most 256 MiB, inside the chunk)");
+    const auto data = r.GetBytes(size_t(bytes));
+    image.bytes.assign(data.begin(), data.end());
+    static constexpr uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    const bool png = bytes >= 8 && std::equal(kPng, kPng + 8, data.begin());
+    const bool jpeg = bytes >= 3 && data[0] == 0xff && data[1] == 0xd8 && data[2] == 0xff;
+    if ((image.kind == ImageKind::kPng && !png) || (image.kind == ImageKind::kJpeg && !jpeg))
+      return Bad(
+          at, "the bytes are not the " + std::string(png || jpeg ? "kind it says" : "PNG or JPEG it says"));
+  }
+  if (r.remaining() != 0) return Bad(where, std::to_string(r.remaining()) + " bytes after the last image");
+  for (size_t i = 0; i < t.materials.size(); ++i)
+    if (t.materials[i].image < -1 || t.materials[i].image >= int32_t(images))
+      return Bad(where, "material " + std::to_string(i) + ": image " + std::to_string(t.materials[i].image) +
+                            " is not in the table (" + std::to_string(images) + ")");
+  return t;
 }
 
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters) {

@@ -100,6 +100,9 @@ Result<Quantization> ParseQuantization(std::span<const uint8_t> payload, uint64_
 std::vector<uint8_t> EncodeLight(const BakedLight& light);
 Result<BakedLight> ParseLight(std::span<const uint8_t> payload, uint64_t offset);
 
+std::vector<uint8_t> EncodeMaterials(const MaterialTable& table);
+Result<MaterialTable> ParseMaterials(std::span<const uint8_t> payload, uint64_t offset);
+
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters);
 Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,
                                                    const Metadata& meta);

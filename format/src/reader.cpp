@@ -54,6 +54,8 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
       return InvalidInput(layout::Where(entry) + "the directory lists " +
                           std::to_string(info.cluster_chunk.size()) + " geometry chunks for " +
                           std::to_string(info.meta.cluster_count) + " clusters");
+  } else if (entry.type == kChunkMaterials) {
+    PRT_ASSIGN_OR_RETURN(info.materials, layout::ParseMaterials(payload, entry.offset));
   } else if (entry.type == kChunkBounces && entry.version == 1) {
     if (payload.size() != 4)
       return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");
@@ -72,7 +74,8 @@ Result<DecodedCluster> DecodeFromInfo(const PrtsInfo& info, uint32_t index,
                                       std::span<const uint8_t> payload) {
   const ChunkEntry& entry = info.chunks[info.cluster_chunk[index]];
   try {
-    return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry));
+    return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry),
+                         info.materials.empty() ? nullptr : &info.materials);
   } catch (const std::bad_alloc&) {
     return Status(StatusCode::kOutOfMemory,
                   layout::Where(entry) + "decoding the cluster needs more memory than there is");
@@ -291,7 +294,10 @@ struct PrtsStreamReader::State {
           Submit(e.index, std::vector<uint8_t>(payload.begin(), payload.end()));
         } else {
           PRT_RETURN_IF_ERROR(ReadFixedChunk(e, payload, info));
-          if (e.type == kChunkClusterTable) {
+          // The prefix ends with CTAB, or with the material table when one follows it.
+          const bool materials_follow =
+              next_chunk + 1 < info.chunks.size() && info.chunks[next_chunk + 1].type == kChunkMaterials;
+          if ((e.type == kChunkClusterTable && !materials_follow) || e.type == kChunkMaterials) {
             std::lock_guard lock(mutex);
             have_prefix = true;
           }

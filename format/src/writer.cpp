@@ -29,7 +29,8 @@ std::vector<uint8_t> Frame(const ChunkEntry& entry, std::span<const uint8_t> pay
 std::vector<uint8_t> EncodeLightChunk(const BakedLight& light) { return layout::EncodeLight(light); }
 
 Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const Quantization& quant,
-                                     uint32_t cluster_count, std::vector<uint32_t> ancillary) {
+                                     uint32_t cluster_count, std::vector<uint32_t> ancillary,
+                                     const MaterialTable* materials) {
   if (quant.sh_min.size() != meta.sh_stride() || quant.sh_step.size() != meta.sh_stride())
     return Internal("PrtsWriter: quantization ranges do not match lmax and channels");
   PrtsWriter w;
@@ -39,11 +40,14 @@ Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const
   w.quant_ = quant;
   w.cluster_count_ = cluster_count;
   w.ancillary_ = std::move(ancillary);
-  const size_t chunks = 3 + size_t(cluster_count) + w.ancillary_.size();
+  if (materials) w.materials_ = layout::EncodeMaterials(*materials);
+  const size_t prefix_chunks = w.materials_.empty() ? 3 : 4;
+  const size_t chunks = prefix_chunks + size_t(cluster_count) + w.ancillary_.size();
   w.offset_ = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize) +
               layout::ChunkSpan(layout::EncodeMetadata(w.meta_).size()) +
               layout::ChunkSpan(layout::EncodeQuantization(quant).size()) +
-              layout::ChunkSpan(layout::EncodeClusterTable(std::vector<ClusterInfo>(cluster_count)).size());
+              layout::ChunkSpan(layout::EncodeClusterTable(std::vector<ClusterInfo>(cluster_count)).size()) +
+              (w.materials_.empty() ? 0 : layout::ChunkSpan(w.materials_.size()));
   // The prefix is written last; until then its bytes are zeros, which no reader accepts.
   PRT_RETURN_IF_ERROR(WriteAt(out, 0, std::vector<uint8_t>(w.offset_, 0)));
   return w;
@@ -88,14 +92,15 @@ Status PrtsWriter::Finish() {
     meta_.vertex_count += c.vertex_count;
     meta_.triangle_count += c.triangle_count;
   }
-  const std::vector<uint8_t> payloads[3] = {layout::EncodeMetadata(meta_), layout::EncodeQuantization(quant_),
-                                            layout::EncodeClusterTable(clusters_)};
-  const uint32_t types[3] = {kChunkMetadata, kChunkQuantization, kChunkClusterTable};
-  const size_t chunks = 3 + entries_.size();
+  const std::vector<uint8_t> payloads[4] = {layout::EncodeMetadata(meta_), layout::EncodeQuantization(quant_),
+                                            layout::EncodeClusterTable(clusters_), materials_};
+  const uint32_t types[4] = {kChunkMetadata, kChunkQuantization, kChunkClusterTable, kChunkMaterials};
+  const int prefix_chunks = materials_.empty() ? 3 : 4;
+  const size_t chunks = size_t(prefix_chunks) + entries_.size();
   uint64_t at = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize);
   std::vector<ChunkEntry> directory;
   std::vector<uint8_t> fixed;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < prefix_chunks; ++i) {
     ChunkEntry e;
     e.type = types[i];
     e.flags = kChunkCritical;
@@ -119,6 +124,7 @@ Status PrtsWriter::Finish() {
   dir.offset = kHeaderSize;
   dir.size = dir_payload.size();
   layout::Header header;
+  header.minor = materials_.empty() ? kPrtsMinorWithoutMaterials : kPrtsMinor;
   header.file_size = offset_;
   header.chunk_count = uint32_t(directory.size());
   std::vector<uint8_t> prefix = layout::EncodeHeader(header);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -22,8 +23,8 @@ namespace {
 // One cluster on its way through the pipeline.
 struct Work {
   uint32_t index = 0;
-  std::vector<float> positions, normals, albedo, sh;
-  std::vector<uint32_t> triangles;
+  std::vector<float> positions, normals, albedo, sh, uv;
+  std::vector<uint32_t> triangles, material;
   Result<EncodedCluster> encoded = Internal("not encoded");
   double seconds = 0;  // extracting and encoding it
 };
@@ -53,15 +54,23 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
     std::copy_n(&scene.albedo[3 * size_t(ids[i])], 3, &w.albedo[3 * i]);
     std::copy_n(transfer.vertex(ids[i]), stride, &w.sh[stride * i]);
   }
+  if (!scene.textured()) return;
+  w.uv.resize(2 * ids.size());
+  w.material.resize(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    std::copy_n(&scene.uv[2 * size_t(ids[i])], 2, &w.uv[2 * i]);
+    w.material[i] = scene.material[ids[i]];
+  }
 }
 
 // Extracts and encodes cluster w.index into w.encoded, timing it.
 void EncodeWork(const Scene& scene, const Transfer& transfer, const Clustering& clustering,
-                const Metadata& meta, const Quantization& quant, bool measure_sh_bytes, Work& w) {
+                const Metadata& meta, const Quantization& quant, const MaterialTable* materials,
+                bool measure_sh_bytes, Work& w) {
   const Stopwatch worker;
   Extract(scene, transfer, clustering, w.index, w);
-  w.encoded =
-      EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh}, meta, quant, measure_sh_bytes);
+  w.encoded = EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh, w.uv, w.material}, meta,
+                            quant, measure_sh_bytes, materials);
   w.seconds = worker.Seconds();
 }
 
@@ -98,8 +107,9 @@ Status FinishFile(PrtsWriter& writer, const Transfer& transfer, const BakedLight
 // not encode travels as no bytes, and the first process reports it.
 Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Transfer& transfer,
                                                  const Clustering& clustering, const Metadata& meta,
-                                                 const Quantization& quant, bool measure_sh_bytes,
-                                                 Distribution& distribution, CompressStats& stats) {
+                                                 const Quantization& quant, const MaterialTable* materials,
+                                                 bool measure_sh_bytes, Distribution& distribution,
+                                                 CompressStats& stats) {
   const size_t clusters = clustering.cluster_count();
   const Block own = OwnBlock(&distribution, clusters);
   std::vector<std::vector<uint8_t>> items(own.size());
@@ -107,7 +117,7 @@ Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Trans
   tbb::parallel_for(own.lo, own.hi, [&](size_t c) {
     Work w;
     w.index = uint32_t(c);
-    EncodeWork(scene, transfer, clustering, meta, quant, measure_sh_bytes, w);
+    EncodeWork(scene, transfer, clustering, meta, quant, materials, measure_sh_bytes, w);
     if (w.encoded.ok()) {  // the table row, then the Draco bytes
       const EncodedCluster& e = w.encoded.value();
       std::vector<uint8_t>& item = items[c - own.lo];
@@ -132,6 +142,38 @@ Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Trans
 }  // namespace
 
 namespace {
+
+// A textured scene's materials, images and the grid its texture coordinates are quantized on: the
+// bounding square of every coordinate at 16 bits, a step of about 1/65535 of the texture for
+// coordinates in [0, 1] (an image of 4096 texels gets 16 steps per texel).
+MaterialTable MaterialTableFor(const Scene& scene) {
+  MaterialTable t;
+  if (!scene.textured()) return t;
+  float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  for (size_t i = 0; i < scene.uv.size(); ++i)
+    lo[i % 2] = std::min(lo[i % 2], scene.uv[i]), hi[i % 2] = std::max(hi[i % 2], scene.uv[i]);
+  const bool any = !scene.uv.empty();
+  t.uv_origin[0] = any ? lo[0] : 0, t.uv_origin[1] = any ? lo[1] : 0;
+  const float range = any ? std::max(hi[0] - lo[0], hi[1] - lo[1]) : 0;
+  t.uv_range = range > 0 ? range : 1;
+  for (const SurfaceMaterial& m : scene.materials) {
+    FileMaterial f;
+    f.name = m.name;
+    std::copy(m.base_colour.begin(), m.base_colour.end(), f.base_colour);
+    f.image = m.image;
+    f.wrap_s = m.wrap_s, f.wrap_t = m.wrap_t;
+    t.materials.push_back(f);
+  }
+  for (const SceneImage& image : scene.images) {
+    FileImage f;
+    f.kind = image.bytes.size() >= 2 && image.bytes[0] == 0xff && image.bytes[1] == 0xd8 ? ImageKind::kJpeg
+                                                                                         : ImageKind::kPng;
+    f.name = image.name;
+    f.bytes = image.bytes;
+    t.images.push_back(std::move(f));
+  }
+  return t;
+}
 
 Quantization QuantizationFor(const Bounds& b, const Transfer& transfer, const CompressOptions& options) {
   Quantization q;
@@ -198,6 +240,8 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   tbb::parallel_invoke([&] { quant = QuantizationFor(bounds, transfer, options); },
                        [&] { clustering = BuildClusters(scene, options.cluster_vertices); });
   const uint32_t clusters = uint32_t(clustering.cluster_count());
+  const MaterialTable table = MaterialTableFor(scene);
+  const MaterialTable* materials = table.empty() ? nullptr : &table;
   std::vector<uint32_t> ancillary;
   if (transfer.bounces) ancillary.push_back(kChunkBounces);
   if (light) ancillary.push_back(kChunkLight);
@@ -207,10 +251,11 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   if (distribution && distribution->size() > 1) {
     stats.seconds_prepare = clock.Seconds();
     PRT_ASSIGN_OR_RETURN(std::vector<EncodedCluster> encoded,
-                         EncodeSpread(scene, transfer, clustering, meta, quant, options.measure_sh_bytes,
-                                      *distribution, stats));
+                         EncodeSpread(scene, transfer, clustering, meta, quant, materials,
+                                      options.measure_sh_bytes, *distribution, stats));
     if (!out) return stats;  // another process writes the file
-    PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
+    PRT_ASSIGN_OR_RETURN(PrtsWriter writer,
+                         PrtsWriter::Begin(out, meta, quant, clusters, ancillary, materials));
     const Stopwatch writing;
     for (size_t c = 0; c < encoded.size(); ++c) {
       PRT_RETURN_IF_ERROR(AppendEncoded(writer, encoded[c], stats));
@@ -220,7 +265,8 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     PRT_RETURN_IF_ERROR(FinishFile(writer, transfer, light, stats_json, quant, stats));
     return stats;
   }
-  PRT_ASSIGN_OR_RETURN(PrtsWriter writer, PrtsWriter::Begin(out, meta, quant, clusters, ancillary));
+  PRT_ASSIGN_OR_RETURN(PrtsWriter writer,
+                       PrtsWriter::Begin(out, meta, quant, clusters, ancillary, materials));
   stats.seconds_prepare = clock.Seconds();
   Status failure;                   // written by the output stage only
   std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
@@ -239,7 +285,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     return w;
   };
   const auto encode = [&](std::shared_ptr<Work> w) {
-    EncodeWork(scene, transfer, clustering, meta, quant, options.measure_sh_bytes, *w);
+    EncodeWork(scene, transfer, clustering, meta, quant, materials, options.measure_sh_bytes, *w);
     return w;
   };
   const auto write = [&](std::shared_ptr<Work> w) {

@@ -111,6 +111,8 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
   Scene out;
   out.object_names = scene.object_names;
   out.camera = scene.camera;
+  out.materials = scene.materials;
+  out.images = scene.images;
   visible_transfer = transfer;
   visible_transfer.coeffs.clear();
   const size_t stride = transfer.stride();
@@ -126,6 +128,9 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
               std::pair{&scene.albedo, &out.albedo}})
           to->insert(to->end(), from->begin() + 3 * v, from->begin() + 3 * v + 3);
         out.object_id.push_back(scene.object_id[v]);
+        if (!scene.uv.empty())
+          out.uv.insert(out.uv.end(), scene.uv.begin() + 2 * v, scene.uv.begin() + 2 * v + 2);
+        if (!scene.material.empty()) out.material.push_back(scene.material[v]);
         visible_transfer.coeffs.insert(visible_transfer.coeffs.end(), transfer.vertex(v),
                                        transfer.vertex(v) + stride);
       }

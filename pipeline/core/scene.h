@@ -25,6 +25,21 @@ struct Camera {
 // view direction, a field of view in (1, 179) degrees.
 Status CheckCamera(const Camera& camera);
 
+// A surface material as the input gave it, kept when a bake keeps its textures (prtbake
+// --keep-textures): a runtime shows base_colour, times the image at the vertex's texture coordinate
+// when there is one, times the baked lighting.
+struct SurfaceMaterial {
+  std::string name;
+  std::array<float, 3> base_colour = {1, 1, 1};  // linear
+  int32_t image = -1;                            // into Scene::images; -1: none
+  uint8_t wrap_s = 0, wrap_t = 0;                // 0 repeat, 1 clamp to edge, 2 mirrored repeat (glTF's)
+};
+// An image a material samples, as the input held it: PNG or JPEG bytes.
+struct SceneImage {
+  std::string name;  // where it came from (a file name, or "image N" of a glTF)
+  std::vector<uint8_t> bytes;
+};
+
 struct Scene {
   // Per vertex, 3 floats each (x, y, z / r, g, b), vertex v at [3v, 3v+3).
   std::vector<float> positions;
@@ -38,17 +53,26 @@ struct Scene {
   // the rest, but is not refined, measured or written: a ground the asset stands on.
   std::vector<uint8_t> object_occluder;
   std::optional<Camera> camera;  // the view the scene comes with, if any (a built-in's)
+  // Kept textures (all empty otherwise): per vertex its texture coordinate (2 floats, image
+  // coordinates: (0, 0) the image's top left, as glTF's) and material; the materials and images.
+  // The transfer of such a scene leaves the receiving surface's own albedo out (the runtime
+  // multiplies the material back in), while `albedo` stays the texture-averaged reflectance that
+  // light bounced off the vertex takes.
+  std::vector<float> uv;
+  std::vector<uint32_t> material;
+  std::vector<SurfaceMaterial> materials;
+  std::vector<SceneImage> images;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
   bool has_occluders() const;
+  bool textured() const { return !materials.empty(); }
   // Whether triangle t belongs to an occluder object (its first corner's object).
   bool occluder_triangle(size_t t) const {
     const uint32_t object = object_id[triangles[3 * t]];
     return object < object_occluder.size() && object_occluder[object];
   }
 };
-
 
 // A transfer holds one channel (grey albedo everywhere) or three (RGB).
 inline constexpr int kMaxChannels = 3;

@@ -82,6 +82,11 @@ uint32_t Bisection::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t positio
   scene_.normals.insert(scene_.normals.end(), n, n + 3);
   scene_.albedo.insert(scene_.albedo.end(), c, c + 3);
   scene_.object_id.push_back(scene_.object_id[va]);
+  // A kept texture's coordinate halfway (the edge's two ends are copies of one material).
+  if (!scene_.uv.empty())
+    for (int a = 0; a < 2; ++a)
+      scene_.uv.push_back(0.5f * (scene_.uv[2 * size_t(va) + a] + scene_.uv[2 * size_t(vb) + a]));
+  if (!scene_.material.empty()) scene_.material.push_back(scene_.material[va]);
   position_id_.push_back(position_id);
   return v;
 }

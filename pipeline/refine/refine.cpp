@@ -258,7 +258,10 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
   occluder_triangles_ = 0;
   for (size_t tri = 0; tri < scene_.triangle_count(); ++tri)
     occluder_triangles_ += scene_.occluder_triangle(tri);
-  if (options_.budget && Counted() >= options_.budget) return stats_;
+  if (options_.budget && Counted() >= options_.budget) {
+    stats_.overshoot = Counted() - options_.budget;
+    return stats_;
+  }
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t.Restart();

@@ -8,7 +8,8 @@
 
 namespace prt {
 
-void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum) {
+void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum,
+               bool reflectance) {
   if (!hit.hit()) return;
   const Scene& scene = *source.scene;
   const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
@@ -17,15 +18,21 @@ void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], f
   for (int c = 0; c < 3; ++c)
     for (int a = 0; a < 3; ++a) facing += b[c] * scene.normals[3 * tri[c] + a] * dir[a];
   if (facing >= 0) return;  // the back of a surface
-  const size_t stride = source.through->stride();
+  const size_t stride = source.through->stride(), coeffs = size_t(source.through->coeff_count());
   for (int c = 0; c < 3; ++c) {
     const float w = cosine * b[c];
     const float* t = source.through->vertex(tri[c]);
-    for (size_t r = 0; r < stride; ++r) sum[r] += double(w) * t[r];
+    if (!reflectance) {
+      for (size_t r = 0; r < stride; ++r) sum[r] += double(w) * t[r];
+      continue;
+    }
+    const float* rho = &scene.albedo[3 * size_t(tri[c])];
+    for (size_t r = 0; r < stride; ++r) sum[r] += double(w * rho[r / coeffs]) * t[r];
   }
 }
 
-void ScaleGathered(const TransferContext& ctx, const float albedo[3], const double* sum, float* out) {
+void ScaleGathered(const TransferContext& ctx, const float given_albedo[3], const double* sum, float* out) {
+  const float* albedo = ctx.receiver_albedo ? given_albedo : kWhite;
   const int coeffs = ctx.directions.coeff_count();
   for (int c = 0; c < ctx.channels; ++c) {
     const double scale = albedo[c] / std::numbers::pi * ctx.directions.weight;
@@ -55,7 +62,7 @@ class BounceKernel {
     p.Intersect(*source_.rays, hits);
     for (size_t i = 0; i < p.lanes; ++i) {
       const float ray[3] = {p.dir[0][i], p.dir[1][i], p.dir[2][i]};
-      GatherHit(source_, hits[i], ray, p.cosine[i], &sum[i * stride_]);
+      GatherHit(source_, hits[i], ray, p.cosine[i], &sum[i * stride_], !ctx_.receiver_albedo);
     }
   }
   void Finish(Scratch& sum, size_t lane, uint32_t point) const {
@@ -94,7 +101,8 @@ size_t PointGather(const TransferContext& ctx, const GatherSource& source, const
     float origin[3];
     RayOrigin(ctx, position, normal, sectors, j, origin);
     ++cast;
-    GatherHit(source, source.rays->Intersect(origin, dir, 0.0f), dir, cosine, sum.data());
+    GatherHit(source, source.rays->Intersect(origin, dir, 0.0f), dir, cosine, sum.data(),
+              !ctx.receiver_albedo);
   }
   ScaleGathered(ctx, albedo, sum.data(), out);
   return cast;

@@ -39,10 +39,13 @@ struct BounceStats {
 // The gather's step for one ray, shared by BouncePass, PointGather and the total transfer: adds to
 // sum[stride] the source's transfer `through` at `hit` (interpolated at its barycentrics), weighted
 // by `cosine` (n_p . w at the gathering point), unless the ray missed or reached the back of a
-// surface.
-void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum);
+// surface. With `reflectance`, each corner's channels are also scaled by its albedo: `through`
+// then leaves the albedo out (a textured scene's), and the light it reflects is the albedo's share.
+void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum,
+               bool reflectance);
 
-// The gather's end: out = (rho / pi) (4 pi / N) sum, channel c scaled by albedo[c].
+// The gather's end: out = (rho / pi) (4 pi / N) sum, channel c scaled by albedo[c] (1 where the
+// context leaves the receiver's albedo out).
 void ScaleGathered(const TransferContext& ctx, const float albedo[3], const double* sum, float* out);
 
 // One pass into next[stride per vertex]: the light gathered at `scene`'s vertices from `prev`

@@ -18,8 +18,9 @@ int ChannelCount(const Scene& scene) {
 }
 
 TransferContext MakeTransferContext(const TransferOptions& options, const RayScene* rays, float ray_offset,
-                                    int channels) {
+                                    int channels, bool receiver_albedo) {
   TransferContext ctx;
+  ctx.receiver_albedo = receiver_albedo;
   ctx.options = options;
   ctx.directions = MakeDirectionSet(2 * options.rays, options.lmax, options.seed);
   ctx.rays = rays;
@@ -43,10 +44,11 @@ TransferContext MakeTransferContext(const TransferOptions& options, const RaySce
   return ctx;
 }
 
-TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene,
-                                    const RayScene* rays) {
+TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays,
+                                    int bounces) {
+  const bool textured = scene.textured();
   return MakeTransferContext(options, rays, kRayOffsetScale * ComputeBounds(scene.positions).diagonal(),
-                             ChannelCount(scene));
+                             textured && bounces == 0 ? 1 : ChannelCount(scene), !textured);
 }
 
 // RayOrigin and the packet driver both end here, so they give the same bits.

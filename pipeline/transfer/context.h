@@ -43,6 +43,9 @@ struct TransferOptions {
 // is sectors.h's subject.
 inline constexpr float kRayOffsetScale = 1e-4f;
 
+// The albedo of a receiver whose own is left out of its transfer.
+inline constexpr float kWhite[3] = {1, 1, 1};
+
 // Where a stage that traces total transfer gathers its last reflection from (bounce.h):
 // `through`, the transfer T^(N-1) of `scene`'s vertices (the direct transfer plus N - 1 bounce
 // passes), and a RayScene over exactly `scene`'s triangles. A point's exit transfer is then its
@@ -62,17 +65,23 @@ struct TransferContext {
   const RayScene* rays = nullptr;  // required in shadowed mode
   float ray_offset = 0;
   int channels = 1;
+  // The receiving point's albedo is folded into its transfer, t = (rho / pi) T. Off for a scene that
+  // keeps its textures (Scene::textured): its transfer is T / pi, which the runtime multiplies by
+  // the material, and light bounced off another surface takes that surface's reflectance instead.
+  bool receiver_albedo = true;
   std::vector<float> sector_u;  // per direction: u_j, which picks the sector its ray starts in
 
   size_t stride() const { return size_t(channels) * size_t(directions.coeff_count()); }
 };
 
-// The context of a bake of `scene` with `options`, tracing against `rays`: the direction set, the
-// offset from the scene's bounds and the channels from its albedo. A reference render passes the
-// offset and channels its file records instead.
-TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays);
+// The context of a bake of `scene` with `options` and `bounces` passes, tracing against `rays`: the
+// direction set, the offset from the scene's bounds, the receiver's albedo and the channels from
+// its albedo (a textured scene's transfer is grey unless bounced light brings colour). A reference
+// render passes what its file records instead.
+TransferContext MakeTransferContext(const TransferOptions& options, const Scene& scene, const RayScene* rays,
+                                    int bounces = 0);
 TransferContext MakeTransferContext(const TransferOptions& options, const RayScene* rays, float ray_offset,
-                                    int channels);
+                                    int channels, bool receiver_albedo = true);
 
 // 1 when every vertex's albedo is grey (r == g == b), else 3.
 int ChannelCount(const Scene& scene);

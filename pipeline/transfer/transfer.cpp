@@ -13,8 +13,10 @@ namespace prt {
 // dense matrix-vector product with the precomputed SH table, whose inner loop over k vectorises.
 namespace {
 
-// out = (albedo / pi) * sum_j weights[j] Y(w_j) * (4 pi / N), in double per coefficient.
-void Project(const TransferContext& ctx, const float* weights, const float albedo[3], float* out) {
+// out = (albedo / pi) * sum_j weights[j] Y(w_j) * (4 pi / N), in double per coefficient (albedo 1
+// where the context leaves the receiver's out).
+void Project(const TransferContext& ctx, const float* weights, const float given_albedo[3], float* out) {
+  const float* albedo = ctx.receiver_albedo ? given_albedo : kWhite;
   const DirectionSet& d = ctx.directions;
   const size_t n = d.size();
   const int k = d.coeff_count();
@@ -71,7 +73,7 @@ class TransferKernel {
       p.Intersect(*gather_->rays, hits);
       for (size_t i = 0; i < p.lanes; ++i) {
         const float ray[3] = {p.dir[0][i], p.dir[1][i], p.dir[2][i]};
-        GatherHit(*gather_, hits[i], ray, p.cosine[i], &s.sum[i * stride_]);
+        GatherHit(*gather_, hits[i], ray, p.cosine[i], &s.sum[i * stride_], !ctx_.receiver_albedo);
       }
     }
   }

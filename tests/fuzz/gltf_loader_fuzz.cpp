@@ -1,4 +1,5 @@
-// libFuzzer target for glTF: the first input byte picks .glb or .gltf, the rest is the file, read
+// libFuzzer target for glTF: the first input byte picks .glb or .gltf (bit 0) and whether the
+// textures are kept (bit 1: materials, coordinates and images into the scene), the rest is the file, read
 // the way the bake reads one (through a file: Draco's reader opens by name). Every input must end
 // in a mesh or a Status, within the malloc limit: the validation in io/gltf.cpp stands between
 // the file and Draco's reader.
@@ -23,7 +24,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!f) return 0;
   const bool written = std::fwrite(data + 1, 1, size - 1, f) == size - 1;
   std::fclose(f);
-  if (written) (void)prt::ReadGltf(path, prt::LoadOptions{});
+  prt::LoadOptions options;
+  options.keep_textures = (data[0] & 2) != 0;
+  if (written) (void)prt::ReadGltf(path, options);
   std::remove(path.c_str());
   return 0;
 }

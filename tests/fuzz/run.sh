@@ -19,6 +19,9 @@ seeds=$(mktemp -d)
 trap 'rm -rf "$seeds"' EXIT
 "$prtbake" builtin:sphere --lmax 1 --rays 16 --quiet -o "$seeds/sphere.prts" --cluster-vertices 64
 "$prtbake" --lmax 2 --rays 16 --budget 400 --cluster-vertices 100 --albedo 0.9,0.4,0.2 --quiet -o "$seeds/box.prts"
+# A textured bake: MATL, and texture coordinates and materials in every GEOM.
+"$prtbake" "$root/tests/data/textured-boxes.glb" --keep-textures --rays 16 --budget 150 --cluster-vertices 64 --quiet \
+  -o "$seeds/textured.prts"
 for f in "$seeds"/*.prts; do
   name=$(basename "$f" .prts)
   { printf '\x00'; cat "$f"; } >"$corpus/seed-$name-plain"

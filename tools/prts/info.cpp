@@ -74,6 +74,29 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
                   {"r", channel(0)},    {"g", channel(1)},
                   {"b", channel(2)}};
   }
+  if (!info.materials.empty()) {
+    const prt::MaterialTable& t = info.materials;
+    const char* wraps[] = {"repeat", "clamp", "mirror"};
+    ordered_json materials = ordered_json::array(), images = ordered_json::array();
+    for (const prt::FileMaterial& mat : t.materials)
+      materials.push_back({{"name", mat.name},
+                           {"base_colour", {mat.base_colour[0], mat.base_colour[1], mat.base_colour[2]}},
+                           {"image", mat.image >= 0 ? ordered_json(mat.image) : ordered_json(nullptr)},
+                           {"wrap", {wraps[mat.wrap_s], wraps[mat.wrap_t]}}});
+    for (const prt::FileImage& image : t.images)
+      images.push_back({{"name", image.name},
+                        {"kind", image.kind == prt::ImageKind::kPng ? "png" : "jpeg"},
+                        {"bytes", image.bytes.size()}});
+    j["materials"] = {{"meaning",
+                       "the transfer leaves the surface's albedo out: radiance = base_colour x "
+                       "image(uv) x (l . t) (FORMAT.md, MATL)"},
+                      {"uv_bits", t.uv_bits},
+                      {"uv_origin", {t.uv_origin[0], t.uv_origin[1]}},
+                      {"uv_range", t.uv_range},
+                      {"uv_error_bound", t.uv_step() / 2},
+                      {"materials", materials},
+                      {"images", images}};
+  }
   const prt::Quantization& q = info.quant;
   double sh_bound = 0;
   for (float s : q.sh_step) sh_bound = std::max(sh_bound, double(s) / 2);
@@ -149,6 +172,16 @@ void PrintInfo(const ordered_json& j) {
   if (j.contains("light"))
     std::printf("  light: %s (lmax %u; prts info --json lists its SH)\n",
                 j["light"]["source"].get<std::string>().c_str(), j["light"]["lmax"].get<uint32_t>());
+  if (j.contains("materials")) {
+    const auto& t = j["materials"];
+    uint64_t image_bytes = 0;
+    for (const auto& image : t["images"]) image_bytes += image["bytes"].get<uint64_t>();
+    std::printf(
+        "  materials: %zu, %zu images (%llu bytes), texture coordinates %u bits (error <= %.3g); the "
+        "transfer leaves their albedo out\n",
+        t["materials"].size(), t["images"].size(), (unsigned long long)image_bytes,
+        t["uv_bits"].get<uint32_t>(), t["uv_error_bound"].get<double>());
+  }
   std::printf(
       "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",
       q["position_bits"].get<uint32_t>(), q["position_error_bound"].get<double>(),

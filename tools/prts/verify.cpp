@@ -20,9 +20,16 @@ using prt::Status;
 
 namespace {
 
-// Seams: every position must lie on the file's one grid (a cluster quantized on its own grid would
-// open cracks), and copies of a vertex in two clusters (same position and normal) must carry the
-// same albedo and SH.
+// Seams: every position (and texture coordinate) must lie on the file's one grid (a cluster
+// quantized on its own grid would open cracks), and copies of a vertex in two clusters (one
+// VertexIdentity) must carry the same albedo and SH.
+// Whether x is a point of the grid origin + k step, up to float rounding over the grid's range.
+bool OnGrid(double x, double origin, double step, double range) {
+  const double on_grid = origin + std::round((x - origin) / step) * step;
+  return std::abs(x - on_grid) <=
+         std::max(1e-3 * step, 8 * std::numeric_limits<float>::epsilon() * (std::abs(origin) + range));
+}
+
 struct SeamReport {
   size_t shared_positions = 0;
 };
@@ -44,15 +51,17 @@ Result<SeamReport> CheckSeams(const prt::PrtsInfo& info, const std::vector<prt::
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t v = 0; v < c.vertex_count(); ++v) {
       for (int a = 0; a < 3; ++a) {
-        const double x = c.positions[3 * v + a], o = q.position_origin[a];
-        const double on_grid = o + std::round((x - o) / step) * step;
-        const double slack = std::max(
-            1e-3 * step, 8 * std::numeric_limits<float>::epsilon() * (std::abs(o) + q.position_range));
-        if (std::abs(x - on_grid) > slack)
+        if (!OnGrid(c.positions[3 * v + a], q.position_origin[a], step, q.position_range))
           return prt::InvalidInput("cluster " + std::to_string(c.index) + " vertex " + std::to_string(v) +
                                    ": position is off the file's quantization grid (seams would crack)");
         lo[a] = std::min(lo[a], c.positions[3 * v + a]);
         hi[a] = std::max(hi[a], c.positions[3 * v + a]);
+      }
+      for (int a = 0; a < (c.uv.empty() ? 0 : 2); ++a) {
+        const prt::MaterialTable& t = info.materials;
+        if (!OnGrid(c.uv[2 * v + size_t(a)], t.uv_origin[a], t.uv_step(), t.uv_range))
+          return prt::InvalidInput("cluster " + std::to_string(c.index) + " vertex " + std::to_string(v) +
+                                   ": texture coordinate is off the file's grid (seams would show)");
       }
       key.assign(reinterpret_cast<const char*>(&c.positions[3 * v]), 12);
       const auto [pos_it, new_position] = position_cluster.emplace(key, c.index);
@@ -60,7 +69,7 @@ Result<SeamReport> CheckSeams(const prt::PrtsInfo& info, const std::vector<prt::
         ++report.shared_positions;
         pos_it->second = c.index;
       }
-      key.append(reinterpret_cast<const char*>(&c.normals[3 * v]), 12);
+      c.VertexIdentity(v, key);
       const auto [it, inserted] = by_point.emplace(key, Seen{c.index, uint32_t(v)});
       if (inserted || it->second.cluster == c.index) continue;
       const prt::DecodedCluster& other = clusters[it->second.cluster];

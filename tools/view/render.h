@@ -60,6 +60,8 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
 // vertex stands for a third of the area of its triangles, so the percentile is the surface's, not
 // the vertices': a refined corner does not outvote a plain wall. It depends on the file and the
 // light, not on the camera, so every picture of one bake under one light has the same exposure.
+// For a bake that kept its textures it is the radiance of the material-free surface (the transfer
+// times the light, before the material multiplies in): a dark texture shows dark.
 // `vertex_radiance`: 3 floats per vertex.
 float SurfaceExposure(const Scene& scene, const std::vector<float>& vertex_radiance);
 // Exposure, a filmic curve (Narkowicz's ACES fit) and sRGB encoding to 8 bits.

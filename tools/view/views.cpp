@@ -30,11 +30,58 @@ ViewLight MakeViewLight(Environment background, ShLight light, double yaw_degree
   return out;
 }
 
+Result<SurfaceColour> SurfaceColour::Make(const Scene& scene) {
+  SurfaceColour out;
+  out.scene_ = &scene;
+  std::vector<std::optional<Texture>> decoded(scene.images.size());
+  for (size_t i = 0; i < scene.images.size(); ++i) {
+    PRT_ASSIGN_OR_RETURN(Texture t, DecodeTexture(scene.images[i].bytes, "image " + std::to_string(i) + " (" +
+                                                                             scene.images[i].name + ")"));
+    decoded[i] = std::move(t);
+  }
+  for (const SurfaceMaterial& m : scene.materials) {
+    if (m.image < 0) {
+      out.textures_.emplace_back();
+      continue;
+    }
+    Texture t = *decoded[size_t(m.image)];
+    t.wrap_s = Wrap(m.wrap_s), t.wrap_t = Wrap(m.wrap_t);
+    out.textures_.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::array<float, 3> SurfaceColour::At(const Hit& hit) const {
+  const Scene& s = *scene_;
+  if (!s.textured()) return {1, 1, 1};
+  const uint32_t* tri = &s.triangles[3 * size_t(hit.triangle)];
+  const uint32_t m = s.material[tri[0]];
+  const SurfaceMaterial& material = s.materials[m];
+  std::array<float, 3> c = material.base_colour;
+  if (!textures_[m]) return c;
+  const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+  double u = 0, v = 0;
+  for (int k = 0; k < 3; ++k) u += b[k] * s.uv[2 * size_t(tri[k])], v += b[k] * s.uv[2 * size_t(tri[k]) + 1];
+  const std::array<float, 3> texel = SampleTexture(*textures_[m], u, v);
+  for (int a = 0; a < 3; ++a) c[a] *= texel[a];
+  return c;
+}
+
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
                          const ViewLight& light, const RenderOptions& options) {
   RenderOptions o = options;
   o.background_rotation = light.rotation;
-  return RenderRadiance(scene, rays, VertexRadiance(transfer, light.light), &light.env, o);
+  const std::vector<float> radiance = VertexRadiance(transfer, light.light);
+  if (!scene.textured()) return RenderRadiance(scene, rays, radiance, &light.env, o);
+  Result<SurfaceColour> colour = SurfaceColour::Make(scene);
+  const SurfaceShader lit = InterpolatingShader(scene, radiance);
+  const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
+    std::array<float, 3> rgb = lit(hit, point);
+    if (colour.ok())
+      for (int a = 0; a < 3; ++a) rgb[a] *= colour->At(hit)[a];
+    return rgb;
+  };
+  return RenderSurface(scene, rays, shade, &light.env, o);
 }
 
 std::optional<GroundPlane> OccludingGround(const PrtsInfo& info) {
@@ -68,7 +115,9 @@ Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& 
     if (built.ok()) traced_rays = std::move(built).value();
   }
   const RayScene& transfer_rays = traced_rays ? *traced_rays : rays;
-  const TransferContext ctx = MakeTransferContext(t, &transfer_rays, meta.ray_offset, int(meta.channels));
+  const TransferContext ctx =
+      MakeTransferContext(t, &transfer_rays, meta.ray_offset, int(meta.channels), !scene.textured());
+  const Result<SurfaceColour> colour = SurfaceColour::Make(scene);
   // With N bounces a point's transfer is its direct transfer plus one gather from T^(N-1), the
   // total through N - 1 bounces (the passes are linear), which is traced here on the file's own
   // vertices (and the ground's) so the reference does not lean on the transfer it is checking.
@@ -99,7 +148,8 @@ Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& 
     for (float& n : normal) n /= std::max(len, 1e-20f);
     PointTransfer(ctx, point.data(), normal, albedo, transfer.data(), weights, {}, gather);
     std::array<float, 3> rgb = ExitRadiance(light.light, transfer.data(), ctx.channels);
-    for (float& c : rgb) c = std::max(0.0f, c);
+    const std::array<float, 3> surface = colour.ok() ? colour->At(hit) : std::array<float, 3>{1, 1, 1};
+    for (int a = 0; a < 3; ++a) rgb[a] = std::max(0.0f, rgb[a]) * surface[a];
     return rgb;
   };
   RenderOptions o = options;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "io/mesh_io.h"
+#include "io/texture.h"
 #include "pipeline/transfer/transfer.h"
 #include "prts/format.h"
 #include "prts/reader.h"
@@ -27,16 +28,31 @@ ViewLight MakeViewLight(Environment env, int lmax, double yaw_degrees, double pi
 // behind the mesh.
 ViewLight MakeViewLight(Environment background, ShLight light, double yaw_degrees, double pitch_degrees);
 
-// Exit radiance l.t per vertex interpolated across triangles (what a runtime shows).
+// The colour a textured bake's runtime multiplies its lighting by at a surface point: the hit
+// triangle's material, its base colour times its image (bilinear, wrapped as the material says)
+// at the interpolated texture coordinate. White for a scene without kept textures.
+class SurfaceColour {
+ public:
+  // Decodes the scene's images; fails naming one that does not decode.
+  static Result<SurfaceColour> Make(const Scene& scene);
+  std::array<float, 3> At(const Hit& hit) const;
+
+ private:
+  const Scene* scene_ = nullptr;
+  std::vector<std::optional<Texture>> textures_;  // per material: its image, sampled its way
+};
+
+// Exit radiance l.t per vertex interpolated across triangles (what a runtime shows), times the
+// surface's colour where the bake kept its textures.
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
                          const ViewLight& light, const RenderOptions& options);
 
 // The ground truth: at every sample's hit point (normal and albedo interpolated from the
 // corners), the exit transfer traced with the bake's own direction set and ray offset (from
-// `info`), lit by the same light. Parallel over rows; slow (the bake's rays per sample).
-// With info.bounces = N > 0 it adds, at each hit point, one gather over the same directions with
-// nearest hits (PointGather) from T^(N-1): the direct transfer plus N - 1 bounce passes, traced
-// first on the file's vertices. So it checks how the final transfer interpolates across
+// `info`), lit by the same light (times the surface's colour where the bake kept its textures). Parallel over
+// rows; slow (the bake's rays per sample). With info.bounces = N > 0 it adds, at each hit point, one gather
+// over the same directions with nearest hits (PointGather) from T^(N-1): the direct transfer plus N - 1
+// bounce passes, traced first on the file's vertices. So it checks how the final transfer interpolates across
 // triangles, not the N - 1 passes it shares with the bake (docs/METHOD.md section 8).
 // The occluding ground a file was baked over (its provenance's "ground" of kind "occluder", which
 // prtbake --ground-occluder records), or none.

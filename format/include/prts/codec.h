@@ -15,6 +15,9 @@ struct ClusterGeometry {
   std::span<const float> albedo;        // 3 per vertex, linear RGB in [0, 1]
   std::span<const uint32_t> triangles;  // 3 per triangle
   std::span<const float> sh;            // meta.sh_stride() per vertex
+  // A textured bake's (else empty): 2 per vertex inside the table's grid, and 1 per vertex.
+  std::span<const float> uv;
+  std::span<const uint32_t> material;
 };
 
 struct EncodedCluster {
@@ -30,15 +33,20 @@ struct EncodedCluster {
 // bound to their vertices by construction. Decodes its own output to fill `info` and to check it.
 // With `measure_sh_bytes` it also encodes the mesh without SH, to fill info.sh_bytes (the
 // difference; about 40 % more encoding time); without, info.sh_bytes is 0: not measured.
+// With `materials` (a textured bake's MATL), also the texture coordinates on the table's grid and
+// the material index of every vertex, as two more attributes.
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
-                                     const Quantization& quant, bool measure_sh_bytes = false);
+                                     const Quantization& quant, bool measure_sh_bytes = false,
+                                     const MaterialTable* materials = nullptr);
 
 // Decodes a GEOM payload. Validates the Draco stream against META, QUAN and the cluster's table row
 // (counts, attributes, component types, index range, values on the grid and in range) and reports
 // failures with `where` in front. Safe on arbitrary bytes.
+// With `materials` (the file's MATL, when it has one) the payload must carry the texture coordinates
+// on its grid and material indices below its count.
 Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,
                                      const Quantization& quant, const ClusterInfo& info, uint32_t index,
-                                     const std::string& where);
+                                     const std::string& where, const MaterialTable* materials = nullptr);
 
 // Quantizes one SH value on range i of `quant` (the writer's side of value = min + q * step).
 uint32_t QuantizeSh(const Quantization& quant, size_t range, float value);

@@ -17,7 +17,9 @@ namespace prt {
 // DOS `type`), LF (damaged by LF -> CR LF conversion).
 inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
 inline constexpr uint16_t kPrtsMajor = 1;
-inline constexpr uint16_t kPrtsMinor = 2;
+inline constexpr uint16_t kPrtsMinor = 3;  // what this reader knows
+// A file without materials is written as the minor version that had none, so older readers read it.
+inline constexpr uint16_t kPrtsMinorWithoutMaterials = 2;
 inline constexpr size_t kHeaderSize = 48;
 inline constexpr size_t kChunkHeaderSize = 32;
 inline constexpr size_t kDirectoryEntrySize = 32;
@@ -44,6 +46,8 @@ inline constexpr uint32_t kChunkStats = ChunkType("STAT");
 inline constexpr uint32_t kChunkBounces = ChunkType("BNCE");
 // Since 1.2: the light the file was baked under (absent: not recorded).
 inline constexpr uint32_t kChunkLight = ChunkType("LGHT");
+// Since 1.3, critical: the materials and images of a bake that keeps its textures (absent: none).
+inline constexpr uint32_t kChunkMaterials = ChunkType("MATL");
 inline constexpr uint16_t kChunkCritical = 1;  // chunk flag: a reader that does not know the type must refuse
 
 std::string ChunkTypeName(uint32_t type);
@@ -57,6 +61,36 @@ struct BakedLight {
   LightCentre centre = LightCentre::kNone;
   uint32_t lmax = 0;
   std::vector<float> coeffs;  // 3 * (lmax + 1)^2
+};
+
+// The MATL chunk (1.3): a textured bake's materials. Its transfer leaves the surface's own albedo
+// out; a runtime shows base_colour (times the image at the vertex's texture coordinate, when the
+// material has one) times L = l . t. With MATL, every GEOM payload also carries each vertex's texture
+// coordinate (quantized on one grid for all clusters) and material index.
+inline constexpr uint32_t kMaxMaterials = 65535, kMaxNameBytes = 4096;
+inline constexpr uint64_t kMaxImageBytes = uint64_t(256) << 20;
+enum class ImageKind : uint32_t { kPng = 1, kJpeg = 2 };
+struct FileMaterial {
+  std::string name;
+  float base_colour[3] = {1, 1, 1};  // linear, in [0, 1]
+  int32_t image = -1;                // into images; -1: none
+  uint32_t wrap_s = 0, wrap_t = 0;   // 0 repeat, 1 clamp to edge, 2 mirrored repeat
+};
+struct FileImage {
+  ImageKind kind = ImageKind::kPng;
+  std::string name;            // where the bake took it from
+  std::vector<uint8_t> bytes;  // the PNG or JPEG as the input held it
+};
+struct MaterialTable {
+  // Texture coordinates in image units ((0, 0) the image's top left): the grid every cluster's
+  // TEX_COORD is quantized on, so that a seam vertex decodes to the same bits in each cluster.
+  uint32_t uv_bits = 16;
+  float uv_origin[2] = {0, 0};
+  float uv_range = 1;  // square edge; step = range / (2^bits - 1)
+  std::vector<FileMaterial> materials;
+  std::vector<FileImage> images;
+  bool empty() const { return materials.empty(); }
+  double uv_step() const { return double(uv_range) / double((1u << uv_bits) - 1); }
 };
 
 // CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), continuing from `crc` (0 to start).
@@ -142,9 +176,24 @@ struct DecodedCluster {
   std::vector<float> albedo;        // 3 per vertex, linear RGB, on a 1/65535 grid
   std::vector<uint32_t> triangles;  // 3 per triangle
   std::vector<float> sh;            // sh_stride per vertex: vertex, then channel, then coefficient
+  // With MATL (else empty): 2 per vertex, the texture coordinate; 1 per vertex, the material.
+  std::vector<float> uv;
+  std::vector<uint32_t> material;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
+  // Replaces `key` with the bits that say where vertex v is and which surface it shows: its
+  // position and normal, and its texture coordinate and material when the file has them. Copies of
+  // one vertex in two clusters (a seam) have the same identity, and must then carry the same albedo
+  // and SH: they were quantized from the same floats on the same grids.
+  void VertexIdentity(size_t v, std::string& key) const {
+    key.assign(reinterpret_cast<const char*>(&positions[3 * v]), 12);
+    key.append(reinterpret_cast<const char*>(&normals[3 * v]), 12);
+    if (!uv.empty()) {
+      key.append(reinterpret_cast<const char*>(&uv[2 * v]), 8);
+      key.append(reinterpret_cast<const char*>(&material[v]), 4);
+    }
+  }
 };
 
 }  // namespace prt

@@ -27,6 +27,7 @@ struct PrtsInfo {
   std::string stats_json;           // the STAT chunk, if present and read
   uint32_t bounces = 0;             // the BNCE chunk (1.1): interreflection passes in the transfer
   std::optional<BakedLight> light;  // the LGHT chunk (1.2): the light of the bake
+  MaterialTable materials;          // the MATL chunk (1.3): a textured bake's; empty without one
 };
 
 // A whole .prts file in memory or mapped. Opening validates the header, the directory and the

@@ -19,28 +19,47 @@ const light = [r, g, b].flatMap((l) => {
 });
 const attrs = names.flatMap((n) => Array.from({ length: groups }, (_, k) => `_t${n}${k}`));
 const sum = (c) => Array.from({ length: groups }, (_, k) => `dot(uLight[${c * groups + k}], _t${names[channels === 1 ? 0 : c]}${k})`).join(" + ");
-const material = new THREE.ShaderMaterial({
-  glslVersion: THREE.GLSL3,
-  uniforms: { uLight: { value: light }, uExposure: { value: Number(q.get("exposure") ?? 1) } },
-  vertexShader: `${attrs.map((a) => `in vec4 ${a};`).join("\n")}
+// A bake that kept its textures (prtbake --keep-textures) left the surface's albedo out of the
+// transfer: the glb's material (base colour, times its image at the texture coordinate) multiplies
+// the radiance back in. An untextured bake's material is white, so the same shader serves both.
+const shaded = (original) =>
+  new THREE.ShaderMaterial({
+    glslVersion: THREE.GLSL3,
+    uniforms: {
+      uLight: { value: light },
+      uExposure: { value: Number(q.get("exposure") ?? 1) },
+      uBase: { value: original.color ?? new THREE.Color(1, 1, 1) }, // linear, as GLTFLoader keeps it
+      uMap: { value: original.map }, // sRGB, decoded to linear by the sampler
+    },
+    defines: original.map ? { TEXTURED: 1 } : {},
+    vertexShader: `${attrs.map((a) => `in vec4 ${a};`).join("\n")}
 uniform vec4 uLight[${3 * groups}];
 out vec3 vRadiance;
+out vec2 vUv;
 void main() {
   vRadiance = vec3(${sum(0)}, ${sum(1)}, ${sum(2)});
+  vUv = uv;
   gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
 }`,
-  // prts render's tone curve: exposure, Narkowicz's ACES fit, sRGB.
-  fragmentShader: `precision highp float;
+    // prts render's tone curve: exposure, Narkowicz's ACES fit, sRGB.
+    fragmentShader: `precision highp float;
 in vec3 vRadiance;
+in vec2 vUv;
 uniform float uExposure;
+uniform vec3 uBase;
+uniform sampler2D uMap;
 out vec4 colour;
 void main() {
-  vec3 x = max(vRadiance * uExposure, 0.0);
+  vec3 albedo = uBase;
+#ifdef TEXTURED
+  albedo *= texture(uMap, vUv).rgb;
+#endif
+  vec3 x = max(albedo * vRadiance * uExposure, 0.0);
   vec3 f = clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
   colour = vec4(mix(12.92 * f, 1.055 * pow(f, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, f)), 1.0);
 }`,
-});
-gltf.scene.traverse((o) => o.isMesh && (o.material = material));
+  });
+gltf.scene.traverse((o) => o.isMesh && (o.material = shaded(o.material)));
 const [ex, ey, ez, tx, ty, tz, ux, uy, uz, fov] = q.get("camera").split(",").map(Number);
 const camera = new THREE.PerspectiveCamera(fov, w / h, 0.01, 1e4); // fov is vertical, as prts render's
 camera.position.set(ex, ey, ez);

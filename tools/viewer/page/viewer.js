@@ -305,6 +305,10 @@ function showFacts(info, bytes) {
     ["budget", meta.budget ? meta.budget.toLocaleString() : "none"],
     ["baked under", info.light ? info.light.source : "not recorded"],
   ];
+  if (info.materials) {
+    const m = info.materials;
+    rows.push(["materials", `${m.materials.length} (${m.images.length} image${m.images.length === 1 ? "" : "s"}): ${m.materials.map((x) => x.name).join(", ")}`]);
+  }
   if (provenance.input) rows.push(["input", String(provenance.input)]);
   $("facts").replaceChildren(
     ...rows.flatMap(([k, v]) => {
@@ -401,6 +405,7 @@ async function load() {
   });
   report.loadedMs = performance.now();
   await state.lightChosen; // "ready" means lit, with its map behind
+  await state.object?.ready; // and textured, when the file keeps its textures
   state.autoExposure = undefined; // over the whole file now
   applyLight();
   report.vertices = state.object?.vertexCount ?? 0;

@@ -1,5 +1,5 @@
 // A reader of .prts files written from format/FORMAT.md alone: the header, the directory, the
-// META, QUAN, CTAB, BNCE, LGHT and STAT chunks, and GEOM clusters decoded with Google's draco3d
+// META, QUAN, CTAB, MATL, BNCE, LGHT and STAT chunks, and GEOM clusters decoded with Google's draco3d
 // (WebAssembly). Every size, offset and count is checked against the bytes before anything is
 // allocated for it, every CRC before anything is decoded, and errors name the chunk and its byte
 // offset with the same words as the C++ reader, so that the two can be compared verdict by verdict.
@@ -34,9 +34,10 @@ export const CHUNK = {
   STAT: chunkType("STAT") >>> 0,
   BNCE: chunkType("BNCE") >>> 0,
   LGHT: chunkType("LGHT") >>> 0,
+  MATL: chunkType("MATL") >>> 0,
 };
 // The highest version of each chunk type this reader understands.
-const KNOWN_VERSION = new Map([CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT].map((t) => [t, 1]));
+const KNOWN_VERSION = new Map([CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL].map((t) => [t, 1]));
 
 export const ESTIMATORS = ["none", "relative", "absolute", "curvature", "sampled", "uniform"];
 export const TRANSFER_MODES = ["unshadowed", "shadowed"];
@@ -105,6 +106,10 @@ class ByteReader {
   u32() {
     const at = this.take(4);
     return at < 0 ? 0 : this.view.getUint32(at, true);
+  }
+  i32() {
+    const at = this.take(4);
+    return at < 0 ? 0 : this.view.getInt32(at, true);
   }
   // u64 as a Number; values past 2^53 become Infinity, which every size check then refuses.
   u64() {
@@ -212,6 +217,8 @@ function parseDirectory(payload, header, directoryEnd) {
         throw bad(`${at}expected '${chunkTypeName(required[i])}' (the file starts META, QUAN, CTAB)`);
     } else if (required.includes(e.type)) {
       throw bad(`${at}a second '${chunkTypeName(e.type)}' chunk`);
+    } else if (e.type === CHUNK.MATL && i !== 3) {
+      throw bad(`${at}the material table must follow CTAB, once, before every cluster`);
     }
     const known = KNOWN_VERSION.get(e.type) ?? 0;
     if ((known === 0 || e.version > known) && e.flags & CRITICAL)
@@ -396,6 +403,67 @@ function readFixedChunk(entry, payload, info) {
     info.bounces = new DataView(payload.buffer, payload.byteOffset, 4).getUint32(0, true);
   } else if (entry.type === CHUNK.LGHT && entry.version === 1) info.light = parseLight(payload, entry.offset);
   else if (entry.type === CHUNK.STAT && entry.version === 1) info.stats = utf8.decode(payload);
+  else if (entry.type === CHUNK.MATL) info.materials = parseMaterials(payload, entry.offset);
+}
+
+const MAX_MATERIALS = 65535;
+const MAX_NAME_BYTES = 4096;
+const MAX_IMAGE_BYTES = 256 * 2 ** 20;
+const WRAP_MODES = ["repeat", "clamp", "mirror"];
+const PNG_SIGNATURE = [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a];
+
+/** MATL (FORMAT.md): the texture coordinates' grid, the materials and their images. */
+function parseMaterials(payload, offset) {
+  const where = `chunk 'MATL' at byte ${offset}: `;
+  const r = new ByteReader(payload);
+  const text = (at) => {
+    const n = r.u32();
+    if (r.overrun || n > MAX_NAME_BYTES || n > r.remaining)
+      throw bad(`${at}a name of ${n} bytes (at most ${MAX_NAME_BYTES}, inside the chunk)`);
+    return utf8.decode(r.bytesOf(n));
+  };
+  const t = { uvBits: r.u32(), uvOrigin: [r.f32(), r.f32()], uvRange: r.f32(), materials: [], images: [] };
+  const count = r.u32();
+  if (r.overrun) throw bad(`${where}shorter than its 20-byte head`);
+  if (t.uvBits < 1 || t.uvBits > 30) throw bad(`${where}texture coordinate bits ${t.uvBits}`);
+  if (!Number.isFinite(t.uvOrigin[0]) || !Number.isFinite(t.uvOrigin[1]) || !(t.uvRange > 0) || !Number.isFinite(t.uvRange))
+    throw bad(`${where}the texture coordinates' grid is not finite and positive`);
+  if (count === 0 || count > MAX_MATERIALS || count > Math.floor(r.remaining / 28))
+    throw bad(`${where}${count} materials (1 to 65535, 28 bytes each at least)`);
+  for (let i = 0; i < count; ++i) {
+    const at = `${where}material ${i}: `;
+    const m = { name: text(at) };
+    m.baseColour = [r.f32(), r.f32(), r.f32()];
+    m.image = r.i32();
+    const wrap = [r.u32(), r.u32()];
+    if (r.overrun) throw bad(`${at}cut short`);
+    if (!m.baseColour.every((c) => c >= 0 && c <= 1)) throw bad(`${at}a base colour outside [0, 1]`);
+    if (wrap[0] > 2 || wrap[1] > 2) throw bad(`${at}wrap modes ${wrap[0]}, ${wrap[1]} (0 to 2)`);
+    m.wrap = wrap.map((w) => WRAP_MODES[w]);
+    t.materials.push(m);
+  }
+  const images = r.u32();
+  if (r.overrun || images > count || images > Math.floor(r.remaining / 16))
+    throw bad(`${where}${images} images for ${count} materials`);
+  for (let i = 0; i < images; ++i) {
+    const at = `${where}image ${i}: `;
+    const kind = r.u32();
+    if (kind !== 1 && kind !== 2) throw bad(`${at}kind ${kind} (1 PNG, 2 JPEG)`);
+    const name = text(at);
+    const n = r.u64();
+    if (r.overrun || n > MAX_IMAGE_BYTES || n > r.remaining) throw bad(`${at}${n} bytes (at most 256 MiB, inside the chunk)`);
+    const bytes = r.bytesOf(n).slice();
+    const png = n >= 8 && PNG_SIGNATURE.every((b, k) => bytes[k] === b);
+    const jpeg = n >= 3 && bytes[0] === 0xff && bytes[1] === 0xd8 && bytes[2] === 0xff;
+    if ((kind === 1 && !png) || (kind === 2 && !jpeg))
+      throw bad(`${at}the bytes are not the ${png || jpeg ? "kind it says" : "PNG or JPEG it says"}`);
+    t.images.push({ kind: kind === 1 ? "png" : "jpeg", mimeType: kind === 1 ? "image/png" : "image/jpeg", name, bytes });
+  }
+  if (r.remaining !== 0) throw bad(`${where}${r.remaining} bytes after the last image`);
+  for (const [i, m] of t.materials.entries())
+    if (m.image < -1 || m.image >= images) throw bad(`${where}material ${i}: image ${m.image} is not in the table (${images})`);
+  t.uvStep = t.uvRange / (2 ** t.uvBits - 1);
+  return t;
 }
 
 function newInfo(header, chunks) {
@@ -411,6 +479,7 @@ function newInfo(header, chunks) {
     bounces: 0,
     light: null,
     stats: "",
+    materials: null, // MATL: a textured bake's (prtbake --keep-textures)
   };
 }
 
@@ -419,7 +488,8 @@ function newInfo(header, chunks) {
 /**
  * Decodes cluster `index` from its checked GEOM payload with the draco3d decoder module `draco`.
  * Returns { index, vertexCount, positions, normals, albedo (Float32Array, 3 per vertex), codes
- * (Uint16Array, meta.stride per vertex: the quantized SH, channel-major), triangles (Uint16Array) }.
+ * (Uint16Array, meta.stride per vertex: the quantized SH, channel-major), triangles (Uint16Array),
+ * and in a textured file uv (Float32Array, 2 per vertex) and material (Uint16Array) }.
  * Throws a PrtsError that names the chunk. The Draco stream's head is checked against the
  * cluster table before the decoder sees it, and the decoded mesh against the table after.
  */
@@ -431,7 +501,7 @@ export function decodeCluster(draco, info, index, payload) {
   const refusal = checkDracoHead(payload, {
     faces: row.triangleCount,
     points: row.vertexCount,
-    attributeConnectivities: 2 + meta.channels,
+    attributeConnectivities: 2 + meta.channels + (info.materials ? 2 : 0),
   });
   if (refusal) throw bad(at + refusal);
   if (draco.aborted) throw bad(`${at}Draco: the decoder aborted on an earlier stream; load a fresh one`);
@@ -453,7 +523,7 @@ export function decodeCluster(draco, info, index, payload) {
       throw bad(
         `${at}Draco mesh has ${n} vertices and ${faces} triangles; the cluster table says ${row.vertexCount} and ${row.triangleCount}`,
       );
-    const attrs = attributesOf(draco, decoder, mesh, meta, quant);
+    const attrs = attributesOf(draco, decoder, mesh, meta, quant, info.materials);
     if (typeof attrs === "string") throw bad(at + attrs);
     const out = { index, vertexCount: n };
     out.positions = floats(draco, decoder, mesh, attrs.position, 3, n);
@@ -482,6 +552,21 @@ export function decodeCluster(draco, info, index, payload) {
           out.codes[p * meta.stride + c * k + i] = v;
         }
     }
+    if (info.materials) {
+      // Texture coordinates lie on the table's grid, materials below its count.
+      const t = info.materials;
+      out.uv = floats(draco, decoder, mesh, attrs.uv, 2, n);
+      out.material = uint16s(draco, decoder, mesh, attrs.material, 1, n);
+      for (let p = 0; p < n; ++p) {
+        for (let k = 0; k < 2; ++k) {
+          const x = out.uv[2 * p + k];
+          if (!Number.isFinite(x) || x < t.uvOrigin[k] - t.uvStep || x > t.uvOrigin[k] + t.uvRange + t.uvStep)
+            throw bad(`${at}vertex ${p}: texture coordinate outside the material table's grid`);
+        }
+        if (out.material[p] >= t.materials.length)
+          throw bad(`${at}vertex ${p}: material ${out.material[p]} is not in the table (${t.materials.length})`);
+      }
+    }
     out.triangles = triangles(draco, decoder, mesh, faces);
     for (let f = 0; f < 3 * faces; ++f)
       if (out.triangles[f] >= n) throw bad(`${at}triangle ${Math.floor(f / 3)}: vertex index out of range`);
@@ -494,10 +579,11 @@ export function decodeCluster(draco, info, index, payload) {
   }
 }
 
-// The four kinds of attribute FORMAT.md lists, with their component counts and types, or why not.
-function attributesOf(draco, decoder, mesh, meta, quant) {
+// The kinds of attribute FORMAT.md lists, with their component counts and types, or why not: with
+// a material table also a texture coordinate and, after the SH, the material.
+function attributesOf(draco, decoder, mesh, meta, quant, materials) {
   const shType = quant.shBits <= 8 ? draco.DT_UINT8 : draco.DT_UINT16;
-  const found = { position: [], normal: [], colour: [], sh: [], other: 0 };
+  const found = { position: [], normal: [], colour: [], sh: [], uv: [], other: 0 };
   for (let i = 0; i < mesh.num_attributes(); ++i) {
     const a = decoder.GetAttribute(mesh, i);
     const type = a.attribute_type();
@@ -505,25 +591,38 @@ function attributesOf(draco, decoder, mesh, meta, quant) {
     else if (type === draco.NORMAL) found.normal.push(a);
     else if (type === draco.COLOR) found.colour.push(a);
     else if (type === draco.GENERIC) found.sh.push(a);
+    else if (type === draco.TEX_COORD && materials) found.uv.push(a);
     else ++found.other;
   }
   const one = (list, components, dataType) =>
     list.length === 1 &&
     list[0].num_components() === components &&
     (dataType === undefined || list[0].data_type() === dataType);
+  const textured = materials ? 1 : 0;
+  if (materials && (!one(found.uv, 2) || found.sh.length !== meta.channels + 1))
+    return "Draco mesh of a textured bake lacks a 2-component texture coordinate or its material";
+  if (materials && (found.sh[meta.channels].num_components() !== 1 || found.sh[meta.channels].data_type() !== draco.DT_UINT16))
+    return "the material attribute is not one 16-bit component";
   if (
-    mesh.num_attributes() !== 3 + meta.channels ||
+    mesh.num_attributes() !== 3 + meta.channels + 2 * textured ||
     found.other ||
     !one(found.position, 3) ||
     !one(found.normal, 3) ||
     !one(found.colour, 3, draco.DT_UINT16)
   )
     return "Draco mesh lacks 3-component positions, normals or 16-bit albedo, or has other attributes";
-  if (found.sh.length !== meta.channels) return `expected ${meta.channels} SH attributes`;
+  if (found.sh.length !== meta.channels + textured) return `expected ${meta.channels} SH attributes`;
   for (let c = 0; c < meta.channels; ++c)
     if (found.sh[c].num_components() !== meta.coeffs || found.sh[c].data_type() !== shType)
       return `SH attribute ${c} has the wrong component count or type`;
-  return { position: found.position[0], normal: found.normal[0], colour: found.colour[0], sh: found.sh };
+  return {
+    position: found.position[0],
+    normal: found.normal[0],
+    colour: found.colour[0],
+    sh: found.sh.slice(0, meta.channels),
+    uv: found.uv[0],
+    material: found.sh[meta.channels],
+  };
 }
 
 // Copies an attribute out of the WebAssembly heap, converted by Draco to the given type.
@@ -585,16 +684,22 @@ export function readPrtsFile(bytes, draco) {
   return { info, clusters };
 }
 
+// Whether x is a point of the grid origin + k step, up to float rounding over the grid's range.
+function onGrid(x, origin, step, range) {
+  const nearest = origin + Math.round((x - origin) / step) * step;
+  return Math.abs(x - nearest) <= Math.max(1e-3 * step, 8 * 2 ** -23 * (Math.abs(origin) + range));
+}
+
 /**
  * What `prts verify` checks beyond reading: every decoded position lies on the file's one grid
  * (a cluster quantized on a grid of its own would open cracks at its seams), copies of a vertex
- * in two clusters (same position and normal bits) carry the same albedo and SH, and each
- * cluster's decoded bounds are its table row's. Throws a PrtsError naming the first failure.
+ * in two clusters (same position and normal bits, and texture coordinate and material in a
+ * textured file) carry the same albedo and SH, and each cluster's decoded bounds are its table
+ * row's. Throws a PrtsError naming the first failure.
  */
 export function checkSeams(info, clusters) {
   const { quant } = info;
   const step = quant.positionStep;
-  const eps = 2 ** -23;
   const firstCopy = new Map();
   const sh = clusters.map((c) => dequantizeSh(info, c));
   const { stride } = info.meta;
@@ -606,15 +711,20 @@ export function checkSeams(info, clusters) {
     for (let v = 0; v < c.vertexCount; ++v) {
       for (let a = 0; a < 3; ++a) {
         const x = c.positions[3 * v + a];
-        const o = quant.positionOrigin[a];
-        const onGrid = o + Math.round((x - o) / step) * step;
-        const slack = Math.max(1e-3 * step, 8 * eps * (Math.abs(o) + quant.positionRange));
-        if (Math.abs(x - onGrid) > slack)
+        if (!onGrid(x, quant.positionOrigin[a], step, quant.positionRange))
           throw bad(`cluster ${c.index} vertex ${v}: position is off the file's quantization grid (seams would crack)`);
         lo[a] = Math.min(lo[a], x);
         hi[a] = Math.max(hi[a], x);
       }
-      const key = `${pos[3 * v]},${pos[3 * v + 1]},${pos[3 * v + 2]},${nrm[3 * v]},${nrm[3 * v + 1]},${nrm[3 * v + 2]}`;
+      let key = `${pos[3 * v]},${pos[3 * v + 1]},${pos[3 * v + 2]},${nrm[3 * v]},${nrm[3 * v + 1]},${nrm[3 * v + 2]}`;
+      if (c.uv) {
+        const t = info.materials;
+        for (let a = 0; a < 2; ++a)
+          if (!onGrid(c.uv[2 * v + a], t.uvOrigin[a], t.uvStep, t.uvRange))
+            throw bad(`cluster ${c.index} vertex ${v}: texture coordinate is off the file's grid (seams would show)`);
+        // The identity of a vertex includes what it shows (FORMAT.md, MATL).
+        key += `,${c.uv[2 * v]},${c.uv[2 * v + 1]},${c.material[v]}`;
+      }
       const seen = firstCopy.get(key);
       if (!seen) {
         firstCopy.set(key, [c.index, v]);
@@ -734,7 +844,9 @@ export class PrtsStreamReader {
           out.push({ index: e.index, payload: payload.slice() });
         } else {
           readFixedChunk(e, payload, this.partial);
-          if (e.type === CHUNK.CTAB) this.info = this.partial;
+          // The prefix ends with CTAB, or with the material table when one follows it.
+          const materialsFollow = this.chunks[this.nextChunk + 1]?.type === CHUNK.MATL;
+          if ((e.type === CHUNK.CTAB && !materialsFollow) || e.type === CHUNK.MATL) this.info = this.partial;
         }
         this.drop(need);
         ++this.nextChunk;

@@ -6,16 +6,24 @@
 // and the GPU needs only the raw 16-bit codes as vertex attributes (2 bytes per coefficient, no
 // dequantized copy) and, per light, the weights w and the bias as uniforms: turning the light
 // costs one uniform upload, not a pass over the vertices. Codes go in vec4 attributes, four
-// coefficients each; WebGL 2 guarantees 16 attributes, one of which is the position, so a file
-// with more coefficients than fit is shown up to the highest band that does.
+// coefficients each; WebGL 2 guarantees 16 attributes, one of which is the position (and one the
+// texture coordinate in a textured bake), so a file with more coefficients than fit is shown up
+// to the highest band that does.
+//
+// A textured bake (MATL) left the surface's albedo out of the transfer: each material's base
+// colour, times its image at the vertex's texture coordinate, multiplies the radiance per pixel.
+// A cluster's triangles are grouped by material, one three.js material each, all sharing the
+// light's uniforms.
 import * as THREE from "three";
 
-const MAX_TRANSFER_ATTRIBUTES = 15;
+const MAX_VERTEX_ATTRIBUTES = 16;
 
-/** The band count the shader can hold for `channels` transfer channels (lmax at most `lmax`). */
-export function shownLmax(lmax, channels) {
+/** The band count the shader can hold for `channels` transfer channels (lmax at most `lmax`),
+ * beside the position and, when `textured`, the texture coordinate. */
+export function shownLmax(lmax, channels, textured = false) {
+  const room = MAX_VERTEX_ATTRIBUTES - 1 - (textured ? 1 : 0);
   let l = lmax;
-  while (l > 0 && channels * Math.ceil((l + 1) ** 2 / 4) > MAX_TRANSFER_ATTRIBUTES) --l;
+  while (l > 0 && channels * Math.ceil((l + 1) ** 2 / 4) > room) --l;
   return l;
 }
 
@@ -23,7 +31,10 @@ export function shownLmax(lmax, channels) {
 const FRAGMENT = /* glsl */ `
 precision highp float;
 in vec3 vRadiance;
+in vec2 vUv;
 uniform float uExposure;
+uniform vec3 uBase;
+uniform sampler2D uMap;
 out vec4 colour;
 vec3 filmic(vec3 x) {
   x = max(x, 0.0);
@@ -32,9 +43,12 @@ vec3 filmic(vec3 x) {
 vec3 srgb(vec3 c) {
   return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
 }
-void main() { colour = vec4(srgb(filmic(vRadiance * uExposure)), 1.0); }`;
+void main() {
+  vec3 albedo = uBase * texture(uMap, vUv).rgb;
+  colour = vec4(srgb(filmic(albedo * vRadiance * uExposure)), 1.0);
+}`;
 
-function vertexShader(groups, channels) {
+function vertexShader(groups, channels, textured) {
   const attrs = channels * groups;
   let decl = "";
   for (let j = 0; j < attrs; ++j) decl += `in vec4 t${j};\n`;
@@ -53,9 +67,11 @@ ${decl}
 uniform vec4 uWeights[${3 * groups}];
 uniform vec3 uBias;
 out vec3 vRadiance;
+out vec2 vUv;
 void main() {
   vec3 r;
 ${sum}  vRadiance = r;
+  vUv = ${textured ? "uv" : "vec2(0.0)"};
   gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
 }`;
 }
@@ -118,19 +134,31 @@ export class PrtsObject extends THREE.Group {
     super();
     this.info = info;
     const { lmax, channels } = info.meta;
-    this.lmax = shownLmax(lmax, channels);
+    const textured = info.materials !== null && info.materials !== undefined;
+    this.lmax = shownLmax(lmax, channels, textured);
     this.coeffs = (this.lmax + 1) ** 2;
     this.groups = Math.ceil(this.coeffs / 4);
-    this.material = new THREE.ShaderMaterial({
-      glslVersion: THREE.GLSL3,
-      uniforms: {
-        uWeights: { value: Array.from({ length: 3 * this.groups }, () => new THREE.Vector4()) },
-        uBias: { value: new THREE.Vector3() },
-        uExposure: { value: 1 },
-      },
-      vertexShader: vertexShader(this.groups, channels),
-      fragmentShader: FRAGMENT,
-    });
+    // The light's uniforms, one set shared by every material.
+    this.uniforms = {
+      uWeights: { value: Array.from({ length: 3 * this.groups }, () => new THREE.Vector4()) },
+      uBias: { value: new THREE.Vector3() },
+      uExposure: { value: 1 },
+    };
+    this.white = new THREE.DataTexture(new Uint8Array([255, 255, 255, 255]), 1, 1);
+    this.white.needsUpdate = true;
+    const shading = (base, map) =>
+      new THREE.ShaderMaterial({
+        glslVersion: THREE.GLSL3,
+        uniforms: { ...this.uniforms, uBase: { value: new THREE.Color(...base) }, uMap: { value: map } },
+        vertexShader: vertexShader(this.groups, channels, textured),
+        fragmentShader: FRAGMENT,
+      });
+    this.textures = [];
+    this.materials = textured
+      ? info.materials.materials.map((m) => shading(m.baseColour, this.white))
+      : [shading([1, 1, 1], this.white)];
+    /** Resolves once every image is on its material (at once without images). */
+    this.ready = textured ? this.loadImages(info.materials) : Promise.resolve();
     this.wireMaterial = new THREE.MeshBasicMaterial({
       color: 0x000000,
       wireframe: true,
@@ -143,13 +171,52 @@ export class PrtsObject extends THREE.Group {
     this.triangleCount = 0;
   }
 
+  // Decodes the material table's images (sRGB PNG or JPEG, as the input held them) and hands each
+  // to the materials that use it; until then they show their base colour alone.
+  async loadImages(table) {
+    const wraps = { repeat: THREE.RepeatWrapping, clamp: THREE.ClampToEdgeWrapping, mirror: THREE.MirroredRepeatWrapping };
+    await Promise.all(
+      table.images.map(async (image, i) => {
+        const bitmap = await createImageBitmap(new Blob([image.bytes], { type: image.mimeType }), { imageOrientation: "none" });
+        table.materials.forEach((m, k) => {
+          if (m.image !== i) return;
+          const texture = new THREE.Texture(bitmap);
+          texture.flipY = false; // texture coordinates have (0, 0) at the image's top left, as glTF's
+          texture.colorSpace = THREE.SRGBColorSpace;
+          texture.wrapS = wraps[m.wrap[0]];
+          texture.wrapT = wraps[m.wrap[1]];
+          texture.needsUpdate = true;
+          this.textures.push(texture);
+          this.materials[k].uniforms.uMap.value = texture;
+        });
+      }),
+    );
+  }
+
   /** Adds one decoded cluster (decodeCluster's result) as a mesh. */
   addCluster(cluster) {
     const { channels, stride, coeffs } = this.info.meta;
     const n = cluster.vertexCount;
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute("position", new THREE.BufferAttribute(cluster.positions, 3));
-    geometry.setIndex(new THREE.BufferAttribute(cluster.triangles, 1));
+    if (cluster.uv) {
+      // Triangles grouped by material (their corners share it), one draw each.
+      geometry.setAttribute("uv", new THREE.BufferAttribute(cluster.uv, 2));
+      const order = Array.from({ length: cluster.triangles.length / 3 }, (_, f) => f);
+      const material = (f) => cluster.material[cluster.triangles[3 * f]];
+      order.sort((a, b) => material(a) - material(b) || a - b);
+      const sorted = new Uint16Array(cluster.triangles.length);
+      order.forEach((f, i) => sorted.set(cluster.triangles.subarray(3 * f, 3 * f + 3), 3 * i));
+      geometry.setIndex(new THREE.BufferAttribute(sorted, 1));
+      for (let i = 0; i < order.length; ) {
+        let j = i;
+        while (j < order.length && material(order[j]) === material(order[i])) ++j;
+        geometry.addGroup(3 * i, 3 * (j - i), material(order[i]));
+        i = j;
+      }
+    } else {
+      geometry.setIndex(new THREE.BufferAttribute(cluster.triangles, 1));
+    }
     for (let c = 0; c < channels; ++c)
       for (let g = 0; g < this.groups; ++g) {
         const codes = new Uint16Array(4 * n);
@@ -165,7 +232,7 @@ export class PrtsObject extends THREE.Group {
       new THREE.Vector3(...this.info.clusters[cluster.index].boundsHi),
     );
     geometry.boundingSphere = geometry.boundingBox.getBoundingSphere(new THREE.Sphere());
-    const mesh = new THREE.Mesh(geometry, this.material);
+    const mesh = new THREE.Mesh(geometry, cluster.uv ? this.materials : this.materials[0]);
     mesh.name = `cluster ${cluster.index}`;
     const wire = new THREE.Mesh(geometry, this.wireMaterial);
     wire.visible = this.wireframe ?? false;
@@ -189,7 +256,7 @@ export class PrtsObject extends THREE.Group {
     const count = (light.lmax + 1) ** 2;
     const used = Math.min(count, this.coeffs);
     const bias = [0, 0, 0];
-    const weights = this.material.uniforms.uWeights.value;
+    const weights = this.uniforms.uWeights.value;
     for (let c = 0; c < 3; ++c) {
       const t = channels === 1 ? 0 : c; // grey transfer serves all three light channels
       const w = new Float32Array(4 * this.groups);
@@ -201,16 +268,18 @@ export class PrtsObject extends THREE.Group {
       }
       for (let g = 0; g < this.groups; ++g) weights[c * this.groups + g].fromArray(w, 4 * g);
     }
-    this.material.uniforms.uBias.value.fromArray(bias);
+    this.uniforms.uBias.value.fromArray(bias);
   }
 
   set exposure(e) {
-    this.material.uniforms.uExposure.value = e;
+    this.uniforms.uExposure.value = e;
   }
 
   dispose() {
     for (const child of this.children) child.geometry.dispose();
-    this.material.dispose();
+    for (const m of this.materials) m.dispose();
+    for (const t of this.textures) t.dispose();
+    this.white.dispose();
     this.wireMaterial.dispose();
   }
 }

@@ -7,12 +7,10 @@ import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { writeFileSync } from "node:fs";
-import { createRequire } from "node:module";
 import path from "node:path";
 import { startServer } from "../server/serve.js";
-import { DATA, PRTS, bake, readPng, scratch } from "./helpers.js";
+import { DATA, PRTS, bake, launchChromium, readPng, scratch } from "./helpers.js";
 
-const puppeteer = createRequire(import.meta.url)("puppeteer-core");
 const dir = scratch();
 const W = 480;
 const H = 360;
@@ -22,11 +20,7 @@ const bunny = bake(dir, "bunny", [path.join(DATA, "bunny.obj"), "--ground", "--r
 let browser;
 const servers = [];
 before(async () => {
-  browser = await puppeteer.launch({
-    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-    headless: true,
-    args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox", "--disable-dev-shm-usage"],
-  });
+  browser = await launchChromium();
 });
 after(async () => {
   await browser?.close();
@@ -199,15 +193,9 @@ test("turning the light changes the picture as prts render --light-rotate change
   await page.close();
 });
 
-test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, channel by channel", async () => {
-  const rgb = bake(dir, "rgb", ["builtin:sphere-on-plane", "--rays", "32", "--albedo", "0.9,0.3,0.2", "--lmax", "2", "--budget", "6000", "--cluster-vertices", "800"]);
-  const exposure = 0.5;
-  const { page } = await open(await serve(rgb.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}&yaw=30`);
-  const ours = await pixels(page);
-  const shown = await page.evaluate(() => JSON.stringify(window.prtsViewer));
-  const png = path.join(dir, "rgb.png");
-  execFileSync(PRTS, ["render", rgb.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--light-rotate", "30", "--quiet"]);
-  const theirs = readPng(png);
+// The page's picture against prts render's, channel by channel, cell by cell over the mesh: each
+// channel's cell means within `tolerance` grey levels of that channel.
+function assertChannelsAgree(ours, theirs, tolerance, what) {
   const mask = meshInterior(ours);
   let compared = 0;
   for (let channel = 0; channel < 3; ++channel) {
@@ -217,10 +205,36 @@ test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, chan
     a.forEach((v, c) => {
       if (v === null || b[c] === null) return;
       ++compared;
-      assert.ok(Math.abs(v - b[c]) / weights < 4, `channel ${channel}, cell ${c}: page ${(v / weights).toFixed(1)}, prts render ${(b[c] / weights).toFixed(1)}; the page: ${shown}`);
+      assert.ok(Math.abs(v - b[c]) / weights < tolerance, `channel ${channel}, cell ${c}: page ${(v / weights).toFixed(1)}, prts render ${(b[c] / weights).toFixed(1)}; ${what}`);
     });
   }
   assert.ok(compared >= 30, `${compared} cells compared`);
+}
+
+test("an RGB bake (lmax 2, several clusters) looks as prts render draws it, channel by channel", async () => {
+  const rgb = bake(dir, "rgb", ["builtin:sphere-on-plane", "--rays", "32", "--albedo", "0.9,0.3,0.2", "--lmax", "2", "--budget", "6000", "--cluster-vertices", "800"]);
+  const exposure = 0.5;
+  const { page } = await open(await serve(rgb.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}&yaw=30`);
+  const ours = await pixels(page);
+  const shown = await page.evaluate(() => JSON.stringify(window.prtsViewer));
+  const png = path.join(dir, "rgb.png");
+  execFileSync(PRTS, ["render", rgb.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--light-rotate", "30", "--quiet"]);
+  assertChannelsAgree(ours, readPng(png), 4, `the page: ${shown}`);
+  await page.close();
+});
+
+// A textured bake: the page multiplies each material's colour and image back in, as prts render
+// does, channel by channel (the checker's cells are wide enough here that the two renderers'
+// filtering of the image hardly differs).
+test("a textured bake shows its materials as prts render draws them", async () => {
+  const boxes = bake(dir, "boxes", [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--rays", "32", "--budget", "4000", "--cluster-vertices", "600"]);
+  const exposure = 0.5;
+  const { page, errors } = await open(await serve(boxes.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  assert.deepEqual(errors, []);
+  const ours = await pixels(page);
+  const png = path.join(dir, "boxes.png");
+  execFileSync(PRTS, ["render", boxes.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--quiet"]);
+  assertChannelsAgree(ours, readPng(png), 6, "textured boxes");
   await page.close();
 });
 

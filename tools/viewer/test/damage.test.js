@@ -9,7 +9,7 @@ import { mkdirSync, writeFileSync } from "node:fs";
 import path from "node:path";
 import { readPrtsFile, checkSeams, PrtsError } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
-import { PRTS, bake, scratch, entry, load32, load64, store32, store64, repairCrcs, replacePayload, rewriteDracoCount, seededRandom } from "./helpers.js";
+import { DATA, PRTS, bake, scratch, entry, load32, load64, store32, store64, repairCrcs, replacePayload, rewriteDracoCount, seededRandom } from "./helpers.js";
 
 let draco = await loadDracoDecoderNode({ maxHeapBytes: 64 << 20 });
 const dir = scratch();
@@ -168,4 +168,31 @@ test("the targeted edits get the same verdict from both", async () => {
   const verdicts = await compare("targeted", Object.values(cases));
   const expectValid = new Set(["newer minor version", "unknown ancillary chunk"]);
   names.forEach((n, i) => assert.equal(verdicts[i] === "valid", expectValid.has(n), `${n}: ${verdicts[i]}`));
+});
+
+// A textured bake (MATL, texture coordinates and materials in every GEOM): the same corpus, with
+// the edits aimed at the material table as well as anywhere.
+test("a textured file's prefixes, flips and repaired edits get the same verdict from both", async () => {
+  const textured = bake(dir, "textured", [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--rays", "16", "--budget", "120", "--cluster-vertices", "64"]);
+  const b0 = textured.bytes;
+  assert.equal(load32(b0, entry(3)), 0x4c54414d, "MATL is directory entry 3");
+  const matl = load64(b0, entry(3) + 16) + 32;
+  const matlSize = load64(b0, entry(3) + 24);
+  const cases = [b0];
+  for (let n = 0; n < b0.length; n += 5) cases.push(b0.slice(0, n));
+  for (let k = 0; k < 1500; ++k) {
+    const b = b0.slice();
+    const bit = Math.floor(random() * 8 * b.length);
+    b[bit >> 3] ^= 1 << (bit & 7);
+    cases.push(b);
+  }
+  for (let k = 0; k < 1500; ++k) {
+    const b = b0.slice();
+    const inTable = k % 2 === 0; // half of them inside the material table's payload
+    for (let e = 0; e < 3; ++e) b[inTable ? matl + Math.floor(random() * matlSize) : Math.floor(random() * b.length)] = Math.floor(random() * 256);
+    cases.push(repairCrcs(b));
+  }
+  const verdicts = await compare("textured", cases);
+  assert.equal(verdicts[0], "valid");
+  assert.ok(verdicts.filter((v) => v.startsWith("chunk 'MATL'")).length > 100, "edits inside the table are caught there");
 });

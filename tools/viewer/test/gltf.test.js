@@ -7,17 +7,16 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { createReadStream, statSync, writeFileSync } from "node:fs";
 import { createServer } from "node:http";
-import { createRequire } from "node:module";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
-import { DATA, PRTS, bake, readPng, scratch } from "./helpers.js";
+import { DATA, PRTS, bake, launchChromium, readPng, scratch } from "./helpers.js";
 
-const puppeteer = createRequire(import.meta.url)("puppeteer-core");
 const viewer = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "..");
 const dir = scratch();
 const W = 320;
 const H = 240;
 const CAMERA = "5.5,9.5,15,0,4.6,0,0,1,0,40";
+const BOXES_CAMERA = "2.2,0.8,2.6,0.35,0.45,0,0,1,0,40"; // below the top: faces seen square on
 const EXPOSURE = 0.2; // below the tone curve's shoulder, so that shading differences show
 
 // The example, three and the glbs, from one folder each; nothing else.
@@ -46,11 +45,7 @@ const server = createServer((req, res) => {
 let browser;
 before(async () => {
   await new Promise((resolve) => server.listen(0, "127.0.0.1", resolve));
-  browser = await puppeteer.launch({
-    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-    headless: true,
-    args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox", "--disable-dev-shm-usage"],
-  });
+  browser = await launchChromium();
 });
 after(async () => {
   await browser?.close();
@@ -58,12 +53,12 @@ after(async () => {
 });
 
 // The example's picture of `glb`, as RGBA bytes.
-async function drawn(glb) {
+async function drawn(glb, camera) {
   const page = await browser.newPage();
   const errors = [];
   page.on("pageerror", (e) => errors.push(e.message));
   page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
-  const url = `http://127.0.0.1:${server.address().port}/examples/gltf.html?file=/files/${glb}&size=${W}x${H}&camera=${CAMERA}&exposure=${EXPOSURE}`;
+  const url = `http://127.0.0.1:${server.address().port}/examples/gltf.html?file=/files/${glb}&size=${W}x${H}&camera=${camera}&exposure=${EXPOSURE}`;
   await page.goto(url);
   await page.waitForFunction(() => window.rendered === true, { timeout: 60000 }).catch(() => {});
   const png = await page.evaluate(() => document.querySelector("canvas")?.toDataURL("image/png"));
@@ -79,7 +74,7 @@ const luminance = (img, i) => 0.2126 * img.rgba[4 * i] + 0.7152 * img.rgba[4 * i
 
 // Mean luminance of each cell of an 8 x 6 grid over the pixels both pictures cover, away from
 // silhouettes (two pixels in), where the two renderers' antialiasing differs.
-function compare(ours, theirs, what) {
+function compare(ours, theirs, what, tolerance = 3) {
   const lit = (img, i) => img.rgba[4 * i] + img.rgba[4 * i + 1] + img.rgba[4 * i + 2] > 0;
   const sums = [new Float64Array(48), new Float64Array(48)];
   const counts = new Float64Array(48);
@@ -101,17 +96,31 @@ function compare(ours, theirs, what) {
     if (counts[c] < 200) continue;
     ++cells;
     const [a, b] = [sums[0][c] / counts[c], sums[1][c] / counts[c]];
-    assert.ok(Math.abs(a - b) < 3, `${what}, cell ${c}: three.js ${a.toFixed(1)}, prts render ${b.toFixed(1)}`);
+    assert.ok(Math.abs(a - b) < tolerance, `${what}, cell ${c}: three.js ${a.toFixed(1)}, prts render ${b.toFixed(1)}`);
   }
   assert.ok(cells >= 12, `${what}: ${cells} cells compared`);
 }
 
+// Exports `file` plain and quantized, draws both and compares each with prts render's picture.
+async function exportsDrawAsRendered(name, file, camera, tolerance) {
+  execFileSync(PRTS, ["export", file, "-o", path.join(dir, `${name}.glb`)]);
+  execFileSync(PRTS, ["export", file, "-o", path.join(dir, `${name}-quantized.glb`), "--quantize"]);
+  const reference = path.join(dir, `${name}-render.png`);
+  execFileSync(PRTS, ["render", file, "-o", reference, "--size", `${W}x${H}`, "--camera", camera, "--exposure", String(EXPOSURE), "--samples", "1", "--quiet"]);
+  const theirs = readPng(reference);
+  for (const glb of [`${name}.glb`, `${name}-quantized.glb`]) compare(await drawn(glb, camera), theirs, glb, tolerance);
+}
+
 test("the plain and the quantized glb draw in three.js as prts render draws the file", async () => {
   const bunny = bake(dir, "bunny", [path.join(DATA, "bunny.obj"), "--rays", "64", "--budget", "8000", "--env", path.join(DATA, "studio.exr")]);
-  execFileSync(PRTS, ["export", bunny.path, "-o", path.join(dir, "plain.glb")]);
-  execFileSync(PRTS, ["export", bunny.path, "-o", path.join(dir, "quantized.glb"), "--quantize"]);
-  const reference = path.join(dir, "render.png");
-  execFileSync(PRTS, ["render", bunny.path, "-o", reference, "--size", `${W}x${H}`, "--camera", CAMERA, "--exposure", String(EXPOSURE), "--samples", "1", "--quiet"]);
-  const theirs = readPng(reference);
-  for (const glb of ["plain.glb", "quantized.glb"]) compare(await drawn(glb), theirs, glb);
+  await exportsDrawAsRendered("bunny", bunny.path, CAMERA, 3);
+});
+
+// A bake that kept its textures: the glb's materials (a checker image repeated across the faces,
+// a plain orange) multiply the lighting in three.js as they do in prts render. The checks are a few
+// pixels wide here, where the two renderers filter the image differently: the cells' means agree
+// to a little less.
+test("a textured bake's glb draws its materials as prts render does", async () => {
+  const boxes = bake(dir, "boxes", [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--ground", "--rays", "64", "--budget", "6000", "--env", path.join(DATA, "studio.exr")]);
+  await exportsDrawAsRendered("boxes", boxes.path, BOXES_CAMERA, 6);
 });

@@ -5,6 +5,7 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
+import { createRequire } from "node:module";
 import { fileURLToPath } from "node:url";
 import { inflateSync } from "node:zlib";
 import { crc32c } from "../src/crc32c.js";
@@ -13,6 +14,17 @@ const repo = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "../../.
 export const PRTBAKE = process.env.PRTBAKE ?? path.join(repo, "build/bin/prtbake");
 export const PRTS = process.env.PRTS ?? path.join(repo, "build/bin/prts");
 export const DATA = path.join(repo, "tests/data");
+
+/** Debian's chromium (CHROMIUM, default /usr/bin/chromium) under puppeteer-core, headless, WebGL on
+ * SwiftShader. */
+export function launchChromium() {
+  const puppeteer = createRequire(import.meta.url)("puppeteer-core");
+  return puppeteer.launch({
+    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+    headless: true,
+    args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox", "--disable-dev-shm-usage"],
+  });
+}
 
 export function scratch() {
   const dir = mkdtempSync(path.join(tmpdir(), "prts-viewer-test-"));

@@ -82,8 +82,68 @@ for (const [name, args] of Object.entries(BAKES)) {
   });
 }
 
+const TEXTURED = [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--ground", "--rays", "16", "--budget", "3000", "--cluster-vertices", "300"];
+
+// The glb prts export writes (the C++ reader's decode, as an independent client reads it): its
+// JSON and each accessor's values.
+function readGlb(file) {
+  const b = readFileSync(file);
+  const jsonBytes = b.readUInt32LE(12);
+  const gltf = JSON.parse(b.subarray(20, 20 + jsonBytes).toString("utf8"));
+  const bin = b.subarray(20 + jsonBytes + 8);
+  const view = (i) => gltf.bufferViews[i];
+  const accessor = (i) => {
+    const a = gltf.accessors[i];
+    const v = view(a.bufferView);
+    const comps = { SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4 }[a.type];
+    const Type = { 5126: Float32Array, 5125: Uint32Array, 5123: Uint16Array }[a.componentType];
+    return new Type(bin.buffer.slice(bin.byteOffset + v.byteOffset, bin.byteOffset + v.byteOffset + a.count * comps * Type.BYTES_PER_ELEMENT));
+  };
+  const image = (i) => {
+    const v = view(gltf.images[i].bufferView);
+    return new Uint8Array(bin.subarray(v.byteOffset, v.byteOffset + v.byteLength));
+  };
+  return { gltf, accessor, image };
+}
+
+test("a textured bake's materials, images and texture coordinates decode as the C++ reader's", () => {
+  const file = bake(dir, "textured", TEXTURED);
+  const { info, clusters } = readPrtsFile(file.bytes, draco);
+  const cpp = JSON.parse(execFileSync(PRTS, ["info", file.path, "--json"])).materials;
+  assert.ok(info.materials, "the MATL chunk");
+  assert.deepEqual(
+    info.materials.materials.map((m) => [m.name, m.baseColour, m.image < 0 ? null : m.image, m.wrap]),
+    cpp.materials.map((m) => [m.name, m.base_colour, m.image, m.wrap]),
+  );
+  assert.deepEqual(info.materials.materials.map((m) => m.name), ["checker", "orange", "ground"]);
+  assert.equal(info.materials.uvBits, cpp.uv_bits);
+  const glbPath = path.join(dir, "textured.glb");
+  execFileSync(PRTS, ["export", file.path, "-o", glbPath]);
+  const glb = readGlb(glbPath);
+  assert.equal(info.materials.images.length, 1);
+  assert.deepEqual(info.materials.images[0].bytes, glb.image(0), "the image, byte for byte");
+  // Every glb vertex with its material (from its primitive) against every decoded vertex.
+  const prim = glb.gltf.meshes[0].primitives;
+  const positions = glb.accessor(prim[0].attributes.POSITION);
+  const uv = glb.accessor(prim[0].attributes.TEXCOORD_0);
+  const expected = new Map();
+  const key = (p, t, v) => `${p[3 * v]},${p[3 * v + 1]},${p[3 * v + 2]},${t[2 * v]},${t[2 * v + 1]}`;
+  for (const pr of prim) for (const v of glb.accessor(pr.indices)) expected.set(key(positions, uv, v), pr.material);
+  let decoded = 0;
+  for (const c of clusters)
+    for (let v = 0; v < c.vertexCount; ++v, ++decoded) {
+      const k = key(c.positions, c.uv, v);
+      assert.ok(expected.has(k), `cluster ${c.index} vertex ${v}: no vertex of the glb at ${k}`);
+      assert.equal(c.material[v], expected.get(k), `cluster ${c.index} vertex ${v}: material`);
+    }
+  assert.ok(decoded >= expected.size);
+});
+
 test("the stream reader fed in slices of any size hands over the same clusters as the whole-file reader", () => {
-  const file = bake(dir, "grey", BAKES.grey);
+  for (const [name, args] of [["grey", BAKES.grey], ["textured", TEXTURED]]) streamsAsWhole(bake(dir, name, args));
+});
+
+function streamsAsWhole(file) {
   const whole = readPrtsFile(file.bytes, draco);
   const random = seededRandom(7);
   for (const largest of [1, 17, 4096, file.bytes.length]) {
@@ -92,7 +152,11 @@ test("the stream reader fed in slices of any size hands over the same clusters a
     let held = 0;
     for (let at = 0; at < file.bytes.length; ) {
       const n = Math.max(1, Math.floor(random() * largest));
-      for (const { index, payload } of reader.push(file.bytes.subarray(at, at + n))) got.push(decodeCluster(draco, reader.info, index, payload));
+      const wasReady = reader.info !== null;
+      const ready = reader.push(file.bytes.subarray(at, at + n));
+      // The prefix is whole when info appears: a textured file's materials are in it.
+      if (!wasReady && reader.info) assert.equal(reader.info.materials !== null, whole.info.materials !== null);
+      for (const { index, payload } of ready) got.push(decodeCluster(draco, reader.info, index, payload));
       held = Math.max(held, reader.pendingLength);
       at += n;
     }
@@ -103,12 +167,14 @@ test("the stream reader fed in slices of any size hands over the same clusters a
       assert.deepEqual(c.positions, whole.clusters[i].positions);
       assert.deepEqual(c.codes, whole.clusters[i].codes);
       assert.deepEqual(c.triangles, whole.clusters[i].triangles);
+      assert.deepEqual(c.uv, whole.clusters[i].uv);
+      assert.deepEqual(c.material, whole.clusters[i].material);
     });
     // It holds at most the largest chunk plus one slice, never the file.
     const largestChunk = Math.max(...reader.info.chunks.map((e) => 32 + Math.ceil(e.size / 16) * 16), 32 + 32 * reader.info.chunks.length);
     assert.ok(held <= largestChunk + largest, `held ${held} bytes`);
   }
-});
+}
 
 test("the file's light, bounces and statistics come through", () => {
   const file = bake(dir, "bounced", ["builtin:box-on-plane", "--rays", "16", "--bounces", "1"]);
