@@ -36,7 +36,7 @@ std::optional<Camera> CameraOf(const std::string& provenance) {
 }  // namespace
 
 Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
-  PRT_ASSIGN_OR_RETURN(std::vector<DecodedCluster> clusters, file.DecodeAll(threads));
+  PRT_ASSIGN_OR_RETURN(std::vector<DecodedCluster> clusters, file.DecodeVerified(threads));
   PrtsBake out;
   out.info = file.info();
   const Metadata& meta = out.info.meta;

@@ -632,6 +632,102 @@ TEST(PrtsLight, TheBakesLightRoundTrips) {
   EXPECT_EQ(stream.info()->light->coeffs, l.coeffs);
 }
 
+// A lit bake: LGHT then STAT (written last).
+const Result<std::vector<uint8_t>>& LitFile() {
+  static const Result<std::vector<uint8_t>> bytes = []() -> Result<std::vector<uint8_t>> {
+    PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene("builtin:box-on-plane"));
+    BakeOptions o = DefaultBakeOptions(16);
+    o.environment = ProceduralSky();
+    o.source.env = "sky";
+    PRT_ASSIGN_OR_RETURN(BakeResult bake, RunBake(std::move(scene), o));
+    return WriteBakeToMemory(o, bake, o.compress);
+  }();
+  return bytes;
+}
+
+TEST(PrtsDamage, AnAncillaryChunkTheReaderKnowsAppearsOnce) {
+  const Result<std::vector<uint8_t>>& lit = LitFile();
+  ASSERT_TRUE(lit.ok()) << lit.status().message();
+  std::vector<uint8_t> b = lit.value();
+  const size_t last = Load32(b, 32) - 1;
+  ASSERT_EQ(Load32(b, Entry(last - 1)), kChunkLight);
+  for (size_t where : {Entry(last), size_t(Load64(b, Entry(last) + 16))}) {
+    Store32(b, where, kChunkLight);
+    b[where + 6] = 0;
+  }
+  RepairCrcs(b);
+  ExpectRejected(b, StatusCode::kInvalidInput, "a second 'LGHT' chunk");
+}
+
+TEST(PrtsDamage, OnlyGeometryChunksCarryAnIndex) {
+  ASSERT_BAKED(small, SmallFile());
+  ExpectRejected(Edited(small, [&](auto& b) { Store32(b, Entry(StatEntry(small)) + 8, 7); }),
+                 StatusCode::kInvalidInput, "index 7 (only geometry chunks carry one");
+}
+
+TEST(PrtsDamage, ABounceCountPastTheLimitIsRefused) {
+  ASSERT_BAKED(small, SmallFile());
+  const auto with_count = [&](uint32_t count) {
+    std::vector<uint8_t> b = WithStatRetyped(small, kChunkBounces, 0);
+    uint8_t payload[4];
+    std::memcpy(payload, &count, 4);
+    EXPECT_TRUE(ReplacePayload(b, StatEntry(small), payload));
+    return b;
+  };
+  EXPECT_TRUE(ReadEverything(with_count(kMaxBounceCount)).ok());
+  ExpectRejected(with_count(kMaxBounceCount + 1), StatusCode::kInvalidInput, "17 bounces (at most 16)");
+  ExpectRejected(with_count(0xffffffffu), StatusCode::kInvalidInput, "4294967295 bounces");
+}
+
+std::vector<uint8_t> Nested(size_t depth) {
+  const std::string open = "{\"k\":[", close = "]}";
+  std::string text;
+  for (size_t i = 0; i < depth / 2; ++i) text += open;
+  text += "\"]}[\\\"{\"";  // brackets in a string, with an escaped quote, do not nest
+  for (size_t i = 0; i < depth / 2; ++i) text += close;
+  return {text.begin(), text.end()};
+}
+
+TEST(PrtsDamage, JsonNestingIsBoundedInEveryChunkThatHoldsIt) {
+  const std::vector<uint8_t> ten = Nested(10);
+  EXPECT_EQ(JsonNestingDepth({reinterpret_cast<const char*>(ten.data()), ten.size()}), 10u);
+  EXPECT_EQ(JsonNestingDepth("[\"[[[\\\"[[\", {}]"), 2u);
+  ASSERT_BAKED(small, SmallFile());
+  const auto with_stats = [&](const std::vector<uint8_t>& text) {
+    std::vector<uint8_t> b = small.file;
+    EXPECT_TRUE(ReplacePayload(b, StatEntry(small), text));
+    return b;
+  };
+  EXPECT_TRUE(ReadEverything(with_stats(Nested(kMaxJsonNesting))).ok());
+  ExpectRejected(with_stats(Nested(kMaxJsonNesting + 2)), StatusCode::kInvalidInput,
+                 "JSON nested deeper than 64");
+  // The provenance closes META: fixed fields, its u32 length, its text.
+  const auto with_provenance = [&](const std::vector<uint8_t>& text) {
+    std::vector<uint8_t> b = small.file;
+    const size_t payload = Load64(b, Entry(0) + 16) + kChunkHeaderSize;
+    const uint32_t old_size = Load32(b, payload + 96);
+    std::vector<uint8_t> meta(b.begin() + long(payload), b.begin() + long(payload + 100));
+    EXPECT_EQ(Load64(b, Entry(0) + 24), 100 + old_size);
+    Store32(meta, 96, uint32_t(text.size()));
+    meta.insert(meta.end(), text.begin(), text.end());
+    EXPECT_TRUE(ReplacePayload(b, 0, meta));
+    return b;
+  };
+  EXPECT_TRUE(ReadEverything(with_provenance(Nested(kMaxJsonNesting))).ok());
+  ExpectRejected(with_provenance(Nested(kMaxJsonNesting + 2)), StatusCode::kInvalidInput,
+                 "the provenance nests deeper than 64 levels");
+}
+
+TEST(PrtsDamage, AGeometryPayloadLongerThanItsClusterCanNeedIsRefusedBeforeDecoding) {
+  ASSERT_BAKED(small, SmallFile());
+  std::vector<uint8_t> b = small.file;
+  const size_t at = Load64(b, Entry(3) + 16) + kChunkHeaderSize;
+  std::vector<uint8_t> payload(b.begin() + long(at), b.begin() + long(at + Load64(b, Entry(3) + 24)));
+  payload.resize(payload.size() + (1 << 20));
+  ASSERT_TRUE(ReplacePayload(b, 3, payload));
+  ExpectRejected(b, StatusCode::kInvalidInput, "more than its cluster's");
+}
+
 TEST(PrtsDamage, UnknownAncillaryChunkIsSkipped) {
   ASSERT_BAKED(small, SmallFile());
   EXPECT_TRUE(ReadEverything(WithStatRetyped(small, ChunkType("zzzz"), 0)).ok());

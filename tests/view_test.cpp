@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include "io/mesh_io.h"
 #include "io/prts_scene.h"
 #include "tests/fixtures.h"
+#include "tests/prts_repair.h"
 #include "tools/view/views.h"
 
 namespace prt {
@@ -75,6 +77,41 @@ TEST(View, FurnaceThroughTheFile) {
     if (reference.hit[i]) {
       ASSERT_NEAR(reference.rgb[3 * i], 1.0f, 6e-3f);
     }
+}
+
+// Every tool that reads a whole bake (render, export, compare, view) refuses what `prts verify`
+// refuses: here a cluster table whose bounds the decoded positions do not reach, which only the
+// cross-check of the decoded clusters against the table can see (every chunk, CRC and payload is
+// sound).
+TEST(View, AWholeBakeIsReadThroughTheVerifiersChecks) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  const BakeOptions o = DefaultBakeOptions(16, 400);
+  Result<BakeResult> bake = RunBake(std::move(scene).value(), o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  CompressOptions c;
+  c.cluster_vertices = 64;
+  Result<std::vector<uint8_t>> bytes = WriteBakeToMemory(o, bake.value(), c);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  std::vector<uint8_t> b = std::move(bytes).value();
+  const size_t table_entry = kHeaderSize + kChunkHeaderSize + 2 * kDirectoryEntrySize;  // CTAB
+  const size_t first_low = testing::Load64(b, table_entry + 16) + kChunkHeaderSize + 4 + 12;
+  float low;
+  std::memcpy(&low, &b[first_low], 4);
+  low -= 0.25f;
+  std::memcpy(&b[first_low], &low, 4);
+  testing::RepairCrcs(b);
+  Result<PrtsFile> file = PrtsFile::FromMemory(b);
+  ASSERT_TRUE(file.ok()) << file.status().message();
+  ASSERT_TRUE(file->DecodeAll(1).ok()) << "the edit should pass every per-chunk check";
+  Result<std::vector<DecodedCluster>> verified = file->DecodeVerified(1);
+  ASSERT_FALSE(verified.ok());
+  EXPECT_NE(verified.status().message().find("decoded bounds differ from the cluster table"),
+            std::string::npos)
+      << verified.status().message();
+  Result<PrtsBake> assembled = AssembleBake(file.value(), 1);
+  ASSERT_FALSE(assembled.ok());
+  EXPECT_EQ(assembled.status().message(), verified.status().message());
 }
 
 double MaxDifference(const Image& a, const Image& b) {

@@ -185,7 +185,13 @@ Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload,
       return Bad(at, "a second '" + ChunkTypeName(e.type) + "' chunk");
     } else if (e.type == kChunkMaterials && i != 3) {
       return Bad(at, "the material table must follow CTAB, once, before every cluster");
+    } else if ((e.type == kChunkBounces || e.type == kChunkLight || e.type == kChunkStats) &&
+               std::any_of(entries.begin(), entries.begin() + long(i),
+                           [&](const ChunkEntry& earlier) { return earlier.type == e.type; })) {
+      return Bad(at, "a second '" + ChunkTypeName(e.type) + "' chunk");
     }
+    if (e.type != kChunkGeometry && e.index != 0)
+      return Bad(at, "index " + std::to_string(e.index) + " (only geometry chunks carry one; 0 here)");
     const uint16_t known = KnownVersion(e.type);
     if ((known == 0 || e.version > known) && (e.flags & kChunkCritical))
       return Unsupported(at + (known ? "version " + std::to_string(e.version) + " of a critical chunk"
@@ -253,6 +259,8 @@ Result<Metadata> ParseMetadata(std::span<const uint8_t> payload, uint64_t offset
     return Bad(where, "payload of " + std::to_string(payload.size()) + " bytes does not match its fields");
   const auto text = r.GetBytes(text_size);
   m.provenance.assign(text.begin(), text.end());
+  if (JsonNestingDepth(m.provenance) > kMaxJsonNesting)
+    return Bad(where, "the provenance nests deeper than " + std::to_string(kMaxJsonNesting) + " levels");
   if (m.sh_convention != 1) return Unsupported(where + "SH convention " + std::to_string(m.sh_convention));
   if (m.lmax > uint32_t(kMaxLmax))
     return Bad(where, "lmax " + std::to_string(m.lmax) + " exceeds " + std::to_string(kMaxLmax));

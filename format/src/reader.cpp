@@ -5,16 +5,21 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <condition_variable>
 #include <cstring>
 #include <deque>
 #include <exception>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <new>
+#include <string>
 #include <thread>
+#include <unordered_map>
 
 #include "layout.h"
 #include "prts/codec.h"
@@ -54,19 +59,113 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
       return InvalidInput(layout::Where(entry) + "the directory lists " +
                           std::to_string(info.cluster_chunk.size()) + " geometry chunks for " +
                           std::to_string(info.meta.cluster_count) + " clusters");
+    // Draco sizes some tables from a payload's length (its rANS probability table, up to 256 times
+    // it), so no payload may be longer than its cluster's attributes and indices could need.
+    const bool textured = info.chunks.size() > 3 && info.chunks[3].type == kChunkMaterials;
+    for (size_t i = 0; i < info.clusters.size(); ++i) {
+      const ChunkEntry& geom = info.chunks[info.cluster_chunk[i]];
+      const uint64_t most = MaxGeometryPayload(info.clusters[i], info.meta, textured);
+      if (geom.size > most)
+        return InvalidInput(layout::Where(geom) + "payload of " + std::to_string(geom.size) +
+                            " bytes, more than its cluster's " +
+                            std::to_string(info.clusters[i].vertex_count) + " vertices and " +
+                            std::to_string(info.clusters[i].triangle_count) + " triangles can need (" +
+                            std::to_string(most) + ")");
+    }
   } else if (entry.type == kChunkMaterials) {
     PRT_ASSIGN_OR_RETURN(info.materials, layout::ParseMaterials(payload, entry.offset));
   } else if (entry.type == kChunkBounces && entry.version == 1) {
     if (payload.size() != 4)
       return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");
     std::memcpy(&info.bounces, payload.data(), 4);
+    if (info.bounces > kMaxBounceCount)
+      return InvalidInput(layout::Where(entry) + std::to_string(info.bounces) + " bounces (at most " +
+                          std::to_string(kMaxBounceCount) + ")");
   } else if (entry.type == kChunkLight && entry.version == 1) {
     PRT_ASSIGN_OR_RETURN(info.light, layout::ParseLight(payload, entry.offset));
   } else if (entry.type == kChunkStats && entry.version == 1) {
     info.stats_json.assign(payload.begin(), payload.end());
+    if (JsonNestingDepth(info.stats_json) > kMaxJsonNesting)
+      return InvalidInput(layout::Where(entry) + "JSON nested deeper than " +
+                          std::to_string(kMaxJsonNesting) + " levels");
   }
   return Status::Ok();
 }
+
+// Whether x is a point of the grid origin + k step, up to float rounding over the grid's range.
+bool OnGrid(double x, double origin, double step, double range) {
+  const double on_grid = origin + std::round((x - origin) / step) * step;
+  return std::abs(x - on_grid) <=
+         std::max(1e-3 * step, 8 * std::numeric_limits<float>::epsilon() * (std::abs(origin) + range));
+}
+
+}  // namespace
+
+Result<size_t> CheckSeams(const PrtsInfo& info, std::span<const DecodedCluster> clusters) {
+  const Quantization& q = info.quant;
+  const double step = q.position_step();
+  const size_t stride = info.meta.sh_stride();
+  const auto at = [](const DecodedCluster& c, size_t v) {
+    return "cluster " + std::to_string(c.index) + " vertex " + std::to_string(v);
+  };
+  struct Seen {
+    uint32_t cluster;
+    uint32_t vertex;
+  };
+  std::unordered_map<std::string, Seen> by_identity;  // VertexIdentity -> first copy
+  std::unordered_map<std::string, uint32_t> position_cluster;
+  size_t shared_positions = 0;
+  std::string key;
+  for (const DecodedCluster& c : clusters) {
+    const ClusterInfo& row = info.clusters[c.index];
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t v = 0; v < c.vertex_count(); ++v) {
+      for (int a = 0; a < 3; ++a) {
+        if (!OnGrid(c.positions[3 * v + a], q.position_origin[a], step, q.position_range))
+          return InvalidInput(at(c, v) +
+                              ": position is off the file's quantization grid (seams would crack)");
+        lo[a] = std::min(lo[a], c.positions[3 * v + a]);
+        hi[a] = std::max(hi[a], c.positions[3 * v + a]);
+      }
+      for (int a = 0; a < (c.uv.empty() ? 0 : 2); ++a) {
+        const MaterialTable& t = info.materials;
+        if (!OnGrid(c.uv[2 * v + size_t(a)], t.uv_origin[a], t.uv_step(), t.uv_range))
+          return InvalidInput(at(c, v) + ": texture coordinate is off the file's grid (seams would show)");
+      }
+      key.assign(reinterpret_cast<const char*>(&c.positions[3 * v]), 12);
+      const auto [pos_it, new_position] = position_cluster.emplace(key, c.index);
+      if (!new_position && pos_it->second != c.index) {
+        ++shared_positions;
+        pos_it->second = c.index;
+      }
+      c.VertexIdentity(v, key);
+      const auto [it, inserted] = by_identity.emplace(key, Seen{c.index, uint32_t(v)});
+      if (inserted || it->second.cluster == c.index) continue;
+      const DecodedCluster& other = clusters[it->second.cluster];
+      const size_t w = it->second.vertex;
+      if (std::memcmp(&c.sh[stride * v], &other.sh[stride * w], 4 * stride) != 0 ||
+          std::memcmp(&c.albedo[3 * v], &other.albedo[3 * w], 12) != 0)
+        return InvalidInput(at(c, v) + " and " + at(other, w) +
+                            ": the same seam vertex decodes to different SH or albedo");
+    }
+    for (int a = 0; a < 3; ++a)
+      if (lo[a] != row.bounds_lo[a] || hi[a] != row.bounds_hi[a])
+        return InvalidInput("cluster " + std::to_string(c.index) +
+                            ": decoded bounds differ from the cluster table");
+  }
+  return shared_positions;
+}
+
+Result<std::vector<DecodedCluster>> PrtsFile::DecodeVerified(unsigned threads,
+                                                             size_t* shared_positions) const {
+  for (size_t i = 0; i < info_.chunks.size(); ++i) PRT_RETURN_IF_ERROR(CheckChunk(i));
+  PRT_ASSIGN_OR_RETURN(std::vector<DecodedCluster> clusters, DecodeAll(threads));
+  PRT_ASSIGN_OR_RETURN(const size_t shared, CheckSeams(info_, clusters));
+  if (shared_positions) *shared_positions = shared;
+  return clusters;
+}
+
+namespace {
 
 // Never throws: it runs on worker threads, where an escaping exception (Draco's std::bad_alloc on
 // a hostile payload) would end the process, so it becomes this cluster's error.

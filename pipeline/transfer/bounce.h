@@ -28,7 +28,7 @@
 namespace prt {
 
 // The bounce passes a bake accepts.
-inline constexpr int kMaxBounces = 16;
+inline constexpr int kMaxBounces = int(kMaxBounceCount);  // what a file records (FORMAT.md, BNCE)
 
 struct BounceStats {
   std::vector<size_t> rays;        // per pass

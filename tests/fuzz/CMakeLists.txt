@@ -28,7 +28,7 @@ function(fuzz_target name)
   target_link_libraries(${name} PRIVATE ${arg_LIBRARIES})
 endfunction()
 
-set(reader_sources format/src/crc32c.cpp format/src/layout.cpp format/src/codec.cpp format/src/reader.cpp)
+set(reader_sources format/src/bounds.cpp format/src/crc32c.cpp format/src/layout.cpp format/src/codec.cpp format/src/reader.cpp)
 set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/stl.cpp io/texture.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp
                  pipeline/core/scene.cpp)
 set(mesh_libraries TBB::tbb draco::draco nlohmann_json::nlohmann_json PkgConfig::STB)

@@ -4,7 +4,8 @@
 // decoder with a cluster table that promises small counts. Half of the mutations rewrite one of
 // the counts at the head of Draco's connectivity (the varints behind the 11-byte header: faces and
 // points, or edgebreaker's vertices, faces, symbols, splits), since those size Draco's buffers and
-// random byte changes seldom make a count both huge and consistent. Run with a malloc limit far below
+// random byte changes seldom make a count both huge and consistent; a few grow the payload to the
+// bound its cluster's row sets. Run with a malloc limit far below
 // what the counts a payload can declare would ask for: an allocation the table does not justify
 // is a failure. Decoding runs on worker threads, where an escaping exception would end the process.
 #include <cstddef>
@@ -34,6 +35,13 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
         payload, (seed >> 17) % 5,
         (seed & 0x200000) ? big
                           : file->info().clusters[seed % geom.size()].triangle_count * ((seed >> 22) % 4));
+  } else if ((seed & 0xff) < 16) {
+    // Just past or just inside the longest payload the cluster table allows.
+    const bool textured =
+        file->info().chunks.size() > 3 && file->info().chunks[3].type == prt::kChunkMaterials;
+    payload.resize(
+        prt::MaxGeometryPayload(file->info().clusters[seed % geom.size()], file->info().meta, textured) +
+        (seed & 0xff) - 8);
   } else {
     const size_t length = payload.size();
     payload.resize(2 * length + 64);

@@ -1,6 +1,6 @@
-// libFuzzer target for every .prts reader path. The first input byte picks the mode: bit 0 set
-// repairs every CRC first (so mutations reach the checks behind them: sizes, counts, Draco), the
-// other bits pick the slice size the stream reader is fed with.
+// libFuzzer target for every .prts reader path (the whole-file one through the verifier's checks). The first
+// input byte picks the mode: bit 0 set repairs every CRC first (so mutations reach the checks behind them:
+// sizes, counts, Draco), the other bits pick the slice size the stream reader is fed with.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -15,8 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (mode & 1) prt::testing::RepairCrcs(bytes);
 
   if (prt::Result<prt::PrtsFile> file = prt::PrtsFile::FromBorrowed(bytes); file.ok()) {
-    for (size_t i = 0; i < file->info().chunks.size(); ++i) (void)file->CheckChunk(i);
-    (void)file->DecodeAll(1);
+    (void)file->DecodeVerified(1);
   }
 
   prt::PrtsStreamReader reader(0);

@@ -22,6 +22,25 @@ trap 'rm -rf "$seeds"' EXIT
 # A textured bake: MATL, and texture coordinates and materials in every GEOM.
 "$prtbake" "$root/tests/data/textured-boxes.glb" --keep-textures --rays 16 --budget 150 --cluster-vertices 64 --quiet \
   -o "$seeds/textured.prts"
+# The last chunk (STAT) as deeply nested JSON, just inside the bound, and retyped as a second LGHT:
+# seeds at the edge of the reader's rules, their CRCs left for the repairing mode to fix.
+/usr/bin/python3 - "$seeds/box.prts" "$seeds" <<'PY'
+import struct, sys
+src, out = sys.argv[1], sys.argv[2]
+b = bytearray(open(src, "rb").read())
+last = struct.unpack_from("<I", b, 32)[0] - 1
+entry = 80 + 32 * last
+offset = struct.unpack_from("<Q", b, entry + 16)[0]
+text = b'{"k":[' * 31 + b"0" + b"]}" * 31
+nested = b[:offset + 32] + text + bytes(-len(text) % 16)
+for at in (entry + 24, offset + 16):
+    struct.pack_into("<Q", nested, at, len(text))
+struct.pack_into("<Q", nested, 16, len(nested))
+open(f"{out}/deep-stats.prts", "wb").write(nested)
+for at in (entry, offset):
+    b[at:at + 4] = b"LGHT"
+open(f"{out}/second-light.prts", "wb").write(b)
+PY
 for f in "$seeds"/*.prts; do
   name=$(basename "$f" .prts)
   { printf '\x00'; cat "$f"; } >"$corpus/seed-$name-plain"

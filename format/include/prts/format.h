@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "prts/status.h"
@@ -48,6 +49,11 @@ inline constexpr uint32_t kChunkBounces = ChunkType("BNCE");
 inline constexpr uint32_t kChunkLight = ChunkType("LGHT");
 // Since 1.3, critical: the materials and images of a bake that keeps its textures (absent: none).
 inline constexpr uint32_t kChunkMaterials = ChunkType("MATL");
+// BNCE: at most this many interreflection passes (prtbake's own limit).
+inline constexpr uint32_t kMaxBounceCount = 16;
+// The provenance (META) and STAT are JSON nested at most this deep: a parser's recursion and a
+// printer's indentation stay bounded by the file's size.
+inline constexpr size_t kMaxJsonNesting = 64;
 inline constexpr uint16_t kChunkCritical = 1;  // chunk flag: a reader that does not know the type must refuse
 
 std::string ChunkTypeName(uint32_t type);
@@ -195,5 +201,15 @@ struct DecodedCluster {
     }
   }
 };
+
+// The longest GEOM payload a cluster of `row`'s counts may have (FORMAT.md, GEOM): twice its
+// attributes and indices stored raw (float positions and normals, 16-bit albedo and SH codes, and
+// with materials a float texture coordinate and a 16-bit material; 32-bit indices), plus 4 KiB of
+// headers.
+uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured);
+
+// The deepest nesting of [ and { in `json` (brackets inside strings not counted), in one pass; the
+// text need not be valid JSON.
+size_t JsonNestingDepth(std::string_view json);
 
 }  // namespace prt

@@ -52,6 +52,12 @@ class PrtsFile {
   // Decodes every cluster on `threads` worker threads (0: one per core), returned in index order;
   // the first error (by cluster index) wins.
   Result<std::vector<DecodedCluster>> DecodeAll(unsigned threads = 0) const;
+  // Everything `prts verify` checks, then the clusters: every chunk's header and CRC, every cluster
+  // decoded, and the seams (CheckSeams). Every tool that reads a whole file reads it this way, so
+  // none accepts a file the verifier rejects. `shared_positions`, when given, receives
+  // SeamReport::shared_positions.
+  Result<std::vector<DecodedCluster>> DecodeVerified(unsigned threads = 0,
+                                                     size_t* shared_positions = nullptr) const;
 
  private:
   PrtsFile() = default;
@@ -60,6 +66,13 @@ class PrtsFile {
   std::span<const uint8_t> bytes_;
   PrtsInfo info_;
 };
+
+// The checks across clusters: every decoded position (and texture coordinate) lies on the file's one
+// grid (a cluster quantized on a grid of its own would open cracks at its seams), copies of one
+// vertex in two clusters (one DecodedCluster::VertexIdentity) carry the same albedo and SH, and each
+// cluster's decoded bounds are its table row's. Returns how many positions two or more clusters
+// share. Errors name the cluster and vertex.
+Result<size_t> CheckSeams(const PrtsInfo& info, std::span<const DecodedCluster> clusters);
 
 // Incremental reading from a non-seekable source (a pipe, a socket, a download). Feed() takes bytes
 // as they arrive, in any slice sizes; once a cluster's chunk is complete it is checked and handed to

@@ -193,6 +193,8 @@ function parseDirectoryChunk(header, framed) {
   return parseDirectory(payload, header, HEADER_SIZE + chunkSpan(dir.size));
 }
 
+const ONCE_AT_MOST = [CHUNK.BNCE, CHUNK.LGHT, CHUNK.STAT];
+
 function parseDirectory(payload, header, directoryEnd) {
   const at0 = "chunk 'PDIR' at byte 48: ";
   const r = new ByteReader(payload);
@@ -219,7 +221,11 @@ function parseDirectory(payload, header, directoryEnd) {
       throw bad(`${at}a second '${chunkTypeName(e.type)}' chunk`);
     } else if (e.type === CHUNK.MATL && i !== 3) {
       throw bad(`${at}the material table must follow CTAB, once, before every cluster`);
+    } else if (ONCE_AT_MOST.includes(e.type) && entries.slice(0, i).some((earlier) => earlier.type === e.type)) {
+      throw bad(`${at}a second '${chunkTypeName(e.type)}' chunk`);
     }
+    if (e.type !== CHUNK.GEOM && e.index !== 0)
+      throw bad(`${at}index ${e.index} (only geometry chunks carry one; 0 here)`);
     const known = KNOWN_VERSION.get(e.type) ?? 0;
     if ((known === 0 || e.version > known) && e.flags & CRITICAL)
       throw new PrtsError(at + (known ? `version ${e.version} of a critical chunk` : "unknown critical chunk type"), {
@@ -284,6 +290,8 @@ function parseMetadata(payload, offset) {
   if (r.overrun || r.remaining !== textSize)
     throw bad(`${at}payload of ${payload.length} bytes does not match its fields`);
   m.provenance = utf8.decode(r.bytesOf(textSize));
+  if (jsonNestingDepth(m.provenance) > MAX_JSON_NESTING)
+    throw bad(`${at}the provenance nests deeper than ${MAX_JSON_NESTING} levels`);
   if (m.shConvention !== 1) throw new PrtsError(`${at}SH convention ${m.shConvention}`, { unsupported: true });
   if (m.lmax > MAX_LMAX) throw bad(`${at}lmax ${m.lmax} exceeds ${MAX_LMAX}`);
   if (m.channels !== 1 && m.channels !== 3) throw bad(`${at}channels ${m.channels}`);
@@ -386,6 +394,34 @@ function parseLight(payload, offset) {
   return light;
 }
 
+const MAX_BOUNCE_COUNT = 16;
+const MAX_JSON_NESTING = 64;
+
+/** How deep the brackets of a JSON text nest, strings skipped; no parse, so a hostile text costs one pass. */
+export function jsonNestingDepth(text) {
+  let depth = 0;
+  let deepest = 0;
+  let inString = false;
+  let escaped = false;
+  for (let i = 0; i < text.length; ++i) {
+    const c = text.charCodeAt(i);
+    if (inString) {
+      if (escaped) escaped = false;
+      else if (c === 0x5c) escaped = true;
+      else if (c === 0x22) inString = false;
+    } else if (c === 0x22) inString = true;
+    else if (c === 0x5b || c === 0x7b) deepest = Math.max(deepest, ++depth);
+    else if ((c === 0x5d || c === 0x7d) && depth > 0) --depth;
+  }
+  return deepest;
+}
+
+/** The longest GEOM payload a cluster's attributes and indices could need (FORMAT.md, CTAB). */
+function maxGeometryPayload(row, meta, textured) {
+  const perVertex = 12 + 12 + 6 + 2 * meta.stride + (textured ? 10 : 0);
+  return 4096 + 2 * (row.vertexCount * perVertex + row.triangleCount * 12);
+}
+
 // One of the prefix chunks or an ancillary chunk, into `info`.
 function readFixedChunk(entry, payload, info) {
   if (entry.type === CHUNK.META) info.meta = parseMetadata(payload, entry.offset);
@@ -398,11 +434,26 @@ function readFixedChunk(entry, payload, info) {
       throw bad(
         `${where(entry)}the directory lists ${info.clusterChunk.length} geometry chunks for ${info.meta.clusterCount} clusters`,
       );
+    // Draco sizes some tables from a payload's length, so none may be longer than its cluster could need.
+    const textured = info.chunks.length > 3 && info.chunks[3].type === CHUNK.MATL;
+    info.clusters.forEach((row, i) => {
+      const geom = info.chunks[info.clusterChunk[i]];
+      const most = maxGeometryPayload(row, info.meta, textured);
+      if (geom.size > most)
+        throw bad(
+          `${where(geom)}payload of ${geom.size} bytes, more than its cluster's ${row.vertexCount} vertices and ${row.triangleCount} triangles can need (${most})`,
+        );
+    });
   } else if (entry.type === CHUNK.BNCE && entry.version === 1) {
     if (payload.length !== 4) throw bad(where(entry) + "must hold one u32, the bounce count");
     info.bounces = new DataView(payload.buffer, payload.byteOffset, 4).getUint32(0, true);
+    if (info.bounces > MAX_BOUNCE_COUNT) throw bad(`${where(entry)}${info.bounces} bounces (at most ${MAX_BOUNCE_COUNT})`);
   } else if (entry.type === CHUNK.LGHT && entry.version === 1) info.light = parseLight(payload, entry.offset);
-  else if (entry.type === CHUNK.STAT && entry.version === 1) info.stats = utf8.decode(payload);
+  else if (entry.type === CHUNK.STAT && entry.version === 1) {
+    info.stats = utf8.decode(payload);
+    if (jsonNestingDepth(info.stats) > MAX_JSON_NESTING)
+      throw bad(`${where(entry)}JSON nested deeper than ${MAX_JSON_NESTING} levels`);
+  }
   else if (entry.type === CHUNK.MATL) info.materials = parseMaterials(payload, entry.offset);
 }
 
@@ -665,8 +716,8 @@ export function dequantizeSh(info, cluster) {
 
 /**
  * Checks and decodes a whole file in `prts verify`'s order: header and size, directory, every
- * non-geometry chunk, every chunk's CRC, then every cluster (the first damaged one by index is
- * reported). Returns { info, clusters }; throws a PrtsError.
+ * non-geometry chunk, every chunk's CRC, every cluster (the first damaged one by index is
+ * reported), then the seams (SeamCheck). Returns { info, clusters }; throws a PrtsError.
  */
 export function readPrtsFile(bytes, draco) {
   if (bytes.length === 0) throw bad("empty file");
@@ -681,6 +732,7 @@ export function readPrtsFile(bytes, draco) {
   for (const e of info.chunks) if (e.type !== CHUNK.GEOM) readFixedChunk(e, checkFramedChunk(e, framed(e)), info);
   const payloads = info.chunks.map((e) => checkFramedChunk(e, framed(e)));
   const clusters = info.clusterChunk.map((chunk, index) => decodeCluster(draco, info, index, payloads[chunk]));
+  checkSeams(info, clusters);
   return { info, clusters };
 }
 
@@ -695,15 +747,20 @@ function onGrid(x, origin, step, range) {
  * (a cluster quantized on a grid of its own would open cracks at its seams), copies of a vertex
  * in two clusters (same position and normal bits, and texture coordinate and material in a
  * textured file) carry the same albedo and SH, and each cluster's decoded bounds are its table
- * row's. Throws a PrtsError naming the first failure.
+ * row's. Clusters join one by one, in index order, so a stream checks each as it arrives; add()
+ * throws a PrtsError naming the first failure.
  */
-export function checkSeams(info, clusters) {
-  const { quant } = info;
-  const step = quant.positionStep;
-  const firstCopy = new Map();
-  const sh = clusters.map((c) => dequantizeSh(info, c));
-  const { stride } = info.meta;
-  for (const c of clusters) {
+export class SeamCheck {
+  constructor(info) {
+    this.info = info;
+    this.firstCopy = new Map(); // vertex identity -> [cluster, vertex, its SH, its albedo]
+  }
+
+  add(c) {
+    const { quant, meta, materials } = this.info;
+    const step = quant.positionStep;
+    const { stride } = meta;
+    const sh = dequantizeSh(this.info, c);
     const lo = [Infinity, Infinity, Infinity];
     const hi = [-Infinity, -Infinity, -Infinity];
     const pos = new Uint32Array(c.positions.buffer, c.positions.byteOffset, c.positions.length);
@@ -718,32 +775,36 @@ export function checkSeams(info, clusters) {
       }
       let key = `${pos[3 * v]},${pos[3 * v + 1]},${pos[3 * v + 2]},${nrm[3 * v]},${nrm[3 * v + 1]},${nrm[3 * v + 2]}`;
       if (c.uv) {
-        const t = info.materials;
         for (let a = 0; a < 2; ++a)
-          if (!onGrid(c.uv[2 * v + a], t.uvOrigin[a], t.uvStep, t.uvRange))
+          if (!onGrid(c.uv[2 * v + a], materials.uvOrigin[a], materials.uvStep, materials.uvRange))
             throw bad(`cluster ${c.index} vertex ${v}: texture coordinate is off the file's grid (seams would show)`);
         // The identity of a vertex includes what it shows (FORMAT.md, MATL).
         key += `,${c.uv[2 * v]},${c.uv[2 * v + 1]},${c.material[v]}`;
       }
-      const seen = firstCopy.get(key);
+      const seen = this.firstCopy.get(key);
       if (!seen) {
-        firstCopy.set(key, [c.index, v]);
+        this.firstCopy.set(key, [c.index, v, sh.subarray(v * stride, (v + 1) * stride), c.albedo.subarray(3 * v, 3 * v + 3)]);
         continue;
       }
-      if (seen[0] === c.index) continue;
-      const [oc, ow] = seen;
-      const other = clusters[oc];
+      const [oc, ow, otherSh, otherAlbedo] = seen;
+      if (oc === c.index) continue;
       let same = true;
-      for (let k = 0; k < stride && same; ++k) same = Object.is(sh[c.index][v * stride + k], sh[oc][ow * stride + k]);
-      for (let k = 0; k < 3 && same; ++k) same = c.albedo[3 * v + k] === other.albedo[3 * ow + k];
+      for (let k = 0; k < stride && same; ++k) same = Object.is(sh[v * stride + k], otherSh[k]);
+      for (let k = 0; k < 3 && same; ++k) same = c.albedo[3 * v + k] === otherAlbedo[k];
       if (!same)
         throw bad(`cluster ${c.index} vertex ${v} and cluster ${oc} vertex ${ow}: the same seam vertex decodes to different SH or albedo`);
     }
-    const row = info.clusters[c.index];
+    const row = this.info.clusters[c.index];
     for (let a = 0; a < 3; ++a)
       if (lo[a] !== row.boundsLo[a] || hi[a] !== row.boundsHi[a])
         throw bad(`cluster ${c.index}: decoded bounds differ from the cluster table`);
   }
+}
+
+/** SeamCheck over a whole file's decoded clusters, in index order. */
+export function checkSeams(info, clusters) {
+  const check = new SeamCheck(info);
+  for (const c of clusters) check.add(c);
 }
 
 // ---- streams --------------------------------------------------------------------------------
@@ -863,13 +924,15 @@ export class PrtsStreamReader {
  * Reads a .prts from a ReadableStream of Uint8Array (a fetch() body), decoding each cluster as
  * soon as its chunk is in. Calls onInfo(info) once the prefix is in, onCluster(cluster, info,
  * { decodeMs }) per decoded cluster in index order, and onProgress(received, total) after every slice. Resolves
- * with the info when the file is complete; rejects with a PrtsError on the first bad byte.
+ * with the info when the file is complete; rejects with a PrtsError on the first bad byte or the
+ * first cluster whose seams disagree with the clusters before it (SeamCheck).
  * Between clusters it yields to the event loop, so a page keeps drawing while a file arrives.
  */
 export async function streamPrts(stream, draco, { onInfo, onCluster, onProgress, stallMs = 30000 } = {}) {
   const reader = new PrtsStreamReader();
   const source = stream.getReader();
   let announced = false;
+  let seams = null;
   // A download that stops sending is reported, not waited on for ever.
   const read = () => {
     let timer;
@@ -894,6 +957,8 @@ export async function streamPrts(stream, draco, { onInfo, onCluster, onProgress,
       for (const { index, payload } of ready) {
         const start = performance.now();
         const cluster = decodeCluster(draco, reader.info, index, payload);
+        seams ??= new SeamCheck(reader.info);
+        seams.add(cluster);
         onCluster?.(cluster, reader.info, { decodeMs: performance.now() - start });
         await new Promise((resolve) => setTimeout(resolve, 0));
       }

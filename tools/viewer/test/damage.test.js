@@ -7,7 +7,7 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { mkdirSync, writeFileSync } from "node:fs";
 import path from "node:path";
-import { readPrtsFile, checkSeams, PrtsError } from "../src/prts.js";
+import { readPrtsFile, streamPrts, PrtsError } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
 import { DATA, PRTS, bake, scratch, entry, load32, load64, store32, store64, repairCrcs, replacePayload, rewriteDracoCount, seededRandom } from "./helpers.js";
 
@@ -18,8 +18,7 @@ const small = bake(dir, "small", ["builtin:box-on-plane", "--rays", "16", "--clu
 
 function jsVerdict(bytes) {
   try {
-    const { info, clusters } = readPrtsFile(bytes, draco);
-    checkSeams(info, clusters);
+    readPrtsFile(bytes, draco);
     return "valid";
   } catch (e) {
     assert.ok(e instanceof PrtsError, `not a PrtsError: ${e.stack}`);
@@ -124,6 +123,11 @@ test("the targeted edits get the same verdict from both", async () => {
     const at = load64(b0, entry(3 + i) + 16);
     return b0.slice(at + 32, at + 32 + load64(b0, entry(3 + i) + 24));
   };
+  // Cluster 0's lowest x a quarter below any of its positions: only the seam check sees it.
+  const shiftedBounds = edited((b) => {
+    const at = load64(b, entry(2) + 16) + 32 + 4 + 12;
+    new DataView(b.buffer, b.byteOffset).setFloat32(at, new DataView(b.buffer, b.byteOffset).getFloat32(at, true) - 0.25, true);
+  });
   const cases = {
     "wrong magic": (() => {
       const b = b0.slice();
@@ -163,11 +167,51 @@ test("the targeted edits get the same verdict from both", async () => {
       return p;
     })()),
     "Draco payload cut short": replacePayload(b0, 3, geomPayload(0).slice(0, 30)),
+    "cluster bounds below the decoded positions": shiftedBounds,
+    "a second light chunk": retyped(type("LGHT"), 0),
+    "a bounce count of 2^32 - 1": replacePayload(retyped(type("BNCE"), 0), last, Uint8Array.of(255, 255, 255, 255)),
+    "a non-zero index on a light chunk": edited((b) => store32(b, entry(last - 1) + 8, 7)),
+    "statistics nested 100 deep": replacePayload(b0, last, new TextEncoder().encode("[".repeat(100) + "]".repeat(100))),
+    "provenance nested 100 deep": replacePayload(b0, 0, (() => {
+      const fixed = b0.slice(load64(b0, entry(0) + 16) + 32, load64(b0, entry(0) + 16) + 32 + 96);
+      const text = new TextEncoder().encode("{\"a\":".repeat(100) + "0" + "}".repeat(100));
+      const p = new Uint8Array(100 + text.length);
+      p.set(fixed);
+      store32(p, 96, text.length);
+      p.set(text, 100);
+      return p;
+    })()),
+    "a geometry payload 1 MiB longer than its cluster needs": replacePayload(b0, 3, (() => {
+      const p = new Uint8Array(geomPayload(0).length + (1 << 20));
+      p.set(geomPayload(0));
+      return p;
+    })()),
   };
   const names = Object.keys(cases);
   const verdicts = await compare("targeted", Object.values(cases));
   const expectValid = new Set(["newer minor version", "unknown ancillary chunk"]);
   names.forEach((n, i) => assert.equal(verdicts[i] === "valid", expectValid.has(n), `${n}: ${verdicts[i]}`));
+  // The rules of FORMAT.md's round-two list are caught where they are broken, not by a later check.
+  const place = {
+    "cluster bounds below the decoded positions": "cluster 0",
+    "a second light chunk": "chunk 'PDIR'",
+    "a bounce count of 2^32 - 1": "chunk 'BNCE'",
+    "a non-zero index on a light chunk": "chunk 'PDIR'",
+    "statistics nested 100 deep": "chunk 'STAT'",
+    "provenance nested 100 deep": "chunk 'META'",
+    "a geometry payload 1 MiB longer than its cluster needs": "chunk 'GEOM' #0",
+  };
+  for (const [n, start] of Object.entries(place)) assert.ok(verdicts[names.indexOf(n)].startsWith(start), `${n}: ${verdicts[names.indexOf(n)]}`);
+  // The viewer's stream reader stops at the cluster, after drawing none past it.
+  const shown = [];
+  const stream = new ReadableStream({
+    start(controller) {
+      controller.enqueue(shiftedBounds);
+      controller.close();
+    },
+  });
+  await assert.rejects(streamPrts(stream, draco, { onCluster: (c) => shown.push(c.index) }), /cluster 0: decoded bounds differ/);
+  assert.deepEqual(shown, []);
 });
 
 // A textured bake (MATL, texture coordinates and materials in every GEOM): the same corpus, with
