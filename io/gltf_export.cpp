@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
+#include "pipeline/core/json_text.h"
 
 namespace prt {
 namespace {
@@ -211,7 +212,7 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
         {"exposure", light->exposure},
         {"convention", "this file's SH (prt_sh): dot it with _T* per channel for the exit radiance"}};
   }
-  std::string json = gltf.dump();
+  std::string json = DumpJson(gltf);
   json.resize((json.size() + 3) / 4 * 4, ' ');
 
   std::string glb;

@@ -1,5 +1,7 @@
 #include "pipeline/describe.h"
 
+#include "pipeline/core/json_text.h"
+
 namespace prt {
 namespace {
 
@@ -47,14 +49,22 @@ Metadata DescribeMetadata(const BakeOptions& options, const BakeResult& result) 
   if (const std::optional<Camera>& c = result.scene.camera)
     provenance["camera"] = {
         {"eye", c->eye}, {"target", c->target}, {"up", c->up}, {"fov_degrees", c->fov_degrees}};
-  meta.provenance = provenance.dump();
+  meta.provenance = DumpJson(provenance);
   return meta;
 }
 
 std::optional<BakedLight> DescribeLight(const BakeOptions& options, const BakeResult& result) {
   if (!options.has_light()) return std::nullopt;
   BakedLight light;
-  light.source = options.source.env;
+  // FORMAT.md: UTF-8, at most 4096 bytes. An escaped name that long (only a path near PATH_MAX
+  // of bytes that are not UTF-8 gets there) keeps its start; the provenance keeps it whole.
+  light.source = EscapeInvalidUtf8(options.source.env);
+  if (light.source.size() > kMaxLightSourceBytes) {
+    size_t cut = kMaxLightSourceBytes - 3;
+    while (cut > 0 && (uint8_t(light.source[cut]) & 0xc0) == 0x80) --cut;
+    light.source.resize(cut);
+    light.source += "\u2026";
+  }
   light.centre = options.source.env_centre == "+x"   ? LightCentre::kPlusX
                  : options.source.env_centre == "-z" ? LightCentre::kMinusZ
                                                      : LightCentre::kNone;
@@ -142,7 +152,7 @@ Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& re
                                 Distribution* distribution) {
   const std::optional<BakedLight> light = DescribeLight(options, result);
   return WritePrts(result.scene, result.transfer, DescribeMetadata(options, result), compress,
-                   DescribeBake(options, result).dump(), out, progress, light ? &*light : nullptr,
+                   DumpJson(DescribeBake(options, result)), out, progress, light ? &*light : nullptr,
                    distribution);
 }
 
@@ -150,7 +160,7 @@ Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const
                                                const CompressOptions& compress) {
   const std::optional<BakedLight> light = DescribeLight(options, result);
   return WritePrtsToMemory(result.scene, result.transfer, DescribeMetadata(options, result), compress,
-                           DescribeBake(options, result).dump(), light ? &*light : nullptr);
+                           DumpJson(DescribeBake(options, result)), light ? &*light : nullptr);
 }
 
 }  // namespace prt

@@ -458,6 +458,71 @@ real_assets)  # what a first user of real assets met: textures by Windows paths,
   expect_exit 2 "$prtbake" --ground --ground-occluder --rays 16 --quiet -o x.prts
   says "one ground or the other"
   ;;
+names_not_utf8)  # paths are bytes: baked, stored and printed losslessly, in a batch too; raw bytes in a file
+  expect_exit 0 "$prtbake" builtin:sphere --rays 16 --quiet -o s.prts --export-ply s.ply
+  mesh=$(printf 'caf\xe9-\xff.ply') env=$(printf 'sky-\xc3(.exr')
+  mv s.ply "$mesh"
+  cp "$data/sky.exr" "$env"
+  expect_exit 0 "$prtbake" "$mesh" --env "$env" --rays 16 --quiet -o named.prts --stats named.json
+  expect_exit 0 "$prts" verify named.prts
+  "$prts" info --json named.prts >info.json
+  expect_exit 0 "$prtbake" "$mesh" builtin:room --env "$env" --rays 16 --quiet --out-dir batch
+  test -s batch/room.prts
+  ls batch | grep -q '\.prts$'
+  MESH="$mesh" ENV="$env" /usr/bin/python3 - <<'PY'
+import json, os
+def original(text):  # pipeline/core/utf8.h: U+10FF80..U+10FFFF stand for the bytes 0x80..0xFF
+    out = bytearray()
+    for ch in text:
+        out += bytes([ord(ch) - 0x10FF00]) if 0x10FF80 <= ord(ch) <= 0x10FFFF else ch.encode()
+    return bytes(out)
+mesh, env = os.environb[b"MESH"], os.environb[b"ENV"]
+info = json.load(open("info.json", encoding="utf-8"))
+assert original(info["metadata"]["provenance"]["input"]) == mesh, info["metadata"]["provenance"]
+assert original(info["light"]["source"]) == env, info["light"]
+stats = json.load(open("named.json", encoding="utf-8"))
+assert original(stats["input"]) == mesh, stats["input"]
+summary = json.load(open("batch/summary.json", encoding="utf-8"))
+assert (summary["baked"], summary["failed"]) == (2, 0), summary
+assert original(summary["results"][0]["input"]) == mesh and original(summary["env"]) == env, summary
+PY
+  # A file from elsewhere whose light name and provenance hold bytes that are not UTF-8 (the same
+  # length as what they replace, CRCs recomputed): verify accepts it, info prints it as JSON.
+  /usr/bin/python3 - <<'PY'
+import struct
+def crc32c(data):
+    c = 0xFFFFFFFF
+    for x in data:
+        c ^= x
+        for _ in range(8):
+            c = (c >> 1) ^ (0x82F63B78 & -(c & 1))
+    return c ^ 0xFFFFFFFF
+b = bytearray(open("s.prts", "rb").read())
+b = b.replace(b"builtin:sphere", b"\xffuiltin:sphere").replace(b"\x03\x00\x00\x00sky", b"\x03\x00\x00\x00s\xe9\xff")
+for i in range(struct.unpack_from("<I", b, 32)[0]):
+    e = 80 + 32 * i
+    offset, size = struct.unpack_from("<QQ", b, e + 16)
+    crc = crc32c(b[offset + 32:offset + 32 + size])
+    struct.pack_into("<I", b, e + 12, crc)
+    struct.pack_into("<I", b, offset + 12, crc)
+    struct.pack_into("<I", b, offset + 28, crc32c(b[offset:offset + 28]))
+size = struct.unpack_from("<Q", b, 64)[0]
+struct.pack_into("<I", b, 60, crc32c(b[80:80 + size]))
+struct.pack_into("<I", b, 76, crc32c(b[48:76]))
+struct.pack_into("<I", b, 44, crc32c(b[0:44]))
+open("raw.prts", "wb").write(b)
+PY
+  cmp -s s.prts raw.prts && { echo "the edit changed nothing" >&2; exit 1; }
+  expect_exit 0 "$prts" verify raw.prts
+  "$prts" info --json raw.prts >raw.json
+  /usr/bin/python3 -c "
+import json
+j = json.load(open('raw.json', encoding='utf-8'))
+assert j['light']['source'] == 's\U0010ffe9\U0010ffff', j['light']
+assert '\U0010ffffuiltin:sphere' in json.dumps(j['metadata']['provenance'], ensure_ascii=False), j['metadata']
+"
+  "$prts" info raw.prts >/dev/null
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -7,13 +7,16 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numbers>
+#include <tuple>
 
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "io/ply_export.h"
 #include "io/texture.h"
+#include "pipeline/core/json_text.h"
 
 namespace prt {
 namespace {
@@ -621,6 +624,51 @@ TEST(Io, NormalsAreLinearInVertexValence) {
   EXPECT_LT(seconds, 2.0);  // a regression guard with room for a slow machine; quadratic was minutes
   EXPECT_EQ(s->triangle_count(), size_t(kFan));
   for (size_t v = 0; v < s->vertex_count(); ++v) ASSERT_NEAR(s->normals[3 * v + 1], 1.0f, 1e-6f) << v;
+}
+
+// Each byte of an invalid sequence is escaped alone, by the rules of RFC 3629; the escape is read
+// back here independently of the code: every code point U+10FF80..U+10FFFF stands for one byte.
+std::string Unescaped(const std::string& text) {
+  std::string out;
+  for (size_t i = 0; i < text.size();) {
+    const auto b = [&](size_t k) { return uint32_t(uint8_t(text[i + k])); };
+    if (b(0) == 0xf4 && i + 3 < text.size()) {
+      const uint32_t c = ((b(0) & 7) << 18) | ((b(1) & 63) << 12) | ((b(2) & 63) << 6) | (b(3) & 63);
+      if (c >= 0x10ff80) {
+        out += char(c - 0x10ff00);
+        i += 4;
+        continue;
+      }
+    }
+    out += text[i++];
+  }
+  return out;
+}
+
+TEST(Utf8, ValidTextPassesAndEveryInvalidByteIsEscapedLosslessly) {
+  const std::string valid = "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82 plain";
+  EXPECT_EQ(EscapeInvalidUtf8(valid), valid);
+  for (const std::string bad :
+       {"\xe9", "\xc0\xaf" /* overlong */, "\xed\xa0\x80" /* surrogate */,
+        "\xf4\x90\x80\x80" /* past U+10FFFF */, "\xe2\x82" /* cut short */, "\x80", "\xff\xfe"}) {
+    const std::string name = "a" + bad + "b";
+    const std::string escaped = EscapeInvalidUtf8(name);
+    EXPECT_EQ(escaped.size(), 2 + 4 * bad.size()) << "each byte on its own";
+    EXPECT_EQ(Unescaped(escaped), name);
+    EXPECT_EQ(EscapeInvalidUtf8(escaped), escaped) << "escaped text is valid UTF-8";
+    EXPECT_EQ(nlohmann::json::parse("\"" + escaped + "\"").get<std::string>(), escaped);
+  }
+}
+
+TEST(Utf8, JsonWithNamesThatAreNotUtf8IsDumpedNotThrown) {
+  nlohmann::ordered_json j = {{"input", "caf\xe9.obj"}, {"list", {"ok", "\xff"}}};
+  j["\xfekey"] = 1;
+  EXPECT_THROW(std::ignore = j.dump(), nlohmann::json::type_error);
+  const nlohmann::ordered_json back = nlohmann::ordered_json::parse(DumpJson(j, 2));
+  EXPECT_EQ(Unescaped(back["input"].get<std::string>()), "caf\xe9.obj");
+  EXPECT_EQ(Unescaped(back["list"][1].get<std::string>()), "\xff");
+  EXPECT_EQ(Unescaped(back.begin().key()), "input");
+  EXPECT_EQ(Unescaped(std::next(back.begin(), 2).key()), "\xfekey");
 }
 
 }  // namespace

@@ -208,15 +208,26 @@ int ReportError(const std::string& program, const Status& status) {
   return status.exit_code();
 }
 
-int RunReportingExceptions(const std::string& program, const std::function<int()>& body,
-                           const std::string& out_of_memory_hint) {
+Status StatusOfExceptions(const std::function<Status()>& body, const std::string& out_of_memory_hint) {
   try {
     return body();
   } catch (const std::bad_alloc&) {
-    return ReportError(program, Status(StatusCode::kOutOfMemory, "out of memory" + out_of_memory_hint));
+    return Status(StatusCode::kOutOfMemory, "out of memory" + out_of_memory_hint);
   } catch (const std::exception& e) {
-    return ReportError(program, Internal(std::string("unexpected failure: ") + e.what()));
+    return Internal(std::string("unexpected failure: ") + e.what());
   }
+}
+
+int RunReportingExceptions(const std::string& program, const std::function<int()>& body,
+                           const std::string& out_of_memory_hint) {
+  int code = 0;
+  const Status s = StatusOfExceptions(
+      [&] {
+        code = body();
+        return Status::Ok();
+      },
+      out_of_memory_hint);
+  return s.ok() ? code : ReportError(program, s);
 }
 
 const Subcommand* Chosen(const std::vector<Subcommand>& commands) {

@@ -101,4 +101,9 @@ int ReportError(const std::string& program, const Status& status);
 int RunReportingExceptions(const std::string& program, const std::function<int()>& body,
                            const std::string& out_of_memory_hint = "");
 
+// body(), with an exception that escapes it turned into its Status the way RunReportingExceptions
+// reports it (out of memory, or an unexpected failure): one input of a batch that meets one fails
+// alone.
+Status StatusOfExceptions(const std::function<Status()>& body, const std::string& out_of_memory_hint = "");
+
 }  // namespace prt

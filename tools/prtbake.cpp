@@ -16,6 +16,7 @@
 #include "io/mesh_io.h"
 #include "io/ply_export.h"
 #include "pipeline/bake.h"
+#include "pipeline/core/json_text.h"
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
@@ -349,9 +350,9 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
     run["exchanges"] = {{"count", t.exchanges}, {"bytes_received", t.bytes_received}, {"seconds", t.seconds}};
   }
   if (args.stats == "-") {
-    std::printf("%s\n", run.dump(2).c_str());
+    std::printf("%s\n", prt::DumpJson(run, 2).c_str());
   } else if (!args.stats.empty()) {
-    if (Status s = prt::WriteFileAtomically(args.stats, run.dump(2) + "\n"); !s.ok()) return s;
+    if (Status s = prt::WriteFileAtomically(args.stats, prt::DumpJson(run, 2) + "\n"); !s.ok()) return s;
   }
   return Status::Ok();
 }
@@ -417,6 +418,9 @@ std::vector<std::string> BatchOutputs(const std::vector<std::string>& inputs, co
   return out;
 }
 
+constexpr const char* kOutOfMemoryHint =
+    ": lower --budget or --lmax (--max-memory refuses bakes estimated not to fit)";
+
 // A batch: every input baked into --out-dir as STEM.prts with STEM.stats.json, under one
 // environment projected once; a failure is reported and the rest still baked. Writes
 // DIR/summary.json; exit 0 only when every input baked.
@@ -463,7 +467,8 @@ int RunBatch(const Args& args, prt::Processes& processes) {
     job.stats = std::filesystem::path(job.output).replace_extension(".stats.json").string();
     if (!args.quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, inputs.size(), job.input.c_str());
     const prt::Stopwatch clock;
-    const Status s = BakeOne(job, light, processes);
+    const Status s =
+        prt::StatusOfExceptions([&] { return BakeOne(job, light, processes); }, kOutOfMemoryHint);
     nlohmann::ordered_json r = {{"input", job.input}, {"ok", s.ok()}, {"seconds", clock.Seconds()}};
     if (s.ok()) {
       r["output"] = job.output;
@@ -479,7 +484,7 @@ int RunBatch(const Args& args, prt::Processes& processes) {
                                           {"failed", failed},           {"env", args.env},
                                           {"seconds", total.Seconds()}, {"results", results}};
   const std::string path = (std::filesystem::path(args.out_dir) / "summary.json").string();
-  if (Status s = prt::WriteFileAtomically(path, summary.dump(2) + "\n"); !s.ok()) return fail(s);
+  if (Status s = prt::WriteFileAtomically(path, prt::DumpJson(summary, 2) + "\n"); !s.ok()) return fail(s);
   if (!args.quiet)
     std::fprintf(stderr, "baked %zu of %zu inputs into %s (%s)\n", inputs.size() - failed, inputs.size(),
                  args.out_dir.c_str(), path.c_str());
@@ -670,6 +675,5 @@ int main(int argc, char** argv) {
   if (const std::optional<int> ended = prt::ParseOrExit(app, argc, argv, processes.value()->leader()))
     return *ended;
   return prt::RunReportingExceptions(
-      "prtbake", [&] { return Run(args, *processes.value()); },
-      ": lower --budget or --lmax (--max-memory refuses bakes estimated not to fit)");
+      "prtbake", [&] { return Run(args, *processes.value()); }, kOutOfMemoryHint);
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <tuple>
 
+#include "pipeline/core/json_text.h"
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
 #include "tools/prts/view_setup.h"
@@ -101,7 +102,7 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
                                  : prt::Stacked({prt::SideBySide(panels), prt::SideBySide(heatmaps)});
   if (Status s = WriteCanvas(output, figure); !s.ok()) return prt::ReportError(prog, s);
   if (json)
-    std::printf("%s\n", report.dump(2).c_str());
+    std::printf("%s\n", prt::DumpJson(report, 2).c_str());
   else
     std::printf("A %s: RMSE %s; B %s: RMSE %s (against the reference, of its peak)\n", path_a.c_str(),
                 prt::Percent(report["a"]["error"]["rmse"].get<double>()).c_str(), path_b.c_str(),

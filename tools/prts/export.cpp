@@ -40,12 +40,14 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
   if (!light.ok()) return prt::ReportError(prog, light.status());
   const std::vector<float> colours =
       prt::ExposedColours(prt::VertexRadiance(bake->transfer, light->light), float(a.exposure));
-  const std::string source =
-      a.env != "file" ? a.env : bake->info.light ? bake->info.light->source : std::string("sky");
+  const std::string source = a.env != "file"    ? a.env
+                             : bake->info.light ? bake->info.light->source
+                                                : std::string("sky");
   const prt::GlbLight glb_light{source, light->light, float(a.exposure)};
-  const Status s = std::filesystem::path(output).extension() == ".glb"
-                       ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours, a.quantize, &glb_light)
-                       : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours));
+  const Status s =
+      std::filesystem::path(output).extension() == ".glb"
+          ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours, a.quantize, &glb_light)
+          : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours));
   if (!s.ok()) return prt::ReportError(prog, s);
   return 0;
 }

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "pipeline/core/json_text.h"
 #include "prts/reader.h"
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
@@ -219,7 +220,7 @@ int Info(const std::string& path, bool json) {
   if (!file.ok()) return prt::ReportError("prts info", file.status());
   const ordered_json j = Describe(path, file.value());
   if (json)
-    std::printf("%s\n", j.dump(2).c_str());
+    std::printf("%s\n", prt::DumpJson(j, 2).c_str());
   else
     PrintInfo(j);
   return 0;

@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "io/image_io.h"
+#include "pipeline/core/json_text.h"
 #include "prts/sh_convention.h"
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
@@ -117,7 +118,7 @@ int Light(const LightArgs& a) {
                            {"g", channels[1]},
                            {"b", channels[2]}};
     if (a.convention == "unity") report["unity_mirror"] = a.unity_mirror;
-    std::printf("%s\n", report.dump(2).c_str());
+    std::printf("%s\n", prt::DumpJson(report, 2).c_str());
     return 0;
   }
   std::printf("%s, lmax %d, %s convention: %s\n", a.env.c_str(), lmax, a.convention.c_str(),

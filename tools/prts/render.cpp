@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "io/image_io.h"
+#include "pipeline/core/json_text.h"
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
 #include "tools/prts/view_setup.h"
@@ -71,7 +72,7 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
                             : WriteCanvas(output, Tonemapped(image, exposure));
   }
   if (!written.ok()) return prt::ReportError(prog, written);
-  if (json) std::printf("%s\n", report.dump(2).c_str());
+  if (json) std::printf("%s\n", prt::DumpJson(report, 2).c_str());
   return 0;
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/core/json_text.h"
 #include "prts/reader.h"
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
@@ -49,7 +50,7 @@ int Verify(const std::vector<std::string>& paths, bool json, unsigned threads) {
     if (first.ok() && !status.ok()) first = status;
     reports.push_back(std::move(report));
   }
-  if (json) std::printf("%s\n", (paths.size() == 1 ? reports[0] : reports).dump(2).c_str());
+  if (json) std::printf("%s\n", prt::DumpJson(paths.size() == 1 ? reports[0] : reports, 2).c_str());
   return first.exit_code();
 }
 
