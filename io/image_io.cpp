@@ -134,6 +134,41 @@ Status CheckExrHeader(const std::string& path, uint64_t file_size) {
   return Status::Ok();
 }
 
+// Scan lines per block of each compression (the OpenEXR specification's table), which OpenEXR 3.1
+// does not export.
+int LinesPerBlock(Imf::Compression c) {
+  switch (c) {
+    case Imf::ZIP_COMPRESSION:
+    case Imf::PXR24_COMPRESSION:
+      return 16;
+    case Imf::PIZ_COMPRESSION:
+    case Imf::B44_COMPRESSION:
+    case Imf::B44A_COMPRESSION:
+    case Imf::DWAA_COMPRESSION:
+      return 32;
+    case Imf::DWAB_COMPRESSION:
+      return 256;
+    default:
+      return 1;
+  }
+}
+
+// Every block of scan lines holds data: OpenEXR reads a block whose size field says 0 as nothing
+// and leaves its pixels as they were (black), so a file of empty blocks would load as a dark map.
+Status CheckScanlineBlocks(Imf::InputFile& file, const std::string& path) {
+  const Imath::Box2i dw = file.header().dataWindow();
+  const int lines = LinesPerBlock(file.header().compression());
+  for (int64_t y = dw.min.y; y <= dw.max.y; y += lines) {
+    const char* data = nullptr;
+    int size = 0;
+    file.rawPixelData(int(y), data, size);
+    if (size <= 0)
+      return InvalidInput(path + ": the block of scan lines from " + std::to_string(y) +
+                          " holds no pixel data");
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<Environment> ReadExrEnvironment(const std::string& path) {
@@ -175,10 +210,18 @@ Result<Environment> ReadExrEnvironment(const std::string& path) {
     for (int c = 0; c < 3; ++c)
       fb.insert(rgb ? names[c] : "Y", Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
                                                  size_t(width) * 3 * sizeof(float)));
+    if (!file.header().hasTileDescription()) PRT_RETURN_IF_ERROR(CheckScanlineBlocks(file, path));
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
-    for (float& v : env.rgb)
+    for (float& v : env.rgb) {
       if (!(v > 0) || !std::isfinite(v)) v = std::isinf(v) && v > 0 ? 65504.0f : 0.0f;
+      if (v > kMaxRadiance) {
+        char value[32];
+        std::snprintf(value, sizeof value, "%g", double(v));
+        return InvalidInput(path + ": a pixel of radiance " + value +
+                            ", above 1e30 (its SH light would not be finite)");
+      }
+    }
     return env;
   } catch (const std::exception& e) {
     return InvalidInput(path + ": " + e.what());
@@ -202,6 +245,9 @@ Result<Environment> LoadEnvironment(const std::string& spec, LatLongCentre centr
     const double value = std::strtod(number.c_str(), &end);
     if (number.empty() || *end != '\0' || !std::isfinite(value) || value < 0)
       return InvalidInput("environment '" + spec + "': expected constant:V with a finite V >= 0");
+    if (value > kMaxRadiance)
+      return InvalidInput("environment '" + spec +
+                          "': a radiance above 1e30 (its SH light would not be finite)");
     return ConstantEnvironment(float(value));
   }
   PRT_ASSIGN_OR_RETURN(Environment env, ReadExrEnvironment(spec));

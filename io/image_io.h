@@ -22,6 +22,11 @@ const char* LatLongCentreName(LatLongCentre centre);
 
 // The widest environment map read (its height is half).
 inline constexpr int64_t kMaxEnvironmentWidth = 8192;
+// The brightest radiance a light may hold (a map's pixel, constant:V). Its SH projection to band 7
+// has |l_k| <= sqrt(4 pi (2l + 1)) L_max < 14 L_max (Cauchy-Schwarz per coefficient, and a band's
+// norm survives rotation), and a product with any transfer of 64 coefficients stays some 10^5 below
+// float's largest value: every coefficient and radiance a bake writes stays finite.
+inline constexpr float kMaxRadiance = 1e30f;
 
 Result<Environment> ReadExrEnvironment(const std::string& path);
 

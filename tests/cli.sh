@@ -523,6 +523,81 @@ assert '\U0010ffffuiltin:sphere' in json.dumps(j['metadata']['provenance'], ensu
 "
   "$prts" info raw.prts >/dev/null
   ;;
+overflowing_lights)  # a light whose SH would not be finite is refused at load; at the bound every output is sound
+  for env in constant:3e38 constant:1e31; do
+    expect_exit 2 "$prtbake" builtin:sphere --env $env --rays 16 --quiet -o x.prts --render x.png --export-ply x.ply --stats x.json
+    says "above 1e30"
+    for f in x.prts x.png x.ply x.json; do test ! -e $f; done
+    expect_exit 2 "$prts" light $env --json
+  done
+  # An EXR whose blocks of scan lines hold no data (their size fields 0) is refused, not read as black.
+  expect_exit 0 "$prts" light sky --image sky64.exr --image-width 64
+  /usr/bin/python3 - <<'PY'
+import struct
+b = open("sky64.exr", "rb").read()
+i = 8
+attrs = {}
+while b[i] != 0:
+    name_end = b.index(b"\0", i)
+    type_end = b.index(b"\0", name_end + 1)
+    size = struct.unpack_from("<i", b, type_end + 1)[0]
+    attrs[b[i:name_end]] = b[type_end + 5:type_end + 5 + size]
+    i = type_end + 5 + size
+i += 1
+lines = {0: 1, 1: 1, 2: 1, 3: 16, 4: 32, 5: 16, 6: 32, 7: 32, 8: 32, 9: 256}[attrs[b"compression"][0]]
+blocks = (32 + lines - 1) // lines
+out = bytearray(b[:i]) + bytes(8 * blocks)
+for k in range(blocks):
+    struct.pack_into("<Q", out, i + 8 * k, len(out))
+    out += struct.pack("<ii", k * lines, 0)
+open("empty-blocks.exr", "wb").write(out)
+PY
+  expect_exit 2 "$prtbake" builtin:sphere --env empty-blocks.exr --rays 16 --quiet -o e.prts
+  says "holds no pixel data"
+  test ! -e e.prts
+  expect_exit 2 "$prts" light empty-blocks.exr --json
+  # A map with no light bakes, with a warning.
+  expect_exit 0 "$prtbake" builtin:sphere --env constant:0 --rays 16 -o dark.prts
+  says "no pixel of the map holds light"
+  # The brightest light allowed: every output of prtbake and prts is finite and reads back.
+  expect_exit 0 "$prtbake" builtin:sphere --env constant:1e30 --rays 16 --quiet -o b.prts --render b.png --export-ply b.ply \
+    --stats b.json
+  expect_exit 0 "$prts" verify b.prts
+  expect_exit 0 "$prts" render b.prts -o r.exr --size 32x32 --quiet
+  expect_exit 0 "$prts" render b.prts -o r.png --size 32x32 --quiet
+  expect_exit 0 "$prts" export b.prts -o e.glb
+  expect_exit 0 "$prts" export b.prts -o e.ply
+  "$prts" light constant:1e30 --json >light.json
+  "$prts" info --json b.prts >info.json
+  "$prts" render b.prts -o r2.png --size 32x32 --quiet --json >render.json
+  /usr/bin/python3 - <<'PY'
+import json, math, struct
+def finite(x, where):
+    if isinstance(x, dict):
+        for k, v in x.items(): finite(v, f"{where}.{k}")
+    elif isinstance(x, list):
+        for k, v in enumerate(x): finite(v, f"{where}[{k}]")
+    else:
+        assert x is not None and not (isinstance(x, float) and not math.isfinite(x)), where
+strict = lambda text: json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+for name in ("b.json", "light.json", "info.json", "render.json"):
+    doc = strict(open(name).read())
+    finite(doc if name != "info.json" else {"light": doc["light"]}, name)
+glb = open("e.glb", "rb").read()
+size = struct.unpack_from("<I", glb, 12)[0]
+doc = strict(glb[20:20 + size].decode())
+finite(doc["extras"] if "extras" in doc else doc.get("extensions", {}), "e.glb")
+for name in ("b.ply", "e.ply"):
+    data = open(name, "rb").read()
+    head = data[:data.index(b"end_header\n") + 11].decode()
+    count = int(next(l.split()[2] for l in head.splitlines() if l.startswith("element vertex")))
+    props = [l.split()[1] for l in head.splitlines()[:head.splitlines().index(next(l for l in head.splitlines() if l.startswith("element face")))] if l.startswith("property")]
+    fmt = "<" + "".join({"float": "f", "uchar": "B"}[p] for p in props)
+    row = struct.calcsize(fmt)
+    for v in range(count):
+        assert all(math.isfinite(x) for x in struct.unpack_from(fmt, data, len(head) + v * row)), (name, v)
+PY
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -17,6 +17,7 @@
 #include "io/ply_export.h"
 #include "io/texture.h"
 #include "pipeline/core/json_text.h"
+#include "pipeline/light.h"
 
 namespace prt {
 namespace {
@@ -552,6 +553,31 @@ TEST(Environment, BadSpecsAreRejected) {
   EXPECT_FALSE(LoadEnvironment("/nonexistent.exr").ok());
   EXPECT_FALSE(LoadEnvironment(Write("bad.exr", "not an exr")).ok());
   EXPECT_TRUE(LoadEnvironment("constant:2.5").ok());
+}
+
+// A light at the radiance bound projects to finite coefficients at every band; one past it is refused
+// at load, as a constant and as a map's pixel.
+TEST(Environment, RadianceIsBoundedSoThatItsProjectionStaysFinite) {
+  Result<Environment> brightest = LoadEnvironment("constant:1e30");
+  ASSERT_TRUE(brightest.ok());
+  const ShLight light = ProjectEnvironment(brightest.value(), kMaxLmax);
+  for (float c : light.coeffs) EXPECT_TRUE(std::isfinite(c));
+  // The l = 0 coefficient of a constant L is L sqrt(4 pi): the projection is the exact one.
+  EXPECT_NEAR(light.coeffs[0] / (1e30 * std::sqrt(4 * std::numbers::pi)), 1.0, 1e-5);
+  const Result<Environment> past = LoadEnvironment("constant:3e38");
+  ASSERT_FALSE(past.ok());
+  EXPECT_NE(past.status().message().find("above 1e30"), std::string::npos) << past.status().message();
+  std::vector<float> rgb(64 * 32 * 3, 1.0f);
+  rgb[3 * 700 + 1] = 1e38f;
+  const std::string path = TempPath("bright.exr");
+  ASSERT_TRUE(WriteExr(path, 64, 32, rgb).ok());
+  const Result<Environment> map = LoadEnvironment(path);
+  ASSERT_FALSE(map.ok());
+  EXPECT_NE(map.status().message().find("a pixel of radiance 1e+38"), std::string::npos)
+      << map.status().message();
+  rgb[3 * 700 + 1] = 1e30f;
+  ASSERT_TRUE(WriteExr(path, 64, 32, rgb).ok());
+  EXPECT_TRUE(LoadEnvironment(path).ok());
 }
 
 TEST(PlyExport, RoundTripsAndNamesTheCoefficients) {

@@ -156,6 +156,11 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   return o;
 }
 
+std::string NoLightWarning(const std::string& env) {
+  return "--env " + env +
+         ": no pixel of the map holds light (all zero, negative or not a number): the bake is black";
+}
+
 // `light`, when given, is the environment already projected (a batch's, once for all inputs).
 Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
                         const std::optional<prt::ShLight>& light) {
@@ -191,6 +196,7 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
     return scene;
   }
   PRT_ASSIGN_OR_RETURN(options.environment, prt::LoadEnvironmentFlags(args.env, args.env_centre));
+  if (prt::HasNoLight(*options.environment)) options.source.warnings.push_back(NoLightWarning(args.env));
   return scene;
 }
 
@@ -455,6 +461,8 @@ int RunBatch(const Args& args, prt::Processes& processes) {
   // The environment, loaded and projected once for every input.
   Result<prt::Environment> env = prt::LoadEnvironmentFlags(args.env, args.env_centre);
   if (!env.ok()) return fail(env.status());
+  if (prt::HasNoLight(env.value()) && !args.quiet)
+    std::fprintf(stderr, "prtbake: warning: %s\n", NoLightWarning(args.env).c_str());
   const std::optional<prt::ShLight> light = prt::ProjectEnvironment(env.value(), args.lmax);
   nlohmann::ordered_json results = nlohmann::ordered_json::array();
   size_t failed = 0;

@@ -29,6 +29,10 @@ double LatLongAzimuth(LatLongCentre centre, const std::array<double, 3>& dir) {
   return u >= 1 ? u - 1 : u;
 }
 
+bool HasNoLight(const Environment& env) {
+  return std::all_of(env.rgb.begin(), env.rgb.end(), [](float v) { return !(v > 0); });
+}
+
 Environment ConstantEnvironment(float value) {
   Environment env;
   // Fine enough that the per-row midpoint rule leaves higher bands below 1e-4.

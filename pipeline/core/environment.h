@@ -42,6 +42,9 @@ struct ShLight {
   int coeff_count() const { return ShCoeffCount(lmax); }
 };
 
+// Whether no pixel of `env` holds any light: a bake under it is black whatever the scene.
+bool HasNoLight(const Environment& env);
+
 // A constant environment of radiance `value` in every direction.
 Environment ConstantEnvironment(float value);
 // The built-in procedural sky: a blue gradient above the horizon, dusky ground below, and a
