@@ -49,7 +49,9 @@ struct BakeOptions {
   std::optional<RefineOptions> refine;  // empty: keep the input mesh
   // How the final mesh's vertex values are chosen; least squares adds the fit node.
   VertexValues vertex_values = VertexValues::kLeastSquares;
-  LeastSquaresOptions least_squares;
+  // The fit's rays at most a tenth of the rest of the bake's: on the frontier of error against CPU
+  // (docs/BENCHMARKS.md, "The fit's ray share"); tracing every sample costs 0.9x to 3x the bake.
+  LeastSquaresOptions least_squares = {.ray_share = 0.1};
   // Interreflection passes added to the shadowed transfer of the final mesh (bounce.h); 0: none.
   // Measurement follows the bounce node and measures the total.
   int bounces = 0;

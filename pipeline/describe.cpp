@@ -108,8 +108,10 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
     const LeastSquaresStats& l = result.least_squares;
     j["least_squares"] = {{"density", options.least_squares.density},
                           {"smoothness", options.least_squares.smoothness},
+                          {"ray_share", options.least_squares.ray_share},
                           {"samples", l.samples},
                           {"reused_samples", l.reused_samples},
+                          {"interpolated_samples", l.interpolated_samples},
                           {"rays_cast", l.rays_cast},
                           {"iterations", l.iterations},
                           {"residual", l.residual}};

@@ -153,6 +153,63 @@ TEST(LeastSquares, TheAssembledSystemIsItsDefinition) {
   EXPECT_GT(nonzero, 3 * n) << "the matrix couples neighbours";
 }
 
+// With no sample traced every sample is the point values' own interpolation, whose best fit is the
+// point values: the fit leaves them (up to the solver's tolerance) and casts no ray.
+TEST(LeastSquares, SamplesThatAreTheInterpolationKeepThePointValues) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  Result<std::unique_ptr<RayScene>> rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions t;
+  t.rays = 64;
+  const TransferContext ctx = MakeTransferContext(t, scene.value(), rays->get());
+  Transfer point;
+  ComputeTransfer(ctx, scene.value(), 0, point);
+  Transfer fitted = point;
+  LeastSquaresOptions o;
+  o.ray_share = 1e-9;  // of 1000 rays: none
+  const LeastSquaresStats stats = FitVertexValues(ctx, scene.value(), fitted, o, {}, {}, 1000);
+  EXPECT_EQ(stats.rays_cast, 0u);
+  EXPECT_EQ(stats.interpolated_samples, stats.samples);
+  double largest = 0;
+  for (float c : point.coeffs) largest = std::max(largest, double(std::abs(c)));
+  for (size_t i = 0; i < point.coeffs.size(); ++i)
+    ASSERT_NEAR(fitted.coeffs[i], point.coeffs[i], 1e-4 * largest) << "coefficient " << i;
+}
+
+// A ray share caps the fit's rays at that share of the bake's others, spends them where the point
+// values change most (the box's shadow and its foot, not the open ground far from it), and keeps
+// most of the full fit's gain against the independent measurement.
+TEST(LeastSquares, ARayShareTracesWhereInterpolationFails) {
+  Result<BakeResult> point = BakeWith(VertexValues::kPoint, 3000);
+  BakeOptions o = DefaultBakeOptions(256, 3000);
+  o.vertex_values = VertexValues::kLeastSquares;
+  o.environment = ProceduralSky();
+  o.measure_samples = 20000;
+  o.least_squares.ray_share = 0;
+  Result<BakeResult> full = testing::LoadAndBake("builtin:box-on-plane", o);
+  o.least_squares.ray_share = 0.1;
+  Result<BakeResult> shared = testing::LoadAndBake("builtin:box-on-plane", o);
+  ASSERT_TRUE(point.ok() && full.ok() && shared.ok());
+  const LeastSquaresStats& l = shared->least_squares;
+  // Samples are counted at --rays each; the directions above a horizon vary a little with the normal.
+  EXPECT_LE(double(l.rays_cast), 0.1 * double(shared->rays_cast - l.rays_cast) * 1.15);
+  EXPECT_GT(l.rays_cast, 0u);
+  EXPECT_GT(l.interpolated_samples, 0u);
+  EXPECT_LT(l.rays_cast, full->least_squares.rays_cast / 4);
+  // Vertices whose neighbourhood is flat in the point values stay near them; the fit moved others.
+  size_t moved = 0;
+  for (size_t i = 0; i < point->transfer.coeffs.size(); ++i)
+    moved += std::abs(shared->transfer.coeffs[i] - point->transfer.coeffs[i]) > 1e-3f;
+  EXPECT_GT(moved, 0u);
+  EXPECT_LT(moved, point->transfer.coeffs.size() / 2);
+  const double gain_full = point->error.transfer_rms - full->error.transfer_rms;
+  const double gain_shared = point->error.transfer_rms - shared->error.transfer_rms;
+  EXPECT_GT(gain_full, 0);
+  EXPECT_GT(gain_shared, 0.5 * gain_full)
+      << point->error.transfer_rms << " " << full->error.transfer_rms << " " << shared->error.transfer_rms;
+}
+
 TEST(LeastSquares, NamesAndOptionsAreChecked) {
   for (VertexValues v : {VertexValues::kPoint, VertexValues::kLeastSquares}) {
     Result<VertexValues> parsed = ParseVertexValues(VertexValuesName(v));
@@ -166,6 +223,11 @@ TEST(LeastSquares, NamesAndOptionsAreChecked) {
   o = {};
   o.tolerance = 0;
   EXPECT_EQ(CheckLeastSquaresOptions(o).code(), StatusCode::kInvalidInput);
+  for (double share : {-0.1, double(INFINITY), std::nan("")}) {
+    o = {};
+    o.ray_share = share;
+    EXPECT_EQ(CheckLeastSquaresOptions(o).code(), StatusCode::kInvalidInput) << share;
+  }
 }
 
 }  // namespace

@@ -69,6 +69,7 @@ struct Args {
   std::string priority = prt::PriorityName(kRefine.priority);
   std::string vertex_values = prt::VertexValuesName(kBake.vertex_values);
   double lsq_density = kBake.least_squares.density;
+  double lsq_rays = kBake.least_squares.ray_share;
   std::string output;  // empty: input stem + .prts
   uint32_t sh_bits = kCompress.sh_bits, position_bits = kCompress.position_bits,
            cluster_vertices = kCompress.cluster_vertices;
@@ -137,6 +138,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   if (!values.ok()) return prt::WithFlag("--vertex-values", values.status());
   o.vertex_values = values.value();
   o.least_squares.density = args.lsq_density;
+  o.least_squares.ray_share = args.lsq_rays;
   if (Status s = prt::CheckLeastSquaresOptions(o.least_squares); !s.ok())
     return prt::WithFlag("--lsq-density", s);
   o.measure_samples = args.measure;
@@ -660,6 +662,11 @@ int main(int argc, char** argv) {
   app.add_option("--lsq-density", args.lsq_density,
                  "least-squares interior samples per triangle of mean area (at least one per triangle)")
       ->check(kFinite)
+      ->capture_default_str();
+  app.add_option("--lsq-rays", args.lsq_rays,
+                 "the fit casts at most this share of the bake's other rays, tracing its samples where "
+                 "interpolating the point values fails most (0: trace every sample)")
+      ->check(CLI::NonNegativeNumber & kFinite)
       ->capture_default_str();
   app.add_option("--max-memory", args.max_memory_mib,
                  "refuse bakes whose estimated peak memory exceeds this many MiB (default: 90% of RAM)")

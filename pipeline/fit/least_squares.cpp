@@ -116,15 +116,20 @@ Status CheckLeastSquaresOptions(const LeastSquaresOptions& o) {
   if (!(o.tolerance > 0) || !(o.tolerance < 1))
     return InvalidInput("least-squares tolerance: must be in (0, 1)");
   if (o.max_iterations < 1) return InvalidInput("least-squares iterations: must be at least 1");
+  if (!(o.ray_share >= 0) || !std::isfinite(o.ray_share))
+    return InvalidInput("least-squares ray share " + std::to_string(o.ray_share) +
+                        ": must be a finite number >= 0");
   return Status::Ok();
 }
 
 namespace {
 
-// Per triangle: how many interior samples it gets, and every one of its samples' weight A / (3 + n).
+// Per triangle: how many interior samples it gets, every one of its samples' weight A / (3 + n),
+// and whether they are traced.
 struct Quadrature {
   std::vector<uint32_t> interior;
   std::vector<double> weight;
+  std::vector<uint8_t> traced;
   size_t interior_samples = 0;
 };
 
@@ -144,17 +149,61 @@ Quadrature TriangleQuadrature(const Scene& scene, const LeastSquaresOptions& opt
     q.weight[t] = area[t] / (3.0 + q.interior[t]);
     q.interior_samples += q.interior[t];
   }
+  q.traced.assign(triangles, 1);
   return q;
+}
+
+// Marks the triangles whose samples are traced when at most `max_samples` new samples may be: in
+// the order of the largest squared difference of point values along any of their edges (ties by
+// index, so the same for any thread count), each costing its interior samples and its edges that
+// neither refinement traced nor an earlier triangle paid for.
+void ChooseTracedTriangles(const Scene& scene, const Transfer& transfer, const Edges& edges,
+                           const MidpointSamples& reuse, size_t max_samples, Quadrature& q) {
+  const size_t triangles = scene.triangle_count(), stride = transfer.stride();
+  std::vector<double> edge_change(edges.size());
+  for (size_t e = 0; e < edges.size(); ++e) {
+    const float *a = transfer.vertex(edges.a[e]), *b = transfer.vertex(edges.b[e]);
+    double d = 0;
+    for (size_t c = 0; c < stride; ++c) d += double(a[c] - b[c]) * double(a[c] - b[c]);
+    edge_change[e] = d;
+  }
+  std::vector<double> change(triangles);
+  for (size_t t = 0; t < triangles; ++t)
+    change[t] = std::max({edge_change[edges.of_corner[3 * t]], edge_change[edges.of_corner[3 * t + 1]],
+                          edge_change[edges.of_corner[3 * t + 2]]});
+  std::vector<uint32_t> order(triangles);
+  for (size_t t = 0; t < triangles; ++t) order[t] = uint32_t(t);
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return change[x] > change[y]; });
+  std::vector<uint8_t> edge_paid(edges.size(), 0);
+  for (size_t e = 0; e < edges.size(); ++e) edge_paid[e] = reuse && reuse(edges.a[e], edges.b[e]) != nullptr;
+  q.traced.assign(triangles, 0);
+  size_t samples = 0;
+  for (const uint32_t t : order) {
+    size_t cost = q.interior[t];
+    for (int k = 0; k < 3; ++k) cost += !edge_paid[edges.of_corner[3 * t + k]];
+    if (samples + cost > max_samples) break;
+    samples += cost;
+    q.traced[t] = 1;
+    for (int k = 0; k < 3; ++k) edge_paid[edges.of_corner[3 * t + k]] = 1;
+  }
 }
 
 // The sums the samples feed, with progress: traced in chunks of kChunk points, added in a fixed
 // order (reused samples at once, traced ones chunk by chunk), so the same for any thread count.
 class SampleSums {
  public:
-  SampleSums(const TransferContext& ctx, const Scene& scene, const Edges& edges, const Quadrature& q,
-             const StageCall& call, size_t stride, LeastSquaresStats& stats)
-      : ctx_(ctx), scene_(scene), edges_(edges), q_(q), call_(call), stats_(stats) {
+  SampleSums(const TransferContext& ctx, const Scene& scene, const Transfer& point_values, const Edges& edges,
+             const Quadrature& q, const StageCall& call, LeastSquaresStats& stats)
+      : ctx_(ctx),
+        scene_(scene),
+        point_values_(point_values),
+        edges_(edges),
+        q_(q),
+        call_(call),
+        stats_(stats) {
+    const size_t stride = point_values.stride();
     eq.stride = stride;
+    interpolated_.resize(stride);
     eq.diagonal.assign(scene.vertex_count(), 0.0);
     eq.off.assign(edges.size(), 0.0);
     eq.rhs.assign(scene.vertex_count() * stride, 0.0);
@@ -181,6 +230,16 @@ class SampleSums {
       if (const float* known = reuse ? reuse(a, b) : nullptr) {
         AddEdgeSample(e, known);
         ++stats_.reused_samples;
+        Report(1);
+        continue;
+      }
+      bool traced = false;
+      for (uint32_t h = edges_.first[e]; h < edges_.first[e + 1]; ++h)
+        traced |= q_.traced[edges_.half[h].triangle];
+      if (!traced) {
+        const std::array<uint32_t, 3> ends = {a, b, b};
+        AddEdgeSample(e, Interpolated(ends, {0.5f, 0.5f, 0.0f}));
+        ++stats_.interpolated_samples;
         Report(1);
         continue;
       }
@@ -216,8 +275,16 @@ class SampleSums {
       pending.clear();
     };
     for (size_t t = 0; t < scene_.triangle_count(); ++t) {
+      const std::array<uint32_t, 3> corners = {scene_.triangles[3 * t], scene_.triangles[3 * t + 1],
+                                               scene_.triangles[3 * t + 2]};
       for (uint32_t i = 0; i < q_.interior[t]; ++i) {
         const std::array<float, 3> l = InteriorPoint(i, q_.interior[t]);
+        if (!q_.traced[t]) {
+          AddInteriorSample(t, l, Interpolated(corners, l));
+          ++stats_.interpolated_samples;
+          Report(1);
+          continue;
+        }
         float p[3], n[3], c[3];
         SurfaceAttributes(scene_, t, l.data(), p, n, c);
         batch_.Add(p, n, c);
@@ -248,6 +315,14 @@ class SampleSums {
       eq.AddRhs(v, w * l[k], f);
     }
   }
+  // What a runtime shows at barycentrics l of the triangle with these corners, from the point values.
+  const float* Interpolated(const std::array<uint32_t, 3>& corners, const std::array<float, 3>& l) {
+    for (size_t c = 0; c < eq.stride; ++c)
+      interpolated_[c] = l[0] * point_values_.vertex(corners[0])[c] +
+                         l[1] * point_values_.vertex(corners[1])[c] +
+                         l[2] * point_values_.vertex(corners[2])[c];
+    return interpolated_.data();
+  }
   void Trace() {
     values_.resize(batch_.size() * eq.stride);
     stats_.rays_cast += TracePoints(
@@ -262,12 +337,13 @@ class SampleSums {
 
   const TransferContext& ctx_;
   const Scene& scene_;
+  const Transfer& point_values_;
   const Edges& edges_;
   const Quadrature& q_;
   const StageCall& call_;
   LeastSquaresStats& stats_;
   Batch batch_;
-  std::vector<float> values_;
+  std::vector<float> values_, interpolated_;
   size_t done_ = 0;
 };
 
@@ -330,11 +406,14 @@ FitSystem AssembleRows(NormalEquations& eq, const std::vector<double>& edge_weig
 
 FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                       const LeastSquaresOptions& options, const MidpointSamples& reuse, const StageCall& call,
-                      LeastSquaresStats& stats) {
+                      LeastSquaresStats& stats, size_t prior_rays) {
   const Stopwatch clock;
-  const Quadrature q = TriangleQuadrature(scene, options);
+  Quadrature q = TriangleQuadrature(scene, options);
   const Edges edges = BuildEdges(scene);
-  SampleSums sums(ctx, scene, edges, q, call, transfer.stride(), stats);
+  if (options.ray_share > 0)
+    ChooseTracedTriangles(scene, transfer, edges, reuse,
+                          size_t(options.ray_share * double(prior_rays) / double(ctx.options.rays)), q);
+  SampleSums sums(ctx, scene, transfer, edges, q, call, stats);
   sums.EdgeMidpoints(reuse);
   sums.InteriorPoints();
   stats.seconds_tracing = clock.Seconds();
@@ -375,10 +454,11 @@ void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOpt
 
 LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
                                   const LeastSquaresOptions& options, const MidpointSamples& reuse,
-                                  const StageCall& call) {
+                                  const StageCall& call, size_t prior_rays) {
   LeastSquaresStats stats;
   if (scene.vertex_count() == 0 || scene.triangle_count() == 0) return stats;
-  SolveFit(AssembleFit(ctx, scene, transfer, options, reuse, call, stats), transfer, options, stats);
+  SolveFit(AssembleFit(ctx, scene, transfer, options, reuse, call, stats, prior_rays), transfer, options,
+           stats);
   return stats;
 }
 

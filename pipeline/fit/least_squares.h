@@ -24,9 +24,16 @@
 //
 // Samples are traced like vertices (contact-robust origins: an edge midpoint starts its rays in
 // the faces on either side of the edge, transfer.h). A midpoint that refinement already traced
-// (the sampled estimator's cache) is reused. Memory: the right-hand sides (8 bytes per vertex and
-// column), the matrix (12 bytes per nonzero), the edge list (16 bytes per half-edge), and samples
-// traced in chunks, never all at once.
+// (the sampled estimator's cache) is reused.
+//
+// Samples where interpolation fails. Tracing every sample can cost more rays than the rest of the
+// bake. With a ray share, the samples of the triangles where the point values change most along an
+// edge (a shadow's border, a contact) are traced, as many as the share pays for, in that order; any
+// other sample takes the value t~ of the point values themselves. Where every sample around a
+// vertex is such a value the fit's minimum is the point value, so the fit moves vertices only where
+// the picture between them was wrong, and costs a chosen share of the bake. Memory: the right-hand sides (8
+// bytes per vertex and column), the matrix (12 bytes per nonzero), the edge list (16 bytes per half-edge),
+// and samples traced in chunks, never all at once.
 #pragma once
 
 #include <cstdint>
@@ -54,17 +61,23 @@ struct LeastSquaresOptions {
   // (measured: 240 triangles at density 1 fit worse than point values): the density rises to give
   // at least this many interior samples in all, which costs little on a mesh that small.
   size_t min_interior_samples = 1 << 14;
+  // The fit casts about this share of the rays the bake cast before it, counting --rays per
+  // traced sample (0: it traces every sample). Samples are traced where interpolating the point values fails most, on the triangles
+  // whose edges join the most different values; the others take that interpolation, which holds
+  // their vertices near their point values (see "Samples where interpolation fails" above).
+  double ray_share = 0;
   double smoothness = 1e-3;  // lambda, relative to the quadrature's own weights
   double tolerance = 1e-6;   // conjugate gradient: |residual| / |b| per column
   int max_iterations = 1000;
 };
 
 struct LeastSquaresStats {
-  size_t samples = 0;         // edge midpoints and interior points in the quadrature
-  size_t reused_samples = 0;  // midpoints refinement had traced
-  size_t rays_cast = 0;       // for the samples traced here
-  size_t iterations = 0;      // the most any column took
-  double residual = 0;        // the largest final relative residual of any column
+  size_t samples = 0;               // edge midpoints and interior points in the quadrature
+  size_t reused_samples = 0;        // midpoints refinement had traced
+  size_t interpolated_samples = 0;  // samples given the point values' interpolation (ray_share)
+  size_t rays_cast = 0;             // for the samples traced here
+  size_t iterations = 0;            // the most any column took
+  double residual = 0;              // the largest final relative residual of any column
   double seconds_tracing = 0, seconds_solving = 0;
 };
 
@@ -88,12 +101,13 @@ struct FitSystem {
   size_t vertices() const { return row_start.empty() ? 0 : row_start.size() - 1; }
 };
 
-// The quadrature's samples traced (or reused) and summed into the system for `scene`, whose
-// vertices hold the point values `transfer`. Fills the sample and ray counts and the tracing time
-// of `stats`.
+// The quadrature's samples traced (or reused, or interpolated) and summed into the system for
+// `scene`, whose vertices hold the point values `transfer`; `prior_rays` is what the bake cast
+// before the fit (the base of options.ray_share). Fills the sample and ray counts and the tracing
+// time of `stats`.
 FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                       const LeastSquaresOptions& options, const MidpointSamples& reuse, const StageCall& call,
-                      LeastSquaresStats& stats);
+                      LeastSquaresStats& stats, size_t prior_rays = 0);
 
 // Solves `system` column by column (conjugate gradient with a diagonal preconditioner, started from
 // `transfer`'s values) into `transfer`. Fills the iterations, residual and solving time of `stats`.
@@ -105,6 +119,6 @@ void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOpt
 // Deterministic: the same values for any thread or process count.
 LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
                                   const LeastSquaresOptions& options, const MidpointSamples& reuse = {},
-                                  const StageCall& call = {});
+                                  const StageCall& call = {}, size_t prior_rays = 0);
 
 }  // namespace prt
