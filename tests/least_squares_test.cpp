@@ -153,9 +153,8 @@ TEST(LeastSquares, TheAssembledSystemIsItsDefinition) {
   EXPECT_GT(nonzero, 3 * n) << "the matrix couples neighbours";
 }
 
-// With no sample traced every sample is the point values' own interpolation, whose best fit is the
-// point values: the fit leaves them (up to the solver's tolerance) and casts no ray.
-TEST(LeastSquares, SamplesThatAreTheInterpolationKeepThePointValues) {
+// With no sample traced, no vertex is an unknown: the fit casts no ray and leaves the point values.
+TEST(LeastSquares, WithNoSampleTracedThePointValuesStay) {
   Result<Scene> scene = LoadScene("builtin:box-on-plane");
   ASSERT_TRUE(scene.ok());
   Result<std::unique_ptr<RayScene>> rays = RayScene::Build(scene->positions, scene->triangles);
@@ -170,11 +169,7 @@ TEST(LeastSquares, SamplesThatAreTheInterpolationKeepThePointValues) {
   o.ray_share = 1e-9;  // of 1000 rays: none
   const LeastSquaresStats stats = FitVertexValues(ctx, scene.value(), fitted, o, {}, {}, 1000);
   EXPECT_EQ(stats.rays_cast, 0u);
-  EXPECT_EQ(stats.interpolated_samples, stats.samples);
-  double largest = 0;
-  for (float c : point.coeffs) largest = std::max(largest, double(std::abs(c)));
-  for (size_t i = 0; i < point.coeffs.size(); ++i)
-    ASSERT_NEAR(fitted.coeffs[i], point.coeffs[i], 1e-4 * largest) << "coefficient " << i;
+  EXPECT_EQ(fitted.coeffs, point.coeffs);
 }
 
 // A ray share caps the fit's rays at that share of the bake's others, spends them where the point
@@ -208,6 +203,23 @@ TEST(LeastSquares, ARayShareTracesWhereInterpolationFails) {
   EXPECT_GT(gain_full, 0);
   EXPECT_GT(gain_shared, 0.5 * gain_full)
       << point->error.transfer_rms << " " << full->error.transfer_rms << " " << shared->error.transfer_rms;
+}
+
+// A share that pays for every sample traces them all, every vertex is an unknown, and the fit is
+// bit for bit the one that traces every sample by definition.
+TEST(LeastSquares, AShareThatPaysForEverySampleIsTheFullFit) {
+  BakeOptions o = DefaultBakeOptions(128, 2000);
+  o.vertex_values = VertexValues::kLeastSquares;
+  o.least_squares.ray_share = 0;
+  Result<BakeResult> full = testing::LoadAndBake("builtin:box-on-plane", o);
+  o.least_squares.ray_share = 1e6;
+  Result<BakeResult> paid = testing::LoadAndBake("builtin:box-on-plane", o);
+  ASSERT_TRUE(full.ok() && paid.ok());
+  EXPECT_EQ(paid->least_squares.interpolated_samples, 0u);
+  EXPECT_EQ(paid->least_squares.rays_cast, full->least_squares.rays_cast);
+  ASSERT_EQ(paid->transfer.coeffs.size(), full->transfer.coeffs.size());
+  EXPECT_EQ(0, std::memcmp(paid->transfer.coeffs.data(), full->transfer.coeffs.data(),
+                           full->transfer.coeffs.size() * sizeof(float)));
 }
 
 TEST(LeastSquares, NamesAndOptionsAreChecked) {

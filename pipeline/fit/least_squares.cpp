@@ -70,14 +70,30 @@ std::array<float, 3> InteriorPoint(uint32_t n, uint32_t count) {
   return {float(b[0]), float(b[1]), float(b[2])};
 }
 
-// The normal matrix and right-hand sides as they are summed: a diagonal and one off-diagonal
-// value per edge, and stride columns per vertex.
+constexpr uint32_t kFixed = UINT32_MAX;
+
+// The normal matrix and right-hand sides as they are summed: a diagonal per vertex and one
+// off-diagonal value per edge, and stride columns per unknown. row[v] is vertex v's unknown, or
+// kFixed for a vertex held at its point value: its terms move to its neighbours' right-hand sides.
 struct NormalEquations {
   std::vector<double> diagonal, off, rhs;
+  std::vector<uint32_t> row;
+  const Transfer* point_values = nullptr;
   size_t stride = 0;
+  bool unknown(uint32_t v) const { return row[v] != kFixed; }
   void AddRhs(uint32_t v, double w, const float* f) {
-    double* row = &rhs[size_t(v) * stride];
-    for (size_t c = 0; c < stride; ++c) row[c] += w * f[c];
+    if (!unknown(v)) return;
+    double* r = &rhs[size_t(row[v]) * stride];
+    for (size_t c = 0; c < stride; ++c) r[c] += w * f[c];
+  }
+  // w x_a x_b in the energy's quadratic part, along edge e.
+  void Couple(uint32_t a, uint32_t b, size_t e, double w) {
+    if (unknown(a) && unknown(b))
+      off[e] += w;
+    else if (unknown(a))
+      AddRhs(a, -w, point_values->vertex(b));
+    else if (unknown(b))
+      AddRhs(b, -w, point_values->vertex(a));
   }
 };
 
@@ -130,6 +146,7 @@ struct Quadrature {
   std::vector<uint32_t> interior;
   std::vector<double> weight;
   std::vector<uint8_t> traced;
+  std::vector<uint8_t> unknown;  // per vertex: solved for, or held at its point value
   size_t interior_samples = 0;
 };
 
@@ -150,6 +167,7 @@ Quadrature TriangleQuadrature(const Scene& scene, const LeastSquaresOptions& opt
     q.interior_samples += q.interior[t];
   }
   q.traced.assign(triangles, 1);
+  q.unknown.assign(scene.vertex_count(), 1);
   return q;
 }
 
@@ -176,6 +194,10 @@ void ChooseTracedTriangles(const Scene& scene, const Transfer& transfer, const E
   std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return change[x] > change[y]; });
   std::vector<uint8_t> edge_paid(edges.size(), 0);
   for (size_t e = 0; e < edges.size(); ++e) edge_paid[e] = reuse && reuse(edges.a[e], edges.b[e]) != nullptr;
+  // The unknowns: the ends of refinement's traced midpoints and the corners of traced triangles.
+  q.unknown.assign(scene.vertex_count(), 0);
+  for (size_t e = 0; e < edges.size(); ++e)
+    if (edge_paid[e]) q.unknown[edges.a[e]] = q.unknown[edges.b[e]] = 1;
   q.traced.assign(triangles, 0);
   size_t samples = 0;
   for (const uint32_t t : order) {
@@ -184,7 +206,10 @@ void ChooseTracedTriangles(const Scene& scene, const Transfer& transfer, const E
     if (samples + cost > max_samples) break;
     samples += cost;
     q.traced[t] = 1;
-    for (int k = 0; k < 3; ++k) edge_paid[edges.of_corner[3 * t + k]] = 1;
+    for (int k = 0; k < 3; ++k) {
+      edge_paid[edges.of_corner[3 * t + k]] = 1;
+      q.unknown[scene.triangles[3 * t + k]] = 1;
+    }
   }
 }
 
@@ -203,10 +228,14 @@ class SampleSums {
         stats_(stats) {
     const size_t stride = point_values.stride();
     eq.stride = stride;
+    eq.point_values = &point_values;
     interpolated_.resize(stride);
     eq.diagonal.assign(scene.vertex_count(), 0.0);
     eq.off.assign(edges.size(), 0.0);
-    eq.rhs.assign(scene.vertex_count() * stride, 0.0);
+    eq.row.resize(scene.vertex_count());
+    uint32_t unknowns = 0;
+    for (size_t v = 0; v < scene.vertex_count(); ++v) eq.row[v] = q.unknown[v] ? unknowns++ : kFixed;
+    eq.rhs.assign(size_t(unknowns) * stride, 0.0);
     edge_weight.assign(edges.size(), 0.0);
     for (size_t e = 0; e < edges.size(); ++e)
       for (uint32_t h = edges.first[e]; h < edges.first[e + 1]; ++h)
@@ -227,6 +256,10 @@ class SampleSums {
     };
     for (size_t e = 0; e < edges_.size(); ++e) {
       const uint32_t a = edges_.a[e], b = edges_.b[e];
+      if (!eq.unknown(a) && !eq.unknown(b)) {  // a sample between fixed vertices changes nothing
+        Report(1);
+        continue;
+      }
       if (const float* known = reuse ? reuse(a, b) : nullptr) {
         AddEdgeSample(e, known);
         ++stats_.reused_samples;
@@ -279,6 +312,10 @@ class SampleSums {
                                                scene_.triangles[3 * t + 2]};
       for (uint32_t i = 0; i < q_.interior[t]; ++i) {
         const std::array<float, 3> l = InteriorPoint(i, q_.interior[t]);
+        if (!eq.unknown(corners[0]) && !eq.unknown(corners[1]) && !eq.unknown(corners[2])) {
+          Report(1);
+          continue;
+        }
         if (!q_.traced[t]) {
           AddInteriorSample(t, l, Interpolated(corners, l));
           ++stats_.interpolated_samples;
@@ -302,7 +339,8 @@ class SampleSums {
   void AddEdgeSample(size_t e, const float* f) {
     const double w = edge_weight[e];
     const uint32_t a = edges_.a[e], b = edges_.b[e];
-    eq.diagonal[a] += w / 4, eq.diagonal[b] += w / 4, eq.off[e] += w / 4;
+    eq.diagonal[a] += w / 4, eq.diagonal[b] += w / 4;
+    eq.Couple(a, b, e, w / 4);
     eq.AddRhs(a, w / 2, f);
     eq.AddRhs(b, w / 2, f);
   }
@@ -311,7 +349,8 @@ class SampleSums {
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = scene_.triangles[3 * t + k];
       eq.diagonal[v] += w * l[k] * l[k];
-      eq.off[edges_.of_corner[3 * t + k]] += w * l[k] * l[(k + 1) % 3];
+      eq.Couple(v, scene_.triangles[3 * t + (k + 1) % 3], edges_.of_corner[3 * t + k],
+                w * l[k] * l[(k + 1) % 3]);
       eq.AddRhs(v, w * l[k], f);
     }
   }
@@ -347,55 +386,65 @@ class SampleSums {
   size_t done_ = 0;
 };
 
-// The regulariser added to `eq`, then its matrix as CSR rows: the diagonal and each edge's value
-// both ways. A vertex no triangle of positive area reaches gets the identity's row and its point
-// value.
+// The regulariser added to `eq`, then its matrix as CSR rows over the unknowns: the diagonal and
+// each edge's value both ways. An unknown no triangle of positive area reaches gets the identity's
+// row and its point value.
 FitSystem AssembleRows(NormalEquations& eq, const std::vector<double>& edge_weight, const Edges& edges,
                        const Transfer& transfer, double smoothness) {
   const size_t vertices = eq.diagonal.size(), stride = eq.stride;
   for (size_t e = 0; e < edges.size(); ++e) {
     const double r = smoothness * edge_weight[e];
-    eq.diagonal[edges.a[e]] += r, eq.diagonal[edges.b[e]] += r, eq.off[e] -= r;
+    eq.diagonal[edges.a[e]] += r, eq.diagonal[edges.b[e]] += r;
+    eq.Couple(edges.a[e], edges.b[e], e, -r);
   }
-  std::vector<uint32_t> row_start(vertices + 1, 0);
+  FitSystem out;
+  out.stride = stride;
+  for (size_t v = 0; v < vertices; ++v)
+    if (eq.unknown(uint32_t(v))) out.vertex.push_back(uint32_t(v));
+  const size_t unknowns = out.vertex.size();
+  const auto coupled = [&](size_t e) {
+    return edges.a[e] != edges.b[e] && eq.unknown(edges.a[e]) && eq.unknown(edges.b[e]);
+  };
+  std::vector<uint32_t> row_start(unknowns + 1, 0);
   for (size_t e = 0; e < edges.size(); ++e)
-    if (edges.a[e] != edges.b[e]) ++row_start[edges.a[e] + 1], ++row_start[edges.b[e] + 1];
-  for (size_t v = 0; v < vertices; ++v) row_start[v + 1] += row_start[v];
+    if (coupled(e)) ++row_start[eq.row[edges.a[e]] + 1], ++row_start[eq.row[edges.b[e]] + 1];
+  for (size_t r = 0; r < unknowns; ++r) row_start[r + 1] += row_start[r];
   std::vector<std::pair<uint32_t, uint32_t>> neighbour(row_start.back());  // (column, edge)
   {
     std::vector<uint32_t> fill(row_start.begin(), row_start.end() - 1);
     for (size_t e = 0; e < edges.size(); ++e) {
-      if (edges.a[e] == edges.b[e]) continue;
-      neighbour[fill[edges.a[e]]++] = {edges.b[e], uint32_t(e)};
-      neighbour[fill[edges.b[e]]++] = {edges.a[e], uint32_t(e)};
+      if (!coupled(e)) continue;
+      const uint32_t ra = eq.row[edges.a[e]], rb = eq.row[edges.b[e]];
+      neighbour[fill[ra]++] = {rb, uint32_t(e)};
+      neighbour[fill[rb]++] = {ra, uint32_t(e)};
     }
   }
-  std::vector<uint8_t> isolated(vertices, 0);
-  for (size_t v = 0; v < vertices; ++v) {
+  std::vector<uint8_t> isolated(unknowns, 0);
+  for (size_t r = 0; r < unknowns; ++r) {
+    const uint32_t v = out.vertex[r];
     if (eq.diagonal[v] > 0) continue;
-    isolated[v] = 1;
+    isolated[r] = 1;
     eq.diagonal[v] = 1;
-    for (size_t c = 0; c < stride; ++c) eq.rhs[v * stride + c] = transfer.vertex(v)[c];
+    for (size_t c = 0; c < stride; ++c) eq.rhs[r * stride + c] = transfer.vertex(v)[c];
   }
-  FitSystem out;
-  out.stride = stride;
-  out.row_start.reserve(vertices + 1);
-  out.column.reserve(vertices + neighbour.size());
-  out.value.reserve(vertices + neighbour.size());
+  out.row_start.reserve(unknowns + 1);
+  out.column.reserve(unknowns + neighbour.size());
+  out.value.reserve(unknowns + neighbour.size());
   out.row_start.push_back(0);
-  for (size_t v = 0; v < vertices; ++v) {
-    std::sort(neighbour.begin() + row_start[v], neighbour.begin() + row_start[v + 1]);
+  for (size_t r = 0; r < unknowns; ++r) {
+    const double diagonal = eq.diagonal[out.vertex[r]];
+    std::sort(neighbour.begin() + row_start[r], neighbour.begin() + row_start[r + 1]);
     bool diagonal_done = false;
-    for (uint32_t i = row_start[v]; i < row_start[v + 1]; ++i) {
+    for (uint32_t i = row_start[r]; i < row_start[r + 1]; ++i) {
       const auto [column, e] = neighbour[i];
-      if (!diagonal_done && column > v) {
-        out.column.push_back(int(v)), out.value.push_back(eq.diagonal[v]);
+      if (!diagonal_done && column > r) {
+        out.column.push_back(int(r)), out.value.push_back(diagonal);
         diagonal_done = true;
       }
       out.column.push_back(int(column));
-      out.value.push_back(isolated[v] || isolated[column] ? 0.0 : eq.off[e]);
+      out.value.push_back(isolated[r] || isolated[column] ? 0.0 : eq.off[e]);
     }
-    if (!diagonal_done) out.column.push_back(int(v)), out.value.push_back(eq.diagonal[v]);
+    if (!diagonal_done) out.column.push_back(int(r)), out.value.push_back(diagonal);
     out.row_start.push_back(int(out.column.size()));
   }
   out.rhs = std::move(eq.rhs);
@@ -425,6 +474,7 @@ void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOpt
   const Stopwatch clock;
   using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
   const size_t vertices = system.vertices(), stride = system.stride;
+  if (vertices == 0) return;
   const auto n = Eigen::Index(vertices);
   const Eigen::Map<const Matrix> m(n, n, Eigen::Index(system.value.size()), system.row_start.data(),
                                    system.column.data(), system.value.data());
@@ -438,14 +488,14 @@ void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOpt
     cg.setMaxIterations(options.max_iterations);
     cg.compute(m);
     Eigen::VectorXd b(n), guess(n);
-    for (size_t v = 0; v < vertices; ++v) {
-      b[Eigen::Index(v)] = system.rhs[v * stride + c];
-      guess[Eigen::Index(v)] = transfer.vertex(v)[c];
+    for (size_t r = 0; r < vertices; ++r) {
+      b[Eigen::Index(r)] = system.rhs[r * stride + c];
+      guess[Eigen::Index(r)] = transfer.vertex(system.vertex[r])[c];
     }
     const Eigen::VectorXd x = cg.solveWithGuess(b, guess);
     iterations[c] = size_t(cg.iterations());
     residual[c] = cg.error();
-    for (size_t v = 0; v < vertices; ++v) transfer.vertex(v)[c] = float(x[Eigen::Index(v)]);
+    for (size_t r = 0; r < vertices; ++r) transfer.vertex(system.vertex[r])[c] = float(x[Eigen::Index(r)]);
   });
   stats.iterations = *std::max_element(iterations.begin(), iterations.end());
   stats.residual = *std::max_element(residual.begin(), residual.end());

@@ -24,16 +24,19 @@
 //
 // Samples are traced like vertices (contact-robust origins: an edge midpoint starts its rays in
 // the faces on either side of the edge, transfer.h). A midpoint that refinement already traced
-// (the sampled estimator's cache) is reused.
+// (the sampled estimator's cache) is reused. Memory: the right-hand sides (8 bytes per unknown and
+// column), the matrix (12 bytes per nonzero), the edge list (16 bytes per half-edge), and samples
+// traced in chunks, never all at once.
 //
 // Samples where interpolation fails. Tracing every sample can cost more rays than the rest of the
 // bake. With a ray share, the samples of the triangles where the point values change most along an
 // edge (a shadow's border, a contact) are traced, as many as the share pays for, in that order; any
-// other sample takes the value t~ of the point values themselves. Where every sample around a
-// vertex is such a value the fit's minimum is the point value, so the fit moves vertices only where
-// the picture between them was wrong, and costs a chosen share of the bake. Memory: the right-hand sides (8
-// bytes per vertex and column), the matrix (12 bytes per nonzero), the edge list (16 bytes per half-edge),
-// and samples traced in chunks, never all at once.
+// other sample takes the value t~ of the point values themselves. The unknowns are then the
+// vertices a traced (or reused) sample reaches; every other vertex holds its point value (all its
+// samples are the point values' own interpolation, so only its moved neighbours could pull it).
+// So the fit moves vertices only where the picture between them was wrong, costs a chosen share of
+// the bake's rays, and its system spans only the vertices it moves.
+
 #pragma once
 
 #include <cstdint>
@@ -62,9 +65,9 @@ struct LeastSquaresOptions {
   // at least this many interior samples in all, which costs little on a mesh that small.
   size_t min_interior_samples = 1 << 14;
   // The fit casts about this share of the rays the bake cast before it, counting --rays per
-  // traced sample (0: it traces every sample). Samples are traced where interpolating the point values fails most, on the triangles
-  // whose edges join the most different values; the others take that interpolation, which holds
-  // their vertices near their point values (see "Samples where interpolation fails" above).
+  // traced sample (0: it traces every sample). Samples are traced where interpolating the point values fails
+  // most, on the triangles whose edges join the most different values; the others take that interpolation,
+  // which holds their vertices near their point values (see "Samples where interpolation fails" above).
   double ray_share = 0;
   double smoothness = 1e-3;  // lambda, relative to the quadrature's own weights
   double tolerance = 1e-6;   // conjugate gradient: |residual| / |b| per column
@@ -89,16 +92,19 @@ using MidpointSamples = std::function<const float*(uint32_t a, uint32_t b)>;
 Status CheckLeastSquaresOptions(const LeastSquaresOptions& options);
 
 // The fit's linear system before the solve: the sparse symmetric matrix M + lambda L with one row
-// per vertex (CSR: row v's columns, ascending, are column[row_start[v] .. row_start[v + 1]) and
-// their values), and the right-hand sides b, `stride` columns per vertex. A vertex no triangle of
-// positive area reaches has the row of the identity and its point value on the right, so that it
-// keeps it.
+// per unknown, vertex[r] being row r's vertex (CSR: row r's columns, ascending, are
+// column[row_start[r] .. row_start[r + 1]) and their values), and the right-hand sides b, `stride`
+// columns per row. Every vertex is an unknown when every sample is traced; under a ray share only
+// those a traced sample reaches are, the others holding their point values (their terms are on the
+// right). An unknown no triangle of positive area reaches has the row of the identity and its point
+// value on the right, so that it keeps it.
 struct FitSystem {
+  std::vector<uint32_t> vertex;
   std::vector<int> row_start, column;
   std::vector<double> value;
   std::vector<double> rhs;
   size_t stride = 0;
-  size_t vertices() const { return row_start.empty() ? 0 : row_start.size() - 1; }
+  size_t vertices() const { return vertex.size(); }
 };
 
 // The quadrature's samples traced (or reused, or interpolated) and summed into the system for
