@@ -108,6 +108,22 @@ assert [r["rays"] for r in c["rows"]] == [64, 128, 256, 512, 1024, 2048, 4096]
 assert all(a > b for a, b in zip(e, e[1:-1])), e  # falls with rays (the last is the reference's own count)
 assert e[-1] == 0, "4096 rays against a 4096-ray reference is the same bake"
 PY
+  "$prtbench" frontier --scene box --env sky --rays 32,64 --budgets 0.5,1 --size 48x36 --reference-rays 256 \
+    --measure 1000 --figure frontier.png --json >f.json 2>/dev/null
+  test -s frontier.png
+  /usr/bin/python3 - <<'PY'
+import json
+f = json.load(open("f.json"))
+(scene,) = f["scenes"]
+bakes = scene["bakes"]
+assert len(bakes) == 2 * 2 * 2, len(bakes)  # rays x budgets x vertex values
+assert {b["family"] for b in bakes} == {"point 32", "least-squares 32", "point 64", "least-squares 64"}
+assert all(b["rmse"] > 0 and b["measured_radiance_rms"] > 0 and b["cpu_s"] > 0 for b in bakes)
+# The front, recomputed: a bake is on it when no bake at most as costly has a smaller error.
+for b in bakes:
+    beaten = any(o["cpu_s"] <= b["cpu_s"] and o["rmse"] < b["rmse"] for o in bakes)
+    assert b["front"] == (not beaten), b
+PY
   ;;
 make_field_bakes)  # the large-scene generator's output bakes and verifies (small here)
   expect_exit 0 "$make_field" "$data/suzanne-draco.glb" -o f.obj --rows 3 --terrain 16

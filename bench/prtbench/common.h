@@ -53,6 +53,7 @@ Command AddGrowthOne(CLI::App& app, Shared& shared);
 Command AddConvergence(CLI::App& app, Shared& shared);
 Command AddLoader(CLI::App& app, Shared& shared);
 Command AddStream(CLI::App& app, Shared& shared);
+Command AddFrontier(CLI::App& app, Shared& shared);
 
 // The threads the bench runs on.
 int ThreadCount();

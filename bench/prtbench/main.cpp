@@ -9,6 +9,8 @@
 //   prtbench loader     [--json]   .prts decode against Draco's decode of the same geometry
 //   prtbench stream F   [--json]   a file fed to PrtsStreamReader in slices: first cluster, MB/s
 //   prtbench convergence [--json]  error against the bake's converged answer per ray count, 1 thread
+//   prtbench frontier   [--json]   the picture's error against CPU time over rays, budgets and vertex
+//                                  values, with each scene's Pareto front [--figure F.png]
 //
 // Results and the machine they were measured on: docs/BENCHMARKS.md.
 #include <tbb/global_control.h>
@@ -26,7 +28,8 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {AddThroughput(app, shared), AddScaling(app, shared),
                                          AddStages(app, shared),     AddGrowth(app, shared),
                                          AddGrowthOne(app, shared),  AddConvergence(app, shared),
-                                         AddLoader(app, shared),     AddStream(app, shared)};
+                                         AddLoader(app, shared),     AddStream(app, shared),
+                                         AddFrontier(app, shared)};
   if (const std::optional<int> ended = prt::ParseOrExit(app, argc, argv)) return *ended;
   tbb::global_control limit(
       tbb::global_control::max_allowed_parallelism,
