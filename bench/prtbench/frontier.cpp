@@ -145,12 +145,13 @@ Canvas Plot(const std::string& title, const std::vector<Point>& points) {
       const double v = m * std::pow(10.0, decade);
       if (std::log10(v) < y0 || std::log10(v) > y1) continue;
       line(left, py(v), w - right, py(v), grid);
-      DrawText(c, 4, py(v) - 2, Format("%g%%", 100 * v), 1, ink);
+      DrawText(c, 4, py(v) - 2, Format("%g", 100 * v), 1, ink);
     }
   line(left, h - bottom, w - right, h - bottom, ink);
   line(left, top, left, h - bottom, ink);
-  DrawText(c, left, 6, title, 2, ink);
+  DrawText(c, left + 40, 4, title, 2, ink);
   DrawText(c, w / 2 - 40, h - 14, "CPU SECONDS", 1, ink);
+  DrawText(c, 4, top - 8, "RMSE IN PERCENT", 1, ink);
   std::vector<std::string> families;
   for (const Point& p : points)
     if (std::find(families.begin(), families.end(), p.family) == families.end()) families.push_back(p.family);
