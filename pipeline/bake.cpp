@@ -264,8 +264,10 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     // Refinement's midpoint samples hold the total transfer when it refined on it.
     if (refinement && !options.refine_on_total)
       reuse = [&](uint32_t a, uint32_t b) { return refinement->MidpointSample(a, b); };
+    // Refinement's state goes as soon as the fit has copied the midpoints it reuses, before the
+    // fit's system takes its memory (the release node then has nothing left to free).
     result.least_squares = FitVertexValues(result.context, mesh, result.transfer, options.least_squares,
-                                           reuse, call, result.rays_cast);
+                                           reuse, call, result.rays_cast, [&] { refinement.reset(); });
     state.AddSeconds("fit_tracing", result.least_squares.seconds_tracing);
     state.AddSeconds("fit_solving", result.least_squares.seconds_solving);
     return {};

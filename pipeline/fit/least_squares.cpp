@@ -171,12 +171,36 @@ Quadrature TriangleQuadrature(const Scene& scene, const LeastSquaresOptions& opt
   return q;
 }
 
+// The midpoints refinement traced on the final mesh's edges, copied out of its cache so that the
+// cache can go before the fit allocates its system: per edge an offset into `values`, or kNone.
+struct ReusedMidpoints {
+  static constexpr uint32_t kNone = UINT32_MAX;
+  std::vector<uint32_t> at;
+  std::vector<float> values;
+  const float* of(size_t e, size_t stride) const {
+    return at[e] == kNone ? nullptr : &values[size_t(at[e]) * stride];
+  }
+};
+
+ReusedMidpoints CopyReused(const Edges& edges, const MidpointSamples& reuse, size_t stride) {
+  ReusedMidpoints r;
+  r.at.assign(edges.size(), ReusedMidpoints::kNone);
+  if (!reuse) return r;
+  uint32_t count = 0;
+  for (size_t e = 0; e < edges.size(); ++e)
+    if (const float* f = reuse(edges.a[e], edges.b[e])) {
+      r.at[e] = count++;
+      r.values.insert(r.values.end(), f, f + stride);
+    }
+  return r;
+}
+
 // Marks the triangles whose samples are traced when at most `max_samples` new samples may be: in
 // the order of the largest squared difference of point values along any of their edges (ties by
 // index, so the same for any thread count), each costing its interior samples and its edges that
 // neither refinement traced nor an earlier triangle paid for.
 void ChooseTracedTriangles(const Scene& scene, const Transfer& transfer, const Edges& edges,
-                           const MidpointSamples& reuse, size_t max_samples, Quadrature& q) {
+                           const ReusedMidpoints& reused, size_t max_samples, Quadrature& q) {
   const size_t triangles = scene.triangle_count(), stride = transfer.stride();
   std::vector<double> edge_change(edges.size());
   for (size_t e = 0; e < edges.size(); ++e) {
@@ -193,7 +217,7 @@ void ChooseTracedTriangles(const Scene& scene, const Transfer& transfer, const E
   for (size_t t = 0; t < triangles; ++t) order[t] = uint32_t(t);
   std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return change[x] > change[y]; });
   std::vector<uint8_t> edge_paid(edges.size(), 0);
-  for (size_t e = 0; e < edges.size(); ++e) edge_paid[e] = reuse && reuse(edges.a[e], edges.b[e]) != nullptr;
+  for (size_t e = 0; e < edges.size(); ++e) edge_paid[e] = reused.at[e] != ReusedMidpoints::kNone;
   // The unknowns: the ends of refinement's traced midpoints and the corners of traced triangles.
   q.unknown.assign(scene.vertex_count(), 0);
   for (size_t e = 0; e < edges.size(); ++e)
@@ -245,7 +269,7 @@ class SampleSums {
 
   // Edge midpoints: phi = 1/2 at both ends. Reused where refinement traced them, else traced from
   // the faces on either side.
-  void EdgeMidpoints(const MidpointSamples& reuse) {
+  void EdgeMidpoints(const ReusedMidpoints& reused) {
     batch_.with_sectors = true;
     std::vector<uint32_t> pending;
     const auto flush = [&] {
@@ -260,7 +284,7 @@ class SampleSums {
         Report(1);
         continue;
       }
-      if (const float* known = reuse ? reuse(a, b) : nullptr) {
+      if (const float* known = reused.of(e, eq.stride)) {
         AddEdgeSample(e, known);
         ++stats_.reused_samples;
         Report(1);
@@ -455,15 +479,18 @@ FitSystem AssembleRows(NormalEquations& eq, const std::vector<double>& edge_weig
 
 FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                       const LeastSquaresOptions& options, const MidpointSamples& reuse, const StageCall& call,
-                      LeastSquaresStats& stats, size_t prior_rays) {
+                      LeastSquaresStats& stats, size_t prior_rays,
+                      const std::function<void()>& release_reuse) {
   const Stopwatch clock;
   Quadrature q = TriangleQuadrature(scene, options);
   const Edges edges = BuildEdges(scene);
+  const ReusedMidpoints reused = CopyReused(edges, reuse, transfer.stride());
+  if (release_reuse) release_reuse();
   if (options.ray_share > 0)
-    ChooseTracedTriangles(scene, transfer, edges, reuse,
+    ChooseTracedTriangles(scene, transfer, edges, reused,
                           size_t(options.ray_share * double(prior_rays) / double(ctx.options.rays)), q);
   SampleSums sums(ctx, scene, transfer, edges, q, call, stats);
-  sums.EdgeMidpoints(reuse);
+  sums.EdgeMidpoints(reused);
   sums.InteriorPoints();
   stats.seconds_tracing = clock.Seconds();
   return AssembleRows(sums.eq, sums.edge_weight, edges, transfer, options.smoothness);
@@ -504,11 +531,12 @@ void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOpt
 
 LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
                                   const LeastSquaresOptions& options, const MidpointSamples& reuse,
-                                  const StageCall& call, size_t prior_rays) {
+                                  const StageCall& call, size_t prior_rays,
+                                  const std::function<void()>& release_reuse) {
   LeastSquaresStats stats;
   if (scene.vertex_count() == 0 || scene.triangle_count() == 0) return stats;
-  SolveFit(AssembleFit(ctx, scene, transfer, options, reuse, call, stats, prior_rays), transfer, options,
-           stats);
+  SolveFit(AssembleFit(ctx, scene, transfer, options, reuse, call, stats, prior_rays, release_reuse),
+           transfer, options, stats);
   return stats;
 }
 

@@ -109,11 +109,13 @@ struct FitSystem {
 
 // The quadrature's samples traced (or reused, or interpolated) and summed into the system for
 // `scene`, whose vertices hold the point values `transfer`; `prior_rays` is what the bake cast
-// before the fit (the base of options.ray_share). Fills the sample and ray counts and the tracing
-// time of `stats`.
+// before the fit (the base of options.ray_share). Once it has copied the midpoints `reuse` gives
+// for the mesh's edges, and before it allocates its system, it calls `release_reuse` (if any), so
+// that their owner can free them. Fills the sample and ray counts and the tracing time of `stats`.
 FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                       const LeastSquaresOptions& options, const MidpointSamples& reuse, const StageCall& call,
-                      LeastSquaresStats& stats, size_t prior_rays = 0);
+                      LeastSquaresStats& stats, size_t prior_rays = 0,
+                      const std::function<void()>& release_reuse = {});
 
 // Solves `system` column by column (conjugate gradient with a diagonal preconditioner, started from
 // `transfer`'s values) into `transfer`. Fills the iterations, residual and solving time of `stats`.
@@ -125,6 +127,7 @@ void SolveFit(const FitSystem& system, Transfer& transfer, const LeastSquaresOpt
 // Deterministic: the same values for any thread or process count.
 LeastSquaresStats FitVertexValues(const TransferContext& ctx, const Scene& scene, Transfer& transfer,
                                   const LeastSquaresOptions& options, const MidpointSamples& reuse = {},
-                                  const StageCall& call = {}, size_t prior_rays = 0);
+                                  const StageCall& call = {}, size_t prior_rays = 0,
+                                  const std::function<void()>& release_reuse = {});
 
 }  // namespace prt
