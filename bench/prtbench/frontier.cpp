@@ -300,12 +300,20 @@ Command AddFrontier(CLI::App& app, Shared& shared) {
   cmd->add_option("--env", a->envs, "environments (repeatable)")->capture_default_str();
   cmd->add_option("--rays", a->rays, "rays per vertex to sweep (a list: 256,1024)")
       ->delimiter(',')
+      ->check(CLI::Range(kMinRays, kMaxRays))
       ->capture_default_str();
   cmd->add_option("--budgets", a->budgets, "budgets to sweep, as multiples of each scene's (a list: 0.5,1,2)")
       ->delimiter(',')
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            const double v = std::atof(text.c_str());
+            return v > 0 && std::isfinite(v) ? std::string() : "a budget multiple must be a positive number";
+          },
+          "POSITIVE"))
       ->capture_default_str();
   cmd->add_option("--size", a->size, "the pictures compared, WxH")->capture_default_str();
   cmd->add_option("--reference-rays", a->reference_rays, "rays per pixel of the reference")
+      ->check(CLI::Range(kMinRays, kMaxRays))
       ->capture_default_str();
   cmd->add_option("--measure", a->measure, "--measure's points per bake")->capture_default_str();
   cmd->add_option("--figure", a->figure, "write the error-time curves as a PNG");
