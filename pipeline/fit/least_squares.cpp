@@ -171,8 +171,8 @@ Quadrature TriangleQuadrature(const Scene& scene, const LeastSquaresOptions& opt
   return q;
 }
 
-// The midpoints refinement traced on the final mesh's edges, copied out of its cache so that the
-// cache can go before the fit allocates its system: per edge an offset into `values`, or kNone.
+// The midpoints refinement traced on the final mesh's edges, per edge an offset into `values`, or
+// kNone.
 struct ReusedMidpoints {
   static constexpr uint32_t kNone = UINT32_MAX;
   std::vector<uint32_t> at;
@@ -182,16 +182,43 @@ struct ReusedMidpoints {
   }
 };
 
-ReusedMidpoints CopyReused(const Edges& edges, const MidpointSamples& reuse, size_t stride) {
+// Those midpoints copied out of refinement's cache, so that the cache can be freed before the fit
+// builds its own edge list: their pair keys ascending, `stride` values each.
+struct CopiedMidpoints {
+  std::vector<uint64_t> keys;
+  std::vector<float> values;
+};
+
+CopiedMidpoints CopyMidpoints(const Scene& scene, const MidpointSamples& reuse, size_t stride) {
+  CopiedMidpoints c;
+  if (!reuse) return c;
+  for (size_t t = 0; t < scene.triangle_count(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t key = PairKey(scene.triangles[3 * t + k], scene.triangles[3 * t + (k + 1) % 3]);
+      if (reuse(uint32_t(key >> 32), uint32_t(key))) c.keys.push_back(key);
+    }
+  std::sort(c.keys.begin(), c.keys.end());
+  c.keys.erase(std::unique(c.keys.begin(), c.keys.end()), c.keys.end());
+  c.keys.shrink_to_fit();
+  c.values.reserve(c.keys.size() * stride);
+  for (const uint64_t key : c.keys) {
+    const float* f = reuse(uint32_t(key >> 32), uint32_t(key));
+    c.values.insert(c.values.end(), f, f + stride);
+  }
+  return c;
+}
+
+// The copied midpoints matched to `edges`, which ascend by pair key as the copies do.
+ReusedMidpoints MatchToEdges(const Edges& edges, CopiedMidpoints copied) {
   ReusedMidpoints r;
   r.at.assign(edges.size(), ReusedMidpoints::kNone);
-  if (!reuse) return r;
-  uint32_t count = 0;
-  for (size_t e = 0; e < edges.size(); ++e)
-    if (const float* f = reuse(edges.a[e], edges.b[e])) {
-      r.at[e] = count++;
-      r.values.insert(r.values.end(), f, f + stride);
-    }
+  size_t i = 0;
+  for (size_t e = 0; e < edges.size() && i < copied.keys.size(); ++e) {
+    const uint64_t key = uint64_t(edges.a[e]) << 32 | edges.b[e];
+    while (i < copied.keys.size() && copied.keys[i] < key) ++i;
+    if (i < copied.keys.size() && copied.keys[i] == key) r.at[e] = uint32_t(i);
+  }
+  r.values = std::move(copied.values);
   return r;
 }
 
@@ -483,9 +510,10 @@ FitSystem AssembleFit(const TransferContext& ctx, const Scene& scene, const Tran
                       const std::function<void()>& release_reuse) {
   const Stopwatch clock;
   Quadrature q = TriangleQuadrature(scene, options);
-  const Edges edges = BuildEdges(scene);
-  const ReusedMidpoints reused = CopyReused(edges, reuse, transfer.stride());
+  CopiedMidpoints copied = CopyMidpoints(scene, reuse, transfer.stride());
   if (release_reuse) release_reuse();
+  const Edges edges = BuildEdges(scene);
+  const ReusedMidpoints reused = MatchToEdges(edges, std::move(copied));
   if (options.ray_share > 0)
     ChooseTracedTriangles(scene, transfer, edges, reused,
                           size_t(options.ray_share * double(prior_rays) / double(ctx.options.rays)), q);
