@@ -316,6 +316,7 @@ export async function startServer(args) {
     removeCache();
     process.removeListener("exit", removeCache);
   });
+  server.cacheDir = cache; // the lights' maps; removed when the server closes or the process ends
   return server;
 }
 

@@ -4,7 +4,6 @@ import { test, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn, spawnSync } from "node:child_process";
 import { cpSync, existsSync, mkdirSync, readFileSync, readdirSync, renameSync, symlinkSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
 import net from "node:net";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
@@ -138,26 +137,30 @@ test("a served file moved away is 404, and the server goes on", async () => {
 });
 
 test("the lights' temporary folder goes away however the server ends", async () => {
-  const folders = () => new Set(readdirSync(tmpdir()).filter((f) => f.startsWith("prts-view-")));
+  // Each server gets a temporary directory of its own, so servers of tests running beside this one
+  // (their folders come and go too) are not counted.
+  const tmp = path.join(dir, "tmp");
+  mkdirSync(tmp, { recursive: true });
+  const folders = () => readdirSync(tmp).filter((f) => f.startsWith("prts-view-"));
   for (const signal of ["SIGTERM", "SIGINT", "SIGHUP"]) {
-    const before = folders();
-    const child = spawn("node", [path.join(viewer, "server/serve.js"), file.path, "--port", "0", "--prts", PRTS]);
+    const child = spawn("node", [path.join(viewer, "server/serve.js"), file.path, "--port", "0", "--prts", PRTS], {
+      env: { ...process.env, TMPDIR: tmp },
+    });
     const line = await new Promise((resolve) => child.stdout.once("data", (d) => resolve(d.toString())));
     const url = /at (http:\/\/127\.0\.0\.1:\d+\/)/.exec(line)[1];
-    const made = [...folders()].filter((f) => !before.has(f));
+    const made = folders();
     assert.equal(made.length, 1, `${signal}: one folder made`);
     // A request that once killed it, then the signal: it stops cleanly and removes its folder.
     await fetch(url + "lights.json");
     child.kill(signal);
     assert.equal(await new Promise((resolve) => child.on("exit", resolve)), 0, signal);
-    assert.ok(!existsSync(path.join(tmpdir(), made[0])), `${signal}: ${made[0]} is left behind`);
+    assert.deepEqual(folders(), [], `${signal}: ${made[0]} is left behind`);
   }
   // A server closed from its own process removes it too.
-  const before = folders();
   const s = await startServer({ file: file.path, port: 0, host: "127.0.0.1", prts: PRTS, envs: [], throttle: 0 });
-  const made = [...folders()].filter((f) => !before.has(f));
+  assert.ok(existsSync(s.cacheDir));
   await new Promise((resolve) => s.close(resolve));
-  assert.ok(made.length === 1 && !existsSync(path.join(tmpdir(), made[0])));
+  assert.ok(!existsSync(s.cacheDir), `${s.cacheDir} is left behind`);
 });
 
 test("symlinks out of a served folder and directories are 404, never listed", async () => {
