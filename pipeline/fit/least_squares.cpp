@@ -214,7 +214,7 @@ ReusedMidpoints MatchToEdges(const Edges& edges, CopiedMidpoints copied) {
   r.at.assign(edges.size(), ReusedMidpoints::kNone);
   size_t i = 0;
   for (size_t e = 0; e < edges.size() && i < copied.keys.size(); ++e) {
-    const uint64_t key = uint64_t(edges.a[e]) << 32 | edges.b[e];
+    const uint64_t key = PairKey(edges.a[e], edges.b[e]);
     while (i < copied.keys.size() && copied.keys[i] < key) ++i;
     if (i < copied.keys.size() && copied.keys[i] == key) r.at[e] = uint32_t(i);
   }
