@@ -12,7 +12,8 @@
 //
 // Under the bake's own row it also asks whether the rays could be spread unevenly: the share of
 // vertices with no blocked ray, an oracle's per-vertex count (a bound), and a pilot-based count a
-// bake could actually run (AdaptiveTrace).
+// bake could actually run (AdaptiveTrace). The nested sets (direction i the same whatever the
+// count) are also studied with counts per vertex that throw no ray away (ProgressiveStudy).
 //
 //   build/bin/direction_sets [--mesh M] [--reference-rays R] [--json]
 #include <tbb/parallel_for.h>
@@ -135,6 +136,69 @@ LocalSet ScrambledLattice(int n, size_t vertex, const float normal[3]) {
   return WorldLattice(n, 0x9e3779b97f4a7c15ull * (vertex + 1), normal);
 }
 
+// Nested sequences: direction i is the same whatever the count, so that a vertex's first rays are
+// part of any larger set of its own (what a progressive, per-vertex ray count needs). Each maps a
+// sequence in the unit square to the sphere as the bake's lattice does (z = 1 - 2u, phi = 2 pi v,
+// equal-area), shifted by fixed offsets (a Cranley-Patterson rotation) so that no point sits on a pole.
+uint32_t ReverseBits(uint32_t x) {
+  x = (x << 16) | (x >> 16);
+  x = ((x & 0x00ff00ffu) << 8) | ((x & 0xff00ff00u) >> 8);
+  x = ((x & 0x0f0f0f0fu) << 4) | ((x & 0xf0f0f0f0u) >> 4);
+  x = ((x & 0x33333333u) << 2) | ((x & 0xccccccccu) >> 2);
+  return ((x & 0x55555555u) << 1) | ((x & 0xaaaaaaaau) >> 1);
+}
+
+// The first 2n points of a nested sequence (u_i, v_i in [0, 1) as 32-bit fractions), all of them, each
+// weighted by its cosine (0 below the horizon: not traced), so that index i is the sequence's own.
+LocalSet NestedSet(int n, const float normal[3], void (*point)(uint32_t, uint32_t&, uint32_t&)) {
+  LocalSet s;
+  for (uint32_t i = 0; i < uint32_t(2 * n); ++i) {
+    uint32_t u = 0, v = 0;
+    point(i, u, v);
+    const double z = 1 - 2 * std::fmod(u * 0x1p-32 + 0.3183, 1.0), r = std::sqrt(std::max(0.0, 1 - z * z));
+    const double phi = 2 * kPi * std::fmod(v * 0x1p-32 + 0.6180, 1.0);
+    const std::array<double, 3> d = {r * std::cos(phi), r * std::sin(phi), z};
+    s.dirs.push_back(d);
+    s.factor.push_back(std::max(0.0, normal[0] * d[0] + normal[1] * d[1] + normal[2] * d[2]));
+  }
+  s.weight = 2 * kPi / n;
+  return s;
+}
+
+// An extensible rank-1 lattice in base 2 (Hickernell et al. 2000): u_i the bit reversal of i, v_i = u_i g
+// mod 1, so that the first 2^m points are the Korobov lattice (j / 2^m, j g / 2^m) for every m. The
+// generator g = 6769 was searched for (over odd g < 2^13) for the smallest largest partial quotient of
+// g / 2^m over m = 7..13 (64 to 4,096 rays): it is 8. A Fibonacci lattice's are all 1, and no odd g
+// does better than 8 over those m, so some counts are always worse than the bake's lattice.
+void ExtensibleLattice(uint32_t i, uint32_t& u, uint32_t& v) {
+  u = ReverseBits(i);
+  v = u * 6769u;  // mod 2^32
+}
+
+// Sobol's first two dimensions, each scrambled by Owen's nested uniform scrambling (the hash form of
+// Burley 2020): every prefix of 2^m points is a (0, m, 2)-net.
+uint32_t OwenScramble(uint32_t x, uint32_t seed) {
+  x = ReverseBits(x);
+  x += seed;
+  x ^= x * 0x6c50b47cu;
+  x ^= x * 0xb82f1e52u;
+  x ^= x * 0xc7afe638u;
+  x ^= x * 0x8d22f6e6u;
+  return ReverseBits(x);
+}
+void OwenSobol(uint32_t i, uint32_t& u, uint32_t& v) {
+  uint32_t second = 0, direction = 1u << 31;
+  for (uint32_t bits = i; bits; bits >>= 1, direction ^= direction >> 1)
+    if (bits & 1) second ^= direction;
+  u = OwenScramble(ReverseBits(i), 0x2545f491u);
+  v = OwenScramble(second, 0x9e3779b9u);
+}
+
+LocalSet NestedLattice(int n, size_t, const float normal[3]) {
+  return NestedSet(n, normal, ExtensibleLattice);
+}
+LocalSet NestedSobol(int n, size_t, const float normal[3]) { return NestedSet(n, normal, OwenSobol); }
+
 struct Candidate {
   const char* name;
   LocalSet (*make)(int);  // in the vertex's frame; null: a world set (below)
@@ -143,6 +207,8 @@ struct Candidate {
   // Estimate only what is blocked: T = (1/pi) (integral max(0, n.w) Y dw - weight sum_blocked c_j Y_j),
   // the first term exact by Funk-Hecke (lambda_l Y(n)). Exact where nothing is blocked.
   bool control_variate = false;
+  // A nested world set: also studied with a progressive count per vertex (ProgressiveStudy).
+  bool nested = false;
 };
 constexpr Candidate kCandidates[] = {{"bake: world spherical Fibonacci", nullptr},
                                      {"cosine: disc spiral", CosineSpiral},
@@ -150,7 +216,9 @@ constexpr Candidate kCandidates[] = {{"bake: world spherical Fibonacci", nullptr
                                      {"uniform: spiral, pole on the normal", UniformSpiral},
                                      {"uniform: the bake's lattice turned", TurnedLattice},
                                      {"world: lattice turned per vertex", nullptr, ScrambledLattice},
-                                     {"world: the bake's, control variate", nullptr, BakeLattice, true}};
+                                     {"world: the bake's, control variate", nullptr, BakeLattice, true},
+                                     {"nested: extensible lattice", nullptr, NestedLattice, false, true},
+                                     {"nested: Owen-scrambled Sobol", nullptr, NestedSobol, false, true}};
 
 // Transfer of every vertex (kCoeffs per vertex) with `rays` directions above the horizon.
 // Transfer of every vertex; with the bake's set, `unblocked` counts the vertices none of whose rays
@@ -189,6 +257,7 @@ std::vector<double> Trace(const Candidate& c, const Scene& scene, const RayScene
     const auto& frame = c.make_world ? identity : tangent;
     double sum[kCoeffs] = {}, all[kCoeffs] = {}, y[kCoeffs];
     for (size_t j = 0; j < set.dirs.size(); ++j) {
+      if (!(set.factor[j] > 0)) continue;  // a nested set's direction below the horizon
       double w[3];
       for (int a = 0; a < 3; ++a)
         w[a] = set.dirs[j][0] * frame[0][a] + set.dirs[j][1] * frame[1][a] + set.dirs[j][2] * frame[2][a];
@@ -303,15 +372,133 @@ std::pair<std::vector<double>, double> AdaptiveTrace(const Scene& scene, const R
   return {out, cast / double(vertices)};
 }
 
-// Rays to reach `target`: log-log interpolation between the rows.
-double RaysTo(const std::vector<std::pair<int, double>>& rows, double target) {
+// Rays to reach `target`: log-log interpolation between the rows, (rays, e) with e falling.
+double RaysTo(const std::vector<std::pair<double, double>>& rows, double target) {
   for (size_t i = 1; i < rows.size(); ++i)
     if (rows[i - 1].second >= target && rows[i].second <= target) {
       const double f = std::log(rows[i - 1].second / target) / std::log(rows[i - 1].second / rows[i].second);
-      return std::exp(std::log(double(rows[i - 1].first)) +
-                      f * std::log(double(rows[i].first) / rows[i - 1].first));
+      return std::exp(std::log(rows[i - 1].first) + f * std::log(rows[i].first / rows[i - 1].first));
     }
   return NAN;
+}
+
+// The points of `points` (mean rays, e) that no other beats on both, by rays.
+std::vector<std::pair<double, double>> ParetoFront(std::vector<std::pair<double, double>> points) {
+  std::sort(points.begin(), points.end());
+  std::vector<std::pair<double, double>> front;
+  for (const auto& p : points)
+    if (front.empty() || p.second < front.back().second) front.push_back(p);
+  return front;
+}
+
+// Each vertex and its neighbours along edges, as CSR.
+struct Rings {
+  std::vector<uint32_t> begin, vertex;
+};
+Rings OneRings(const Scene& scene) {
+  std::vector<std::vector<uint32_t>> ring(scene.vertex_count());
+  for (size_t v = 0; v < ring.size(); ++v) ring[v].push_back(uint32_t(v));
+  for (size_t t = 0; t < scene.triangle_count(); ++t)
+    for (int k = 0; k < 3; ++k)
+      ring[scene.triangles[3 * t + k]].push_back(scene.triangles[3 * t + (k + 1) % 3]),
+          ring[scene.triangles[3 * t + (k + 1) % 3]].push_back(scene.triangles[3 * t + k]);
+  Rings r;
+  r.begin.push_back(0);
+  for (auto& one : ring) {
+    std::sort(one.begin(), one.end());
+    one.erase(std::unique(one.begin(), one.end()), one.end());
+    r.vertex.insert(r.vertex.end(), one.begin(), one.end());
+    r.begin.push_back(uint32_t(r.vertex.size()));
+  }
+  return r;
+}
+
+// A count per vertex with a nested set, where no ray is thrown away. The levels are 32 to 4,096
+// rays; a vertex at level m holds the set's first 2m directions, so level m/2's estimate is the first
+// half of its own. Two ways to choose each vertex's level:
+//  - the oracle: each vertex's level minimises err_i(m)^2 + lambda m for its actual error, swept over
+//    lambda: the best any rule could do with this set;
+//  - progressive: every vertex starts at 64 rays; in rounds, a vertex still going doubles its rays
+//    while the disagreement of its two halves, |t(m) - t(m/2)|^2 averaged over its 1-ring (one
+//    vertex's alone is too noisy a guide, issue 18's pilot), is above tau^2, swept over tau. A bake
+//    could run it: each round needs only the rays already cast.
+// Returns the rays each needs to reach 2 % and 1 % (mean per vertex).
+struct Progressive {
+  double oracle_2 = NAN, oracle_1 = NAN, progressive_2 = NAN, progressive_1 = NAN, allocated_2 = NAN,
+         allocated_1 = NAN;
+};
+Progressive ProgressiveStudy(const Candidate& c, const Scene& scene, const RayScene& rays,
+                             const PointSectors& sectors, const std::vector<double>& ref) {
+  const size_t vertices = scene.vertex_count();
+  std::vector<int> levels;
+  std::vector<std::vector<double>> t;
+  for (int n = 32; n <= 4096; n *= 2) levels.push_back(n), t.push_back(Trace(c, scene, rays, sectors, n));
+  double dc = 0;
+  for (size_t v = 0; v < vertices; ++v) dc += ref[v * kCoeffs] * ref[v * kCoeffs];
+  const auto distance2 = [&](const std::vector<double>& a, const std::vector<double>& b, size_t v) {
+    double sum = 0;
+    for (int k = 0; k < kCoeffs; ++k) sum += std::pow(a[v * kCoeffs + k] - b[v * kCoeffs + k], 2);
+    return sum;
+  };
+  std::vector<std::vector<double>> err2(levels.size(), std::vector<double>(vertices));
+  for (size_t l = 0; l < levels.size(); ++l)
+    for (size_t v = 0; v < vertices; ++v) err2[l][v] = distance2(t[l], ref, v);
+  // (mean rays, e) of a choice of level per vertex.
+  const auto measure = [&](const std::vector<size_t>& level) {
+    double cast = 0, sum = 0;
+    for (size_t v = 0; v < vertices; ++v) cast += levels[level[v]], sum += err2[level[v]][v];
+    return std::pair(cast / double(vertices), std::sqrt(sum / dc));
+  };
+  std::vector<std::pair<double, double>> oracle, progressive;
+  std::vector<size_t> level(vertices);
+  for (double lambda = 1e-12; lambda < 1e-2; lambda *= 1.5) {
+    for (size_t v = 0; v < vertices; ++v) {
+      size_t best = 0;
+      for (size_t l = 1; l < levels.size(); ++l)
+        if (err2[l][v] + lambda * levels[l] < err2[best][v] + lambda * levels[best]) best = l;
+      level[v] = best;
+    }
+    oracle.push_back(measure(level));
+  }
+  const Rings rings = OneRings(scene);
+  for (double tau = 1e-5; tau < 0.1; tau *= 1.25) {
+    std::fill(level.begin(), level.end(), size_t(1));  // 64 rays
+    std::vector<char> going(vertices, 1);
+    for (size_t l = 1; l + 1 < levels.size(); ++l) {
+      std::vector<double> half2(vertices);
+      for (size_t v = 0; v < vertices; ++v) half2[v] = distance2(t[l], t[l - 1], v);
+      std::vector<char> next(vertices, 0);
+      for (size_t v = 0; v < vertices; ++v) {
+        if (!going[v]) continue;
+        double pooled = 0;
+        for (uint32_t r = rings.begin[v]; r < rings.begin[v + 1]; ++r) pooled += half2[rings.vertex[r]];
+        pooled /= double(rings.begin[v + 1] - rings.begin[v]);
+        if (pooled > tau * tau) next[v] = 1, level[v] = l + 1;
+      }
+      going.swap(next);
+    }
+    progressive.push_back(measure(level));
+  }
+  // Allocated once: the 1-ring-pooled disagreement d_i of the 64-ray estimate's halves predicts the
+  // vertex's error constant, and it gets n_i ~ d_i^0.8 rays (the oracle's law, OracleRayFactor),
+  // rounded to a level, at or above the 64 already cast; swept over the scale.
+  std::vector<double> pooled(vertices);
+  for (size_t v = 0; v < vertices; ++v) {
+    for (uint32_t r = rings.begin[v]; r < rings.begin[v + 1]; ++r)
+      pooled[v] += distance2(t[1], t[0], rings.vertex[r]);
+    pooled[v] = std::sqrt(pooled[v] / double(rings.begin[v + 1] - rings.begin[v]));
+  }
+  std::vector<std::pair<double, double>> allocated;
+  for (double scale = 1; scale < 1e7; scale *= 1.25) {
+    for (size_t v = 0; v < vertices; ++v) {
+      const double want = std::clamp(scale * std::pow(pooled[v], 0.8), 64.0, 4096.0);
+      level[v] = size_t(std::lround(std::log2(want))) - 5;
+    }
+    allocated.push_back(measure(level));
+  }
+  oracle = ParetoFront(oracle), progressive = ParetoFront(progressive), allocated = ParetoFront(allocated);
+  return {RaysTo(oracle, 0.02),      RaysTo(oracle, 0.01),    RaysTo(progressive, 0.02),
+          RaysTo(progressive, 0.01), RaysTo(allocated, 0.02), RaysTo(allocated, 0.01)};
 }
 
 }  // namespace
@@ -359,7 +546,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "direction_sets: %s...\n", c.name);
     const std::vector<double> ref = Trace(c, mesh_scene, ray_scene, sectors, reference_rays);
     if (bake_reference.empty()) bake_reference = ref;
-    std::vector<std::pair<int, double>> rows;
+    std::vector<std::pair<double, double>> rows;
     ordered_json r = {{"set", c.name}, {"rows", ordered_json::array()}};
     std::fprintf(table, "  %-38s", c.name);
     const bool bake = !c.make && !c.make_world;
@@ -389,13 +576,13 @@ int main(int argc, char** argv) {
     if (bake) {
       // The adaptive count against the same reference, at the same mean rays per vertex.
       std::fprintf(stderr, "direction_sets: adaptive ray counts...\n");
-      std::vector<std::pair<int, double>> adaptive;
+      std::vector<std::pair<double, double>> adaptive;
       ordered_json a = {{"set", "bake's set, adaptive count per vertex"}, {"rows", ordered_json::array()}};
       std::string errors, used;
       for (int n = 64; n <= 2048; n *= 2) {
         const auto [t, mean] = AdaptiveTrace(mesh_scene, ray_scene, sectors, n);
         const double e = RelativeError(t, ref);
-        adaptive.push_back({int(std::lround(mean)), e});
+        adaptive.push_back({mean, e});
         a["rows"].push_back({{"rays", n}, {"mean_rays_cast", mean}, {"e", e}});
         char cell[32];
         std::snprintf(cell, sizeof cell, " %7.3f%%", 100 * e);
@@ -416,6 +603,20 @@ int main(int argc, char** argv) {
       std::fprintf(table, "\n  %-38s", "  rays with an oracle's count per vertex");
       for (const double factor : oracle) std::fprintf(table, " %7.2fx", factor);
       std::fprintf(table, "\n");
+    }
+    if (c.nested) {
+      std::fprintf(stderr, "direction_sets: %s, counts per vertex...\n", c.name);
+      const Progressive p = ProgressiveStudy(c, mesh_scene, ray_scene, sectors, ref);
+      r["oracle_count_rays_to_2_percent"] = p.oracle_2;
+      r["oracle_count_rays_to_1_percent"] = p.oracle_1;
+      r["progressive_count_rays_to_2_percent"] = p.progressive_2;
+      r["progressive_count_rays_to_1_percent"] = p.progressive_1;
+      r["allocated_count_rays_to_2_percent"] = p.allocated_2;
+      r["allocated_count_rays_to_1_percent"] = p.allocated_1;
+      std::fprintf(table, "  %-38s %62.0f %9.0f\n  %-38s %62.0f %9.0f\n  %-38s %62.0f %9.0f\n",
+                   "  an oracle's count per vertex", p.oracle_2, p.oracle_1,
+                   "  progressive count (1-ring halves)", p.progressive_2, p.progressive_1,
+                   "  allocated from 64 rays' halves", p.allocated_2, p.allocated_1);
     }
     j["candidates"].push_back(r);
   }
