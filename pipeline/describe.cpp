@@ -125,7 +125,8 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
     const ErrorStats& e = result.error;
     j["error"] = {{"samples", e.samples},           {"transfer_rms", e.transfer_rms},
                   {"transfer_max", e.transfer_max}, {"radiance_rms", e.radiance_rms},
-                  {"radiance_max", e.radiance_max}, {"rays_cast", e.rays_cast}};
+                  {"radiance_max", e.radiance_max}, {"ray_noise_rms", e.noise_rms},
+                  {"rays_cast", e.rays_cast}};
   }
   return j;
 }

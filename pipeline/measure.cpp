@@ -54,20 +54,21 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
   const std::vector<double> cumulative = CumulativeArea(scene);
   // Per sample: the errors and the truth's norms, kept so that the sums below run in index order.
   struct Sample {
-    double terr, rerr, tnorm, rnorm;
+    double terr, rerr, tnorm, rnorm, halves;
   };
   std::vector<Sample> sample(samples);
-  std::vector<float> truth;
+  std::vector<float> traced;  // per sample: the truth, then its halves' difference
   for (size_t first = 0; first < samples; first += kChunk) {
     const size_t count = std::min(kChunk, samples - first);
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
-    truth.resize(count * stride);
+    traced.resize(2 * count * stride);
     StageCall chunk{.distribution = call.distribution, .label = "measure"};
     if (call.progress)
       chunk.progress = [&, first](std::string_view label, size_t done, size_t) {
         call.progress(label, first + done, samples);
       };
-    out.rays_cast += TracePoints(ctx, {at.positions, at.normals}, at.albedo, truth.data(), chunk, gather);
+    out.rays_cast +=
+        TracePointsWithHalves(ctx, {at.positions, at.normals}, at.albedo, traced.data(), chunk, gather);
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
       float interp[kMaxChannels * ShCoeffCount(kMaxLmax)] = {};
       const size_t t = at.triangle[k];
@@ -75,28 +76,33 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
         const float* tv = transfer.vertex(scene.triangles[3 * t + c]);
         for (size_t q = 0; q < stride; ++q) interp[q] += at.barycentrics[k][c] * tv[q];
       }
-      const float* true_t = &truth[k * stride];
+      const float* true_t = &traced[2 * k * stride];
       double d2 = 0;
       for (size_t q = 0; q < stride; ++q) d2 += double(interp[q] - true_t[q]) * (interp[q] - true_t[q]);
       const auto li = ExitRadiance(light, interp, transfer.channels);
       const auto lt = ExitRadiance(light, true_t, transfer.channels);
       double r2 = 0, l2 = 0;
       for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
-      sample[first + k] = {std::sqrt(d2), std::sqrt(r2), Norm(true_t, stride), std::sqrt(l2)};
+      sample[first + k] = {std::sqrt(d2), std::sqrt(r2), Norm(true_t, stride), std::sqrt(l2),
+                           Norm(true_t + stride, stride)};
     });
   }
-  double tscale = LargestNorm(transfer), rscale = 1e-30;
+  // The scale is the truth's: fitted vertex values can overshoot it (least squares does near
+  // contacts, by up to half on the bunny), which would shrink every relative error.
+  double tscale = 0, rscale = 1e-30;
   for (const Sample& x : sample) tscale = std::max(tscale, x.tnorm), rscale = std::max(rscale, x.rnorm);
   tscale = std::max(tscale, 1e-30);
-  double tsum = 0, rsum = 0;
+  double tsum = 0, rsum = 0, hsum = 0;
   for (const Sample& x : sample) {  // index order: the same sums for any thread or process count
     tsum += x.terr * x.terr;
+    hsum += x.halves * x.halves;
     rsum += x.rerr * x.rerr;
     out.transfer_max = std::max(out.transfer_max, x.terr / tscale);
     out.radiance_max = std::max(out.radiance_max, x.rerr / rscale);
   }
   out.transfer_rms = std::sqrt(tsum / double(samples)) / tscale;
   out.radiance_rms = std::sqrt(rsum / double(samples)) / rscale;
+  out.noise_rms = kHalvesToNoise * std::sqrt(hsum / double(samples)) / tscale;
   return out;
 }
 

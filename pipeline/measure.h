@@ -17,12 +17,27 @@ namespace prt {
 struct ErrorStats {
   size_t samples = 0;
   // |t_interp - t_true|_2 over all coefficients and channels, divided by the largest |t_true|
-  // among the samples and vertices.
+  // among the samples.
   double transfer_rms = 0, transfer_max = 0;
   // |L_interp - L_true|_2 over RGB under the given light, divided by the largest |L_true|.
   double radiance_rms = 0, radiance_max = 0;
+  // The ray noise: the RMS distance, estimated, of the traced transfer from its converged value (what
+  // more rays would approach), relative as transfer_rms, from how far the two halves of the
+  // direction set disagree at each sample (TracePointsWithHalves), times kHalvesToNoise. The truth
+  // above shares the vertices' directions, so transfer_rms sees interpolation error and not this;
+  // the error against the converged transfer is about sqrt(transfer_rms^2 + noise_rms^2). With
+  // bounces it is the direct transfer's noise only.
+  double noise_rms = 0;
   size_t rays_cast = 0;
 };
+
+// The RMS error of a full set's estimate per unit RMS of its halves' difference |A - B|. Were the
+// halves independent Monte Carlo estimates it would be 1/2 (A - B has twice a half's variance, the
+// full set half of it); the lattice's full set does better than two halves, and `prtbench
+// convergence` measures 0.21-0.38 against the converged transfer from 64 to 4,096 rays on the bunny
+// and the box-on-plane scene, 0.25-0.34 from 128 to 2,048 (docs/BENCHMARKS.md, "Ray noise from the
+// halves"). This is the upper middle of that range.
+inline constexpr double kHalvesToNoise = 0.33;
 
 // The most measurement points a bake accepts (each traces a vertex's worth of rays).
 inline constexpr size_t kMaxMeasureSamples = size_t(1) << 26;

@@ -149,8 +149,6 @@ TEST(Bake, MeasurementEqualsASampleBySampleSlowPath) {
   double tscale = 0, rscale = 1e-30, tsum = 0, rmax = 0;
   std::vector<double> terr(samples), rerr(samples);
   size_t rays = 0;
-  for (size_t v = 0; v < b.scene.vertex_count(); ++v)
-    tscale = std::max(tscale, Norm(b.transfer.vertex(v), stride));
   for (size_t i = 0; i < samples; ++i) {
     rays += PointTransfer(b.context, &at.positions[3 * i], &at.normals[3 * i], &at.albedo[3 * i],
                           truth.data(), weights);

@@ -16,6 +16,7 @@
 #include "pipeline/core/environment.h"
 #include "pipeline/core/sh.h"
 #include "pipeline/light.h"
+#include "pipeline/measure.h"
 
 namespace prt {
 namespace {
@@ -467,6 +468,88 @@ TEST(Contact, RefinementsNewVerticesAndSamplesOnAContactLineAreNotBlack) {
     ASSERT_GT(t0.size(), 3u) << "refinement added vertices on the contact line";
     for (float t : t0)
       EXPECT_NEAR(t, 0.8f * kY0 / 2, 0.03f * 0.8f * kY0 / 2) << (uniform ? "uniform" : "sampled");
+  }
+}
+
+// The halves' difference is what two contexts holding only the even- and only the odd-numbered
+// directions (each weighted twice, each ray from the sector its own index picks) give one ray at a
+// time; the transfer beside it keeps TracePoints' bits.
+TEST(Transfer, HalvesAreTheEvenAndOddDirectionsTracedApart) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 64;
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  const size_t n = scene->vertex_count(), stride = ctx.stride();
+  const PointSectors sectors = VertexSectors(scene.value(), 0, ctx.ray_offset);
+  std::vector<float> plain(n * stride), both(2 * n * stride);
+  TracePoints(ctx, {scene->positions, scene->normals, &sectors}, scene->albedo, plain.data());
+  TracePointsWithHalves(ctx, {scene->positions, scene->normals, &sectors}, scene->albedo, both.data());
+  TransferContext half[2] = {ctx, ctx};
+  for (int parity = 0; parity < 2; ++parity) {
+    DirectionSet& d = half[parity].directions;
+    d = {};
+    d.lmax = ctx.directions.lmax;
+    d.weight = 2 * ctx.directions.weight;
+    half[parity].sector_u.clear();
+    for (size_t j = size_t(parity); j < ctx.directions.size(); j += 2) {
+      d.x.push_back(ctx.directions.x[j]), d.y.push_back(ctx.directions.y[j]),
+          d.z.push_back(ctx.directions.z[j]);
+      const size_t k = size_t(d.coeff_count());
+      d.sh.insert(d.sh.end(), &ctx.directions.sh[j * k], &ctx.directions.sh[(j + 1) * k]);
+      half[parity].sector_u.push_back(ctx.sector_u[j]);
+    }
+  }
+  double largest = 0, worst = 0, differing = 0;
+  for (size_t v = 0; v < n; ++v) {
+    ASSERT_EQ(std::memcmp(&both[2 * v * stride], &plain[v * stride], 4 * stride), 0) << "vertex " << v;
+    std::vector<float> a(stride), b(stride), weights(half[0].directions.size());
+    PointTransfer(half[0], &scene->positions[3 * v], &scene->normals[3 * v], &scene->albedo[3 * v], a.data(),
+                  weights, ViewOf(sectors, v));
+    PointTransfer(half[1], &scene->positions[3 * v], &scene->normals[3 * v], &scene->albedo[3 * v], b.data(),
+                  weights, ViewOf(sectors, v));
+    for (size_t q = 0; q < stride; ++q) {
+      largest = std::max(largest, double(std::abs(a[q])));
+      worst = std::max(worst, std::abs(double(a[q] - b[q]) - both[(2 * v + 1) * stride + q]));
+      differing += a[q] != b[q];
+    }
+  }
+  EXPECT_GT(differing, 0);  // the halves do disagree: the test compares something
+  EXPECT_LT(worst, 1e-5 * largest);
+}
+
+// kHalvesToNoise times the halves' RMS difference predicts the RMS distance of the vertices' transfer
+// from a converged one (traced with 64 times the rays), within the spread docs/BENCHMARKS.md measures.
+TEST(Transfer, HalvesPredictTheDistanceFromTheConvergedTransfer) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  const PointSectors sectors =
+      VertexSectors(scene.value(), 0, MakeTransferContext({}, scene.value(), rays->get()).ray_offset);
+  const size_t n = scene->vertex_count();
+  for (const int count : {128, 512}) {
+    TransferOptions o;
+    o.rays = count;
+    const TransferContext ctx = MakeTransferContext(o, scene.value(), rays->get());
+    o.rays = 64 * count;
+    o.seed = 2;  // converged, so any set will do: a different one keeps its error independent
+    const TransferContext converged = MakeTransferContext(o, scene.value(), rays->get());
+    const size_t stride = ctx.stride();
+    std::vector<float> both(2 * n * stride), truth(n * stride);
+    TracePointsWithHalves(ctx, {scene->positions, scene->normals, &sectors}, scene->albedo, both.data());
+    TracePoints(converged, {scene->positions, scene->normals, &sectors}, scene->albedo, truth.data());
+    double actual = 0, halves = 0;
+    for (size_t v = 0; v < n; ++v)
+      for (size_t q = 0; q < stride; ++q) {
+        actual += std::pow(double(both[2 * v * stride + q]) - truth[v * stride + q], 2);
+        halves += std::pow(double(both[(2 * v + 1) * stride + q]), 2);
+      }
+    const double predicted = kHalvesToNoise * std::sqrt(halves), measured = std::sqrt(actual);
+    EXPECT_GT(predicted, 0.6 * measured) << count << " rays";
+    EXPECT_LT(predicted, 1.6 * measured) << count << " rays";
   }
 }
 

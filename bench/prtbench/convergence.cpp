@@ -6,6 +6,8 @@
 
 #include "bench/prtbench/common.h"
 #include "pipeline/core/stopwatch.h"
+#include "pipeline/measure.h"
+#include "pipeline/transfer/transfer.h"
 
 namespace prt::bench {
 namespace {
@@ -43,8 +45,9 @@ int Convergence(const std::string& input, int reference_rays, bool json) {
                       {"rows", ordered_json::array()}};
     std::string table = Format(
         "convergence on %s (%zu vertices, lmax %d, shadowed, 1 thread; reference %d rays)\n"
-        "  %6s %9s %10s %10s %10s\n",
-        input.c_str(), n, ref.transfer.lmax, reference_rays, "rays", "e", "transfer s", "fixed s", "total s");
+        "  %6s %9s %10s %10s %10s %10s\n",
+        input.c_str(), n, ref.transfer.lmax, reference_rays, "rays", "e", "transfer s", "fixed s", "total s",
+        "e (halves)");
     std::vector<std::pair<double, double>> curve;  // (total s, e)
     for (int rays = 64; rays <= 4096; rays *= 2) {
       const BakeResult b = bake(rays);
@@ -54,15 +57,26 @@ int Convergence(const std::string& input, int reference_rays, bool json) {
         sum += d * d;
       }
       const double e = std::sqrt(sum / double(n)) / dc;
+      // The ray noise the halves of the set predict (measure.h), the same normalisation: traced
+      // again, outside the timed bake.
+      std::vector<float> halves(2 * n * stride);
+      const PointSectors sectors = VertexSectors(b.scene, 0, b.context.ray_offset);
+      TracePointsWithHalves(b.context, {b.scene.positions, b.scene.normals, &sectors}, b.scene.albedo,
+                            halves.data());
+      double split = 0;
+      for (size_t v = 0; v < n; ++v)
+        for (size_t q = 0; q < stride; ++q) split += std::pow(double(halves[(2 * v + 1) * stride + q]), 2);
+      const double predicted = kHalvesToNoise * std::sqrt(split / double(n)) / dc;
       const double transfer_s = Get(b.seconds, "transfer"), total_s = b.wall_seconds + load_s;
       curve.push_back({total_s, e});
       j["rows"].push_back({{"rays", rays},
                            {"e", e},
                            {"transfer_s", transfer_s},
                            {"fixed_s", total_s - transfer_s},
-                           {"total_s", total_s}});
-      table += Format("  %6d %8.3f%% %10.3f %10.3f %10.3f\n", rays, 100 * e, transfer_s, total_s - transfer_s,
-                      total_s);
+                           {"total_s", total_s},
+                           {"e_predicted_by_halves", predicted}});
+      table += Format("  %6d %8.3f%% %10.3f %10.3f %10.3f %9.3f%%\n", rays, 100 * e, transfer_s,
+                      total_s - transfer_s, total_s, 100 * predicted);
     }
     // CPU time to reach an error: log-log interpolation between the measured rows.
     for (const double target : {0.02, 0.01}) {

@@ -14,22 +14,30 @@ namespace prt {
 namespace {
 
 // out = (albedo / pi) * sum_j weights[j] Y(w_j) * (4 pi / N), in double per coefficient (albedo 1
-// where the context leaves the receiver's out).
-void Project(const TransferContext& ctx, const float* weights, const float given_albedo[3], float* out) {
+// where the context leaves the receiver's out). With `halves`, also halves = A - B, where A and B
+// are the same estimate from the even- and the odd-numbered directions alone (each of weight
+// 2 * 4 pi / N, so each is an estimate on its own).
+void Project(const TransferContext& ctx, const float* weights, const float given_albedo[3], float* out,
+             float* halves = nullptr) {
   const float* albedo = ctx.receiver_albedo ? given_albedo : kWhite;
   const DirectionSet& d = ctx.directions;
   const size_t n = d.size();
   const int k = d.coeff_count();
-  double sum[ShCoeffCount(kMaxLmax)] = {};
+  double sum[ShCoeffCount(kMaxLmax)] = {}, difference[ShCoeffCount(kMaxLmax)] = {};
   for (size_t j = 0; j < n; ++j) {
     const float w = weights[j];
     if (w == 0) continue;
     const float* y = &d.sh[j * k];
     for (int q = 0; q < k; ++q) sum[q] += double(w) * y[q];
+    if (!halves) continue;
+    const double signed_w = j % 2 ? -double(w) : double(w);
+    for (int q = 0; q < k; ++q) difference[q] += signed_w * y[q];
   }
   for (int c = 0; c < ctx.channels; ++c) {
     const double scale = albedo[c] / std::numbers::pi * d.weight;
     for (int q = 0; q < k; ++q) out[c * k + q] = float(scale * sum[q]);
+    if (halves)
+      for (int q = 0; q < k; ++q) halves[c * k + q] = float(2 * scale * difference[q]);
   }
 }
 
@@ -46,9 +54,17 @@ class TransferKernel {
     std::vector<double> sum;     // kLanes x stride: the gathered light, with a gather source
     std::vector<float> gathered;
   };
+  // With `halves`, each point's item is its transfer and then its halves' difference (Project).
   TransferKernel(const TransferContext& ctx, std::span<const float> albedo, float* out,
-                 const GatherSource* gather)
-      : ctx_(ctx), albedo_(albedo), out_(out), gather_(gather), stride_(ctx.stride()) {}
+                 const GatherSource* gather, bool halves = false)
+      : ctx_(ctx),
+        albedo_(albedo),
+        out_(out),
+        gather_(gather),
+        stride_(ctx.stride()),
+        halves_(halves),
+        item_(halves ? 2 * stride_ : stride_) {}
+  size_t item_floats() const { return item_; }
 
   Scratch MakeScratch() const {
     Scratch s;
@@ -78,9 +94,9 @@ class TransferKernel {
     }
   }
   void Finish(Scratch& s, size_t lane, uint32_t point) const {
-    float* out = out_ + size_t(point) * stride_;
+    float* out = out_ + size_t(point) * item_;
     const float* albedo = &albedo_[3 * size_t(point)];
-    Project(ctx_, &s.weights[lane * ctx_.directions.size()], albedo, out);
+    Project(ctx_, &s.weights[lane * ctx_.directions.size()], albedo, out, halves_ ? out + stride_ : nullptr);
     if (!gather_) return;
     ScaleGathered(ctx_, albedo, &s.sum[lane * stride_], s.gathered.data());
     for (size_t r = 0; r < stride_; ++r) out[r] += s.gathered[r];
@@ -92,6 +108,8 @@ class TransferKernel {
   float* out_;
   const GatherSource* gather_;
   const size_t stride_;
+  const bool halves_;
+  const size_t item_;
   const bool shadowed_ = ctx_.options.mode == TransferMode::kShadowed;
 };
 
@@ -131,6 +149,12 @@ size_t TracePoints(const TransferContext& ctx, const PointSet& points, std::span
                    float* out, const StageCall& call, const GatherSource* gather) {
   return ForEachPacket(ctx, points, call, TransferKernel(ctx, albedo, out, gather), out,
                        ctx.stride() * sizeof(float));
+}
+
+size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points, std::span<const float> albedo,
+                             float* out, const StageCall& call, const GatherSource* gather) {
+  const TransferKernel kernel(ctx, albedo, out, gather, true);
+  return ForEachPacket(ctx, points, call, kernel, out, kernel.item_floats() * sizeof(float));
 }
 
 size_t ComputeTransfer(const TransferContext& ctx, const Scene& scene, size_t first, Transfer& transfer,

@@ -29,6 +29,13 @@ size_t PointTransfer(const TransferContext& ctx, const float position[3], const 
 size_t TracePoints(const TransferContext& ctx, const PointSet& points, std::span<const float> albedo,
                    float* out, const StageCall& call = {}, const GatherSource* gather = nullptr);
 
+// TracePoints, with each point's item 2 * ctx.stride() floats in `out`: its transfer (the same bits),
+// then A - B, where A and B are the direct transfer estimated from the set's even- and odd-numbered
+// directions alone. A - B is how far two independent half-size estimates disagree, which says how
+// noisy the full estimate is (measure.h's ray noise); a gathered reflection is not in it.
+size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points, std::span<const float> albedo,
+                             float* out, const StageCall& call = {}, const GatherSource* gather = nullptr);
+
 // Computes the transfer of vertices [first, scene.vertex_count()) into transfer.coeffs (resized to
 // fit), from their contact-robust origins; the result is the same for any thread count. Returns
 // the rays cast.
