@@ -271,6 +271,38 @@ TEST(Refine, ToleranceStopsRefinementAndTighterMeansFiner) {
   EXPECT_GT(triangles[1], triangles[0]);
 }
 
+// A target RMS stops refinement once the sampled estimate of the surface's RMS interpolation error
+// reaches it, a tighter one refines further, and the estimate agrees with the error measured at
+// points spread over the surface (against their own traced transfer) within a factor of two.
+TEST(Refine, TargetRmsStopsAtItsEstimateAndTheEstimateIsMeasured) {
+  const ShLight light = ProjectEnvironment(ProceduralSky(), 3);
+  size_t triangles[2];
+  int i = 0;
+  for (const double target : {0.02, 0.01}) {
+    RefineOptions r;
+    r.target_rms = target;
+    auto bake = BakeRefined("builtin:box-on-plane", r, 512);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    EXPECT_EQ(bake->refine.stop, RefineStop::kTarget);
+    EXPECT_LE(bake->refine.estimated_rms, target);
+    EXPECT_GT(bake->refine.estimated_rms, 0.5 * target);  // it stopped once there, not long after
+    const double measured =
+        MeasureError(bake->context, bake->scene, bake->transfer, light, 8000).transfer_rms;
+    EXPECT_GT(measured, 0.5 * bake->refine.estimated_rms) << target;
+    EXPECT_LT(measured, 2.0 * bake->refine.estimated_rms) << target;
+    triangles[i++] = bake->scene.triangle_count();
+  }
+  EXPECT_GT(triangles[0], 240u);
+  EXPECT_GT(triangles[1], triangles[0]);
+  RefineOptions r;
+  r.target_rms = 0.01;
+  r.estimator = Estimator::kRelative;
+  EXPECT_FALSE(CheckRefineOptions(r).ok());
+  r.estimator = Estimator::kSampled;
+  r.target_rms = -1;
+  EXPECT_FALSE(CheckRefineOptions(r).ok());
+}
+
 // The edge table against a std::map on random adds, replacements and erasures, with edges of up to
 // five triangles (the side list) and growth from empty (rehashing).
 TEST(EdgeTable, AgreesWithAMapUnderRandomAddsReplacesAndErases) {

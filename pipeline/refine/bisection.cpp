@@ -44,6 +44,8 @@ Bisection::Bisection(Scene& scene) : scene_(scene) {
   version_.assign(triangles, 0);
   depth_.assign(triangles, 0);
   frozen_.assign(triangles, 0);
+  parent_.resize(triangles);
+  for (uint32_t t = 0; t < triangles; ++t) parent_[t] = t;
 }
 
 uint64_t Bisection::EdgeKey(uint32_t t, int k) const {
@@ -149,6 +151,7 @@ bool Bisection::SplitEdge(uint64_t key, const NewVertexFn& on_new_vertex) {
     depth_.push_back(uint8_t(std::min(255, depth_[t] + 1)));
     depth_[t] = depth_[u];
     frozen_.push_back(0);
+    parent_.push_back(t);
     edges_.Replace(bc, t, u);
     AddEdge(t, 0);  // (a, m)
     AddEdge(t, 1);  // (m, c), shared with u

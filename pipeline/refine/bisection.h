@@ -40,6 +40,9 @@ class Bisection {
   // How often t's ancestors were bisected (saturating at 255), and whether a split of it was refused.
   int depth(uint32_t t) const { return depth_[t]; }
   bool frozen(uint32_t t) const { return frozen_[t] != 0; }
+  // The triangle t was cut from (t itself for the input's): a split of t keeps t as one child and
+  // appends the other.
+  uint32_t parent(uint32_t t) const { return parent_[t]; }
   // Bumped on every change of triangle t (split, frozen): a queue entry holding an older value is stale.
   uint32_t version(uint32_t t) const { return version_[t]; }
 
@@ -78,6 +81,7 @@ class Bisection {
   EdgeTable edges_;  // position edge -> triangles
   std::vector<uint32_t> version_;
   std::vector<uint8_t> depth_, frozen_;  // per triangle
+  std::vector<uint32_t> parent_;          // per triangle
   std::vector<uint32_t> touched_;
   size_t splits_ = 0, refused_splits_ = 0;
 };

@@ -44,6 +44,11 @@ Status CheckRefineOptions(const RefineOptions& options) {
     return InvalidInput("tolerance " + std::to_string(options.tolerance) + ": must be a finite number >= 0");
   if (options.min_edge && (!(*options.min_edge >= 0) || !std::isfinite(*options.min_edge)))
     return InvalidInput("min edge " + std::to_string(*options.min_edge) + ": must be a finite length >= 0");
+  if (!(options.target_rms >= 0) || !std::isfinite(options.target_rms))
+    return InvalidInput("target RMS " + std::to_string(options.target_rms) +
+                        ": must be a finite number >= 0");
+  if (options.target_rms > 0 && (options.uniform || options.estimator != Estimator::kSampled))
+    return InvalidInput("a target RMS needs the sampled estimator and adaptive refinement");
   if (options.max_depth < 1 || options.max_depth > kMaxDepth)
     return InvalidInput("max depth " + std::to_string(options.max_depth) + ": must be 1 to " +
                         std::to_string(kMaxDepth));
@@ -77,6 +82,15 @@ class Refiner {
   size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, std::string_view label,
                bool report);
   void Score(const std::vector<uint32_t>& triangles);
+  // Updates the surface's squared error sum with `triangles`' new scores (-1: not splittable).
+  void Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores);
+  double EstimatedRms() const { return counted_area_ > 0 ? std::sqrt(square_sum_ / counted_area_) : 0.0; }
+  bool TargetMet() const { return options_.target_rms > 0 && EstimatedRms() <= options_.target_rms; }
+  // The triangles that cannot be split alone hold more than the target: no split can reach it.
+  bool TargetOutOfReach() const {
+    return options_.target_rms > 0 && counted_area_ > 0 &&
+           std::sqrt(stuck_sum_ / counted_area_) > options_.target_rms;
+  }
   bool Splittable(uint32_t t) const;
   uint32_t Corner(uint32_t t, int k) const { return scene_.triangles[3 * size_t(t) + k]; }
   const float* Pos(uint32_t v) const { return &scene_.positions[3 * size_t(v)]; }
@@ -109,6 +123,11 @@ class Refiner {
   std::vector<float> samples_;
   RefineStats stats_;
   size_t occluder_triangles_ = 0;
+  // With a target RMS, per triangle: its estimated mean squared error (kScoreToRms * score)^2, -1
+  // before it has one, and area times that as added to square_sum_.
+  std::vector<float> density_, contribution_;
+  std::vector<uint8_t> stuck_;  // not splittable: its contribution is also in stuck_sum_
+  double square_sum_ = 0, stuck_sum_ = 0, counted_area_ = 0;
 };
 
 Refiner::Refiner(const RefineOptions& options, Scene& scene)
@@ -236,9 +255,37 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
     keys[i] =
         options_.priority == Priority::kErrorArea ? scores[i] * std::sqrt(area / reference_area_) : scores[i];
   });
+  if (options_.target_rms > 0) Account(triangles, scores);
   for (size_t i = 0; i < triangles.size(); ++i)
     if (scores[i] >= 0 && (options_.uniform || scores[i] > options_.tolerance))
       queue_.push({keys[i], triangles[i], bisection_.version(triangles[i])});
+}
+
+void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores) {
+  density_.resize(scene_.triangle_count(), -1.0f);
+  contribution_.resize(scene_.triangle_count(), 0.0f);
+  stuck_.resize(scene_.triangle_count(), 0);
+  // Read every inherited density before any is replaced, so none inherits a sibling's new one.
+  std::vector<float> density(triangles.size());
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const uint32_t t = triangles[i];
+    const float own = density_[t], from = density_[bisection_.parent(t)];
+    density[i] = scores[i] >= 0 ? float(std::pow(kScoreToRms * scores[i], 2))
+                 : own >= 0     ? own
+                 : from >= 0    ? from
+                                : 0.0f;
+  }
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const uint32_t t = triangles[i];
+    const float contribution = scene_.occluder_triangle(t) ? 0.0f : float(Area(t) * density[i]);
+    square_sum_ += double(contribution) - double(contribution_[t]);
+    // A triangle that cannot be split now never will be: its share stays in the sum.
+    if (stuck_[t]) stuck_sum_ -= double(contribution_[t]);
+    stuck_[t] = scores[i] < 0;
+    if (stuck_[t]) stuck_sum_ += double(contribution);
+    contribution_[t] = contribution;
+    density_[t] = density[i];
+  }
 }
 
 RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
@@ -260,8 +307,12 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
     occluder_triangles_ += scene_.occluder_triangle(tri);
   if (options_.budget && Counted() >= options_.budget) {
     stats_.overshoot = Counted() - options_.budget;
+    stats_.stop = RefineStop::kBudget;
     return stats_;
   }
+  if (options_.target_rms > 0)
+    for (size_t tri = 0; tri < scene_.triangle_count(); ++tri)
+      counted_area_ += scene_.occluder_triangle(tri) ? 0.0 : Area(uint32_t(tri));
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t.Restart();
@@ -273,7 +324,7 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
 
   const size_t budget = options_.budget ? options_.budget : SIZE_MAX;
   const size_t initial = Counted();
-  while (!queue_.empty() && Counted() < budget) {
+  while (!queue_.empty() && Counted() < budget && !TargetMet() && !TargetOutOfReach()) {
     ++stats_.rounds;
     // A batch proportional to the queue, so rounds stay few while the queue is large and the
     // order stays close to strict worst-first as it drains.
@@ -314,6 +365,10 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
     }
   }
   if (options_.budget && Counted() > options_.budget) stats_.overshoot = Counted() - options_.budget;
+  stats_.stop = TargetMet()           ? RefineStop::kTarget
+                : Counted() >= budget ? RefineStop::kBudget
+                                      : RefineStop::kNothingLeft;
+  stats_.estimated_rms = EstimatedRms();
   stats_.splits = bisection_.splits();
   stats_.refused_splits = bisection_.refused_splits();
   return stats_;

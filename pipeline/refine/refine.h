@@ -39,7 +39,7 @@ inline constexpr double kDefaultMinEdgeFraction = 1e-3;
 inline constexpr int kMaxDepth = 60;
 
 struct RefineOptions {
-  size_t budget = 0;     // stop once the mesh has at least this many triangles, occluders' aside (0: no limit)
+  size_t budget = 0;  // stop once the mesh has at least this many triangles, occluders' aside (0: no limit)
   double tolerance = 0;  // stop once every triangle's error is at most this (0: none); relative
                          // to the scene's largest |t| for every estimator
   Estimator estimator = Estimator::kSampled;
@@ -49,6 +49,28 @@ struct RefineOptions {
   std::optional<double> min_edge;
   int max_depth = 16;  // triangles bisected this often are not split again (1 to kMaxDepth)
   Priority priority = Priority::kErrorArea;
+  // Stop once the surface's RMS interpolation error, as the sampled estimator predicts it
+  // (RefineStats::estimated_rms), is at most this (0: never); relative like the tolerance. Needs
+  // the sampled estimator.
+  double target_rms = 0;
+};
+
+// The RMS interpolation error over a triangle per unit of its sampled score (the sum of its edges'
+// midpoint errors). Where t is locally quadratic, the linear interpolant's error at a point with
+// barycentrics l is -4 sum_{i<j} l_i l_j e_ij, e_ij the signed error at edge ij's midpoint; over the
+// triangle (l uniform on the simplex: E[l1^2 l2^2] = 1/90, E[l1^2 l2 l3] = 1/180) its RMS is 1.03 e
+// when the three are equal (score 3e) and 0.42 e when one edge carries it all (score e), 0.34 to
+// 0.42 of the score. Against --measure on three scenes it is 0.3-0.5 (docs/BENCHMARKS.md, "Bakes
+// to a target error").
+inline constexpr double kScoreToRms = 0.42;
+
+// Why a refinement stopped.
+enum class RefineStop : uint32_t {
+  // Every triangle within the tolerance, or not splittable (min_edge, max_depth, refused); or, with
+  // a target RMS, the triangles that cannot be split already hold more error than it.
+  kNothingLeft = 0,
+  kBudget = 1,
+  kTarget = 2,  // RefineOptions::target_rms reached
 };
 
 // min_edge as refinement of `scene` uses it (the default resolved against its bounds).
@@ -66,6 +88,11 @@ struct RefineStats {
   size_t midpoint_samples = 0;
   size_t overshoot = 0;  // triangles beyond the budget
   double min_edge = 0;   // the one used (absolute)
+  RefineStop stop = RefineStop::kNothingLeft;
+  // With RefineOptions::target_rms: the RMS over the surface (occluders aside) of kScoreToRms times
+  // each triangle's sampled score, at the end. A triangle that is not split again keeps the score
+  // of the one it was cut from; one never scored (not splittable from the start) counts as 0.
+  double estimated_rms = 0;
   double seconds_scoring = 0, seconds_splitting = 0, seconds_queue = 0, seconds_transfer = 0;
 };
 
