@@ -55,6 +55,10 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
 // high side.
 double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options);
 
+// The triangles a refinement of `scene` with `options` can reach: its budget, or with none what
+// min_edge and max_depth allow.
+size_t ReachableTriangles(const Scene& scene, const RefineOptions& options);
+
 // This machine's physical memory.
 double PhysicalMemoryBytes();
 

@@ -15,6 +15,8 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/light.h"
+#include "pipeline/measure.h"
+#include "pipeline/target.h"
 #include "prts/reader.h"
 #include "tests/fixtures.h"
 
@@ -298,6 +300,58 @@ std::vector<uint32_t> TrianglesHitFromAbove(const RayScene& rays) {
       if (h.hit()) hit.push_back(h.triangle);
     }
   return hit;
+}
+
+// A bake to a target error reaches it by its own measure and against a truth it never saw: the
+// transfer traced with 32 times its rays over another direction set, at points of its final mesh.
+TEST(Bake, ATargetBakeReachesItsTargetAgainstAConvergedTruth) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  BakeOptions o = DefaultBakeOptions(64);
+  o.environment = ProceduralSky();
+  for (const double target : {0.03, 0.015}) {
+    TargetReport report;
+    Result<BakeResult> bake = BakeToTarget(scene.value(), o, target, report);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    EXPECT_TRUE(report.met) << target;
+    EXPECT_LE(report.reached, target);
+    EXPECT_TRUE(report.limit.empty()) << report.limit;
+    EXPECT_EQ(bake->context.options.rays, report.rays);
+    EXPECT_GE(bake->error.samples, kTargetSamples);
+    TransferOptions truth = bake->context.options;
+    truth.rays = 32 * report.rays;
+    truth.seed = 7;
+    const TransferContext converged = MakeTransferContext(truth, bake->scene, bake->surface_rays.get());
+    const double true_error =
+        MeasureError(converged, bake->scene, bake->transfer, bake->light, 4000).transfer_rms;
+    EXPECT_LT(true_error, target) << "the measured " << report.reached;
+  }
+}
+
+// What stops a bake short of its target is said, and the bake it made is returned.
+TEST(Bake, ATargetBakeSaysWhatStoppedItShort) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  BakeOptions o = DefaultBakeOptions(64);
+  o.environment = ProceduralSky();
+  o.max_memory_bytes = 72.0 * (1 << 20);  // room for several thousand triangles beyond the fixed 64 MiB
+  TargetReport report;
+  Result<BakeResult> bake = BakeToTarget(scene.value(), o, 0.01, report);  // needs ~35k triangles
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  EXPECT_FALSE(report.met);
+  EXPECT_NE(report.limit.find("memory"), std::string::npos) << report.limit;
+  EXPECT_GT(bake->scene.triangle_count(), 240u);
+  EXPECT_LE(EstimatedPeakBytes(scene.value(),
+                               [&] {
+                                 BakeOptions used = o;
+                                 used.refine = RefineOptions{};
+                                 used.refine->budget = bake->scene.triangle_count();
+                                 return used;
+                               }()),
+            1.01 * o.max_memory_bytes);
+  EXPECT_EQ(report.passes, 1);
+  EXPECT_FALSE(BakeToTarget(scene.value(), o, 0, report).ok());
+  EXPECT_FALSE(BakeToTarget(scene.value(), o, 1, report).ok());
 }
 
 TEST(Bake, FinalRaysAreOverTheRefinedTriangles) {

@@ -614,6 +614,38 @@ for name in ("b.ply", "e.ply"):
         assert all(math.isfinite(x) for x in struct.unpack_from(fmt, data, len(head) + v * row)), (name, v)
 PY
   ;;
+target_error)  # --target-error reaches its target, says so, refuses what would contradict it, same bytes for any thread count
+  for bad in 0 1 1.5 150% -2% abc 1%%; do
+    expect_exit 2 "$prtbake" builtin:box-on-plane --target-error "$bad" --quiet -o bad.prts
+    says "--target-error"
+    test ! -e bad.prts
+  done
+  for flag in "--rays 64" "--budget 9000" "--tolerance 0.1" "--estimator relative"; do
+    # shellcheck disable=SC2086
+    expect_exit 2 "$prtbake" builtin:box-on-plane --target-error 2% $flag --quiet -o bad.prts
+    says "--target-error chooses the rays and the refinement: drop ${flag%% *}"
+    test ! -e bad.prts
+  done
+  expect_exit 0 "$prtbake" builtin:box-on-plane --target-error 2% --threads 1 -o one.prts --stats one.json
+  says "target error 2%: reached"
+  expect_exit 0 "$prtbake" builtin:box-on-plane --target-error 0.02 --threads 2 --quiet -o two.prts
+  cmp one.prts two.prts
+  /usr/bin/python3 - <<'PY'
+import json
+s = json.load(open("one.json"))
+t = s["target_error"]
+assert t["target"] == 0.02 and t["met"] and t["reached"] <= 0.02 and t["limit"] is None, t
+assert abs(t["reached"] - (t["interpolation"] ** 2 + t["ray_noise"] ** 2) ** 0.5) < 1e-12, t
+assert s["rays_per_vertex"] == t["rays_per_vertex"] and s["error"]["samples"] >= 4096, s
+assert s["error"]["ray_noise_rms"] == t["ray_noise"] and s["triangles"] > 240, s
+PY
+  # A limit that stops it short is said, and the bake is still written.
+  expect_exit 0 "$prtbake" builtin:box-on-plane --target-error 0.2% --min-edge 1 --threads 1 -o short.prts --stats short.json
+  says "not reached"
+  says "stopped short by what --min-edge and --max-depth keep from splitting"
+  "$prts" verify short.prts
+  /usr/bin/python3 -c "import json; t = json.load(open('short.json'))['target_error']; assert not t['met'] and t['limit'], t"
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <functional>
 #include <map>
 #include <optional>
@@ -26,6 +27,14 @@ using ProgressPlan = std::map<std::string, double, std::less<>>;
 ProgressFn MakeProgressBar(bool enabled, ProgressPlan plan = {});
 // Ends the bar's line if one was drawn.
 void FinishProgress();
+
+// printf into a string (a table row, a message line).
+template <class... Args>
+std::string Format(const char* fmt, Args... args) {
+  char buf[2048];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
 
 // A lower layer's error about a value (which names the quantity), said as the flag that gave it:
 // "FLAG: message". Ok stays ok.

@@ -20,6 +20,7 @@
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
+#include "pipeline/target.h"
 #include "tools/cli_common.h"
 #include "tools/processes.h"
 #include "tools/view/render.h"
@@ -60,6 +61,8 @@ struct Args {
   std::string ground_albedo;
   size_t budget = 0;
   double tolerance = 0;
+  std::string target_error;  // empty: none; a fraction or a percentage
+  bool rays_given = false, estimator_given = false;
   std::string estimator = prt::EstimatorName(kRefine.estimator);
   bool uniform = false;
   std::optional<double> min_edge;
@@ -105,6 +108,20 @@ std::string DefaultOutput(const std::string& input) {
   return std::filesystem::path(name).stem().string() + ".prts";
 }
 
+// --target-error's value: a fraction in (0, 1), or a percentage ("1%"); 0 when not given.
+Result<double> ParseTargetError(const std::string& text) {
+  if (text.empty()) return 0.0;
+  const bool percent = text.back() == '%';
+  double value = 0;
+  char tail = 0;
+  const std::string number = percent ? text.substr(0, text.size() - 1) : text;
+  if (std::sscanf(number.c_str(), "%lf%c", &value, &tail) != 1 || !((percent ? value / 100 : value) > 0) ||
+      !((percent ? value / 100 : value) < 1))
+    return prt::InvalidInput("--target-error " + text +
+                             ": expected a fraction in (0, 1) or a percentage (1%)");
+  return percent ? value / 100 : value;
+}
+
 // The flags as bake options; the mesh-dependent parts (the memory limit's default aside) are the
 // pipeline's.
 Result<prt::BakeOptions> MakeOptions(const Args& args) {
@@ -117,7 +134,19 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     return mode;
   }());
   o.transfer.seed = args.seed;
-  if (args.budget || args.tolerance > 0) {
+  PRT_ASSIGN_OR_RETURN(const double target, ParseTargetError(args.target_error));
+  if (target > 0) {
+    const char* chosen = args.rays_given        ? "--rays"
+                         : args.budget          ? "--budget"
+                         : args.tolerance > 0   ? "--tolerance"
+                         : args.uniform         ? "--uniform"
+                         : args.estimator_given ? "--estimator"
+                                                : nullptr;
+    if (chosen)
+      return prt::InvalidInput(std::string("--target-error chooses the rays and the refinement: drop ") +
+                               chosen);
+  }
+  if (args.budget || args.tolerance > 0 || target > 0) {
     prt::RefineOptions r;
     r.budget = args.budget;
     r.tolerance = args.tolerance;
@@ -262,6 +291,7 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   Result<prt::BakeOptions> parsed = MakeOptions(args);
   if (!parsed.ok()) return parsed.status();
   prt::BakeOptions& options = parsed.value();
+  const double target = ParseTargetError(args.target_error).value();  // checked by MakeOptions
   if (Result<std::optional<prt::Camera>> camera = prt::ParseCamera(args.camera); !camera.ok())
     return camera.status();
 
@@ -286,7 +316,10 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   // file one process cannot read ends them all with one message
   const prt::Stopwatch loading;
   Result<prt::Scene> scene = Load(args, options, light);
-  Status ready = scene.ok() ? prt::CheckBake(scene.value(), options) : scene.status();
+  // A bake to a target picks its own budget within the memory limit: checked unrefined here.
+  prt::BakeOptions checked = options;
+  if (target > 0) checked.refine.reset();
+  Status ready = scene.ok() ? prt::CheckBake(scene.value(), checked) : scene.status();
   std::optional<prt::AtomicFile> file;
   if (ready.ok() && leader) {
     file.emplace(options.source.output);
@@ -309,7 +342,10 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
 
   // bake, into the .prts file (the first process's)
   const prt::ProgressFn progress = prt::MakeProgressBar(!quiet, BakePlan(scene.value(), options));
-  Result<prt::BakeResult> baked = prt::RunBake(std::move(scene).value(), options, progress);
+  prt::TargetReport report;
+  Result<prt::BakeResult> baked = target > 0
+                                      ? prt::BakeToTarget(scene.value(), options, target, report, progress)
+                                      : prt::RunBake(std::move(scene).value(), options, progress);
   prt::FinishProgress();
   if (!baked.ok()) {
     const Status said = with_hint(baked.status());
@@ -337,10 +373,29 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
     say("bounce " + std::to_string(k + 1) + ": " + std::to_string(bake.bounce.rays[k]) + " rays in " +
         std::to_string(bake.bounce.seconds[k]) + " s (" +
         std::to_string(double(bake.bounce.rays[k]) / bake.bounce.seconds[k] / 1e6) + " Mrays/s)");
+  if (target > 0) {
+    options.measure_samples = bake.error.samples;
+    options.transfer.rays = report.rays;
+  }
   if (options.measure_samples)
     say("error over " + std::to_string(bake.error.samples) + " samples: transfer rms " +
         std::to_string(bake.error.transfer_rms) + " max " + std::to_string(bake.error.transfer_max) +
-        ", radiance rms " + std::to_string(bake.error.radiance_rms));
+        ", radiance rms " + std::to_string(bake.error.radiance_rms) + ", ray noise " +
+        std::to_string(bake.error.noise_rms));
+  if (target > 0) {
+    const std::string line = prt::Format(
+        "target error %.3g%%: %s %.3g%% (interpolation %.3g%%, ray noise %.3g%%) at %d rays per vertex and "
+        "%zu "
+        "triangles, in %d pass%s",
+        100 * target, report.met ? "reached" : "not reached,", 100 * report.reached,
+        100 * report.interpolation, 100 * report.noise, report.rays, bake.scene.triangle_count(),
+        report.passes, report.passes > 1 ? "es" : "");
+    if (report.met)
+      say(line);
+    else if (!quiet)
+      std::fprintf(stderr, "prtbake: warning: %s%s\n", line.c_str(),
+                   report.limit.empty() ? "" : ("; stopped short by " + report.limit).c_str());
+  }
   say("wrote " + options.source.output + ": " + std::to_string(bake.written.file_bytes) + " bytes, " +
       std::to_string(bake.written.clusters) + " clusters, " +
       std::to_string(double(bake.written.file_bytes) / double(std::max<uint64_t>(bake.written.vertices, 1))) +
@@ -352,6 +407,20 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   if (!args.export_ply.empty()) say("wrote " + args.export_ply);
   seconds["total"] = total.Seconds();
   nlohmann::ordered_json run = prt::DescribeRun(options, bake, threads, seconds);
+  if (target > 0)
+    run["target_error"] = {
+        {"target", report.target},
+        {"met", report.met},
+        {"reached", report.reached},
+        {"interpolation", report.interpolation},
+        {"ray_noise", report.noise},
+        {"pilot_ray_noise", report.pilot_noise},
+        {"pilot_rays", prt::kPilotRays},
+        {"rays_per_vertex", report.rays},
+        {"refinement_target_rms", report.target_rms},
+        {"estimated_rms", bake.refine.estimated_rms},
+        {"passes", report.passes},
+        {"limit", report.limit.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(report.limit)}};
   run["processes"] = processes.size();
   if (const prt::Distribution* d = processes.distribution()) {
     const prt::Distribution::Traffic t = d->traffic();
@@ -633,6 +702,10 @@ int main(int argc, char** argv) {
                  "refine until every triangle's error (relative to the largest |t|) is at most this; with "
                  "'sampled' it bounds the radiance error under any unit-power light")
       ->check(prt::PositiveNumber());
+  app.add_option("--target-error", args.target_error,
+                 "choose the rays per vertex and the refinement to reach this error (a fraction, or a "
+                 "percentage: 1%): the relative RMS exit radiance error under any unit-power light; measured "
+                 "after the bake (stats: target_error), and said when a limit stops it short");
   app.add_option("--estimator", args.estimator, "edge error estimate: " + EstimatorChoices())
       ->check(prt::OneOf(Names(prt::kEstimators, prt::EstimatorName)))
       ->capture_default_str();
@@ -689,6 +762,8 @@ int main(int argc, char** argv) {
   // Only the first process of a distributed run speaks.
   if (const std::optional<int> ended = prt::ParseOrExit(app, argc, argv, processes.value()->leader()))
     return *ended;
+  args.rays_given = app.count("--rays") > 0;
+  args.estimator_given = app.count("--estimator") > 0;
   return prt::RunReportingExceptions(
       "prtbake", [&] { return Run(args, *processes.value()); }, kOutOfMemoryHint);
 }

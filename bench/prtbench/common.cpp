@@ -1,9 +1,11 @@
 #include "bench/prtbench/common.h"
 
+#include <sys/resource.h>
 #include <tbb/global_control.h>
 
 #include <filesystem>
 #include <memory>
+#include <sstream>
 
 namespace prt::bench {
 
@@ -22,6 +24,53 @@ std::shared_ptr<BakeArgs> AddBakeCommand(CLI::App& app, Shared& shared, const ch
     cmd->add_flag("--no-ground", args->no_ground,
                   "bake the mesh as it is (default: with a ground plane under it)");
   return args;
+}
+
+double CpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::string DataFile(const char* name) {
+  return (std::filesystem::path(PRT_SOURCE_DIR) / "tests" / "data" / name).string();
+}
+
+SceneSpec ParseScene(const std::string& text, const char* command) {
+  if (text == "bunny")
+    return {"bunny", DefaultMesh(), true, 10000, Camera{{10, 9, 17}, {0, 3.2f, 0}, {0, 1, 0}, 38}};
+  if (text == "room") return {"room", "builtin:room", false, 4000, std::nullopt};
+  if (text == "box") return {"box", "builtin:box-on-plane", false, 3000, std::nullopt};
+  SceneSpec s;
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos) {
+    std::fprintf(stderr, "prtbench %s: --scene %s: expected bunny, room, box or NAME=INPUT[,...]\n", command,
+                 text.c_str());
+    std::exit(2);
+  }
+  s.name = text.substr(0, eq);
+  std::stringstream rest(text.substr(eq + 1));
+  std::getline(rest, s.input, ',');
+  s.budget = 10000;
+  for (std::string part; std::getline(rest, part, ',');) {
+    if (part == "+ground") {
+      s.ground = true;
+    } else if (part.starts_with("budget=")) {
+      s.budget = std::stoul(part.substr(7));
+    } else if (part.starts_with("camera=")) {
+      std::string camera = part.substr(7);
+      for (std::string more; std::getline(rest, more, ',');) camera += "," + more;
+      Result<std::optional<Camera>> parsed = ParseCamera(camera);
+      if (!parsed.ok()) {
+        std::fprintf(stderr, "prtbench %s: --scene %s: %s\n", command, text.c_str(),
+                     parsed.status().message().c_str());
+        std::exit(2);
+      }
+      s.camera = parsed.value();
+    }
+  }
+  return s;
 }
 
 int ThreadCount() {

@@ -8,11 +8,13 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
+#include "pipeline/core/scene.h"
 #include "tools/cli_common.h"
 
 namespace prt::bench {
@@ -54,6 +56,7 @@ Command AddConvergence(CLI::App& app, Shared& shared);
 Command AddLoader(CLI::App& app, Shared& shared);
 Command AddStream(CLI::App& app, Shared& shared);
 Command AddFrontier(CLI::App& app, Shared& shared);
+Command AddTarget(CLI::App& app, Shared& shared);
 
 // The threads the bench runs on.
 int ThreadCount();
@@ -64,13 +67,21 @@ Scene LoadOrDie(const std::string& input, bool ground);
 // Prints `j` as JSON when `json`, else `table`.
 void Emit(bool json, const ordered_json& j, const std::string& table);
 
-// printf into a string (a table row).
-template <class... Args>
-std::string Format(const char* fmt, Args... args) {
-  char buf[2048];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
+// A scene of a sweep (frontier, target): what to load and how to look at it.
+struct SceneSpec {
+  std::string name, input;
+  bool ground = false;
+  size_t budget = 0;  // a sweep's budgets are multiples of it
+  std::optional<Camera> camera;
+};
+// NAME=INPUT[,+ground][,budget=N][,camera=E,T,U,FOV] or one of bunny, room, box; exits 2 saying why
+// when it cannot parse, as `command` (the subcommand's name).
+SceneSpec ParseScene(const std::string& text, const char* command);
+
+// User + sys seconds of the whole process so far.
+double CpuSeconds();
+// A file of the source tree's tests/data.
+std::string DataFile(const char* name);
 
 struct TimedBake {
   std::map<std::string, double> seconds;

@@ -3,8 +3,6 @@
 // runs, on the threads --threads gives) against the RMSE of the picture a runtime shows and against
 // --measure's points. Prints every bake and each scene's Pareto front, and draws error against time
 // (log-log, one curve per family of rays and vertex values) when asked.
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -20,13 +18,6 @@
 
 namespace prt::bench {
 namespace {
-
-struct SceneSpec {
-  std::string name, input;
-  bool ground = false;
-  size_t budget = 0;  // the sweep's budgets are multiples of it
-  std::optional<Camera> camera;
-};
 
 struct Point {
   std::string family;  // "point 256", "least-squares 1024"
@@ -44,54 +35,6 @@ struct Args {
   std::string figure;
   bool json = false;
 };
-
-double CpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-std::string DataFile(const char* name) {
-  return (std::filesystem::path(PRT_SOURCE_DIR) / "tests" / "data" / name).string();
-}
-
-// NAME=INPUT[,+ground][,budget=N][,camera=E,T,U,FOV] or one of bunny, room, box.
-SceneSpec ParseScene(const std::string& text) {
-  if (text == "bunny")
-    return {"bunny", DefaultMesh(), true, 10000, Camera{{10, 9, 17}, {0, 3.2f, 0}, {0, 1, 0}, 38}};
-  if (text == "room") return {"room", "builtin:room", false, 4000, std::nullopt};
-  if (text == "box") return {"box", "builtin:box-on-plane", false, 3000, std::nullopt};
-  SceneSpec s;
-  const size_t eq = text.find('=');
-  if (eq == std::string::npos) {
-    std::fprintf(stderr, "prtbench frontier: --scene %s: expected bunny, room, box or NAME=INPUT[,...]\n",
-                 text.c_str());
-    std::exit(2);
-  }
-  s.name = text.substr(0, eq);
-  std::stringstream rest(text.substr(eq + 1));
-  std::getline(rest, s.input, ',');
-  s.budget = 10000;
-  for (std::string part; std::getline(rest, part, ',');) {
-    if (part == "+ground") {
-      s.ground = true;
-    } else if (part.starts_with("budget=")) {
-      s.budget = std::stoul(part.substr(7));
-    } else if (part.starts_with("camera=")) {
-      std::string camera = part.substr(7);
-      for (std::string more; std::getline(rest, more, ',');) camera += "," + more;
-      Result<std::optional<Camera>> parsed = ParseCamera(camera);
-      if (!parsed.ok()) {
-        std::fprintf(stderr, "prtbench frontier: --scene %s: %s\n", text.c_str(),
-                     parsed.status().message().c_str());
-        std::exit(2);
-      }
-      s.camera = parsed.value();
-    }
-  }
-  return s;
-}
 
 // The points that no point at most as costly (in CPU time) beats in error.
 std::vector<Point> ParetoFront(const std::vector<Point>& points) {
@@ -195,7 +138,7 @@ int Frontier(const Args& a) {
       ThreadCount(), a.size.c_str(), a.reference_rays, a.measure);
   std::vector<Canvas> panels;
   for (const std::string& scene_text : a.scenes) {
-    const SceneSpec spec = ParseScene(scene_text);
+    const SceneSpec spec = ParseScene(scene_text, "frontier");
     const Scene input = LoadOrDie(spec.input, spec.ground);
     for (const std::string& env_spec : a.envs) {
       Result<Environment> env = LoadEnvironment(env_spec);

@@ -11,6 +11,8 @@
 //   prtbench convergence [--json]  error against the bake's converged answer per ray count, 1 thread
 //   prtbench frontier   [--json]   the picture's error against CPU time over rays, budgets and vertex
 //                                  values, with each scene's Pareto front [--figure F.png]
+//   prtbench target     [--json]   bakes to a target error: reached (against a converged truth), and
+//                                  their CPU time over the cheapest grid bake that reaches it
 //
 // Results and the machine they were measured on: docs/BENCHMARKS.md.
 #include <tbb/global_control.h>
@@ -25,11 +27,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   Shared shared;
   shared.self = argv[0];
-  const std::vector<Command> commands = {AddThroughput(app, shared), AddScaling(app, shared),
-                                         AddStages(app, shared),     AddGrowth(app, shared),
-                                         AddGrowthOne(app, shared),  AddConvergence(app, shared),
-                                         AddLoader(app, shared),     AddStream(app, shared),
-                                         AddFrontier(app, shared)};
+  const std::vector<Command> commands = {
+      AddThroughput(app, shared), AddScaling(app, shared),     AddStages(app, shared), AddGrowth(app, shared),
+      AddGrowthOne(app, shared),  AddConvergence(app, shared), AddLoader(app, shared), AddStream(app, shared),
+      AddFrontier(app, shared),   AddTarget(app, shared)};
   if (const std::optional<int> ended = prt::ParseOrExit(app, argc, argv)) return *ended;
   tbb::global_control limit(
       tbb::global_control::max_allowed_parallelism,

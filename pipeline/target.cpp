@@ -1,0 +1,114 @@
+#include "pipeline/target.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "pipeline/measure.h"
+#include "pipeline/transfer/transfer.h"
+
+namespace prt {
+namespace {
+
+// The ray noise of `transfer`'s estimate at kPilotRays rays, at kPilotSamples points spread over
+// the surface by area, from their halves (measure.h), relative to the largest |t| among them.
+Result<double> PilotNoise(const Scene& scene, TransferOptions transfer) {
+  PRT_ASSIGN_OR_RETURN(const std::unique_ptr<RayScene> rays,
+                       RayScene::Build(scene.positions, scene.triangles));
+  transfer.rays = kPilotRays;
+  const TransferContext ctx = MakeTransferContext(transfer, scene, rays.get());
+  const SurfaceSamples at = PlaceSamples(scene, CumulativeArea(scene), kPilotSamples, 0, kPilotSamples);
+  const size_t stride = ctx.stride();
+  std::vector<float> traced(2 * at.size() * stride);
+  TracePointsWithHalves(ctx, {at.positions, at.normals}, at.albedo, traced.data(), {.label = "pilot"});
+  double scale = 0, sum = 0;
+  for (size_t k = 0; k < at.size(); ++k) {
+    scale = std::max(scale, Norm(&traced[2 * k * stride], stride));
+    sum += std::pow(Norm(&traced[(2 * k + 1) * stride], stride), 2);
+  }
+  return scale > 0 ? kHalvesToNoise * std::sqrt(sum / double(at.size())) / scale : 0.0;
+}
+
+// The largest budget whose estimated peak memory fits `options`' limit, and at most what min_edge
+// and max_depth allow (the input's triangle count when even one more does not fit: RunBake then
+// says by how much); and whether the memory limit is what bounds it.
+std::pair<size_t, bool> BudgetCap(const Scene& scene, BakeOptions options) {
+  RefineOptions& r = *options.refine;
+  r.budget = 0;
+  size_t hi = std::max(ReachableTriangles(scene, r), scene.triangle_count());
+  const auto fits = [&](size_t budget) {
+    r.budget = budget;
+    return EstimatedPeakBytes(scene, options) <= options.max_memory_bytes;
+  };
+  if (options.max_memory_bytes <= 0 || fits(hi)) return {hi, false};
+  size_t lo = scene.triangle_count();
+  while (hi - lo > 1) {  // fits(lo), or lo is the input's count; !fits(hi)
+    const size_t mid = lo + (hi - lo) / 2;
+    (fits(mid) ? lo : hi) = mid;
+  }
+  return {lo, true};
+}
+
+// The rays for a noise of `goal` from a noise of `noise` at `rays`, e ~ N^-0.75, before the cap.
+double RaysFor(double noise, double rays, double goal) {
+  return noise > 0 ? rays * std::pow(noise / goal, 4.0 / 3.0) : double(kMinRays);
+}
+
+}  // namespace
+
+Result<BakeResult> BakeToTarget(const Scene& scene, BakeOptions options, double target, TargetReport& report,
+                                const ProgressFn& progress) {
+  if (!(target > 0 && target < 1))
+    return InvalidInput("target error " + std::to_string(target) + ": must be in (0, 1)");
+  if (!options.has_light())
+    return InvalidInput("a target error is measured under the bake's light: it needs an environment");
+  PRT_RETURN_IF_ERROR(CheckScene(scene));
+  report = {};
+  report.target = target;
+  options.measure_samples = std::max(options.measure_samples, kTargetSamples);
+  PRT_ASSIGN_OR_RETURN(report.pilot_noise, PilotNoise(scene, options.transfer));
+  const double noise_goal = kNoiseShare * target, interpolation_goal = kInterpolationShare * target;
+  double rays = RaysFor(report.pilot_noise, kPilotRays, noise_goal);
+  RefineOptions r = options.refine.value_or(RefineOptions{});
+  r.tolerance = 0;
+  r.uniform = false;
+  r.estimator = Estimator::kSampled;
+  r.target_rms = interpolation_goal;
+  for (int pass = 1;; ++pass) {
+    const bool capped = rays > kMaxRays;
+    options.transfer.rays = int(std::clamp(16 * std::ceil(rays / 16), double(kMinRays), double(kMaxRays)));
+    options.refine = r;
+    const auto [budget, by_memory] = BudgetCap(scene, options);
+    options.refine->budget = budget;
+    if (pass > 1 && options.output) {  // the last pass's file replaces this one's
+      std::rewind(options.output);
+      if (ftruncate(fileno(options.output), 0) != 0)
+        return IoError("cannot truncate the output for another pass");
+    }
+    PRT_ASSIGN_OR_RETURN(BakeResult bake, RunBake(scene, options, progress));
+    report.passes = pass;
+    report.rays = options.transfer.rays;
+    report.target_rms = r.target_rms;
+    report.interpolation = bake.error.transfer_rms;
+    report.noise = bake.error.noise_rms;
+    report.reached = std::hypot(report.interpolation, report.noise);
+    report.met = report.reached <= target;
+    report.limit.clear();
+    if (!report.met) {
+      if (capped && report.noise > noise_goal)
+        report.limit = "the ray cap (" + std::to_string(kMaxRays) + " rays per vertex)";
+      else if (bake.refine.stop == RefineStop::kBudget && by_memory)
+        report.limit =
+            "the memory limit (--max-memory allows " + std::to_string(options.refine->budget) + " triangles)";
+      else if (bake.refine.stop != RefineStop::kTarget)
+        report.limit = "what --min-edge and --max-depth keep from splitting (a smaller --min-edge reaches further)";
+    }
+    if (report.met || !report.limit.empty() || pass == kMaxTargetPasses) return bake;
+    // Each part missed its goal by a factor: plan that much more of it.
+    if (report.noise > noise_goal) rays = RaysFor(report.noise, options.transfer.rays, noise_goal);
+    if (report.interpolation > interpolation_goal) r.target_rms *= interpolation_goal / report.interpolation;
+  }
+}
+
+}  // namespace prt
