@@ -124,6 +124,21 @@ for b in bakes:
     beaten = any(o["cpu_s"] <= b["cpu_s"] and o["rmse"] < b["rmse"] for o in bakes)
     assert b["front"] == (not beaten), b
 PY
+  "$prtbench" target --scene box --env sky --targets 0.04 --rays 32,128 --max-triangles 2000 --truth-rays 2048 \
+    --truth-samples 1024 --json >g.json 2>/dev/null
+  /usr/bin/python3 - <<'PY'
+import json
+(scene,) = json.load(open("g.json"))["scenes"]
+(t,) = scene["targets"]
+grid = scene["grid"]
+assert {g["rays"] for g in grid} == {32, 128} and all(g["true_error"] > 0 for g in grid), grid
+assert t["met"] and t["reached_as_measured"] <= 0.04 and t["true_error"] > 0, t
+reaching = [g for g in grid if g["true_error"] <= 0.04]
+if reaching:
+    cheapest = min(reaching, key=lambda g: g["cpu_s"])
+    assert t["cheapest_grid"]["cpu_s"] == cheapest["cpu_s"], (t, cheapest)
+    assert abs(t["cpu_over_cheapest"] - t["cpu_s"] / cheapest["cpu_s"]) < 1e-9, t
+PY
   ;;
 make_field_bakes)  # the large-scene generator's output bakes and verifies (small here)
   expect_exit 0 "$make_field" "$data/suzanne-draco.glb" -o f.obj --rows 3 --terrain 16
