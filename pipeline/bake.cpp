@@ -101,6 +101,9 @@ Status CheckBakeOptions(const BakeOptions& options) {
                         ", the transfer " + std::to_string(t.lmax));
   if (options.measure_samples && !options.has_light())
     return InvalidInput("the error measurement needs an environment to light the radiance error");
+  if (options.measure_rays && (options.measure_rays < kMinRays || options.measure_rays > kMaxRays))
+    return InvalidInput("measurement rays " + std::to_string(options.measure_rays) + ": must be " +
+                        std::to_string(kMinRays) + " to " + std::to_string(kMaxRays));
   if (options.measure_samples > kMaxMeasureSamples)
     return InvalidInput("measurement samples " + std::to_string(options.measure_samples) + ": at most " +
                         std::to_string(kMaxMeasureSamples));
@@ -279,8 +282,21 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   const auto measure = node("measure", [&]() -> Status {
     const GatherSource source{&mesh, options.refine ? result.final_rays_.get() : result.surface_rays.get(),
                               &final_through};
-    result.error = MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples,
-                                call, options.bounces ? &source : nullptr);
+    if (options.measure_rays) {
+      // Another rotation of the lattice: its errors are independent of the vertices'.
+      TransferOptions truth = options.transfer;
+      truth.rays = options.measure_rays;
+      truth.seed = options.transfer.seed ^ 0x5eed5eed5eed5eedull;
+      const TransferContext independent =
+          MakeTransferContext(truth, mesh, result.surface_rays.get(), options.bounces);
+      result.error = MeasureError(independent, mesh, result.transfer, result.light, options.measure_samples,
+                                  call, options.bounces ? &source : nullptr);
+      result.error.error_rms = std::sqrt(std::max(0.0, result.error.transfer_rms * result.error.transfer_rms -
+                                                           result.error.noise_rms * result.error.noise_rms));
+    } else {
+      result.error = MeasureError(result.context, mesh, result.transfer, result.light,
+                                  options.measure_samples, call, options.bounces ? &source : nullptr);
+    }
     final_through = Transfer{};
     return {};
   });

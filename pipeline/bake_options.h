@@ -70,6 +70,10 @@ struct BakeOptions {
   // Interpolation error against ray-traced truth at this many points after refinement
   // (BakeResult::error); 0: no measure node. Its radiance error needs `environment`.
   size_t measure_samples = 0;
+  // The truth's rays per point. 0: the bake's own direction set, so the measurement sees the
+  // interpolation error alone. Else an independent set of this many rays (another rotation), so it
+  // sees the error against the converged transfer as well (ErrorStats::error_rms).
+  int measure_rays = 0;
   CompressOptions compress;
   // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
   // compress node (distributed: this process encodes its share and another one writes).

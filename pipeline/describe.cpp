@@ -127,6 +127,10 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
                   {"transfer_max", e.transfer_max}, {"radiance_rms", e.radiance_rms},
                   {"radiance_max", e.radiance_max}, {"ray_noise_rms", e.noise_rms},
                   {"rays_cast", e.rays_cast}};
+    if (options.measure_rays) {
+      j["error"]["truth_rays"] = options.measure_rays;
+      j["error"]["error_rms"] = e.error_rms;
+    }
   }
   return j;
 }

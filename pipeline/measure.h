@@ -28,6 +28,11 @@ struct ErrorStats {
   // the error against the converged transfer is about sqrt(transfer_rms^2 + noise_rms^2). With
   // bounces it is the direct transfer's noise only.
   double noise_rms = 0;
+  // With a truth over an independent direction set (BakeOptions::measure_rays): the estimated RMS
+  // error of the interpolated transfer against the converged one, relative as transfer_rms. Then
+  // transfer_rms^2 is about error_rms^2 plus the truth's own noise^2 (the two sets' errors are
+  // independent), so error_rms = sqrt(max(0, transfer_rms^2 - noise_rms^2)). 0 otherwise.
+  double error_rms = 0;
   size_t rays_cast = 0;
 };
 

@@ -67,19 +67,23 @@ Result<BakeResult> BakeToTarget(const Scene& scene, BakeOptions options, double 
   report = {};
   report.target = target;
   options.measure_samples = std::max(options.measure_samples, kTargetSamples);
+  const double noise_goal = kPlanSlack * kNoiseShare * target,
+               interpolation_goal = kPlanSlack * kInterpolationShare * target;
   PRT_ASSIGN_OR_RETURN(report.pilot_noise, PilotNoise(scene, options.transfer));
-  const double noise_goal = kNoiseShare * target, interpolation_goal = kInterpolationShare * target;
   double rays = RaysFor(report.pilot_noise, kPilotRays, noise_goal);
   RefineOptions r = options.refine.value_or(RefineOptions{});
   r.tolerance = 0;
   r.uniform = false;
   r.estimator = Estimator::kSampled;
   r.target_rms = interpolation_goal;
+  size_t growth_cap = SIZE_MAX;
   for (int pass = 1;; ++pass) {
     const bool capped = rays > kMaxRays;
     options.transfer.rays = int(std::clamp(16 * std::ceil(rays / 16), double(kMinRays), double(kMaxRays)));
+    options.measure_rays = std::min(kTruthRaysFactor * options.transfer.rays, kMaxRays);
     options.refine = r;
-    const auto [budget, by_memory] = BudgetCap(scene, options);
+    const auto [memory_budget, by_memory] = BudgetCap(scene, options);
+    const size_t budget = std::min(memory_budget, growth_cap);
     options.refine->budget = budget;
     if (pass > 1 && options.output) {  // the last pass's file replaces this one's
       std::rewind(options.output);
@@ -89,25 +93,32 @@ Result<BakeResult> BakeToTarget(const Scene& scene, BakeOptions options, double 
     PRT_ASSIGN_OR_RETURN(BakeResult bake, RunBake(scene, options, progress));
     report.passes = pass;
     report.rays = options.transfer.rays;
+    report.truth_rays = options.measure_rays;
+    report.budget = budget;
     report.target_rms = r.target_rms;
-    report.interpolation = bake.error.transfer_rms;
-    report.noise = bake.error.noise_rms;
-    report.reached = std::hypot(report.interpolation, report.noise);
+    report.noise = report.pilot_noise * std::pow(double(kPilotRays) / options.transfer.rays, 0.75);
+    report.interpolation = bake.refine.estimated_rms;
+    report.reached = bake.error.transfer_rms;
     report.met = report.reached <= target;
     report.limit.clear();
     if (!report.met) {
-      if (capped && report.noise > noise_goal)
+      if (capped)
         report.limit = "the ray cap (" + std::to_string(kMaxRays) + " rays per vertex)";
-      else if (bake.refine.stop == RefineStop::kBudget && by_memory)
+      else if (bake.refine.stop == RefineStop::kBudget && by_memory && memory_budget <= growth_cap)
         report.limit =
             "the memory limit (--max-memory allows " + std::to_string(options.refine->budget) + " triangles)";
       else if (bake.refine.stop != RefineStop::kTarget)
-        report.limit = "what --min-edge and --max-depth keep from splitting (a smaller --min-edge reaches further)";
+        report.limit =
+            "what --min-edge and --max-depth keep from splitting (a smaller --min-edge reaches further)";
     }
     if (report.met || !report.limit.empty() || pass == kMaxTargetPasses) return bake;
-    // Each part missed its goal by a factor: plan that much more of it.
-    if (report.noise > noise_goal) rays = RaysFor(report.noise, options.transfer.rays, noise_goal);
-    if (report.interpolation > interpolation_goal) r.target_rms *= interpolation_goal / report.interpolation;
+    // Missed by a factor: plan each part that much lower, but let refinement at most quadruple the
+    // triangles of the pass before, since its cost can grow without bound near contacts (the bunny
+    // at 0.5 %: a target a tenth lower took 909k triangles where 75k had nearly done).
+    const double miss = report.reached / target;
+    rays = options.transfer.rays * std::pow(miss, 4.0 / 3.0);
+    r.target_rms /= miss;
+    growth_cap = 4 * bake.scene.triangle_count();
   }
 }
 

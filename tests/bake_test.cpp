@@ -323,8 +323,12 @@ TEST(Bake, ATargetBakeReachesItsTargetAgainstAConvergedTruth) {
     truth.seed = 7;
     const TransferContext converged = MakeTransferContext(truth, bake->scene, bake->surface_rays.get());
     const double true_error =
-        MeasureError(converged, bake->scene, bake->transfer, bake->light, 4000).transfer_rms;
-    EXPECT_LT(true_error, target) << "the measured " << report.reached;
+        MeasureError(converged, bake->scene, bake->transfer, bake->light, 8000).transfer_rms;
+    // The measurement's own truth has a third of the noise: it reads high rather than low (its 8,192
+    // points against these 8,000: a few per cent either way).
+    EXPECT_LT(true_error, 1.05 * target) << "the measured " << report.reached;
+    EXPECT_LT(true_error, 1.05 * report.reached);
+    EXPECT_GT(true_error, 0.8 * report.reached);
   }
 }
 

@@ -650,9 +650,22 @@ import json
 s = json.load(open("one.json"))
 t = s["target_error"]
 assert t["target"] == 0.02 and t["met"] and t["reached"] <= 0.02 and t["limit"] is None, t
-assert abs(t["reached"] - (t["interpolation"] ** 2 + t["ray_noise"] ** 2) ** 0.5) < 1e-12, t
-assert s["rays_per_vertex"] == t["rays_per_vertex"] and s["error"]["samples"] >= 4096, s
-assert s["error"]["ray_noise_rms"] == t["ray_noise"] and s["triangles"] > 240, s
+assert t["reached"] == s["error"]["transfer_rms"] > s["error"]["error_rms"] > 0, (t, s["error"])
+assert s["error"]["truth_rays"] == 4 * t["rays_per_vertex"] == 4 * s["rays_per_vertex"], s
+assert s["budget"] > s["triangles"] > 240, s
+assert s["error"]["samples"] >= 8192 and s["triangles"] > 240, s
+PY
+  # --measure-rays measures against an independent truth and estimates the error against the converged one.
+  expect_exit 2 "$prtbake" builtin:box-on-plane --rays 64 --measure-rays 256 --quiet -o bad.prts
+  says "--measure-rays needs --measure"
+  expect_exit 0 "$prtbake" builtin:box-on-plane --rays 64 --measure 2000 --quiet -o own.prts --stats own.json
+  expect_exit 0 "$prtbake" builtin:box-on-plane --rays 64 --measure 2000 --measure-rays 1024 --quiet -o ind.prts \
+    --stats ind.json
+  /usr/bin/python3 - <<'PY'
+import json
+own, ind = (json.load(open(f))["error"] for f in ("own.json", "ind.json"))
+assert "error_rms" not in own and ind["truth_rays"] == 1024, (own, ind)
+assert 0 < ind["error_rms"] < ind["transfer_rms"], ind
 PY
   # A limit that stops it short is said, and the bake is still written.
   expect_exit 0 "$prtbake" builtin:box-on-plane --target-error 0.2% --min-edge 1 --threads 1 -o short.prts --stats short.json

@@ -68,6 +68,7 @@ struct Args {
   std::optional<double> min_edge;
   int max_depth = kRefine.max_depth;
   size_t measure = 0;
+  int measure_rays = 0;
   bool wireframe = false;
   std::string priority = prt::PriorityName(kRefine.priority);
   std::string vertex_values = prt::VertexValuesName(kBake.vertex_values);
@@ -171,6 +172,8 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   if (Status s = prt::CheckLeastSquaresOptions(o.least_squares); !s.ok())
     return prt::WithFlag("--lsq-density", s);
   o.measure_samples = args.measure;
+  o.measure_rays = args.measure_rays;
+  if (args.measure_rays && !args.measure) return prt::InvalidInput("--measure-rays needs --measure");
   o.bounces = args.bounces;
   o.refine_on_total = args.refine_on == "total";
   o.compress.sh_bits = args.sh_bits;
@@ -376,6 +379,9 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   if (target > 0) {
     options.measure_samples = bake.error.samples;
     options.transfer.rays = report.rays;
+    options.measure_rays = report.truth_rays;
+    options.refine->budget = report.budget;
+    options.refine->target_rms = report.target_rms;
   }
   if (options.measure_samples)
     say("error over " + std::to_string(bake.error.samples) + " samples: transfer rms " +
@@ -384,9 +390,9 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
         std::to_string(bake.error.noise_rms));
   if (target > 0) {
     const std::string line = prt::Format(
-        "target error %.3g%%: %s %.3g%% (interpolation %.3g%%, ray noise %.3g%%) at %d rays per vertex and "
-        "%zu "
-        "triangles, in %d pass%s",
+        "target error %.3g%%: %s %.3g%% against an independent truth (planned: interpolation %.3g%%, ray "
+        "noise "
+        "%.3g%%) at %d rays per vertex and %zu triangles, in %d pass%s",
         100 * target, report.met ? "reached" : "not reached,", 100 * report.reached,
         100 * report.interpolation, 100 * report.noise, report.rays, bake.scene.triangle_count(),
         report.passes, report.passes > 1 ? "es" : "");
@@ -412,8 +418,8 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
         {"target", report.target},
         {"met", report.met},
         {"reached", report.reached},
-        {"interpolation", report.interpolation},
-        {"ray_noise", report.noise},
+        {"planned_interpolation", report.interpolation},
+        {"planned_ray_noise", report.noise},
         {"pilot_ray_noise", report.pilot_noise},
         {"pilot_rays", prt::kPilotRays},
         {"rays_per_vertex", report.rays},
@@ -721,6 +727,11 @@ int main(int argc, char** argv) {
                  "measure interpolation error at N area-distributed points (stats: error)")
       ->transform(prt::Count())
       ->check(CLI::Range(size_t(1), prt::kMaxMeasureSamples));
+  app.add_option(
+         "--measure-rays", args.measure_rays,
+         "trace --measure's truth with this many rays over an independent direction set, so that it "
+         "measures the error against the converged transfer, ray noise included (stats: error.error_rms)")
+      ->check(CLI::Range(prt::kMinRays, prt::kMaxRays));
   app.add_option(
          "--priority", args.priority,
          "queue order: error-area (error x sqrt(area), lowers RMS error fastest) or error (the paper's)")
