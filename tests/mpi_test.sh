@@ -32,6 +32,9 @@ box_refined)
 bunny)
   same_bytes "$data/bunny.obj" --ground --rays 32 --budget 8000
   ;;
+target_error)  # the pilot, the plan and the independent measurement agree on every rank
+  same_bytes builtin:box-on-plane --target-error 3%
+  ;;
 clusters_bounces_measure)  # many clusters, both bounce paths, the measurement (in the file's STAT)
   same_bytes builtin:sphere-on-plane --rays 32 --budget 6000 --cluster-vertices 500 --bounces 1 --measure 3000
   same_bytes builtin:room --rays 32 --budget 1500 --bounces 2 --refine-on total --albedo 0.7,0.4,0.3
