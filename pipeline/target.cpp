@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "pipeline/measure.h"
 #include "pipeline/transfer/transfer.h"
@@ -71,6 +72,18 @@ Result<BakeResult> BakeToTarget(const Scene& scene, BakeOptions options, double 
                interpolation_goal = kPlanSlack * kInterpolationShare * target;
   PRT_ASSIGN_OR_RETURN(report.pilot_noise, PilotNoise(scene, options.transfer));
   double rays = RaysFor(report.pilot_noise, kPilotRays, noise_goal);
+  if (rays > kMaxRays) {
+    // Refused before any bake: at the cap it would trace for hours and still fall short.
+    const double reachable =
+        report.pilot_noise * std::pow(double(kPilotRays) / kMaxRays, 0.75) / (kPlanSlack * kNoiseShare);
+    char text[256];
+    std::snprintf(
+        text, sizeof text,
+        "target error %.3g%%: the pilot's ray noise (%.3g%% at %d rays) needs about %.3g rays per vertex, "
+        "beyond the cap of %d; the smallest target within it is about %.2g%%",
+        100 * target, 100 * report.pilot_noise, kPilotRays, rays, kMaxRays, 100 * reachable);
+    return InvalidInput(text);
+  }
   RefineOptions r = options.refine.value_or(RefineOptions{});
   r.tolerance = 0;
   r.uniform = false;

@@ -667,6 +667,10 @@ own, ind = (json.load(open(f))["error"] for f in ("own.json", "ind.json"))
 assert "error_rms" not in own and ind["truth_rays"] == 1024, (own, ind)
 assert 0 < ind["error_rms"] < ind["transfer_rms"], ind
 PY
+  # A target beyond the ray cap is refused before any bake, with the smallest the cap allows.
+  expect_exit 2 "$prtbake" builtin:box-on-plane --target-error 0.001% --quiet -o far.prts
+  says "beyond the cap of 1048576; the smallest target within it is about"
+  test ! -e far.prts
   # A limit that stops it short is said, and the bake is still written.
   expect_exit 0 "$prtbake" builtin:box-on-plane --target-error 0.2% --min-edge 1 --threads 1 -o short.prts --stats short.json
   says "not reached"
