@@ -120,7 +120,8 @@ Result<BakeResult> BakeToTarget(const Scene& scene, BakeOptions options, double 
       else if (bake.refine.stop == RefineStop::kBudget && by_memory && memory_budget <= growth_cap)
         report.limit =
             "the memory limit (--max-memory allows " + std::to_string(options.refine->budget) + " triangles)";
-      else if (bake.refine.stop == RefineStop::kNothingLeft)
+      else if (bake.refine.stop == RefineStop::kNothingLeft ||
+               (bake.refine.stop == RefineStop::kBudget && !by_memory && budget == memory_budget))
         report.limit =
             "what --min-edge and --max-depth keep from splitting (a smaller --min-edge reaches further)";
     }

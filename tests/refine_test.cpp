@@ -303,6 +303,23 @@ TEST(Refine, TargetRmsStopsAtItsEstimateAndTheEstimateIsMeasured) {
   EXPECT_FALSE(CheckRefineOptions(r).ok());
 }
 
+// Triangles that can never be split still count in the target's estimate: an input that --min-edge
+// keeps whole estimates its own error (near the measured one) and stops as out of reach, not as met.
+TEST(Refine, TargetRmsCountsTheTrianglesThatCannotBeSplit) {
+  RefineOptions r;
+  r.target_rms = 0.001;
+  r.min_edge = 100;
+  auto bake = BakeRefined("builtin:box-on-plane", r, 512);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  EXPECT_EQ(bake->scene.triangle_count(), 240u);
+  EXPECT_EQ(bake->refine.stop, RefineStop::kNothingLeft);
+  const double measured =
+      MeasureError(bake->context, bake->scene, bake->transfer, ProjectEnvironment(ProceduralSky(), 3), 8000)
+          .transfer_rms;
+  EXPECT_GT(bake->refine.estimated_rms, 0.5 * measured);
+  EXPECT_LT(bake->refine.estimated_rms, 2.0 * measured);
+}
+
 // The edge table against a std::map on random adds, replacements and erasures, with edges of up to
 // five triangles (the side list) and growth from empty (rehashing).
 TEST(EdgeTable, AgreesWithAMapUnderRandomAddsReplacesAndErases) {

@@ -77,13 +77,17 @@ class Refiner {
   void TraceNewVertices(size_t first);
   // Traces the midpoints of the splittable triangles' edges that have no sample yet; reports
   // progress when asked (the initial scoring, which traces as long as the initial transfer).
-  void SampleMidpoints(const std::vector<uint32_t>& triangles, bool report = false);
+  // Traces the midpoints of `triangles`' edges not yet sampled: the splittable triangles', and with
+  // `with_stuck` also those that cannot be split, whose error the target's estimate needs.
+  void SampleMidpoints(const std::vector<uint32_t>& triangles, bool report = false, bool with_stuck = false);
   // How this process traces a batch of points, with progress when `report`.
   size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, std::string_view label,
                bool report);
   void Score(const std::vector<uint32_t>& triangles);
-  // Updates the surface's squared error sum with `triangles`' new scores (-1: not splittable).
-  void Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores);
+  // Updates the surface's squared error sum with `triangles`' new scores (-1: not splittable) and,
+  // for those that cannot be split, the score their samples give (-1: none).
+  void Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores,
+               const std::vector<double>& stuck_scores);
   double EstimatedRms() const { return counted_area_ > 0 ? std::sqrt(square_sum_ / counted_area_) : 0.0; }
   bool TargetMet() const { return options_.target_rms > 0 && EstimatedRms() <= options_.target_rms; }
   // The triangles that cannot be split alone hold more than the target: no split can reach it.
@@ -205,10 +209,10 @@ size_t Refiner::Trace(const PointSet& points, std::span<const float> albedo, flo
   return TracePoints(*ctx_, points, albedo, out, call, gather_);
 }
 
-void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool report) {
+void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool report, bool with_stuck) {
   std::vector<std::pair<uint32_t, uint32_t>> missing;
   for (uint32_t t : triangles) {
-    if (!Splittable(t)) continue;
+    if (!Splittable(t) && !(with_stuck && !scene_.occluder_triangle(t))) continue;
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
       if (sample_of_.Insert(PairKey(a, b), uint32_t(samples_.size() / stride_ + missing.size())).second)
@@ -233,35 +237,47 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool repor
 }
 
 void Refiner::Score(const std::vector<uint32_t>& triangles) {
-  std::vector<double> scores(triangles.size(), -1.0), keys(triangles.size(), 0.0);
+  std::vector<double> scores(triangles.size(), -1.0), stuck_scores(triangles.size(), -1.0),
+      keys(triangles.size(), 0.0);
+  // The sum of the edges' errors, or -1 when an edge's midpoint was not sampled.
+  const auto edge_sum = [&](uint32_t t) {
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
+      const float* mid = nullptr;
+      if (options_.estimator == Estimator::kSampled) {
+        const uint32_t* sample = sample_of_.Find(PairKey(a, b));
+        if (!sample) return -1.0;
+        mid = &samples_[size_t(*sample) * stride_];
+      }
+      sum += EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b), mid, stride_,
+                       &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
+    }
+    return sum / (options_.estimator == Estimator::kRelative ? 1.0 : t_scale_);
+  };
   tbb::parallel_for(size_t(0), triangles.size(), [&](size_t i) {
     const uint32_t t = triangles[i];
-    if (!Splittable(t)) return;
+    if (!Splittable(t)) {
+      if (options_.target_rms > 0 && !scene_.occluder_triangle(t)) stuck_scores[i] = edge_sum(t);
+      return;
+    }
     const double area = Area(t);
     if (options_.uniform) {
       scores[i] = keys[i] = area;
       return;
     }
-    double sum = 0;
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
-      const float* mid = nullptr;
-      if (options_.estimator == Estimator::kSampled)
-        mid = &samples_[size_t(*sample_of_.Find(PairKey(a, b))) * stride_];  // sampled before scoring
-      sum += EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b), mid, stride_,
-                       &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
-    }
-    scores[i] = sum / (options_.estimator == Estimator::kRelative ? 1.0 : t_scale_);
+    scores[i] = edge_sum(t);  // every splittable triangle's midpoints are sampled before scoring
     keys[i] =
         options_.priority == Priority::kErrorArea ? scores[i] * std::sqrt(area / reference_area_) : scores[i];
   });
-  if (options_.target_rms > 0) Account(triangles, scores);
+  if (options_.target_rms > 0) Account(triangles, scores, stuck_scores);
   for (size_t i = 0; i < triangles.size(); ++i)
     if (scores[i] >= 0 && (options_.uniform || scores[i] > options_.tolerance))
       queue_.push({keys[i], triangles[i], bisection_.version(triangles[i])});
 }
 
-void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores) {
+void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores,
+                      const std::vector<double>& stuck_scores) {
   density_.resize(scene_.triangle_count(), -1.0f);
   contribution_.resize(scene_.triangle_count(), 0.0f);
   stuck_.resize(scene_.triangle_count(), 0);
@@ -270,10 +286,11 @@ void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<
   for (size_t i = 0; i < triangles.size(); ++i) {
     const uint32_t t = triangles[i];
     const float own = density_[t], from = density_[bisection_.parent(t)];
-    density[i] = scores[i] >= 0 ? float(std::pow(kScoreToRms * scores[i], 2))
-                 : own >= 0     ? own
-                 : from >= 0    ? from
-                                : 0.0f;
+    const double score = scores[i] >= 0 ? scores[i] : stuck_scores[i];
+    density[i] = score >= 0  ? float(std::pow(kScoreToRms * score, 2))
+                 : own >= 0  ? own
+                 : from >= 0 ? from
+                             : 0.0f;
   }
   for (size_t i = 0; i < triangles.size(); ++i) {
     const uint32_t t = triangles[i];
@@ -316,7 +333,9 @@ RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const S
   std::vector<uint32_t> all(scene_.triangle_count());
   for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
   t.Restart();
-  if (Sampled()) SampleMidpoints(all, true);
+  // The target's estimate needs the initial triangles that cannot be split too: no parent's
+  // density stands in for theirs.
+  if (Sampled()) SampleMidpoints(all, true, options_.target_rms > 0);
   stats_.seconds_transfer += t.Seconds();
   t.Restart();
   Score(all);
