@@ -9,7 +9,7 @@
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
 #include "pipeline/core/environment.h"
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
 #include "pipeline/refine/scoring.h"

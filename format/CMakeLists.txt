@@ -3,7 +3,7 @@
 # can take it alone: `find_package(prts)` after `cmake --install`.
 
 add_library(prts STATIC src/crc32c.cpp src/layout.cpp src/codec.cpp src/reader.cpp src/writer.cpp
-                        src/sh_convention.cpp src/bounds.cpp)
+                        src/sh_convention.cpp src/bounds.cpp src/sh.cpp src/glossy.cpp)
 add_library(prts::prts ALIAS prts)
 set_target_properties(prts PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(prts PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -4,7 +4,7 @@
 # writer); bake.cpp runs them as one task graph and describe.cpp says what it made.
 
 # The light core: plain data and maths, no Embree, CGAL or TBB. io/ and loader-side code link it.
-add_library(prt_core STATIC core/scene.cpp core/sh.cpp core/directions.cpp core/environment.cpp core/utf8.cpp)
+add_library(prt_core STATIC core/scene.cpp core/directions.cpp core/environment.cpp core/utf8.cpp)
 target_include_directories(prt_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prt_core PUBLIC prts PRIVATE prtbake_warnings)
 

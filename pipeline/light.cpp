@@ -7,7 +7,7 @@
 #include <numbers>
 #include <vector>
 
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 
 namespace prt {
 namespace {

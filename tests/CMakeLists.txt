@@ -24,6 +24,7 @@ prt_test(view_test)
 prt_test(scoring_test)
 prt_test(cluster_test)
 prt_test(least_squares_test)
+prt_test(glossy_test)
 
 # The CLI's contract, one case each (tests/cli.sh): help works, bad input exits exactly 2 with a
 # message naming it, outputs appear, output does not depend on the thread count.

@@ -12,7 +12,7 @@
 #include <random>
 
 #include "pipeline/core/environment.h"
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 #include "pipeline/light.h"
 
 namespace prt {

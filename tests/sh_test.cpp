@@ -1,5 +1,5 @@
 // SH basis, rotation and projection against independent definitions.
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 
 #include <gtest/gtest.h>
 
@@ -13,24 +13,14 @@
 #include "io/image_io.h"
 #include "pipeline/core/environment.h"
 #include "pipeline/light.h"
+#include "tests/sphere_grid.h"
 
 namespace prt {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using testing::ForEachGridDirection;
 
-// A midpoint rule on a fine (theta, phi) grid: independent of EvalSh's own quadrature choices.
-template <typename F>
-void ForEachGridDirection(int n, F&& f) {
-  for (int j = 0; j < n; ++j) {
-    const double t0 = kPi * j / n, t1 = kPi * (j + 1) / n, theta = 0.5 * (t0 + t1);
-    const double solid = (std::cos(t0) - std::cos(t1)) * 2 * kPi / (2 * n);
-    for (int i = 0; i < 2 * n; ++i) {
-      const double phi = 2 * kPi * (i + 0.5) / (2 * n);
-      f(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta), solid);
-    }
-  }
-}
+constexpr double kPi = std::numbers::pi;
 
 // The sixteen functions of lmax 3 exactly as format/FORMAT.md writes them (polar axis z,
 // Condon-Shortley phase, k = l(l+1)+m), against EvalSh's recurrence at random directions.

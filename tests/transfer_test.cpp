@@ -14,7 +14,7 @@
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
 #include "pipeline/core/environment.h"
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 #include "pipeline/light.h"
 #include "pipeline/measure.h"
 

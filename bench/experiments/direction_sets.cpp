@@ -30,7 +30,7 @@
 #include <vector>
 
 #include "io/mesh_io.h"
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 #include "pipeline/transfer/transfer.h"
 
 namespace {

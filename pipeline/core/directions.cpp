@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 
 namespace prt {
 namespace {

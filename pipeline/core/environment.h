@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 #include "prts/status.h"
 
 namespace prt {

@@ -1,4 +1,4 @@
-#include "pipeline/core/sh.h"
+#include "prts/sh.h"
 
 #include <algorithm>
 #include <cassert>
