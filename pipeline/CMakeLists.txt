@@ -14,7 +14,7 @@ target_include_directories(prt_predicates PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prt_predicates PUBLIC prt_core PRIVATE CGAL::CGAL prtbake_warnings)
 
 add_library(prt_pipeline STATIC light.cpp transfer/raycast.cpp transfer/context.cpp transfer/sectors.cpp
-                                transfer/spatial_order.cpp transfer/transfer.cpp transfer/bounce.cpp refine/scoring.cpp
+                                transfer/spatial_order.cpp transfer/transfer.cpp transfer/matrix.cpp transfer/bounce.cpp refine/scoring.cpp
                                 refine/bisection.cpp refine/refine.cpp fit/least_squares.cpp measure.cpp target.cpp
                                 compress/cluster.cpp compress/compress.cpp bake.cpp describe.cpp)
 target_include_directories(prt_pipeline PUBLIC ${PROJECT_SOURCE_DIR})

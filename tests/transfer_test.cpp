@@ -14,9 +14,10 @@
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
 #include "pipeline/core/environment.h"
-#include "prts/sh.h"
 #include "pipeline/light.h"
 #include "pipeline/measure.h"
+#include "pipeline/transfer/matrix.h"
+#include "prts/sh.h"
 
 namespace prt {
 namespace {
@@ -81,13 +82,10 @@ TEST(Transfer, FurnaceConvexWhiteSphereUnderUnitLightIsOne) {
   }
 }
 
-// A point at the origin (normal +y) under a floating square slab [-w,w] x [h, h+0.1] x [-w,w].
-// The reference counts occlusion by intersecting each direction with the slab's bottom face
-// analytically on a fine grid: no Embree, no direction set.
-TEST(Transfer, PointUnderABoxMatchesABruteForceVisibilityIntegral) {
-  const float w = 0.5f, h = 0.4f;
+// A ground far larger than a floating square slab [-w,w] x [h, h+0.1] x [-w,w] above it, all as
+// simple quads.
+Result<Scene> SlabOverGround(float w, float h) {
   RawMesh m;
-  // Ground (far larger than the box) and the slab's six faces, all as simple quads.
   const auto quad = [&](std::array<float, 12> c) {
     const uint32_t base = uint32_t(m.positions.size() / 3);
     m.positions.insert(m.positions.end(), c.begin(), c.end());
@@ -101,7 +99,32 @@ TEST(Transfer, PointUnderABoxMatchesABruteForceVisibilityIntegral) {
   quad({-w, h, w, w, h, w, w, top, w, -w, top, w});
   quad({-w, h, -w, -w, h, w, -w, top, w, -w, top, -w});
   quad({w, h, -w, w, top, -w, w, top, w, w, h, w});
-  Result<Scene> scene = BuildScene(m, "test", {}, nullptr);
+  return BuildScene(m, "test", {}, nullptr);
+}
+
+// Calls f(dx, dy, dz, solid_angle, blocked) over a fine grid of the upper hemisphere about +y, with
+// `blocked` whether the direction from the origin meets the bottom of SlabOverGround(w, h):
+// occlusion found analytically, no Embree, no direction set.
+template <typename F>
+void ForEachDirectionUnderTheSlab(float w, float h, F&& f) {
+  const int grid = 1500;
+  for (int j = 0; j < grid; ++j) {
+    const double t0 = kPi / 2 * j / grid, t1 = kPi / 2 * (j + 1) / grid, theta = 0.5 * (t0 + t1);
+    const double solid = (std::cos(t0) - std::cos(t1)) * 2 * kPi / (4 * grid);
+    for (int i = 0; i < 4 * grid; ++i) {
+      const double phi = 2 * kPi * (i + 0.5) / (4 * grid);
+      const double dx = std::sin(theta) * std::cos(phi), dy = std::cos(theta),
+                   dz = std::sin(theta) * std::sin(phi);
+      const double hx = dx / dy * h, hz = dz / dy * h;  // where the ray meets the plane y = h
+      f(dx, dy, dz, solid, std::abs(hx) <= w && std::abs(hz) <= w);
+    }
+  }
+}
+
+// A point at the origin (normal +y) under the slab, against the brute-force visibility integral.
+TEST(Transfer, PointUnderABoxMatchesABruteForceVisibilityIntegral) {
+  const float w = 0.5f, h = 0.4f;
+  Result<Scene> scene = SlabOverGround(w, h);
   ASSERT_TRUE(scene.ok()) << scene.status().message();
   TransferOptions o;
   o.lmax = 2;
@@ -116,23 +139,13 @@ TEST(Transfer, PointUnderABoxMatchesABruteForceVisibilityIntegral) {
   PointTransfer(ctx, far_point, n, albedo, open.data(), weights);
 
   double ref_open[9] = {}, ref_covered[9] = {}, y[9];
-  const int grid = 1500;
-  for (int j = 0; j < grid; ++j) {  // upper hemisphere about +y
-    const double t0 = kPi / 2 * j / grid, t1 = kPi / 2 * (j + 1) / grid, theta = 0.5 * (t0 + t1);
-    const double solid = (std::cos(t0) - std::cos(t1)) * 2 * kPi / (4 * grid);
-    for (int i = 0; i < 4 * grid; ++i) {
-      const double phi = 2 * kPi * (i + 0.5) / (4 * grid);
-      const double dx = std::sin(theta) * std::cos(phi), dy = std::cos(theta),
-                   dz = std::sin(theta) * std::sin(phi);
-      EvalSh(2, dx, dy, dz, y);
-      const double hx = dx / dy * h, hz = dz / dy * h;  // where the ray meets the plane y = h
-      const bool blocked = std::abs(hx) <= w && std::abs(hz) <= w;
-      for (int k = 0; k < 9; ++k) {
-        ref_open[k] += solid * dy * y[k];
-        if (!blocked) ref_covered[k] += solid * dy * y[k];
-      }
+  ForEachDirectionUnderTheSlab(w, h, [&](double dx, double dy, double dz, double solid, bool blocked) {
+    EvalSh(2, dx, dy, dz, y);
+    for (int k = 0; k < 9; ++k) {
+      ref_open[k] += solid * dy * y[k];
+      if (!blocked) ref_covered[k] += solid * dy * y[k];
     }
-  }
+  });
   EXPECT_NEAR(open[0], ref_open[0], 3e-3);
   EXPECT_NEAR(covered[0], ref_covered[0], 5e-3);
   EXPECT_NEAR(covered[0] / open[0], ref_covered[0] / ref_open[0], 5e-3);
@@ -551,6 +564,110 @@ TEST(Transfer, HalvesPredictTheDistanceFromTheConvergedTransfer) {
     EXPECT_GT(predicted, 0.6 * measured) << count << " rays";
     EXPECT_LT(predicted, 1.6 * measured) << count << " rays";
   }
+}
+
+// The transfer matrix under the slab against I - integral over the blocked directions of Y Y^T,
+// found analytically; the slab's top sees nothing and gets the identity exactly, as an unshadowed
+// bake does.
+TEST(Matrix, PointUnderABoxMatchesTheBlockedDirectionsIntegral) {
+  const float w = 0.5f, h = 0.4f;
+  Result<Scene> scene = SlabOverGround(w, h);
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  TransferOptions o;
+  o.lmax = 2;
+  o.rays = 1 << 14;
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays->get());
+  const float p[3] = {0, 0, 0}, n[3] = {0, 1, 0}, on_top[3] = {0, h + 0.1f, 0};
+  std::vector<float> covered(MatrixStride(ctx)), open(MatrixStride(ctx)), unshadowed(MatrixStride(ctx));
+  PointMatrix(ctx, p, n, covered.data());
+  EXPECT_GT(PointMatrix(ctx, on_top, n, open.data()), 0u);  // rays cast, none blocked
+  EXPECT_EQ(PointMatrix(UnshadowedContext(2, 1 << 10), p, n, unshadowed.data()), 0u);
+  double blocked[9][9] = {}, y[9];
+  ForEachDirectionUnderTheSlab(w, h, [&](double dx, double dy, double dz, double solid, bool hit) {
+    if (!hit) return;
+    EvalSh(2, dx, dy, dz, y);
+    for (int a = 0; a < 9; ++a)
+      for (int b = 0; b < 9; ++b) blocked[a][b] += solid * y[a] * y[b];
+  });
+  for (size_t a = 0; a < 9; ++a)
+    for (size_t b = a; b < 9; ++b) {
+      const float identity = a == b ? 1.0f : 0.0f;
+      EXPECT_NEAR(covered[PackedIndex(a, b, 9)], identity - blocked[a][b], 5e-3) << a << "," << b;
+      EXPECT_EQ(open[PackedIndex(a, b, 9)], identity) << a << "," << b;
+      EXPECT_EQ(unshadowed[PackedIndex(a, b, 9)], identity) << a << "," << b;
+    }
+  EXPECT_LT(covered[0], 0.8f);  // the slab blocks a real share of the sky
+}
+
+// The diffuse transfer and the matrix from the same rays, related exactly: with n.w written in band 1,
+// n.w = (4 pi / 3) sum_m Y_1m(n) Y_1m(w), the blocked rays' cosine-weighted sum is the band-1 rows
+// of I - M, so t_k = u_k - (1 / pi) (4 pi / 3) sum_m Y_1m(n) (I - M)_{1m,k}, u the unoccluded transfer.
+TEST(Matrix, AgreesWithTheDiffuseTransferOnTheSameRays) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 512;
+  TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  ctx.receiver_albedo = false;
+  Transfer transfer;
+  ComputeTransfer(ctx, scene.value(), 0, transfer);
+  std::vector<float> matrices;
+  ComputeMatrices(ctx, scene.value(), 0, matrices);
+  const DirectionSet& d = ctx.directions;
+  const size_t k = size_t(d.coeff_count()), stride = MatrixStride(ctx);
+  size_t occluded_vertices = 0;
+  for (size_t v = 0; v < scene->vertex_count(); ++v) {
+    const float* n = &scene->normals[3 * v];
+    const float* m = &matrices[v * stride];
+    double y1[16];
+    EvalSh(1, n[0], n[1], n[2], y1);
+    occluded_vertices += m[0] < 0.999f;
+    for (size_t q = 0; q < k; ++q) {
+      double open = 0;
+      for (size_t j = 0; j < d.size(); ++j) {
+        const float c = n[0] * d.x[j] + n[1] * d.y[j] + n[2] * d.z[j];
+        if (c > 0) open += double(c) * d.sh[j * k + q];
+      }
+      open *= d.weight / kPi;
+      double blocked = 0;
+      for (size_t r = 1; r <= 3; ++r)
+        blocked += y1[r] * ((r == q ? 1.0 : 0.0) - m[PackedIndex(std::min(r, q), std::max(r, q), k)]);
+      EXPECT_NEAR(transfer.vertex(v)[q], open - 4.0 / 3.0 * blocked, 2e-5) << "vertex " << v << " k " << q;
+    }
+  }
+  EXPECT_GT(occluded_vertices, 20u);
+}
+
+// The packet stage and the one-ray path agree bit for bit, for any start and thread count.
+TEST(Matrix, PacketsEqualOneRayAtATimeBitForBit) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 128;
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  std::vector<float> matrices, one(MatrixStride(ctx)), tail, single;
+  const size_t cast = ComputeMatrices(ctx, scene.value(), 0, matrices);
+  size_t single_cast = 0;
+  const PointSectors sectors = VertexSectors(scene.value(), 0, ctx.ray_offset);
+  for (size_t v = 0; v < scene->vertex_count(); ++v) {
+    single_cast +=
+        PointMatrix(ctx, &scene->positions[3 * v], &scene->normals[3 * v], one.data(), ViewOf(sectors, v));
+    ASSERT_EQ(std::memcmp(one.data(), &matrices[v * one.size()], 4 * one.size()), 0) << "vertex " << v;
+  }
+  EXPECT_EQ(cast, single_cast);
+  tail = matrices;
+  std::fill(tail.begin() + 13 * ptrdiff_t(one.size()), tail.end(), 0.0f);
+  ComputeMatrices(ctx, scene.value(), 13, tail);
+  EXPECT_EQ(tail, matrices);
+  tbb::task_arena one_thread(1);
+  one_thread.execute([&] { ComputeMatrices(ctx, scene.value(), 0, single); });
+  EXPECT_EQ(single, matrices);
 }
 
 }  // namespace
