@@ -250,5 +250,25 @@ TEST(Glossy, ExitRadianceIsIndependentOfTheFrame) {
   }
 }
 
+// A view from below the horizon (interpolated normals give them at silhouettes) is the grazing view
+// above it: continuous across n.v = 0, never a lobe turned into the surface.
+TEST(Glossy, ViewsBelowTheHorizonAreTakenAsGrazing) {
+  std::mt19937 rng(13);
+  for (int trial = 0; trial < 5; ++trial) {
+    const auto light = RandomLight(rng);
+    const Vec n = RandomUnit(rng), side = RandomUnit(rng);
+    const Vec t =
+        Unit({side[0] - Dot(side, n) * n[0], side[1] - Dot(side, n) * n[1], side[2] - Dot(side, n) * n[2]});
+    const Vec below = Unit({t[0] - 0.4 * n[0], t[1] - 0.4 * n[1], t[2] - 0.4 * n[2]});
+    for (const Brdf& brdf : {Brdf{BrdfModel::kGgx, 0, 0.5f}, Brdf{BrdfModel::kPhong, 10, 0}})
+      EXPECT_NEAR(RuntimeExit(brdf, &Table(), n, below, light.data(), 0.5f),
+                  RuntimeExit(brdf, &Table(), n, t, light.data(), 0.5f), 1e-4)
+          << "trial " << trial;
+    const Vec opposite = {-n[0], -n[1], -n[2]};
+    EXPECT_TRUE(
+        std::isfinite(RuntimeExit({BrdfModel::kGgx, 0, 0.5f}, &Table(), n, opposite, light.data(), 0.5f)));
+  }
+}
+
 }  // namespace
 }  // namespace prt

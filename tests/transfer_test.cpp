@@ -566,10 +566,10 @@ TEST(Transfer, HalvesPredictTheDistanceFromTheConvergedTransfer) {
   }
 }
 
-// The transfer matrix under the slab against I - integral over the blocked directions of Y Y^T,
-// found analytically; the slab's top sees nothing and gets the identity exactly, as an unshadowed
-// bake does.
-TEST(Matrix, PointUnderABoxMatchesTheBlockedDirectionsIntegral) {
+// The transfer matrix under the slab against c I + (1 - c) (integral of Y Y^T over the open
+// directions) - c (the same over the blocked ones), c the open share of the hemisphere, all found
+// analytically; the slab's top sees nothing and gets the identity exactly, as an unshadowed bake does.
+TEST(Matrix, PointUnderABoxMatchesTheOpenAndBlockedIntegrals) {
   const float w = 0.5f, h = 0.4f;
   Result<Scene> scene = SlabOverGround(w, h);
   ASSERT_TRUE(scene.ok()) << scene.status().message();
@@ -584,26 +584,32 @@ TEST(Matrix, PointUnderABoxMatchesTheBlockedDirectionsIntegral) {
   PointMatrix(ctx, p, n, covered.data());
   EXPECT_GT(PointMatrix(ctx, on_top, n, open.data()), 0u);  // rays cast, none blocked
   EXPECT_EQ(PointMatrix(UnshadowedContext(2, 1 << 10), p, n, unshadowed.data()), 0u);
-  double blocked[9][9] = {}, y[9];
+  double blocked[9][9] = {}, visible[9][9] = {}, blocked_solid = 0, y[9];
   ForEachDirectionUnderTheSlab(w, h, [&](double dx, double dy, double dz, double solid, bool hit) {
-    if (!hit) return;
     EvalSh(2, dx, dy, dz, y);
+    blocked_solid += hit ? solid : 0;
     for (int a = 0; a < 9; ++a)
-      for (int b = 0; b < 9; ++b) blocked[a][b] += solid * y[a] * y[b];
+      for (int b = 0; b < 9; ++b) (hit ? blocked : visible)[a][b] += solid * y[a] * y[b];
   });
+  const double c = 1 - blocked_solid / (2 * kPi);
+  EXPECT_NEAR(covered[0], c, 5e-3);  // the DC entry is the open share
+  EXPECT_LT(c, 0.8);                 // the slab blocks a real share of the sky
   for (size_t a = 0; a < 9; ++a)
     for (size_t b = a; b < 9; ++b) {
       const float identity = a == b ? 1.0f : 0.0f;
-      EXPECT_NEAR(covered[PackedIndex(a, b, 9)], identity - blocked[a][b], 5e-3) << a << "," << b;
+      EXPECT_NEAR(covered[PackedIndex(a, b, 9)], c * identity + (1 - c) * visible[a][b] - c * blocked[a][b],
+                  5e-3)
+          << a << "," << b;
       EXPECT_EQ(open[PackedIndex(a, b, 9)], identity) << a << "," << b;
       EXPECT_EQ(unshadowed[PackedIndex(a, b, 9)], identity) << a << "," << b;
     }
-  EXPECT_LT(covered[0], 0.8f);  // the slab blocks a real share of the sky
 }
 
-// The diffuse transfer and the matrix from the same rays, related exactly: with n.w written in band 1,
-// n.w = (4 pi / 3) sum_m Y_1m(n) Y_1m(w), the blocked rays' cosine-weighted sum is the band-1 rows
-// of I - M, so t_k = u_k - (1 / pi) (4 pi / 3) sum_m Y_1m(n) (I - M)_{1m,k}, u the unoccluded transfer.
+// The diffuse transfer and the matrix from the same rays, related exactly. With H the sum over the
+// directions above the horizon of w Y Y^T and c = M_00 (the open share), the blocked directions'
+// sum is B = c I + (1 - c) H - M. With n.w written in band 1, n.w = (4 pi / 3) sum_m Y_1m(n) Y_1m(w),
+// the blocked rays' cosine-weighted sum is B's band-1 rows, so
+// t_k = u_k - (1 / pi) (4 pi / 3) sum_m Y_1m(n) B_{1m,k}, u the unoccluded transfer.
 TEST(Matrix, AgreesWithTheDiffuseTransferOnTheSameRays) {
   Result<Scene> scene = LoadScene("builtin:box-on-plane");
   ASSERT_TRUE(scene.ok());
@@ -623,19 +629,23 @@ TEST(Matrix, AgreesWithTheDiffuseTransferOnTheSameRays) {
   for (size_t v = 0; v < scene->vertex_count(); ++v) {
     const float* n = &scene->normals[3 * v];
     const float* m = &matrices[v * stride];
+    const double c = m[0];
     double y1[16];
     EvalSh(1, n[0], n[1], n[2], y1);
-    occluded_vertices += m[0] < 0.999f;
+    occluded_vertices += c < 0.999;
     for (size_t q = 0; q < k; ++q) {
-      double open = 0;
+      double open = 0, above[4] = {};
       for (size_t j = 0; j < d.size(); ++j) {
-        const float c = n[0] * d.x[j] + n[1] * d.y[j] + n[2] * d.z[j];
-        if (c > 0) open += double(c) * d.sh[j * k + q];
+        const float cosine = n[0] * d.x[j] + n[1] * d.y[j] + n[2] * d.z[j];
+        if (!(cosine > 0)) continue;
+        open += double(cosine) * d.sh[j * k + q];
+        for (size_t r = 1; r <= 3; ++r) above[r] += d.weight * d.sh[j * k + r] * d.sh[j * k + q];
       }
       open *= d.weight / kPi;
       double blocked = 0;
       for (size_t r = 1; r <= 3; ++r)
-        blocked += y1[r] * ((r == q ? 1.0 : 0.0) - m[PackedIndex(std::min(r, q), std::max(r, q), k)]);
+        blocked += y1[r] * ((r == q ? c : 0.0) + (1 - c) * above[r] -
+                            m[PackedIndex(std::min(r, q), std::max(r, q), k)]);
       EXPECT_NEAR(transfer.vertex(v)[q], open - 4.0 / 3.0 * blocked, 2e-5) << "vertex " << v << " k " << q;
     }
   }

@@ -1,7 +1,7 @@
 # The command-line tools over pipeline/ and io/: prtbake (the bake), prts (one file per
 # subcommand in prts/), make_field (the large-scene generator); view/ is the library of pictures
 # of a bake (renderer, reference, error and density views, captions) that tools and tests share.
-add_library(prt_view STATIC view/render.cpp view/views.cpp view/figure.cpp)
+add_library(prt_view STATIC view/render.cpp view/views.cpp view/figure.cpp view/glossy.cpp)
 target_include_directories(prt_view PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prt_view PUBLIC prt_pipeline prt_io PRIVATE nlohmann_json::nlohmann_json prtbake_warnings)
 

@@ -11,3 +11,6 @@ add_executable(direction_sets direction_sets.cpp)
 target_compile_definitions(direction_sets PRIVATE PRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(direction_sets PRIVATE prt_io prt_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json
                                              prtbake_warnings)
+
+add_executable(glossy_scene glossy_scene.cpp)
+target_link_libraries(glossy_scene PRIVATE prt_io prt_view CLI11::CLI11 nlohmann_json::nlohmann_json prtbake_warnings)

@@ -35,6 +35,13 @@ void Normalize(double v[3]) {
   for (int a = 0; a < 3; ++a) v[a] /= length;
 }
 
+// A unit vector perpendicular to the unit vector n.
+void AnyPerpendicular(const double n[3], double out[3]) {
+  const int a = std::abs(n[0]) < 0.9 ? 0 : 1;  // an axis not along n
+  for (int c = 0; c < 3; ++c) out[c] = (c == a ? 1.0 : 0.0) - n[a] * n[c];
+  Normalize(out);
+}
+
 }  // namespace
 
 // With I_l = integral_0^1 t^N P_l(t) dt, Lambda_l = 2 pi (N + 1) / (2 pi) I_l = (N + 1) I_l.
@@ -130,7 +137,13 @@ void BrdfKernel(const Brdf& brdf, const GgxTable* ggx, int lmax, const float nor
   double n[3] = {normal[0], normal[1], normal[2]}, v[3] = {view[0], view[1], view[2]};
   Normalize(n);
   Normalize(v);
-  const double nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+  double nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+  if (nv < 0) {  // seen from below its horizon: the grazing view above it
+    for (int a = 0; a < 3; ++a) v[a] -= nv * n[a];
+    if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < 1e-12) AnyPerpendicular(n, v);  // v = -n: any
+    Normalize(v);
+    nv = 0;
+  }
   std::fill(bias, bias + count, 0.0f);
   if (brdf.model == BrdfModel::kLambert) {
     Zonal(PhongZonal(1, lmax), lmax, n, scale);
@@ -145,13 +158,7 @@ void BrdfKernel(const Brdf& brdf, const GgxTable* ggx, int lmax, const float nor
   assert(ggx && ggx->lmax() == lmax);
   // The local frame: z = n, x = the view's direction in the tangent plane (any, at v = n).
   double x[3] = {v[0] - nv * n[0], v[1] - nv * n[1], v[2] - nv * n[2]};
-  if (std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) < 1e-6) {
-    const int a = std::abs(n[0]) < 0.9 ? 0 : 1;  // any axis not along n
-    x[0] = x[1] = x[2] = 0;
-    x[a] = 1;
-    const double d = n[a];
-    for (int c = 0; c < 3; ++c) x[c] -= d * n[c];
-  }
+  if (std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) < 1e-6) AnyPerpendicular(n, x);
   Normalize(x);
   const double y[3] = {n[1] * x[2] - n[2] * x[1], n[2] * x[0] - n[0] * x[2], n[0] * x[1] - n[1] * x[0]};
   const Mat3 to_world = {x[0], y[0], n[0], x[1], y[1], n[1], x[2], y[2], n[2]};

@@ -1,53 +1,67 @@
 #include "pipeline/transfer/matrix.h"
 
+#include <charconv>
+#include <string>
 #include <vector>
 
 namespace prt {
 namespace {
 
-// out = I - weight * sum_j blocked[j] Y(w_j) Y(w_j)^T, packed, accumulated in double.
-void ProjectBlocked(const TransferContext& ctx, const uint8_t* blocked, float* out) {
+// Per direction of the set, at one point: below its horizon, above and open, or above and blocked.
+enum DirectionState : uint8_t { kBelow = 0, kOpen = 1, kBlocked = 2 };
+
+// out = c I + (1 - c) w A - c w B, packed, accumulated in double: A and B the sums of Y Y^T over the
+// open and the blocked directions above the horizon, w the solid angle per direction, c the open
+// share of them (matrix.h derives it).
+void Project(const TransferContext& ctx, const uint8_t* state, float* out) {
   const DirectionSet& d = ctx.directions;
   const size_t k = size_t(d.coeff_count()), packed = PackedMatrixSize(ctx.options.lmax);
+  size_t open = 0, blocked = 0;
+  for (size_t j = 0; j < d.size(); ++j) open += state[j] == kOpen, blocked += state[j] == kBlocked;
+  const double c = open + blocked ? double(open) / double(open + blocked) : 1.0;
+  const double weight[3] = {0, (1 - c) * d.weight, -c * d.weight};
   std::vector<double> sum(packed, 0.0);
   for (size_t j = 0; j < d.size(); ++j) {
-    if (!blocked[j]) continue;
+    const double w = weight[state[j]];
+    if (w == 0) continue;
     const float* y = &d.sh[j * k];
     size_t at = 0;
-    for (size_t a = 0; a < k; ++a)
-      for (size_t b = a; b < k; ++b) sum[at++] += double(y[a]) * y[b];
+    for (size_t a = 0; a < k; ++a) {
+      const double wa = w * y[a];
+      for (size_t b = a; b < k; ++b) sum[at++] += wa * y[b];
+    }
   }
   for (size_t a = 0; a < k; ++a)
     for (size_t b = a; b < k; ++b) {
       const size_t at = PackedIndex(a, b, k);
-      out[at] = float((a == b ? 1.0 : 0.0) - d.weight * sum[at]);
+      out[at] = float((a == b ? c : 0.0) + sum[at]);
     }
 }
 
-// The matrices as a packet kernel: which directions each lane finds blocked, then the projection.
+// The matrices as a packet kernel: each lane's state per direction, then the projection.
 class MatrixKernel {
  public:
   struct Scratch {
-    std::vector<uint8_t> blocked;  // kLanes x directions
+    std::vector<uint8_t> state;  // kLanes x directions: DirectionState
   };
   MatrixKernel(const TransferContext& ctx, float* out) : ctx_(ctx), out_(out) {}
   Scratch MakeScratch() const {
     return {std::vector<uint8_t>(PacketDirection::kLanes * ctx_.directions.size())};
   }
   bool CastsRays() const { return ctx_.options.mode == TransferMode::kShadowed; }
-  void Begin(Scratch& s, std::span<const uint32_t>) const {
-    std::fill(s.blocked.begin(), s.blocked.end(), 0);
-  }
+  void Begin(Scratch&, std::span<const uint32_t>) const {}
   void Direction(Scratch& s, PacketDirection& p) const {
+    const size_t n = ctx_.directions.size();
+    for (size_t i = 0; i < PacketDirection::kLanes; ++i)
+      s.state[i * n + p.j] = p.cosine[i] > 0 ? kOpen : kBelow;
     if (!p.any) return;
     bool occluded[PacketDirection::kLanes];
     p.Occluded(*ctx_.rays, occluded);
-    const size_t n = ctx_.directions.size();
-    for (size_t i = 0; i < PacketDirection::kLanes; ++i) s.blocked[i * n + p.j] = p.active[i] && occluded[i];
+    for (size_t i = 0; i < PacketDirection::kLanes; ++i)
+      if (p.active[i] && occluded[i]) s.state[i * n + p.j] = kBlocked;
   }
   void Finish(Scratch& s, size_t lane, uint32_t point) const {
-    ProjectBlocked(ctx_, &s.blocked[lane * ctx_.directions.size()],
-                   out_ + size_t(point) * MatrixStride(ctx_));
+    Project(ctx_, &s.state[lane * ctx_.directions.size()], out_ + size_t(point) * MatrixStride(ctx_));
   }
 
  private:
@@ -57,21 +71,43 @@ class MatrixKernel {
 
 }  // namespace
 
+Result<Brdf> ParseBrdf(std::string_view spec) {
+  const auto number = [&](std::string_view text, double lo, double hi) -> Result<double> {
+    double value = 0;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (error != std::errc() || end != text.data() + text.size() || !(value >= lo && value <= hi))
+      return InvalidInput("--brdf " + std::string(spec) + ": the parameter must be a number in [" +
+                          std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return value;
+  };
+  if (spec == "lambert") return Brdf{BrdfModel::kLambert, 1, 1};
+  if (spec.starts_with("phong:")) {
+    PRT_ASSIGN_OR_RETURN(const double n, number(spec.substr(6), 0, 1e6));
+    return Brdf{BrdfModel::kPhong, float(n), 1};
+  }
+  if (spec.starts_with("ggx:")) {
+    PRT_ASSIGN_OR_RETURN(const double r, number(spec.substr(4), 0, 1));
+    return Brdf{BrdfModel::kGgx, 1, float(r)};
+  }
+  return InvalidInput("--brdf " + std::string(spec) + ": expected lambert, phong:N or ggx:ROUGHNESS");
+}
+
 size_t PointMatrix(const TransferContext& ctx, const float position[3], const float normal[3], float* out,
                    SectorView sectors) {
   const DirectionSet& d = ctx.directions;
-  std::vector<uint8_t> blocked(d.size(), 0);
+  std::vector<uint8_t> state(d.size(), kBelow);
   size_t cast = 0;
-  if (ctx.options.mode == TransferMode::kShadowed)
-    for (size_t j = 0; j < d.size(); ++j) {
-      if (!(normal[0] * d.x[j] + normal[1] * d.y[j] + normal[2] * d.z[j] > 0)) continue;
-      const float dir[3] = {d.x[j], d.y[j], d.z[j]};
-      float origin[3];
-      RayOrigin(ctx, position, normal, sectors, j, origin);
-      ++cast;
-      blocked[j] = ctx.rays->Occluded(origin, dir, 0.0f);
-    }
-  ProjectBlocked(ctx, blocked.data(), out);
+  for (size_t j = 0; j < d.size(); ++j) {
+    if (!(normal[0] * d.x[j] + normal[1] * d.y[j] + normal[2] * d.z[j] > 0)) continue;
+    state[j] = kOpen;
+    if (ctx.options.mode != TransferMode::kShadowed) continue;
+    const float dir[3] = {d.x[j], d.y[j], d.z[j]};
+    float origin[3];
+    RayOrigin(ctx, position, normal, sectors, j, origin);
+    ++cast;
+    if (ctx.rays->Occluded(origin, dir, 0.0f)) state[j] = kBlocked;
+  }
+  Project(ctx, state.data(), out);
   return cast;
 }
 

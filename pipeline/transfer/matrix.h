@@ -1,15 +1,25 @@
 // The glossy transfer stage: per-vertex transfer matrices M_p, the map from the light's SH vector
 // to the SH vector of the radiance arriving at p (prts/glossy.h says how a runtime applies them):
-//   M_ij = integral Y_i(s) V'_p(s) Y_j(s) ds,  V' = visibility above the horizon, 1 below.
-// Over the shared direction set, since the identity is the integral of Y_i Y_j over the sphere,
-//   M ~= I - (4 pi / N) sum over occluded directions j above the horizon of Y(w_j) Y(w_j)^T,
-// so an unoccluded vertex gets the identity exactly and only its blocked rays carry noise. The same
-// origins (contact-robust), directions and determinism as the diffuse transfer (transfer.h); the
-// matrix depends on geometry alone, so it is one grey matrix per vertex whatever the BRDF.
+//   M_ij = integral Y_i(s) V'_p(s) Y_j(s) ds,  V' = visibility above the horizon, c_p below it,
+// with c_p the open share of the hemisphere. Why c: a runtime takes sum_i T_i k_i, the kernel k
+// band-limited (P k), while the truth is the integral of V L K over the hemisphere. For a band-limited
+// light the difference is
+//   (1 - c) * integral_open L (K - P K)  +  c * integral_blocked L (P K - K)   (over the hemisphere),
+// the kernel's truncation over the open directions weighted by the blocked share and the other way
+// round: c = 1 below the horizon makes an open vertex exact and c = 0 a closed one (a wall of a closed
+// room, which would otherwise see through itself the light behind it), and c in between weighs each
+// side's truncation by the other's share, so neither grows with the side that dominates.
+// Over the shared direction set, with A and B the sums of w Y Y^T over the open and the blocked
+// directions above the horizon (w = 4 pi / N) and the identity the integral of Y_i Y_j over the sphere,
+//   M ~= c I + (1 - c) A - c B,   c = open / (open + blocked) directions,
+// so M_00 = c, an open vertex gets the identity exactly, and an unshadowed bake only identities. The
+// same origins (contact-robust), directions and determinism as the diffuse transfer (transfer.h);
+// the matrix depends on geometry alone, so it is one grey matrix per vertex whatever the BRDF.
 #pragma once
 
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "pipeline/core/scene.h"
@@ -19,6 +29,10 @@
 #include "prts/glossy.h"
 
 namespace prt {
+
+// The BRDF `spec` names: lambert, phong:N (N in [0, 1e6]) or ggx:ROUGHNESS (in [0, 1]); fails
+// naming the spellings.
+Result<Brdf> ParseBrdf(std::string_view spec);
 
 // Floats per vertex of the packed symmetric matrices of `ctx` (prts/glossy.h's PackedIndex).
 inline size_t MatrixStride(const TransferContext& ctx) { return PackedMatrixSize(ctx.options.lmax); }

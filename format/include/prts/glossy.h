@@ -5,14 +5,13 @@
 // light's SH vector l to the SH vector of the radiance that arrives at p, T_p = M_p l (the
 // "transferred incident radiance" of Sloan, Kautz & Snyder 2002):
 //   M_ij = integral over the sphere of Y_i(s) V'_p(s) Y_j(s) ds,
-// with V' the visibility above p's horizon and 1 below it. The exit radiance towards the unit view
+// with V' the visibility above p's horizon and, below it, the open share of the hemisphere (the
+// bake's pipeline/transfer/matrix.h derives that choice). The exit radiance towards the unit view
 // direction v (from the surface to the eye) is
 //   L_p(v) = integral T_p(s) K_v(s) ds = sum_i T_p,i k_i(n, v),
 // where K_v(s) = f(v, s) max(0, n.s) is the BRDF's kernel and k its SH coefficients in the world
-// frame. Since a band-limited light has no energy above lmax, sum_i T_i k_i is exact for an
-// unoccluded vertex (M = I) whatever the kernel's own bands; where p is occluded, the error is the
-// kernel's part above lmax over the blocked directions only. Setting V' = 0 below the horizon
-// instead would add the kernel's truncation over the whole lower hemisphere.
+// frame. For a band-limited light this is exact at an open vertex (M = I) and at a closed one,
+// whatever the kernel's own bands.
 //
 // The kernel is F0 * scale + bias per colour channel (Schlick's Fresnel is linear in F0), and
 // - Lambert: scale = the clamped cosine over pi, zonal about n, bias = 0;

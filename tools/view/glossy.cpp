@@ -1,0 +1,203 @@
+#include "tools/view/glossy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "pipeline/transfer/matrix.h"
+#include "prts/sh.h"
+
+namespace prt {
+namespace {
+
+// The camera both renders and shaders use: the one asked for, or the automatic one.
+RenderOptions WithCamera(const Scene& scene, RenderOptions options, const ViewLight& light) {
+  if (!options.camera) options.camera = AutoCamera(scene, 40, float(options.width) / float(options.height));
+  options.background_rotation = light.rotation;
+  return options;
+}
+
+// The specular exit radiance of three channels of transferred radiance `t` (channel-major) at a
+// point with normal n seen from `eye`.
+std::array<float, 3> Specular(const GlossySurface& surface, const GgxTable* ggx, int lmax, const float* t,
+                              const float normal[3], const std::array<float, 3>& point,
+                              const std::array<float, 3>& eye) {
+  float view[3] = {eye[0] - point[0], eye[1] - point[1], eye[2] - point[2]};
+  const float length = std::sqrt(view[0] * view[0] + view[1] * view[1] + view[2] * view[2]);
+  for (float& c : view) c /= std::max(length, 1e-20f);
+  float scale[ShCoeffCount(kMaxLmax)], bias[ShCoeffCount(kMaxLmax)];
+  BrdfKernel(surface.brdf, ggx, lmax, normal, view, scale, bias);
+  const int k = ShCoeffCount(lmax);
+  std::array<float, 3> out{};
+  for (int c = 0; c < 3; ++c) {
+    double sum = 0;
+    for (int i = 0; i < k; ++i) sum += double(t[c * k + i]) * (surface.f0[size_t(c)] * scale[i] + bias[i]);
+    out[size_t(c)] = float(sum);
+  }
+  return out;
+}
+
+// The surface point's interpolated normal and albedo.
+void Interpolated(const Scene& scene, const Hit& hit, float normal[3], float albedo[3]) {
+  const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+  const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+  for (int a = 0; a < 3; ++a) normal[a] = albedo[a] = 0;
+  for (int corner = 0; corner < 3; ++corner)
+    for (int a = 0; a < 3; ++a) {
+      normal[a] += b[corner] * scene.normals[3 * size_t(tri[corner]) + size_t(a)];
+      albedo[a] += b[corner] * scene.albedo[3 * size_t(tri[corner]) + size_t(a)];
+    }
+  const float length = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  for (int a = 0; a < 3; ++a) normal[a] /= std::max(length, 1e-20f);
+}
+
+std::unique_ptr<GgxTable> TableFor(const GlossySurface& surface, int lmax) {
+  return surface.brdf.model == BrdfModel::kGgx ? std::make_unique<GgxTable>(lmax) : nullptr;
+}
+
+}  // namespace
+
+Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
+                               const std::vector<float>& matrices, const RayScene& rays,
+                               const ViewLight& light, const GlossySurface& surface,
+                               const RenderOptions& options) {
+  const int lmax = transfer.lmax, k = ShCoeffCount(lmax);
+  const size_t stride = PackedMatrixSize(lmax), vertices = scene.vertex_count();
+  const std::unique_ptr<GgxTable> ggx = TableFor(surface, lmax);
+  // The per-light work: each vertex's transferred radiance and diffuse exit radiance.
+  std::vector<float> transferred(vertices * 3 * size_t(k));
+  const std::vector<float> diffuse = VertexRadiance(transfer, light.light);
+  for (size_t v = 0; v < vertices; ++v)
+    for (int c = 0; c < 3; ++c)
+      ApplyPackedMatrix(&matrices[v * stride], &light.light.coeffs[size_t(c * k)], lmax,
+                        &transferred[(v * 3 + size_t(c)) * size_t(k)]);
+  const RenderOptions o = WithCamera(scene, options, light);
+  const std::array<float, 3> eye = o.camera->eye;
+  const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
+    const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+    const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+    float normal[3] = {0, 0, 0}, t[3 * ShCoeffCount(kMaxLmax)] = {};
+    std::array<float, 3> rgb{};
+    for (int corner = 0; corner < 3; ++corner) {
+      const size_t v = tri[corner];
+      for (int a = 0; a < 3; ++a) {
+        normal[a] += b[corner] * scene.normals[3 * v + size_t(a)];
+        rgb[size_t(a)] += b[corner] * diffuse[3 * v + size_t(a)];
+      }
+      for (int i = 0; i < 3 * k; ++i) t[i] += b[corner] * transferred[v * 3 * size_t(k) + size_t(i)];
+    }
+    const std::array<float, 3> specular = Specular(surface, ggx.get(), lmax, t, normal, point, eye);
+    for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
+    return rgb;
+  };
+  return RenderSurface(scene, rays, shade, &light.env, o);
+}
+
+Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
+                            const ViewLight& light, const GlossySurface& surface,
+                            const RenderOptions& options, const ProgressFn& progress) {
+  const int lmax = ctx.options.lmax, k = ShCoeffCount(lmax);
+  const std::unique_ptr<GgxTable> ggx = TableFor(surface, lmax);
+  const RenderOptions o = WithCamera(scene, options, light);
+  const std::array<float, 3> eye = o.camera->eye;
+  const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
+    thread_local std::vector<float> weights, diffuse, matrix;
+    weights.resize(ctx.directions.size());
+    diffuse.resize(ctx.stride());
+    matrix.resize(MatrixStride(ctx));
+    float normal[3], albedo[3];
+    Interpolated(scene, hit, normal, albedo);
+    PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
+    PointMatrix(ctx, point.data(), normal, matrix.data());
+    float t[3 * ShCoeffCount(kMaxLmax)];
+    for (int c = 0; c < 3; ++c)
+      ApplyPackedMatrix(matrix.data(), &light.light.coeffs[size_t(c * k)], lmax, &t[c * k]);
+    std::array<float, 3> rgb = ExitRadiance(light.light, diffuse.data(), ctx.channels);
+    const std::array<float, 3> specular = Specular(surface, ggx.get(), lmax, t, normal, point, eye);
+    for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
+    return rgb;
+  };
+  return RenderSurface(scene, rays, shade, &light.env, o, progress);
+}
+
+Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
+                        const ViewLight& light, const GlossySurface& surface, int lobe_samples,
+                        const RenderOptions& options, const ProgressFn& progress) {
+  const int lmax = ctx.options.lmax, k = ShCoeffCount(lmax);
+  const int strata = std::max(1, int(std::lround(std::sqrt(lobe_samples / 2.0))));
+  const RenderOptions o = WithCamera(scene, options, light);
+  const std::array<float, 3> eye = o.camera->eye;
+  const Brdf& brdf = surface.brdf;
+  const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
+    thread_local std::vector<float> weights, diffuse;
+    thread_local std::vector<double> basis;
+    weights.resize(ctx.directions.size());
+    diffuse.resize(ctx.stride());
+    basis.resize(size_t(k));
+    float normal[3], albedo[3];
+    Interpolated(scene, hit, normal, albedo);
+    PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
+    std::array<float, 3> rgb = ExitRadiance(light.light, diffuse.data(), ctx.channels);
+    double v[3] = {eye[0] - point[0], eye[1] - point[1], eye[2] - point[2]};
+    const double vl = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    for (double& c : v) c /= vl;
+    const double n[3] = {normal[0], normal[1], normal[2]},
+                 nv = std::max(1e-6, n[0] * v[0] + n[1] * v[1] + n[2] * v[2]);
+    // The lobe's own frame: z its axis (GGX: the normal, for half vectors; Phong: the mirror direction).
+    double axis[3] = {n[0], n[1], n[2]};
+    if (brdf.model == BrdfModel::kPhong)
+      for (int a = 0; a < 3; ++a) axis[a] = 2 * nv * n[a] - v[a];
+    double x[3] = {std::abs(axis[0]) < 0.9 ? 1.0 : 0.0, std::abs(axis[0]) < 0.9 ? 0.0 : 1.0, 0};
+    const double d = x[0] * axis[0] + x[1] * axis[1];
+    for (int a = 0; a < 3; ++a) x[a] -= d * axis[a];
+    const double xl = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    for (double& c : x) c /= xl;
+    const double y[3] = {axis[1] * x[2] - axis[2] * x[1], axis[2] * x[0] - axis[0] * x[2],
+                         axis[0] * x[1] - axis[1] * x[0]};
+    const double alpha = std::max(1e-3, double(brdf.roughness) * brdf.roughness), alpha2 = alpha * alpha;
+    float origin[3];
+    for (int a = 0; a < 3; ++a) origin[a] = point[size_t(a)] + ctx.ray_offset * normal[a];
+    double specular[3] = {0, 0, 0};
+    const int count = 2 * strata * strata;
+    for (int iu = 0; iu < strata; ++iu)
+      for (int iw = 0; iw < 2 * strata; ++iw) {
+        const double u = (iu + 0.5) / strata, phi = 2 * std::numbers::pi * (iw + 0.5) / (2 * strata);
+        // The sample's cosine from the lobe's axis, and what it weighs with its density cancelled.
+        const double c = brdf.model == BrdfModel::kPhong ? std::pow(u, 1 / (double(brdf.exponent) + 1))
+                                                         : 1 / std::sqrt(1 + alpha2 * u / (1 - u));
+        const double sn = std::sqrt(std::max(0.0, 1 - c * c));
+        double w[3], s[3];
+        for (int a = 0; a < 3; ++a)
+          w[a] = sn * std::cos(phi) * x[a] + sn * std::sin(phi) * y[a] + c * axis[a];
+        double fresnel_scale = 1, fresnel_bias = 0, weight = 1;
+        if (brdf.model == BrdfModel::kPhong) {
+          for (int a = 0; a < 3; ++a) s[a] = w[a];
+        } else {  // w is the half vector
+          const double vh = v[0] * w[0] + v[1] * w[1] + v[2] * w[2];
+          if (vh <= 0) continue;
+          for (int a = 0; a < 3; ++a) s[a] = 2 * vh * w[a] - v[a];
+          const double nl = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
+          if (nl <= 0) continue;
+          const double gv = nl * std::sqrt(nv * nv * (1 - alpha2) + alpha2),
+                       gl = nv * std::sqrt(nl * nl * (1 - alpha2) + alpha2);
+          weight = 4 * (0.5 / (gv + gl)) * nl * vh / c;
+          fresnel_bias = std::pow(1 - vh, 5);
+          fresnel_scale = 1 - fresnel_bias;
+        }
+        if (n[0] * s[0] + n[1] * s[1] + n[2] * s[2] <= 0) continue;
+        const float dir[3] = {float(s[0]), float(s[1]), float(s[2])};
+        if (ctx.rays->Occluded(origin, dir, 0.0f)) continue;
+        EvalSh(lmax, s[0], s[1], s[2], basis.data());
+        for (int ch = 0; ch < 3; ++ch) {
+          double radiance = 0;
+          for (int i = 0; i < k; ++i) radiance += light.light.coeffs[size_t(ch * k + i)] * basis[size_t(i)];
+          specular[ch] += weight * (surface.f0[size_t(ch)] * fresnel_scale + fresnel_bias) * radiance / count;
+        }
+      }
+    for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + float(specular[a]));
+    return rgb;
+  };
+  return RenderSurface(scene, rays, shade, &light.env, o, progress);
+}
+
+}  // namespace prt

@@ -1,0 +1,45 @@
+// Pictures of a glossy bake (pipeline/transfer/matrix.h, prts/glossy.h): what a runtime shows, with
+// the transferred radiance interpolated across triangles and the BRDF evaluated per pixel at its own
+// view, and the per-pixel reference that traces the matrix at every hit point.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "pipeline/transfer/context.h"
+#include "prts/glossy.h"
+#include "tools/view/views.h"
+
+namespace prt {
+
+// One specular BRDF over the whole surface, on top of the diffuse transfer (which carries the
+// surface's albedo): exit = l.t + sum_c (M l_c) . (f0_c scale + bias).
+struct GlossySurface {
+  Brdf brdf;
+  std::array<float, 3> f0 = {0.04f, 0.04f, 0.04f};  // GGX: Fresnel at normal incidence; Phong: its colour
+};
+
+// What a runtime shows: per vertex, once per light, T_c = M l_c; per pixel, T, the normal and the
+// diffuse radiance interpolated from the corners, and the kernel at the pixel's view direction.
+Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
+                               const std::vector<float>& matrices, const RayScene& rays,
+                               const ViewLight& light, const GlossySurface& surface,
+                               const RenderOptions& options);
+
+// The reference: at every sample's hit point, the diffuse transfer and the matrix traced with
+// `ctx` (the bake's directions and offset), the kernel at that point's view.
+Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
+                            const ViewLight& light, const GlossySurface& surface,
+                            const RenderOptions& options, const ProgressFn& progress = {});
+
+// The truth the two above approximate: at every sample's hit point, the diffuse transfer traced as
+// RenderReference does, plus the specular integral of L(s) V(s) f(v, s) max(0, n.s) over s itself,
+// with no SH band limit on V or the BRDF: `lobe_samples` directions drawn from the lobe (GGX: its
+// half vectors; Phong: the lobe about the mirror direction, clipped at the horizon) on a stratified
+// grid, each tested for occlusion. The light is the SH light, so this measures the transfer's
+// representation and interpolation, not the light's projection.
+Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
+                        const ViewLight& light, const GlossySurface& surface, int lobe_samples,
+                        const RenderOptions& options, const ProgressFn& progress = {});
+
+}  // namespace prt
