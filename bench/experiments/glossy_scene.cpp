@@ -12,6 +12,7 @@
 #include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
+#include "pipeline/compress/cpca.h"
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/transfer/matrix.h"
 #include "tools/view/glossy.h"
@@ -55,6 +56,11 @@ int main(int argc, char** argv) {
   app.add_option("--size", width, "picture width (height 3/4 of it)");
   app.add_option("--yaw", yaw, "the second view's turn about the target, degrees");
   app.add_option("--lobe-samples", lobe_samples, "the truth's directions per pixel, drawn from the lobe");
+  std::vector<int> cpca_basis, cpca_clusters;
+  app.add_option("--cpca-basis", cpca_basis, "with --cpca-clusters: compress the matrices with each K ...")
+      ->delimiter(',');
+  app.add_option("--cpca-clusters", cpca_clusters, "... and each cluster count, and report each one's error")
+      ->delimiter(',');
   app.add_option("-o,--output", output, "figure PNG")->required();
   CLI11_PARSE(app, argc, argv);
   height = width * 3 / 4;
@@ -116,6 +122,36 @@ int main(int argc, char** argv) {
                     WithCaption(ToCanvas(reference, exposure),
                                 {"MATRIX PER PIXEL", "VS TRUTH " + Percent(representation.rmse)}),
                     WithCaption(ToCanvas(truth, exposure), {"TRUTH", brdf_spec})}));
+  }
+  // Clustered PCA of the matrices: each setting's matrix error, the first view's picture against the
+  // truth, and what a vertex costs stored with 16-bit weights and cluster ids (and the clusters'
+  // float means and bases shared out), against 16-bit raw matrices.
+  if (!cpca_basis.empty() && !cpca_clusters.empty()) {
+    RenderOptions r;
+    r.width = width;
+    r.height = height;
+    r.camera = base;
+    const Image truth =
+        RenderGlossyTruth(bake->scene, bake->context, *bake->rays, light, surface, lobe_samples, r);
+    const size_t d = MatrixStride(bake->context), n = bake->scene.vertex_count();
+    report["raw_bytes_per_vertex"] = 2 * d;
+    for (const int clusters : cpca_clusters)
+      for (const int k : cpca_basis) {
+        Stopwatch timer;
+        const Cpca cpca = CompressCpca(matrices, d, {.clusters = clusters, .basis = k});
+        const double seconds = timer.Seconds();
+        std::vector<float> decoded(matrices.size());
+        for (size_t v = 0; v < n; ++v) cpca.Reconstruct(v, &decoded[v * d]);
+        const Image shown =
+            RenderGlossyInterpolated(bake->scene, bake->transfer, decoded, *bake->rays, light, surface, r);
+        const double shared = double(cpca.clusters) * (cpca.basis + 1) * double(d) * 4 / double(n);
+        report["cpca"].push_back({{"clusters", cpca.clusters},
+                                  {"basis", cpca.basis},
+                                  {"matrix_relative_rms", MeasureCpca(cpca, matrices).relative()},
+                                  {"picture_vs_truth_rmse", CompareToReference(shown, truth).rmse},
+                                  {"bytes_per_vertex", 2.0 * cpca.basis + 2 + shared},
+                                  {"seconds", seconds}});
+      }
   }
   const Canvas figure = Stacked(rows);
   if (const Status s = WritePng(output, figure.width, figure.height, figure.rgb); !s.ok()) {

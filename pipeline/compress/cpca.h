@@ -1,0 +1,46 @@
+// Clustered principal component analysis (Sloan, Hall, Hart & Snyder 2003) of per-vertex vectors,
+// the glossy transfer matrices above all: each vertex p belongs to one cluster c and is stored as
+// x_p ~= mean_c + sum_k w_pk basis_ck, K weights and a cluster id instead of the whole vector. A
+// runtime then applies a light to the cluster's K + 1 vectors once per light change and each vertex
+// takes K multiply-adds of the results: for matrices, M_p l = mean_c l + sum_k w_pk (basis_ck l).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace prt {
+
+struct CpcaOptions {
+  int clusters = 16;    // at most the point count
+  int basis = 8;        // K, at most the dimension
+  int iterations = 12;  // of reassignment and refitting after the initial clustering
+};
+
+// The compressed form: clusters x dimension means, clusters x K x dimension orthonormal bases,
+// and per point its cluster and K weights.
+struct Cpca {
+  size_t dimension = 0;
+  int clusters = 0, basis = 0;
+  std::vector<float> means, bases, weights;
+  std::vector<uint32_t> cluster;
+  size_t size() const { return cluster.size(); }
+  // Point p's reconstruction into out[dimension].
+  void Reconstruct(size_t p, float* out) const;
+};
+
+// Compresses `points` (point-major, `dimension` floats each, at least one point) with `options`
+// (clusters and basis clamped to what the data allows). Deterministic: the same bits for any thread
+// count. Each iteration assigns every point to the cluster whose mean and basis reconstruct it best,
+// then refits each cluster's mean and its K leading principal directions.
+Cpca CompressCpca(std::span<const float> points, size_t dimension, const CpcaOptions& options);
+
+// The RMS over points of |x_p - reconstruction_p|, and the RMS of |x_p| for scale.
+struct CpcaError {
+  double rms = 0, scale = 0;
+  double relative() const { return scale > 0 ? rms / scale : 0.0; }
+};
+CpcaError MeasureCpca(const Cpca& cpca, std::span<const float> points);
+
+}  // namespace prt

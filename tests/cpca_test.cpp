@@ -1,0 +1,93 @@
+// Clustered PCA (pipeline/compress/cpca.h) on data whose structure is known, and on a bake's
+// transfer matrices.
+#include "pipeline/compress/cpca.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "io/mesh_io.h"
+#include "pipeline/transfer/matrix.h"
+
+namespace prt {
+namespace {
+
+// n points in `dimension` around `centre` along `axes` orthonormal directions (of the first axes
+// of the space, turned by a fixed rotation-free permutation) with standard deviations `sigma`.
+std::vector<float> Subspace(size_t n, size_t dimension, float centre, const std::vector<double>& sigma,
+                            size_t first_axis, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  std::vector<float> points(n * dimension, 0.0f);
+  for (size_t p = 0; p < n; ++p) {
+    for (size_t i = 0; i < dimension; ++i) points[p * dimension + i] = centre;
+    for (size_t k = 0; k < sigma.size(); ++k)
+      points[p * dimension + (first_axis + k) % dimension] += float(sigma[k] * g(rng));
+  }
+  return points;
+}
+
+// One cluster of rank 3 (deviations 3, 2, 1): K = 3 reconstructs it exactly, K = 1 leaves the two
+// smaller directions, whose variances (4 + 1) are the mean squared residual.
+TEST(Cpca, OneClusterLeavesExactlyTheDiscardedVariance) {
+  const std::vector<float> points = Subspace(20000, 12, 0.5f, {3, 2, 1}, 4, 1);
+  const Cpca full = CompressCpca(points, 12, {.clusters = 1, .basis = 3});
+  EXPECT_LT(MeasureCpca(full, points).rms, 1e-4);
+  const Cpca one = CompressCpca(points, 12, {.clusters = 1, .basis = 1});
+  EXPECT_NEAR(std::pow(MeasureCpca(one, points).rms, 2), 5.0, 0.15);
+  const Cpca none = CompressCpca(points, 12, {.clusters = 1, .basis = 0});
+  EXPECT_NEAR(std::pow(MeasureCpca(none, points).rms, 2), 14.0, 0.4);
+}
+
+// Two far-apart clusters, each of rank 1 along a different axis: two clusters of one basis vector
+// each find them and reconstruct every point; one cluster with one vector cannot.
+TEST(Cpca, SeparatedClustersAreFoundAndReconstructed) {
+  std::vector<float> points = Subspace(3000, 8, 0, {1}, 0, 2);
+  const std::vector<float> other = Subspace(2000, 8, 50, {2}, 5, 3);
+  points.insert(points.end(), other.begin(), other.end());
+  const Cpca two = CompressCpca(points, 8, {.clusters = 2, .basis = 1});
+  EXPECT_LT(MeasureCpca(two, points).rms, 1e-3);
+  for (size_t p = 1; p < 3000; ++p) ASSERT_EQ(two.cluster[p], two.cluster[0]);
+  for (size_t p = 3001; p < 5000; ++p) ASSERT_EQ(two.cluster[p], two.cluster[3000]);
+  EXPECT_NE(two.cluster[0], two.cluster[3000]);
+  const Cpca one = CompressCpca(points, 8, {.clusters = 1, .basis = 1});
+  EXPECT_GT(MeasureCpca(one, points).rms, 0.5);
+}
+
+// A bake's matrices: the error falls as K grows and as clusters are added, and the result is the
+// same bits on one thread as on all.
+TEST(Cpca, TransferMatricesCompressDeterministicallyAndBetterWithMoreTerms) {
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  auto rays = RayScene::Build(scene->positions, scene->triangles);
+  ASSERT_TRUE(rays.ok());
+  TransferOptions o;
+  o.rays = 256;
+  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  std::vector<float> matrices;
+  ComputeMatrices(ctx, scene.value(), 0, matrices);
+  const size_t d = MatrixStride(ctx);
+  double last = 1e30;
+  for (const int k : {0, 1, 2, 4, 8}) {
+    const double e = MeasureCpca(CompressCpca(matrices, d, {.clusters = 4, .basis = k}), matrices).relative();
+    EXPECT_LT(e, last) << "K " << k;
+    last = e;
+  }
+  EXPECT_LT(last, 0.03);
+  const double few = MeasureCpca(CompressCpca(matrices, d, {.clusters = 1, .basis = 2}), matrices).rms,
+               more = MeasureCpca(CompressCpca(matrices, d, {.clusters = 8, .basis = 2}), matrices).rms;
+  EXPECT_LT(more, few);
+  const Cpca all = CompressCpca(matrices, d, {.clusters = 6, .basis = 3});
+  Cpca single;
+  tbb::task_arena(1).execute([&] { single = CompressCpca(matrices, d, {.clusters = 6, .basis = 3}); });
+  EXPECT_EQ(all.cluster, single.cluster);
+  EXPECT_EQ(all.weights, single.weights);
+  EXPECT_EQ(all.bases, single.bases);
+  EXPECT_EQ(all.means, single.means);
+}
+
+}  // namespace
+}  // namespace prt
