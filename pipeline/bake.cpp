@@ -12,6 +12,7 @@
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
+#include "pipeline/transfer/matrix.h"
 
 namespace prt {
 namespace {
@@ -165,8 +166,13 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   // a BVH over the refined mesh (counted in the 100 bytes per output vertex).
   const double bounce =
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
+  // The matrices are traced last, but counted on top: they outlive everything else in the result.
+  const double matrices = options.glossy_matrices ? 4.0 * double(PackedMatrixSize(options.transfer.lmax)) *
+                                                        (double(scene.vertex_count()) + added)
+                                                  : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
-         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce;
+         (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
+         matrices;
 }
 
 double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
@@ -385,6 +391,15 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   }
   result.timeline = std::move(state).timeline();
   result.seconds = std::move(state).seconds();
+  if (options.glossy_matrices) {
+    // After the graph: the occluders are left out by now, and the matrices of the rest are traced
+    // against the surface that holds them (context.rays).
+    const Stopwatch clock;
+    const StageCall matrix_call{
+        .distribution = options.distribution, .progress = progress, .label = "matrices"};
+    result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
+    result.seconds["matrices"] = clock.Seconds();
+  }
   return result;
 }
 

@@ -74,6 +74,9 @@ struct BakeOptions {
   // interpolation error alone. Else an independent set of this many rays (another rotation), so it
   // sees the error against the converged transfer as well (ErrorStats::error_rms).
   int measure_rays = 0;
+  // Trace every final vertex's glossy transfer matrix (transfer/matrix.h) into BakeResult::matrices,
+  // once the mesh and its transfer are final: grey, packed, over the same directions and origins.
+  bool glossy_matrices = false;
   CompressOptions compress;
   // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
   // compress node (distributed: this process encodes its share and another one writes).
@@ -113,6 +116,9 @@ struct BakeResult {
   TransferContext context;  // what traced the transfer (direction set, offset; surface_rays)
   size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
   size_t initial_vertices = 0, initial_triangles = 0;
+  // With BakeOptions::glossy_matrices: MatrixStride floats per vertex of `scene`, and their rays.
+  std::vector<float> matrices;
+  size_t matrix_rays = 0;
   RefineStats refine;
   LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
   BounceStats bounce;                     // with BakeOptions::bounces

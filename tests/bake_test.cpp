@@ -17,6 +17,7 @@
 #include "pipeline/light.h"
 #include "pipeline/measure.h"
 #include "pipeline/target.h"
+#include "pipeline/transfer/matrix.h"
 #include "prts/reader.h"
 #include "tests/fixtures.h"
 
@@ -458,6 +459,32 @@ TEST(Bake, FinalRaysCanBeSkipped) {
   ASSERT_TRUE(bake.ok()) << bake.status().message();
   EXPECT_EQ(bake->rays, nullptr);
   for (const StageSpan& s : bake->timeline) EXPECT_NE(s.stage, "final_bvh");
+}
+
+// A bake with glossy matrices holds one per final vertex, the same bits on one thread as on all;
+// an open vertex's is the identity (the box's top), and the memory estimate counts them.
+TEST(Bake, GlossyMatricesCoverTheFinalMeshAndDoNotDependOnThreads) {
+  BakeOptions o = RefinedOptions(1200);
+  o.glossy_matrices = true;
+  auto all = BakeBox(o);
+  ASSERT_TRUE(all.ok()) << all.status().message();
+  const size_t stride = MatrixStride(all->context);
+  ASSERT_EQ(all->matrices.size(), all->scene.vertex_count() * stride);
+  EXPECT_GT(all->matrix_rays, 0u);
+  Result<BakeResult> one = InvalidInput("not run");
+  tbb::task_arena(1).execute([&] { one = BakeBox(o); });
+  ASSERT_TRUE(one.ok());
+  EXPECT_EQ(one->matrices, all->matrices);
+  size_t open = 0;
+  for (size_t v = 0; v < all->scene.vertex_count(); ++v) open += all->matrices[v * stride] == 1.0f;
+  EXPECT_GT(open, 0u);
+  EXPECT_LT(open, all->scene.vertex_count());
+  Result<Scene> scene = LoadScene("builtin:box-on-plane");
+  ASSERT_TRUE(scene.ok());
+  BakeOptions diffuse = o;
+  diffuse.glossy_matrices = false;
+  EXPECT_GT(EstimatedPeakBytes(scene.value(), o),
+            EstimatedPeakBytes(scene.value(), diffuse) + 4.0 * double(stride) * 600);
 }
 
 }  // namespace
