@@ -10,6 +10,7 @@
 #include "io/prts_scene.h"
 #include "tests/fixtures.h"
 #include "tests/prts_repair.h"
+#include "tools/view/glossy.h"
 #include "tools/view/views.h"
 
 namespace prt {
@@ -297,6 +298,38 @@ TEST(View, DensityIsVerticesPerArea) {
   const std::vector<float> d = VertexDensity(s);
   EXPECT_FLOAT_EQ(d[0], 3.0f);  // vertex 0 touches both triangles: area 1
   EXPECT_FLOAT_EQ(d[3], 6.0f);  // vertex 1 touches one: area 1/2
+}
+
+// A lone convex sphere has nothing to block: its matrices are the identity, so the matrix traced per
+// pixel shows exactly the BRDF applied to the light, and the truth, which integrates the lobe with its
+// own samples and occlusion rays and no band limit, agrees within the GGX table's and its own
+// sampling's accuracy; interpolating the (identical) matrices changes only the normals. A sphere
+// under a slab would not pass: this checks the three pictures' plumbing, views and frames.
+TEST(View, GlossyPicturesOfAnOpenSphereAgreeWithTheTruth) {
+  BakeOptions o = DefaultBakeOptions(256);
+  o.glossy_matrices = true;
+  auto bake = testing::LoadAndBake("builtin:sphere", o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const ViewLight light = MakeViewLight(ProceduralSky(), 3, 40, 20);
+  RenderOptions ro = Small();
+  for (const Brdf& brdf : {Brdf{BrdfModel::kGgx, 1, 0.5f}, Brdf{BrdfModel::kPhong, 12, 1}}) {
+    const GlossySurface surface{brdf, {0.6f, 0.6f, 0.6f}};
+    const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices, *bake->rays,
+                                                 light, surface, ro);
+    const Image reference =
+        RenderGlossyReference(bake->scene, bake->context, *bake->rays, light, surface, ro);
+    const Image truth = RenderGlossyTruth(bake->scene, bake->context, *bake->rays, light, surface, 2048, ro);
+    const ErrorSummary representation = CompareToReference(reference, truth),
+                       interpolation = CompareToReference(shown, reference);
+    EXPECT_GT(representation.pixels, truth.hit.size() / 8);
+    EXPECT_LT(representation.rmse, brdf.model == BrdfModel::kGgx ? 0.005 : 0.012) << int(brdf.model);
+    EXPECT_LT(interpolation.rmse, 0.005) << int(brdf.model);
+    // The highlight is really there: the specular picture is brighter than the diffuse one.
+    const Image diffuse = RenderInterpolated(bake->scene, bake->transfer, *bake->rays, light, ro);
+    double specular = 0;
+    for (size_t i = 0; i < truth.rgb.size(); ++i) specular += truth.rgb[i] - diffuse.rgb[i];
+    EXPECT_GT(specular / double(truth.rgb.size()), 0.01) << int(brdf.model);
+  }
 }
 
 }  // namespace
