@@ -11,6 +11,7 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/transfer/matrix.h"
+#include "tests/fixtures.h"
 
 namespace prt {
 namespace {
@@ -60,16 +61,11 @@ TEST(Cpca, SeparatedClustersAreFoundAndReconstructed) {
 // A bake's matrices: the error falls as K grows and as clusters are added, and the result is the
 // same bits on one thread as on all.
 TEST(Cpca, TransferMatricesCompressDeterministicallyAndBetterWithMoreTerms) {
-  Result<Scene> scene = LoadScene("builtin:box-on-plane");
-  ASSERT_TRUE(scene.ok());
-  auto rays = RayScene::Build(scene->positions, scene->triangles);
-  ASSERT_TRUE(rays.ok());
-  TransferOptions o;
-  o.rays = 256;
-  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
   std::vector<float> matrices;
-  ComputeMatrices(ctx, scene.value(), 0, matrices);
-  const size_t d = MatrixStride(ctx);
+  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, matrices);
+  const size_t d = MatrixStride(traced.value()->ctx);
   double last = 1e30;
   for (const int k : {0, 1, 2, 4, 8}) {
     const double e = MeasureCpca(CompressCpca(matrices, d, {.clusters = 4, .basis = k}), matrices).relative();

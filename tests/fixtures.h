@@ -3,6 +3,7 @@
 // error.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,6 +18,28 @@ namespace prt::testing {
 inline Result<BakeResult> LoadAndBake(const std::string& source, const BakeOptions& options) {
   PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
   return RunBake(std::move(scene), options);
+}
+
+// A scene with its ray structure and a transfer context (LoadTraced: `rays` rays per vertex, the rest
+// of the options at their defaults), for tests that trace points themselves. Held by pointer: the context
+// points at the ray structure.
+struct TracedScene {
+  Scene scene;
+  std::unique_ptr<RayScene> rays;
+  TransferContext ctx;
+};
+inline Result<std::unique_ptr<TracedScene>> Traced(Scene scene, const TransferOptions& options) {
+  auto traced = std::make_unique<TracedScene>();
+  traced->scene = std::move(scene);
+  PRT_ASSIGN_OR_RETURN(traced->rays, RayScene::Build(traced->scene.positions, traced->scene.triangles));
+  traced->ctx = MakeTransferContext(options, traced->scene, traced->rays.get());
+  return traced;
+}
+inline Result<std::unique_ptr<TracedScene>> LoadTraced(const std::string& source, int rays) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
+  TransferOptions o;
+  o.rays = rays;
+  return Traced(std::move(scene), o);
 }
 
 }  // namespace prt::testing

@@ -18,6 +18,7 @@
 #include "pipeline/measure.h"
 #include "pipeline/transfer/matrix.h"
 #include "prts/sh.h"
+#include "tests/fixtures.h"
 
 namespace prt {
 namespace {
@@ -102,6 +103,15 @@ Result<Scene> SlabOverGround(float w, float h) {
   return BuildScene(m, "test", {}, nullptr);
 }
 
+// SlabOverGround(w, h) traced at lmax 2 with 16,384 rays per vertex.
+Result<std::unique_ptr<testing::TracedScene>> TracedSlab(float w, float h) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, SlabOverGround(w, h));
+  TransferOptions o;
+  o.lmax = 2;
+  o.rays = 1 << 14;
+  return testing::Traced(std::move(scene), o);
+}
+
 // Calls f(dx, dy, dz, solid_angle, blocked) over a fine grid of the upper hemisphere about +y, with
 // `blocked` whether the direction from the origin meets the bottom of SlabOverGround(w, h):
 // occlusion found analytically, no Embree, no direction set.
@@ -124,14 +134,9 @@ void ForEachDirectionUnderTheSlab(float w, float h, F&& f) {
 // A point at the origin (normal +y) under the slab, against the brute-force visibility integral.
 TEST(Transfer, PointUnderABoxMatchesABruteForceVisibilityIntegral) {
   const float w = 0.5f, h = 0.4f;
-  Result<Scene> scene = SlabOverGround(w, h);
-  ASSERT_TRUE(scene.ok()) << scene.status().message();
-  TransferOptions o;
-  o.lmax = 2;
-  o.rays = 1 << 14;
-  Result<std::unique_ptr<RayScene>> rays = RayScene::Build(scene->positions, scene->triangles);
-  ASSERT_TRUE(rays.ok());
-  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays->get());
+  auto slab = TracedSlab(w, h);
+  ASSERT_TRUE(slab.ok()) << slab.status().message();
+  const TransferContext& ctx = slab.value()->ctx;
   const float p[3] = {0, 0, 0}, n[3] = {0, 1, 0}, albedo[3] = {float(kPi), float(kPi), float(kPi)};
   std::vector<float> weights(ctx.directions.size()), open(9), covered(9);
   PointTransfer(ctx, p, n, albedo, covered.data(), weights);
@@ -571,14 +576,9 @@ TEST(Transfer, HalvesPredictTheDistanceFromTheConvergedTransfer) {
 // analytically; the slab's top sees nothing and gets the identity exactly, as an unshadowed bake does.
 TEST(Matrix, PointUnderABoxMatchesTheOpenAndBlockedIntegrals) {
   const float w = 0.5f, h = 0.4f;
-  Result<Scene> scene = SlabOverGround(w, h);
-  ASSERT_TRUE(scene.ok()) << scene.status().message();
-  TransferOptions o;
-  o.lmax = 2;
-  o.rays = 1 << 14;
-  auto rays = RayScene::Build(scene->positions, scene->triangles);
-  ASSERT_TRUE(rays.ok());
-  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays->get());
+  auto slab = TracedSlab(w, h);
+  ASSERT_TRUE(slab.ok()) << slab.status().message();
+  const TransferContext& ctx = slab.value()->ctx;
   const float p[3] = {0, 0, 0}, n[3] = {0, 1, 0}, on_top[3] = {0, h + 0.1f, 0};
   std::vector<float> covered(MatrixStride(ctx)), open(MatrixStride(ctx)), unshadowed(MatrixStride(ctx));
   PointMatrix(ctx, p, n, covered.data());
@@ -611,23 +611,20 @@ TEST(Matrix, PointUnderABoxMatchesTheOpenAndBlockedIntegrals) {
 // the blocked rays' cosine-weighted sum is B's band-1 rows, so
 // t_k = u_k - (1 / pi) (4 pi / 3) sum_m Y_1m(n) B_{1m,k}, u the unoccluded transfer.
 TEST(Matrix, AgreesWithTheDiffuseTransferOnTheSameRays) {
-  Result<Scene> scene = LoadScene("builtin:box-on-plane");
-  ASSERT_TRUE(scene.ok());
-  auto rays = RayScene::Build(scene->positions, scene->triangles);
-  ASSERT_TRUE(rays.ok());
-  TransferOptions o;
-  o.rays = 512;
-  TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 512);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  const Scene& mesh = traced.value()->scene;
+  TransferContext& ctx = traced.value()->ctx;
   ctx.receiver_albedo = false;
   Transfer transfer;
-  ComputeTransfer(ctx, scene.value(), 0, transfer);
+  ComputeTransfer(ctx, mesh, 0, transfer);
   std::vector<float> matrices;
-  ComputeMatrices(ctx, scene.value(), 0, matrices);
+  ComputeMatrices(ctx, mesh, 0, matrices);
   const DirectionSet& d = ctx.directions;
   const size_t k = size_t(d.coeff_count()), stride = MatrixStride(ctx);
   size_t occluded_vertices = 0;
-  for (size_t v = 0; v < scene->vertex_count(); ++v) {
-    const float* n = &scene->normals[3 * v];
+  for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const float* n = &mesh.normals[3 * v];
     const float* m = &matrices[v * stride];
     const double c = m[0];
     double y1[16];
@@ -654,29 +651,26 @@ TEST(Matrix, AgreesWithTheDiffuseTransferOnTheSameRays) {
 
 // The packet stage and the one-ray path agree bit for bit, for any start and thread count.
 TEST(Matrix, PacketsEqualOneRayAtATimeBitForBit) {
-  Result<Scene> scene = LoadScene("builtin:box-on-plane");
-  ASSERT_TRUE(scene.ok());
-  auto rays = RayScene::Build(scene->positions, scene->triangles);
-  ASSERT_TRUE(rays.ok());
-  TransferOptions o;
-  o.rays = 128;
-  const TransferContext ctx = MakeTransferContext(o, scene.value(), rays.value().get());
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 128);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  const Scene& mesh = traced.value()->scene;
+  const TransferContext& ctx = traced.value()->ctx;
   std::vector<float> matrices, one(MatrixStride(ctx)), tail, single;
-  const size_t cast = ComputeMatrices(ctx, scene.value(), 0, matrices);
+  const size_t cast = ComputeMatrices(ctx, mesh, 0, matrices);
   size_t single_cast = 0;
-  const PointSectors sectors = VertexSectors(scene.value(), 0, ctx.ray_offset);
-  for (size_t v = 0; v < scene->vertex_count(); ++v) {
+  const PointSectors sectors = VertexSectors(mesh, 0, ctx.ray_offset);
+  for (size_t v = 0; v < mesh.vertex_count(); ++v) {
     single_cast +=
-        PointMatrix(ctx, &scene->positions[3 * v], &scene->normals[3 * v], one.data(), ViewOf(sectors, v));
+        PointMatrix(ctx, &mesh.positions[3 * v], &mesh.normals[3 * v], one.data(), ViewOf(sectors, v));
     ASSERT_EQ(std::memcmp(one.data(), &matrices[v * one.size()], 4 * one.size()), 0) << "vertex " << v;
   }
   EXPECT_EQ(cast, single_cast);
   tail = matrices;
   std::fill(tail.begin() + 13 * ptrdiff_t(one.size()), tail.end(), 0.0f);
-  ComputeMatrices(ctx, scene.value(), 13, tail);
+  ComputeMatrices(ctx, mesh, 13, tail);
   EXPECT_EQ(tail, matrices);
   tbb::task_arena one_thread(1);
-  one_thread.execute([&] { ComputeMatrices(ctx, scene.value(), 0, single); });
+  one_thread.execute([&] { ComputeMatrices(ctx, mesh, 0, single); });
   EXPECT_EQ(single, matrices);
 }
 

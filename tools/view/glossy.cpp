@@ -51,6 +51,18 @@ void Interpolated(const Scene& scene, const Hit& hit, float normal[3], float alb
   for (int a = 0; a < 3; ++a) normal[a] /= std::max(length, 1e-20f);
 }
 
+// At a hit point: its interpolated normal, and its diffuse exit radiance traced with `ctx`.
+std::array<float, 3> TracedDiffuse(const Scene& scene, const TransferContext& ctx, const ShLight& light,
+                                   const Hit& hit, const std::array<float, 3>& point, float normal[3]) {
+  thread_local std::vector<float> weights, diffuse;  // per-thread scratch
+  weights.resize(ctx.directions.size());
+  diffuse.resize(ctx.stride());
+  float albedo[3];
+  Interpolated(scene, hit, normal, albedo);
+  PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
+  return ExitRadiance(light, diffuse.data(), ctx.channels);
+}
+
 std::unique_ptr<GgxTable> TableFor(const GlossySurface& surface, int lmax) {
   return surface.brdf.model == BrdfModel::kGgx ? std::make_unique<GgxTable>(lmax) : nullptr;
 }
@@ -101,18 +113,14 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
-    thread_local std::vector<float> weights, diffuse, matrix;
-    weights.resize(ctx.directions.size());
-    diffuse.resize(ctx.stride());
+    thread_local std::vector<float> matrix;
     matrix.resize(MatrixStride(ctx));
-    float normal[3], albedo[3];
-    Interpolated(scene, hit, normal, albedo);
-    PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
+    float normal[3];
+    std::array<float, 3> rgb = TracedDiffuse(scene, ctx, light.light, hit, point, normal);
     PointMatrix(ctx, point.data(), normal, matrix.data());
     float t[3 * ShCoeffCount(kMaxLmax)];
     for (int c = 0; c < 3; ++c)
       ApplyPackedMatrix(matrix.data(), &light.light.coeffs[size_t(c * k)], lmax, &t[c * k]);
-    std::array<float, 3> rgb = ExitRadiance(light.light, diffuse.data(), ctx.channels);
     const std::array<float, 3> specular = Specular(surface, ggx.get(), lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
@@ -129,15 +137,10 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
   const std::array<float, 3> eye = o.camera->eye;
   const Brdf& brdf = surface.brdf;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
-    thread_local std::vector<float> weights, diffuse;
     thread_local std::vector<double> basis;
-    weights.resize(ctx.directions.size());
-    diffuse.resize(ctx.stride());
     basis.resize(size_t(k));
-    float normal[3], albedo[3];
-    Interpolated(scene, hit, normal, albedo);
-    PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
-    std::array<float, 3> rgb = ExitRadiance(light.light, diffuse.data(), ctx.channels);
+    float normal[3];
+    std::array<float, 3> rgb = TracedDiffuse(scene, ctx, light.light, hit, point, normal);
     double v[3] = {eye[0] - point[0], eye[1] - point[1], eye[2] - point[2]};
     const double vl = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     for (double& c : v) c /= vl;
