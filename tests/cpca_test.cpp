@@ -11,6 +11,7 @@
 
 #include "io/mesh_io.h"
 #include "pipeline/transfer/matrix.h"
+#include "prts/glossy.h"
 #include "tests/fixtures.h"
 
 namespace prt {
@@ -83,6 +84,31 @@ TEST(Cpca, TransferMatricesCompressDeterministicallyAndBetterWithMoreTerms) {
   EXPECT_EQ(all.weights, single.weights);
   EXPECT_EQ(all.bases, single.bases);
   EXPECT_EQ(all.means, single.means);
+}
+
+// The runtime's compressed path (prts/glossy.h: per cluster once per light, then per vertex) gives
+// what the reconstructed matrix gives applied to the light.
+TEST(Cpca, TheRuntimesPerClusterLightEqualsTheReconstructedMatrices) {
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  std::vector<float> matrices;
+  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, matrices);
+  const size_t d = MatrixStride(traced.value()->ctx);
+  const int lmax = traced.value()->ctx.options.lmax;
+  const size_t k = size_t(ShCoeffCount(lmax));
+  const Cpca cpca = CompressCpca(matrices, d, {.clusters = 5, .basis = 3});
+  const CpcaMatrices view{lmax, cpca.basis, cpca.means, cpca.bases, cpca.weights, cpca.cluster};
+  std::mt19937 rng(4);
+  std::normal_distribution<float> g;
+  std::vector<float> light(k), cluster_light, reconstructed(d), direct(k), fast(k);
+  for (float& l : light) l = g(rng);
+  CpcaClusterLight(view, light.data(), cluster_light);
+  for (size_t v = 0; v < cpca.size(); ++v) {
+    cpca.Reconstruct(v, reconstructed.data());
+    ApplyPackedMatrix(reconstructed.data(), light.data(), lmax, direct.data());
+    CpcaTransferred(view, cluster_light, v, fast.data());
+    for (size_t i = 0; i < k; ++i) ASSERT_NEAR(fast[i], direct[i], 1e-4f) << "vertex " << v << " " << i;
+  }
 }
 
 }  // namespace

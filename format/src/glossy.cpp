@@ -188,4 +188,27 @@ float GlossyExit(const float* matrix, const float* light, int lmax, const float*
   return float(sum);
 }
 
+void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, std::vector<float>& out) {
+  const size_t k = size_t(ShCoeffCount(cpca.lmax)), packed = PackedMatrixSize(cpca.lmax),
+               terms = size_t(cpca.basis) + 1, clusters = cpca.means.size() / packed;
+  out.resize(clusters * terms * k);
+  for (size_t c = 0; c < clusters; ++c)
+    for (size_t term = 0; term < terms; ++term) {
+      const float* matrix =
+          term == 0 ? &cpca.means[c * packed] : &cpca.bases[(c * size_t(cpca.basis) + term - 1) * packed];
+      ApplyPackedMatrix(matrix, light, cpca.lmax, &out[(c * terms + term) * k]);
+    }
+}
+
+void CpcaTransferred(const CpcaMatrices& cpca, const std::vector<float>& cluster_light, size_t vertex,
+                     float* out) {
+  const size_t k = size_t(ShCoeffCount(cpca.lmax)), terms = size_t(cpca.basis) + 1;
+  const float* at = &cluster_light[size_t(cpca.cluster[vertex]) * terms * k];
+  for (size_t i = 0; i < k; ++i) out[i] = at[i];
+  for (size_t term = 1; term < terms; ++term) {
+    const float w = cpca.weights[vertex * size_t(cpca.basis) + term - 1];
+    for (size_t i = 0; i < k; ++i) out[i] += w * at[term * k + i];
+  }
+}
+
 }  // namespace prt

@@ -27,6 +27,8 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
+#include <span>
 #include <vector>
 
 #include "prts/format.h"
@@ -86,5 +88,25 @@ void ApplyPackedMatrix(const float* matrix, const float* light, int lmax, float*
 // loader's glossy formula: BrdfKernel once per vertex and view, then this per channel.
 float GlossyExit(const float* matrix, const float* light, int lmax, const float* scale, const float* bias,
                  float f0);
+
+// Matrices compressed by clustered PCA (the bake's pipeline/compress/cpca.h) as a runtime holds
+// them: per cluster a packed mean and `basis` packed basis matrices, per vertex its cluster and
+// `basis` weights, M_p = mean_c + sum_k w_pk basis_ck.
+struct CpcaMatrices {
+  int lmax = 0, basis = 0;
+  std::span<const float> means, bases,
+      weights;                        // clusters x packed, clusters x basis x packed, vertices x basis
+  std::span<const uint32_t> cluster;  // per vertex, below the cluster count
+};
+
+// The per-light work (Sloan et al. 2003): for every cluster, the transferred radiance of the mean
+// and of each basis matrix under one channel of light, into out ((basis + 1) x (lmax+1)^2 floats
+// per cluster; resized).
+void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, std::vector<float>& out);
+
+// The per-vertex work: T_p = (mean_c l) + sum_k w_pk (basis_ck l) from CpcaClusterLight's result,
+// into out[(lmax+1)^2]; equal to ApplyPackedMatrix of the reconstructed M_p, by linearity.
+void CpcaTransferred(const CpcaMatrices& cpca, const std::vector<float>& cluster_light, size_t vertex,
+                     float* out);
 
 }  // namespace prt
