@@ -111,5 +111,27 @@ TEST(Cpca, TheRuntimesPerClusterLightEqualsTheReconstructedMatrices) {
   }
 }
 
+// The chosen compression meets its target, and every cheaper candidate it tried did not.
+TEST(Cpca, TheChoiceForATargetIsTheCheapestThatMeetsIt) {
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  std::vector<float> matrices;
+  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, matrices);
+  const size_t d = MatrixStride(traced.value()->ctx);
+  for (const double target : {0.05, 0.01}) {
+    std::vector<CpcaTrial> tried;
+    const Cpca chosen = ChooseCpca(matrices, d, target, &tried);
+    ASSERT_FALSE(tried.empty());
+    EXPECT_LE(MeasureCpca(chosen, matrices).relative(), target);
+    EXPECT_EQ(tried.back().clusters, chosen.clusters);
+    EXPECT_EQ(tried.back().basis, chosen.basis);
+    EXPECT_DOUBLE_EQ(tried.back().bytes_per_vertex, CpcaBytesPerVertex(chosen));
+    for (size_t i = 0; i + 1 < tried.size(); ++i) {
+      EXPECT_GT(tried[i].relative_error, target) << i;
+      EXPECT_LE(tried[i].bytes_per_vertex, tried.back().bytes_per_vertex) << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace prt

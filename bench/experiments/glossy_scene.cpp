@@ -144,12 +144,11 @@ int main(int argc, char** argv) {
         for (size_t v = 0; v < n; ++v) cpca.Reconstruct(v, &decoded[v * d]);
         const Image shown =
             RenderGlossyInterpolated(bake->scene, bake->transfer, decoded, *bake->rays, light, surface, r);
-        const double shared = double(cpca.clusters) * (cpca.basis + 1) * double(d) * 4 / double(n);
         report["cpca"].push_back({{"clusters", cpca.clusters},
                                   {"basis", cpca.basis},
                                   {"matrix_relative_rms", MeasureCpca(cpca, matrices).relative()},
                                   {"picture_vs_truth_rmse", CompareToReference(shown, truth).rmse},
-                                  {"bytes_per_vertex", 2.0 * cpca.basis + 2 + shared},
+                                  {"bytes_per_vertex", CpcaBytesPerVertex(cpca)},
                                   {"seconds", seconds}});
       }
   }

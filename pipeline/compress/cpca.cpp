@@ -166,4 +166,34 @@ CpcaError MeasureCpca(const Cpca& cpca, std::span<const float> points) {
   return {std::sqrt(square / n), std::sqrt(scale / n)};
 }
 
+double CpcaBytesPerVertex(const Cpca& cpca) {
+  const double shared = double(cpca.clusters) * (cpca.basis + 1) * double(cpca.dimension) * 4;
+  return 2.0 * cpca.basis + 2 + shared / double(std::max<size_t>(1, cpca.size()));
+}
+
+Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
+                std::vector<CpcaTrial>* tried) {
+  const size_t n = points.size() / dimension;
+  std::vector<CpcaTrial> candidates;
+  for (const int clusters : {1, 4, 16, 64, 256})
+    for (const int k : {1, 2, 4, 8, 12, 16})
+      if (size_t(clusters) <= n && size_t(k) <= dimension) {
+        const double shared = double(clusters) * (k + 1) * double(dimension) * 4;
+        candidates.push_back({clusters, k, 2.0 * k + 2 + shared / double(n), 0});
+      }
+  std::stable_sort(candidates.begin(), candidates.end(), [](const CpcaTrial& a, const CpcaTrial& b) {
+    return a.bytes_per_vertex < b.bytes_per_vertex;
+  });
+  Cpca best;
+  double best_error = std::numeric_limits<double>::infinity();
+  for (CpcaTrial& trial : candidates) {
+    Cpca cpca = CompressCpca(points, dimension, {.clusters = trial.clusters, .basis = trial.basis});
+    trial.relative_error = MeasureCpca(cpca, points).relative();
+    if (tried) tried->push_back(trial);
+    if (trial.relative_error <= target) return cpca;
+    if (trial.relative_error < best_error) best_error = trial.relative_error, best = std::move(cpca);
+  }
+  return best;
+}
+
 }  // namespace prt

@@ -43,4 +43,19 @@ struct CpcaError {
 };
 CpcaError MeasureCpca(const Cpca& cpca, std::span<const float> points);
 
+// Bytes a vertex costs stored with 16-bit weights and cluster id, the clusters' float means and
+// bases shared out over `points` vertices.
+double CpcaBytesPerVertex(const Cpca& cpca);
+
+// The cheapest compression (by CpcaBytesPerVertex) among clusters in {1, 4, 16, 64, 256} and K in
+// {1, 2, 4, 8, 12, 16} (those the data allows) whose relative error is at most `target`, tried from
+// the cheapest up; with none, the most accurate one tried. `tried` (may be null) gets each one's
+// (clusters, K, bytes, relative error).
+struct CpcaTrial {
+  int clusters = 0, basis = 0;
+  double bytes_per_vertex = 0, relative_error = 0;
+};
+Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
+                std::vector<CpcaTrial>* tried = nullptr);
+
 }  // namespace prt
