@@ -37,5 +37,5 @@ fuzz_target(geom_payload_fuzz SOURCES ${reader_sources} LIBRARIES draco::draco)
 fuzz_target(mesh_loader_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
 fuzz_target(gltf_loader_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
 fuzz_target(texture_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
-fuzz_target(exr_loader_fuzz SOURCES io/image_io.cpp io/atomic_file.cpp pipeline/core/environment.cpp pipeline/core/sh.cpp
+fuzz_target(exr_loader_fuzz SOURCES io/image_io.cpp io/atomic_file.cpp pipeline/core/environment.cpp format/src/sh.cpp
             LIBRARIES OpenEXR::OpenEXR PNG::PNG)
