@@ -59,6 +59,19 @@ TEST(Cpca, SeparatedClustersAreFoundAndReconstructed) {
   EXPECT_GT(MeasureCpca(one, points).rms, 0.5);
 }
 
+// Forty far-apart clusters, more than the assignment tries with their bases: each point still finds
+// its own, since its nearest mean is its cluster's.
+TEST(Cpca, ManyClustersAreFoundAlthoughOnlyTheNearestMeansAreTried) {
+  std::vector<float> points;
+  for (uint32_t c = 0; c < 40; ++c) {
+    const std::vector<float> one = Subspace(200, 16, 30.0f * float(c), {1.5}, c % 16, 10 + c);
+    points.insert(points.end(), one.begin(), one.end());
+  }
+  const Cpca cpca = CompressCpca(points, 16, {.clusters = 40, .basis = 1});
+  EXPECT_LT(MeasureCpca(cpca, points).rms, 1e-3);
+  for (size_t p = 0; p < cpca.size(); ++p) ASSERT_EQ(cpca.cluster[p], cpca.cluster[p - p % 200]) << p;
+}
+
 // A bake's matrices: the error falls as K grows and as clusters are added, and the result is the
 // same bits on one thread as on all.
 TEST(Cpca, TransferMatricesCompressDeterministicallyAndBetterWithMoreTerms) {

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   std::string input = "builtin:box-on-plane", brdf_spec = "ggx:0.3", env_spec = "sky", output;
   int rays = 512, width = 320, height = 240, lobe_samples = 2048, lmax = 3;
   size_t budget = 0;
+  bool uniform = false;
   float f0 = 0.5f, yaw = 60;
   app.add_option("input", input, "mesh or builtin:NAME");
   app.add_option("--brdf", brdf_spec, "lambert | phong:N | ggx:ROUGHNESS");
@@ -53,6 +54,8 @@ int main(int argc, char** argv) {
   app.add_option("--lmax", lmax, "SH bands of the light and the matrices")->check(CLI::Range(0, kMaxLmax));
   app.add_option("--rays", rays, "rays per vertex above the horizon");
   app.add_option("--budget", budget, "refine the diffuse transfer to this many triangles (0: the input)");
+  app.add_flag("--uniform", uniform,
+               "refine uniformly (by area) to the budget instead of where the transfer changes");
   app.add_option("--size", width, "picture width (height 3/4 of it)");
   app.add_option("--yaw", yaw, "the second view's turn about the target, degrees");
   app.add_option("--lobe-samples", lobe_samples, "the truth's directions per pixel, drawn from the lobe");
@@ -75,6 +78,7 @@ int main(int argc, char** argv) {
   BakeOptions options = DefaultBakeOptions(rays, budget);
   options.environment = env.value();
   options.transfer.lmax = lmax;
+  if (options.refine) options.refine->uniform = uniform;
   Result<BakeResult> bake = RunBake(std::move(scene).value(), options);
   if (!bake.ok()) {
     std::fprintf(stderr, "glossy_scene: %s\n", bake.status().message().c_str());
@@ -92,6 +96,7 @@ int main(int argc, char** argv) {
                            {"f0", f0},
                            {"rays", rays},
                            {"lmax", lmax},
+                           {"uniform", uniform},
                            {"triangles", bake->scene.triangle_count()},
                            {"vertices", bake->scene.vertex_count()},
                            {"matrix_rays", matrix_rays},

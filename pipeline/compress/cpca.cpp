@@ -7,6 +7,7 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace prt {
 namespace {
@@ -83,16 +84,29 @@ void Refit(Cpca& cpca, std::span<const float> points) {
   });
 }
 
-// Assigns every point to its best cluster, writing its weights; returns how many changed.
+// Assigns every point to its best cluster, writing its weights; returns how many changed. Only the
+// kCandidates clusters whose means are nearest (and the point's own) are tried with their bases: a
+// projection costs K + 1 dot products, a distance one, and a far mean's basis rarely wins.
+constexpr size_t kCandidates = 8;
 size_t Assign(Cpca& cpca, std::span<const float> points) {
   std::vector<uint8_t> changed(cpca.size(), 0);
+  const size_t d = cpca.dimension, clusters = size_t(cpca.clusters);
   tbb::parallel_for(size_t(0), cpca.size(), [&](size_t p) {
-    const auto x = PointAt(points, cpca.dimension, p);
+    const auto x = PointAt(points, d, p);
+    std::vector<std::pair<float, uint32_t>> nearest(clusters);
+    for (uint32_t c = 0; c < clusters; ++c)
+      nearest[c] = {
+          (x - Eigen::Map<const Eigen::VectorXf>(&cpca.means[c * d], Eigen::Index(d))).squaredNorm(), c};
+    const size_t tried = std::min(kCandidates, clusters);
+    std::partial_sort(nearest.begin(), nearest.begin() + ptrdiff_t(tried), nearest.end());
+    nearest.resize(tried);
+    nearest.push_back({0.0f, cpca.cluster[p]});
     double best = std::numeric_limits<double>::infinity();
     uint32_t best_cluster = cpca.cluster[p];
-    for (uint32_t c = 0; c < uint32_t(cpca.clusters); ++c) {
+    for (const auto& candidate : nearest) {
+      const uint32_t c = candidate.second;
       const double r = Residual(cpca, c, x, nullptr);
-      if (r < best) best = r, best_cluster = c;
+      if (r < best || (r == best && c < best_cluster)) best = r, best_cluster = c;
     }
     changed[p] = best_cluster != cpca.cluster[p];
     cpca.cluster[p] = best_cluster;
