@@ -1,6 +1,7 @@
 // Google Benchmark microbenchmarks of the hot kernels: SH evaluation per lmax, environment
 // projection, edge scoring, CRC-32C, SH quantization, cluster encode and decode, one point's
-// transfer, splitting. Run: build/bin/prt_kernels (results: docs/BENCHMARKS.md).
+// transfer and glossy matrix, the runtime's glossy kernel, splitting. Run: build/bin/prt_kernels (results:
+// docs/BENCHMARKS.md).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -9,12 +10,14 @@
 #include "io/mesh_io.h"
 #include "pipeline/bake.h"
 #include "pipeline/core/environment.h"
-#include "prts/sh.h"
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
 #include "pipeline/refine/scoring.h"
+#include "pipeline/transfer/matrix.h"
 #include "prts/codec.h"
+#include "prts/glossy.h"
 #include "prts/reader.h"
+#include "prts/sh.h"
 
 namespace prt {
 namespace {
@@ -138,6 +141,35 @@ void BM_PointTransfer(benchmark::State& state) {
   state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PointTransfer);
+
+// The same points' glossy transfer matrices: the same rays, a (K^2 + K) / 2 projection per ray.
+void BM_PointMatrix(benchmark::State& state) {
+  const BakeResult& b = Bake();
+  std::vector<float> out(MatrixStride(b.context));
+  size_t v = 0, rays = 0;
+  for (auto _ : state) {
+    v = (v + 97) % b.scene.vertex_count();
+    rays += PointMatrix(b.context, &b.scene.positions[3 * v], &b.scene.normals[3 * v], out.data());
+  }
+  state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PointMatrix);
+
+// A runtime's per-pixel glossy work at lmax 3: the BRDF's kernel at (n, v), then one channel's exit.
+void BM_GlossyKernel(benchmark::State& state) {
+  const Brdf brdf = state.range(0) ? Brdf{BrdfModel::kGgx, 1, 0.4f} : Brdf{BrdfModel::kPhong, 16, 1};
+  static const GgxTable table(3);
+  std::vector<float> matrix(PackedMatrixSize(3), 0.01f), light(16, 0.3f), scale(16), bias(16);
+  const float n[3] = {0, 0.6f, 0.8f};
+  float v[3] = {0.3f, 0.9f, 0.3f}, sum = 0;
+  for (auto _ : state) {
+    v[0] = -v[0];
+    BrdfKernel(brdf, &table, 3, n, v, scale.data(), bias.data());
+    sum += GlossyExit(matrix.data(), light.data(), 3, scale.data(), bias.data(), 0.5f);
+  }
+  benchmark::DoNotOptimize(sum);
+}
+BENCHMARK(BM_GlossyKernel)->Arg(0)->Arg(1);
 
 // A whole .prts file of N small clusters (64 vertices at most) fed to PrtsStreamReader as one
 // slice and read to the end: the reader's cost per chunk must not grow with the bytes behind it
