@@ -32,6 +32,22 @@ std::vector<float> Subspace(size_t n, size_t dimension, float centre, const std:
   return points;
 }
 
+// The box-on-plane's glossy matrices at 256 rays (empty if it did not load).
+struct BoxMatrices {
+  std::vector<float> matrices;
+  size_t dimension = 0;
+  int lmax = 0;
+};
+BoxMatrices TracedBoxMatrices() {
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
+  BoxMatrices box;
+  if (!traced.ok()) return box;
+  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, box.matrices);
+  box.dimension = MatrixStride(traced.value()->ctx);
+  box.lmax = traced.value()->ctx.options.lmax;
+  return box;
+}
+
 // One cluster of rank 3 (deviations 3, 2, 1): K = 3 reconstructs it exactly, K = 1 leaves the two
 // smaller directions, whose variances (4 + 1) are the mean squared residual.
 TEST(Cpca, OneClusterLeavesExactlyTheDiscardedVariance) {
@@ -75,11 +91,10 @@ TEST(Cpca, ManyClustersAreFoundAlthoughOnlyTheNearestMeansAreTried) {
 // A bake's matrices: the error falls as K grows and as clusters are added, and the result is the
 // same bits on one thread as on all.
 TEST(Cpca, TransferMatricesCompressDeterministicallyAndBetterWithMoreTerms) {
-  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
-  ASSERT_TRUE(traced.ok()) << traced.status().message();
-  std::vector<float> matrices;
-  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, matrices);
-  const size_t d = MatrixStride(traced.value()->ctx);
+  const BoxMatrices box = TracedBoxMatrices();
+  ASSERT_FALSE(box.matrices.empty());
+  const std::vector<float>& matrices = box.matrices;
+  const size_t d = box.dimension;
   double last = 1e30;
   for (const int k : {0, 1, 2, 4, 8}) {
     const double e = MeasureCpca(CompressCpca(matrices, d, {.clusters = 4, .basis = k}), matrices).relative();
@@ -102,12 +117,11 @@ TEST(Cpca, TransferMatricesCompressDeterministicallyAndBetterWithMoreTerms) {
 // The runtime's compressed path (prts/glossy.h: per cluster once per light, then per vertex) gives
 // what the reconstructed matrix gives applied to the light.
 TEST(Cpca, TheRuntimesPerClusterLightEqualsTheReconstructedMatrices) {
-  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
-  ASSERT_TRUE(traced.ok()) << traced.status().message();
-  std::vector<float> matrices;
-  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, matrices);
-  const size_t d = MatrixStride(traced.value()->ctx);
-  const int lmax = traced.value()->ctx.options.lmax;
+  const BoxMatrices box = TracedBoxMatrices();
+  ASSERT_FALSE(box.matrices.empty());
+  const std::vector<float>& matrices = box.matrices;
+  const size_t d = box.dimension;
+  const int lmax = box.lmax;
   const size_t k = size_t(ShCoeffCount(lmax));
   const Cpca cpca = CompressCpca(matrices, d, {.clusters = 5, .basis = 3});
   const CpcaMatrices view{lmax, cpca.basis, cpca.means, cpca.bases, cpca.weights, cpca.cluster};
@@ -126,11 +140,10 @@ TEST(Cpca, TheRuntimesPerClusterLightEqualsTheReconstructedMatrices) {
 
 // The chosen compression meets its target, and every cheaper candidate it tried did not.
 TEST(Cpca, TheChoiceForATargetIsTheCheapestThatMeetsIt) {
-  auto traced = testing::LoadTraced("builtin:box-on-plane", 256);
-  ASSERT_TRUE(traced.ok()) << traced.status().message();
-  std::vector<float> matrices;
-  ComputeMatrices(traced.value()->ctx, traced.value()->scene, 0, matrices);
-  const size_t d = MatrixStride(traced.value()->ctx);
+  const BoxMatrices box = TracedBoxMatrices();
+  ASSERT_FALSE(box.matrices.empty());
+  const std::vector<float>& matrices = box.matrices;
+  const size_t d = box.dimension;
   for (const double target : {0.05, 0.01}) {
     std::vector<CpcaTrial> tried;
     const Cpca chosen = ChooseCpca(matrices, d, target, &tried);
