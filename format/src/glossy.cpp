@@ -179,13 +179,17 @@ void ApplyPackedMatrix(const float* matrix, const float* light, int lmax, float*
   }
 }
 
+float TransferredExit(const float* transferred, int lmax, const float* scale, const float* bias, float f0) {
+  double sum = 0;
+  for (int i = 0; i < ShCoeffCount(lmax); ++i) sum += double(transferred[i]) * (f0 * scale[i] + bias[i]);
+  return float(sum);
+}
+
 float GlossyExit(const float* matrix, const float* light, int lmax, const float* scale, const float* bias,
                  float f0) {
   float transferred[ShCoeffCount(kMaxLmax)];
   ApplyPackedMatrix(matrix, light, lmax, transferred);
-  double sum = 0;
-  for (int i = 0; i < ShCoeffCount(lmax); ++i) sum += double(transferred[i]) * (f0 * scale[i] + bias[i]);
-  return float(sum);
+  return TransferredExit(transferred, lmax, scale, bias, f0);
 }
 
 void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, std::vector<float>& out) {

@@ -180,9 +180,18 @@ CpcaError MeasureCpca(const Cpca& cpca, std::span<const float> points) {
   return {std::sqrt(square / n), std::sqrt(scale / n)};
 }
 
+namespace {
+
+// 16-bit weights and cluster id per vertex, and the clusters' float means and bases shared out.
+double BytesPerVertex(int clusters, int basis, size_t dimension, size_t points) {
+  const double shared = double(clusters) * (basis + 1) * double(dimension) * 4;
+  return 2.0 * basis + 2 + shared / double(std::max<size_t>(1, points));
+}
+
+}  // namespace
+
 double CpcaBytesPerVertex(const Cpca& cpca) {
-  const double shared = double(cpca.clusters) * (cpca.basis + 1) * double(cpca.dimension) * 4;
-  return 2.0 * cpca.basis + 2 + shared / double(std::max<size_t>(1, cpca.size()));
+  return BytesPerVertex(cpca.clusters, cpca.basis, cpca.dimension, cpca.size());
 }
 
 Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
@@ -191,10 +200,8 @@ Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
   std::vector<CpcaTrial> candidates;
   for (const int clusters : {1, 4, 16, 64, 256})
     for (const int k : {1, 2, 4, 8, 12, 16})
-      if (size_t(clusters) <= n && size_t(k) <= dimension) {
-        const double shared = double(clusters) * (k + 1) * double(dimension) * 4;
-        candidates.push_back({clusters, k, 2.0 * k + 2 + shared / double(n), 0});
-      }
+      if (size_t(clusters) <= n && size_t(k) <= dimension)
+        candidates.push_back({clusters, k, BytesPerVertex(clusters, k, dimension, n), 0});
   std::stable_sort(candidates.begin(), candidates.end(), [](const CpcaTrial& a, const CpcaTrial& b) {
     return a.bytes_per_vertex < b.bytes_per_vertex;
   });

@@ -75,10 +75,9 @@ class Refiner {
   void AddEdgePoint(const float p[3], uint32_t a, uint32_t b, std::span<const uint32_t> opposite,
                     PointSectors& sectors) const;
   void TraceNewVertices(size_t first);
-  // Traces the midpoints of the splittable triangles' edges that have no sample yet; reports
-  // progress when asked (the initial scoring, which traces as long as the initial transfer).
-  // Traces the midpoints of `triangles`' edges not yet sampled: the splittable triangles', and with
-  // `with_stuck` also those that cannot be split, whose error the target's estimate needs.
+  // Traces the midpoints of `triangles`' edges that have no sample yet: the splittable triangles', and
+  // with `with_stuck` also those that cannot be split, whose error the target's estimate needs.
+  // Reports progress when asked (the initial scoring, which traces as long as the initial transfer).
   void SampleMidpoints(const std::vector<uint32_t>& triangles, bool report = false, bool with_stuck = false);
   // How this process traces a batch of points, with progress when `report`.
   size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, std::string_view label,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <mutex>
 
 #include "pipeline/transfer/matrix.h"
 #include "prts/sh.h"
@@ -29,26 +30,9 @@ std::array<float, 3> Specular(const GlossySurface& surface, const GgxTable* ggx,
   BrdfKernel(surface.brdf, ggx, lmax, normal, view, scale, bias);
   const int k = ShCoeffCount(lmax);
   std::array<float, 3> out{};
-  for (int c = 0; c < 3; ++c) {
-    double sum = 0;
-    for (int i = 0; i < k; ++i) sum += double(t[c * k + i]) * (surface.f0[size_t(c)] * scale[i] + bias[i]);
-    out[size_t(c)] = float(sum);
-  }
+  for (int c = 0; c < 3; ++c)
+    out[size_t(c)] = TransferredExit(&t[c * k], lmax, scale, bias, surface.f0[size_t(c)]);
   return out;
-}
-
-// The surface point's interpolated normal and albedo.
-void Interpolated(const Scene& scene, const Hit& hit, float normal[3], float albedo[3]) {
-  const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
-  const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
-  for (int a = 0; a < 3; ++a) normal[a] = albedo[a] = 0;
-  for (int corner = 0; corner < 3; ++corner)
-    for (int a = 0; a < 3; ++a) {
-      normal[a] += b[corner] * scene.normals[3 * size_t(tri[corner]) + size_t(a)];
-      albedo[a] += b[corner] * scene.albedo[3 * size_t(tri[corner]) + size_t(a)];
-    }
-  const float length = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
-  for (int a = 0; a < 3; ++a) normal[a] /= std::max(length, 1e-20f);
 }
 
 // At a hit point: its interpolated normal, and its diffuse exit radiance traced with `ctx`.
@@ -58,13 +42,19 @@ std::array<float, 3> TracedDiffuse(const Scene& scene, const TransferContext& ct
   weights.resize(ctx.directions.size());
   diffuse.resize(ctx.stride());
   float albedo[3];
-  Interpolated(scene, hit, normal, albedo);
+  InterpolatedSurface(scene, hit, normal, albedo);
   PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
   return ExitRadiance(light, diffuse.data(), ctx.channels);
 }
 
-std::unique_ptr<GgxTable> TableFor(const GlossySurface& surface, int lmax) {
-  return surface.brdf.model == BrdfModel::kGgx ? std::make_unique<GgxTable>(lmax) : nullptr;
+// The GGX table of `lmax` when the surface needs one, built once per process and lmax: every
+// picture of a run shares it.
+const GgxTable* TableFor(const GlossySurface& surface, int lmax) {
+  if (surface.brdf.model != BrdfModel::kGgx) return nullptr;
+  static std::array<std::once_flag, kMaxLmax + 1> built;
+  static std::array<std::unique_ptr<GgxTable>, kMaxLmax + 1> tables;
+  std::call_once(built[size_t(lmax)], [&] { tables[size_t(lmax)] = std::make_unique<GgxTable>(lmax); });
+  return tables[size_t(lmax)].get();
 }
 
 }  // namespace
@@ -75,7 +65,7 @@ Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
                                const RenderOptions& options) {
   const int lmax = transfer.lmax, k = ShCoeffCount(lmax);
   const size_t stride = PackedMatrixSize(lmax), vertices = scene.vertex_count();
-  const std::unique_ptr<GgxTable> ggx = TableFor(surface, lmax);
+  const GgxTable* ggx = TableFor(surface, lmax);
   // The per-light work: each vertex's transferred radiance and diffuse exit radiance.
   std::vector<float> transferred(vertices * 3 * size_t(k));
   const std::vector<float> diffuse = VertexRadiance(transfer, light.light);
@@ -98,7 +88,7 @@ Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
       }
       for (int i = 0; i < 3 * k; ++i) t[i] += b[corner] * transferred[v * 3 * size_t(k) + size_t(i)];
     }
-    const std::array<float, 3> specular = Specular(surface, ggx.get(), lmax, t, normal, point, eye);
+    const std::array<float, 3> specular = Specular(surface, ggx, lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
   };
@@ -109,7 +99,7 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
                             const ViewLight& light, const GlossySurface& surface,
                             const RenderOptions& options, const ProgressFn& progress) {
   const int lmax = ctx.options.lmax, k = ShCoeffCount(lmax);
-  const std::unique_ptr<GgxTable> ggx = TableFor(surface, lmax);
+  const GgxTable* ggx = TableFor(surface, lmax);
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
@@ -121,7 +111,7 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
     float t[3 * ShCoeffCount(kMaxLmax)];
     for (int c = 0; c < 3; ++c)
       ApplyPackedMatrix(matrix.data(), &light.light.coeffs[size_t(c * k)], lmax, &t[c * k]);
-    const std::array<float, 3> specular = Specular(surface, ggx.get(), lmax, t, normal, point, eye);
+    const std::array<float, 3> specular = Specular(surface, ggx, lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
   };

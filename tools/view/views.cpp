@@ -101,6 +101,19 @@ std::optional<GroundPlane> OccludingGround(const PrtsInfo& info) {
   return ground;
 }
 
+void InterpolatedSurface(const Scene& scene, const Hit& hit, float normal[3], float albedo[3]) {
+  const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+  const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+  for (int a = 0; a < 3; ++a) normal[a] = albedo[a] = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a) {
+      normal[a] += b[k] * scene.normals[3 * size_t(tri[k]) + size_t(a)];
+      albedo[a] += b[k] * scene.albedo[3 * size_t(tri[k]) + size_t(a)];
+    }
+  const float len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  for (int a = 0; a < 3; ++a) normal[a] /= std::max(len, 1e-20f);
+}
+
 Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress) {
   const Metadata& meta = info.meta;
@@ -136,16 +149,8 @@ Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& 
     thread_local std::vector<float> weights, transfer;
     weights.resize(ctx.directions.size());
     transfer.resize(size_t(ctx.channels) * size_t(ShCoeffCount(t.lmax)));
-    const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
-    const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
-    float normal[3] = {0, 0, 0}, albedo[3] = {0, 0, 0};
-    for (int k = 0; k < 3; ++k)
-      for (int a = 0; a < 3; ++a) {
-        normal[a] += b[k] * scene.normals[3 * size_t(tri[k]) + a];
-        albedo[a] += b[k] * scene.albedo[3 * size_t(tri[k]) + a];
-      }
-    const float len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
-    for (float& n : normal) n /= std::max(len, 1e-20f);
+    float normal[3], albedo[3];
+    InterpolatedSurface(scene, hit, normal, albedo);
     PointTransfer(ctx, point.data(), normal, albedo, transfer.data(), weights, {}, gather);
     std::array<float, 3> rgb = ExitRadiance(light.light, transfer.data(), ctx.channels);
     const std::array<float, 3> surface = colour.ok() ? colour->At(hit) : std::array<float, 3>{1, 1, 1};

@@ -42,6 +42,10 @@ class SurfaceColour {
   std::vector<std::optional<Texture>> textures_;  // per material: its image, sampled its way
 };
 
+// The unit normal and the albedo at a hit, interpolated from the triangle's corners: the surface
+// point the per-pixel references trace from.
+void InterpolatedSurface(const Scene& scene, const Hit& hit, float normal[3], float albedo[3]);
+
 // Exit radiance l.t per vertex interpolated across triangles (what a runtime shows), times the
 // surface's colour where the bake kept its textures.
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,

@@ -84,8 +84,11 @@ void BrdfKernel(const Brdf& brdf, const GgxTable* ggx, int lmax, const float nor
 // T = M l for a packed symmetric matrix of lmax and one channel of light.
 void ApplyPackedMatrix(const float* matrix, const float* light, int lmax, float* out);
 
-// The exit radiance of one channel: sum_i T_i (f0 * scale_i + bias_i) with T = M l. This is the
-// loader's glossy formula: BrdfKernel once per vertex and view, then this per channel.
+// The exit radiance of one channel from its transferred radiance T: sum_i T_i (f0 * scale_i + bias_i).
+float TransferredExit(const float* transferred, int lmax, const float* scale, const float* bias, float f0);
+
+// TransferredExit of T = M l. This is the loader's glossy formula: BrdfKernel once per vertex and
+// view, then this per channel.
 float GlossyExit(const float* matrix, const float* light, int lmax, const float* scale, const float* bias,
                  float f0);
 
