@@ -105,6 +105,9 @@ struct WholeCluster {
                  b.scene.triangles,
                  b.transfer.coeffs,
                  {},
+                 {},
+                 {},
+                 {},
                  {}} {
     meta.lmax = uint32_t(b.transfer.lmax);
     meta.channels = uint32_t(b.transfer.channels);

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <unordered_map>
 
+#include "prts/glossy.h"
+
 namespace prt {
 namespace {
 
@@ -49,12 +51,19 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
   // grids, so they match bit for bit; anything else stays separate.
   std::unordered_map<std::string, uint32_t> seen;
   std::string key;
+  const GlossyTable& glossy = out.info.glossy;
+  const size_t basis = glossy.basis, packed = PackedMatrixSize(int(meta.lmax));
   for (const DecodedCluster& c : clusters) {
     std::vector<uint32_t> remap(c.vertex_count());
     for (size_t v = 0; v < c.vertex_count(); ++v) {
       c.VertexIdentity(v, key);
       key.append(reinterpret_cast<const char*>(&c.albedo[3 * v]), 12);
       key.append(reinterpret_cast<const char*>(&c.sh[stride * v]), 4 * stride);
+      if (!glossy.empty()) {
+        key.append(reinterpret_cast<const char*>(&c.glossy_cluster[v]), 4);
+        key.append(reinterpret_cast<const char*>(&c.glossy_weights[basis * v]), 4 * basis);
+        key.append(reinterpret_cast<const char*>(&c.specular[4 * v]), 16);
+      }
       const auto [it, inserted] = seen.emplace(key, uint32_t(out.scene.vertex_count()));
       remap[v] = it->second;
       if (!inserted) {
@@ -69,6 +78,12 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
       if (!c.uv.empty()) {
         out.scene.uv.insert(out.scene.uv.end(), &c.uv[2 * v], &c.uv[2 * v + 2]);
         out.scene.material.push_back(c.material[v]);
+      }
+      if (!glossy.empty()) {
+        out.matrices.resize(out.matrices.size() + packed);
+        CpcaMatrix(CpcaOf(glossy, int(meta.lmax), c.glossy_cluster, c.glossy_weights), v,
+                   &out.matrices[out.matrices.size() - packed]);
+        out.specular.insert(out.specular.end(), &c.specular[4 * v], &c.specular[4 * v + 4]);
       }
     }
     for (uint32_t v : c.triangles) out.scene.triangles.push_back(remap[v]);

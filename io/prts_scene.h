@@ -13,12 +13,15 @@ struct PrtsBake {
   PrtsInfo info;
   Scene scene;  // one object; albedo as stored; a textured bake's uv, materials and images
   Transfer transfer;
+  // A glossy bake's (else empty): per vertex its transfer matrix rebuilt from the CPCA
+  // (PackedMatrixSize(lmax) floats) and its specular (F0 RGB and the BRDF parameter).
+  std::vector<float> matrices, specular;
   size_t welded = 0;  // seam copies merged
 };
 
 // Decodes every cluster of `file` and concatenates them, merging vertices that are bit-identical
-// in position, normal, albedo, SH and (textured) texture coordinate and material: the copies of a
-// vertex on a cluster seam.
+// in position, normal, albedo, SH, (textured) texture coordinate and material and (glossy) CPCA
+// cluster, weights and specular: the copies of a vertex on a cluster seam.
 Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads = 0);
 
 }  // namespace prt

@@ -108,6 +108,15 @@ Status CheckBakeOptions(const BakeOptions& options) {
   if (options.measure_samples > kMaxMeasureSamples)
     return InvalidInput("measurement samples " + std::to_string(options.measure_samples) + ": at most " +
                         std::to_string(kMaxMeasureSamples));
+  if (const std::optional<GlossyOptions>& g = options.glossy) {
+    if (g->brdf.model == BrdfModel::kLambert)
+      return InvalidInput(
+          "a glossy bake needs a glossy BRDF (phong:N or ggx:R); lambert is the diffuse bake");
+    for (float f : g->f0)
+      if (!(f >= 0 && f <= 1)) return InvalidInput("specular colour: each channel must be in [0, 1]");
+    if (!(g->cpca_error > 0 && g->cpca_error < 1))
+      return InvalidInput("CPCA error: must be a fraction in (0, 1)");
+  }
   if (!(options.max_memory_bytes >= 0) || !std::isfinite(options.max_memory_bytes))
     return InvalidInput("memory limit: must be a finite number of bytes >= 0");
   return CheckCompressOptions(options.compress);
@@ -167,9 +176,10 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   const double bounce =
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   // The matrices are traced last, but counted on top: they outlive everything else in the result.
-  const double matrices = options.glossy_matrices ? 4.0 * double(PackedMatrixSize(options.transfer.lmax)) *
-                                                        (double(scene.vertex_count()) + added)
-                                                  : 0.0;
+  // Twice: their clustered PCA holds a candidate's weights and its refits' scratch beside them.
+  const double matrices = options.glossy ? 8.0 * double(PackedMatrixSize(options.transfer.lmax)) *
+                                               (double(scene.vertex_count()) + added)
+                                         : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
          matrices;
@@ -324,6 +334,32 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     result.transfer = std::move(visible);
     stripped = true;
   };
+  // Once the mesh is final and stripped: its matrices, traced against the surface that holds them
+  // (context.rays), and their compression, which the file stores.
+  const auto glossy = node("glossy", [&]() -> Status {
+    strip();
+    const Stopwatch clock;
+    const StageCall matrix_call{
+        .distribution = options.distribution, .progress = progress, .label = "matrices"};
+    result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
+    state.AddSeconds("matrices", clock.Seconds());
+    const Stopwatch cpca_clock;
+    const size_t stride = MatrixStride(result.context);
+    Cpca cpca = ChooseCpca(result.matrices, stride, options.glossy->cpca_error);
+    result.cpca_error = MeasureCpca(cpca, result.matrices).relative();
+    const Brdf& brdf = options.glossy->brdf;
+    const float parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness;
+    std::vector<float> specular(4 * mesh.vertex_count());
+    for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+      std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
+      specular[4 * v + 3] = parameter;
+    }
+    result.glossy =
+        GlossyFileDataFor(cpca, brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx,
+                          parameter, std::move(specular));
+    state.AddSeconds("cpca", cpca_clock.Seconds());
+    return {};
+  });
   const auto compress = node("compress", [&]() -> Status {
     strip();
     PRT_ASSIGN_OR_RETURN(result.written, WriteBake(options, result, options.compress, options.output,
@@ -366,13 +402,23 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*light, *measure);
     last = measure.get();
   }
+  // Strips the occluders (the glossy node, else compress), so nothing may still be reading the mesh.
+  const auto after_last = [&](Node& stripping) {
+    tbb::flow::make_edge(*last, stripping);
+    if (options.refine && (options.final_rays || options.bounces) && mesh.has_occluders())
+      tbb::flow::make_edge(*final_bvh, stripping);
+    if (options.refine && mesh.has_occluders()) tbb::flow::make_edge(*release, stripping);
+  };
+  if (options.glossy) {
+    after_last(*glossy);
+    last = glossy.get();
+  }
   // Distributed, every process encodes its share of the clusters; the one with the file writes.
   if (options.output || (options.distribution && options.distribution->size() > 1)) {
-    tbb::flow::make_edge(*last, *compress);
-    // It changes the mesh when it leaves occluders out, so nothing may still be reading it.
-    if (options.refine && (options.final_rays || options.bounces) && mesh.has_occluders())
-      tbb::flow::make_edge(*final_bvh, *compress);
-    if (options.refine && mesh.has_occluders()) tbb::flow::make_edge(*release, *compress);
+    if (options.glossy)
+      tbb::flow::make_edge(*glossy, *compress);
+    else
+      after_last(*compress);
     if (options.has_light()) tbb::flow::make_edge(*light, *compress);  // LGHT holds its projection
   }
   start.try_put(tbb::flow::continue_msg());
@@ -391,15 +437,6 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   }
   result.timeline = std::move(state).timeline();
   result.seconds = std::move(state).seconds();
-  if (options.glossy_matrices) {
-    // After the graph: the occluders are left out by now, and the matrices of the rest are traced
-    // against the surface that holds them (context.rays).
-    const Stopwatch clock;
-    const StageCall matrix_call{
-        .distribution = options.distribution, .progress = progress, .label = "matrices"};
-    result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
-    result.seconds["matrices"] = clock.Seconds();
-  }
   return result;
 }
 

@@ -20,8 +20,17 @@
 #include "pipeline/transfer/bounce.h"
 #include "pipeline/transfer/raycast.h"
 #include "pipeline/transfer/transfer.h"
+#include "prts/glossy.h"
 
 namespace prt {
+
+// The specular part of a glossy bake: one BRDF and specular colour for every surface.
+struct GlossyOptions {
+  Brdf brdf{BrdfModel::kGgx, 1, 0.5f};              // Phong or GGX
+  std::array<float, 3> f0 = {0.04f, 0.04f, 0.04f};  // Schlick's F0 for GGX; Phong's specular colour
+  // The CPCA is the cheapest whose RMS matrix error is at most this share of the matrices' RMS.
+  double cpca_error = 0.02;
+};
 
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
 // in the stats.
@@ -74,9 +83,10 @@ struct BakeOptions {
   // interpolation error alone. Else an independent set of this many rays (another rotation), so it
   // sees the error against the converged transfer as well (ErrorStats::error_rms).
   int measure_rays = 0;
-  // Trace every final vertex's glossy transfer matrix (transfer/matrix.h) into BakeResult::matrices,
-  // once the mesh and its transfer are final: grey, packed, over the same directions and origins.
-  bool glossy_matrices = false;
+  // A glossy bake: trace every final vertex's transfer matrix (transfer/matrix.h) into
+  // BakeResult::matrices once the mesh and its transfer are final (grey, packed, over the same
+  // directions and origins), compress them by clustered PCA and write them with the BRDF (GLOS).
+  std::optional<GlossyOptions> glossy;
   CompressOptions compress;
   // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
   // compress node (distributed: this process encodes its share and another one writes).
@@ -116,9 +126,12 @@ struct BakeResult {
   TransferContext context;  // what traced the transfer (direction set, offset; surface_rays)
   size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
   size_t initial_vertices = 0, initial_triangles = 0;
-  // With BakeOptions::glossy_matrices: MatrixStride floats per vertex of `scene`, and their rays.
+  // With BakeOptions::glossy: MatrixStride floats per vertex of `scene`, and their rays; what the file
+  // holds of them (the CPCA and every vertex's specular), and the CPCA's relative error.
   std::vector<float> matrices;
   size_t matrix_rays = 0;
+  std::optional<GlossyFileData> glossy;
+  double cpca_error = 0;
   RefineStats refine;
   LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
   BounceStats bounce;                     // with BakeOptions::bounces

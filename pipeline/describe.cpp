@@ -116,6 +116,18 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
                           {"iterations", l.iterations},
                           {"residual", l.residual}};
   }
+  if (options.glossy && result.glossy) {
+    const GlossyTable& t = result.glossy->table;
+    const Brdf& b = options.glossy->brdf;
+    j["glossy"] = {{"brdf", BrdfName(t.brdf)},
+                   {"parameter", b.model == BrdfModel::kPhong ? b.exponent : b.roughness},
+                   {"f0", options.glossy->f0},
+                   {"matrix_rays", result.matrix_rays},
+                   {"cpca_clusters", t.clusters},
+                   {"cpca_basis", t.basis},
+                   {"cpca_target_error", options.glossy->cpca_error},
+                   {"cpca_error", result.cpca_error}};
+  }
   j["bounces"] = options.bounces;
   if (options.bounces)
     j["bounce"] = {{"rays_cast", result.bounce.rays},
@@ -160,14 +172,15 @@ Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& re
   const std::optional<BakedLight> light = DescribeLight(options, result);
   return WritePrts(result.scene, result.transfer, DescribeMetadata(options, result), compress,
                    DumpJson(DescribeBake(options, result)), out, progress, light ? &*light : nullptr,
-                   distribution);
+                   distribution, options.glossy && result.glossy ? &*result.glossy : nullptr);
 }
 
 Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const BakeResult& result,
                                                const CompressOptions& compress) {
   const std::optional<BakedLight> light = DescribeLight(options, result);
   return WritePrtsToMemory(result.scene, result.transfer, DescribeMetadata(options, result), compress,
-                           DumpJson(DescribeBake(options, result)), light ? &*light : nullptr);
+                           DumpJson(DescribeBake(options, result)), light ? &*light : nullptr,
+                           options.glossy && result.glossy ? &*result.glossy : nullptr);
 }
 
 }  // namespace prt

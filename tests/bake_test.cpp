@@ -465,7 +465,7 @@ TEST(Bake, FinalRaysCanBeSkipped) {
 // an open vertex's is the identity (the box's top), and the memory estimate counts them.
 TEST(Bake, GlossyMatricesCoverTheFinalMeshAndDoNotDependOnThreads) {
   BakeOptions o = RefinedOptions(1200);
-  o.glossy_matrices = true;
+  o.glossy = GlossyOptions{};
   auto all = BakeBox(o);
   ASSERT_TRUE(all.ok()) << all.status().message();
   const size_t stride = MatrixStride(all->context);
@@ -482,7 +482,7 @@ TEST(Bake, GlossyMatricesCoverTheFinalMeshAndDoNotDependOnThreads) {
   Result<Scene> scene = LoadScene("builtin:box-on-plane");
   ASSERT_TRUE(scene.ok());
   BakeOptions diffuse = o;
-  diffuse.glossy_matrices = false;
+  diffuse.glossy.reset();
   EXPECT_GT(EstimatedPeakBytes(scene.value(), o),
             EstimatedPeakBytes(scene.value(), diffuse) + 4.0 * double(stride) * 600);
 }

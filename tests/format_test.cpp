@@ -268,7 +268,7 @@ struct BowTies {
       triangles.insert(triangles.end(), {a, a + 2, a + 1, a, a + 4, a + 3});
     }
   }
-  ClusterGeometry Geometry() const { return {positions, normals, albedo, triangles, sh, {}, {}}; }
+  ClusterGeometry Geometry() const { return {positions, normals, albedo, triangles, sh, {}, {}, {}, {}, {}}; }
 };
 
 // META and QUAN for bow ties: one grey coefficient, a grid over the strip, SH ranges fitted to `ties`.

@@ -307,13 +307,13 @@ TEST(View, DensityIsVerticesPerArea) {
 // under a slab would not pass: this checks the three pictures' plumbing, views and frames.
 TEST(View, GlossyPicturesOfAnOpenSphereAgreeWithTheTruth) {
   BakeOptions o = DefaultBakeOptions(256);
-  o.glossy_matrices = true;
+  o.glossy = GlossyOptions{};
   auto bake = testing::LoadAndBake("builtin:sphere", o);
   ASSERT_TRUE(bake.ok()) << bake.status().message();
   const ViewLight light = MakeViewLight(ProceduralSky(), 3, 40, 20);
   RenderOptions ro = Small();
   for (const Brdf& brdf : {Brdf{BrdfModel::kGgx, 1, 0.5f}, Brdf{BrdfModel::kPhong, 12, 1}}) {
-    const GlossySurface surface{brdf, {0.6f, 0.6f, 0.6f}};
+    const GlossySurface surface{brdf, {0.6f, 0.6f, 0.6f}, {}};
     const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices, *bake->rays,
                                                  light, surface, ro);
     const Image reference =

@@ -21,8 +21,10 @@
 #include "pipeline/describe.h"
 #include "pipeline/light.h"
 #include "pipeline/target.h"
+#include "pipeline/transfer/matrix.h"
 #include "tools/cli_common.h"
 #include "tools/processes.h"
+#include "tools/view/glossy.h"
 #include "tools/view/render.h"
 
 namespace {
@@ -79,6 +81,9 @@ struct Args {
            cluster_vertices = kCompress.cluster_vertices;
   bool measure_sh_bytes = false;
   double max_memory_mib = 0;  // 0: 90% of physical memory
+  std::string brdf = "lambert";
+  std::string specular = "0.04,0.04,0.04";
+  double cpca_error = prt::GlossyOptions{}.cpca_error;
 };
 
 Status ParseAlbedo(const std::string& flag, const std::string& text, float out[3]) {
@@ -183,6 +188,23 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   o.final_rays = !args.render.empty();
   o.max_memory_bytes =
       args.max_memory_mib > 0 ? args.max_memory_mib * 1048576 : 0.9 * prt::PhysicalMemoryBytes();
+  Result<prt::Brdf> brdf = prt::ParseBrdf(args.brdf);
+  if (!brdf.ok()) return prt::WithFlag("--brdf", brdf.status());
+  if (brdf->model != prt::BrdfModel::kLambert) {
+    prt::GlossyOptions g;
+    g.brdf = brdf.value();
+    float f0[3];
+    PRT_RETURN_IF_ERROR(ParseAlbedo("--specular", args.specular, f0));
+    std::copy_n(f0, 3, g.f0.begin());
+    g.cpca_error = args.cpca_error;
+    // Not yet: bounced light onto glossy receivers, and glossy surfaces under kept textures.
+    if (args.bounces) return prt::Unsupported("--brdf " + args.brdf + " with --bounces: not supported yet");
+    if (args.keep_textures)
+      return prt::Unsupported("--brdf " + args.brdf + " with --keep-textures: not supported yet");
+    o.glossy = g;
+  } else if (args.specular != Args{}.specular || args.cpca_error != Args{}.cpca_error) {
+    return prt::InvalidInput("--specular and --cpca-error need a glossy --brdf (phong:N or ggx:R)");
+  }
   o.source.input = args.input;
   o.source.env = args.env;
   if (args.env != "sky" && !args.env.starts_with("constant:")) o.source.env_centre = args.env_centre;
@@ -243,7 +265,20 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
     prt::RenderOptions ro;
     ro.wireframe = args.wireframe;
     PRT_ASSIGN_OR_RETURN(ro.camera, prt::ParseCamera(args.camera));
-    const prt::Image image = prt::RenderRadiance(bake.scene, *bake.rays, radiance, &*options.environment, ro);
+    // A glossy bake shows what its file holds: the matrices rebuilt from their CPCA, each vertex's
+    // specular, the highlight seen from the camera.
+    const prt::Image image = [&] {
+      if (!bake.glossy)
+        return prt::RenderRadiance(bake.scene, *bake.rays, radiance, &*options.environment, ro);
+      const prt::GlossyFileData& g = *bake.glossy;
+      const prt::CpcaMatrices cpca = prt::CpcaOf(g.table, bake.transfer.lmax, g.cluster, g.weights);
+      const size_t packed = prt::PackedMatrixSize(bake.transfer.lmax);
+      std::vector<float> matrices(packed * bake.scene.vertex_count());
+      for (size_t v = 0; v < bake.scene.vertex_count(); ++v) prt::CpcaMatrix(cpca, v, &matrices[packed * v]);
+      const prt::ViewLight light = prt::MakeViewLight(*options.environment, bake.light, 0, 0);
+      return prt::RenderGlossyInterpolated(bake.scene, bake.transfer, matrices, *bake.rays, light,
+                                           prt::FileGlossySurface(g.table, g.specular), ro);
+    }();
     const float exposure = prt::SurfaceExposure(bake.scene, radiance);
     PRT_RETURN_IF_ERROR(
         std::filesystem::path(args.render).extension() == ".exr"
@@ -755,6 +790,21 @@ int main(int argc, char** argv) {
   app.add_option("--max-memory", args.max_memory_mib,
                  "refuse bakes whose estimated peak memory exceeds this many MiB (default: 90% of RAM)")
       ->check(prt::PositiveNumber());
+  app.add_option(
+         "--brdf", args.brdf,
+         "the surfaces' reflectance: lambert (diffuse) | phong:N (normalised Phong, exponent N) | "
+         "ggx:R (glTF's metallic-roughness specular, roughness R) on top of the diffuse albedo; a glossy "
+         "BRDF also stores a transfer matrix per vertex (format 1.4)")
+      ->capture_default_str();
+  app.add_option(
+         "--specular", args.specular,
+         "R,G,B in [0,1]: a glossy BRDF's specular colour (GGX: Fresnel's F0; 0.04 is glTF's dielectric)")
+      ->capture_default_str();
+  app.add_option(
+         "--cpca-error", args.cpca_error,
+         "the transfer matrices' clustered PCA: the cheapest whose RMS error is at most this share of "
+         "the matrices' RMS")
+      ->capture_default_str();
   app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
   app.add_option("--sh-bits", args.sh_bits,
                  "bits per quantized SH coefficient (range fitted per coefficient)")

@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
   std::vector<float> matrices;
   const size_t matrix_rays = ComputeMatrices(bake->context, bake->scene, 0, matrices);
   const double matrix_seconds = clock.Seconds();
-  const GlossySurface surface{brdf.value(), {f0, f0, f0}};
+  const GlossySurface surface{brdf.value(), {f0, f0, f0}, {}};
   const ViewLight light = MakeViewLight(env.value(), options.transfer.lmax, 0, 0);
   const float exposure = SurfaceExposure(bake->scene, VertexRadiance(bake->transfer, light.light));
   nlohmann::json report = {{"input", input},

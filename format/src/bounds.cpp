@@ -29,8 +29,9 @@ size_t JsonNestingDepth(std::string_view json) {
   return deepest;
 }
 
-uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured) {
-  const uint64_t per_vertex = 12 + 12 + 6 + 2 * uint64_t(meta.sh_stride()) + (textured ? 8 + 2 : 0);
+uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured, bool glossy) {
+  const uint64_t per_vertex = 12 + 12 + 6 + 2 * uint64_t(meta.sh_stride()) + (textured ? 8 + 2 : 0) +
+                              (glossy ? 2 + 2 * uint64_t(kMaxCpcaBasis) + 8 : 0);
   return 4096 + 2 * (uint64_t(row.vertex_count) * per_vertex + uint64_t(row.triangle_count) * 12);
 }
 

@@ -36,6 +36,29 @@ uint32_t QuantizeSh(const Quantization& quant, size_t range, float value) {
   return uint32_t(std::clamp(q, 0.0, double(MaxQuantized(quant.sh_bits))));
 }
 
+constexpr uint32_t kGlossyCodeMax = 65535;
+
+uint32_t QuantizeGlossyWeight(const GlossyTable& table, uint32_t k, float weight) {
+  const float step = table.weight_step[k];
+  if (!(step > 0)) return 0;
+  const double q = std::round((double(weight) - double(table.weight_min[k])) / double(step));
+  return uint32_t(std::clamp(q, 0.0, double(kGlossyCodeMax)));
+}
+
+void FitGlossyWeights(std::span<const float> weights, GlossyTable& table) {
+  const uint32_t basis = table.basis;
+  const size_t vertices = basis ? weights.size() / basis : 0;
+  table.weight_min.assign(basis, 0.f);
+  table.weight_step.assign(basis, 0.f);
+  for (uint32_t k = 0; k < basis && vertices; ++k) {
+    float lo = INFINITY, hi = -INFINITY;
+    for (size_t v = 0; v < vertices; ++v)
+      lo = std::min(lo, weights[v * basis + k]), hi = std::max(hi, weights[v * basis + k]);
+    table.weight_min[k] = lo;
+    table.weight_step[k] = float((double(hi) - double(lo)) / kGlossyCodeMax);
+  }
+}
+
 void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits, Quantization& quant) {
   quant.sh_bits = bits;
   quant.sh_min.assign(stride, 0.f);
@@ -59,7 +82,7 @@ namespace {
 // The cluster as a Draco mesh with identity point-to-value maps; with or without the SH.
 std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Metadata& meta,
                                        const Quantization& quant, bool with_sh,
-                                       const MaterialTable* materials) {
+                                       ClusterExtensions extensions) {
   const size_t n = cluster.positions.size() / 3;
   const uint32_t coeffs = meta.coeff_count(), stride = meta.sh_stride();
   auto mesh = std::make_unique<draco::Mesh>();
@@ -97,15 +120,42 @@ std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Met
       mesh->attribute(sh)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), value);
     }
   }
-  if (!materials) return mesh;
-  // A textured bake's: after the SH, the texture coordinate and the material of every vertex.
-  const int uv = AddAttribute(*mesh, draco::GeometryAttribute::TEX_COORD, 2, draco::DT_FLOAT32, n);
-  const int material = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, 1, draco::DT_UINT16, n);
-  for (size_t v = 0; v < n; ++v) {
-    const draco::AttributeValueIndex vi{uint32_t(v)};
-    mesh->attribute(uv)->SetAttributeValue(vi, &cluster.uv[2 * v]);
-    const uint16_t m = uint16_t(cluster.material[v]);
-    mesh->attribute(material)->SetAttributeValue(vi, &m);
+  if (extensions.materials) {
+    // A textured bake's: after the SH, the texture coordinate and the material of every vertex.
+    const int uv = AddAttribute(*mesh, draco::GeometryAttribute::TEX_COORD, 2, draco::DT_FLOAT32, n);
+    const int material = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, 1, draco::DT_UINT16, n);
+    for (size_t v = 0; v < n; ++v) {
+      const draco::AttributeValueIndex vi{uint32_t(v)};
+      mesh->attribute(uv)->SetAttributeValue(vi, &cluster.uv[2 * v]);
+      const uint16_t m = uint16_t(cluster.material[v]);
+      mesh->attribute(material)->SetAttributeValue(vi, &m);
+    }
+  }
+  if (const GlossyTable* glossy = extensions.glossy) {
+    // A glossy bake's: the CPCA cluster, the weights' codes and the specular of every vertex.
+    const uint32_t basis = glossy->basis;
+    const int id = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, 1, draco::DT_UINT16, n);
+    const int weights =
+        AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, int(basis), draco::DT_UINT16, n);
+    const int specular = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, 4, draco::DT_UINT16, n);
+    std::vector<uint16_t> codes(basis);
+    for (size_t v = 0; v < n; ++v) {
+      const draco::AttributeValueIndex vi{uint32_t(v)};
+      const uint16_t c = uint16_t(cluster.glossy_cluster[v]);
+      mesh->attribute(id)->SetAttributeValue(vi, &c);
+      for (uint32_t k = 0; k < basis; ++k)
+        codes[k] = uint16_t(QuantizeGlossyWeight(*glossy, k, cluster.glossy_weights[basis * v + k]));
+      mesh->attribute(weights)->SetAttributeValue(vi, codes.data());
+      uint16_t spec[4];
+      for (int k = 0; k < 3; ++k)
+        spec[k] = uint16_t(
+            std::lround(std::clamp(double(cluster.specular[4 * v + size_t(k)]), 0.0, 1.0) * kGlossyCodeMax));
+      const double scale = glossy->parameter_scale;
+      spec[3] = uint16_t(
+          scale > 0 ? std::lround(std::clamp(cluster.specular[4 * v + 3] / scale, 0.0, 1.0) * kGlossyCodeMax)
+                    : 0);
+      mesh->attribute(specular)->SetAttributeValue(vi, spec);
+    }
   }
   return mesh;
 }
@@ -115,28 +165,43 @@ std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Met
 // With `materials`, also one 2-component float texture coordinate and, after the SH, one 16-bit
 // generic attribute of one component: the material.
 std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, const Quantization& quant,
-                             const MaterialTable* materials) {
+                             ClusterExtensions extensions) {
+  const MaterialTable* materials = extensions.materials;
   const auto one = [&](draco::GeometryAttribute::Type type, draco::DataType data_type, int components) {
     const draco::PointAttribute* a = pc.GetNamedAttribute(type);
     return pc.NumNamedAttributes(type) == 1 && a->num_components() == components &&
            (data_type == draco::DT_INVALID || a->data_type() == data_type);
   };
-  const int32_t textured = materials ? 1 : 0;
+  const int32_t textured = materials ? 1 : 0, glossy = extensions.glossy ? 3 : 0;
+  const int32_t generic = int32_t(meta.channels) + textured + glossy;
   if (materials && (!one(draco::GeometryAttribute::TEX_COORD, draco::DT_INVALID, 2) ||
-                    pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels) + 1))
+                    pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != generic))
     return "Draco mesh of a textured bake lacks a 2-component texture coordinate or its material";
+  if (extensions.glossy) {
+    if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != generic)
+      return "Draco mesh of a glossy bake lacks its CPCA cluster, weights or specular";
+    const int first = int(meta.channels) + textured;
+    const int components[3] = {1, int(extensions.glossy->basis), 4};
+    const char* names[3] = {"CPCA cluster", "CPCA weights", "specular"};
+    for (int i = 0; i < 3; ++i) {
+      const draco::PointAttribute* a = pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, first + i);
+      if (a->num_components() != components[i] || a->data_type() != draco::DT_UINT16)
+        return std::string("the ") + names[i] + " attribute is not " + std::to_string(components[i]) +
+               " 16-bit components";
+    }
+  }
   if (materials) {
     const draco::PointAttribute* m =
         pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(meta.channels));
     if (m->num_components() != 1 || m->data_type() != draco::DT_UINT16)
       return "the material attribute is not one 16-bit component";
   }
-  if (pc.num_attributes() != int32_t(3 + meta.channels) + 2 * textured ||
+  if (pc.num_attributes() != int32_t(3 + meta.channels) + 2 * textured + glossy ||
       !one(draco::GeometryAttribute::POSITION, draco::DT_INVALID, 3) ||
       !one(draco::GeometryAttribute::NORMAL, draco::DT_INVALID, 3) ||
       !one(draco::GeometryAttribute::COLOR, draco::DT_UINT16, 3))
     return "Draco mesh lacks 3-component positions, normals or 16-bit albedo, or has other attributes";
-  if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != int32_t(meta.channels) + textured)
+  if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != generic)
     return "expected " + std::to_string(meta.channels) + " SH attributes";
   for (uint32_t c = 0; c < meta.channels; ++c) {
     const draco::PointAttribute* sh = pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(c));
@@ -150,15 +215,19 @@ std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, 
 
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
                                      const Quantization& quant, bool measure_sh_bytes,
-                                     const MaterialTable* materials) {
+                                     ClusterExtensions extensions) {
+  const MaterialTable* materials = extensions.materials;
+  const GlossyTable* glossy = extensions.glossy;
   const size_t n = cluster.positions.size() / 3;
   if (n > kMaxClusterVertices || cluster.normals.size() != 3 * n || cluster.albedo.size() != 3 * n ||
       cluster.sh.size() != n * meta.sh_stride() ||
-      (materials && (cluster.uv.size() != 2 * n || cluster.material.size() != n)))
+      (materials && (cluster.uv.size() != 2 * n || cluster.material.size() != n)) ||
+      (glossy && (cluster.glossy_cluster.size() != n || cluster.glossy_weights.size() != n * glossy->basis ||
+                  cluster.specular.size() != 4 * n)))
     return Internal("EncodeCluster: inconsistent cluster arrays");
   const std::unique_ptr<draco::Mesh> geometry =
-      measure_sh_bytes ? BuildMesh(cluster, meta, quant, false, materials) : nullptr;
-  const std::unique_ptr<draco::Mesh> full = BuildMesh(cluster, meta, quant, true, materials);
+      measure_sh_bytes ? BuildMesh(cluster, meta, quant, false, extensions) : nullptr;
+  const std::unique_ptr<draco::Mesh> full = BuildMesh(cluster, meta, quant, true, extensions);
   // Edgebreaker compresses best but splits non-manifold vertices, which can push a cluster past
   // 65535 vertices; the sequential method keeps the points as given and is the fallback.
   for (const int method : {draco::MESH_EDGEBREAKER_ENCODING, draco::MESH_SEQUENTIAL_ENCODING}) {
@@ -214,7 +283,9 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
 
 Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,
                                      const Quantization& quant, const ClusterInfo& info, uint32_t index,
-                                     const std::string& where, const MaterialTable* materials) {
+                                     const std::string& where, ClusterExtensions extensions) {
+  const MaterialTable* materials = extensions.materials;
+  const GlossyTable* glossy = extensions.glossy;
   const auto bad = [&](const std::string& what) { return InvalidInput(where + what); };
   // The cluster table's counts are bounded (65535 vertices, 4 triangles per vertex) and add up to
   // META's totals, so they may size Draco's buffers.
@@ -223,9 +294,9 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   limits.points = info.vertex_count;
   limits.promised_by = "the cluster table";
   limits.attribute_connectivities =
-      2 + meta.channels + (materials ? 2 : 0);  // one per attribute but positions
+      2 + meta.channels + (materials ? 2 : 0) + (glossy ? 3 : 0);  // one per attribute but positions
   limits.attributes = [&](const draco::PointCloud& pc) {
-    return AttributeProblem(pc, meta, quant, materials);
+    return AttributeProblem(pc, meta, quant, extensions);
   };
   Result<std::unique_ptr<draco::Mesh>> decoded = draco_bounds::DecodeMesh(payload, limits);
   if (!decoded.ok()) return bad(decoded.status().message());
@@ -246,6 +317,10 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
       materials ? mesh.GetNamedAttribute(draco::GeometryAttribute::TEX_COORD) : nullptr;
   const draco::PointAttribute* mat =
       materials ? mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(meta.channels)) : nullptr;
+  const int first_glossy = int(meta.channels) + (materials ? 1 : 0);
+  const draco::PointAttribute* glossy_attributes[3] = {};
+  for (int i = 0; i < 3 && glossy; ++i)
+    glossy_attributes[i] = mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, first_glossy + i);
   // ConvertValue does not bound-check its index; the point-to-value maps come from the payload.
   const auto mapped = [&](const draco::PointAttribute* a, uint32_t p, draco::AttributeValueIndex& out) {
     out = a->mapped_index(draco::PointIndex(p));
@@ -259,6 +334,11 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   out.albedo.resize(3 * size_t(n));
   out.sh.resize(size_t(n) * stride);
   if (materials) out.uv.resize(2 * size_t(n)), out.material.resize(n);
+  const uint32_t basis = glossy ? glossy->basis : 0;
+  if (glossy)
+    out.glossy_cluster.resize(n), out.glossy_weights.resize(size_t(n) * basis),
+        out.specular.resize(4 * size_t(n));
+  std::vector<uint16_t> codes(basis);
   // Decoded positions lie on the grid; a value off the cube means a damaged or foreign stream.
   const double slack = quant.position_step();
   std::vector<uint16_t> q(coeffs);
@@ -291,6 +371,25 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
         const size_t r = c * coeffs + k;
         out.sh[size_t(p) * stride + r] = quant.sh_min[r] + float(q[k]) * quant.sh_step[r];
       }
+    }
+    if (glossy) {
+      uint16_t id = 0, spec[4];
+      if (!mapped(glossy_attributes[0], p, vi) || !glossy_attributes[0]->ConvertValue<uint16_t>(vi, 1, &id) ||
+          id >= glossy->clusters)
+        return bad("vertex " + std::to_string(p) + ": CPCA cluster " + std::to_string(id) +
+                   " is not in the glossy table (" + std::to_string(glossy->clusters) + ")");
+      out.glossy_cluster[p] = id;
+      if (!mapped(glossy_attributes[1], p, vi) ||
+          !glossy_attributes[1]->ConvertValue<uint16_t>(vi, int8_t(basis), codes.data()))
+        return bad("vertex " + std::to_string(p) + ": bad CPCA weights");
+      for (uint32_t k = 0; k < basis; ++k)
+        out.glossy_weights[size_t(p) * basis + k] =
+            glossy->weight_min[k] + float(codes[k]) * glossy->weight_step[k];
+      if (!mapped(glossy_attributes[2], p, vi) || !glossy_attributes[2]->ConvertValue<uint16_t>(vi, 4, spec))
+        return bad("vertex " + std::to_string(p) + ": bad specular");
+      for (int k = 0; k < 3; ++k)
+        out.specular[4 * size_t(p) + size_t(k)] = float(spec[k] / double(kGlossyCodeMax));
+      out.specular[4 * size_t(p) + 3] = float(spec[3] / double(kGlossyCodeMax) * glossy->parameter_scale);
     }
     if (!materials) continue;
     // Texture coordinates lie on the table's grid, materials below its count.

@@ -192,6 +192,26 @@ float GlossyExit(const float* matrix, const float* light, int lmax, const float*
   return TransferredExit(transferred, lmax, scale, bias, f0);
 }
 
+CpcaMatrices CpcaOf(const GlossyTable& table, int lmax, std::span<const uint32_t> cluster,
+                    std::span<const float> weights) {
+  return {.lmax = lmax,
+          .basis = int(table.basis),
+          .means = table.means,
+          .bases = table.bases,
+          .weights = weights,
+          .cluster = cluster};
+}
+
+void CpcaMatrix(const CpcaMatrices& cpca, size_t vertex, float* out) {
+  const size_t packed = PackedMatrixSize(cpca.lmax), basis = size_t(cpca.basis), c = cpca.cluster[vertex];
+  std::copy_n(&cpca.means[c * packed], packed, out);
+  for (size_t k = 0; k < basis; ++k) {
+    const float w = cpca.weights[vertex * basis + k];
+    const float* b = &cpca.bases[(c * basis + k) * packed];
+    for (size_t i = 0; i < packed; ++i) out[i] += w * b[i];
+  }
+}
+
 void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, std::vector<float>& out) {
   const size_t k = size_t(ShCoeffCount(cpca.lmax)), packed = PackedMatrixSize(cpca.lmax),
                terms = size_t(cpca.basis) + 1, clusters = cpca.means.size() / packed;

@@ -20,6 +20,11 @@ const char* TransferModeName(FileTransferMode mode) {
   return i < std::size(kFileTransferModeNames) ? kFileTransferModeNames[i] : "unknown";
 }
 
+const char* BrdfName(FileBrdf brdf) {
+  const auto i = size_t(brdf);
+  return i >= 1 && i < std::size(kFileBrdfNames) ? kFileBrdfNames[i] : "unknown";
+}
+
 const char* EstimatorName(FileEstimator estimator) {
   const auto i = size_t(estimator);
   return i < std::size(kFileEstimatorNames) ? kFileEstimatorNames[i] : "unknown";
@@ -34,7 +39,7 @@ bool Finite(float v) { return std::isfinite(v); }
 uint16_t KnownVersion(uint32_t type) {
   if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
       type == kChunkGeometry || type == kChunkStats || type == kChunkBounces || type == kChunkLight ||
-      type == kChunkMaterials)
+      type == kChunkMaterials || type == kChunkGlossy)
     return 1;
   return 0;
 }
@@ -185,6 +190,8 @@ Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload,
       return Bad(at, "a second '" + ChunkTypeName(e.type) + "' chunk");
     } else if (e.type == kChunkMaterials && i != 3) {
       return Bad(at, "the material table must follow CTAB, once, before every cluster");
+    } else if (e.type == kChunkGlossy && (i != 3 + (entries[3].type == kChunkMaterials ? 1u : 0u))) {
+      return Bad(at, "the glossy table must follow CTAB (and MATL), once, before every cluster");
     } else if ((e.type == kChunkBounces || e.type == kChunkLight || e.type == kChunkStats) &&
                std::any_of(entries.begin(), entries.begin() + long(i),
                            [&](const ChunkEntry& earlier) { return earlier.type == e.type; })) {
@@ -463,6 +470,64 @@ Result<MaterialTable> ParseMaterials(std::span<const uint8_t> payload, uint64_t 
     if (t.materials[i].image < -1 || t.materials[i].image >= int32_t(images))
       return Bad(where, "material " + std::to_string(i) + ": image " + std::to_string(t.materials[i].image) +
                             " is not in the table (" + std::to_string(images) + ")");
+  return t;
+}
+
+std::vector<uint8_t> EncodeGlossy(const GlossyTable& t) {
+  ByteWriter w;
+  w.Put<uint32_t>(uint32_t(t.brdf));
+  w.Put<float>(t.parameter_scale);
+  w.Put<uint32_t>(t.clusters);
+  w.Put<uint32_t>(t.basis);
+  for (uint32_t k = 0; k < t.basis; ++k) {
+    w.Put<float>(t.weight_min[k]);
+    w.Put<float>(t.weight_step[k]);
+  }
+  for (float v : t.means) w.Put<float>(v);
+  for (float v : t.bases) w.Put<float>(v);
+  return std::move(w.bytes);
+}
+
+Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, const Metadata& meta) {
+  const std::string where = "chunk 'GLOS' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  GlossyTable t;
+  const uint32_t brdf = r.Get<uint32_t>();
+  t.parameter_scale = r.Get<float>();
+  t.clusters = r.Get<uint32_t>();
+  t.basis = r.Get<uint32_t>();
+  if (r.overrun()) return Bad(where, "shorter than its 16-byte head");
+  if (brdf != uint32_t(FileBrdf::kPhong) && brdf != uint32_t(FileBrdf::kGgx))
+    return Bad(where, "BRDF " + std::to_string(brdf) + " (1 Phong, 2 GGX)");
+  t.brdf = FileBrdf(brdf);
+  const float most_scale = t.brdf == FileBrdf::kGgx ? 1.0f : 1e6f;
+  if (!(t.parameter_scale >= 0 && t.parameter_scale <= most_scale))
+    return Bad(where,
+               "parameter scale outside [0, " + std::string(t.brdf == FileBrdf::kGgx ? "1" : "1e6") + "]");
+  if (t.clusters < 1 || t.clusters > kMaxCpcaClusters || t.basis < 1 || t.basis > kMaxCpcaBasis)
+    return Bad(where, std::to_string(t.clusters) + " clusters of " + std::to_string(t.basis) +
+                          " basis matrices (1 to 65535, 1 to 16)");
+  // The payload's exact length follows from the counts, so nothing is allocated before it is known
+  // to be there.
+  const uint64_t packed = PackedMatrixSize(int(meta.lmax));
+  const uint64_t floats = 2 * uint64_t(t.basis) + uint64_t(t.clusters) * (1 + t.basis) * packed;
+  if (r.remaining() != 4 * floats)
+    return Bad(where, std::to_string(r.remaining()) + " bytes after the head; " + std::to_string(t.clusters) +
+                          " clusters of " + std::to_string(t.basis) + " basis matrices at lmax " +
+                          std::to_string(meta.lmax) + " take " + std::to_string(4 * floats));
+  t.weight_min.resize(t.basis);
+  t.weight_step.resize(t.basis);
+  for (uint32_t k = 0; k < t.basis; ++k) {
+    t.weight_min[k] = r.Get<float>();
+    t.weight_step[k] = r.Get<float>();
+    if (!Finite(t.weight_min[k]) || !Finite(t.weight_step[k]) || t.weight_step[k] < 0)
+      return Bad(where, "weight range " + std::to_string(k) + " is not finite with a step >= 0");
+  }
+  t.means.resize(size_t(t.clusters) * packed);
+  t.bases.resize(size_t(t.clusters) * t.basis * packed);
+  for (std::vector<float>* values : {&t.means, &t.bases})
+    for (float& v : *values)
+      if (v = r.Get<float>(); !Finite(v)) return Bad(where, "a matrix entry is not finite");
   return t;
 }
 

@@ -102,6 +102,9 @@ Result<BakedLight> ParseLight(std::span<const uint8_t> payload, uint64_t offset)
 
 std::vector<uint8_t> EncodeMaterials(const MaterialTable& table);
 Result<MaterialTable> ParseMaterials(std::span<const uint8_t> payload, uint64_t offset);
+std::vector<uint8_t> EncodeGlossy(const GlossyTable& table);
+// GLOS of a file whose META is `meta` (its lmax sizes the matrices).
+Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, const Metadata& meta);
 
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters);
 Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,

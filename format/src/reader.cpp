@@ -61,10 +61,15 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
                           std::to_string(info.meta.cluster_count) + " clusters");
     // Draco sizes some tables from a payload's length (its rANS probability table, up to 256 times
     // it), so no payload may be longer than its cluster's attributes and indices could need.
-    const bool textured = info.chunks.size() > 3 && info.chunks[3].type == kChunkMaterials;
+    const auto in_prefix = [&](uint32_t type) {
+      for (size_t i = 3; i < info.chunks.size() && i < 5; ++i)
+        if (info.chunks[i].type == type) return true;
+      return false;
+    };
+    const bool textured = in_prefix(kChunkMaterials), glossy = in_prefix(kChunkGlossy);
     for (size_t i = 0; i < info.clusters.size(); ++i) {
       const ChunkEntry& geom = info.chunks[info.cluster_chunk[i]];
-      const uint64_t most = MaxGeometryPayload(info.clusters[i], info.meta, textured);
+      const uint64_t most = MaxGeometryPayload(info.clusters[i], info.meta, textured, glossy);
       if (geom.size > most)
         return InvalidInput(layout::Where(geom) + "payload of " + std::to_string(geom.size) +
                             " bytes, more than its cluster's " +
@@ -74,6 +79,8 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
     }
   } else if (entry.type == kChunkMaterials) {
     PRT_ASSIGN_OR_RETURN(info.materials, layout::ParseMaterials(payload, entry.offset));
+  } else if (entry.type == kChunkGlossy) {
+    PRT_ASSIGN_OR_RETURN(info.glossy, layout::ParseGlossy(payload, entry.offset, info.meta));
   } else if (entry.type == kChunkBounces && entry.version == 1) {
     if (payload.size() != 4)
       return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");
@@ -147,6 +154,13 @@ Result<size_t> CheckSeams(const PrtsInfo& info, std::span<const DecodedCluster> 
           std::memcmp(&c.albedo[3 * v], &other.albedo[3 * w], 12) != 0)
         return InvalidInput(at(c, v) + " and " + at(other, w) +
                             ": the same seam vertex decodes to different SH or albedo");
+      const size_t basis = info.glossy.basis;
+      if (!c.glossy_cluster.empty() &&
+          (c.glossy_cluster[v] != other.glossy_cluster[w] ||
+           std::memcmp(&c.glossy_weights[basis * v], &other.glossy_weights[basis * w], 4 * basis) != 0 ||
+           std::memcmp(&c.specular[4 * v], &other.specular[4 * w], 16) != 0))
+        return InvalidInput(at(c, v) + " and " + at(other, w) +
+                            ": the same seam vertex decodes to a different glossy matrix or specular");
     }
     for (int a = 0; a < 3; ++a)
       if (lo[a] != row.bounds_lo[a] || hi[a] != row.bounds_hi[a])
@@ -174,7 +188,7 @@ Result<DecodedCluster> DecodeFromInfo(const PrtsInfo& info, uint32_t index,
   const ChunkEntry& entry = info.chunks[info.cluster_chunk[index]];
   try {
     return DecodeCluster(payload, info.meta, info.quant, info.clusters[index], index, layout::Where(entry),
-                         info.materials.empty() ? nullptr : &info.materials);
+                         info.extensions());
   } catch (const std::bad_alloc&) {
     return Status(StatusCode::kOutOfMemory,
                   layout::Where(entry) + "decoding the cluster needs more memory than there is");
@@ -393,10 +407,14 @@ struct PrtsStreamReader::State {
           Submit(e.index, std::vector<uint8_t>(payload.begin(), payload.end()));
         } else {
           PRT_RETURN_IF_ERROR(ReadFixedChunk(e, payload, info));
-          // The prefix ends with CTAB, or with the material table when one follows it.
-          const bool materials_follow =
-              next_chunk + 1 < info.chunks.size() && info.chunks[next_chunk + 1].type == kChunkMaterials;
-          if ((e.type == kChunkClusterTable && !materials_follow) || e.type == kChunkMaterials) {
+          // The prefix ends with CTAB, or with the material or glossy table when they follow it.
+          const auto extension = [](uint32_t type) {
+            return type == kChunkMaterials || type == kChunkGlossy;
+          };
+          const bool in_prefix = e.type == kChunkClusterTable || extension(e.type);
+          const bool extension_follows =
+              next_chunk + 1 < info.chunks.size() && extension(info.chunks[next_chunk + 1].type);
+          if (in_prefix && !extension_follows) {
             std::lock_guard lock(mutex);
             have_prefix = true;
           }

@@ -30,7 +30,7 @@ std::vector<uint8_t> EncodeLightChunk(const BakedLight& light) { return layout::
 
 Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const Quantization& quant,
                                      uint32_t cluster_count, std::vector<uint32_t> ancillary,
-                                     const MaterialTable* materials) {
+                                     ClusterExtensions extensions) {
   if (quant.sh_min.size() != meta.sh_stride() || quant.sh_step.size() != meta.sh_stride())
     return Internal("PrtsWriter: quantization ranges do not match lmax and channels");
   PrtsWriter w;
@@ -40,14 +40,16 @@ Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const
   w.quant_ = quant;
   w.cluster_count_ = cluster_count;
   w.ancillary_ = std::move(ancillary);
-  if (materials) w.materials_ = layout::EncodeMaterials(*materials);
-  const size_t prefix_chunks = w.materials_.empty() ? 3 : 4;
+  if (extensions.materials) w.materials_ = layout::EncodeMaterials(*extensions.materials);
+  if (extensions.glossy) w.glossy_ = layout::EncodeGlossy(*extensions.glossy);
+  const size_t prefix_chunks = 3 + (w.materials_.empty() ? 0 : 1) + (w.glossy_.empty() ? 0 : 1);
   const size_t chunks = prefix_chunks + size_t(cluster_count) + w.ancillary_.size();
   w.offset_ = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize) +
               layout::ChunkSpan(layout::EncodeMetadata(w.meta_).size()) +
               layout::ChunkSpan(layout::EncodeQuantization(quant).size()) +
               layout::ChunkSpan(layout::EncodeClusterTable(std::vector<ClusterInfo>(cluster_count)).size()) +
-              (w.materials_.empty() ? 0 : layout::ChunkSpan(w.materials_.size()));
+              (w.materials_.empty() ? 0 : layout::ChunkSpan(w.materials_.size())) +
+              (w.glossy_.empty() ? 0 : layout::ChunkSpan(w.glossy_.size()));
   // The prefix is written last; until then its bytes are zeros, which no reader accepts.
   PRT_RETURN_IF_ERROR(WriteAt(out, 0, std::vector<uint8_t>(w.offset_, 0)));
   return w;
@@ -92,15 +94,18 @@ Status PrtsWriter::Finish() {
     meta_.vertex_count += c.vertex_count;
     meta_.triangle_count += c.triangle_count;
   }
-  const std::vector<uint8_t> payloads[4] = {layout::EncodeMetadata(meta_), layout::EncodeQuantization(quant_),
-                                            layout::EncodeClusterTable(clusters_), materials_};
-  const uint32_t types[4] = {kChunkMetadata, kChunkQuantization, kChunkClusterTable, kChunkMaterials};
-  const int prefix_chunks = materials_.empty() ? 3 : 4;
-  const size_t chunks = size_t(prefix_chunks) + entries_.size();
+  std::vector<std::vector<uint8_t>> payloads = {layout::EncodeMetadata(meta_),
+                                                layout::EncodeQuantization(quant_),
+                                                layout::EncodeClusterTable(clusters_)};
+  std::vector<uint32_t> types = {kChunkMetadata, kChunkQuantization, kChunkClusterTable};
+  if (!materials_.empty()) payloads.push_back(materials_), types.push_back(kChunkMaterials);
+  if (!glossy_.empty()) payloads.push_back(glossy_), types.push_back(kChunkGlossy);
+  const size_t prefix_chunks = payloads.size();
+  const size_t chunks = prefix_chunks + entries_.size();
   uint64_t at = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize);
   std::vector<ChunkEntry> directory;
   std::vector<uint8_t> fixed;
-  for (int i = 0; i < prefix_chunks; ++i) {
+  for (size_t i = 0; i < prefix_chunks; ++i) {
     ChunkEntry e;
     e.type = types[i];
     e.flags = kChunkCritical;
@@ -124,7 +129,9 @@ Status PrtsWriter::Finish() {
   dir.offset = kHeaderSize;
   dir.size = dir_payload.size();
   layout::Header header;
-  header.minor = materials_.empty() ? kPrtsMinorWithoutMaterials : kPrtsMinor;
+  header.minor = !glossy_.empty()      ? kPrtsMinor
+                 : !materials_.empty() ? kPrtsMinorWithMaterials
+                                       : kPrtsMinorWithoutMaterials;
   header.file_size = offset_;
   header.chunk_count = uint32_t(directory.size());
   std::vector<uint8_t> prefix = layout::EncodeHeader(header);

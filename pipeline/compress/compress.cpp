@@ -23,16 +23,16 @@ namespace {
 // One cluster on its way through the pipeline.
 struct Work {
   uint32_t index = 0;
-  std::vector<float> positions, normals, albedo, sh, uv;
-  std::vector<uint32_t> triangles, material;
+  std::vector<float> positions, normals, albedo, sh, uv, weights, specular;
+  std::vector<uint32_t> triangles, material, glossy_cluster;
   Result<EncodedCluster> encoded = Internal("not encoded");
   double seconds = 0;  // extracting and encoding it
 };
 
 // Gathers cluster c's triangles with cluster-local vertex ids (sorted global ids, so the
 // extraction does not depend on triangle order within the cluster).
-void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clustering, uint32_t c,
-             Work& w) {
+void Extract(const Scene& scene, const Transfer& transfer, const GlossyFileData* glossy,
+             const Clustering& clustering, uint32_t c, Work& w) {
   const uint32_t* first = clustering.triangle_order.data() + clustering.begin[c];
   const uint32_t* last = clustering.triangle_order.data() + clustering.begin[c + 1];
   std::vector<uint32_t> ids;
@@ -54,6 +54,17 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
     std::copy_n(&scene.albedo[3 * size_t(ids[i])], 3, &w.albedo[3 * i]);
     std::copy_n(transfer.vertex(ids[i]), stride, &w.sh[stride * i]);
   }
+  if (glossy) {
+    const size_t basis = glossy->table.basis;
+    w.glossy_cluster.resize(ids.size());
+    w.weights.resize(basis * ids.size());
+    w.specular.resize(4 * ids.size());
+    for (size_t i = 0; i < ids.size(); ++i) {
+      w.glossy_cluster[i] = glossy->cluster[ids[i]];
+      std::copy_n(&glossy->weights[basis * ids[i]], basis, &w.weights[basis * i]);
+      std::copy_n(&glossy->specular[4 * size_t(ids[i])], 4, &w.specular[4 * i]);
+    }
+  }
   if (!scene.textured()) return;
   w.uv.resize(2 * ids.size());
   w.material.resize(ids.size());
@@ -64,13 +75,22 @@ void Extract(const Scene& scene, const Transfer& transfer, const Clustering& clu
 }
 
 // Extracts and encodes cluster w.index into w.encoded, timing it.
+// What EncodeWork needs besides the cluster: the file's description and its extensions' data.
+struct FileParts {
+  const Metadata& meta;
+  const Quantization& quant;
+  ClusterExtensions extensions;
+  const GlossyFileData* glossy;
+  bool measure_sh_bytes;
+};
+
 void EncodeWork(const Scene& scene, const Transfer& transfer, const Clustering& clustering,
-                const Metadata& meta, const Quantization& quant, const MaterialTable* materials,
-                bool measure_sh_bytes, Work& w) {
+                const FileParts& parts, Work& w) {
   const Stopwatch worker;
-  Extract(scene, transfer, clustering, w.index, w);
-  w.encoded = EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh, w.uv, w.material}, meta,
-                            quant, measure_sh_bytes, materials);
+  Extract(scene, transfer, parts.glossy, clustering, w.index, w);
+  w.encoded = EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh, w.uv, w.material,
+                             w.glossy_cluster, w.weights, w.specular},
+                            parts.meta, parts.quant, parts.measure_sh_bytes, parts.extensions);
   w.seconds = worker.Seconds();
 }
 
@@ -106,10 +126,8 @@ Status FinishFile(PrtsWriter& writer, const Transfer& transfer, const BakedLight
 // first process receives all of them, in order (the others get none). A cluster a process could
 // not encode travels as no bytes, and the first process reports it.
 Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Transfer& transfer,
-                                                 const Clustering& clustering, const Metadata& meta,
-                                                 const Quantization& quant, const MaterialTable* materials,
-                                                 bool measure_sh_bytes, Distribution& distribution,
-                                                 CompressStats& stats) {
+                                                 const Clustering& clustering, const FileParts& parts,
+                                                 Distribution& distribution, CompressStats& stats) {
   const size_t clusters = clustering.cluster_count();
   const Block own = OwnBlock(&distribution, clusters);
   std::vector<std::vector<uint8_t>> items(own.size());
@@ -117,7 +135,7 @@ Result<std::vector<EncodedCluster>> EncodeSpread(const Scene& scene, const Trans
   tbb::parallel_for(own.lo, own.hi, [&](size_t c) {
     Work w;
     w.index = uint32_t(c);
-    EncodeWork(scene, transfer, clustering, meta, quant, materials, measure_sh_bytes, w);
+    EncodeWork(scene, transfer, clustering, parts, w);
     if (w.encoded.ok()) {  // the table row, then the Draco bytes
       const EncodedCluster& e = w.encoded.value();
       std::vector<uint8_t>& item = items[c - own.lo];
@@ -175,6 +193,26 @@ MaterialTable MaterialTableFor(const Scene& scene) {
   return t;
 }
 
+}  // namespace
+
+GlossyFileData GlossyFileDataFor(const Cpca& cpca, FileBrdf brdf, float parameter_scale,
+                                 std::vector<float> specular) {
+  GlossyFileData g;
+  g.table.brdf = brdf;
+  g.table.parameter_scale = parameter_scale;
+  g.table.clusters = uint32_t(cpca.clusters);
+  g.table.basis = uint32_t(cpca.basis);
+  g.table.means = cpca.means;
+  g.table.bases = cpca.bases;
+  FitGlossyWeights(cpca.weights, g.table);
+  g.cluster = cpca.cluster;
+  g.weights = cpca.weights;
+  g.specular = std::move(specular);
+  return g;
+}
+
+namespace {
+
 Quantization QuantizationFor(const Bounds& b, const Transfer& transfer, const CompressOptions& options) {
   Quantization q;
   q.position_bits = options.position_bits;
@@ -206,10 +244,12 @@ Status CheckCompressOptions(const CompressOptions& options) {
 
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
                                                const Metadata& meta, const CompressOptions& options,
-                                               const std::string& stats_json, const BakedLight* light) {
+                                               const std::string& stats_json, const BakedLight* light,
+                                               const GlossyFileData* glossy) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
   if (!file) return IoError("cannot create a temporary file for the .prts bytes");
-  PRT_RETURN_IF_ERROR(WritePrts(scene, transfer, meta, options, stats_json, file.get(), {}, light).status());
+  PRT_RETURN_IF_ERROR(
+      WritePrts(scene, transfer, meta, options, stats_json, file.get(), {}, light, nullptr, glossy).status());
   std::vector<uint8_t> bytes;
   if (std::fseek(file.get(), 0, SEEK_END) != 0) return IoError("cannot seek the temporary .prts file");
   bytes.resize(size_t(std::ftell(file.get())));
@@ -226,8 +266,13 @@ Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, cons
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
                                 const ProgressFn& progress, const BakedLight* light,
-                                Distribution* distribution) {
+                                Distribution* distribution, const GlossyFileData* glossy) {
   PRT_RETURN_IF_ERROR(CheckCompressOptions(options));
+  if (glossy && (glossy->cluster.size() != scene.vertex_count() ||
+                 glossy->weights.size() != scene.vertex_count() * glossy->table.basis ||
+                 glossy->specular.size() != 4 * scene.vertex_count() ||
+                 glossy->table.means.size() != glossy->table.clusters * PackedMatrixSize(transfer.lmax)))
+    return Internal("WritePrts: the glossy data does not match the scene");
   const Stopwatch clock;
   meta.lmax = uint32_t(transfer.lmax);
   meta.channels = uint32_t(transfer.channels);
@@ -241,7 +286,11 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
                        [&] { clustering = BuildClusters(scene, options.cluster_vertices); });
   const uint32_t clusters = uint32_t(clustering.cluster_count());
   const MaterialTable table = MaterialTableFor(scene);
-  const MaterialTable* materials = table.empty() ? nullptr : &table;
+  const FileParts parts{meta,
+                        quant,
+                        {table.empty() ? nullptr : &table, glossy ? &glossy->table : nullptr},
+                        glossy,
+                        options.measure_sh_bytes};
   std::vector<uint32_t> ancillary;
   if (transfer.bounces) ancillary.push_back(kChunkBounces);
   if (light) ancillary.push_back(kChunkLight);
@@ -251,11 +300,10 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   if (distribution && distribution->size() > 1) {
     stats.seconds_prepare = clock.Seconds();
     PRT_ASSIGN_OR_RETURN(std::vector<EncodedCluster> encoded,
-                         EncodeSpread(scene, transfer, clustering, meta, quant, materials,
-                                      options.measure_sh_bytes, *distribution, stats));
+                         EncodeSpread(scene, transfer, clustering, parts, *distribution, stats));
     if (!out) return stats;  // another process writes the file
     PRT_ASSIGN_OR_RETURN(PrtsWriter writer,
-                         PrtsWriter::Begin(out, meta, quant, clusters, ancillary, materials));
+                         PrtsWriter::Begin(out, meta, quant, clusters, ancillary, parts.extensions));
     const Stopwatch writing;
     for (size_t c = 0; c < encoded.size(); ++c) {
       PRT_RETURN_IF_ERROR(AppendEncoded(writer, encoded[c], stats));
@@ -266,7 +314,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     return stats;
   }
   PRT_ASSIGN_OR_RETURN(PrtsWriter writer,
-                       PrtsWriter::Begin(out, meta, quant, clusters, ancillary, materials));
+                       PrtsWriter::Begin(out, meta, quant, clusters, ancillary, parts.extensions));
   stats.seconds_prepare = clock.Seconds();
   Status failure;                   // written by the output stage only
   std::atomic<bool> failed{false};  // read by the input stage, which runs concurrently with it
@@ -285,7 +333,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
     return w;
   };
   const auto encode = [&](std::shared_ptr<Work> w) {
-    EncodeWork(scene, transfer, clustering, meta, quant, materials, options.measure_sh_bytes, *w);
+    EncodeWork(scene, transfer, clustering, parts, *w);
     return w;
   };
   const auto write = [&](std::shared_ptr<Work> w) {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/compress/cpca.h"
 #include "pipeline/core/distribution.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
@@ -45,22 +46,38 @@ struct CompressStats {
   double seconds_prepare = 0, seconds_encoding = 0, seconds_writing = 0;
 };
 
+// A glossy bake's part of the file (FORMAT.md, GLOS): the table and, per vertex of the scene written,
+// its CPCA cluster, weights and specular.
+struct GlossyFileData {
+  GlossyTable table;
+  std::vector<uint32_t> cluster;  // per vertex
+  std::vector<float> weights;     // table.basis per vertex
+  std::vector<float> specular;    // 4 per vertex: F0 RGB, the BRDF parameter
+};
+
+// The file's glossy data from the matrices' compression `cpca` (one point per vertex), the BRDF and
+// each vertex's specular (4 floats); the weight ranges fitted to the weights.
+GlossyFileData GlossyFileDataFor(const Cpca& cpca, FileBrdf brdf, float parameter_scale,
+                                 std::vector<float> specular);
+
 // Writes `scene` with `transfer` as a .prts file to the seekable `out`. `meta` supplies the bake's
 // description; counts, bounds and SH layout are filled in here. `stats_json`, if not empty, is
 // stored as a STAT chunk, and `light`, if given, as LGHT. Same bytes for any thread count.
 // With a `distribution` of several processes it is collective: each process encodes its block of
 // the clusters, and the first one, whose `out` must be set, receives and writes them all (the
-// others pass a null `out`). Same bytes for any process count.
+// others pass a null `out`). Same bytes for any process count. With `glossy` (its arrays per vertex of
+// `scene`), the file holds glossy transfer (version 1.4).
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
                                 const ProgressFn& progress = {}, const BakedLight* light = nullptr,
-                                Distribution* distribution = nullptr);
+                                Distribution* distribution = nullptr, const GlossyFileData* glossy = nullptr);
 
 // WritePrts into memory (through an unnamed temporary file): the file's bytes.
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
                                                const Metadata& meta, const CompressOptions& options,
                                                const std::string& stats_json = "",
-                                               const BakedLight* light = nullptr);
+                                               const BakedLight* light = nullptr,
+                                               const GlossyFileData* glossy = nullptr);
 
 // The quantization WritePrts uses for `scene` and `transfer`.
 Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options);

@@ -37,11 +37,10 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
                           : file->info().clusters[seed % geom.size()].triangle_count * ((seed >> 22) % 4));
   } else if ((seed & 0xff) < 16) {
     // Just past or just inside the longest payload the cluster table allows.
-    const bool textured =
-        file->info().chunks.size() > 3 && file->info().chunks[3].type == prt::kChunkMaterials;
-    payload.resize(
-        prt::MaxGeometryPayload(file->info().clusters[seed % geom.size()], file->info().meta, textured) +
-        (seed & 0xff) - 8);
+    const prt::PrtsInfo& info = file->info();
+    payload.resize(prt::MaxGeometryPayload(info.clusters[seed % geom.size()], info.meta,
+                                           !info.materials.empty(), !info.glossy.empty()) +
+                   (seed & 0xff) - 8);
   } else {
     const size_t length = payload.size();
     payload.resize(2 * length + 64);

@@ -7,6 +7,7 @@
 #include "tools/cli_common.h"
 #include "tools/prts/commands.h"
 #include "tools/prts/view_setup.h"
+#include "tools/view/glossy.h"
 
 namespace prt::cli {
 
@@ -16,8 +17,31 @@ using prt::Status;
 
 namespace {
 
-int Render(const std::string& path, const std::string& output, const ViewArgs& a, bool json, bool quiet,
-           unsigned threads) {
+// What a runtime shows of the bake, and the truth: for a diffuse file the transfer interpolated and
+// traced per pixel; for a glossy one the view-dependent exit radiance with the transferred radiance
+// interpolated, and the lobe integrated per pixel with `lobe_samples` occlusion-tested directions.
+struct Pictures {
+  const PrtsBake& bake;
+  const RayScene& rays;
+  const View& view;
+  int lobe_samples;
+  bool glossy() const { return !bake.info.glossy.empty(); }
+  Image Shown() const {
+    if (!glossy()) return RenderInterpolated(bake.scene, bake.transfer, rays, view.light, view.render);
+    return RenderGlossyInterpolated(bake.scene, bake.transfer, bake.matrices, rays, view.light,
+                                    FileGlossySurface(bake.info.glossy, bake.specular), view.render);
+  }
+  Image Reference(const ProgressFn& progress) const {
+    if (!glossy()) return RenderReference(bake.scene, bake.info, rays, view.light, view.render, progress);
+    const std::unique_ptr<FileTracing> tracing = TracingOf(bake.scene, bake.info, rays);
+    return RenderGlossyTruth(bake.scene, tracing->ctx, rays, view.light,
+                             FileGlossySurface(bake.info.glossy, bake.specular), lobe_samples, view.render,
+                             progress);
+  }
+};
+
+int Render(const std::string& path, const std::string& output, const ViewArgs& a, int lobe_samples, bool json,
+           bool quiet, unsigned threads) {
   if (Status s = CheckOutputsAreNotInputs({{"file", path}, {"--env", a.env}}, {{"-o", output}}); !s.ok())
     return ReportError("prts render", s);
   const char* prog = "prts render";
@@ -44,10 +68,9 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
     written = IsExr(output) ? WriteScalarExr(output, image.width, image.height, grey)
                             : WriteCanvas(output, prt::DensityMap(image));
   } else if (a.view == "error") {
-    const prt::Image shown =
-        prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
-    const prt::Image reference =
-        prt::RenderReference(bake.scene, bake.info, rays, view->light, view->render, progress);
+    const Pictures pictures{bake, rays, view.value(), lobe_samples};
+    const prt::Image shown = pictures.Shown();
+    const prt::Image reference = pictures.Reference(progress);
     prt::FinishProgress();
     const prt::ErrorSummary error = prt::CompareToReference(shown, reference);
     report["error"] = ErrorJson(error);
@@ -59,9 +82,8 @@ int Render(const std::string& path, const std::string& output, const ViewArgs& a
           "%s: error against the reference over %zu pixels: RMSE %s, max %s (of the reference's peak)\n",
           path.c_str(), error.pixels, prt::Percent(error.rmse).c_str(), prt::Percent(error.max).c_str());
   } else {
-    const prt::Image image =
-        a.reference ? prt::RenderReference(bake.scene, bake.info, rays, view->light, view->render, progress)
-                    : prt::RenderInterpolated(bake.scene, bake.transfer, rays, view->light, view->render);
+    const Pictures pictures{bake, rays, view.value(), lobe_samples};
+    const prt::Image image = a.reference ? pictures.Reference(progress) : pictures.Shown();
     prt::FinishProgress();
     const float exposure =
         view->exposure
@@ -88,9 +110,18 @@ Command AddRender(CLI::App& prts, Shared& shared) {
       ->check(prt::OneOf({"radiance", "error", "density"}))
       ->capture_default_str();
   cmd->add_flag("--wireframe", a->wireframe, "draw the mesh's edges");
-  cmd->add_flag("--reference", a->reference,
-                "ray trace the exact transfer per pixel (the bake's directions)");
-  return {cmd, [=, &shared] { return Render(a->path, a->output, *a, a->json, a->quiet, shared.threads); }};
+  cmd->add_flag(
+      "--reference", a->reference,
+      "ray trace the exact transfer per pixel (the bake's directions; a glossy file's specular lobe "
+      "integrated with its own rays)");
+  auto lobe_samples = std::make_shared<int>(512);
+  cmd->add_option("--lobe-samples", *lobe_samples,
+                  "a glossy file's reference: directions per pixel drawn from the BRDF's lobe")
+      ->check(CLI::Range(8, 65536))
+      ->capture_default_str();
+  return {cmd, [=, &shared] {
+            return Render(a->path, a->output, *a, *lobe_samples, a->json, a->quiet, shared.threads);
+          }};
 }
 
 }  // namespace prt::cli

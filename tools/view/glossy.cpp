@@ -59,6 +59,27 @@ const GgxTable* TableFor(const GlossySurface& surface, int lmax) {
 
 }  // namespace
 
+GlossySurface FileGlossySurface(const GlossyTable& table, std::span<const float> specular) {
+  GlossySurface s;
+  s.brdf.model = table.brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx;
+  s.specular = specular;
+  return s;
+}
+
+GlossySurface GlossySurface::At(const Scene& scene, const Hit& hit) const {
+  if (specular.empty()) return *this;
+  GlossySurface out = *this;
+  out.specular = {};
+  const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+  const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+  float s[4] = {0, 0, 0, 0};
+  for (int corner = 0; corner < 3; ++corner)
+    for (int i = 0; i < 4; ++i) s[i] += b[corner] * specular[4 * size_t(tri[corner]) + size_t(i)];
+  std::copy_n(s, 3, out.f0.begin());
+  (brdf.model == BrdfModel::kPhong ? out.brdf.exponent : out.brdf.roughness) = s[3];
+  return out;
+}
+
 Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
                                const std::vector<float>& matrices, const RayScene& rays,
                                const ViewLight& light, const GlossySurface& surface,
@@ -88,7 +109,7 @@ Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
       }
       for (int i = 0; i < 3 * k; ++i) t[i] += b[corner] * transferred[v * 3 * size_t(k) + size_t(i)];
     }
-    const std::array<float, 3> specular = Specular(surface, ggx, lmax, t, normal, point, eye);
+    const std::array<float, 3> specular = Specular(surface.At(scene, hit), ggx, lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
   };
@@ -111,7 +132,7 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
     float t[3 * ShCoeffCount(kMaxLmax)];
     for (int c = 0; c < 3; ++c)
       ApplyPackedMatrix(matrix.data(), &light.light.coeffs[size_t(c * k)], lmax, &t[c * k]);
-    const std::array<float, 3> specular = Specular(surface, ggx, lmax, t, normal, point, eye);
+    const std::array<float, 3> specular = Specular(surface.At(scene, hit), ggx, lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
   };
@@ -125,8 +146,9 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
   const int strata = std::max(1, int(std::lround(std::sqrt(lobe_samples / 2.0))));
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
-  const Brdf& brdf = surface.brdf;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
+    const GlossySurface here = surface.At(scene, hit);
+    const Brdf& brdf = here.brdf;
     thread_local std::vector<double> basis;
     basis.resize(size_t(k));
     float normal[3];
@@ -184,7 +206,7 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
         for (int ch = 0; ch < 3; ++ch) {
           double radiance = 0;
           for (int i = 0; i < k; ++i) radiance += light.light.coeffs[size_t(ch * k + i)] * basis[size_t(i)];
-          specular[ch] += weight * (surface.f0[size_t(ch)] * fresnel_scale + fresnel_bias) * radiance / count;
+          specular[ch] += weight * (here.f0[size_t(ch)] * fresnel_scale + fresnel_bias) * radiance / count;
         }
       }
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + float(specular[a]));

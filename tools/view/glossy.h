@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 #include <vector>
 
 #include "pipeline/transfer/context.h"
@@ -17,7 +18,16 @@ namespace prt {
 struct GlossySurface {
   Brdf brdf;
   std::array<float, 3> f0 = {0.04f, 0.04f, 0.04f};  // GGX: Fresnel at normal incidence; Phong: its colour
+  // Per vertex of the scene (a glossy file's; empty: `f0` and `brdf` everywhere): F0 RGB and the BRDF
+  // parameter, interpolated across each triangle as a runtime interpolates them.
+  std::span<const float> specular;
+  // The surface at a hit: `brdf` with the parameter there, and F0 there.
+  GlossySurface At(const Scene& scene, const Hit& hit) const;
 };
+
+// The surface a glossy file describes (its GLOS chunk): the table's BRDF with each vertex's specular
+// (`specular`, 4 per vertex, as io/prts_scene.h assembles it; it must outlive the surface).
+GlossySurface FileGlossySurface(const GlossyTable& table, std::span<const float> specular);
 
 // What a runtime shows: per vertex, once per light, T_c = M l_c; per pixel, T, the normal and the
 // diffuse radiance interpolated from the corners, and the kernel at the pixel's view direction.

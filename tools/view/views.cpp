@@ -114,22 +114,30 @@ void InterpolatedSurface(const Scene& scene, const Hit& hit, float normal[3], fl
   for (int a = 0; a < 3; ++a) normal[a] /= std::max(len, 1e-20f);
 }
 
-Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
-                      const RenderOptions& options, const ProgressFn& progress) {
+std::unique_ptr<FileTracing> TracingOf(const Scene& scene, const PrtsInfo& info, const RayScene& rays) {
+  auto out = std::make_unique<FileTracing>();
   const Metadata& meta = info.meta;
-  const TransferOptions t = TransferOptionsOf(meta);
   // A bake over an occluding ground (prtbake --ground-occluder) wrote the asset alone and recorded
   // the ground: it is put back for the transfer's rays, not the camera's.
-  Scene traced = scene;
-  std::unique_ptr<RayScene> traced_rays;
+  out->traced = scene;
+  out->rays = &rays;
   if (const std::optional<GroundPlane> ground = OccludingGround(info)) {
-    AddGroundPlane(traced, *ground);
-    Result<std::unique_ptr<RayScene>> built = RayScene::Build(traced.positions, traced.triangles);
-    if (built.ok()) traced_rays = std::move(built).value();
+    AddGroundPlane(out->traced, *ground);
+    Result<std::unique_ptr<RayScene>> built = RayScene::Build(out->traced.positions, out->traced.triangles);
+    if (built.ok()) out->own_rays = std::move(built).value(), out->rays = out->own_rays.get();
   }
-  const RayScene& transfer_rays = traced_rays ? *traced_rays : rays;
-  const TransferContext ctx =
-      MakeTransferContext(t, &transfer_rays, meta.ray_offset, int(meta.channels), !scene.textured());
+  out->ctx = MakeTransferContext(TransferOptionsOf(meta), out->rays, meta.ray_offset, int(meta.channels),
+                                 !scene.textured());
+  return out;
+}
+
+Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
+                      const RenderOptions& options, const ProgressFn& progress) {
+  const std::unique_ptr<FileTracing> tracing = TracingOf(scene, info, rays);
+  Scene& traced = tracing->traced;
+  const RayScene& transfer_rays = *tracing->rays;
+  const TransferContext& ctx = tracing->ctx;
+  const TransferOptions& t = ctx.options;
   const Result<SurfaceColour> colour = SurfaceColour::Make(scene);
   // With N bounces a point's transfer is its direct transfer plus one gather from T^(N-1), the
   // total through N - 1 bounces (the passes are linear), which is traced here on the file's own

@@ -65,6 +65,17 @@ std::optional<GroundPlane> OccludingGround(const PrtsInfo& info);
 Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress = {});
 
+// What a reference traces a file's transfer against: the file's surface `scene` (whose BVH is `rays`)
+// with the occluding ground it was baked over put back, and the context of its META's directions and
+// ray offset over that. Held by pointer: the context points into it.
+struct FileTracing {
+  Scene traced;                        // the surface, with its occluding ground
+  std::unique_ptr<RayScene> own_rays;  // over `traced`, when it differs from the file's surface
+  const RayScene* rays = nullptr;      // what the transfer's rays hit
+  TransferContext ctx;
+};
+std::unique_ptr<FileTracing> TracingOf(const Scene& scene, const PrtsInfo& info, const RayScene& rays);
+
 struct ErrorSummary {
   double rmse = 0, max = 0;  // over pixels both images hit, relative to the reference's peak
   size_t pixels = 0;

@@ -18,6 +18,11 @@ struct ClusterGeometry {
   // A textured bake's (else empty): 2 per vertex inside the table's grid, and 1 per vertex.
   std::span<const float> uv;
   std::span<const uint32_t> material;
+  // A glossy bake's (else empty): 1 per vertex below the table's cluster count, GlossyTable::basis
+  // per vertex, 4 per vertex (F0 RGB in [0, 1], the parameter in [0, parameter_scale]).
+  std::span<const uint32_t> glossy_cluster;
+  std::span<const float> glossy_weights;
+  std::span<const float> specular;
 };
 
 struct EncodedCluster {
@@ -33,23 +38,30 @@ struct EncodedCluster {
 // bound to their vertices by construction. Decodes its own output to fill `info` and to check it.
 // With `measure_sh_bytes` it also encodes the mesh without SH, to fill info.sh_bytes (the
 // difference; about 40 % more encoding time); without, info.sh_bytes is 0: not measured.
-// With `materials` (a textured bake's MATL), also the texture coordinates on the table's grid and
-// the material index of every vertex, as two more attributes.
+// With `extensions.materials` (a textured bake's MATL), also the texture coordinates on the table's
+// grid and the material index of every vertex, as two more attributes; with `extensions.glossy` then
+// the CPCA cluster, the weights on the table's ranges and the specular of every vertex, three more.
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
                                      const Quantization& quant, bool measure_sh_bytes = false,
-                                     const MaterialTable* materials = nullptr);
+                                     ClusterExtensions extensions = {});
 
 // Decodes a GEOM payload. Validates the Draco stream against META, QUAN and the cluster's table row
 // (counts, attributes, component types, index range, values on the grid and in range) and reports
 // failures with `where` in front. Safe on arbitrary bytes.
-// With `materials` (the file's MATL, when it has one) the payload must carry the texture coordinates
-// on its grid and material indices below its count.
+// With `extensions.materials` (the file's MATL, when it has one) the payload must carry the texture
+// coordinates on its grid and material indices below its count; with `extensions.glossy` (GLOS) the
+// CPCA clusters below its count, the weights and the specular.
 Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Metadata& meta,
                                      const Quantization& quant, const ClusterInfo& info, uint32_t index,
-                                     const std::string& where, const MaterialTable* materials = nullptr);
+                                     const std::string& where, ClusterExtensions extensions = {});
 
 // Quantizes one SH value on range i of `quant` (the writer's side of value = min + q * step).
 uint32_t QuantizeSh(const Quantization& quant, size_t range, float value);
+
+// The 16-bit code of weight `k` of a glossy vertex on `table`'s ranges (w = min + code * step).
+uint32_t QuantizeGlossyWeight(const GlossyTable& table, uint32_t k, float weight);
+// Fits `table`'s weight ranges to cover every weight (table.basis per vertex) of `weights`.
+void FitGlossyWeights(std::span<const float> weights, GlossyTable& table);
 
 // Ranges for `bits`-bit SH quantization covering every value of `sh` (sh_stride per vertex).
 void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits, Quantization& quant);

@@ -18,8 +18,10 @@ namespace prt {
 // DOS `type`), LF (damaged by LF -> CR LF conversion).
 inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
 inline constexpr uint16_t kPrtsMajor = 1;
-inline constexpr uint16_t kPrtsMinor = 3;  // what this reader knows
-// A file without materials is written as the minor version that had none, so older readers read it.
+inline constexpr uint16_t kPrtsMinor = 4;  // what this reader knows
+// A file is written as the oldest minor version that can hold it, so older readers read it: 4 with
+// glossy transfer (GLOS), 3 with materials (MATL) alone, 2 without either.
+inline constexpr uint16_t kPrtsMinorWithMaterials = 3;
 inline constexpr uint16_t kPrtsMinorWithoutMaterials = 2;
 inline constexpr size_t kHeaderSize = 48;
 inline constexpr size_t kChunkHeaderSize = 32;
@@ -31,6 +33,10 @@ inline constexpr uint32_t kMaxClusterVertices = 65535;
 // to band lmax there are ShCoeffCount(lmax) = (lmax+1)^2.
 inline constexpr int kMaxLmax = 7;
 constexpr int ShCoeffCount(int lmax) { return (lmax + 1) * (lmax + 1); }
+// Floats in a packed symmetric transfer matrix of lmax: the upper triangle, row by row.
+constexpr size_t PackedMatrixSize(int lmax) {
+  return size_t(ShCoeffCount(lmax)) * (size_t(ShCoeffCount(lmax)) + 1) / 2;
+}
 
 // Chunk types are four ASCII bytes read as a little-endian uint32.
 constexpr uint32_t ChunkType(const char (&name)[5]) {
@@ -49,6 +55,8 @@ inline constexpr uint32_t kChunkBounces = ChunkType("BNCE");
 inline constexpr uint32_t kChunkLight = ChunkType("LGHT");
 // Since 1.3, critical: the materials and images of a bake that keeps its textures (absent: none).
 inline constexpr uint32_t kChunkMaterials = ChunkType("MATL");
+// Since 1.4, critical: a glossy bake's BRDF and clustered-PCA transfer matrices (absent: diffuse).
+inline constexpr uint32_t kChunkGlossy = ChunkType("GLOS");
 // BNCE: at most this many interreflection passes (prtbake's own limit).
 inline constexpr uint32_t kMaxBounceCount = 16;
 // The provenance (META) and STAT are JSON nested at most this deep: a parser's recursion and a
@@ -97,6 +105,33 @@ struct MaterialTable {
   std::vector<FileImage> images;
   bool empty() const { return materials.empty(); }
   double uv_step() const { return double(uv_range) / double((1u << uv_bits) - 1); }
+};
+
+// The GLOS chunk (1.4): a glossy bake. Every vertex has a transfer matrix M_p (prts/glossy.h says how a
+// runtime lights it), stored by clustered PCA: M_p = mean_c + sum_k w_pk basis_ck for the vertex's
+// cluster c, and a specular colour F0 and BRDF parameter of its own. With GLOS, every GEOM payload
+// also carries each vertex's cluster, its `basis` weights (16-bit codes on the ranges below) and its
+// specular (F0 RGB and the parameter, 16-bit each).
+inline constexpr uint32_t kMaxCpcaClusters = 65535, kMaxCpcaBasis = 16;
+enum class FileBrdf : uint32_t { kPhong = 1, kGgx = 2 };
+inline constexpr const char* kFileBrdfNames[] = {"lambert", "phong", "ggx"};
+struct GlossyTable {
+  FileBrdf brdf = FileBrdf::kGgx;
+  // A vertex's parameter is code / 65535 * parameter_scale: GGX's roughness (scale 1) or Phong's
+  // exponent (scale the largest exponent).
+  float parameter_scale = 1;
+  uint32_t clusters = 0, basis = 0;
+  std::vector<float> weight_min, weight_step;  // per basis vector: w = min + code * step
+  std::vector<float> means;                    // clusters x PackedMatrixSize(lmax)
+  std::vector<float> bases;                    // clusters x basis x PackedMatrixSize(lmax)
+  bool empty() const { return clusters == 0; }
+};
+const char* BrdfName(FileBrdf brdf);
+
+// What a file's critical extension chunks add to each of its GEOM payloads (null: the file has none).
+struct ClusterExtensions {
+  const MaterialTable* materials = nullptr;
+  const GlossyTable* glossy = nullptr;
 };
 
 // CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), continuing from `crc` (0 to start).
@@ -185,6 +220,11 @@ struct DecodedCluster {
   // With MATL (else empty): 2 per vertex, the texture coordinate; 1 per vertex, the material.
   std::vector<float> uv;
   std::vector<uint32_t> material;
+  // With GLOS (else empty): per vertex its CPCA cluster, GlossyTable::basis weights, and 4 specular
+  // values (F0 red, green, blue and the BRDF parameter).
+  std::vector<uint32_t> glossy_cluster;
+  std::vector<float> glossy_weights;
+  std::vector<float> specular;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
@@ -203,10 +243,10 @@ struct DecodedCluster {
 };
 
 // The longest GEOM payload a cluster of `row`'s counts may have (FORMAT.md, GEOM): twice its
-// attributes and indices stored raw (float positions and normals, 16-bit albedo and SH codes, and
-// with materials a float texture coordinate and a 16-bit material; 32-bit indices), plus 4 KiB of
-// headers.
-uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured);
+// attributes and indices stored raw (float positions and normals, 16-bit albedo and SH codes, with
+// materials a float texture coordinate and a 16-bit material, glossy a 16-bit cluster, at most
+// kMaxCpcaBasis 16-bit weights and 4 16-bit specular values; 32-bit indices), plus 4 KiB of headers.
+uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured, bool glossy);
 
 // The deepest nesting of [ and { in `json` (brackets inside strings not counted), in one pass; the
 // text need not be valid JSON.

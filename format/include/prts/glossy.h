@@ -43,10 +43,6 @@ struct Brdf {
   float roughness = 1;  // GGX's perceptual roughness in [0, 1]
 };
 
-// Floats in a packed symmetric transfer matrix of lmax: the upper triangle, row by row.
-constexpr size_t PackedMatrixSize(int lmax) {
-  return size_t(ShCoeffCount(lmax)) * (ShCoeffCount(lmax) + 1) / 2;
-}
 // Where M_ij (i <= j) lives in a packed matrix of `k` rows.
 constexpr size_t PackedIndex(size_t i, size_t j, size_t k) { return i * k - i * (i + 1) / 2 + j; }
 
@@ -101,6 +97,14 @@ struct CpcaMatrices {
       weights;                        // clusters x packed, clusters x basis x packed, vertices x basis
   std::span<const uint32_t> cluster;  // per vertex, below the cluster count
 };
+
+// The table of a file's GLOS chunk at `lmax` (META's) with per-vertex clusters and weights, as
+// CpcaMatrices.
+CpcaMatrices CpcaOf(const GlossyTable& table, int lmax, std::span<const uint32_t> cluster,
+                    std::span<const float> weights);
+
+// Vertex `vertex`'s matrix M_p = mean_c + sum_k w_pk basis_ck into out[PackedMatrixSize(lmax)].
+void CpcaMatrix(const CpcaMatrices& cpca, size_t vertex, float* out);
 
 // The per-light work (Sloan et al. 2003): for every cluster, the transferred radiance of the mean
 // and of each basis matrix under one channel of light, into out ((basis + 1) x (lmax+1)^2 floats

@@ -28,6 +28,10 @@ struct PrtsInfo {
   uint32_t bounces = 0;             // the BNCE chunk (1.1): interreflection passes in the transfer
   std::optional<BakedLight> light;  // the LGHT chunk (1.2): the light of the bake
   MaterialTable materials;          // the MATL chunk (1.3): a textured bake's; empty without one
+  GlossyTable glossy;               // the GLOS chunk (1.4): a glossy bake's; empty without one
+  ClusterExtensions extensions() const {
+    return {materials.empty() ? nullptr : &materials, glossy.empty() ? nullptr : &glossy};
+  }
 };
 
 // A whole .prts file in memory or mapped. Opening validates the header, the directory and the

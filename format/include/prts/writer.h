@@ -20,11 +20,12 @@ class PrtsWriter {
   // Reserves the prefix for `cluster_count` clusters and `ancillary` ancillary chunk types (appended
   // after the clusters, in this order). `meta` counts and `quant` are final except the per-cluster
   // totals, which Finish() fills in from the appended clusters.
-  // With `materials` (a textured bake's), the prefix also holds the MATL chunk, after CTAB, and the
-  // file is version 1.3; without, 1.2.
+  // With `extensions.materials` (a textured bake's), the prefix also holds the MATL chunk after CTAB,
+  // and with `extensions.glossy` the GLOS chunk after those. The file is version 1.4 with GLOS, else
+  // 1.3 with MATL, else 1.2.
   static Result<PrtsWriter> Begin(std::FILE* out, const Metadata& meta, const Quantization& quant,
                                   uint32_t cluster_count, std::vector<uint32_t> ancillary = {},
-                                  const MaterialTable* materials = nullptr);
+                                  ClusterExtensions extensions = {});
 
   // Appends cluster `index`'s GEOM chunk; clusters arrive in index order.
   Status AppendCluster(const ClusterInfo& info, std::span<const uint8_t> draco_bytes);
@@ -45,6 +46,7 @@ class PrtsWriter {
   uint32_t cluster_count_ = 0;
   std::vector<uint32_t> ancillary_;
   std::vector<uint8_t> materials_;  // the MATL payload; empty: none
+  std::vector<uint8_t> glossy_;     // the GLOS payload; empty: none
   std::vector<ClusterInfo> clusters_;
   std::vector<ChunkEntry> entries_;
   uint64_t offset_ = 0;
