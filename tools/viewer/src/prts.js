@@ -1,5 +1,5 @@
 // A reader of .prts files written from format/FORMAT.md alone: the header, the directory, the
-// META, QUAN, CTAB, MATL, BNCE, LGHT and STAT chunks, and GEOM clusters decoded with Google's draco3d
+// META, QUAN, CTAB, MATL, GLOS, BNCE, LGHT and STAT chunks, and GEOM clusters decoded with Google's draco3d
 // (WebAssembly). Every size, offset and count is checked against the bytes before anything is
 // allocated for it, every CRC before anything is decoded, and errors name the chunk and its byte
 // offset with the same words as the C++ reader, so that the two can be compared verdict by verdict.
@@ -35,13 +35,19 @@ export const CHUNK = {
   BNCE: chunkType("BNCE") >>> 0,
   LGHT: chunkType("LGHT") >>> 0,
   MATL: chunkType("MATL") >>> 0,
+  GLOS: chunkType("GLOS") >>> 0,
 };
 // The highest version of each chunk type this reader understands.
-const KNOWN_VERSION = new Map([CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL].map((t) => [t, 1]));
+const KNOWN_VERSION = new Map([CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL, CHUNK.GLOS].map((t) => [t, 1]));
 
 export const ESTIMATORS = ["none", "relative", "absolute", "curvature", "sampled", "uniform"];
 export const TRANSFER_MODES = ["unshadowed", "shadowed"];
 export const LIGHT_CENTRES = ["none", "+x", "-z"];
+export const BRDFS = ["lambert", "phong", "ggx"];
+const MAX_CPCA_CLUSTERS = 65535;
+const MAX_CPCA_BASIS = 16;
+/** Floats in a packed symmetric matrix of lmax (FORMAT.md, GLOS): the upper triangle, row by row. */
+export const packedMatrixSize = (lmax) => ((lmax + 1) ** 2 * ((lmax + 1) ** 2 + 1)) / 2;
 
 /** A file the reader refuses. `where` is the part of the message before the first ": " (the
  * chunk and its offset, or "header"); `unsupported` marks a valid file of a version or kind this
@@ -221,6 +227,8 @@ function parseDirectory(payload, header, directoryEnd) {
       throw bad(`${at}a second '${chunkTypeName(e.type)}' chunk`);
     } else if (e.type === CHUNK.MATL && i !== 3) {
       throw bad(`${at}the material table must follow CTAB, once, before every cluster`);
+    } else if (e.type === CHUNK.GLOS && i !== 3 + (entries[3].type === CHUNK.MATL ? 1 : 0)) {
+      throw bad(`${at}the glossy table must follow CTAB (and MATL), once, before every cluster`);
     } else if (ONCE_AT_MOST.includes(e.type) && entries.slice(0, i).some((earlier) => earlier.type === e.type)) {
       throw bad(`${at}a second '${chunkTypeName(e.type)}' chunk`);
     }
@@ -417,8 +425,8 @@ export function jsonNestingDepth(text) {
 }
 
 /** The longest GEOM payload a cluster's attributes and indices could need (FORMAT.md, CTAB). */
-function maxGeometryPayload(row, meta, textured) {
-  const perVertex = 12 + 12 + 6 + 2 * meta.stride + (textured ? 10 : 0);
+function maxGeometryPayload(row, meta, textured, glossy) {
+  const perVertex = 12 + 12 + 6 + 2 * meta.stride + (textured ? 10 : 0) + (glossy ? 2 + 2 * MAX_CPCA_BASIS + 8 : 0);
   return 4096 + 2 * (row.vertexCount * perVertex + row.triangleCount * 12);
 }
 
@@ -435,10 +443,12 @@ function readFixedChunk(entry, payload, info) {
         `${where(entry)}the directory lists ${info.clusterChunk.length} geometry chunks for ${info.meta.clusterCount} clusters`,
       );
     // Draco sizes some tables from a payload's length, so none may be longer than its cluster could need.
-    const textured = info.chunks.length > 3 && info.chunks[3].type === CHUNK.MATL;
+    const inPrefix = (type) => info.chunks.slice(3, 5).some((e) => e.type === type);
+    const textured = inPrefix(CHUNK.MATL);
+    const glossy = inPrefix(CHUNK.GLOS);
     info.clusters.forEach((row, i) => {
       const geom = info.chunks[info.clusterChunk[i]];
-      const most = maxGeometryPayload(row, info.meta, textured);
+      const most = maxGeometryPayload(row, info.meta, textured, glossy);
       if (geom.size > most)
         throw bad(
           `${where(geom)}payload of ${geom.size} bytes, more than its cluster's ${row.vertexCount} vertices and ${row.triangleCount} triangles can need (${most})`,
@@ -455,6 +465,45 @@ function readFixedChunk(entry, payload, info) {
       throw bad(`${where(entry)}JSON nested deeper than ${MAX_JSON_NESTING} levels`);
   }
   else if (entry.type === CHUNK.MATL) info.materials = parseMaterials(payload, entry.offset);
+  else if (entry.type === CHUNK.GLOS) info.glossy = parseGlossy(payload, entry.offset, info.meta);
+}
+
+/** GLOS (FORMAT.md): the BRDF, the weights' ranges, the clusters' mean and basis matrices. */
+function parseGlossy(payload, offset, meta) {
+  const where = `chunk 'GLOS' at byte ${offset}: `;
+  const r = new ByteReader(payload);
+  const brdf = r.u32();
+  const t = { brdf: BRDFS[brdf] ?? "unknown", parameterScale: r.f32(), clusters: r.u32(), basis: r.u32() };
+  if (r.overrun) throw bad(`${where}shorter than its 16-byte head`);
+  if (brdf !== 1 && brdf !== 2) throw bad(`${where}BRDF ${brdf} (1 Phong, 2 GGX)`);
+  const most = t.brdf === "ggx" ? 1 : 1e6;
+  if (!(t.parameterScale >= 0 && t.parameterScale <= most))
+    throw bad(`${where}parameter scale outside [0, ${t.brdf === "ggx" ? "1" : "1e6"}]`);
+  if (t.clusters < 1 || t.clusters > MAX_CPCA_CLUSTERS || t.basis < 1 || t.basis > MAX_CPCA_BASIS)
+    throw bad(`${where}${t.clusters} clusters of ${t.basis} basis matrices (1 to 65535, 1 to 16)`);
+  // The exact length follows from the counts: nothing is allocated before it is known to be there.
+  const packed = packedMatrixSize(meta.lmax);
+  const floats = 2 * t.basis + t.clusters * (1 + t.basis) * packed;
+  if (r.remaining !== 4 * floats)
+    throw bad(
+      `${where}${r.remaining} bytes after the head; ${t.clusters} clusters of ${t.basis} basis matrices at lmax ${meta.lmax} take ${4 * floats}`,
+    );
+  t.weightMin = new Float32Array(t.basis);
+  t.weightStep = new Float32Array(t.basis);
+  for (let k = 0; k < t.basis; ++k) {
+    t.weightMin[k] = r.f32();
+    t.weightStep[k] = r.f32();
+    if (!Number.isFinite(t.weightMin[k]) || !Number.isFinite(t.weightStep[k]) || t.weightStep[k] < 0)
+      throw bad(`${where}weight range ${k} is not finite with a step >= 0`);
+  }
+  t.means = new Float32Array(t.clusters * packed);
+  t.bases = new Float32Array(t.clusters * t.basis * packed);
+  for (const values of [t.means, t.bases])
+    for (let i = 0; i < values.length; ++i) {
+      values[i] = r.f32();
+      if (!Number.isFinite(values[i])) throw bad(`${where}a matrix entry is not finite`);
+    }
+  return t;
 }
 
 const MAX_MATERIALS = 65535;
@@ -531,6 +580,7 @@ function newInfo(header, chunks) {
     light: null,
     stats: "",
     materials: null, // MATL: a textured bake's (prtbake --keep-textures)
+    glossy: null, // GLOS: a glossy bake's (prtbake --brdf phong:N | ggx:R)
   };
 }
 
@@ -540,7 +590,9 @@ function newInfo(header, chunks) {
  * Decodes cluster `index` from its checked GEOM payload with the draco3d decoder module `draco`.
  * Returns { index, vertexCount, positions, normals, albedo (Float32Array, 3 per vertex), codes
  * (Uint16Array, meta.stride per vertex: the quantized SH, channel-major), triangles (Uint16Array),
- * and in a textured file uv (Float32Array, 2 per vertex) and material (Uint16Array) }.
+ * in a textured file uv (Float32Array, 2 per vertex) and material (Uint16Array), and in a glossy
+ * file glossyCluster (Uint16Array), weightCodes (Uint16Array, basis per vertex) and specularCodes
+ * (Uint16Array, 4 per vertex: F0 RGB and the BRDF parameter; dequantizeGlossy turns both into values) }.
  * Throws a PrtsError that names the chunk. The Draco stream's head is checked against the
  * cluster table before the decoder sees it, and the decoded mesh against the table after.
  */
@@ -552,7 +604,7 @@ export function decodeCluster(draco, info, index, payload) {
   const refusal = checkDracoHead(payload, {
     faces: row.triangleCount,
     points: row.vertexCount,
-    attributeConnectivities: 2 + meta.channels + (info.materials ? 2 : 0),
+    attributeConnectivities: 2 + meta.channels + (info.materials ? 2 : 0) + (info.glossy ? 3 : 0),
   });
   if (refusal) throw bad(at + refusal);
   if (draco.aborted) throw bad(`${at}Draco: the decoder aborted on an earlier stream; load a fresh one`);
@@ -574,7 +626,7 @@ export function decodeCluster(draco, info, index, payload) {
       throw bad(
         `${at}Draco mesh has ${n} vertices and ${faces} triangles; the cluster table says ${row.vertexCount} and ${row.triangleCount}`,
       );
-    const attrs = attributesOf(draco, decoder, mesh, meta, quant, info.materials);
+    const attrs = attributesOf(draco, decoder, mesh, meta, quant, info.materials, info.glossy);
     if (typeof attrs === "string") throw bad(at + attrs);
     const out = { index, vertexCount: n };
     out.positions = floats(draco, decoder, mesh, attrs.position, 3, n);
@@ -618,6 +670,15 @@ export function decodeCluster(draco, info, index, payload) {
           throw bad(`${at}vertex ${p}: material ${out.material[p]} is not in the table (${t.materials.length})`);
       }
     }
+    if (info.glossy) {
+      const g = info.glossy;
+      out.glossyCluster = uint16s(draco, decoder, mesh, attrs.glossy[0], 1, n);
+      for (let p = 0; p < n; ++p)
+        if (out.glossyCluster[p] >= g.clusters)
+          throw bad(`${at}vertex ${p}: CPCA cluster ${out.glossyCluster[p]} is not in the glossy table (${g.clusters})`);
+      out.weightCodes = uint16s(draco, decoder, mesh, attrs.glossy[1], g.basis, n);
+      out.specularCodes = uint16s(draco, decoder, mesh, attrs.glossy[2], 4, n);
+    }
     out.triangles = triangles(draco, decoder, mesh, faces);
     for (let f = 0; f < 3 * faces; ++f)
       if (out.triangles[f] >= n) throw bad(`${at}triangle ${Math.floor(f / 3)}: vertex index out of range`);
@@ -632,7 +693,7 @@ export function decodeCluster(draco, info, index, payload) {
 
 // The kinds of attribute FORMAT.md lists, with their component counts and types, or why not: with
 // a material table also a texture coordinate and, after the SH, the material.
-function attributesOf(draco, decoder, mesh, meta, quant, materials) {
+function attributesOf(draco, decoder, mesh, meta, quant, materials, glossy) {
   const shType = quant.shBits <= 8 ? draco.DT_UINT8 : draco.DT_UINT16;
   const found = { position: [], normal: [], colour: [], sh: [], uv: [], other: 0 };
   for (let i = 0; i < mesh.num_attributes(); ++i) {
@@ -650,19 +711,31 @@ function attributesOf(draco, decoder, mesh, meta, quant, materials) {
     list[0].num_components() === components &&
     (dataType === undefined || list[0].data_type() === dataType);
   const textured = materials ? 1 : 0;
-  if (materials && (!one(found.uv, 2) || found.sh.length !== meta.channels + 1))
+  const extra = glossy ? 3 : 0;
+  const generic = meta.channels + textured + extra;
+  if (materials && (!one(found.uv, 2) || found.sh.length !== generic))
     return "Draco mesh of a textured bake lacks a 2-component texture coordinate or its material";
+  if (glossy) {
+    if (found.sh.length !== generic) return "Draco mesh of a glossy bake lacks its CPCA cluster, weights or specular";
+    const components = [1, glossy.basis, 4];
+    const names = ["CPCA cluster", "CPCA weights", "specular"];
+    for (let i = 0; i < 3; ++i) {
+      const a = found.sh[meta.channels + textured + i];
+      if (a.num_components() !== components[i] || a.data_type() !== draco.DT_UINT16)
+        return `the ${names[i]} attribute is not ${components[i]} 16-bit components`;
+    }
+  }
   if (materials && (found.sh[meta.channels].num_components() !== 1 || found.sh[meta.channels].data_type() !== draco.DT_UINT16))
     return "the material attribute is not one 16-bit component";
   if (
-    mesh.num_attributes() !== 3 + meta.channels + 2 * textured ||
+    mesh.num_attributes() !== 3 + meta.channels + 2 * textured + extra ||
     found.other ||
     !one(found.position, 3) ||
     !one(found.normal, 3) ||
     !one(found.colour, 3, draco.DT_UINT16)
   )
     return "Draco mesh lacks 3-component positions, normals or 16-bit albedo, or has other attributes";
-  if (found.sh.length !== meta.channels + textured) return `expected ${meta.channels} SH attributes`;
+  if (found.sh.length !== generic) return `expected ${meta.channels} SH attributes`;
   for (let c = 0; c < meta.channels; ++c)
     if (found.sh[c].num_components() !== meta.coeffs || found.sh[c].data_type() !== shType)
       return `SH attribute ${c} has the wrong component count or type`;
@@ -673,6 +746,7 @@ function attributesOf(draco, decoder, mesh, meta, quant, materials) {
     sh: found.sh.slice(0, meta.channels),
     uv: found.uv[0],
     material: found.sh[meta.channels],
+    glossy: found.sh.slice(meta.channels + textured),
   };
 }
 
@@ -710,6 +784,22 @@ export function dequantizeSh(info, cluster) {
     out[i] = shMin[r] + Math.fround(cluster.codes[i] * shStep[r]);
   }
   return out;
+}
+
+/** A glossy cluster's values, in single precision as the C++ reader computes them: weights
+ * (basis per vertex, min + code * step) and specular (4 per vertex: F0 = code / 65535, the
+ * parameter = code / 65535 * scale). */
+export function dequantizeGlossy(info, cluster) {
+  const g = info.glossy;
+  const weights = new Float32Array(cluster.weightCodes.length);
+  for (let i = 0; i < weights.length; ++i) {
+    const k = i % g.basis;
+    weights[i] = g.weightMin[k] + Math.fround(cluster.weightCodes[i] * g.weightStep[k]);
+  }
+  const specular = new Float32Array(cluster.specularCodes.length);
+  for (let i = 0; i < specular.length; ++i)
+    specular[i] = i % 4 < 3 ? cluster.specularCodes[i] / 65535 : (cluster.specularCodes[i] / 65535) * g.parameterScale;
+  return { weights, specular };
 }
 
 // ---- whole files ----------------------------------------------------------------------------
@@ -761,6 +851,7 @@ export class SeamCheck {
     const step = quant.positionStep;
     const { stride } = meta;
     const sh = dequantizeSh(this.info, c);
+    const glossy = c.glossyCluster ? { cluster: c.glossyCluster, ...dequantizeGlossy(this.info, c) } : null;
     const lo = [Infinity, Infinity, Infinity];
     const hi = [-Infinity, -Infinity, -Infinity];
     const pos = new Uint32Array(c.positions.buffer, c.positions.byteOffset, c.positions.length);
@@ -783,16 +874,28 @@ export class SeamCheck {
       }
       const seen = this.firstCopy.get(key);
       if (!seen) {
-        this.firstCopy.set(key, [c.index, v, sh.subarray(v * stride, (v + 1) * stride), c.albedo.subarray(3 * v, 3 * v + 3)]);
+        this.firstCopy.set(key, [c.index, v, sh.subarray(v * stride, (v + 1) * stride), c.albedo.subarray(3 * v, 3 * v + 3), glossy]);
         continue;
       }
-      const [oc, ow, otherSh, otherAlbedo] = seen;
+      const [oc, ow, otherSh, otherAlbedo, otherGlossy] = seen;
       if (oc === c.index) continue;
       let same = true;
       for (let k = 0; k < stride && same; ++k) same = Object.is(sh[v * stride + k], otherSh[k]);
       for (let k = 0; k < 3 && same; ++k) same = c.albedo[3 * v + k] === otherAlbedo[k];
       if (!same)
         throw bad(`cluster ${c.index} vertex ${v} and cluster ${oc} vertex ${ow}: the same seam vertex decodes to different SH or albedo`);
+      if (glossy) {
+        // Values, not codes, as the C++ reader compares them (a zero step maps every code to one value).
+        const basis = this.info.glossy.basis;
+        same = c.glossyCluster[v] === otherGlossy.cluster[ow];
+        for (let k = 0; k < basis && same; ++k)
+          same = Object.is(glossy.weights[basis * v + k], otherGlossy.weights[basis * ow + k]);
+        for (let k = 0; k < 4 && same; ++k) same = Object.is(glossy.specular[4 * v + k], otherGlossy.specular[4 * ow + k]);
+        if (!same)
+          throw bad(
+            `cluster ${c.index} vertex ${v} and cluster ${oc} vertex ${ow}: the same seam vertex decodes to a different glossy matrix or specular`,
+          );
+      }
     }
     const row = this.info.clusters[c.index];
     for (let a = 0; a < 3; ++a)
@@ -905,9 +1008,10 @@ export class PrtsStreamReader {
           out.push({ index: e.index, payload: payload.slice() });
         } else {
           readFixedChunk(e, payload, this.partial);
-          // The prefix ends with CTAB, or with the material table when one follows it.
-          const materialsFollow = this.chunks[this.nextChunk + 1]?.type === CHUNK.MATL;
-          if ((e.type === CHUNK.CTAB && !materialsFollow) || e.type === CHUNK.MATL) this.info = this.partial;
+          // The prefix ends with CTAB, or with the material or glossy table when they follow it.
+          const extension = (type) => type === CHUNK.MATL || type === CHUNK.GLOS;
+          const inPrefix = e.type === CHUNK.CTAB || extension(e.type);
+          if (inPrefix && !extension(this.chunks[this.nextChunk + 1]?.type)) this.info = this.partial;
         }
         this.drop(need);
         ++this.nextChunk;

@@ -240,3 +240,42 @@ test("a textured file's prefixes, flips and repaired edits get the same verdict 
   assert.equal(verdicts[0], "valid");
   assert.ok(verdicts.filter((v) => v.startsWith("chunk 'MATL'")).length > 100, "edits inside the table are caught there");
 });
+
+// A glossy bake (GLOS and the glossy attributes in every GEOM): the same corpus, with half the
+// repaired edits inside the glossy table, and targeted lies about its counts.
+test("a glossy file's prefixes, flips and repaired edits get the same verdict from both", async () => {
+  const glossy = bake(dir, "glossy", ["builtin:box-on-plane", "--rays", "16", "--budget", "400", "--cluster-vertices", "64", "--brdf", "ggx:0.5"]);
+  const b0 = glossy.bytes;
+  assert.equal(load32(b0, entry(3)), 0x534f4c47, "GLOS is directory entry 3");
+  const glos = load64(b0, entry(3) + 16) + 32;
+  const glosSize = load64(b0, entry(3) + 24);
+  const cases = [b0];
+  for (let n = 0; n < b0.length; n += 7) cases.push(b0.slice(0, n));
+  for (let k = 0; k < 1000; ++k) {
+    const b = b0.slice();
+    const bit = Math.floor(random() * 8 * b.length);
+    b[bit >> 3] ^= 1 << (bit & 7);
+    cases.push(b);
+  }
+  for (let k = 0; k < 1000; ++k) {
+    const b = b0.slice();
+    const inTable = k % 2 === 0;
+    // Inside the table: mostly its 16-byte head and weight ranges, where the counts and ranges are.
+    const at = () => glos + Math.floor(random() * (k % 4 === 0 ? Math.min(80, glosSize) : glosSize));
+    for (let e = 0; e < 3; ++e) b[inTable ? at() : Math.floor(random() * b.length)] = Math.floor(random() * 256);
+    cases.push(repairCrcs(b));
+  }
+  const head = (edit) => {
+    const b = b0.slice();
+    edit(b);
+    return repairCrcs(b);
+  };
+  cases.push(head((b) => store32(b, glos + 8, 0)));
+  cases.push(head((b) => store32(b, glos + 8, load32(b, glos + 8) + 1)));
+  cases.push(head((b) => store32(b, glos + 12, 17)));
+  cases.push(head((b) => store32(b, glos, 3)));
+  const verdicts = await compare("glossy", cases);
+  assert.equal(verdicts[0], "valid");
+  assert.ok(verdicts.filter((v) => v.startsWith("chunk 'GLOS'")).length > 100, "edits inside the table are caught there");
+  for (const v of verdicts.slice(-4)) assert.ok(v.startsWith("chunk 'GLOS'"), v);
+});

@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import path from "node:path";
-import { readPrtsFile, dequantizeSh, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
+import { readPrtsFile, dequantizeSh, dequantizeGlossy, packedMatrixSize, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
 import { BAKES, DATA, PRTS, bake, scratch, seededRandom } from "./helpers.js";
 
@@ -19,7 +19,11 @@ function readPly(file) {
   const header = bytes.subarray(0, end).toString("latin1").split("\n");
   const vertices = Number(header.find((l) => l.startsWith("element vertex")).split(" ")[2]);
   const faces = Number(header.find((l) => l.startsWith("element face")).split(" ")[2]);
-  const floats = header.filter((l) => l.startsWith("property float")).length; // 6 + stride
+  const names = header.filter((l) => l.startsWith("property float")).map((l) => l.split(" ")[2]);
+  const floats = names.length;
+  const count = (prefix) => names.filter((n) => new RegExp(`^${prefix}\\d+$`).test(n)).length;
+  const sh = names.filter((n) => /^t(_[rgb])?\d+$/.test(n)).length;
+  const matrix = count("m");
   const row = 4 * floats + 3;
   const v = new DataView(bytes.buffer, bytes.byteOffset + end);
   const out = [];
@@ -29,10 +33,25 @@ function readPly(file) {
     out.push({
       position: [f(0), f(1), f(2)],
       normal: [f(3), f(4), f(5)],
-      sh: Array.from({ length: floats - 6 }, (_, k) => f(6 + k)),
+      sh: Array.from({ length: sh }, (_, k) => f(6 + k)),
+      matrix: Array.from({ length: matrix }, (_, k) => f(6 + sh + k)),
+      specular: matrix ? Array.from({ length: 4 }, (_, k) => f(6 + sh + matrix + k)) : [],
     });
   }
   return { vertices: out, faces };
+}
+
+// M = mean_c + sum_k w_k basis_ck in single precision, as the C++ loader's CpcaMatrix adds it up.
+function cpcaMatrix(info, cluster, weights, v) {
+  const g = info.glossy;
+  const packed = packedMatrixSize(info.meta.lmax);
+  const c = cluster[v];
+  const out = g.means.slice(c * packed, (c + 1) * packed);
+  for (let k = 0; k < g.basis; ++k) {
+    const w = weights[v * g.basis + k];
+    for (let i = 0; i < packed; ++i) out[i] = Math.fround(out[i] + Math.fround(w * g.bases[(c * g.basis + k) * packed + i]));
+  }
+  return out;
 }
 
 for (const [name, args] of Object.entries(BAKES)) {
@@ -50,12 +69,20 @@ for (const [name, args] of Object.entries(BAKES)) {
     let triangles = 0;
     for (const c of clusters) {
       const sh = dequantizeSh(info, c);
+      const glossy = info.glossy ? dequantizeGlossy(info, c) : null;
       triangles += c.triangles.length / 3;
       for (let v = 0; v < c.vertexCount; ++v) {
         const p = [...c.positions.subarray(3 * v, 3 * v + 3)];
         const key = grid(p);
         if (!ours.has(key)) ours.set(key, []);
-        ours.get(key).push({ position: p, normal: [...c.normals.subarray(3 * v, 3 * v + 3)], sh: sh.subarray(v * stride, (v + 1) * stride), used: false });
+        ours.get(key).push({
+          position: p,
+          normal: [...c.normals.subarray(3 * v, 3 * v + 3)],
+          sh: sh.subarray(v * stride, (v + 1) * stride),
+          matrix: glossy ? [...cpcaMatrix(info, c.glossyCluster, glossy.weights, v)] : [],
+          specular: glossy ? [...glossy.specular.subarray(4 * v, 4 * v + 4)] : [],
+          used: false,
+        });
       }
     }
     assert.equal(triangles, expected.faces);
@@ -79,6 +106,13 @@ for (const [name, args] of Object.entries(BAKES)) {
     for (const list of ours.values()) for (const c of list) assert.ok(c.used, `decoded vertex at ${c.position} is not in the export`);
     // Both readers compute min + q * step in single precision: the same bits.
     assert.equal(worstSh, 0);
+    // A glossy file's: every vertex's matrix rebuilt from the CPCA and its specular, to the bit.
+    assert.equal(expected.vertices[0].matrix.length, info.glossy ? packedMatrixSize(info.meta.lmax) : 0);
+    for (const e of expected.vertices) {
+      if (!e.matrix.length) break;
+      const match = ours.get(grid(e.position)).filter((c) => c.normal.every((x, k) => Math.abs(x - e.normal[k]) <= 1e-6) && c.sh.every((x, k) => x === e.sh[k]));
+      assert.ok(match.some((m) => m.matrix.every((x, i) => x === e.matrix[i]) && m.specular.every((x, i) => x === e.specular[i])), `vertex at ${e.position}: no decoded copy with its matrix and specular`);
+    }
   });
 }
 
@@ -140,7 +174,7 @@ test("a textured bake's materials, images and texture coordinates decode as the 
 });
 
 test("the stream reader fed in slices of any size hands over the same clusters as the whole-file reader", () => {
-  for (const [name, args] of [["grey", BAKES.grey], ["textured", TEXTURED]]) streamsAsWhole(bake(dir, name, args));
+  for (const [name, args] of [["grey", BAKES.grey], ["textured", TEXTURED], ["glossy", BAKES.glossy]]) streamsAsWhole(bake(dir, name, args));
 });
 
 function streamsAsWhole(file) {
@@ -155,7 +189,10 @@ function streamsAsWhole(file) {
       const wasReady = reader.info !== null;
       const ready = reader.push(file.bytes.subarray(at, at + n));
       // The prefix is whole when info appears: a textured file's materials are in it.
-      if (!wasReady && reader.info) assert.equal(reader.info.materials !== null, whole.info.materials !== null);
+      if (!wasReady && reader.info) {
+        assert.equal(reader.info.materials !== null, whole.info.materials !== null);
+        assert.equal(reader.info.glossy !== null, whole.info.glossy !== null);
+      }
       for (const { index, payload } of ready) got.push(decodeCluster(draco, reader.info, index, payload));
       held = Math.max(held, reader.pendingLength);
       at += n;
@@ -169,6 +206,8 @@ function streamsAsWhole(file) {
       assert.deepEqual(c.triangles, whole.clusters[i].triangles);
       assert.deepEqual(c.uv, whole.clusters[i].uv);
       assert.deepEqual(c.material, whole.clusters[i].material);
+      assert.deepEqual(c.weightCodes, whole.clusters[i].weightCodes);
+      assert.deepEqual(c.specularCodes, whole.clusters[i].specularCodes);
     });
     // It holds at most the largest chunk plus one slice, never the file.
     const largestChunk = Math.max(...reader.info.chunks.map((e) => 32 + Math.ceil(e.size / 16) * 16), 32 + 32 * reader.info.chunks.length);
