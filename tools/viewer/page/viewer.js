@@ -35,6 +35,17 @@ const report = (window.prtsViewer = {
     Object.assign(state, { yaw, pitch, exposure: String(exposure) });
     applyLight();
   },
+  // Puts the camera at `eye` looking at `target` with `up` (arrays of 3) and the vertical field of
+  // view, as prts render --camera EYE,TARGET,UP,FOV does; a glossy bake's highlights follow it.
+  setCamera(eye, target, up = [0, 1, 0], fovDegrees = camera.fov) {
+    camera.position.fromArray(eye);
+    camera.up.fromArray(up);
+    camera.fov = fovDegrees;
+    camera.updateProjectionMatrix();
+    controls.target.fromArray(target);
+    controls.update();
+    requestRender();
+  },
   // Draws `n` frames, each finished on the GPU before the next, turning the light a little each
   // time (so every frame relights); resolves with the mean milliseconds per frame.
   measureFrames(n = 30) {
@@ -309,6 +320,10 @@ function showFacts(info, bytes) {
     const m = info.materials;
     rows.push(["materials", `${m.materials.length} (${m.images.length} image${m.images.length === 1 ? "" : "s"}): ${m.materials.map((x) => x.name).join(", ")}`]);
   }
+  if (info.glossy) {
+    const g = info.glossy;
+    rows.push(["glossy", `${g.brdf}, transfer matrices in ${g.clusters} CPCA clusters of ${g.basis} basis matrices`]);
+  }
   if (provenance.input) rows.push(["input", String(provenance.input)]);
   $("facts").replaceChildren(
     ...rows.flatMap(([k, v]) => {
@@ -364,7 +379,8 @@ async function load() {
       report.clusters = info.meta.clusterCount;
       showFacts(info, info.fileSize);
       frameCamera(info);
-      state.object = new PrtsObject(info);
+      const gl = renderer.getContext();
+      state.object = new PrtsObject(info, { maxVaryingVectors: gl.getParameter(gl.MAX_VARYING_VECTORS) });
       state.object.showWireframe = $("wireframe").checked;
       scene.add(state.object);
       if (info.light) state.lights.push({ name: "file", source: info.light.source, lmax: info.light.lmax, coeffs: info.light.coeffs, map: null });

@@ -14,14 +14,24 @@
 // colour, times its image at the vertex's texture coordinate, multiplies the radiance per pixel.
 // A cluster's triangles are grouped by material, one three.js material each, all sharing the
 // light's uniforms.
+//
+// A glossy bake (GLOS) adds the view-dependent specular of prts/glossy.h. Once per light change the
+// CPU applies each CPCA cluster's mean and basis matrices to the light (Sloan et al. 2003's
+// per-cluster work) into a float texture; per vertex the GPU sums them with the vertex's weights,
+// T = M l, and per pixel it evaluates the BRDF's kernel against the interpolated T at the pixel's own
+// view (glossy.js derives the sampling that stands in for rotating the kernel's SH).
 import * as THREE from "three";
+import { GgxWeights, bandDirections } from "./glossy.js";
+import { dequantizeGlossy, packedMatrixSize } from "./prts.js";
 
 const MAX_VERTEX_ATTRIBUTES = 16;
+// WebGL 2 guarantees 15 vec4 varyings; the glossy shader's transferred radiance takes most of them.
+const MIN_VARYING_VECTORS = 15;
 
 /** The band count the shader can hold for `channels` transfer channels (lmax at most `lmax`),
- * beside the position and, when `textured`, the texture coordinate. */
-export function shownLmax(lmax, channels, textured = false) {
-  const room = MAX_VERTEX_ATTRIBUTES - 1 - (textured ? 1 : 0);
+ * beside the position and, when `textured`, the texture coordinate, and `extra` more attributes. */
+export function shownLmax(lmax, channels, textured = false, extra = 0) {
+  const room = MAX_VERTEX_ATTRIBUTES - 1 - (textured ? 1 : 0) - extra;
   let l = lmax;
   while (l > 0 && channels * Math.ceil((l + 1) ** 2 / 4) > room) --l;
   return l;
@@ -73,6 +83,209 @@ void main() {
 ${sum}  vRadiance = r;
   vUv = ${textured ? "uv" : "vec2(0.0)"};
   gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+}
+
+// The real SH of FORMAT.md up to LMAX in GLSL, by the recurrence sh.js derives (K: the constants
+// K_lm, triangular by (l, m)).
+function glslSh(lmax) {
+  const k = [];
+  for (let l = 0; l <= lmax; ++l)
+    for (let m = 0; m <= l; ++m) {
+      let ratio = 1;
+      for (let i = l - m + 1; i <= l + m; ++i) ratio /= i;
+      k.push(Math.sqrt(((2 * l + 1) / (4 * Math.PI)) * ratio).toPrecision(9));
+    }
+  const count = (lmax + 1) ** 2;
+  return /* glsl */ `
+const int LMAX = ${lmax};
+const float K[${k.length}] = float[${k.length}](${k.join(", ")});
+void evalSh(vec3 d, out float y[${count}]) {
+  float re = 1.0, im = 0.0, qmm = 1.0;
+  for (int m = 0; m <= LMAX; ++m) {
+    float qPrev = 0.0, q = qmm;
+    for (int l = m; l <= LMAX; ++l) {
+      if (l == m + 1) {
+        qPrev = q;
+        q = float(2 * m + 1) * d.z * qmm;
+      } else if (l > m + 1) {
+        float next = (float(2 * l - 1) * d.z * q - float(l + m - 1) * qPrev) / float(l - m);
+        qPrev = q;
+        q = next;
+      }
+      int c = l * (l + 1);
+      if (m == 0) y[c] = K[l * (l + 1) / 2] * q;
+      else {
+        float s = 1.41421356 * K[l * (l + 1) / 2 + m] * q;
+        y[c + m] = s * re;
+        y[c - m] = s * im;
+      }
+    }
+    float nextRe = re * d.x - im * d.y;
+    im = re * d.y + im * d.x;
+    re = nextRe;
+    qmm *= -float(2 * m + 1);
+  }
+}`;
+}
+
+// Per vertex: the diffuse exit radiance (as vertexShader), and T = sum over the cluster's K + 1
+// terms of w_term (M_term l) read from uClusterLight (row: the cluster; per term and channel
+// ceil(KG / 4) texels), packed channel-major into vT.
+function glossyVertexShader(groups, channels, textured, basis, lmax) {
+  const count = (lmax + 1) ** 2;
+  const perChannel = Math.ceil(count / 4);
+  const packed = Math.ceil((3 * count) / 4);
+  const weightGroups = Math.ceil(basis / 4);
+  let decl = "";
+  for (let j = 0; j < channels * groups; ++j) decl += `in vec4 t${j};\n`;
+  for (let j = 0; j < weightGroups; ++j) decl += `in vec4 w${j};\n`;
+  let diffuse = "";
+  for (let c = 0; c < 3; ++c) {
+    const terms = [];
+    for (let g = 0; g < groups; ++g) terms.push(`dot(uWeights[${c * groups + g}], t${(channels === 1 ? 0 : c) * groups + g})`);
+    diffuse += `  r[${c}] = uBias[${c}] + ${terms.join(" + ")};\n`;
+  }
+  let weights = "  float w[" + (basis + 1) + "];\n  w[0] = 1.0;\n";
+  for (let k = 0; k < basis; ++k) weights += `  w[${k + 1}] = w${k >> 2}.${"xyzw"[k & 3]};\n`;
+  let unpack = "";
+  for (let i = 0; i < 3 * count; ++i) unpack += `  vT[${i >> 2}].${"xyzw"[i & 3]} = T[${i}];\n`;
+  return /* glsl */ `
+precision highp float;
+precision highp sampler2D;
+${decl}in float cpcaCluster;
+in vec4 specular;
+uniform vec4 uWeights[${3 * groups}];
+uniform vec3 uBias;
+uniform sampler2D uClusterLight;
+out vec4 vT[${packed}];
+out vec4 vA; // diffuse radiance, the BRDF parameter
+out vec4 vB; // normal, F0 red
+out vec2 vC; // F0 green and blue
+out vec2 vUv;
+void main() {
+  vec3 r;
+${diffuse}  vA = vec4(r, specular.w);
+  vB = vec4(normal, specular.x);
+  vC = specular.yz;
+${weights}  float T[${3 * count}];
+  int row = int(cpcaCluster + 0.5);
+  for (int c = 0; c < 3; ++c)
+    for (int g = 0; g < ${perChannel}; ++g) {
+      vec4 sum = vec4(0.0);
+      for (int term = 0; term <= ${basis}; ++term)
+        sum += w[term] * texelFetch(uClusterLight, ivec2((term * 3 + c) * ${perChannel} + g, row), 0);
+      for (int i = 0; i < 4; ++i)
+        if (4 * g + i < ${count}) T[c * ${count} + 4 * g + i] = sum[i];
+    }
+${unpack}  vUv = ${textured ? "uv" : "vec2(0.0)"};
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+}
+
+// Per pixel: the view from the eye to the pixel's surface point (its world position rebuilt from
+// the depth, which spares a varying), the kernel, and diffuse + specular tone-mapped as FRAGMENT.
+function glossyFragmentShader(lmax, model) {
+  const count = (lmax + 1) ** 2;
+  const packed = Math.ceil((3 * count) / 4);
+  const directions = bandDirections(lmax).dirs;
+  const dirs = [];
+  for (let i = 0; i < count; ++i) dirs.push(`vec3(${[0, 1, 2].map((a) => directions[3 * i + a].toPrecision(9)).join(", ")})`);
+  let unpack = "";
+  for (let i = 0; i < 3 * count; ++i) unpack += `  T[${i}] = vT[${i >> 2}].${"xyzw"[i & 3]};\n`;
+  const texels = Math.ceil((2 * count) / 4);
+  let table = "";
+  for (let t = 0; t < texels; ++t)
+    for (let i = 0; i < 4; ++i) if (4 * t + i < 2 * count) table += `      E[${4 * t + i}] += wt * texel${t}.${"xyzw"[i]};\n`;
+  let fetch = "";
+  for (let t = 0; t < texels; ++t) fetch += `      vec4 texel${t} = texelFetch(uGgx, ivec2((e0 + de) * ${texels} + ${t}, r0 + dr), 0);\n`;
+  let bands = "";
+  for (let i = 0; i < count; ++i) {
+    const l = Math.floor(Math.sqrt(i));
+    bands += `  evalSh(D[${i}].x * x + D[${i}].y * yb + D[${i}].z * n, y);\n`;
+    for (let c = 0; c < 3; ++c) {
+      const f = [];
+      for (let m = 0; m < 2 * l + 1; ++m) f.push(`T[${c * count + l * l + m}] * y[${l * l + m}]`);
+      bands += `  spec[${c}] += (${f.join(" + ")}) * (f0[${c}] * E[${i}] + E[${count + i}]);\n`;
+    }
+  }
+  let phong = "";
+  for (let c = 0; c < 3; ++c) {
+    const terms = [];
+    for (let l = 0; l <= lmax; ++l)
+      for (let m = -l; m <= l; ++m) terms.push(`lambda[${l}] * T[${c * count + l * (l + 1) + m}] * y[${l * (l + 1) + m}]`);
+    phong += `  spec[${c}] = f0[${c}] * (${terms.join(" + ")});\n`;
+  }
+  return /* glsl */ `
+precision highp float;
+precision highp sampler2D;
+in vec4 vT[${packed}];
+in vec4 vA;
+in vec4 vB;
+in vec2 vC;
+in vec2 vUv;
+uniform float uExposure;
+uniform vec3 uBase;
+uniform sampler2D uMap;
+uniform sampler2D uGgx;
+uniform mat4 uInverseViewProjection;
+uniform vec2 uViewport;
+out vec4 colour;
+const float PI = 3.14159265358979;
+const vec3 D[${count}] = vec3[${count}](${dirs.join(", ")});
+${glslSh(lmax)}
+vec3 filmic(vec3 x) {
+  x = max(x, 0.0);
+  return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+}
+vec3 srgb(vec3 c) {
+  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+}
+// A unit vector perpendicular to the unit vector n (the loader's choice of axis).
+vec3 anyPerpendicular(vec3 n) {
+  vec3 axis = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+  return normalize(axis - dot(axis, n) * n);
+}
+void main() {
+  float T[${3 * count}];
+${unpack}  vec4 ndc = vec4(2.0 * gl_FragCoord.xy / uViewport - 1.0, 2.0 * gl_FragCoord.z - 1.0, 1.0);
+  vec4 world = uInverseViewProjection * ndc;
+  vec3 v = normalize(cameraPosition - world.xyz / world.w);
+  vec3 n = normalize(vB.xyz);
+  float nv = dot(n, v);
+  if (nv < 0.0) { // seen from below its horizon: the grazing view above it
+    v -= nv * n;
+    v = dot(v, v) < 1e-12 ? anyPerpendicular(n) : normalize(v);
+    nv = 0.0;
+  }
+  float f0[3] = float[3](vB.w, vC.x, vC.y);
+  float parameter = vA.w;
+  float y[${count}];
+  float spec[3] = float[3](0.0, 0.0, 0.0);
+${
+  model === "phong"
+    ? `  evalSh(normalize(2.0 * nv * n - v), y);
+  float lambda[${lmax + 1}];
+  lambda[0] = 1.0;
+  ${lmax >= 1 ? "lambda[1] = (parameter + 1.0) / (parameter + 2.0);" : ""}
+  for (int l = 2; l <= LMAX; ++l) lambda[l] = (parameter - float(l) + 2.0) / (parameter + float(l) + 1.0) * lambda[l - 2];
+${phong}`
+    : `  vec3 x = v - nv * n;
+  x = length(x) < 1e-6 ? anyPerpendicular(n) : normalize(x);
+  vec3 yb = cross(n, x);
+  float fr = clamp(parameter, 0.0, 1.0) * 32.0, fe = acos(clamp(nv, 0.0, 1.0)) / (PI / 2.0) * 64.0;
+  int r0 = min(int(fr), 31), e0 = min(int(fe), 63);
+  float ar = fr - float(r0), ae = fe - float(e0);
+  float E[${2 * count}];
+  for (int i = 0; i < ${2 * count}; ++i) E[i] = 0.0;
+  for (int dr = 0; dr < 2; ++dr)
+    for (int de = 0; de < 2; ++de) {
+      float wt = (dr == 1 ? ar : 1.0 - ar) * (de == 1 ? ae : 1.0 - ae);
+${fetch}${table}    }
+${bands}`
+}  vec3 albedo = uBase * texture(uMap, vUv).rgb;
+  vec3 radiance = max(albedo * vA.rgb + vec3(spec[0], spec[1], spec[2]), 0.0);
+  colour = vec4(srgb(filmic(radiance * uExposure)), 1.0);
 }`;
 }
 
@@ -130,12 +343,24 @@ void main() {
  * clusters as they are decoded (addCluster), and set the light (setLight) whenever it turns.
  */
 export class PrtsObject extends THREE.Group {
-  constructor(info) {
+  /** `maxVaryingVectors`: the WebGL context's MAX_VARYING_VECTORS (a glossy file shows the bands of
+   * its specular that fit). */
+  constructor(info, { maxVaryingVectors = MIN_VARYING_VECTORS } = {}) {
     super();
     this.info = info;
     const { lmax, channels } = info.meta;
     const textured = info.materials !== null && info.materials !== undefined;
-    this.lmax = shownLmax(lmax, channels, textured);
+    const glossy = info.glossy ?? null;
+    this.glossy = glossy;
+    // Glossy attributes: the normal, the CPCA cluster, the weights (4 a vec4) and the specular.
+    const extra = glossy ? 3 + Math.ceil(glossy.basis / 4) : 0;
+    this.lmax = shownLmax(lmax, channels, textured, extra);
+    if (glossy) {
+      // Varyings: the packed T, then diffuse + parameter, normal + F0 red, F0 green and blue, (uv).
+      let l = lmax;
+      while (l > 0 && Math.ceil((3 * (l + 1) ** 2) / 4) + 3 + (textured ? 1 : 0) > maxVaryingVectors) --l;
+      this.glossyLmax = l;
+    }
     this.coeffs = (this.lmax + 1) ** 2;
     this.groups = Math.ceil(this.coeffs / 4);
     // The light's uniforms, one set shared by every material.
@@ -144,14 +369,17 @@ export class PrtsObject extends THREE.Group {
       uBias: { value: new THREE.Vector3() },
       uExposure: { value: 1 },
     };
+    if (glossy) this.setupGlossy(glossy);
     this.white = new THREE.DataTexture(new Uint8Array([255, 255, 255, 255]), 1, 1);
     this.white.needsUpdate = true;
     const shading = (base, map) =>
       new THREE.ShaderMaterial({
         glslVersion: THREE.GLSL3,
         uniforms: { ...this.uniforms, uBase: { value: new THREE.Color(...base) }, uMap: { value: map } },
-        vertexShader: vertexShader(this.groups, channels, textured),
-        fragmentShader: FRAGMENT,
+        vertexShader: glossy
+          ? glossyVertexShader(this.groups, channels, textured, glossy.basis, this.glossyLmax)
+          : vertexShader(this.groups, channels, textured),
+        fragmentShader: glossy ? glossyFragmentShader(this.glossyLmax, glossy.brdf) : FRAGMENT,
       });
     this.textures = [];
     this.materials = textured
@@ -169,6 +397,55 @@ export class PrtsObject extends THREE.Group {
     this.wires = [];
     this.vertexCount = 0;
     this.triangleCount = 0;
+  }
+
+  // The glossy uniforms: the per-cluster light texture (filled by setLight), the GGX weights
+  // (filled as vertices need their roughness), and what the pixel's world position is rebuilt with.
+  setupGlossy(glossy) {
+    const count = (this.glossyLmax + 1) ** 2;
+    this.glossyCount = count;
+    this.perChannel = Math.ceil(count / 4);
+    const width = (glossy.basis + 1) * 3 * this.perChannel;
+    const light = new THREE.DataTexture(new Float32Array(4 * width * glossy.clusters), width, glossy.clusters, THREE.RGBAFormat, THREE.FloatType);
+    this.ggx = new GgxWeights(this.glossyLmax);
+    const ggx = new THREE.DataTexture(this.ggx.data, this.ggx.width, this.ggx.height, THREE.RGBAFormat, THREE.FloatType);
+    for (const t of [light, ggx]) {
+      t.minFilter = t.magFilter = THREE.NearestFilter;
+      t.needsUpdate = true;
+    }
+    Object.assign(this.uniforms, {
+      uClusterLight: { value: light },
+      uGgx: { value: ggx },
+      uInverseViewProjection: { value: new THREE.Matrix4() },
+      uViewport: { value: new THREE.Vector2(1, 1) },
+    });
+  }
+
+  // The matrices' light, once per light change: for every cluster, term (mean, then each basis
+  // matrix) and channel, the first (glossyLmax+1)^2 coefficients of M_term l.
+  glossyLight(light) {
+    const g = this.glossy;
+    const { lmax } = this.info.meta;
+    const k = (lmax + 1) ** 2;
+    const packed = packedMatrixSize(lmax);
+    const lightCount = (light.lmax + 1) ** 2;
+    const texture = this.uniforms.uClusterLight.value;
+    const data = texture.image.data;
+    const width = texture.image.width;
+    const index = (i, j) => (i <= j ? i * k - (i * (i + 1)) / 2 + j : j * k - (j * (j + 1)) / 2 + i);
+    for (let c = 0; c < g.clusters; ++c)
+      for (let term = 0; term <= g.basis; ++term) {
+        const matrix = term === 0 ? g.means.subarray(c * packed, (c + 1) * packed) : g.bases.subarray((c * g.basis + term - 1) * packed, (c * g.basis + term) * packed);
+        for (let ch = 0; ch < 3; ++ch) {
+          const at = 4 * (c * width + (term * 3 + ch) * this.perChannel);
+          for (let i = 0; i < this.glossyCount; ++i) {
+            let sum = 0;
+            for (let j = 0; j < Math.min(k, lightCount); ++j) sum += matrix[index(i, j)] * light.coeffs[ch * lightCount + j];
+            data[at + i] = sum;
+          }
+        }
+      }
+    texture.needsUpdate = true;
   }
 
   // Decodes the material table's images (sRGB PNG or JPEG, as the input held them) and hands each
@@ -227,6 +504,7 @@ export class PrtsObject extends THREE.Group {
           }
         geometry.setAttribute(`t${c * this.groups + g}`, new THREE.BufferAttribute(codes, 4, false));
       }
+    if (this.glossy) this.addGlossyAttributes(geometry, cluster);
     geometry.boundingBox = new THREE.Box3(
       new THREE.Vector3(...this.info.clusters[cluster.index].boundsLo),
       new THREE.Vector3(...this.info.clusters[cluster.index].boundsHi),
@@ -234,6 +512,11 @@ export class PrtsObject extends THREE.Group {
     geometry.boundingSphere = geometry.boundingBox.getBoundingSphere(new THREE.Sphere());
     const mesh = new THREE.Mesh(geometry, cluster.uv ? this.materials : this.materials[0]);
     mesh.name = `cluster ${cluster.index}`;
+    if (this.glossy)
+      mesh.onBeforeRender = (renderer, _scene, camera) => {
+        this.uniforms.uInverseViewProjection.value.multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse).invert();
+        renderer.getDrawingBufferSize(this.uniforms.uViewport.value);
+      };
     const wire = new THREE.Mesh(geometry, this.wireMaterial);
     wire.visible = this.wireframe ?? false;
     wire.renderOrder = 1;
@@ -242,6 +525,26 @@ export class PrtsObject extends THREE.Group {
     this.vertexCount += n;
     this.triangleCount += cluster.triangles.length / 3;
     return mesh;
+  }
+
+  // A glossy cluster's vertex attributes: normal, CPCA cluster, weights and specular, dequantized as
+  // the C++ reader does; and the GGX weights its roughnesses need.
+  addGlossyAttributes(geometry, cluster) {
+    const n = cluster.vertexCount;
+    const { basis } = this.glossy;
+    const { weights, specular } = dequantizeGlossy(this.info, cluster);
+    geometry.setAttribute("normal", new THREE.BufferAttribute(cluster.normals, 3));
+    geometry.setAttribute("cpcaCluster", new THREE.BufferAttribute(Float32Array.from(cluster.glossyCluster), 1));
+    for (let g = 0; g < Math.ceil(basis / 4); ++g) {
+      const w = new Float32Array(4 * n);
+      for (let p = 0; p < n; ++p) for (let i = 0; i < 4 && 4 * g + i < basis; ++i) w[4 * p + i] = weights[p * basis + 4 * g + i];
+      geometry.setAttribute(`w${g}`, new THREE.BufferAttribute(w, 4));
+    }
+    geometry.setAttribute("specular", new THREE.BufferAttribute(specular, 4));
+    if (this.glossy.brdf !== "ggx") return;
+    let changed = false;
+    for (let p = 0; p < n; ++p) changed = this.ggx.need(specular[4 * p + 3]) || changed;
+    if (changed) this.uniforms.uGgx.value.needsUpdate = true;
   }
 
   set showWireframe(on) {
@@ -269,6 +572,7 @@ export class PrtsObject extends THREE.Group {
       for (let g = 0; g < this.groups; ++g) weights[c * this.groups + g].fromArray(w, 4 * g);
     }
     this.uniforms.uBias.value.fromArray(bias);
+    if (this.glossy) this.glossyLight(light);
   }
 
   set exposure(e) {
@@ -279,6 +583,7 @@ export class PrtsObject extends THREE.Group {
     for (const child of this.children) child.geometry.dispose();
     for (const m of this.materials) m.dispose();
     for (const t of this.textures) t.dispose();
+    if (this.glossy) for (const u of ["uClusterLight", "uGgx"]) this.uniforms[u].value.dispose();
     this.white.dispose();
     this.wireMaterial.dispose();
   }

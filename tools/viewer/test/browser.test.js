@@ -285,3 +285,42 @@ test("damaged and truncated files end in a message naming the damage", async () 
     await page.close();
   }
 });
+
+// A glossy bake (GGX): the page's view-dependent picture against prts render's at two cameras, channel
+// by channel, and the highlight moves between them the same way in both.
+test("a glossy bake's highlights follow the camera as prts render draws them", async () => {
+  const glossy = bake(dir, "glossy", ["builtin:sphere-on-plane", "--rays", "64", "--budget", "8000", "--cluster-vertices", "2000", "--brdf", "ggx:0.5", "--specular", "0.7,0.6,0.3"]);
+  const exposure = 0.4;
+  const { page, errors } = await open(await serve(glossy.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
+  assert.deepEqual(errors, []);
+  const cameras = [
+    [[2.2, 1.6, 2.6], [0, 0.4, 0]],
+    [[-2.8, 1.2, 1.4], [0, 0.4, 0]],
+  ];
+  const ours = [];
+  const theirs = [];
+  for (const [i, [eye, target]] of cameras.entries()) {
+    await page.evaluate((e, t) => window.prtsViewer.setCamera(e, t, [0, 1, 0], 40), eye, target);
+    ours.push(await pixels(page));
+    const png = path.join(dir, `glossy-${i}.png`);
+    const camera = [...eye, ...target, 0, 1, 0, 40].join(",");
+    execFileSync(PRTS, ["render", glossy.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", camera, "--quiet"]);
+    theirs.push(readPng(png));
+    assertChannelsAgree(ours[i], theirs[i], 5, `glossy, camera ${i}`);
+  }
+  // The specular part moves: the same surface cells change between the cameras, the same way in both.
+  const second = meshInterior(ours[1]);
+  const both = meshInterior(ours[0]).map((m, i) => m && second[i]);
+  const [o0, o1, t0, t1] = [regions(ours[0], both), regions(ours[1], both), regions(theirs[0], both), regions(theirs[1], both)];
+  let moved = 0;
+  o0.forEach((v, c) => {
+    if (v === null || o1[c] === null) return;
+    const theirChange = t1[c] - t0[c];
+    if (Math.abs(theirChange) <= 6) return;
+    ++moved;
+    assert.equal(Math.sign(o1[c] - v), Math.sign(theirChange), `cell ${c}: page ${(o1[c] - v).toFixed(1)}, prts render ${theirChange.toFixed(1)}`);
+  });
+  assert.ok(moved >= 3, `${moved} cells changed visibly between the cameras`);
+  await page.close();
+});
