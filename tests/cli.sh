@@ -678,6 +678,42 @@ PY
   "$prts" verify short.prts
   /usr/bin/python3 -c "import json; t = json.load(open('short.json'))['target_error']; assert not t['met'] and t['limit'], t"
   ;;
+glossy)  # --brdf bakes a 1.4 file prts verifies, renders view-dependent and exports; bad spellings and combinations exit 2
+  expect_exit 0 "$prtbake" builtin:sphere-on-plane --rays 32 --budget 2000 --brdf ggx:0.6 --specular 0.5,0.5,0.5 \
+    --cluster-vertices 400 --threads 1 --quiet --stats a.json --render a.png -o a.prts
+  expect_exit 0 "$prtbake" builtin:sphere-on-plane --rays 32 --budget 2000 --brdf ggx:0.6 --specular 0.5,0.5,0.5 \
+    --cluster-vertices 400 --threads 2 --quiet -o b.prts
+  cmp a.prts b.prts
+  test -s a.png
+  expect_exit 0 "$prts" verify a.prts
+  "$prts" info a.prts | contains "glossy: ggx"
+  "$prts" info --json a.prts | contains '"cpca_clusters"'
+  /usr/bin/python3 -c "import json; g = json.load(open('a.json'))['glossy']; assert g['brdf'] == 'ggx' and g['cpca_error'] <= g['cpca_target_error'], g"
+  # Two views: the highlight moves with the camera; the reference integrates the lobe.
+  expect_exit 0 "$prts" render a.prts -o v1.png --size 160x120 --camera 2,1.5,2.5,0,0.4,0,0,1,0
+  expect_exit 0 "$prts" render a.prts -o v2.png --size 160x120 --camera -2.5,1.2,1.5,0,0.4,0,0,1,0
+  ! cmp -s v1.png v2.png
+  expect_exit 0 "$prts" render a.prts -o e.png --size 160x120 --view error --lobe-samples 64 --json --quiet
+  expect_exit 0 "$prts" export a.prts -o a.ply
+  head -c 4000 a.ply | contains "property float m135"
+  # A sharp lobe is warned about; a diffuse bake is unchanged by --brdf lambert.
+  expect_exit 0 "$prtbake" builtin:sphere --rays 16 --brdf phong:64 -o c.prts
+  says "sharper than the SH bands hold"
+  expect_exit 0 "$prtbake" builtin:sphere --rays 16 --quiet -o d1.prts
+  expect_exit 0 "$prtbake" builtin:sphere --rays 16 --brdf lambert --quiet -o d2.prts
+  cmp d1.prts d2.prts
+  expect_exit 2 "$prtbake" --brdf ggx:2 --quiet -o x.prts
+  says "--brdf"
+  expect_exit 2 "$prtbake" --brdf blinn --quiet -o x.prts
+  says "--brdf"
+  expect_exit 2 "$prtbake" --specular 0.5,0.5,0.5 --quiet -o x.prts
+  says "need a glossy --brdf"
+  expect_exit 2 "$prtbake" --brdf phong:8 --specular 2,0,0 --quiet -o x.prts
+  says "--specular"
+  expect_exit 2 "$prtbake" --brdf phong:8 --bounces 1 --quiet -o x.prts
+  says "not supported yet"
+  test ! -e x.prts
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

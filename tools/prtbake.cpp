@@ -226,6 +226,18 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
   PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, load, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
   options.source.warnings = report.warnings;
+  if (options.glossy) {
+    // docs/METHOD.md section 10: a lobe sharper than these loses several percent to the band limit.
+    const prt::Brdf& b = options.glossy->brdf;
+    const int lmax = options.transfer.lmax;
+    const bool five = lmax >= 5;
+    if ((b.model == prt::BrdfModel::kGgx && b.roughness < (five ? 0.45f : 0.55f)) ||
+        (b.model == prt::BrdfModel::kPhong && b.exponent > (five ? 16.0f : 8.0f)))
+      options.source.warnings.push_back(
+          "--brdf " + args.brdf + " at lmax " + std::to_string(lmax) +
+          ": the lobe is sharper than the SH bands hold; expect highlights several percent off and "
+          "ringing (docs/METHOD.md section 10: at lmax 5, GGX 0.6 and Phong 8 are within about 1 %)");
+  }
   if (args.keep_textures && !args.albedo.empty())
     return prt::InvalidInput("--albedo and --keep-textures: the kept materials are the albedo");
   if (args.ground && args.ground_occluder)

@@ -98,6 +98,21 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
                       {"materials", materials},
                       {"images", images}};
   }
+  if (!info.glossy.empty()) {
+    const prt::GlossyTable& g = info.glossy;
+    uint64_t chunk_bytes = 0;
+    for (const prt::ChunkEntry& e : info.chunks)
+      if (e.type == prt::kChunkGlossy) chunk_bytes = e.size;
+    j["glossy"] = {{"meaning",
+                    "a transfer matrix per vertex, M = mean_c + sum_k w_k basis_ck; specular radiance = "
+                    "(M l) . (F0 scale + bias) of the BRDF's kernel at the view (FORMAT.md, GLOS)"},
+                   {"brdf", prt::BrdfName(g.brdf)},
+                   {"parameter_scale", g.parameter_scale},
+                   {"cpca_clusters", g.clusters},
+                   {"cpca_basis", g.basis},
+                   {"matrix_floats", prt::PackedMatrixSize(int(info.meta.lmax))},
+                   {"table_bytes", chunk_bytes}};
+  }
   const prt::Quantization& q = info.quant;
   double sh_bound = 0;
   for (float s : q.sh_step) sh_bound = std::max(sh_bound, double(s) / 2);
@@ -182,6 +197,14 @@ void PrintInfo(const ordered_json& j) {
         "transfer leaves their albedo out\n",
         t["materials"].size(), t["images"].size(), (unsigned long long)image_bytes,
         t["uv_bits"].get<uint32_t>(), t["uv_error_bound"].get<double>());
+  }
+  if (j.contains("glossy")) {
+    const auto& g = j["glossy"];
+    std::printf(
+        "  glossy: %s; transfer matrices (%u floats) as %u CPCA clusters of %u basis matrices (%llu bytes)\n",
+        g["brdf"].get<std::string>().c_str(), g["matrix_floats"].get<uint32_t>(),
+        g["cpca_clusters"].get<uint32_t>(), g["cpca_basis"].get<uint32_t>(),
+        (unsigned long long)g["table_bytes"].get<uint64_t>());
   }
   std::printf(
       "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",
