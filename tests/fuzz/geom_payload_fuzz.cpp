@@ -5,7 +5,9 @@
 // the counts at the head of Draco's connectivity (the varints behind the 11-byte header: faces and
 // points, or edgebreaker's vertices, faces, symbols, splits), since those size Draco's buffers and
 // random byte changes seldom make a count both huge and consistent; a few grow the payload to the
-// bound its cluster's row sets. Run with a malloc limit far below
+// bound its cluster's row sets. In a glossy file a quarter of the mutations go to the GLOS table
+// instead (its counts near powers of two, or its bytes), which sizes what the clusters' glossy
+// attributes are checked against. Run with a malloc limit far below
 // what the counts a payload can declare would ask for: an allocation the table does not justify
 // is a failure. Decoding runs on worker threads, where an escaping exception would end the process.
 #include <cstddef>
@@ -23,6 +25,27 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
   const prt::Result<prt::PrtsFile> file = prt::PrtsFile::FromBorrowed(bytes);
   if (!file.ok() || file->info().cluster_chunk.empty()) return size;
   const std::vector<size_t>& geom = file->info().cluster_chunk;
+  size_t glossy = file->info().chunks.size();
+  for (size_t i = 0; i < file->info().chunks.size(); ++i)
+    if (file->info().chunks[i].type == prt::kChunkGlossy) glossy = i;
+  if (glossy < file->info().chunks.size() && (seed >> 30) == 0) {
+    const prt::ChunkEntry& table = file->info().chunks[glossy];
+    std::vector<uint8_t> payload(
+        bytes.begin() + std::ptrdiff_t(table.offset + prt::kChunkHeaderSize),
+        bytes.begin() + std::ptrdiff_t(table.offset + prt::kChunkHeaderSize + table.size));
+    if ((seed & 1) && payload.size() >= 16) {
+      // BRDF, parameter scale, cluster count or basis count.
+      const uint32_t value = (1u << ((seed >> 1) % 32)) + (seed >> 6) % 5 - 2;
+      std::memcpy(&payload[4 * ((seed >> 9) % 4)], &value, 4);
+    } else {
+      const size_t length = payload.size();
+      payload.resize(2 * length + 64);
+      payload.resize(LLVMFuzzerMutate(payload.data(), length, payload.size()));
+    }
+    if (!prt::testing::ReplacePayload(bytes, glossy, payload) || bytes.size() > max_size) return size;
+    std::memcpy(data, bytes.data(), bytes.size());
+    return bytes.size();
+  }
   const size_t chunk = geom[seed % geom.size()];
   const prt::ChunkEntry& entry = file->info().chunks[chunk];
   std::vector<uint8_t> payload(

@@ -22,6 +22,8 @@ trap 'rm -rf "$seeds"' EXIT
 # A textured bake: MATL, and texture coordinates and materials in every GEOM.
 "$prtbake" "$root/tests/data/textured-boxes.glb" --keep-textures --rays 16 --budget 150 --cluster-vertices 64 --quiet \
   -o "$seeds/textured.prts"
+# A glossy bake: GLOS, and CPCA clusters, weights and specular in every GEOM.
+"$prtbake" builtin:box-on-plane --brdf ggx:0.5 --rays 16 --budget 300 --cluster-vertices 64 --quiet -o "$seeds/glossy.prts"
 # The last chunk (STAT) as deeply nested JSON, just inside the bound, and retyped as a second LGHT:
 # seeds at the edge of the reader's rules, their CRCs left for the repairing mode to fix.
 /usr/bin/python3 - "$seeds/box.prts" "$seeds" <<'PY'
