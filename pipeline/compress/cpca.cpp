@@ -3,10 +3,12 @@
 #include <tbb/parallel_for.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <utility>
 
 namespace prt {
@@ -23,63 +25,89 @@ Eigen::Map<const Eigen::VectorXf> PointAt(std::span<const float> points, size_t 
   return Eigen::Map<const Eigen::VectorXf>(&points[p * dimension], Eigen::Index(dimension));
 }
 
-// The squared distance from x to its projection onto cluster c's mean and basis, and its weights.
-double Residual(const Cpca& cpca, size_t c, const Eigen::Map<const Eigen::VectorXf>& x, float* weights) {
-  const size_t d = cpca.dimension;
-  Eigen::VectorXf r = x - Eigen::Map<const Eigen::VectorXf>(&cpca.means[c * d], Eigen::Index(d));
-  for (int k = 0; k < cpca.basis; ++k) {
-    const Eigen::Map<const Eigen::VectorXf> b(&cpca.bases[(c * size_t(cpca.basis) + size_t(k)) * d],
-                                              Eigen::Index(d));
-    const float w = b.dot(r);
-    r -= w * b;
-    if (weights) weights[k] = w;
-  }
-  return double(r.squaredNorm());
+// Each cluster's basis vectors dotted with its mean (clusters x K): b.(x - mu) = b.x - b.mu.
+std::vector<float> BasisDotMean(const Cpca& cpca) {
+  const size_t d = cpca.dimension, k = size_t(cpca.basis);
+  std::vector<float> out(size_t(cpca.clusters) * k);
+  for (size_t c = 0; c < size_t(cpca.clusters); ++c)
+    for (size_t j = 0; j < k; ++j)
+      out[c * k + j] = Eigen::Map<const Eigen::VectorXf>(&cpca.bases[(c * k + j) * d], Eigen::Index(d))
+                           .dot(Eigen::Map<const Eigen::VectorXf>(&cpca.means[c * d], Eigen::Index(d)));
+  return out;
 }
 
+// The squared distance from x to its projection onto cluster c's mean and basis, given the squared
+// distance to the mean: the basis is orthonormal, so the projection removes the weights' squares.
+// Writes the weights when asked.
+double Residual(const Cpca& cpca, const std::vector<float>& basis_dot_mean, size_t c,
+                const Eigen::Map<const Eigen::VectorXf>& x, double distance, float* weights) {
+  const size_t d = cpca.dimension, k = size_t(cpca.basis);
+  double removed = 0;
+  for (size_t j = 0; j < k; ++j) {
+    const float w = Eigen::Map<const Eigen::VectorXf>(&cpca.bases[(c * k + j) * d], Eigen::Index(d)).dot(x) -
+                    basis_dot_mean[c * k + j];
+    removed += double(w) * w;
+    if (weights) weights[j] = w;
+  }
+  return std::max(0.0, distance - removed);
+}
+
+// Power steps of the subspace iteration per refit: from a cold start (no basis yet), and from the
+// basis the cluster had, which a refit after reassignment barely moves.
+constexpr int kColdSteps = 16, kWarmSteps = 3;
+
 // Refits every cluster's mean and basis to the points assigned to it; a cluster left empty keeps
-// what it had.
+// what it had. The basis is the K leading eigenvectors of the cluster's covariance, found by subspace
+// iteration on the centred points Y (Q <- orth(Y^T Y Q), then Rayleigh-Ritz): 2 n d K operations a
+// step and no d x d matrix, where a full eigendecomposition costs d^3 per cluster and d^2 memory.
 void Refit(Cpca& cpca, std::span<const float> points) {
-  const size_t d = cpca.dimension, n = cpca.size(), chunks = (n + kChunk - 1) / kChunk;
-  const size_t clusters = size_t(cpca.clusters);
-  // Per chunk and cluster: the count, the sum and the sum of outer products.
-  std::vector<std::vector<size_t>> counts(chunks, std::vector<size_t>(clusters, 0));
-  std::vector<std::vector<Vector>> sums(chunks, std::vector<Vector>(clusters, Vector::Zero(Eigen::Index(d))));
-  std::vector<std::vector<Matrix>> outer(chunks, std::vector<Matrix>(clusters));
-  tbb::parallel_for(size_t(0), chunks, [&](size_t chunk) {
-    for (size_t p = chunk * kChunk; p < std::min(n, (chunk + 1) * kChunk); ++p) {
-      const uint32_t c = cpca.cluster[p];
-      const Vector x = PointAt(points, d, p).cast<double>();
-      if (outer[chunk][c].size() == 0) outer[chunk][c] = Matrix::Zero(Eigen::Index(d), Eigen::Index(d));
-      ++counts[chunk][c];
-      sums[chunk][c] += x;
-      outer[chunk][c].selfadjointView<Eigen::Lower>().rankUpdate(x);
-    }
-  });
+  const size_t d = cpca.dimension, n = cpca.size(), clusters = size_t(cpca.clusters);
+  const Eigen::Index K = cpca.basis, D = Eigen::Index(d);
+  std::vector<std::vector<uint32_t>> members(clusters);  // in point order: sums do not depend on threads
+  for (size_t p = 0; p < n; ++p) members[cpca.cluster[p]].push_back(uint32_t(p));
   tbb::parallel_for(size_t(0), clusters, [&](size_t c) {
-    size_t count = 0;
-    Vector sum = Vector::Zero(Eigen::Index(d));
-    Matrix scatter = Matrix::Zero(Eigen::Index(d), Eigen::Index(d));
-    for (size_t chunk = 0; chunk < chunks; ++chunk) {
-      count += counts[chunk][c];
-      sum += sums[chunk][c];
-      if (outer[chunk][c].size()) scatter += outer[chunk][c];
-    }
-    if (count == 0) return;
-    const Vector mean = sum / double(count);
-    Matrix covariance = scatter.selfadjointView<Eigen::Lower>();
-    covariance = covariance / double(count) - mean * mean.transpose();
-    const Eigen::SelfAdjointEigenSolver<Matrix> solver(covariance);
+    const std::vector<uint32_t>& own = members[c];
+    if (own.empty()) return;
+    const Eigen::Index m = Eigen::Index(own.size());
+    Vector mean = Vector::Zero(D);
+    for (uint32_t p : own) mean += PointAt(points, d, p).cast<double>();
+    mean /= double(m);
     for (size_t i = 0; i < d; ++i) cpca.means[c * d + i] = float(mean[Eigen::Index(i)]);
-    for (int k = 0; k < cpca.basis; ++k) {  // the largest eigenvalues come last
-      Vector b = solver.eigenvectors().col(Eigen::Index(d) - 1 - k);
+    if (K == 0) return;
+    Matrix y(m, D);
+    for (Eigen::Index r = 0; r < m; ++r)
+      y.row(r) = (PointAt(points, d, own[size_t(r)]).cast<double>() - mean).transpose();
+    // The start: the basis the cluster has, or the axes of the largest variances.
+    Matrix q(D, K);
+    for (Eigen::Index k = 0; k < K; ++k)
+      for (Eigen::Index i = 0; i < D; ++i) q(i, k) = cpca.bases[(c * size_t(K) + size_t(k)) * d + size_t(i)];
+    const bool warm = q.norm() > 0;
+    if (!warm) {
+      const Vector variance = y.colwise().squaredNorm().transpose();
+      std::vector<Eigen::Index> order(d);
+      for (size_t i = 0; i < d; ++i) order[i] = Eigen::Index(i);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](Eigen::Index a, Eigen::Index b) { return variance[a] > variance[b]; });
+      q.setZero();
+      for (Eigen::Index k = 0; k < K; ++k) q(order[size_t(k)], k) = 1;
+    }
+    for (int step = 0; step < (warm ? kWarmSteps : kColdSteps); ++step) {
+      const Matrix grown = y.transpose() * (y * q);
+      q = Eigen::HouseholderQR<Matrix>(grown).householderQ() * Matrix::Identity(D, K);
+    }
+    // Rayleigh-Ritz: the directions within the subspace, largest variance first.
+    const Matrix z = y * q;
+    const Eigen::SelfAdjointEigenSolver<Matrix> solver(z.transpose() * z);
+    for (Eigen::Index k = 0; k < K; ++k) {  // the largest eigenvalues come last
+      Vector b = q * solver.eigenvectors().col(K - 1 - k);
+      b.normalize();
       // A sign fixed by the data, so the basis is the same whatever the solver's: the largest
       // component positive.
       Eigen::Index at = 0;
       b.cwiseAbs().maxCoeff(&at);
       if (b[at] < 0) b = -b;
       for (size_t i = 0; i < d; ++i)
-        cpca.bases[(c * size_t(cpca.basis) + size_t(k)) * d + i] = float(b[Eigen::Index(i)]);
+        cpca.bases[(c * size_t(K) + size_t(k)) * d + i] = float(b[Eigen::Index(i)]);
     }
   });
 }
@@ -88,33 +116,90 @@ void Refit(Cpca& cpca, std::span<const float> points) {
 // kCandidates clusters whose means are nearest (and the point's own) are tried with their bases: a
 // projection costs K + 1 dot products, a distance one, and a far mean's basis rarely wins.
 constexpr size_t kCandidates = 8;
+using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// For points [first, first + count): the squared distances to every mean (count x clusters), as
+// |x|^2 - 2 x.mu + |mu|^2 with the cross terms one matrix product.
+RowMatrix MeanDistances(const Cpca& cpca, std::span<const float> points, size_t first, size_t count) {
+  const size_t d = cpca.dimension;
+  const Eigen::Map<const RowMatrix> x(&points[first * d], Eigen::Index(count), Eigen::Index(d));
+  const Eigen::Map<const RowMatrix> means(cpca.means.data(), cpca.clusters, Eigen::Index(d));
+  RowMatrix out = -2.0f * (x * means.transpose());
+  out.colwise() += x.rowwise().squaredNorm();
+  out.rowwise() += means.rowwise().squaredNorm().transpose();
+  return out;
+}
+
+// The squared residual of point x in its best cluster among the kCandidates nearest means (by
+// `distances`, its row of MeanDistances) and `own` (when given), and that cluster; `weights` (K
+// floats, may be null) filled for it.
+std::pair<double, uint32_t> BestCluster(const Cpca& cpca, const std::vector<float>& basis_dot_mean,
+                                        const Eigen::Map<const Eigen::VectorXf>& x, const float* distances,
+                                        std::optional<uint32_t> own, float* weights) {
+  const size_t clusters = size_t(cpca.clusters);
+  thread_local std::vector<std::pair<float, uint32_t>> nearest;  // per-thread scratch
+  nearest.resize(clusters);
+  for (uint32_t c = 0; c < clusters; ++c) nearest[c] = {distances[c], c};
+  const size_t tried = std::min(kCandidates, clusters);
+  std::partial_sort(nearest.begin(), nearest.begin() + ptrdiff_t(tried), nearest.end());
+  nearest.resize(tried);
+  if (own) nearest.push_back({0.0f, *own});
+  double best = std::numeric_limits<double>::infinity();
+  uint32_t best_cluster = own ? *own : nearest[0].second;
+  for (const auto& candidate : nearest) {
+    const uint32_t c = candidate.second;
+    const double r = Residual(cpca, basis_dot_mean, c, x, double(std::max(0.0f, distances[c])), nullptr);
+    if (r < best || (r == best && c < best_cluster)) best = r, best_cluster = c;
+  }
+  if (weights) Residual(cpca, basis_dot_mean, best_cluster, x, distances[best_cluster], weights);
+  return {best, best_cluster};
+}
+
+// Points per block of MeanDistances.
+constexpr size_t kBlock = 256;
+
+// Assigns every point to its best cluster, writing its weights; returns how many changed.
 size_t Assign(Cpca& cpca, std::span<const float> points) {
-  std::vector<uint8_t> changed(cpca.size(), 0);
-  const size_t d = cpca.dimension, clusters = size_t(cpca.clusters);
-  tbb::parallel_for(size_t(0), cpca.size(), [&](size_t p) {
-    const auto x = PointAt(points, d, p);
-    std::vector<std::pair<float, uint32_t>> nearest(clusters);
-    for (uint32_t c = 0; c < clusters; ++c)
-      nearest[c] = {
-          (x - Eigen::Map<const Eigen::VectorXf>(&cpca.means[c * d], Eigen::Index(d))).squaredNorm(), c};
-    const size_t tried = std::min(kCandidates, clusters);
-    std::partial_sort(nearest.begin(), nearest.begin() + ptrdiff_t(tried), nearest.end());
-    nearest.resize(tried);
-    nearest.push_back({0.0f, cpca.cluster[p]});
-    double best = std::numeric_limits<double>::infinity();
-    uint32_t best_cluster = cpca.cluster[p];
-    for (const auto& candidate : nearest) {
-      const uint32_t c = candidate.second;
-      const double r = Residual(cpca, c, x, nullptr);
-      if (r < best || (r == best && c < best_cluster)) best = r, best_cluster = c;
+  const size_t d = cpca.dimension, n = cpca.size();
+  std::vector<uint8_t> changed(n, 0);
+  const std::vector<float> basis_dot_mean = BasisDotMean(cpca);
+  tbb::parallel_for(size_t(0), (n + kBlock - 1) / kBlock, [&](size_t block) {
+    const size_t first = block * kBlock, count = std::min(kBlock, n - first);
+    const RowMatrix distances = MeanDistances(cpca, points, first, count);
+    for (size_t i = 0; i < count; ++i) {
+      const size_t p = first + i;
+      const uint32_t best =
+          BestCluster(cpca, basis_dot_mean, PointAt(points, d, p), distances.row(Eigen::Index(i)).data(),
+                      cpca.cluster[p], &cpca.weights[p * size_t(cpca.basis)])
+              .second;
+      changed[p] = best != cpca.cluster[p];
+      cpca.cluster[p] = best;
     }
-    changed[p] = best_cluster != cpca.cluster[p];
-    cpca.cluster[p] = best_cluster;
-    Residual(cpca, best_cluster, x, &cpca.weights[p * size_t(cpca.basis)]);
   });
   size_t count = 0;
   for (uint8_t c : changed) count += c;
   return count;
+}
+
+// MeasureCpca's error of points `cpca` was not fitted to, each in its best cluster.
+CpcaError MeasureProjected(const Cpca& cpca, std::span<const float> points) {
+  const size_t d = cpca.dimension, n = points.size() / d;
+  std::vector<double> square(n), scale(n);
+  const std::vector<float> basis_dot_mean = BasisDotMean(cpca);
+  tbb::parallel_for(size_t(0), (n + kBlock - 1) / kBlock, [&](size_t block) {
+    const size_t first = block * kBlock, count = std::min(kBlock, n - first);
+    const RowMatrix distances = MeanDistances(cpca, points, first, count);
+    for (size_t i = 0; i < count; ++i) {
+      const auto x = PointAt(points, d, first + i);
+      square[first + i] =
+          BestCluster(cpca, basis_dot_mean, x, distances.row(Eigen::Index(i)).data(), std::nullopt, nullptr)
+              .first;
+      scale[first + i] = double(x.squaredNorm());
+    }
+  });
+  double s = 0, t = 0;
+  for (size_t p = 0; p < n; ++p) s += square[p], t += scale[p];
+  return {std::sqrt(s / double(std::max<size_t>(1, n))), std::sqrt(t / double(std::max<size_t>(1, n)))};
 }
 
 }  // namespace
@@ -158,7 +243,8 @@ Cpca CompressCpca(std::span<const float> points, size_t dimension, const CpcaOpt
   Assign(cpca, points);
   for (int iteration = 0; iteration < options.iterations; ++iteration) {
     Refit(cpca, points);
-    if (Assign(cpca, points) == 0 && iteration > 0) break;
+    // Done when hardly a point moves (one in a thousand): the last moves change the error little.
+    if (Assign(cpca, points) <= n / 1000 && iteration > 0) break;
   }
   Refit(cpca, points);
   Assign(cpca, points);
@@ -194,6 +280,12 @@ double CpcaBytesPerVertex(const Cpca& cpca) {
   return BytesPerVertex(cpca.clusters, cpca.basis, cpca.dimension, cpca.size());
 }
 
+// Points the candidates are tried on first, and as many held out to measure them: a candidate's error
+// on points it was not fitted to, so that many small clusters are not flattered by fitting few points.
+constexpr size_t kTrialPoints = 4096;
+// Reassignments in a trial: its error is an estimate that decides where the full search starts.
+constexpr int kTrialIterations = 4;
+
 Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
                 std::vector<CpcaTrial>* tried) {
   const size_t n = points.size() / dimension;
@@ -205,9 +297,28 @@ Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
   std::stable_sort(candidates.begin(), candidates.end(), [](const CpcaTrial& a, const CpcaTrial& b) {
     return a.bytes_per_vertex < b.bytes_per_vertex;
   });
+  size_t first = 0;
+  if (n > 2 * kTrialPoints) {
+    // Every (n / 2 kTrialPoints)-th point, alternately to the trial and the held-out set.
+    std::vector<float> trial, held_out;
+    const size_t stride = n / (2 * kTrialPoints);
+    for (size_t i = 0; i < 2 * kTrialPoints; ++i) {
+      std::vector<float>& to = i % 2 ? held_out : trial;
+      to.insert(to.end(), &points[i * stride * dimension], &points[(i * stride + 1) * dimension]);
+    }
+    while (first + 1 < candidates.size()) {
+      const CpcaTrial& c = candidates[first];
+      const Cpca fitted = CompressCpca(
+          trial, dimension, {.clusters = c.clusters, .basis = c.basis, .iterations = kTrialIterations});
+      if (MeasureProjected(fitted, held_out).relative() <= target) break;
+      ++first;
+    }
+  }
+  // From the cheapest candidate the trials did not rule out, on every point.
   Cpca best;
   double best_error = std::numeric_limits<double>::infinity();
-  for (CpcaTrial& trial : candidates) {
+  for (size_t i = first; i < candidates.size(); ++i) {
+    CpcaTrial& trial = candidates[i];
     Cpca cpca = CompressCpca(points, dimension, {.clusters = trial.clusters, .basis = trial.basis});
     trial.relative_error = MeasureCpca(cpca, points).relative();
     if (tried) tried->push_back(trial);
