@@ -117,6 +117,8 @@ struct BaseColour {
   uint64_t tex_coord = 0;
   // KHR_texture_transform as a 2x3 matrix on (u, v, 1); the identity without one.
   std::array<double, 6> transform = {1, 0, 0, 0, 1, 0};
+  // pbrMetallicRoughness's factors (glTF's defaults); a primitive without a material is a dielectric.
+  float metallic = 1, roughness = 1;
 };
 
 class GltfReader {
@@ -138,8 +140,10 @@ class GltfReader {
         bin_(std::move(bin)),
         glb_(glb),
         textures_cache_(options.max_texture_texels),
-        keep_textures_(options.keep_textures) {
+        keep_textures_(options.keep_textures),
+        material_specular_(options.material_specular) {
     std::copy_n(options.default_albedo, 3, default_albedo_.begin());
+    if (material_specular_) mesh_.specular_brdf = FileBrdf::kGgx;
   }
 
   // Every check, before anything is read through an index.
@@ -767,7 +771,17 @@ class GltfReader {
                      std::to_string(count));
         mesh_.corner_position.push_back(uint32_t(base + corner));
       }
-      mesh_.face_albedo.insert(mesh_.face_albedo.end(), colour.factor.begin(), colour.factor.end());
+      if (material_specular_) {
+        // glTF's metallic-roughness split: the diffuse albedo is what the metal share leaves, and
+        // F0 blends the dielectric 0.04 towards the base colour.
+        const float metal = colour.metallic;
+        for (int a = 0; a < 3; ++a) mesh_.face_albedo.push_back(colour.factor[size_t(a)] * (1 - metal));
+        for (int a = 0; a < 3; ++a)
+          mesh_.face_specular.push_back(0.04f * (1 - metal) + colour.factor[size_t(a)] * metal);
+        mesh_.face_specular.push_back(colour.roughness);
+      } else {
+        mesh_.face_albedo.insert(mesh_.face_albedo.end(), colour.factor.begin(), colour.factor.end());
+      }
       face_texture_.push_back(textured ? colour.texture : -1);
       // A face of a textured material without coordinates keeps the material's colour alone.
       face_material_.push_back(uint32_t(2 * material + (colour.texture >= 0 && !textured)));
@@ -833,6 +847,21 @@ class GltfReader {
       if (pbr) {
         PRT_ASSIGN_OR_RETURN(const auto f, (Numbers<4>(*pbr, "baseColorFactor", {1, 1, 1, 1}, where)));
         for (int a = 0; a < 3; ++a) colour.factor[a] = float(std::clamp(f[a], 0.0, 1.0));
+        const auto factor = [&](const char* key) -> Result<double> {
+          if (!pbr->contains(key)) return 1.0;
+          const json& v = (*pbr)[key];
+          if (!v.is_number() || !std::isfinite(v.get<double>()))
+            return Bad(where + ".pbrMetallicRoughness: " + key + " is not a finite number");
+          return std::clamp(v.get<double>(), 0.0, 1.0);
+        };
+        PRT_ASSIGN_OR_RETURN(const double metallic, factor("metallicFactor"));
+        PRT_ASSIGN_OR_RETURN(const double roughness, factor("roughnessFactor"));
+        colour.metallic = float(metallic);
+        colour.roughness = float(roughness);
+        if (material_specular_ && pbr->contains("metallicRoughnessTexture"))
+          mesh_.warnings.push_back(path_ + ": " + where +
+                                   "'s metallicRoughnessTexture is not sampled; its metallicFactor and "
+                                   "roughnessFactor are the specular");
       }
       if (pbr && pbr->contains("baseColorTexture") && (*pbr)["baseColorTexture"].is_object()) {
         const json& info = (*pbr)["baseColorTexture"];
@@ -890,8 +919,9 @@ class GltfReader {
       }
       base_colour_.push_back(colour);
     }
-    BaseColour none;  // a primitive without a material: the load's default albedo
+    BaseColour none;  // a primitive without a material: the load's default albedo, a rough dielectric
     none.factor = default_albedo_;
+    none.metallic = 0;
     base_colour_.push_back(none);
     return Status::Ok();
   }
@@ -929,6 +959,7 @@ class GltfReader {
   bool glb_;
   TextureCache textures_cache_;
   const bool keep_textures_;
+  const bool material_specular_;
   std::array<float, 3> default_albedo_;
   std::vector<uint64_t> buffer_length_;
   std::vector<std::string> buffer_bytes_;

@@ -186,14 +186,15 @@ VertexWelder::VertexWelder(const RawMesh& mesh, Scene& scene)
     : mesh_(mesh), scene_(scene), first_vertex_(mesh.positions.size() / 3, UINT32_MAX) {}
 
 void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t object, const float* uv,
-                             uint32_t material) {
+                             uint32_t material, const float* specular) {
   uint32_t v = first_vertex_[p];
   for (; v != UINT32_MAX; v = next_vertex_[v]) {
     const float *n = &scene_.normals[3 * size_t(v)], *c = &scene_.albedo[3 * size_t(v)];
     if (n[0] == attributes[0] && n[1] == attributes[1] && n[2] == attributes[2] && c[0] == attributes[3] &&
         c[1] == attributes[4] && c[2] == attributes[5] && scene_.object_id[v] == object &&
         (!uv || (scene_.uv[2 * size_t(v)] == uv[0] && scene_.uv[2 * size_t(v) + 1] == uv[1] &&
-                 scene_.material[v] == material)))
+                 scene_.material[v] == material)) &&
+        (!specular || std::equal(specular, specular + 4, &scene_.specular[4 * size_t(v)])))
       break;
   }
   if (v == UINT32_MAX) {
@@ -208,6 +209,7 @@ void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t obj
       scene_.uv.insert(scene_.uv.end(), uv, uv + 2);
       scene_.material.push_back(material);
     }
+    if (specular) scene_.specular.insert(scene_.specular.end(), specular, specular + 4);
   }
   scene_.triangles.push_back(v);
 }
@@ -258,6 +260,8 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     scene.images = std::move(mesh.images);
   }
   if (scene.object_names.empty()) scene.object_names.push_back("object");
+  const bool specular = !mesh.face_specular.empty();
+  if (specular) scene.specular_brdf = mesh.specular_brdf;
   scene.triangles.reserve(kept.size() * 3);
   VertexWelder welder(mesh, scene);
   // In blocks, so that the corners' attributes take a few MiB whatever the mesh's size.
@@ -269,7 +273,7 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     for (int k = 0; k < 3; ++k)
       welder.AddCorner(mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)],
                        object, textured ? &mesh.corner_uv[2 * (3 * size_t(f) + k)] : nullptr,
-                       textured ? mesh.face_material[f] : 0);
+                       textured ? mesh.face_material[f] : 0, specular ? &mesh.face_specular[4 * size_t(f)] : nullptr);
   }
   if (textured) DropUnusedMaterials(scene);
   return scene;
@@ -362,6 +366,8 @@ void AddGroundPlane(Scene& scene, const GroundPlane& ground) {
         scene.uv.insert(scene.uv.end(), {0.0f, 0.0f});
         scene.material.push_back(material);
       }
+      // A scene with the input's specular: the ground has none.
+      if (!scene.specular.empty()) scene.specular.insert(scene.specular.end(), {0.0f, 0.0f, 0.0f, 1.0f});
       scene.object_id.push_back(object);
     }
   }

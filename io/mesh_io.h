@@ -28,6 +28,10 @@ struct LoadOptions {
   // material, materials, images), splitting vertices along texture seams; the albedo is still
   // each vertex's texture average, the reflectance bounced light takes.
   bool keep_textures = false;
+  // Read each material's specular as well (Scene::specular): glTF's metallic-roughness as GGX (the
+  // diffuse albedo then baseColor x (1 - metallic), F0 = mix(0.04, baseColor, metallic)), OBJ's Ks
+  // and Ns as normalised Phong. Faces without a material have no specular.
+  bool material_specular = false;
 };
 
 struct LoadReport {
@@ -62,6 +66,10 @@ struct RawMesh {
   // per triangle into `materials`, which sample `images`; all empty otherwise.
   std::vector<float> corner_uv;
   std::vector<uint32_t> face_material;
+  // With LoadOptions::material_specular: 4 per triangle (F0 RGB and the BRDF parameter) of the
+  // format's model; empty otherwise.
+  std::vector<float> face_specular;
+  std::optional<FileBrdf> specular_brdf;
   std::vector<SurfaceMaterial> materials;
   std::vector<SceneImage> images;
   std::vector<std::string> object_names;

@@ -19,6 +19,8 @@ namespace {
 
 struct Material {
   std::array<float, 3> kd = {1, 1, 1};
+  std::array<float, 3> ks = {0, 0, 0};  // the specular colour; with ns, normalised Phong
+  float ns = 1;
   std::string map_kd;  // the diffuse texture's path, relative to the library's folder resolved
   bool clamp = false;  // map_Kd -clamp on: coordinates outside [0, 1] clamp (the default repeats)
 };
@@ -46,6 +48,20 @@ Status ReadMtl(const std::string& path, std::map<std::string, Material>& materia
         c = float(v);
       }
       materials[current].kd = rgb;
+    } else if (key == "Ks") {
+      std::array<float, 3> rgb{};
+      for (float& c : rgb) {
+        double v;
+        if (!TextLexer::ParseDouble(lex.Token(), v) || !std::isfinite(v))
+          return InvalidInput(AtLine(path, lex.line_number(), "malformed Ks"));
+        c = float(std::clamp(v, 0.0, 1.0));
+      }
+      materials[current].ks = rgb;
+    } else if (key == "Ns") {
+      double v;
+      if (!TextLexer::ParseDouble(lex.Token(), v) || !std::isfinite(v) || v < 0 || v > 1e6)
+        return InvalidInput(AtLine(path, lex.line_number(), "malformed Ns (an exponent in [0, 1e6])"));
+      materials[current].ns = float(v);
     } else if (key == "map_Kd") {
       // Options (-s, -o, -clamp ...) come before the file name, which is the last word.
       const std::string_view rest = lex.Rest();
@@ -79,8 +95,10 @@ class ObjParser {
       : path_(path),
         cache_(options.max_texture_texels),
         albedo_{options.default_albedo[0], options.default_albedo[1], options.default_albedo[2]},
-        keep_textures_(options.keep_textures) {
+        keep_textures_(options.keep_textures),
+        material_specular_(options.material_specular) {
     m_.object_names.push_back("default");
+    if (material_specular_) m_.specular_brdf = FileBrdf::kPhong;
   }
 
   // One statement, its key already read from `lex`.
@@ -208,6 +226,7 @@ class ObjParser {
       if (has_normals)
         m_.corner_normal.insert(m_.corner_normal.end(), {poly_n_[0], poly_n_[i], poly_n_[i + 1]});
       m_.face_albedo.insert(m_.face_albedo.end(), albedo_.begin(), albedo_.end());
+      if (material_specular_) m_.face_specular.insert(m_.face_specular.end(), specular_.begin(), specular_.end());
       m_.face_object.push_back(object_);
       face_texture_.push_back(textured ? texture_ : -1);
       if (keep_textures_) face_material_.push_back(KeptMaterial(textured));
@@ -261,6 +280,7 @@ class ObjParser {
     material_name_ = name;
     if (it == materials_.end()) return Status::Ok();
     albedo_ = it->second.kd;
+    specular_ = {it->second.ks[0], it->second.ks[1], it->second.ks[2], it->second.ns};
     any_material_ = true;
     const std::string& map = it->second.map_kd;
     if (map.empty()) return Status::Ok();
@@ -307,6 +327,8 @@ class ObjParser {
   std::vector<uint32_t> poly_p_, poly_n_, poly_t_;  // the face being read
   // With keep_textures: the materials as faces use them, each face's, and the images kept.
   const bool keep_textures_;
+  const bool material_specular_;
+  std::array<float, 4> specular_ = {0, 0, 0, 1};  // the current material's Ks and Ns
   std::string material_name_ = "default";
   std::vector<SurfaceMaterial> kept_;
   std::map<std::tuple<std::string, std::array<float, 3>, int32_t>, uint32_t> kept_of_;

@@ -109,7 +109,7 @@ Status CheckBakeOptions(const BakeOptions& options) {
     return InvalidInput("measurement samples " + std::to_string(options.measure_samples) + ": at most " +
                         std::to_string(kMaxMeasureSamples));
   if (const std::optional<GlossyOptions>& g = options.glossy) {
-    if (g->brdf.model == BrdfModel::kLambert)
+    if (g->brdf.model == BrdfModel::kLambert && !g->from_material)
       return InvalidInput(
           "a glossy bake needs a glossy BRDF (phong:N or ggx:R); lambert is the diffuse bake");
     for (float f : g->f0)
@@ -153,6 +153,8 @@ Status CheckScene(const Scene& scene) {
                           " is beyond +-1e15; scale the mesh down");
     lo[i % 3] = std::min(lo[i % 3], x), hi[i % 3] = std::max(hi[i % 3], x);
   }
+  if (!scene.specular.empty() && (scene.specular.size() != 4 * scene.vertex_count() || !scene.specular_brdf))
+    return InvalidInput("the scene's specular does not cover its vertices");
   const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
   if (!(extent >= kMinExtent))
     return InvalidInput("the scene is " + Number(extent) +
@@ -191,6 +193,10 @@ Status CheckBake(const Scene& scene, const BakeOptions& options) {
   PRT_RETURN_IF_ERROR(CheckBakeOptions(options));
   if (Status s = CheckScene(scene); !s.ok())
     return Status(s.code(), (options.source.input.empty() ? "" : options.source.input + ": ") + s.message());
+  if (options.glossy && options.glossy->from_material && scene.specular.empty())
+    return InvalidInput((options.source.input.empty() ? "" : options.source.input + ": ") +
+                        "no materials with a specular to take the BRDF from (glTF's metallic-roughness, OBJ's Ks "
+                        "and Ns)");
   if (options.max_memory_bytes > 0) {
     const double need = EstimatedPeakBytes(scene, options);
     if (need > options.max_memory_bytes)
@@ -347,16 +353,23 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     const size_t stride = MatrixStride(result.context);
     Cpca cpca = ChooseCpca(result.matrices, stride, options.glossy->cpca_error);
     result.cpca_error = MeasureCpca(cpca, result.matrices).relative();
-    const Brdf& brdf = options.glossy->brdf;
-    const float parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness;
-    std::vector<float> specular(4 * mesh.vertex_count());
-    for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-      std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
-      specular[4 * v + 3] = parameter;
+    if (options.glossy->from_material) {
+      // The input's own: GGX's roughness at most 1, Phong's exponents scaled by the largest.
+      float scale = 1;
+      if (mesh.specular_brdf == FileBrdf::kPhong)
+        for (size_t v = 0; v < mesh.vertex_count(); ++v) scale = std::max(scale, mesh.specular[4 * v + 3]);
+      result.glossy = GlossyFileDataFor(cpca, *mesh.specular_brdf, scale, mesh.specular);
+    } else {
+      const Brdf& brdf = options.glossy->brdf;
+      const float parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness;
+      std::vector<float> specular(4 * mesh.vertex_count());
+      for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+        std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
+        specular[4 * v + 3] = parameter;
+      }
+      result.glossy = GlossyFileDataFor(cpca, brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx,
+                                        parameter, std::move(specular));
     }
-    result.glossy =
-        GlossyFileDataFor(cpca, brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx,
-                          parameter, std::move(specular));
     state.AddSeconds("cpca", cpca_clock.Seconds());
     return {};
   });

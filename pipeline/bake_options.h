@@ -28,6 +28,9 @@ namespace prt {
 struct GlossyOptions {
   Brdf brdf{BrdfModel::kGgx, 1, 0.5f};              // Phong or GGX
   std::array<float, 3> f0 = {0.04f, 0.04f, 0.04f};  // Schlick's F0 for GGX; Phong's specular colour
+  // Take the BRDF and every vertex's specular from the scene (Scene::specular, the input's materials)
+  // instead of `brdf` and `f0`.
+  bool from_material = false;
   // The CPCA is the cheapest whose RMS matrix error is at most this share of the matrices' RMS.
   double cpca_error = 0.02;
 };

@@ -714,6 +714,51 @@ glossy)  # --brdf bakes a 1.4 file prts verifies, renders view-dependent and exp
   says "not supported yet"
   test ! -e x.prts
   ;;
+glossy_material)  # --brdf material: glTF's metallic-roughness factors as GGX, OBJ's Ks and Ns as Phong, each vertex its own
+  /usr/bin/python3 - "$data/textured-boxes.glb" <<'PY'
+import json, struct, sys
+b = open(sys.argv[1], "rb").read()
+n = struct.unpack_from("<I", b, 12)[0]
+j, rest = json.loads(b[20:20 + n]), b[20 + n:]
+j["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"] = 0.5
+j["materials"][1]["pbrMetallicRoughness"].update(metallicFactor=1, roughnessFactor=0.6)
+text = json.dumps(j).encode()
+text += b" " * (-len(text) % 4)
+open("metal.glb", "wb").write(struct.pack("<III", 0x46546C67, 2, 20 + len(text) + len(rest)) +
+                              struct.pack("<II", len(text), 0x4E4F534A) + text + rest)
+PY
+  expect_exit 0 "$prtbake" metal.glb --brdf material --rays 32 --budget 2000 --quiet --stats g.json -o g.prts
+  expect_exit 0 "$prts" verify g.prts
+  expect_exit 0 "$prts" export g.prts -o g.ply
+  # The metal box's F0 is its base colour and its roughness 0.6; the checker's F0 glTF's dielectric 0.04.
+  /usr/bin/python3 - <<'PY'
+import json, struct
+assert json.load(open("g.json"))["glossy"]["brdf"] == "ggx"
+b = open("g.ply", "rb").read()
+end = b.index(b"end_header\n") + len(b"end_header\n")
+header = b[:end].decode().split("\n")
+count = int(next(l for l in header if l.startswith("element vertex")).split()[2])
+floats = [l.split()[2] for l in header if l.startswith("property float")]
+row = 4 * len(floats) + 3
+at = lambda name: 4 * floats.index(name) + (3 if floats.index(name) >= 6 else 0)
+spec = set()
+for v in range(count):
+    o = end + v * row
+    spec.add(tuple(round(struct.unpack_from("<f", b, o + at(k))[0], 3) for k in ("f0_r", "f0_g", "f0_b", "brdf_parameter")))
+assert (0.8, 0.3, 0.1, 0.6) in spec, spec
+assert (0.04, 0.04, 0.04, 0.5) in spec, spec
+PY
+  printf 'newmtl shiny\nKd 0.5 0.5 0.5\nKs 0.3 0.3 0.3\nNs 12\n' >box.mtl
+  printf 'mtllib box.mtl\nusemtl shiny\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n' >box.obj
+  expect_exit 0 "$prtbake" box.obj --brdf material --rays 16 --quiet --stats o.json -o o.prts
+  /usr/bin/python3 -c "import json; g = json.load(open('o.json'))['glossy']; assert g['brdf'] == 'phong', g"
+  # Inputs without materials, or --specular with them, are refused by name.
+  expect_exit 2 "$prtbake" builtin:sphere --brdf material --quiet -o x.prts
+  says "no materials with a specular"
+  expect_exit 2 "$prtbake" metal.glb --brdf material --specular 0.5,0.5,0.5 --quiet -o x.prts
+  says "the materials give the specular"
+  test ! -e x.prts
+  ;;
 *)
   echo "unknown case $case_name" >&2
   exit 2

@@ -188,11 +188,20 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   o.final_rays = !args.render.empty();
   o.max_memory_bytes =
       args.max_memory_mib > 0 ? args.max_memory_mib * 1048576 : 0.9 * prt::PhysicalMemoryBytes();
-  Result<prt::Brdf> brdf = prt::ParseBrdf(args.brdf);
-  if (!brdf.ok()) return prt::WithFlag("--brdf", brdf.status());
-  if (brdf->model != prt::BrdfModel::kLambert) {
+  const bool material = args.brdf == "material";
+  Result<prt::Brdf> brdf = material ? prt::Brdf{} : prt::ParseBrdf(args.brdf);
+  if (!brdf.ok()) {
+    std::string message = brdf.status().message();
+    if (const size_t at = message.find("expected lambert, "); at != std::string::npos)
+      message.insert(at + 18, "material, ");
+    return prt::InvalidInput(message);
+  }
+  if (material && args.specular != Args{}.specular)
+    return prt::InvalidInput("--specular and --brdf material: the materials give the specular");
+  if (material || brdf->model != prt::BrdfModel::kLambert) {
     prt::GlossyOptions g;
     g.brdf = brdf.value();
+    g.from_material = material;
     float f0[3];
     PRT_RETURN_IF_ERROR(ParseAlbedo("--specular", args.specular, f0));
     std::copy_n(f0, 3, g.f0.begin());
@@ -223,10 +232,11 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
   prt::LoadReport report;
   prt::LoadOptions load;
   load.keep_textures = args.keep_textures;
+  load.material_specular = options.glossy && options.glossy->from_material;
   PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, load, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
   options.source.warnings = report.warnings;
-  if (options.glossy) {
+  if (options.glossy && !options.glossy->from_material) {
     // docs/METHOD.md section 10: a lobe sharper than these loses several percent to the band limit.
     const prt::Brdf& b = options.glossy->brdf;
     const int lmax = options.transfer.lmax;

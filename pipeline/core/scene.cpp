@@ -113,6 +113,7 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
   out.camera = scene.camera;
   out.materials = scene.materials;
   out.images = scene.images;
+  out.specular_brdf = scene.specular_brdf;
   visible_transfer = transfer;
   visible_transfer.coeffs.clear();
   const size_t stride = transfer.stride();
@@ -131,6 +132,8 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
         if (!scene.uv.empty())
           out.uv.insert(out.uv.end(), scene.uv.begin() + 2 * v, scene.uv.begin() + 2 * v + 2);
         if (!scene.material.empty()) out.material.push_back(scene.material[v]);
+        if (!scene.specular.empty())
+          out.specular.insert(out.specular.end(), scene.specular.begin() + 4 * v, scene.specular.begin() + 4 * v + 4);
         visible_transfer.coeffs.insert(visible_transfer.coeffs.end(), transfer.vertex(v),
                                        transfer.vertex(v) + stride);
       }

@@ -62,6 +62,10 @@ struct Scene {
   std::vector<uint32_t> material;
   std::vector<SurfaceMaterial> materials;
   std::vector<SceneImage> images;
+  // The input's own specular (LoadOptions::material_specular; empty otherwise): per vertex 4 floats,
+  // F0 RGB and the parameter of `specular_brdf` (GGX's roughness, Phong's exponent).
+  std::vector<float> specular;
+  std::optional<FileBrdf> specular_brdf;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
