@@ -273,7 +273,8 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     for (int k = 0; k < 3; ++k)
       welder.AddCorner(mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)],
                        object, textured ? &mesh.corner_uv[2 * (3 * size_t(f) + k)] : nullptr,
-                       textured ? mesh.face_material[f] : 0, specular ? &mesh.face_specular[4 * size_t(f)] : nullptr);
+                       textured ? mesh.face_material[f] : 0,
+                       specular ? &mesh.face_specular[4 * size_t(f)] : nullptr);
   }
   if (textured) DropUnusedMaterials(scene);
   return scene;

@@ -226,7 +226,8 @@ class ObjParser {
       if (has_normals)
         m_.corner_normal.insert(m_.corner_normal.end(), {poly_n_[0], poly_n_[i], poly_n_[i + 1]});
       m_.face_albedo.insert(m_.face_albedo.end(), albedo_.begin(), albedo_.end());
-      if (material_specular_) m_.face_specular.insert(m_.face_specular.end(), specular_.begin(), specular_.end());
+      if (material_specular_)
+        m_.face_specular.insert(m_.face_specular.end(), specular_.begin(), specular_.end());
       m_.face_object.push_back(object_);
       face_texture_.push_back(textured ? texture_ : -1);
       if (keep_textures_) face_material_.push_back(KeptMaterial(textured));

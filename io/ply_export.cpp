@@ -26,7 +26,8 @@ Status WriteBakedPly(const std::string& path, const Scene& scene, const Transfer
                 std::to_string(i) + "\n";
   for (size_t i = 0; i < packed; ++i) header += "property float m" + std::to_string(i) + "\n";
   if (packed)
-    header += "property float f0_r\nproperty float f0_g\nproperty float f0_b\nproperty float brdf_parameter\n";
+    header +=
+        "property float f0_r\nproperty float f0_g\nproperty float f0_b\nproperty float brdf_parameter\n";
   header += "element face " + std::to_string(scene.triangle_count()) +
             "\nproperty list uchar uint vertex_indices\nend_header\n";
   std::string body;

@@ -194,9 +194,10 @@ Status CheckBake(const Scene& scene, const BakeOptions& options) {
   if (Status s = CheckScene(scene); !s.ok())
     return Status(s.code(), (options.source.input.empty() ? "" : options.source.input + ": ") + s.message());
   if (options.glossy && options.glossy->from_material && scene.specular.empty())
-    return InvalidInput((options.source.input.empty() ? "" : options.source.input + ": ") +
-                        "no materials with a specular to take the BRDF from (glTF's metallic-roughness, OBJ's Ks "
-                        "and Ns)");
+    return InvalidInput(
+        (options.source.input.empty() ? "" : options.source.input + ": ") +
+        "no materials with a specular to take the BRDF from (glTF's metallic-roughness, OBJ's Ks "
+        "and Ns)");
   if (options.max_memory_bytes > 0) {
     const double need = EstimatedPeakBytes(scene, options);
     if (need > options.max_memory_bytes)
@@ -367,8 +368,9 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
         std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
         specular[4 * v + 3] = parameter;
       }
-      result.glossy = GlossyFileDataFor(cpca, brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx,
-                                        parameter, std::move(specular));
+      result.glossy =
+          GlossyFileDataFor(cpca, brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx,
+                            parameter, std::move(specular));
     }
     state.AddSeconds("cpca", cpca_clock.Seconds());
     return {};

@@ -119,14 +119,19 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
   if (options.glossy && result.glossy) {
     const GlossyTable& t = result.glossy->table;
     const Brdf& b = options.glossy->brdf;
-    j["glossy"] = {{"brdf", BrdfName(t.brdf)},
-                   {"parameter", b.model == BrdfModel::kPhong ? b.exponent : b.roughness},
-                   {"f0", options.glossy->f0},
-                   {"matrix_rays", result.matrix_rays},
-                   {"cpca_clusters", t.clusters},
-                   {"cpca_basis", t.basis},
-                   {"cpca_target_error", options.glossy->cpca_error},
-                   {"cpca_error", result.cpca_error}};
+    const bool material = options.glossy->from_material;
+    j["glossy"] = {
+        {"brdf", BrdfName(t.brdf)},
+        {"specular_from", material ? "material" : "brdf"},
+        {"parameter", material
+                          ? nlohmann::ordered_json(nullptr)
+                          : nlohmann::ordered_json(b.model == BrdfModel::kPhong ? b.exponent : b.roughness)},
+        {"f0", material ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(options.glossy->f0)},
+        {"matrix_rays", result.matrix_rays},
+        {"cpca_clusters", t.clusters},
+        {"cpca_basis", t.basis},
+        {"cpca_target_error", options.glossy->cpca_error},
+        {"cpca_error", result.cpca_error}};
   }
   j["bounces"] = options.bounces;
   if (options.bounces)

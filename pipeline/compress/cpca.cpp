@@ -283,6 +283,8 @@ double CpcaBytesPerVertex(const Cpca& cpca) {
 // Points the candidates are tried on first, and as many held out to measure them: a candidate's error
 // on points it was not fitted to, so that many small clusters are not flattered by fitting few points.
 constexpr size_t kTrialPoints = 4096;
+// Below twice this many points every candidate is tried on all of them.
+constexpr size_t kMinTrialPoints = 1024;
 // Reassignments in a trial: its error is an estimate that decides where the full search starts.
 constexpr int kTrialIterations = 4;
 
@@ -298,11 +300,11 @@ Cpca ChooseCpca(std::span<const float> points, size_t dimension, double target,
     return a.bytes_per_vertex < b.bytes_per_vertex;
   });
   size_t first = 0;
-  if (n > 2 * kTrialPoints) {
-    // Every (n / 2 kTrialPoints)-th point, alternately to the trial and the held-out set.
+  if (n >= 2 * kMinTrialPoints) {
+    // Every (n / 2 m)-th point, alternately to the trial and the held-out set.
     std::vector<float> trial, held_out;
-    const size_t stride = n / (2 * kTrialPoints);
-    for (size_t i = 0; i < 2 * kTrialPoints; ++i) {
+    const size_t m = std::min(kTrialPoints, n / 2), stride = n / (2 * m);
+    for (size_t i = 0; i < 2 * m; ++i) {
       std::vector<float>& to = i % 2 ? held_out : trial;
       to.insert(to.end(), &points[i * stride * dimension], &points[(i * stride + 1) * dimension]);
     }

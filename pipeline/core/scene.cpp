@@ -133,7 +133,8 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
           out.uv.insert(out.uv.end(), scene.uv.begin() + 2 * v, scene.uv.begin() + 2 * v + 2);
         if (!scene.material.empty()) out.material.push_back(scene.material[v]);
         if (!scene.specular.empty())
-          out.specular.insert(out.specular.end(), scene.specular.begin() + 4 * v, scene.specular.begin() + 4 * v + 4);
+          out.specular.insert(out.specular.end(), scene.specular.begin() + 4 * v,
+                              scene.specular.begin() + 4 * v + 4);
         visible_transfer.coeffs.insert(visible_transfer.coeffs.end(), transfer.vertex(v),
                                        transfer.vertex(v) + stride);
       }

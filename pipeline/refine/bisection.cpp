@@ -92,7 +92,8 @@ uint32_t Bisection::NewMidpointVertex(uint32_t va, uint32_t vb, uint32_t positio
   // The input's specular halfway, as the albedo.
   if (!scene_.specular.empty())
     for (int a = 0; a < 4; ++a)
-      scene_.specular.push_back(0.5f * (scene_.specular[4 * size_t(va) + a] + scene_.specular[4 * size_t(vb) + a]));
+      scene_.specular.push_back(0.5f *
+                                (scene_.specular[4 * size_t(va) + a] + scene_.specular[4 * size_t(vb) + a]));
   position_id_.push_back(position_id);
   return v;
 }
