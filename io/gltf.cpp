@@ -119,6 +119,7 @@ struct BaseColour {
   std::array<double, 6> transform = {1, 0, 0, 0, 1, 0};
   // pbrMetallicRoughness's factors (glTF's defaults); a primitive without a material is a dielectric.
   float metallic = 1, roughness = 1;
+  bool states_metallic = false;  // metallicFactor given (and above 0), not glTF's default
 };
 
 class GltfReader {
@@ -177,6 +178,10 @@ class GltfReader {
       mesh_.warnings.push_back(
           path_ + ": " + std::to_string(untextured_) +
           " faces of textured materials have no texture coordinates; their baseColorFactor is the albedo");
+    if (metallic_faces_)
+      mesh_.warnings.push_back(path_ + ": " + std::to_string(metallic_faces_) +
+                               " faces of materials with a metallicFactor above 0 bake as matte base colour; "
+                               "--brdf material bakes them as authored");
     mesh_.object_names = {"gltf"};
     if (std::any_of(face_texture_.begin(), face_texture_.end(), [](int32_t t) { return t >= 0; }))
       BakeTextureAlbedo(mesh_, face_uv_, face_texture_, textures_);
@@ -762,6 +767,7 @@ class GltfReader {
     }
     const bool textured = colour.texture >= 0 && !p.uv.empty();
     untextured_ += colour.texture >= 0 && p.uv.empty() ? p.corners.size() / 3 : 0;
+    metallic_faces_ += !material_specular_ && colour.states_metallic ? p.corners.size() / 3 : 0;
     for (size_t f = 0; f + 2 < p.corners.size(); f += 3) {
       uint32_t k[3] = {p.corners[f], p.corners[f + 1], p.corners[f + 2]};
       if (det < 0) std::swap(k[1], k[2]);
@@ -858,6 +864,7 @@ class GltfReader {
         PRT_ASSIGN_OR_RETURN(const double roughness, factor("roughnessFactor"));
         colour.metallic = float(metallic);
         colour.roughness = float(roughness);
+        colour.states_metallic = pbr->contains("metallicFactor") && metallic > 0;
         if (material_specular_ && pbr->contains("metallicRoughnessTexture"))
           mesh_.warnings.push_back(path_ + ": " + where +
                                    "'s metallicRoughnessTexture is not sampled; its metallicFactor and "
@@ -979,6 +986,7 @@ class GltfReader {
   std::vector<uint32_t> face_material_;  // 2 x the document's material (+1: without coordinates)
   bool any_normals_missing_ = false;
   size_t ignored_primitives_ = 0, untextured_ = 0;
+  size_t metallic_faces_ = 0;  // faces a diffuse bake shows matte though they are metal
 };
 
 }  // namespace
