@@ -696,6 +696,9 @@ glossy)  # --brdf bakes a 1.4 file prts verifies, renders view-dependent and exp
   expect_exit 0 "$prts" render a.prts -o e.png --size 160x120 --view error --lobe-samples 64 --json --quiet
   expect_exit 0 "$prts" export a.prts -o a.ply
   head -c 4000 a.ply | contains "property float m135"
+  expect_exit 2 "$prts" compare a.prts a.prts -o c.png
+  says "prts render --view error shows a glossy"
+  test ! -e c.png
   # A sharp lobe is warned about; a diffuse bake is unchanged by --brdf lambert.
   expect_exit 0 "$prtbake" builtin:sphere --rays 16 --brdf phong:64 -o c.prts
   says "sharper than the SH bands hold"

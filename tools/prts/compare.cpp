@@ -50,6 +50,12 @@ int Compare(const std::string& path_a, const std::string& path_b, const std::str
   if (!bake_a.ok()) return prt::ReportError(prog, bake_a.status());
   Result<LoadedBake> bake_b = LoadBake(path_b, threads);
   if (!bake_b.ok()) return prt::ReportError(prog, bake_b.status());
+  // Its panels and reference are the diffuse ones; a glossy file's truth is prts render's.
+  for (const auto& [path, loaded] : {std::pair{&path_a, &bake_a.value()}, std::pair{&path_b, &bake_b.value()}})
+    if (!loaded->bake.info.glossy.empty())
+      return prt::ReportError(prog, prt::Unsupported(*path + ": a glossy file (format 1.4, GLOS); compare shows "
+                                                     "diffuse files, prts render --view error shows a glossy "
+                                                     "one against its truth"));
   // One camera, light and reference for all three panels: A's geometry, direction set and offset.
   std::vector<std::string> warnings;
   if (const std::string why = SurfaceDifference(bake_a->bake.scene, bake_b->bake.scene); !why.empty())
