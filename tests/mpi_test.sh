@@ -35,6 +35,9 @@ bunny)
 target_error)  # the pilot, the plan and the independent measurement agree on every rank
   same_bytes builtin:box-on-plane --target-error 3%
   ;;
+glossy)  # the transfer matrices traced in blocks, compressed and encoded on every rank: the same file
+  same_bytes builtin:sphere-on-plane --rays 32 --budget 3000 --cluster-vertices 500 --brdf ggx:0.5
+  ;;
 clusters_bounces_measure)  # many clusters, both bounce paths, the measurement (in the file's STAT)
   same_bytes builtin:sphere-on-plane --rays 32 --budget 6000 --cluster-vertices 500 --bounces 1 --measure 3000
   same_bytes builtin:room --rays 32 --budget 1500 --bounces 2 --refine-on total --albedo 0.7,0.4,0.3
