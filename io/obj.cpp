@@ -39,24 +39,20 @@ Status ReadMtl(const std::string& path, std::map<std::string, Material>& materia
     const std::string_view key = lex.Token();
     if (key == "newmtl") {
       current = std::string(lex.Rest());
-    } else if (key == "Kd") {
+    } else if (key == "Kd" || key == "Ks") {
       std::array<float, 3> rgb{};
       for (float& c : rgb) {
         double v;
         if (!TextLexer::ParseDouble(lex.Token(), v) || !std::isfinite(v))
-          return InvalidInput(AtLine(path, lex.line_number(), "malformed Kd"));
+          return InvalidInput(AtLine(path, lex.line_number(), "malformed " + std::string(key)));
         c = float(v);
       }
-      materials[current].kd = rgb;
-    } else if (key == "Ks") {
-      std::array<float, 3> rgb{};
-      for (float& c : rgb) {
-        double v;
-        if (!TextLexer::ParseDouble(lex.Token(), v) || !std::isfinite(v))
-          return InvalidInput(AtLine(path, lex.line_number(), "malformed Ks"));
-        c = float(std::clamp(v, 0.0, 1.0));
+      if (key == "Kd") {
+        materials[current].kd = rgb;
+      } else {
+        for (float& c : rgb) c = std::clamp(c, 0.0f, 1.0f);
+        materials[current].ks = rgb;
       }
-      materials[current].ks = rgb;
     } else if (key == "Ns") {
       double v;
       if (!TextLexer::ParseDouble(lex.Token(), v) || !std::isfinite(v) || v < 0 || v > 1e6)

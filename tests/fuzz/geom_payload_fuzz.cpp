@@ -20,6 +20,28 @@
 
 extern "C" size_t LLVMFuzzerMutate(uint8_t* data, size_t size, size_t max_size);
 
+// The payload of `entry` in `bytes`.
+std::vector<uint8_t> PayloadOf(const std::vector<uint8_t>& bytes, const prt::ChunkEntry& entry) {
+  const auto first = bytes.begin() + std::ptrdiff_t(entry.offset + prt::kChunkHeaderSize);
+  return std::vector<uint8_t>(first, first + std::ptrdiff_t(entry.size));
+}
+
+// libFuzzer's own mutation of `payload`, which may grow it to twice its length.
+void MutateBytes(std::vector<uint8_t>& payload) {
+  const size_t length = payload.size();
+  payload.resize(2 * length + 64);
+  payload.resize(LLVMFuzzerMutate(payload.data(), length, payload.size()));
+}
+
+// `bytes` with chunk `chunk`'s payload replaced (the chunks behind moved, the CRCs repaired) into
+// `data`; its new size, or `size` (unchanged) when it does not fit.
+size_t Replaced(std::vector<uint8_t>& bytes, size_t chunk, const std::vector<uint8_t>& payload, uint8_t* data,
+                size_t size, size_t max_size) {
+  if (!prt::testing::ReplacePayload(bytes, chunk, payload) || bytes.size() > max_size) return size;
+  std::memcpy(data, bytes.data(), bytes.size());
+  return bytes.size();
+}
+
 extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max_size, unsigned seed) {
   std::vector<uint8_t> bytes(data, data + size);
   const prt::Result<prt::PrtsFile> file = prt::PrtsFile::FromBorrowed(bytes);
@@ -29,28 +51,18 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
   for (size_t i = 0; i < file->info().chunks.size(); ++i)
     if (file->info().chunks[i].type == prt::kChunkGlossy) glossy = i;
   if (glossy < file->info().chunks.size() && (seed >> 30) == 0) {
-    const prt::ChunkEntry& table = file->info().chunks[glossy];
-    std::vector<uint8_t> payload(
-        bytes.begin() + std::ptrdiff_t(table.offset + prt::kChunkHeaderSize),
-        bytes.begin() + std::ptrdiff_t(table.offset + prt::kChunkHeaderSize + table.size));
+    std::vector<uint8_t> payload = PayloadOf(bytes, file->info().chunks[glossy]);
     if ((seed & 1) && payload.size() >= 16) {
       // BRDF, parameter scale, cluster count or basis count.
       const uint32_t value = (1u << ((seed >> 1) % 32)) + (seed >> 6) % 5 - 2;
       std::memcpy(&payload[4 * ((seed >> 9) % 4)], &value, 4);
     } else {
-      const size_t length = payload.size();
-      payload.resize(2 * length + 64);
-      payload.resize(LLVMFuzzerMutate(payload.data(), length, payload.size()));
+      MutateBytes(payload);
     }
-    if (!prt::testing::ReplacePayload(bytes, glossy, payload) || bytes.size() > max_size) return size;
-    std::memcpy(data, bytes.data(), bytes.size());
-    return bytes.size();
+    return Replaced(bytes, glossy, payload, data, size, max_size);
   }
   const size_t chunk = geom[seed % geom.size()];
-  const prt::ChunkEntry& entry = file->info().chunks[chunk];
-  std::vector<uint8_t> payload(
-      bytes.begin() + std::ptrdiff_t(entry.offset + prt::kChunkHeaderSize),
-      bytes.begin() + std::ptrdiff_t(entry.offset + prt::kChunkHeaderSize + entry.size));
+  std::vector<uint8_t> payload = PayloadOf(bytes, file->info().chunks[chunk]);
   if (seed & 0x100) {
     // A count near a power of two, or near the cluster's own.
     const uint32_t big = (1u << ((seed >> 9) % 32)) + (seed >> 14) % 5 - 2;
@@ -65,13 +77,9 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
                                            !info.materials.empty(), !info.glossy.empty()) +
                    (seed & 0xff) - 8);
   } else {
-    const size_t length = payload.size();
-    payload.resize(2 * length + 64);
-    payload.resize(LLVMFuzzerMutate(payload.data(), length, payload.size()));
+    MutateBytes(payload);
   }
-  if (!prt::testing::ReplacePayload(bytes, chunk, payload) || bytes.size() > max_size) return size;
-  std::memcpy(data, bytes.data(), bytes.size());
-  return bytes.size();
+  return Replaced(bytes, chunk, payload, data, size, max_size);
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

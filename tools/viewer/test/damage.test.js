@@ -214,28 +214,35 @@ test("the targeted edits get the same verdict from both", async () => {
   assert.deepEqual(shown, []);
 });
 
+// The corpus of one file: it, its prefixes every `step` bytes, `flips` single-bit flips, and `edits`
+// repaired edits of three bytes each, half of them inside the payload at [table, table + tableSize)
+// (every other one of those within its first `head` bytes, where the counts are).
+function corpus(b0, table, tableSize, { step, flips, edits, head = tableSize }) {
+  const cases = [b0];
+  for (let n = 0; n < b0.length; n += step) cases.push(b0.slice(0, n));
+  for (let k = 0; k < flips; ++k) {
+    const b = b0.slice();
+    const bit = Math.floor(random() * 8 * b.length);
+    b[bit >> 3] ^= 1 << (bit & 7);
+    cases.push(b);
+  }
+  for (let k = 0; k < edits; ++k) {
+    const b = b0.slice();
+    const inTable = k % 2 === 0;
+    const at = () => table + Math.floor(random() * (k % 4 === 0 ? Math.min(head, tableSize) : tableSize));
+    for (let e = 0; e < 3; ++e) b[inTable ? at() : Math.floor(random() * b.length)] = Math.floor(random() * 256);
+    cases.push(repairCrcs(b));
+  }
+  return cases;
+}
+
 // A textured bake (MATL, texture coordinates and materials in every GEOM): the same corpus, with
 // the edits aimed at the material table as well as anywhere.
 test("a textured file's prefixes, flips and repaired edits get the same verdict from both", async () => {
   const textured = bake(dir, "textured", [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--rays", "16", "--budget", "120", "--cluster-vertices", "64"]);
   const b0 = textured.bytes;
   assert.equal(load32(b0, entry(3)), 0x4c54414d, "MATL is directory entry 3");
-  const matl = load64(b0, entry(3) + 16) + 32;
-  const matlSize = load64(b0, entry(3) + 24);
-  const cases = [b0];
-  for (let n = 0; n < b0.length; n += 5) cases.push(b0.slice(0, n));
-  for (let k = 0; k < 1500; ++k) {
-    const b = b0.slice();
-    const bit = Math.floor(random() * 8 * b.length);
-    b[bit >> 3] ^= 1 << (bit & 7);
-    cases.push(b);
-  }
-  for (let k = 0; k < 1500; ++k) {
-    const b = b0.slice();
-    const inTable = k % 2 === 0; // half of them inside the material table's payload
-    for (let e = 0; e < 3; ++e) b[inTable ? matl + Math.floor(random() * matlSize) : Math.floor(random() * b.length)] = Math.floor(random() * 256);
-    cases.push(repairCrcs(b));
-  }
+  const cases = corpus(b0, load64(b0, entry(3) + 16) + 32, load64(b0, entry(3) + 24), { step: 5, flips: 1500, edits: 1500 });
   const verdicts = await compare("textured", cases);
   assert.equal(verdicts[0], "valid");
   assert.ok(verdicts.filter((v) => v.startsWith("chunk 'MATL'")).length > 100, "edits inside the table are caught there");
@@ -248,23 +255,8 @@ test("a glossy file's prefixes, flips and repaired edits get the same verdict fr
   const b0 = glossy.bytes;
   assert.equal(load32(b0, entry(3)), 0x534f4c47, "GLOS is directory entry 3");
   const glos = load64(b0, entry(3) + 16) + 32;
-  const glosSize = load64(b0, entry(3) + 24);
-  const cases = [b0];
-  for (let n = 0; n < b0.length; n += 7) cases.push(b0.slice(0, n));
-  for (let k = 0; k < 1000; ++k) {
-    const b = b0.slice();
-    const bit = Math.floor(random() * 8 * b.length);
-    b[bit >> 3] ^= 1 << (bit & 7);
-    cases.push(b);
-  }
-  for (let k = 0; k < 1000; ++k) {
-    const b = b0.slice();
-    const inTable = k % 2 === 0;
-    // Inside the table: mostly its 16-byte head and weight ranges, where the counts and ranges are.
-    const at = () => glos + Math.floor(random() * (k % 4 === 0 ? Math.min(80, glosSize) : glosSize));
-    for (let e = 0; e < 3; ++e) b[inTable ? at() : Math.floor(random() * b.length)] = Math.floor(random() * 256);
-    cases.push(repairCrcs(b));
-  }
+  // Mostly its 16-byte head and the weights' ranges, where the counts and ranges are.
+  const cases = corpus(b0, glos, load64(b0, entry(3) + 24), { step: 7, flips: 1000, edits: 1000, head: 80 });
   const head = (edit) => {
     const b = b0.slice();
     edit(b);
