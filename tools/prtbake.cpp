@@ -459,6 +459,18 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
       std::fprintf(stderr, "prtbake: warning: %s%s\n", line.c_str(),
                    report.limit.empty() ? "" : ("; stopped short by " + report.limit).c_str());
   }
+  if (bake.glossy) {
+    const prt::GlossyTable& t = bake.glossy->table;
+    const std::string line = prt::Format(
+        "glossy: %zu transfer matrices (%zu rays) as %u CPCA clusters of %u basis matrices, %.3g%% of their "
+        "RMS",
+        bake.scene.vertex_count(), bake.matrix_rays, t.clusters, t.basis, 100 * bake.cpca_error);
+    if (bake.cpca_error <= options.glossy->cpca_error)
+      say(line);
+    else if (!quiet)  // the largest candidate (256 clusters of 16) was not enough
+      std::fprintf(stderr, "prtbake: warning: %s, short of --cpca-error %.3g%% (the most accurate tried)\n",
+                   line.c_str(), 100 * options.glossy->cpca_error);
+  }
   say("wrote " + options.source.output + ": " + std::to_string(bake.written.file_bytes) + " bytes, " +
       std::to_string(bake.written.clusters) + " clusters, " +
       std::to_string(double(bake.written.file_bytes) / double(std::max<uint64_t>(bake.written.vertices, 1))) +
