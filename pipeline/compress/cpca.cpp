@@ -54,7 +54,7 @@ double Residual(const Cpca& cpca, const std::vector<float>& basis_dot_mean, size
 
 // Power steps of the subspace iteration per refit: from a cold start (no basis yet), and from the
 // basis the cluster had, which a refit after reassignment barely moves.
-constexpr int kColdSteps = 16, kWarmSteps = 3;
+constexpr int kColdSteps = 8, kWarmSteps = 2;
 
 // Refits every cluster's mean and basis to the points assigned to it; a cluster left empty keeps
 // what it had. The basis is the K leading eigenvectors of the cluster's covariance, found by subspace
@@ -158,11 +158,57 @@ std::pair<double, uint32_t> BestCluster(const Cpca& cpca, const std::vector<floa
 // Points per block of MeanDistances.
 constexpr size_t kBlock = 256;
 
+// With many clusters a point is tried against the clusters whose means are nearest its own
+// cluster's mean (this many, its own first), not against every mean: refits move means little, so
+// its best cluster is near the one it has, and the distances cost kNeighbours d instead of C d.
+constexpr size_t kNeighbours = 24;
+
+// Each cluster's kNeighbours nearest means (itself first; ties by index), cluster-major.
+std::vector<uint32_t> NeighbourMeans(const Cpca& cpca) {
+  const size_t clusters = size_t(cpca.clusters), d = cpca.dimension;
+  std::vector<uint32_t> out(clusters * kNeighbours);
+  tbb::parallel_for(size_t(0), clusters, [&](size_t c) {
+    const Eigen::Map<const Eigen::VectorXf> mean(&cpca.means[c * d], Eigen::Index(d));
+    std::vector<std::pair<float, uint32_t>> by_distance(clusters);
+    for (uint32_t o = 0; o < clusters; ++o)
+      by_distance[o] = {
+          o == c
+              ? -1.0f
+              : (Eigen::Map<const Eigen::VectorXf>(&cpca.means[o * d], Eigen::Index(d)) - mean).squaredNorm(),
+          o};
+    std::partial_sort(by_distance.begin(), by_distance.begin() + ptrdiff_t(kNeighbours), by_distance.end());
+    for (size_t k = 0; k < kNeighbours; ++k) out[c * kNeighbours + k] = by_distance[k].second;
+  });
+  return out;
+}
+
 // Assigns every point to its best cluster, writing its weights; returns how many changed.
 size_t Assign(Cpca& cpca, std::span<const float> points) {
-  const size_t d = cpca.dimension, n = cpca.size();
+  const size_t d = cpca.dimension, n = cpca.size(), clusters = size_t(cpca.clusters);
   std::vector<uint8_t> changed(n, 0);
   const std::vector<float> basis_dot_mean = BasisDotMean(cpca);
+  if (clusters > 2 * kNeighbours) {
+    const std::vector<uint32_t> neighbours = NeighbourMeans(cpca);
+    tbb::parallel_for(size_t(0), n, [&](size_t p) {
+      thread_local std::vector<float> distances;  // per-thread scratch: +inf but at the neighbours
+      distances.assign(clusters, std::numeric_limits<float>::infinity());
+      const auto x = PointAt(points, d, p);
+      const uint32_t own = cpca.cluster[p];
+      for (size_t k = 0; k < kNeighbours; ++k) {
+        const uint32_t c = neighbours[own * kNeighbours + k];
+        distances[c] =
+            (x - Eigen::Map<const Eigen::VectorXf>(&cpca.means[c * d], Eigen::Index(d))).squaredNorm();
+      }
+      const uint32_t best =
+          BestCluster(cpca, basis_dot_mean, x, distances.data(), own, &cpca.weights[p * size_t(cpca.basis)])
+              .second;
+      changed[p] = best != own;
+      cpca.cluster[p] = best;
+    });
+    size_t count = 0;
+    for (uint8_t c : changed) count += c;
+    return count;
+  }
   tbb::parallel_for(size_t(0), (n + kBlock - 1) / kBlock, [&](size_t block) {
     const size_t first = block * kBlock, count = std::min(kBlock, n - first);
     const RowMatrix distances = MeanDistances(cpca, points, first, count);
