@@ -62,7 +62,7 @@ add_test(NAME prts.gltf_validates COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gltf_
                                           $<TARGET_FILE:prtbake> $<TARGET_FILE:prts_tool>)
 # The web viewer (tools/viewer): its .prts reader against prts export and prts verify, the server,
 # and the page in a real browser.
-foreach(suite reader damage sh server browser gltf)
+foreach(suite reader damage sh glossy server browser gltf)
   add_test(NAME viewer.${suite} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh $<TARGET_FILE:prtbake>
                                         $<TARGET_FILE:prts_tool> ${suite})
 endforeach()
