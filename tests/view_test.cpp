@@ -332,5 +332,47 @@ TEST(View, GlossyPicturesOfAnOpenSphereAgreeWithTheTruth) {
   }
 }
 
+// A glossy file drawn as prts render draws it (its matrices rebuilt from the CPCA, each vertex's own
+// specular) agrees with the bake's uncompressed matrices within the compression's error, and with the
+// truth, the lobe integrated per pixel with its own occlusion rays against the file's surface, within
+// lmax 3's band limit for a rough lobe: the whole file path against an independent slow one.
+TEST(View, AGlossyFileShowsWhatItsBakeShowsAndTheTruth) {
+  BakeOptions o = DefaultBakeOptions(128, 1500);
+  o.environment = ProceduralSky();
+  o.source.env = "sky";
+  GlossyOptions g;
+  g.brdf = {BrdfModel::kGgx, 1, 0.7f};
+  g.f0 = {0.5f, 0.5f, 0.5f};
+  o.glossy = g;
+  auto bake = testing::LoadAndBake("builtin:box-on-plane", o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  Result<std::vector<uint8_t>> bytes = WriteBakeToMemory(o, bake.value(), o.compress);
+  ASSERT_TRUE(bytes.ok());
+  Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());
+  ASSERT_TRUE(file.ok());
+  Result<PrtsBake> back = AssembleBake(file.value(), 2);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  Result<std::unique_ptr<RayScene>> built = RayScene::Build(back->scene.positions, back->scene.triangles);
+  ASSERT_TRUE(built.ok());
+  const RayScene& rays = *built.value();
+  const ViewLight light = MakeViewLight(ProceduralSky(), 3, 30, 10);
+  const RenderOptions ro = Small();
+  const GlossySurface from_file = FileGlossySurface(back->info.glossy, back->specular);
+  const Image shown =
+      RenderGlossyInterpolated(back->scene, back->transfer, back->matrices, rays, light, from_file, ro);
+  const Image baked = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices, *bake->rays,
+                                               light, GlossySurface{g.brdf, g.f0, {}}, ro);
+  const std::unique_ptr<FileTracing> tracing = TracingOf(back->scene, back->info, rays);
+  const Image truth = RenderGlossyTruth(back->scene, tracing->ctx, rays, light, from_file, 1024, ro);
+  const ErrorSummary compressed = CompareToReference(shown, baked),
+                     against_truth = CompareToReference(shown, truth);
+  EXPECT_GT(compressed.pixels, shown.hit.size() / 8);
+  EXPECT_LT(compressed.rmse, 0.01);
+  EXPECT_LT(against_truth.rmse, 0.03);
+  // Not trivially: the specular part is a visible share of the truth.
+  const Image diffuse = RenderInterpolated(back->scene, back->transfer, rays, light, ro);
+  EXPECT_GT(CompareToReference(diffuse, truth).rmse, 2 * against_truth.rmse);
+}
+
 }  // namespace
 }  // namespace prt
