@@ -401,6 +401,8 @@ async function load() {
       );
       if (info.meta.lmax !== state.object.lmax)
         $("status").textContent = `showing bands 0-${state.object.lmax} of ${info.meta.lmax} (WebGL attribute limit)`;
+      else if (info.glossy && state.object.glossyLmax !== info.meta.lmax)
+        $("status").textContent = `showing the specular's bands 0-${state.object.glossyLmax} of ${info.meta.lmax} (WebGL varying limit)`;
     },
     onCluster(cluster, _, { decodeMs }) {
       const t0 = performance.now();
