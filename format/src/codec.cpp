@@ -29,52 +29,54 @@ int AddAttribute(draco::Mesh& mesh, draco::GeometryAttribute::Type type, int com
 
 }  // namespace
 
-uint32_t QuantizeSh(const Quantization& quant, size_t range, float value) {
-  const float step = quant.sh_step[range];
+namespace {
+
+// The code q in [0, max_code] whose value min + q * step is nearest `value` (0 when step is 0).
+uint32_t QuantizeOnRange(float min, float step, uint32_t max_code, float value) {
   if (!(step > 0)) return 0;
-  const double q = std::round((double(value) - double(quant.sh_min[range])) / double(step));
-  return uint32_t(std::clamp(q, 0.0, double(MaxQuantized(quant.sh_bits))));
+  const double q = std::round((double(value) - double(min)) / double(step));
+  return uint32_t(std::clamp(q, 0.0, double(max_code)));
 }
 
+// Per column of `stride`-wide rows of `values`: the smallest value and the step that spans the
+// column's range in max_code steps (both 0 without rows). One pass in memory order.
+void FitRanges(std::span<const float> values, size_t stride, uint32_t max_code, std::vector<float>& min,
+               std::vector<float>& step) {
+  const size_t rows = stride ? values.size() / stride : 0;
+  std::vector<float> lo(stride, rows ? INFINITY : 0.f), hi(stride, rows ? -INFINITY : 0.f);
+  for (size_t r = 0; r < rows; ++r)
+    for (size_t i = 0; i < stride; ++i) {
+      lo[i] = std::min(lo[i], values[r * stride + i]);
+      hi[i] = std::max(hi[i], values[r * stride + i]);
+    }
+  min.assign(stride, 0.f);
+  step.assign(stride, 0.f);
+  for (size_t i = 0; i < stride; ++i) {
+    min[i] = lo[i];
+    step[i] = float((double(hi[i]) - double(lo[i])) / double(max_code));
+  }
+}
+
+// Glossy weights and specular are 16-bit codes.
 constexpr uint32_t kGlossyCodeMax = 65535;
 
+}  // namespace
+
+uint32_t QuantizeSh(const Quantization& quant, size_t range, float value) {
+  return QuantizeOnRange(quant.sh_min[range], quant.sh_step[range], MaxQuantized(quant.sh_bits), value);
+}
+
 uint32_t QuantizeGlossyWeight(const GlossyTable& table, uint32_t k, float weight) {
-  const float step = table.weight_step[k];
-  if (!(step > 0)) return 0;
-  const double q = std::round((double(weight) - double(table.weight_min[k])) / double(step));
-  return uint32_t(std::clamp(q, 0.0, double(kGlossyCodeMax)));
+  return QuantizeOnRange(table.weight_min[k], table.weight_step[k], kGlossyCodeMax, weight);
 }
 
 void FitGlossyWeights(std::span<const float> weights, GlossyTable& table) {
-  const uint32_t basis = table.basis;
-  const size_t vertices = basis ? weights.size() / basis : 0;
-  table.weight_min.assign(basis, 0.f);
-  table.weight_step.assign(basis, 0.f);
-  for (uint32_t k = 0; k < basis && vertices; ++k) {
-    float lo = INFINITY, hi = -INFINITY;
-    for (size_t v = 0; v < vertices; ++v)
-      lo = std::min(lo, weights[v * basis + k]), hi = std::max(hi, weights[v * basis + k]);
-    table.weight_min[k] = lo;
-    table.weight_step[k] = float((double(hi) - double(lo)) / kGlossyCodeMax);
-  }
+  FitRanges(weights, table.basis, kGlossyCodeMax, table.weight_min, table.weight_step);
 }
 
 void FitShQuantization(std::span<const float> sh, uint32_t stride, uint32_t bits, Quantization& quant) {
   quant.sh_bits = bits;
-  quant.sh_min.assign(stride, 0.f);
-  quant.sh_step.assign(stride, 0.f);
-  const size_t vertices = stride ? sh.size() / stride : 0;
-  // One pass in memory order, every coefficient's range at once.
-  std::vector<float> lo(stride, vertices ? INFINITY : 0.f), hi(stride, vertices ? -INFINITY : 0.f);
-  for (size_t v = 0; v < vertices; ++v)
-    for (uint32_t i = 0; i < stride; ++i) {
-      lo[i] = std::min(lo[i], sh[v * stride + i]);
-      hi[i] = std::max(hi[i], sh[v * stride + i]);
-    }
-  for (uint32_t i = 0; i < stride; ++i) {
-    quant.sh_min[i] = lo[i];
-    quant.sh_step[i] = float((double(hi[i]) - double(lo[i])) / double(MaxQuantized(bits)));
-  }
+  FitRanges(sh, stride, MaxQuantized(bits), quant.sh_min, quant.sh_step);
 }
 
 namespace {

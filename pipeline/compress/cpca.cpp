@@ -112,9 +112,8 @@ void Refit(Cpca& cpca, std::span<const float> points) {
   });
 }
 
-// Assigns every point to its best cluster, writing its weights; returns how many changed. Only the
-// kCandidates clusters whose means are nearest (and the point's own) are tried with their bases: a
-// projection costs K + 1 dot products, a distance one, and a far mean's basis rarely wins.
+// Clusters tried with their bases for a point: those whose means are nearest (and the point's own).
+// A projection costs K + 1 dot products, a distance one, and a far mean's basis rarely wins.
 constexpr size_t kCandidates = 8;
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -187,6 +186,15 @@ size_t Assign(Cpca& cpca, std::span<const float> points) {
   const size_t d = cpca.dimension, n = cpca.size(), clusters = size_t(cpca.clusters);
   std::vector<uint8_t> changed(n, 0);
   const std::vector<float> basis_dot_mean = BasisDotMean(cpca);
+  // Point p to its best cluster by `distances` (to every mean; +inf where not measured).
+  const auto assign = [&](size_t p, const float* distances) {
+    const uint32_t own = cpca.cluster[p];
+    const uint32_t best = BestCluster(cpca, basis_dot_mean, PointAt(points, d, p), distances, own,
+                                      &cpca.weights[p * size_t(cpca.basis)])
+                              .second;
+    changed[p] = best != own;
+    cpca.cluster[p] = best;
+  };
   if (clusters > 2 * kNeighbours) {
     const std::vector<uint32_t> neighbours = NeighbourMeans(cpca);
     tbb::parallel_for(size_t(0), n, [&](size_t p) {
@@ -199,29 +207,15 @@ size_t Assign(Cpca& cpca, std::span<const float> points) {
         distances[c] =
             (x - Eigen::Map<const Eigen::VectorXf>(&cpca.means[c * d], Eigen::Index(d))).squaredNorm();
       }
-      const uint32_t best =
-          BestCluster(cpca, basis_dot_mean, x, distances.data(), own, &cpca.weights[p * size_t(cpca.basis)])
-              .second;
-      changed[p] = best != own;
-      cpca.cluster[p] = best;
+      assign(p, distances.data());
     });
-    size_t count = 0;
-    for (uint8_t c : changed) count += c;
-    return count;
+  } else {
+    tbb::parallel_for(size_t(0), (n + kBlock - 1) / kBlock, [&](size_t block) {
+      const size_t first = block * kBlock, count = std::min(kBlock, n - first);
+      const RowMatrix distances = MeanDistances(cpca, points, first, count);
+      for (size_t i = 0; i < count; ++i) assign(first + i, distances.row(Eigen::Index(i)).data());
+    });
   }
-  tbb::parallel_for(size_t(0), (n + kBlock - 1) / kBlock, [&](size_t block) {
-    const size_t first = block * kBlock, count = std::min(kBlock, n - first);
-    const RowMatrix distances = MeanDistances(cpca, points, first, count);
-    for (size_t i = 0; i < count; ++i) {
-      const size_t p = first + i;
-      const uint32_t best =
-          BestCluster(cpca, basis_dot_mean, PointAt(points, d, p), distances.row(Eigen::Index(i)).data(),
-                      cpca.cluster[p], &cpca.weights[p * size_t(cpca.basis)])
-              .second;
-      changed[p] = best != cpca.cluster[p];
-      cpca.cluster[p] = best;
-    }
-  });
   size_t count = 0;
   for (uint8_t c : changed) count += c;
   return count;
