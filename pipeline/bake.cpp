@@ -179,9 +179,12 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   // The matrices are traced last, but counted on top: they outlive everything else in the result.
   // Twice: their clustered PCA holds a candidate's weights and its refits' scratch beside them.
-  const double matrices = options.glossy ? 8.0 * double(PackedMatrixSize(options.transfer.lmax)) *
-                                               (double(scene.vertex_count()) + added)
-                                         : 0.0;
+  // Refining on the specular, the midpoint samples (about three per added vertex) hold one each too.
+  const double packed = double(PackedMatrixSize(options.transfer.lmax));
+  const double matrices =
+      options.glossy ? 8.0 * packed * (double(scene.vertex_count()) + added) +
+                           (refine && options.glossy->refine_on_specular ? 12.0 * packed * added : 0.0)
+                     : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
          matrices;
@@ -236,9 +239,18 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   });
   // The ray stages' calls: this bake's processes, its progress bar.
   const StageCall call{.distribution = options.distribution, .progress = progress};
+  // Refining on the specular: refinement scores the matrices with the transfer and extends them.
+  const bool refine_glossy = options.refine && options.glossy && options.glossy->refine_on_specular;
+  const StageCall matrix_call{
+      .distribution = options.distribution, .progress = progress, .label = "matrices"};
   const auto transfer = node("transfer", [&]() -> Status {
     result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get(), options.bounces);
     result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, call);
+    if (refine_glossy) {
+      const Stopwatch clock;
+      result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
+      state.AddSeconds("matrices", clock.Seconds());
+    }
     return {};
   });
   // refine_on_total: the input mesh's own bounces, refinement's gather source (over a copy of the
@@ -266,9 +278,22 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   });
   const auto refine = node("refine", [&]() -> Status {
     const GatherSource input_source{&input_mesh, result.surface_rays.get(), &input_through};
-    result.refine = refinement->Run(result.context, result.transfer, call,
-                                    options.refine_on_total ? &input_source : nullptr);
+    std::optional<GlossyRefinement> glossy;
+    if (refine_glossy) {
+      const Brdf& brdf = options.glossy->brdf;
+      glossy = GlossyRefinement{
+          .model = options.glossy->from_material
+                       ? (mesh.specular_brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx)
+                       : brdf.model,
+          .f0 = options.glossy->f0,
+          .parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness,
+          .matrices = &result.matrices};
+    }
+    result.refine =
+        refinement->Run(result.context, result.transfer, call,
+                        options.refine_on_total ? &input_source : nullptr, glossy ? &*glossy : nullptr);
     result.rays_cast += result.refine.rays_cast;
+    result.matrix_rays += result.refine.matrix_rays;
     state.AddSeconds("scoring", result.refine.seconds_scoring);
     state.AddSeconds("splitting", result.refine.seconds_splitting);
     state.AddSeconds("queue", result.refine.seconds_queue);
@@ -337,41 +362,59 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   const auto strip = [&] {
     if (stripped || !mesh.has_occluders()) return;
     Transfer visible;
-    mesh = WithoutOccluders(mesh, result.transfer, visible);
+    std::vector<uint32_t> kept;
+    mesh = WithoutOccluders(mesh, result.transfer, visible, &kept);
     result.transfer = std::move(visible);
+    if (!result.matrices.empty()) {  // refined on the specular: the kept vertices' rows
+      const size_t stride = MatrixStride(result.context);
+      std::vector<float> matrices(kept.size() * stride);
+      for (size_t v = 0; v < kept.size(); ++v)
+        std::copy_n(&result.matrices[kept[v] * stride], stride, &matrices[v * stride]);
+      result.matrices = std::move(matrices);
+    }
     stripped = true;
   };
   // Once the mesh is final and stripped: its matrices, traced against the surface that holds them
   // (context.rays), and their compression, which the file stores.
   const auto glossy = node("glossy", [&]() -> Status {
     strip();
-    const Stopwatch clock;
-    const StageCall matrix_call{
-        .distribution = options.distribution, .progress = progress, .label = "matrices"};
-    result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
-    state.AddSeconds("matrices", clock.Seconds());
+    if (!refine_glossy) {
+      const Stopwatch clock;
+      result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
+      state.AddSeconds("matrices", clock.Seconds());
+    }
+    const Brdf& brdf = options.glossy->brdf;
+    FileBrdf file_brdf = brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx;
+    float parameter_scale = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness;
+    std::vector<float> specular;
+    if (options.glossy->from_material) {
+      // The input's own: GGX's roughness at most 1, Phong's exponents scaled by the largest.
+      file_brdf = *mesh.specular_brdf;
+      parameter_scale = 1;
+      if (file_brdf == FileBrdf::kPhong)
+        for (size_t v = 0; v < mesh.vertex_count(); ++v)
+          parameter_scale = std::max(parameter_scale, mesh.specular[4 * v + 3]);
+      specular = mesh.specular;
+    } else {
+      specular.resize(4 * mesh.vertex_count());
+      for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+        std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
+        specular[4 * v + 3] = parameter_scale;
+      }
+    }
+    if (options.measure_samples) {
+      const Stopwatch measure_clock;
+      result.glossy_error = MeasureGlossyError(
+          result.context, mesh, result.transfer, result.matrices, specular,
+          file_brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx, result.light,
+          options.measure_samples, {.distribution = options.distribution, .progress = progress});
+      state.AddSeconds("measure_glossy", measure_clock.Seconds());
+    }
     const Stopwatch cpca_clock;
     const size_t stride = MatrixStride(result.context);
     Cpca cpca = ChooseCpca(result.matrices, stride, options.glossy->cpca_error);
     result.cpca_error = MeasureCpca(cpca, result.matrices).relative();
-    if (options.glossy->from_material) {
-      // The input's own: GGX's roughness at most 1, Phong's exponents scaled by the largest.
-      float scale = 1;
-      if (mesh.specular_brdf == FileBrdf::kPhong)
-        for (size_t v = 0; v < mesh.vertex_count(); ++v) scale = std::max(scale, mesh.specular[4 * v + 3]);
-      result.glossy = GlossyFileDataFor(cpca, *mesh.specular_brdf, scale, mesh.specular);
-    } else {
-      const Brdf& brdf = options.glossy->brdf;
-      const float parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness;
-      std::vector<float> specular(4 * mesh.vertex_count());
-      for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-        std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
-        specular[4 * v + 3] = parameter;
-      }
-      result.glossy =
-          GlossyFileDataFor(cpca, brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx,
-                            parameter, std::move(specular));
-    }
+    result.glossy = GlossyFileDataFor(cpca, file_brdf, parameter_scale, std::move(specular));
     state.AddSeconds("cpca", cpca_clock.Seconds());
     return {};
   });

@@ -33,6 +33,9 @@ struct GlossyOptions {
   bool from_material = false;
   // The CPCA is the cheapest whose RMS matrix error is at most this share of the matrices' RMS.
   double cpca_error = 0.02;
+  // Refinement scores the exit radiance, diffuse and specular (refine.h's GlossyRefinement); false:
+  // the diffuse transfer alone, as a diffuse bake refines, and the matrices are traced afterwards.
+  bool refine_on_specular = true;
 };
 
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
@@ -139,6 +142,7 @@ struct BakeResult {
   LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
   BounceStats bounce;                     // with BakeOptions::bounces
   ErrorStats error;                       // with BakeOptions::measure_samples
+  GlossyErrorStats glossy_error;          // with measure_samples and glossy
   CompressStats written;                  // with BakeOptions::output
   std::map<std::string, double> seconds;  // per node (inside refine and compress: their parts)
   std::vector<StageSpan> timeline;        // every node of the graph, by start time

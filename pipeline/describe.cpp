@@ -128,6 +128,8 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
                           : nlohmann::ordered_json(b.model == BrdfModel::kPhong ? b.exponent : b.roughness)},
         {"f0", material ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(options.glossy->f0)},
         {"matrix_rays", result.matrix_rays},
+        {"refined_on", options.refine ? (options.glossy->refine_on_specular ? "exit" : "diffuse")
+                                      : nlohmann::ordered_json(nullptr)},
         {"cpca_clusters", t.clusters},
         {"cpca_basis", t.basis},
         {"cpca_target_error", options.glossy->cpca_error},
@@ -147,6 +149,13 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
     if (options.measure_rays) {
       j["error"]["truth_rays"] = options.measure_rays;
       j["error"]["error_rms"] = e.error_rms;
+    }
+    if (options.glossy) {
+      const GlossyErrorStats& g = result.glossy_error;
+      j["error"]["exit_rms"] = g.exit_rms;
+      j["error"]["exit_max"] = g.exit_max;
+      j["error"]["exit_views"] = kMeasureViews;
+      j["error"]["exit_rays_cast"] = g.rays_cast;
     }
   }
   return j;

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+
+#include "pipeline/transfer/matrix.h"
 
 namespace prt {
 namespace {
@@ -103,6 +106,87 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
   out.transfer_rms = std::sqrt(tsum / double(samples)) / tscale;
   out.radiance_rms = std::sqrt(rsum / double(samples)) / rscale;
   out.noise_rms = kHalvesToNoise * std::sqrt(hsum / double(samples)) / tscale;
+  return out;
+}
+
+GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
+                                    std::span<const float> matrices, std::span<const float> specular,
+                                    BrdfModel model, const ShLight& light, size_t samples,
+                                    const StageCall& call) {
+  GlossyErrorStats out;
+  out.samples = samples;
+  if (samples == 0 || scene.triangle_count() == 0) return out;
+  const int lmax = transfer.lmax, k = ShCoeffCount(lmax);
+  const size_t stride = transfer.stride(), packed = PackedMatrixSize(lmax);
+  const std::optional<GgxTable> ggx = model == BrdfModel::kGgx ? std::optional<GgxTable>(lmax) : std::nullopt;
+  // The views: a spherical Fibonacci set, the same at every sample.
+  std::array<std::array<float, 3>, kMeasureViews> views;
+  for (size_t i = 0; i < kMeasureViews; ++i) {
+    const double z = 1 - (2 * double(i) + 1) / kMeasureViews, r = std::sqrt(1 - z * z),
+                 phi = double(i) * std::numbers::pi * (3 - std::sqrt(5.0));
+    views[i] = {float(r * std::cos(phi)), float(r * std::sin(phi)), float(z)};
+  }
+  // The exit radiance of transfer t and matrix m with specular s at normal n towards v.
+  const auto exit = [&](const float* t, const float* m, const float* s, const float n[3], const float v[3]) {
+    const Brdf brdf{model, s[3], s[3]};
+    float scale[ShCoeffCount(kMaxLmax)], bias[ShCoeffCount(kMaxLmax)];
+    BrdfKernel(brdf, ggx ? &*ggx : nullptr, lmax, n, v, scale, bias);
+    std::array<float, 3> l = ExitRadiance(light, t, transfer.channels);
+    for (size_t c = 0; c < 3; ++c)
+      l[c] += GlossyExit(m, &light.coeffs[c * size_t(k)], lmax, scale, bias, s[c]);
+    return l;
+  };
+  const std::vector<double> cumulative = CumulativeArea(scene);
+  std::vector<std::pair<double, double>> sample(samples);  // per sample: the squared error, the largest |L|
+  std::vector<float> traced, traced_matrices;
+  for (size_t first = 0; first < samples; first += kChunk) {
+    const size_t count = std::min(kChunk, samples - first);
+    const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
+    traced.resize(count * stride);
+    traced_matrices.resize(count * packed);
+    StageCall chunk{.distribution = call.distribution, .label = "measure"};
+    if (call.progress)
+      chunk.progress = [&, first](std::string_view label, size_t done, size_t) {
+        call.progress(label, first + done, samples);
+      };
+    const PointSet points{at.positions, at.normals};
+    out.rays_cast += TracePoints(ctx, points, at.albedo, traced.data(), chunk);
+    out.rays_cast += TraceMatrices(ctx, points, traced_matrices.data(), chunk);
+    tbb::parallel_for(size_t(0), count, [&](size_t q) {
+      float t[kMaxChannels * ShCoeffCount(kMaxLmax)] = {}, m[PackedMatrixSize(kMaxLmax)] = {}, s[4] = {};
+      const size_t tri = at.triangle[q];
+      for (int c = 0; c < 3; ++c) {
+        const size_t v = scene.triangles[3 * tri + size_t(c)];
+        const float b = at.barycentrics[q][size_t(c)];
+        for (size_t i = 0; i < stride; ++i) t[i] += b * transfer.vertex(v)[i];
+        for (size_t i = 0; i < packed; ++i) m[i] += b * matrices[v * packed + i];
+        for (size_t i = 0; i < 4; ++i) s[i] += b * specular[4 * v + i];
+      }
+      const float* n = &at.normals[3 * q];
+      double err = 0, largest = 0;
+      for (const std::array<float, 3>& w : views) {
+        const float d = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
+        const float v[3] = {w[0] - 2 * std::min(d, 0.0f) * n[0], w[1] - 2 * std::min(d, 0.0f) * n[1],
+                            w[2] - 2 * std::min(d, 0.0f) * n[2]};
+        const std::array<float, 3> shown = exit(t, m, s, n, v),
+                                   truth = exit(&traced[q * stride], &traced_matrices[q * packed], s, n, v);
+        double e2 = 0, l2 = 0;
+        for (size_t c = 0; c < 3; ++c)
+          e2 += double(shown[c] - truth[c]) * (shown[c] - truth[c]), l2 += double(truth[c]) * truth[c];
+        err += e2;
+        largest = std::max(largest, std::sqrt(l2));
+      }
+      sample[first + q] = {err, largest};
+    });
+  }
+  double scale = 1e-30, sum = 0, worst = 0;
+  for (const auto& [err, largest] : sample) scale = std::max(scale, largest);
+  for (const auto& [err, largest] : sample) {  // index order: the same sums for any thread count
+    sum += err;
+    worst = std::max(worst, err);
+  }
+  out.exit_rms = std::sqrt(sum / double(samples * kMeasureViews)) / scale;
+  out.exit_max = std::sqrt(worst / kMeasureViews) / scale;
   return out;
 }
 

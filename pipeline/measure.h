@@ -6,11 +6,13 @@
 
 #include <array>
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "pipeline/core/distribution.h"
 #include "pipeline/core/environment.h"
 #include "pipeline/transfer/transfer.h"
+#include "prts/glossy.h"
 
 namespace prt {
 
@@ -67,5 +69,27 @@ SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumul
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                         const ShLight& light, size_t samples, const StageCall& call = {},
                         const GatherSource* gather = nullptr);
+
+// How many views a glossy measurement looks from at each sample.
+inline constexpr size_t kMeasureViews = 16;
+
+struct GlossyErrorStats {
+  size_t samples = 0;
+  // |L_interp - L_true|_2 over RGB of the exit radiance, diffuse and specular, under the light:
+  // the RMS over the samples and their views, and the largest sample's RMS over its views, divided
+  // by the largest |L_true|.
+  double exit_rms = 0, exit_max = 0;
+  size_t rays_cast = 0;  // the truth's transfer and matrices
+};
+
+// A glossy bake's interpolation error as a runtime shows it: at MeasureError's points, the exit
+// radiance of the barycentric interpolation of the vertices' transfer, matrices and specular (4
+// floats per vertex: F0 RGB and `model`'s parameter) against the transfer and matrix traced there,
+// each towards kMeasureViews directions of a fixed spherical set, those below the sample's
+// horizon mirrored above it. Deterministic; the same for any thread or process count.
+GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
+                                    std::span<const float> matrices, std::span<const float> specular,
+                                    BrdfModel model, const ShLight& light, size_t samples,
+                                    const StageCall& call = {});
 
 }  // namespace prt

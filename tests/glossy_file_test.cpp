@@ -15,6 +15,7 @@
 #include "prts/codec.h"
 #include "prts/glossy.h"
 #include "prts/reader.h"
+#include "tests/fixtures.h"
 #include "tests/prts_repair.h"
 
 namespace prt {
@@ -140,14 +141,17 @@ TEST(GlossyFile, TheStreamReaderDecodesTheSameClusters) {
 // Without a glossy BRDF a file is what it was before GLOS existed: version 1.2 and no glossy chunk,
 // and the glossy bake's diffuse transfer is the diffuse bake's to the bit.
 TEST(GlossyFile, ADiffuseBakeIsWrittenAsBefore) {
+  // Refined on the diffuse transfer alone, a glossy bake's mesh and transfer are the diffuse bake's.
   ASSERT_GLOSSY(g);
-  BakeOptions diffuse = g.options;
+  BakeOptions diffuse = g.options, on_diffuse = g.options;
   diffuse.glossy.reset();
-  Result<Scene> scene = LoadScene("builtin:box-on-plane");
-  ASSERT_TRUE(scene.ok());
-  Result<BakeResult> bake = RunBake(std::move(scene).value(), diffuse);
+  on_diffuse.glossy->refine_on_specular = false;
+  Result<BakeResult> bake = testing::LoadAndBake("builtin:box-on-plane", diffuse);
   ASSERT_TRUE(bake.ok());
-  EXPECT_EQ(bake->transfer.coeffs, g.bake.transfer.coeffs);
+  Result<BakeResult> glossy = testing::LoadAndBake("builtin:box-on-plane", on_diffuse);
+  ASSERT_TRUE(glossy.ok());
+  EXPECT_EQ(bake->transfer.coeffs, glossy->transfer.coeffs);
+  EXPECT_EQ(bake->scene.triangles, glossy->scene.triangles);
   Result<std::vector<uint8_t>> bytes = WriteBakeToMemory(diffuse, bake.value(), diffuse.compress);
   ASSERT_TRUE(bytes.ok());
   Result<PrtsFile> file = PrtsFile::FromMemory(bytes.value());

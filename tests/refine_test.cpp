@@ -15,6 +15,7 @@
 #include "pipeline/refine/edge_table.h"
 #include "pipeline/refine/flat_table.h"
 #include "pipeline/refine/predicates.h"
+#include "pipeline/transfer/matrix.h"
 #include "tests/fixtures.h"
 
 namespace prt {
@@ -117,17 +118,28 @@ TEST(Refine, OpenFlatPlaneIsNeverRefined) {
     }
   Result<Scene> plane = BuildScene(m, "plane", {}, nullptr);
   ASSERT_TRUE(plane.ok());
-  for (Estimator e :
-       {Estimator::kRelative, Estimator::kAbsolute, Estimator::kCurvature, Estimator::kSampled}) {
-    BakeOptions o;
-    o.transfer.rays = 256;
-    o.refine = RefineOptions{};
-    o.refine->budget = 1000;
-    o.refine->estimator = e;
-    auto bake = RunBake(plane.value(), o);
-    ASSERT_TRUE(bake.ok());
-    EXPECT_EQ(bake->scene.triangle_count(), 32u) << EstimatorName(e);
-  }
+  // Glossy too: every matrix is the identity and every transfer the same, and so is what a runtime
+  // shows between the vertices.
+  for (bool glossy : {false, true})
+    for (Estimator e :
+         {Estimator::kRelative, Estimator::kAbsolute, Estimator::kCurvature, Estimator::kSampled}) {
+      BakeOptions o;
+      o.transfer.rays = 256;
+      o.refine = RefineOptions{};
+      o.refine->budget = 1000;
+      o.refine->estimator = e;
+      if (glossy) {
+        o.glossy = GlossyOptions{.brdf = {BrdfModel::kPhong, 20, 1}, .f0 = {0.9f, 0.9f, 0.9f}};
+        o.measure_samples = 500;
+        o.environment = ProceduralSky();
+      }
+      auto bake = RunBake(plane.value(), o);
+      ASSERT_TRUE(bake.ok()) << bake.status().message();
+      EXPECT_EQ(bake->scene.triangle_count(), 32u) << EstimatorName(e) << (glossy ? " glossy" : "");
+      if (glossy) {
+        EXPECT_LT(bake->glossy_error.exit_rms, 1e-5) << EstimatorName(e);
+      }
+    }
 }
 
 // Distance in the ground plane from (x, z) to the box's footprint [-0.3, 0.3]^2.
@@ -160,6 +172,73 @@ TEST(Refine, BoxSceneConcentratesVerticesAroundTheBoxAndItsShadow) {
       if (d > 0.6) far_area += 4.0 / (n * n);
     }
   EXPECT_GT(double(near) / near_area, 4 * double(far) / far_area);
+}
+
+// The box scene with a black albedo and a glossy BRDF: its diffuse transfer is zero everywhere, and
+// only the specular shows the box's shadow and contact.
+Result<BakeResult> BakeBlackGlossyBox(bool refine_on_specular, size_t budget) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene("builtin:box-on-plane"));
+  std::fill(scene.albedo.begin(), scene.albedo.end(), 0.0f);
+  BakeOptions o = DefaultBakeOptions(128, budget);
+  o.vertex_values = VertexValues::kPoint;
+  o.glossy = GlossyOptions{
+      .brdf = {BrdfModel::kGgx, 1, 0.5f}, .f0 = {0.9f, 0.9f, 0.9f}, .refine_on_specular = refine_on_specular};
+  return RunBake(std::move(scene), o);
+}
+
+TEST(Refine, AGlossyBakeRefinesWhereOnlyTheSpecularChanges) {
+  // Scored on the diffuse transfer alone, nothing differs from anything: nothing is split.
+  auto diffuse = BakeBlackGlossyBox(false, 3000);
+  ASSERT_TRUE(diffuse.ok()) << diffuse.status().message();
+  EXPECT_EQ(diffuse->scene.triangle_count(), diffuse->initial_triangles);
+  // Scored on the exit radiance, the budget goes around the box, as a diffuse bake's does.
+  auto glossy = BakeBlackGlossyBox(true, 3000);
+  ASSERT_TRUE(glossy.ok()) << glossy.status().message();
+  const Scene& s = glossy->scene;
+  EXPECT_GE(s.triangle_count(), 3000u);
+  CheckConforming(s);
+  size_t near = 0, far = 0;
+  for (size_t v = glossy->initial_vertices; v < s.vertex_count(); ++v) {
+    const float* p = &s.positions[3 * v];
+    if (p[1] != 0) continue;  // ground only
+    const double d = FootprintDistance(p[0], p[2]);
+    near += d > 0 && d < 0.25;
+    far += d > 0.6;
+  }
+  EXPECT_GT(near, 4 * far) << near << " near the box, " << far << " far from it";
+  // Every new vertex's matrix was traced where it stands: tracing it again from its faces in the
+  // final mesh gives the same bits for most (NewVerticesCarryTheirOwnTracedTransfer says why not all).
+  ASSERT_EQ(glossy->matrices.size(), s.vertex_count() * MatrixStride(glossy->context));
+  const PointSectors sectors = VertexSectors(s, 0, glossy->context.ray_offset);
+  const size_t stride = MatrixStride(glossy->context);
+  std::vector<float> m(stride);
+  size_t compared = 0, identical = 0;
+  for (size_t v = glossy->initial_vertices; v < s.vertex_count(); v += 3, ++compared) {
+    PointMatrix(glossy->context, &s.positions[3 * v], &s.normals[3 * v], m.data(), ViewOf(sectors, v));
+    identical += std::memcmp(m.data(), &glossy->matrices[v * stride], stride * sizeof(float)) == 0;
+  }
+  EXPECT_GT(compared, 100u);
+  EXPECT_GT(identical, compared * 8 / 10);
+}
+
+TEST(Refine, GlossyRefinementLowersTheMeasuredExitErrorBelowUniforms) {
+  // At the same triangle count, against the exit radiance traced at 4,000 points and 16 views each.
+  double error[2];
+  for (bool uniform : {false, true}) {
+    Result<Scene> scene = LoadScene("builtin:box-on-plane");
+    ASSERT_TRUE(scene.ok());
+    BakeOptions o = DefaultBakeOptions(128, 3000);
+    o.vertex_values = VertexValues::kPoint;
+    o.refine->uniform = uniform;
+    o.glossy = GlossyOptions{.brdf = {BrdfModel::kPhong, 16, 1}, .f0 = {0.5f, 0.5f, 0.5f}};
+    o.measure_samples = 4000;
+    o.environment = ProceduralSky();
+    auto bake = RunBake(std::move(scene.value()), o);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    error[uniform] = bake->glossy_error.exit_rms;
+  }
+  EXPECT_GT(error[0], 0);
+  EXPECT_LT(error[0], 0.8 * error[1]) << "adaptive " << error[0] << ", uniform " << error[1];
 }
 
 TEST(Refine, AdaptiveBeatsUniformOnTheBoxSceneAtTheSameBudget) {

@@ -84,6 +84,7 @@ struct Args {
   std::string brdf = "lambert";
   std::string specular = "0.04,0.04,0.04";
   double cpca_error = prt::GlossyOptions{}.cpca_error;
+  std::string glossy_score = "exit";
 };
 
 Status ParseAlbedo(const std::string& flag, const std::string& text, float out[3]) {
@@ -206,13 +207,16 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     PRT_RETURN_IF_ERROR(ParseAlbedo("--specular", args.specular, f0));
     std::copy_n(f0, 3, g.f0.begin());
     g.cpca_error = args.cpca_error;
+    g.refine_on_specular = args.glossy_score == "exit";
     // Not yet: bounced light onto glossy receivers, and glossy surfaces under kept textures.
     if (args.bounces) return prt::Unsupported("--brdf " + args.brdf + " with --bounces: not supported yet");
     if (args.keep_textures)
       return prt::Unsupported("--brdf " + args.brdf + " with --keep-textures: not supported yet");
     o.glossy = g;
-  } else if (args.specular != Args{}.specular || args.cpca_error != Args{}.cpca_error) {
-    return prt::InvalidInput("--specular and --cpca-error need a glossy --brdf (phong:N or ggx:R)");
+  } else if (args.specular != Args{}.specular || args.cpca_error != Args{}.cpca_error ||
+             args.glossy_score != Args{}.glossy_score) {
+    return prt::InvalidInput(
+        "--specular, --cpca-error and --glossy-score need a glossy --brdf (phong:N or ggx:R)");
   }
   o.source.input = args.input;
   o.source.env = args.env;
@@ -838,6 +842,11 @@ int main(int argc, char** argv) {
          "--cpca-error", args.cpca_error,
          "the transfer matrices' clustered PCA: the cheapest whose RMS error is at most this share of "
          "the matrices' RMS")
+      ->capture_default_str();
+  app.add_option("--glossy-score", args.glossy_score,
+                 "what refinement scores in a glossy bake: exit (the exit radiance, diffuse and specular, "
+                 "over every view) | diffuse (the diffuse transfer alone, as a diffuse bake)")
+      ->check(CLI::IsMember({"exit", "diffuse"}))
       ->capture_default_str();
   app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
   app.add_option("--sh-bits", args.sh_bits,

@@ -62,52 +62,60 @@ std::vector<double> PhongZonal(double exponent, int lmax) {
 // stratified grid of (u, w) (u crowded towards 1, below): tan^2 theta_h = alpha^2 u / (1 - u), phi_h = 2 pi
 // w, s = reflect(v, h). The density of s is D (n.h) / (4 v.h), so each sample weighs K / pdf = 4 F V (n.s)
 // (v.h) / (n.h), and D cancels: no sample is wasted on the lobe's tail, however small alpha is.
+void GgxTable::Integrate(int lmax, float roughness, int elevation, float* scale, float* bias) {
+  assert(lmax >= 0 && lmax <= kMaxLmax && elevation >= 0 && elevation < kElevationSteps);
+  constexpr int kU = 96, kW = 48;
+  const size_t count = size_t(ShCoeffCount(lmax));
+  const double alpha = std::max(kMinAlpha, double(roughness) * roughness), alpha2 = alpha * alpha;
+  const double t = kPi / 2 * elevation / (kElevationSteps - 1), v[3] = {std::sin(t), 0, std::cos(t)};
+  double y[ShCoeffCount(kMaxLmax)], sum_scale[ShCoeffCount(kMaxLmax)] = {},
+                                    sum_bias[ShCoeffCount(kMaxLmax)] = {};
+  for (int iu = 0; iu < kU; ++iu) {
+    // u = 1 - (1 - q)^3 over a midpoint grid of q, weighted by du/dq: the strata crowd towards
+    // u = 1, the long tail of GGX's half vectors that grazing views reflect above the horizon.
+    const double q = (iu + 0.5) / kU, tail = (1 - q) * (1 - q) * (1 - q), du_dq = 3 * (1 - q) * (1 - q),
+                 cos_h = 1 / std::sqrt(1 + alpha2 * (1 - tail) / tail),
+                 sin_h = std::sqrt(std::max(0.0, 1 - cos_h * cos_h));
+    for (int iw = 0; iw < kW; ++iw) {
+      const double phi = 2 * kPi * (iw + 0.5) / kW,
+                   h[3] = {sin_h * std::cos(phi), sin_h * std::sin(phi), cos_h};
+      const double vh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
+      if (vh <= 0) continue;
+      const double s[3] = {2 * vh * h[0] - v[0], 2 * vh * h[1] - v[1], 2 * vh * h[2] - v[2]};
+      if (s[2] <= 0) continue;
+      const double weight = 4 * SmithVisibility(s[2], v[2], alpha2) * s[2] * vh / cos_h * du_dq / (kU * kW),
+                   fresnel = std::pow(1 - vh, 5);
+      EvalSh(lmax, s[0], s[1], s[2], y);
+      for (size_t k = 0; k < count; ++k) {
+        sum_scale[k] += weight * (1 - fresnel) * y[k];
+        sum_bias[k] += weight * fresnel * y[k];
+      }
+    }
+  }
+  // m < 0 vanishes by the mirror symmetry in y; the sums hold only the sampling's noise there.
+  for (int l = 0; l <= lmax; ++l)
+    for (int m = -l; m <= l; ++m) {
+      const size_t k = size_t(l * (l + 1) + m);
+      scale[k] = m < 0 ? 0.0f : float(sum_scale[k]);
+      bias[k] = m < 0 ? 0.0f : float(sum_bias[k]);
+    }
+}
+
 GgxTable::GgxTable(int lmax) : lmax_(lmax), zonal_count_(size_t(lmax + 1) * (lmax + 2) / 2) {
   assert(lmax >= 0 && lmax <= kMaxLmax);
-  constexpr int kU = 96, kW = 48;
-  const int count = ShCoeffCount(lmax);
   data_.assign(size_t(kRoughnessSteps) * kElevationSteps * 2 * zonal_count_, 0.0f);
-  const size_t values = size_t(count);
-  std::vector<double> y(values), scale(values), bias(values);
-  for (int r = 0; r < kRoughnessSteps; ++r) {
-    const double roughness = double(r) / (kRoughnessSteps - 1),
-                 alpha = std::max(kMinAlpha, roughness * roughness), alpha2 = alpha * alpha;
+  float scale[ShCoeffCount(kMaxLmax)], bias[ShCoeffCount(kMaxLmax)];
+  for (int r = 0; r < kRoughnessSteps; ++r)
     for (int e = 0; e < kElevationSteps; ++e) {
-      const double t = kPi / 2 * e / (kElevationSteps - 1), v[3] = {std::sin(t), 0, std::cos(t)};
-      std::fill(scale.begin(), scale.end(), 0.0);
-      std::fill(bias.begin(), bias.end(), 0.0);
-      for (int iu = 0; iu < kU; ++iu) {
-        // u = 1 - (1 - q)^3 over a midpoint grid of q, weighted by du/dq: the strata crowd towards
-        // u = 1, the long tail of GGX's half vectors that grazing views reflect above the horizon.
-        const double q = (iu + 0.5) / kU, tail = (1 - q) * (1 - q) * (1 - q), du_dq = 3 * (1 - q) * (1 - q),
-                     cos_h = 1 / std::sqrt(1 + alpha2 * (1 - tail) / tail),
-                     sin_h = std::sqrt(std::max(0.0, 1 - cos_h * cos_h));
-        for (int iw = 0; iw < kW; ++iw) {
-          const double phi = 2 * kPi * (iw + 0.5) / kW,
-                       h[3] = {sin_h * std::cos(phi), sin_h * std::sin(phi), cos_h};
-          const double vh = v[0] * h[0] + v[1] * h[1] + v[2] * h[2];
-          if (vh <= 0) continue;
-          const double s[3] = {2 * vh * h[0] - v[0], 2 * vh * h[1] - v[1], 2 * vh * h[2] - v[2]};
-          if (s[2] <= 0) continue;
-          const double weight =
-                           4 * SmithVisibility(s[2], v[2], alpha2) * s[2] * vh / cos_h * du_dq / (kU * kW),
-                       fresnel = std::pow(1 - vh, 5);
-          EvalSh(lmax, s[0], s[1], s[2], y.data());
-          for (int k = 0; k < count; ++k) {
-            scale[size_t(k)] += weight * (1 - fresnel) * y[size_t(k)];
-            bias[size_t(k)] += weight * fresnel * y[size_t(k)];
-          }
-        }
-      }
+      Integrate(lmax, float(r) / (kRoughnessSteps - 1), e, scale, bias);
       float* cell = &data_[(size_t(r) * kElevationSteps + size_t(e)) * 2 * zonal_count_];
       size_t z = 0;
       for (int l = 0; l <= lmax; ++l)
         for (int m = 0; m <= l; ++m, ++z) {
-          cell[z] = float(scale[size_t(l * (l + 1) + m)]);
-          cell[zonal_count_ + z] = float(bias[size_t(l * (l + 1) + m)]);
+          cell[z] = scale[l * (l + 1) + m];
+          cell[zonal_count_ + z] = bias[l * (l + 1) + m];
         }
     }
-  }
 }
 
 void GgxTable::Lookup(float roughness, float cos_view, float* scale, float* bias) const {

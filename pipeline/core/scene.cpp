@@ -107,7 +107,9 @@ bool Scene::has_occluders() const {
   return std::any_of(object_occluder.begin(), object_occluder.end(), [](uint8_t o) { return o != 0; });
 }
 
-Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer) {
+Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer,
+                       std::vector<uint32_t>* kept) {
+  if (kept) kept->clear();
   Scene out;
   out.object_names = scene.object_names;
   out.camera = scene.camera;
@@ -124,6 +126,7 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
       const uint32_t v = scene.triangles[3 * t + size_t(k)];
       if (renumbered[v] == UINT32_MAX) {
         renumbered[v] = uint32_t(out.vertex_count());
+        if (kept) kept->push_back(v);
         for (const auto& [from, to] :
              {std::pair{&scene.positions, &out.positions}, std::pair{&scene.normals, &out.normals},
               std::pair{&scene.albedo, &out.albedo}})

@@ -109,8 +109,10 @@ inline uint64_t PairKey(uint32_t a, uint32_t b) {
 }
 
 // The part of `scene` that is written (every object but the occluders) and its vertices' rows of
-// `transfer`, renumbered in order. Returns the scene and fills `visible_transfer`.
-Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer);
+// `transfer`, renumbered in order. Returns the scene and fills `visible_transfer` and, when given,
+// `kept` with the input id of each vertex kept, in their new order.
+Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer,
+                       std::vector<uint32_t>* kept = nullptr);
 
 // Axis-aligned bounds of the scene's vertices; `diagonal` is 0 for an empty scene.
 struct Bounds {

@@ -12,6 +12,7 @@
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/refine/bisection.h"
 #include "pipeline/refine/flat_table.h"
+#include "pipeline/transfer/matrix.h"
 
 namespace prt {
 namespace {
@@ -60,7 +61,7 @@ class Refiner {
   // Builds the connectivity; reads only the mesh's positions and triangles.
   Refiner(const RefineOptions& options, Scene& scene);
   RefineStats Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
-                  const GatherSource* gather);
+                  const GatherSource* gather, const GlossyRefinement* glossy);
   const float* MidpointSample(uint32_t a, uint32_t b) const {
     const uint32_t* sample = sample_of_.Find(PairKey(a, b));
     return sample ? &samples_[size_t(*sample) * stride_] : nullptr;
@@ -79,9 +80,17 @@ class Refiner {
   // with `with_stuck` also those that cannot be split, whose error the target's estimate needs.
   // Reports progress when asked (the initial scoring, which traces as long as the initial transfer).
   void SampleMidpoints(const std::vector<uint32_t>& triangles, bool report = false, bool with_stuck = false);
-  // How this process traces a batch of points, with progress when `report`.
-  size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, std::string_view label,
-               bool report);
+  // How this process traces a batch of points, with progress when `report`: their transfer into
+  // `out` (returns its rays) and, in a glossy bake, their matrices into `matrices_out`.
+  size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, float* matrices_out,
+               std::string_view label, bool report);
+  // The edge (a, b)'s error by the estimator, `mid` its midpoint sample's index (kSampled only).
+  double EdgeScore(uint32_t a, uint32_t b, uint32_t mid) const;
+  // A glossy vertex's value and specular weights (SpecularWeights::Of of its specular).
+  GlossyValue Glossy(uint32_t v) const {
+    return {transfer_->vertex(v), &(*matrices_)[size_t(v) * matrix_stride_]};
+  }
+  void WeightsOf(uint32_t v, float* out) const;
   void Score(const std::vector<uint32_t>& triangles);
   // Updates the surface's squared error sum with `triangles`' new scores (-1: not splittable) and,
   // for those that cannot be split, the score their samples give (-1: none).
@@ -113,6 +122,13 @@ class Refiner {
   const GatherSource* gather_ = nullptr;
   Transfer* transfer_ = nullptr;
   size_t stride_ = 0;
+  // A glossy bake's: its options, every vertex's matrix, and the midpoint samples' matrices (at the
+  // index of their transfer in samples_).
+  const GlossyRefinement* glossy_ = nullptr;
+  std::optional<SpecularWeights> weights_;
+  std::vector<float>* matrices_ = nullptr;
+  size_t matrix_stride_ = 0;
+  std::vector<float> matrix_samples_;
   double t_scale_ = 0;
   double reference_area_ = 1;  // mean area of the initial triangles
 
@@ -151,10 +167,14 @@ Refiner::Refiner(const RefineOptions& options, Scene& scene)
 
 void Refiner::OnNewVertex(uint32_t v, uint32_t va, uint32_t vb, std::span<const uint32_t> opposite) {
   transfer_->coeffs.resize(transfer_->coeffs.size() + stride_);
+  if (matrices_) matrices_->resize(matrices_->size() + matrix_stride_);
   opposite_begin_.resize(v, uint32_t(opposite_.size()));  // earlier vertices: no corners
   opposite_begin_.push_back(uint32_t(opposite_.size()));
   if (const uint32_t* sample = sample_of_.Find(PairKey(va, vb))) {
     std::memcpy(transfer_->vertex(v), &samples_[size_t(*sample) * stride_], stride_ * sizeof(float));
+    if (matrices_)
+      std::memcpy(&(*matrices_)[size_t(v) * matrix_stride_],
+                  &matrix_samples_[size_t(*sample) * matrix_stride_], matrix_stride_ * sizeof(float));
     traced_.push_back(1);
   } else {
     traced_.push_back(0);
@@ -190,10 +210,13 @@ void Refiner::TraceNewVertices(size_t first) {
         opposite_begin_[v], opposite_begin_[v + 1] - opposite_begin_[v]);
     AddEdgePoint(Pos(uint32_t(v)), edge[0], edge[1], edge.subspan(2), sectors);
   }
-  std::vector<float> out(pending.size() * stride_);
-  stats_.rays_cast += Trace({positions, normals, &sectors}, albedo, out.data(), "new vertices", false);
+  std::vector<float> out(pending.size() * stride_), matrices(matrices_ ? pending.size() * matrix_stride_ : 0);
+  stats_.rays_cast +=
+      Trace({positions, normals, &sectors}, albedo, out.data(), matrices.data(), "new vertices", false);
   for (size_t i = 0; i < pending.size(); ++i) {
     std::copy_n(&out[i * stride_], stride_, transfer_->vertex(pending[i]));
+    if (matrices_)
+      std::copy_n(&matrices[i * matrix_stride_], matrix_stride_, &(*matrices_)[pending[i] * matrix_stride_]);
     traced_[pending[i]] = 1;
   }
   // Every vertex so far is traced: the opposite corners are no longer needed.
@@ -201,10 +224,11 @@ void Refiner::TraceNewVertices(size_t first) {
   opposite_begin_.assign(scene_.vertex_count(), 0);
 }
 
-size_t Refiner::Trace(const PointSet& points, std::span<const float> albedo, float* out,
+size_t Refiner::Trace(const PointSet& points, std::span<const float> albedo, float* out, float* matrices_out,
                       std::string_view label, bool report) {
   StageCall call{.distribution = call_->distribution, .label = label};
   if (report) call.progress = call_->progress;
+  if (matrices_) stats_.matrix_rays += TraceMatrices(*ctx_, points, matrices_out, call);
   return TracePoints(*ctx_, points, albedo, out, call, gather_);
 }
 
@@ -220,6 +244,7 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool repor
   }
   const size_t base = samples_.size() / stride_;
   samples_.resize(samples_.size() + missing.size() * stride_);
+  if (matrices_) matrix_samples_.resize(matrix_samples_.size() + missing.size() * matrix_stride_);
   std::vector<float> positions(3 * missing.size()), normals(3 * missing.size()), albedo(3 * missing.size());
   PointSectors sectors;
   boost::container::small_vector<uint32_t, 4> opposite;
@@ -231,7 +256,8 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool repor
                  std::span<const uint32_t>(opposite.data(), opposite.size()), sectors);
   }
   stats_.rays_cast +=
-      Trace({positions, normals, &sectors}, albedo, &samples_[base * stride_], "midpoint samples", report);
+      Trace({positions, normals, &sectors}, albedo, &samples_[base * stride_],
+            matrices_ ? &matrix_samples_[base * matrix_stride_] : nullptr, "midpoint samples", report);
   stats_.midpoint_samples += missing.size();
 }
 
@@ -243,14 +269,13 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
     double sum = 0;
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = Corner(t, k), b = Corner(t, (k + 1) % 3);
-      const float* mid = nullptr;
+      uint32_t mid = 0;
       if (options_.estimator == Estimator::kSampled) {
         const uint32_t* sample = sample_of_.Find(PairKey(a, b));
         if (!sample) return -1.0;
-        mid = &samples_[size_t(*sample) * stride_];
+        mid = *sample;
       }
-      sum += EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b), mid, stride_,
-                       &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
+      sum += EdgeScore(a, b, mid);
     }
     return sum / (options_.estimator == Estimator::kRelative ? 1.0 : t_scale_);
   };
@@ -273,6 +298,30 @@ void Refiner::Score(const std::vector<uint32_t>& triangles) {
   for (size_t i = 0; i < triangles.size(); ++i)
     if (scores[i] >= 0 && (options_.uniform || scores[i] > options_.tolerance))
       queue_.push({keys[i], triangles[i], bisection_.version(triangles[i])});
+}
+
+void Refiner::WeightsOf(uint32_t v, float* out) const {
+  if (scene_.specular.empty())
+    weights_->Of(glossy_->f0.data(), glossy_->parameter, out);
+  else
+    weights_->Of(&scene_.specular[4 * size_t(v)], scene_.specular[4 * size_t(v) + 3], out);
+}
+
+double Refiner::EdgeScore(uint32_t a, uint32_t b, uint32_t mid) const {
+  const float *na = &scene_.normals[3 * size_t(a)], *nb = &scene_.normals[3 * size_t(b)];
+  if (!glossy_)
+    return EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b),
+                     samples_.data() + size_t(mid) * stride_, stride_, na, nb, t_scale_);
+  // The midpoint's specular is halfway between the ends' (Bisection's), and so are its weights,
+  // which are linear in F0 and nearly so in the parameter.
+  float wa[3 * (kMaxLmax + 1)], wb[3 * (kMaxLmax + 1)];
+  WeightsOf(a, wa);
+  WeightsOf(b, wb);
+  for (size_t i = 0; i < weights_->size(); ++i) wa[i] = 0.5f * (wa[i] + wb[i]);
+  const GlossyValue sample{samples_.data() + size_t(mid) * stride_,
+                           matrix_samples_.data() + size_t(mid) * matrix_stride_};
+  return GlossyEdgeError(options_.estimator, Glossy(a), Glossy(b), sample, transfer_->channels,
+                         transfer_->lmax, wa, na, nb, t_scale_);
 }
 
 void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores,
@@ -305,14 +354,37 @@ void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<
 }
 
 RefineStats Refiner::Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
-                         const GatherSource* gather) {
+                         const GatherSource* gather, const GlossyRefinement* glossy) {
   ctx_ = &ctx;
   call_ = &call;
   gather_ = gather;
   transfer_ = &transfer;
   stride_ = transfer.stride();
   Stopwatch t;
-  t_scale_ = LargestNorm(transfer);
+  if (glossy) {
+    glossy_ = glossy;
+    // Refinement interpolates the specular, so the input's range holds every new vertex's.
+    float lowest = glossy->parameter, highest = glossy->parameter;
+    if (!scene_.specular.empty()) {
+      lowest = highest = scene_.specular[3];
+      for (size_t v = 0; v < scene_.vertex_count(); ++v) {
+        lowest = std::min(lowest, scene_.specular[4 * v + 3]);
+        highest = std::max(highest, scene_.specular[4 * v + 3]);
+      }
+    }
+    weights_.emplace(glossy->model, transfer.lmax, lowest, highest);
+    matrices_ = glossy->matrices;
+    matrix_stride_ = MatrixStride(ctx);
+    // The largest exit radiance any vertex sends under a unit-power light, the diffuse bake's
+    // LargestNorm with the specular.
+    float w[3 * (kMaxLmax + 1)];
+    for (uint32_t v = 0; v < scene_.vertex_count(); ++v) {
+      WeightsOf(v, w);
+      t_scale_ = std::max(t_scale_, GlossyNorm(Glossy(v), transfer.channels, transfer.lmax, w));
+    }
+  } else {
+    t_scale_ = LargestNorm(transfer);
+  }
   if (t_scale_ == 0) t_scale_ = 1;
   stats_.seconds_splitting += t.Seconds();
 
@@ -398,15 +470,15 @@ Refinement::Refinement(const RefineOptions& options, Scene& scene)
 Refinement::~Refinement() = default;
 
 RefineStats Refinement::Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call,
-                            const GatherSource* gather) {
-  return impl_->Run(ctx, transfer, call, gather);
+                            const GatherSource* gather, const GlossyRefinement* glossy) {
+  return impl_->Run(ctx, transfer, call, gather, glossy);
 }
 
 const float* Refinement::MidpointSample(uint32_t a, uint32_t b) const { return impl_->MidpointSample(a, b); }
 
 RefineStats Refine(const TransferContext& ctx, const RefineOptions& options, Scene& scene, Transfer& transfer,
                    const StageCall& call) {
-  return Refinement(options, scene).Run(ctx, transfer, call);
+  return Refinement(options, scene).Run(ctx, transfer, call, nullptr);
 }
 
 }  // namespace prt

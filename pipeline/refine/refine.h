@@ -6,10 +6,12 @@
 // sample traced for scoring becomes the new vertex's transfer, bit for bit), never interpolated.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 #include "pipeline/refine/scoring.h"
 #include "pipeline/transfer/transfer.h"
@@ -86,14 +88,29 @@ struct RefineStats {
   size_t refused_splits = 0;  // refused by the exact orientation predicates
   size_t rays_cast = 0;       // new vertices plus midpoint samples
   size_t midpoint_samples = 0;
-  size_t overshoot = 0;  // triangles beyond the budget
-  double min_edge = 0;   // the one used (absolute)
+  size_t matrix_rays = 0;  // with GlossyRefinement: the matrices' rays, not in rays_cast
+  size_t overshoot = 0;    // triangles beyond the budget
+  double min_edge = 0;     // the one used (absolute)
   RefineStop stop = RefineStop::kNothingLeft;
   // With RefineOptions::target_rms: the RMS over the surface (occluders aside) of kScoreToRms times
   // each triangle's sampled score, at the end. A triangle that is not split again keeps the score
   // of the one it was cut from; one never scored (not splittable from the start) counts as 0.
   double estimated_rms = 0;
   double seconds_scoring = 0, seconds_splitting = 0, seconds_queue = 0, seconds_transfer = 0;
+};
+
+// A glossy bake's refinement scores each edge by the exit radiance of transfer and matrix together
+// (scoring.h's GlossyEdgeError, with the edge's specular) and extends the matrices to the new
+// vertices as it extends the transfer: each new vertex's matrix is traced, never interpolated.
+struct GlossyRefinement {
+  BrdfModel model = BrdfModel::kGgx;  // Phong or GGX
+  // The specular of every vertex when the scene has none of its own (Scene::specular, which
+  // otherwise gives each vertex's F0 and parameter).
+  std::array<float, 3> f0 = {};
+  float parameter = 0;  // Phong's exponent or GGX's roughness
+  // In: every vertex's packed matrix (matrix.h's MatrixStride floats each); out: extended to the new
+  // vertices.
+  std::vector<float>* matrices = nullptr;
 };
 
 class Refiner;
@@ -109,10 +126,11 @@ class Refinement {
   ~Refinement();
   // Refines the scene in place and extends `transfer` (which must hold every vertex's transfer) to
   // the new vertices, tracing as `call` says (its progress reports the refinement and the initial
-  // midpoint samples) and, with `gather`, the total transfer through its bounces. Call once.
-  // Deterministic: the same result for any thread or process count.
+  // midpoint samples) and, with `gather`, the total transfer through its bounces; with `glossy`,
+  // scores and extends the matrices too. Call once. Deterministic: the same result for any thread
+  // or process count.
   RefineStats Run(const TransferContext& ctx, Transfer& transfer, const StageCall& call = {},
-                  const GatherSource* gather = nullptr);
+                  const GatherSource* gather = nullptr, const GlossyRefinement* glossy = nullptr);
   // After Run: the transfer traced at the midpoint of vertices a and b (the sampled estimator's
   // cache), or null. Valid while this object lives.
   const float* MidpointSample(uint32_t a, uint32_t b) const;

@@ -64,6 +64,10 @@ class GgxTable {
   // Local coefficients, full (lmax+1)^2 vectors with zeros for m < 0, at `roughness` in [0, 1] and
   // cos(t) = `cos_view` (clamped to [0, 1]).
   void Lookup(float roughness, float cos_view, float* scale, float* bias) const;
+  // One of the table's cells, integrated: the local coefficients, full vectors as Lookup's, at
+  // `roughness` in [0, 1] and the view elevation t = (pi / 2) elevation / (kElevationSteps - 1), for
+  // 0 <= elevation < kElevationSteps.
+  static void Integrate(int lmax, float roughness, int elevation, float* scale, float* bias);
 
  private:
   int lmax_;
