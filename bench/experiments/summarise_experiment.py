@@ -47,14 +47,16 @@ share = [r["refine_s"] / r["total_s"] for r in rows if r["method"] != "uniform" 
 if share:
     lines += ["Refinement overhead (scoring + splitting + queue) as a share of bake time, over the adaptive runs: "
               "median %.1f%%, max %.1f%%." % (100 * sorted(share)[len(share) // 2], 100 * max(share)), ""]
-# The contacts section belongs to bench/experiments/contact_experiment.sh: keep it.
+# The contacts and glossy sections belong to bench/experiments/contact_experiment.sh and
+# glossy_refinement.sh: keep them.
 path = os.path.join(docs, "RESULTS.md")
 kept = ""
 if os.path.exists(path):
     old = open(path).read()
-    begin, end = "<!-- contact-experiment", "<!-- /contact-experiment -->"
-    if begin in old and end in old:
-        kept = "\n" + old[old.index(begin):old.index(end) + len(end)] + "\n"
+    for section in ("contact-experiment", "glossy-experiment"):
+        begin, end = "<!-- " + section, "<!-- /" + section + " -->"
+        if begin in old and end in old:
+            kept += "\n" + old[old.index(begin):old.index(end) + len(end)] + "\n"
 open(path, "w").write("\n".join(lines) + "\n" + kept)
 
 try:

@@ -3,14 +3,100 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "bench/prtbench/common.h"
 #include "pipeline/core/stopwatch.h"
 #include "pipeline/measure.h"
+#include "pipeline/transfer/matrix.h"
 #include "pipeline/transfer/transfer.h"
 
 namespace prt::bench {
 namespace {
+
+// The seconds to reach 2 % and 1 % on `curve` ((seconds, e) by rows of rising rays), interpolated on a
+// log-log scale between the rows that straddle each, into `j` and `table`.
+void TimesToTargets(const std::vector<std::pair<double, double>>& curve, ordered_json& j,
+                    std::string& table) {
+  for (const double target : {0.02, 0.01}) {
+    double at = NAN;
+    for (size_t i = 1; i < curve.size(); ++i)
+      if (curve[i - 1].second >= target && curve[i].second <= target) {
+        const double f =
+            std::log(curve[i - 1].second / target) / std::log(curve[i - 1].second / curve[i].second);
+        at = std::exp(std::log(curve[i - 1].first) + f * std::log(curve[i].first / curve[i - 1].first));
+        break;
+      }
+    j[target == 0.02 ? "seconds_to_2_percent" : "seconds_to_1_percent"] = at;
+    table += Format("  time to e = %.0f%%: %.3f s\n", 100 * target, at);
+  }
+}
+
+// The transfer matrices alone (matrix.h), at the input's vertices with no refinement: e = RMS over
+// vertices of |M_N - M_ref|_F / RMS over vertices of |M_ref|_F (the symmetric matrices in full), and
+// the seconds of ComputeMatrices on one thread.
+int MatrixConvergence(const std::string& input, int reference_rays, bool json) {
+  tbb::task_arena one(1);
+  one.execute([&] {
+    const Scene scene = LoadOrDie(input, false);
+    Result<std::unique_ptr<RayScene>> rays = RayScene::Build(scene.positions, scene.triangles);
+    if (!rays.ok()) {
+      std::fprintf(stderr, "prtbench: %s: %s\n", input.c_str(), rays.status().message().c_str());
+      std::exit(2);
+    }
+    const auto trace = [&](int count, std::vector<float>& out) {
+      TransferOptions t;
+      t.rays = count;
+      const TransferContext ctx = MakeTransferContext(t, scene, rays.value().get());
+      const Stopwatch clock;
+      ComputeMatrices(ctx, scene, 0, out);
+      return clock.Seconds();
+    };
+    std::fprintf(stderr, "convergence: the reference matrices at %d rays per vertex...\n", reference_rays);
+    std::vector<float> ref, m;
+    trace(reference_rays, ref);
+    const size_t n = scene.vertex_count(), packed = ref.size() / std::max<size_t>(n, 1);
+    const int lmax = TransferOptions{}.lmax;
+    const size_t k = size_t(ShCoeffCount(lmax));
+    // |A|_F^2 of a packed symmetric matrix: the off-diagonal entries count twice.
+    const auto frobenius2 = [&](const float* a, const float* b) {
+      double sum = 0;
+      for (size_t i = 0; i < k; ++i)
+        for (size_t c = i; c < k; ++c) {
+          const double d = double(a[PackedIndex(i, c, k)]) - (b ? b[PackedIndex(i, c, k)] : 0.0f);
+          sum += (c == i ? 1 : 2) * d * d;
+        }
+      return sum;
+    };
+    double scale = 0;
+    for (size_t v = 0; v < n; ++v) scale += frobenius2(&ref[v * packed], nullptr);
+    scale = std::sqrt(scale / double(n));
+    ordered_json j = {{"mesh", input},
+                      {"vertices", n},
+                      {"lmax", lmax},
+                      {"matrices", true},
+                      {"reference_rays", reference_rays},
+                      {"threads", 1},
+                      {"rows", ordered_json::array()}};
+    std::string table = Format(
+        "matrix convergence on %s (%zu vertices, lmax %d, shadowed, 1 thread; reference %d rays)\n"
+        "  %6s %9s %10s\n",
+        input.c_str(), n, lmax, reference_rays, "rays", "e", "matrix s");
+    std::vector<std::pair<double, double>> curve;
+    for (int count = 64; count <= 4096; count *= 2) {
+      const double seconds = trace(count, m);
+      double sum = 0;
+      for (size_t v = 0; v < n; ++v) sum += frobenius2(&m[v * packed], &ref[v * packed]);
+      const double e = std::sqrt(sum / double(n)) / scale;
+      curve.push_back({seconds, e});
+      j["rows"].push_back({{"rays", count}, {"e", e}, {"matrix_s", seconds}});
+      table += Format("  %6d %8.3f%% %10.3f\n", count, 100 * e, seconds);
+    }
+    TimesToTargets(curve, j, table);
+    Emit(json, j, table);
+  });
+  return 0;
+}
 
 // e = RMS over vertices of |t_N - t_ref|_2 (every coefficient and channel) / RMS over vertices of
 // |t_ref|'s constant terms; on one thread, the bake's transfer node timed apart from the fixed
@@ -78,19 +164,7 @@ int Convergence(const std::string& input, int reference_rays, bool json) {
       table += Format("  %6d %8.3f%% %10.3f %10.3f %10.3f %9.3f%%\n", rays, 100 * e, transfer_s,
                       total_s - transfer_s, total_s, 100 * predicted);
     }
-    // CPU time to reach an error: log-log interpolation between the measured rows.
-    for (const double target : {0.02, 0.01}) {
-      double at = NAN;
-      for (size_t i = 1; i < curve.size(); ++i)
-        if (curve[i - 1].second >= target && curve[i].second <= target) {
-          const double f =
-              std::log(curve[i - 1].second / target) / std::log(curve[i - 1].second / curve[i].second);
-          at = std::exp(std::log(curve[i - 1].first) + f * std::log(curve[i].first / curve[i - 1].first));
-          break;
-        }
-      j[target == 0.02 ? "seconds_to_2_percent" : "seconds_to_1_percent"] = at;
-      table += Format("  time to e = %.0f%%: %.3f s\n", 100 * target, at);
-    }
+    TimesToTargets(curve, j, table);
     Emit(json, j, table);
   });
   return 0;
@@ -102,7 +176,7 @@ Command AddConvergence(CLI::App& app, Shared&) {
   struct Args {
     std::string mesh = DefaultMesh();
     int reference_rays = 32768;
-    bool json = false;
+    bool json = false, matrices = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -112,7 +186,12 @@ Command AddConvergence(CLI::App& app, Shared&) {
       ->check(CLI::Range(4096, 1048576))
       ->capture_default_str();
   cmd->add_flag("--json", a->json, "print one JSON object");
-  return {cmd, [a] { return Convergence(a->mesh, a->reference_rays, a->json); }};
+  cmd->add_flag("--matrices", a->matrices,
+                "the glossy transfer matrices instead, at the input's vertices (no refinement), timed alone");
+  return {cmd, [a] {
+            return a->matrices ? MatrixConvergence(a->mesh, a->reference_rays, a->json)
+                               : Convergence(a->mesh, a->reference_rays, a->json);
+          }};
 }
 
 }  // namespace prt::bench
