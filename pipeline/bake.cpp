@@ -179,11 +179,12 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   // The matrices are traced last, but counted on top: they outlive everything else in the result.
   // Twice: their clustered PCA holds a candidate's weights and its refits' scratch beside them.
-  // Refining on the specular, the midpoint samples (about three per added vertex) hold one each too.
+  // Refining on the specular, the midpoint samples (about three per added vertex, and kept to the
+  // end) hold one each too, with their scratch: 255 MB on the bunny at 200,000 triangles.
   const double packed = double(PackedMatrixSize(options.transfer.lmax));
   const double matrices =
       options.glossy ? 8.0 * packed * (double(scene.vertex_count()) + added) +
-                           (refine && options.glossy->refine_on_specular ? 12.0 * packed * added : 0.0)
+                           (refine && options.glossy->refine_on_specular ? 20.0 * packed * added : 0.0)
                      : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
@@ -241,16 +242,12 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   const StageCall call{.distribution = options.distribution, .progress = progress};
   // Refining on the specular: refinement scores the matrices with the transfer and extends them.
   const bool refine_glossy = options.refine && options.glossy && options.glossy->refine_on_specular;
-  const StageCall matrix_call{
-      .distribution = options.distribution, .progress = progress, .label = "matrices"};
   const auto transfer = node("transfer", [&]() -> Status {
     result.context = MakeTransferContext(options.transfer, mesh, result.surface_rays.get(), options.bounces);
-    result.rays_cast = ComputeTransfer(result.context, mesh, 0, result.transfer, call);
-    if (refine_glossy) {
-      const Stopwatch clock;
-      result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
-      state.AddSeconds("matrices", clock.Seconds());
-    }
+    // Refining on the specular, the matrices share the transfer's rays.
+    result.rays_cast = refine_glossy ? ComputeTransferAndMatrices(result.context, mesh, 0, result.transfer,
+                                                                  result.matrices, call)
+                                     : ComputeTransfer(result.context, mesh, 0, result.transfer, call);
     return {};
   });
   // refine_on_total: the input mesh's own bounces, refinement's gather source (over a copy of the
@@ -293,7 +290,6 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
         refinement->Run(result.context, result.transfer, call,
                         options.refine_on_total ? &input_source : nullptr, glossy ? &*glossy : nullptr);
     result.rays_cast += result.refine.rays_cast;
-    result.matrix_rays += result.refine.matrix_rays;
     state.AddSeconds("scoring", result.refine.seconds_scoring);
     state.AddSeconds("splitting", result.refine.seconds_splitting);
     state.AddSeconds("queue", result.refine.seconds_queue);
@@ -380,6 +376,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     strip();
     if (!refine_glossy) {
       const Stopwatch clock;
+      const StageCall matrix_call{
+          .distribution = options.distribution, .progress = progress, .label = "matrices"};
       result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
       state.AddSeconds("matrices", clock.Seconds());
     }

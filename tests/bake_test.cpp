@@ -470,7 +470,14 @@ TEST(Bake, GlossyMatricesCoverTheFinalMeshAndDoNotDependOnThreads) {
   ASSERT_TRUE(all.ok()) << all.status().message();
   const size_t stride = MatrixStride(all->context);
   ASSERT_EQ(all->matrices.size(), all->scene.vertex_count() * stride);
-  EXPECT_GT(all->matrix_rays, 0u);
+  // Refined on the specular, every matrix came from its transfer's rays; refined on the diffuse
+  // transfer alone, the matrices are traced afterwards with rays of their own.
+  EXPECT_EQ(all->matrix_rays, 0u);
+  BakeOptions afterwards = o;
+  afterwards.glossy->refine_on_specular = false;
+  auto traced_after = BakeBox(afterwards);
+  ASSERT_TRUE(traced_after.ok()) << traced_after.status().message();
+  EXPECT_GT(traced_after->matrix_rays, 0u);
   Result<BakeResult> one = InvalidInput("not run");
   tbb::task_arena(1).execute([&] { one = BakeBox(o); });
   ASSERT_TRUE(one.ok());

@@ -674,5 +674,21 @@ TEST(Matrix, PacketsEqualOneRayAtATimeBitForBit) {
   EXPECT_EQ(single, matrices);
 }
 
+// One set of rays for both: the transfer's bits and the matrices' bits, and the rays of one of them.
+TEST(Matrix, TransferAndMatricesOnOneSetOfRaysAreEachAloneBitForBit) {
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 128);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  const Scene& mesh = traced.value()->scene;
+  const TransferContext& ctx = traced.value()->ctx;
+  Transfer transfer, both_transfer;
+  std::vector<float> matrices, both_matrices;
+  const size_t transfer_rays = ComputeTransfer(ctx, mesh, 0, transfer);
+  const size_t matrix_rays = ComputeMatrices(ctx, mesh, 0, matrices);
+  EXPECT_EQ(ComputeTransferAndMatrices(ctx, mesh, 0, both_transfer, both_matrices), transfer_rays);
+  EXPECT_EQ(transfer_rays, matrix_rays);
+  EXPECT_EQ(both_transfer.coeffs, transfer.coeffs);
+  EXPECT_EQ(both_matrices, matrices);
+}
+
 }  // namespace
 }  // namespace prt

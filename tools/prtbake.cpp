@@ -465,10 +465,11 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   }
   if (bake.glossy) {
     const prt::GlossyTable& t = bake.glossy->table;
+    const std::string rays =
+        bake.matrix_rays ? prt::Format("%zu rays", bake.matrix_rays) : std::string("on the transfer's rays");
     const std::string line = prt::Format(
-        "glossy: %zu transfer matrices (%zu rays) as %u CPCA clusters of %u basis matrices, %.3g%% of their "
-        "RMS",
-        bake.scene.vertex_count(), bake.matrix_rays, t.clusters, t.basis, 100 * bake.cpca_error);
+        "glossy: %zu transfer matrices (%s) as %u CPCA clusters of %u basis matrices, %.3g%% of their RMS",
+        bake.scene.vertex_count(), rays.c_str(), t.clusters, t.basis, 100 * bake.cpca_error);
     if (bake.cpca_error <= options.glossy->cpca_error)
       say(line);
     else if (!quiet)  // the largest candidate (256 clusters of 16) was not enough

@@ -81,7 +81,7 @@ class Refiner {
   // Reports progress when asked (the initial scoring, which traces as long as the initial transfer).
   void SampleMidpoints(const std::vector<uint32_t>& triangles, bool report = false, bool with_stuck = false);
   // How this process traces a batch of points, with progress when `report`: their transfer into
-  // `out` (returns its rays) and, in a glossy bake, their matrices into `matrices_out`.
+  // `out` and, in a glossy bake, their matrices into `matrices_out`. Returns the rays cast.
   size_t Trace(const PointSet& points, std::span<const float> albedo, float* out, float* matrices_out,
                std::string_view label, bool report);
   // The edge (a, b)'s error by the estimator, `mid` its midpoint sample's index (kSampled only).
@@ -228,7 +228,8 @@ size_t Refiner::Trace(const PointSet& points, std::span<const float> albedo, flo
                       std::string_view label, bool report) {
   StageCall call{.distribution = call_->distribution, .label = label};
   if (report) call.progress = call_->progress;
-  if (matrices_) stats_.matrix_rays += TraceMatrices(*ctx_, points, matrices_out, call);
+  // The matrices come from the transfer's own rays (a glossy bake has no gather source).
+  if (matrices_) return TraceTransferAndMatrices(*ctx_, points, albedo, out, matrices_out, call);
   return TracePoints(*ctx_, points, albedo, out, call, gather_);
 }
 

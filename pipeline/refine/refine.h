@@ -88,9 +88,8 @@ struct RefineStats {
   size_t refused_splits = 0;  // refused by the exact orientation predicates
   size_t rays_cast = 0;       // new vertices plus midpoint samples
   size_t midpoint_samples = 0;
-  size_t matrix_rays = 0;  // with GlossyRefinement: the matrices' rays, not in rays_cast
-  size_t overshoot = 0;    // triangles beyond the budget
-  double min_edge = 0;     // the one used (absolute)
+  size_t overshoot = 0;  // triangles beyond the budget
+  double min_edge = 0;   // the one used (absolute)
   RefineStop stop = RefineStop::kNothingLeft;
   // With RefineOptions::target_rms: the RMS over the surface (occluders aside) of kScoreToRms times
   // each triangle's sampled score, at the end. A triangle that is not split again keeps the score
@@ -101,7 +100,8 @@ struct RefineStats {
 
 // A glossy bake's refinement scores each edge by the exit radiance of transfer and matrix together
 // (scoring.h's GlossyEdgeError, with the edge's specular) and extends the matrices to the new
-// vertices as it extends the transfer: each new vertex's matrix is traced, never interpolated.
+// vertices as it extends the transfer: each new vertex's matrix is traced, never interpolated, on
+// the rays of its transfer (matrix.h's TraceTransferAndMatrices), so it costs no rays of its own.
 struct GlossyRefinement {
   BrdfModel model = BrdfModel::kGgx;  // Phong or GGX
   // The specular of every vertex when the scene has none of its own (Scene::specular, which

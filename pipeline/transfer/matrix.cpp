@@ -1,8 +1,12 @@
 #include "pipeline/transfer/matrix.h"
 
+#include <Eigen/Core>
+#include <algorithm>
 #include <charconv>
 #include <string>
 #include <vector>
+
+#include "pipeline/transfer/transfer.h"
 
 namespace prt {
 namespace {
@@ -10,32 +14,33 @@ namespace {
 // Per direction of the set, at one point: below its horizon, above and open, or above and blocked.
 enum DirectionState : uint8_t { kBelow = 0, kOpen = 1, kBlocked = 2 };
 
-// out = c I + (1 - c) w A - c w B, packed, accumulated in double: A and B the sums of Y Y^T over the
-// open and the blocked directions above the horizon, w the solid angle per direction, c the open
-// share of them (matrix.h derives it).
+// out = c I + (1 - c) w A - c w B, packed: A and B the sums of Y Y^T over the open and the blocked
+// directions above the horizon, w the solid angle per direction, c the open share of them (matrix.h
+// derives it). The sum is one product, (signed weights x Y)^T Y over the directions above the
+// horizon, in float: a point's few hundred terms keep it within 1e-6 of a double sum, at four lanes
+// a step.
 void Project(const TransferContext& ctx, const uint8_t* state, float* out) {
   const DirectionSet& d = ctx.directions;
-  const size_t k = size_t(d.coeff_count()), packed = PackedMatrixSize(ctx.options.lmax);
+  const size_t k = size_t(d.coeff_count());
   size_t open = 0, blocked = 0;
   for (size_t j = 0; j < d.size(); ++j) open += state[j] == kOpen, blocked += state[j] == kBlocked;
   const double c = open + blocked ? double(open) / double(open + blocked) : 1.0;
-  const double weight[3] = {0, (1 - c) * d.weight, -c * d.weight};
-  std::vector<double> sum(packed, 0.0);
+  const float weight[3] = {0, float((1 - c) * d.weight), float(-c * d.weight)};
+  using Rows = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  thread_local Rows y, weighted;
+  y.resize(Eigen::Index(open + blocked), Eigen::Index(k));
+  weighted.resize(y.rows(), y.cols());
+  Eigen::Index row = 0;
   for (size_t j = 0; j < d.size(); ++j) {
-    const double w = weight[state[j]];
-    if (w == 0) continue;
-    const float* y = &d.sh[j * k];
-    size_t at = 0;
-    for (size_t a = 0; a < k; ++a) {
-      const double wa = w * y[a];
-      for (size_t b = a; b < k; ++b) sum[at++] += wa * y[b];
-    }
+    if (state[j] == kBelow) continue;
+    const Eigen::Map<const Eigen::RowVectorXf> sh(&d.sh[j * k], Eigen::Index(k));
+    y.row(row) = sh;
+    weighted.row(row++) = weight[state[j]] * sh;
   }
+  const Eigen::MatrixXf sum = weighted.transpose() * y;
   for (size_t a = 0; a < k; ++a)
-    for (size_t b = a; b < k; ++b) {
-      const size_t at = PackedIndex(a, b, k);
-      out[at] = float((a == b ? c : 0.0) + sum[at]);
-    }
+    for (size_t b = a; b < k; ++b)
+      out[PackedIndex(a, b, k)] = float((a == b ? c : 0.0) + double(sum(Eigen::Index(a), Eigen::Index(b))));
 }
 
 // The matrices as a packet kernel: each lane's state per direction, then the projection.
@@ -66,6 +71,48 @@ class MatrixKernel {
 
  private:
   const TransferContext& ctx_;
+  float* out_;
+};
+
+// The transfer and the matrices on one set of rays: each point's item is its transfer (ctx.stride()
+// floats, TransferKernel's bits) and then its matrix (MatrixKernel's), from the same occlusion
+// queries.
+class TransferAndMatrixKernel {
+ public:
+  struct Scratch {
+    std::vector<float> weights;  // kLanes x directions, as TransferKernel's
+    std::vector<uint8_t> state;  // kLanes x directions, as MatrixKernel's
+  };
+  TransferAndMatrixKernel(const TransferContext& ctx, std::span<const float> albedo, float* out)
+      : ctx_(ctx), albedo_(albedo), out_(out) {}
+  Scratch MakeScratch() const {
+    const size_t size = PacketDirection::kLanes * ctx_.directions.size();
+    return {std::vector<float>(size), std::vector<uint8_t>(size)};
+  }
+  bool CastsRays() const { return ctx_.options.mode == TransferMode::kShadowed; }
+  void Begin(Scratch&, std::span<const uint32_t>) const {}
+  void Direction(Scratch& s, PacketDirection& p) const {
+    const size_t n = ctx_.directions.size();
+    for (size_t i = 0; i < PacketDirection::kLanes; ++i) {
+      s.weights[i * n + p.j] = p.cosine[i] > 0 ? p.cosine[i] : 0.0f;
+      s.state[i * n + p.j] = p.cosine[i] > 0 ? kOpen : kBelow;
+    }
+    if (!p.any) return;
+    bool occluded[PacketDirection::kLanes];
+    p.Occluded(*ctx_.rays, occluded);
+    for (size_t i = 0; i < PacketDirection::kLanes; ++i)
+      if (p.active[i] && occluded[i]) s.weights[i * n + p.j] = 0, s.state[i * n + p.j] = kBlocked;
+  }
+  void Finish(Scratch& s, size_t lane, uint32_t point) const {
+    const size_t n = ctx_.directions.size();
+    float* out = out_ + size_t(point) * (ctx_.stride() + MatrixStride(ctx_));
+    ProjectTransfer(ctx_, &s.weights[lane * n], &albedo_[3 * size_t(point)], out);
+    Project(ctx_, &s.state[lane * n], out + ctx_.stride());
+  }
+
+ private:
+  const TransferContext& ctx_;
+  std::span<const float> albedo_;
   float* out_;
 };
 
@@ -115,6 +162,21 @@ size_t TraceMatrices(const TransferContext& ctx, const PointSet& points, float* 
   return ForEachPacket(ctx, points, call, MatrixKernel(ctx, out), out, MatrixStride(ctx) * sizeof(float));
 }
 
+size_t TraceTransferAndMatrices(const TransferContext& ctx, const PointSet& points,
+                                std::span<const float> albedo, float* transfer_out, float* matrices_out,
+                                const StageCall& call) {
+  const size_t stride = ctx.stride(), packed = MatrixStride(ctx);
+  std::vector<float> items(points.size() * (stride + packed));
+  const size_t rays = ForEachPacket(ctx, points, call, TransferAndMatrixKernel(ctx, albedo, items.data()),
+                                    items.data(), (stride + packed) * sizeof(float));
+  for (size_t i = 0; i < points.size(); ++i) {
+    const float* item = &items[i * (stride + packed)];
+    std::copy_n(item, stride, transfer_out + i * stride);
+    std::copy_n(item + stride, packed, matrices_out + i * packed);
+  }
+  return rays;
+}
+
 size_t ComputeMatrices(const TransferContext& ctx, const Scene& scene, size_t first,
                        std::vector<float>& matrices, const StageCall& call) {
   const size_t count = scene.vertex_count(), stride = MatrixStride(ctx);
@@ -124,6 +186,21 @@ size_t ComputeMatrices(const TransferContext& ctx, const Scene& scene, size_t fi
   const PointSectors sectors = VertexSectors(scene, first, ctx.ray_offset);
   return TraceMatrices(ctx, {tail(scene.positions), tail(scene.normals), &sectors}, &matrices[first * stride],
                        call);
+}
+
+size_t ComputeTransferAndMatrices(const TransferContext& ctx, const Scene& scene, size_t first,
+                                  Transfer& transfer, std::vector<float>& matrices, const StageCall& call) {
+  const size_t count = scene.vertex_count();
+  transfer.lmax = ctx.options.lmax;
+  transfer.channels = ctx.channels;
+  transfer.coeffs.resize(count * transfer.stride());
+  matrices.resize(count * MatrixStride(ctx));
+  if (first >= count) return 0;
+  const auto tail = [&](const std::vector<float>& a) { return std::span<const float>(a).subspan(3 * first); };
+  const PointSectors sectors = VertexSectors(scene, first, ctx.ray_offset);
+  return TraceTransferAndMatrices(ctx, {tail(scene.positions), tail(scene.normals), &sectors},
+                                  tail(scene.albedo), transfer.vertex(first),
+                                  &matrices[first * MatrixStride(ctx)], call);
 }
 
 }  // namespace prt

@@ -48,9 +48,21 @@ size_t PointMatrix(const TransferContext& ctx, const float position[3], const fl
 size_t TraceMatrices(const TransferContext& ctx, const PointSet& points, float* out,
                      const StageCall& call = {});
 
+// TracePoints (without a gather source) and TraceMatrices of `points` over one set of rays: the same
+// bits into transfer_out[ctx.stride() per point] and matrices_out[MatrixStride(ctx) per point], for
+// the rays of one of them. Returns the rays cast.
+size_t TraceTransferAndMatrices(const TransferContext& ctx, const PointSet& points,
+                                std::span<const float> albedo, float* transfer_out, float* matrices_out,
+                                const StageCall& call = {});
+
 // The matrices of vertices [first, scene.vertex_count()) into `matrices` (resized to fit), from
 // their contact-robust origins. Returns the rays cast.
 size_t ComputeMatrices(const TransferContext& ctx, const Scene& scene, size_t first,
                        std::vector<float>& matrices, const StageCall& call = {});
+
+// ComputeTransfer (transfer.h) and ComputeMatrices over one set of rays: the same bits of both.
+size_t ComputeTransferAndMatrices(const TransferContext& ctx, const Scene& scene, size_t first,
+                                  Transfer& transfer, std::vector<float>& matrices,
+                                  const StageCall& call = {});
 
 }  // namespace prt

@@ -10,15 +10,12 @@ namespace prt {
 
 // Monte Carlo over the shared set: T_k ~= (4 pi / N) sum_j V_j max(0, n.w_j) Y_k(w_j).
 // First the per-direction weight V_j max(0, n.w_j) (casting rays only above the horizon), then a
-// dense matrix-vector product with the precomputed SH table, whose inner loop over k vectorises.
-namespace {
-
-// out = (albedo / pi) * sum_j weights[j] Y(w_j) * (4 pi / N), in double per coefficient (albedo 1
-// where the context leaves the receiver's out). With `halves`, also halves = A - B, where A and B
-// are the same estimate from the even- and the odd-numbered directions alone (each of weight
-// 2 * 4 pi / N, so each is an estimate on its own).
-void Project(const TransferContext& ctx, const float* weights, const float given_albedo[3], float* out,
-             float* halves = nullptr) {
+// dense matrix-vector product with the precomputed SH table, whose inner loop over k vectorises:
+// out = (albedo / pi) * sum_j weights[j] Y(w_j) * (4 pi / N), in double per coefficient (albedo 1 where
+// the context leaves the receiver's out). Each half of the set weighs 2 * 4 pi / N, so that each is an
+// estimate on its own.
+void ProjectTransfer(const TransferContext& ctx, const float* weights, const float given_albedo[3],
+                     float* out, float* halves) {
   const float* albedo = ctx.receiver_albedo ? given_albedo : kWhite;
   const DirectionSet& d = ctx.directions;
   const size_t n = d.size();
@@ -40,6 +37,8 @@ void Project(const TransferContext& ctx, const float* weights, const float given
       for (int q = 0; q < k; ++q) halves[c * k + q] = float(2 * scale * difference[q]);
   }
 }
+
+namespace {
 
 // The weight of direction j at a point whose normal makes `cosine` with it, before visibility.
 inline float Horizon(float cosine) { return cosine > 0 ? cosine : 0.0f; }
@@ -96,7 +95,8 @@ class TransferKernel {
   void Finish(Scratch& s, size_t lane, uint32_t point) const {
     float* out = out_ + size_t(point) * item_;
     const float* albedo = &albedo_[3 * size_t(point)];
-    Project(ctx_, &s.weights[lane * ctx_.directions.size()], albedo, out, halves_ ? out + stride_ : nullptr);
+    ProjectTransfer(ctx_, &s.weights[lane * ctx_.directions.size()], albedo, out,
+                    halves_ ? out + stride_ : nullptr);
     if (!gather_) return;
     ScaleGathered(ctx_, albedo, &s.sum[lane * stride_], s.gathered.data());
     for (size_t r = 0; r < stride_; ++r) out[r] += s.gathered[r];
@@ -133,7 +133,7 @@ size_t PointTransfer(const TransferContext& ctx, const float position[3], const 
     }
     weights[j] = w;
   }
-  Project(ctx, weights.data(), albedo, out);
+  ProjectTransfer(ctx, weights.data(), albedo, out);
   if (!gather) return cast;
   // Per-thread scratch for the gathered light.
   thread_local std::vector<float> gathered;
@@ -151,8 +151,9 @@ size_t TracePoints(const TransferContext& ctx, const PointSet& points, std::span
                        ctx.stride() * sizeof(float));
 }
 
-size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points, std::span<const float> albedo,
-                             float* out, const StageCall& call, const GatherSource* gather) {
+size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points,
+                             std::span<const float> albedo, float* out, const StageCall& call,
+                             const GatherSource* gather) {
   const TransferKernel kernel(ctx, albedo, out, gather, true);
   return ForEachPacket(ctx, points, call, kernel, out, kernel.item_floats() * sizeof(float));
 }

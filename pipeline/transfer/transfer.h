@@ -15,6 +15,13 @@
 
 namespace prt {
 
+// The exit transfer from each direction's weight V_j max(0, n.w_j) (weights[ctx.directions.size()])
+// and the albedo into out[ctx.stride()]; with `halves`, also halves[ctx.stride()] = A - B, A and B
+// the same estimate from the even- and the odd-numbered directions alone. The projection every
+// transfer kernel ends with.
+void ProjectTransfer(const TransferContext& ctx, const float* weights, const float albedo[3], float* out,
+                     float* halves = nullptr);
+
 // Exit transfer at one surface point into out[ctx.stride()], with single rays; with `gather`, the
 // total (one more reflection gathered from it, bounce.h). Returns the rays cast. `weights` is
 // caller-owned scratch of directions.size() floats; `sectors` as for RayOrigin.
@@ -33,8 +40,9 @@ size_t TracePoints(const TransferContext& ctx, const PointSet& points, std::span
 // then A - B, where A and B are the direct transfer estimated from the set's even- and odd-numbered
 // directions alone. A - B is how far two independent half-size estimates disagree, which says how
 // noisy the full estimate is (measure.h's ray noise); a gathered reflection is not in it.
-size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points, std::span<const float> albedo,
-                             float* out, const StageCall& call = {}, const GatherSource* gather = nullptr);
+size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points,
+                             std::span<const float> albedo, float* out, const StageCall& call = {},
+                             const GatherSource* gather = nullptr);
 
 // Computes the transfer of vertices [first, scene.vertex_count()) into transfer.coeffs (resized to
 // fit), from their contact-robust origins; the result is the same for any thread count. Returns
