@@ -109,17 +109,25 @@ Mat4 Multiply(const Mat4& a, const Mat4& b) {
 
 constexpr Mat4 kIdentity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 
+// One texture of a material as the document names it: which, through which coordinates.
+struct TextureUse {
+  int32_t texture = -1;  // into the reader's textures
+  uint64_t tex_coord = 0;
+  // KHR_texture_transform as a 2x3 matrix on (u, v, 1); the identity without one.
+  std::array<double, 6> transform = {1, 0, 0, 0, 1, 0};
+};
+
 // What a material's base colour is, resolved from the document.
 struct BaseColour {
   std::string name;
   std::array<float, 3> factor = {1, 1, 1};
   int32_t texture = -1;  // into the reader's textures
   uint64_t tex_coord = 0;
-  // KHR_texture_transform as a 2x3 matrix on (u, v, 1); the identity without one.
-  std::array<double, 6> transform = {1, 0, 0, 0, 1, 0};
+  std::array<double, 6> transform = {1, 0, 0, 0, 1, 0};  // TextureUse's
   // pbrMetallicRoughness's factors (glTF's defaults); a primitive without a material is a dielectric.
   float metallic = 1, roughness = 1;
   bool states_metallic = false;  // metallicFactor given (and above 0), not glTF's default
+  TextureUse metal_rough;        // with LoadOptions::material_specular: its metallicRoughnessTexture
 };
 
 class GltfReader {
@@ -183,8 +191,21 @@ class GltfReader {
                                " faces of materials with a metallicFactor above 0 bake as matte base colour; "
                                "--brdf material bakes them as authored");
     mesh_.object_names = {"gltf"};
-    if (std::any_of(face_texture_.begin(), face_texture_.end(), [](int32_t t) { return t >= 0; }))
+    const auto any = [](const std::vector<int32_t>& textures) {
+      return std::any_of(textures.begin(), textures.end(), [](int32_t t) { return t >= 0; });
+    };
+    if (material_specular_ && (any(face_texture_) || any(face_mr_texture_))) {
+      // The metallic-roughness split texel by texel: a textured base colour or metalness moves both
+      // the albedo and F0.
+      std::vector<MetalRoughness> materials;
+      for (const BaseColour& c : base_colour_) materials.push_back({c.factor, c.metallic, c.roughness});
+      std::vector<uint32_t> material(face_material_.size());
+      for (size_t f = 0; f < material.size(); ++f) material[f] = face_material_[f] / 2;
+      BakeTextureSpecular(
+          mesh_, {materials, material, face_texture_, face_mr_texture_, face_uv_, face_mr_uv_}, textures_);
+    } else if (any(face_texture_)) {
       BakeTextureAlbedo(mesh_, face_uv_, face_texture_, textures_);
+    }
     if (keep_textures_) KeepTextures();
     return std::move(mesh_);
   }
@@ -766,6 +787,7 @@ class GltfReader {
       }
     }
     const bool textured = colour.texture >= 0 && !p.uv.empty();
+    const bool mr_textured = material_specular_ && colour.metal_rough.texture >= 0 && !p.uv.empty();
     untextured_ += colour.texture >= 0 && p.uv.empty() ? p.corners.size() / 3 : 0;
     metallic_faces_ += !material_specular_ && colour.states_metallic ? p.corners.size() / 3 : 0;
     for (size_t f = 0; f + 2 < p.corners.size(); f += 3) {
@@ -791,18 +813,29 @@ class GltfReader {
       face_texture_.push_back(textured ? colour.texture : -1);
       // A face of a textured material without coordinates keeps the material's colour alone.
       face_material_.push_back(uint32_t(2 * material + (colour.texture >= 0 && !textured)));
+      if (material_specular_) face_mr_texture_.push_back(mr_textured ? colour.metal_rough.texture : -1);
       for (uint32_t corner : k) {
-        double u = 0, v = 0;
-        if (textured) {
-          const double s = p.uv[2 * corner], t = p.uv[2 * corner + 1];
-          const std::array<double, 6>& x = colour.transform;
-          u = x[0] * s + x[1] * t + x[2], v = x[3] * s + x[4] * t + x[5];
-          if (!std::isfinite(u) || !std::isfinite(v))
-            return Bad(where + ": a texture coordinate is NaN or infinite");
-        }
-        face_uv_.push_back(float(u)), face_uv_.push_back(float(v));
+        PRT_RETURN_IF_ERROR(AddImageCoordinates(p, corner, textured, colour.transform, face_uv_, where));
+        if (material_specular_)
+          PRT_RETURN_IF_ERROR(
+              AddImageCoordinates(p, corner, mr_textured, colour.metal_rough.transform, face_mr_uv_, where));
       }
     }
+    return Status::Ok();
+  }
+
+  // Corner `corner`'s image coordinates through `transform` onto `out` (0, 0 when not `textured`).
+  Status AddImageCoordinates(const Primitive& p, uint32_t corner, bool textured,
+                             const std::array<double, 6>& x, std::vector<float>& out,
+                             const std::string& where) const {
+    double u = 0, v = 0;
+    if (textured) {
+      const double s = p.uv[2 * corner], t = p.uv[2 * corner + 1];
+      u = x[0] * s + x[1] * t + x[2], v = x[3] * s + x[4] * t + x[5];
+      if (!std::isfinite(u) || !std::isfinite(v))
+        return Bad(where + ": a texture coordinate is NaN or infinite");
+    }
+    out.push_back(float(u)), out.push_back(float(v));
     return Status::Ok();
   }
 
@@ -840,7 +873,7 @@ class GltfReader {
     PRT_ASSIGN_OR_RETURN(const json* textures, Array("textures"));
     PRT_ASSIGN_OR_RETURN(const json* images, Array("images"));
     PRT_ASSIGN_OR_RETURN(const json* samplers, Array("samplers"));
-    std::map<std::tuple<uint64_t, Wrap, Wrap>, int32_t> decoded;  // (image, wraps) -> texture
+    DecodedTextures decoded;
     for (size_t i = 0; i < materials->size(); ++i) {
       const json& mat = (*materials)[i];
       const std::string where = "materials[" + std::to_string(i) + "]";
@@ -865,64 +898,31 @@ class GltfReader {
         colour.metallic = float(metallic);
         colour.roughness = float(roughness);
         colour.states_metallic = pbr->contains("metallicFactor") && metallic > 0;
-        if (material_specular_ && pbr->contains("metallicRoughnessTexture"))
-          mesh_.warnings.push_back(path_ + ": " + where +
-                                   "'s metallicRoughnessTexture is not sampled; its metallicFactor and "
-                                   "roughnessFactor are the specular");
       }
       if (pbr && pbr->contains("baseColorTexture") && (*pbr)["baseColorTexture"].is_object()) {
-        const json& info = (*pbr)["baseColorTexture"];
-        PRT_ASSIGN_OR_RETURN(const uint64_t t,
-                             Index(info, "index", textures->size(), where + ".baseColorTexture"));
-        PRT_ASSIGN_OR_RETURN(colour.tex_coord, Uint(info, "texCoord", 0, where));
-        if (info.contains("extensions") && info["extensions"].is_object() &&
-            info["extensions"].contains("KHR_texture_transform")) {
-          const json& x = info["extensions"]["KHR_texture_transform"];
-          if (!x.is_object()) return Bad(where + ": a malformed KHR_texture_transform");
-          PRT_ASSIGN_OR_RETURN(const auto offset, (Numbers<2>(x, "offset", {0, 0}, where)));
-          PRT_ASSIGN_OR_RETURN(const auto scale, (Numbers<2>(x, "scale", {1, 1}, where)));
-          const double rotation =
-              x.contains("rotation") && x["rotation"].is_number() ? x["rotation"].get<double>() : 0.0;
-          if (!std::isfinite(rotation))
-            return Bad(where + ": KHR_texture_transform's rotation is not finite");
-          PRT_ASSIGN_OR_RETURN(colour.tex_coord, Uint(x, "texCoord", int64_t(colour.tex_coord), where));
-          // uv' = T R S uv with R = [cos sin; -sin cos] (the extension's definition).
-          const double cr = std::cos(rotation), sr = std::sin(rotation);
-          colour.transform = {cr * scale[0],  sr * scale[1], offset[0],
-                              -sr * scale[0], cr * scale[1], offset[1]};
+        PRT_ASSIGN_OR_RETURN(
+            const TextureUse use,
+            ReadTextureUse((*pbr)["baseColorTexture"], where, "baseColorTexture", *textures, *images,
+                           *samplers, decoded, "its baseColorFactor is the albedo"));
+        colour.texture = use.texture, colour.tex_coord = use.tex_coord, colour.transform = use.transform;
+      }
+      if (material_specular_ && pbr && pbr->contains("metallicRoughnessTexture") &&
+          (*pbr)["metallicRoughnessTexture"].is_object()) {
+        PRT_ASSIGN_OR_RETURN(
+            colour.metal_rough,
+            ReadTextureUse((*pbr)["metallicRoughnessTexture"], where, "metallicRoughnessTexture", *textures,
+                           *images, *samplers, decoded,
+                           "its metallicFactor and roughnessFactor are the specular"));
+        // One set of coordinates per primitive is read: the base colour's, when both are textured.
+        if (colour.metal_rough.texture >= 0 && colour.texture >= 0 &&
+            colour.metal_rough.tex_coord != colour.tex_coord) {
+          mesh_.warnings.push_back(path_ + ": " + where +
+                                   "'s metallicRoughnessTexture uses other texture coordinates than its "
+                                   "baseColorTexture and is not sampled; its factors are the specular");
+          colour.metal_rough.texture = -1;
         }
-        const json& texture = (*textures)[t];
-        const std::string tex_where = "textures[" + std::to_string(t) + "]";
-        if (texture.contains("source")) {
-          PRT_ASSIGN_OR_RETURN(const uint64_t image, Index(texture, "source", images->size(), tex_where));
-          Wrap wrap_s = Wrap::kRepeat, wrap_t = Wrap::kRepeat;
-          if (texture.contains("sampler")) {
-            PRT_ASSIGN_OR_RETURN(const uint64_t s, Index(texture, "sampler", samplers->size(), tex_where));
-            const auto wrap = [&](const char* key) -> Result<Wrap> {
-              PRT_ASSIGN_OR_RETURN(const uint64_t mode,
-                                   Uint((*samplers)[s], key, 10497, "samplers[" + std::to_string(s) + "]"));
-              return mode == 33071 ? Wrap::kClamp : mode == 33648 ? Wrap::kMirror : Wrap::kRepeat;
-            };
-            PRT_ASSIGN_OR_RETURN(wrap_s, wrap("wrapS"));
-            PRT_ASSIGN_OR_RETURN(wrap_t, wrap("wrapT"));
-          }
-          const auto key = std::tuple{image, wrap_s, wrap_t};
-          if (const auto it = decoded.find(key); it != decoded.end()) {
-            colour.texture = it->second;
-          } else {
-            const std::string name = path_ + ": " + where + "'s baseColorTexture";
-            Result<Texture> read = Image((*images)[image], "images[" + std::to_string(image) + "]", name);
-            if (read.ok()) {
-              read->wrap_s = wrap_s, read->wrap_t = wrap_t;
-              colour.texture = decoded[key] = int32_t(textures_.size());
-              textures_.push_back(std::move(read).value());
-            } else if (read.status().code() == StatusCode::kIoError) {
-              mesh_.warnings.push_back(read.status().message() + "; its baseColorFactor is the albedo");
-            } else {
-              return read.status();
-            }
-          }
-        }
+        if (colour.texture < 0 && colour.metal_rough.texture >= 0)
+          colour.tex_coord = colour.metal_rough.tex_coord;
       }
       base_colour_.push_back(colour);
     }
@@ -935,6 +935,64 @@ class GltfReader {
 
   // An image's texture, from its bufferView, data uri or file (IoError when the file cannot be
   // read: the caller warns).
+  // A material's texture `info` (its `key`, in `where`): the texture, decoded once per image and wrap
+  // modes into `decoded`, its coordinates and KHR_texture_transform. An image that cannot be read is
+  // warned about with `fallback` (the texture is then -1); a malformed one fails.
+  using DecodedTextures = std::map<std::tuple<uint64_t, Wrap, Wrap>, int32_t>;  // (image, wraps) -> texture
+  Result<TextureUse> ReadTextureUse(const json& info, const std::string& where, const char* key,
+                                    const json& textures, const json& images, const json& samplers,
+                                    DecodedTextures& decoded, const char* fallback) {
+    TextureUse use;
+    PRT_ASSIGN_OR_RETURN(const uint64_t t, Index(info, "index", textures.size(), where + "." + key));
+    PRT_ASSIGN_OR_RETURN(use.tex_coord, Uint(info, "texCoord", 0, where));
+    if (info.contains("extensions") && info["extensions"].is_object() &&
+        info["extensions"].contains("KHR_texture_transform")) {
+      const json& x = info["extensions"]["KHR_texture_transform"];
+      if (!x.is_object()) return Bad(where + ": a malformed KHR_texture_transform");
+      PRT_ASSIGN_OR_RETURN(const auto offset, (Numbers<2>(x, "offset", {0, 0}, where)));
+      PRT_ASSIGN_OR_RETURN(const auto scale, (Numbers<2>(x, "scale", {1, 1}, where)));
+      const double rotation =
+          x.contains("rotation") && x["rotation"].is_number() ? x["rotation"].get<double>() : 0.0;
+      if (!std::isfinite(rotation)) return Bad(where + ": KHR_texture_transform's rotation is not finite");
+      PRT_ASSIGN_OR_RETURN(use.tex_coord, Uint(x, "texCoord", int64_t(use.tex_coord), where));
+      // uv' = T R S uv with R = [cos sin; -sin cos] (the extension's definition).
+      const double cr = std::cos(rotation), sr = std::sin(rotation);
+      use.transform = {cr * scale[0], sr * scale[1], offset[0], -sr * scale[0], cr * scale[1], offset[1]};
+    }
+    const json& texture = textures[t];
+    const std::string tex_where = "textures[" + std::to_string(t) + "]";
+    if (!texture.contains("source")) return use;
+    PRT_ASSIGN_OR_RETURN(const uint64_t image, Index(texture, "source", images.size(), tex_where));
+    Wrap wrap_s = Wrap::kRepeat, wrap_t = Wrap::kRepeat;
+    if (texture.contains("sampler")) {
+      PRT_ASSIGN_OR_RETURN(const uint64_t sampler, Index(texture, "sampler", samplers.size(), tex_where));
+      const auto wrap = [&](const char* mode_key) -> Result<Wrap> {
+        PRT_ASSIGN_OR_RETURN(const uint64_t mode, Uint(samplers[sampler], mode_key, 10497,
+                                                       "samplers[" + std::to_string(sampler) + "]"));
+        return mode == 33071 ? Wrap::kClamp : mode == 33648 ? Wrap::kMirror : Wrap::kRepeat;
+      };
+      PRT_ASSIGN_OR_RETURN(wrap_s, wrap("wrapS"));
+      PRT_ASSIGN_OR_RETURN(wrap_t, wrap("wrapT"));
+    }
+    const auto found = std::tuple{image, wrap_s, wrap_t};
+    if (const auto it = decoded.find(found); it != decoded.end()) {
+      use.texture = it->second;
+      return use;
+    }
+    const std::string name = path_ + ": " + where + "'s " + key;
+    Result<Texture> read = Image(images[image], "images[" + std::to_string(image) + "]", name);
+    if (read.ok()) {
+      read->wrap_s = wrap_s, read->wrap_t = wrap_t;
+      use.texture = decoded[found] = int32_t(textures_.size());
+      textures_.push_back(std::move(read).value());
+    } else if (read.status().code() == StatusCode::kIoError) {
+      mesh_.warnings.push_back(read.status().message() + "; " + fallback);
+    } else {
+      return read.status();
+    }
+    return use;
+  }
+
   Result<Texture> Image(const json& image, const std::string& where, const std::string& name) {
     if (image.contains("bufferView")) {
       PRT_ASSIGN_OR_RETURN(const uint64_t view, Index(image, "bufferView", views_.size(), where));
@@ -983,6 +1041,9 @@ class GltfReader {
   RawMesh mesh_;
   std::vector<float> face_uv_;
   std::vector<int32_t> face_texture_;
+  // With material_specular_: the metallic-roughness texture per face (-1: none) and its coordinates.
+  std::vector<float> face_mr_uv_;
+  std::vector<int32_t> face_mr_texture_;
   std::vector<uint32_t> face_material_;  // 2 x the document's material (+1: without coordinates)
   bool any_normals_missing_ = false;
   size_t ignored_primitives_ = 0, untextured_ = 0;

@@ -51,6 +51,11 @@ Status CheckRawMesh(const RawMesh& mesh, const std::string& source) {
   if (!AllFinite(mesh.normals)) return InvalidInput(source + ": a normal is NaN or infinite");
   if (!AllFinite(mesh.position_albedo) || !AllFinite(mesh.face_albedo) || !AllFinite(mesh.corner_albedo))
     return InvalidInput(source + ": a colour is NaN or infinite");
+  if (!mesh.corner_specular.empty() && (mesh.corner_specular.size() != 4 * mesh.corner_position.size() ||
+                                        mesh.face_specular.size() != 4 * (mesh.corner_position.size() / 3)))
+    return Internal(source + ": the specular does not match the triangles");
+  if (!AllFinite(mesh.face_specular) || !AllFinite(mesh.corner_specular))
+    return InvalidInput(source + ": a specular value is NaN or infinite");
   if (!mesh.materials.empty()) {
     if (mesh.corner_uv.size() != 2 * mesh.corner_position.size() ||
         mesh.face_material.size() != mesh.corner_position.size() / 3)
@@ -274,7 +279,9 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
       welder.AddCorner(mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)],
                        object, textured ? &mesh.corner_uv[2 * (3 * size_t(f) + k)] : nullptr,
                        textured ? mesh.face_material[f] : 0,
-                       specular ? &mesh.face_specular[4 * size_t(f)] : nullptr);
+                       !mesh.corner_specular.empty() ? &mesh.corner_specular[4 * (3 * size_t(f) + k)]
+                       : specular                    ? &mesh.face_specular[4 * size_t(f)]
+                                                     : nullptr);
   }
   if (textured) DropUnusedMaterials(scene);
   return scene;

@@ -69,6 +69,7 @@ struct RawMesh {
   // With LoadOptions::material_specular: 4 per triangle (F0 RGB and the BRDF parameter) of the
   // format's model; empty otherwise.
   std::vector<float> face_specular;
+  std::vector<float> corner_specular;  // 4 per corner (textures); may be empty; wins
   std::optional<FileBrdf> specular_brdf;
   std::vector<SurfaceMaterial> materials;
   std::vector<SceneImage> images;

@@ -147,30 +147,39 @@ std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
   return out;
 }
 
-void BakeTextureAlbedo(RawMesh& mesh, std::span<const float> uv, std::span<const int32_t> face_texture,
-                       const std::vector<Texture>& textures) {
+namespace {
+
+// The texels a face covers in a texture of width x height by its image coordinates st[6].
+double CoveredTexels(const float* st, int width, int height) {
+  return 0.5 * std::abs((st[2] - st[0]) * (st[5] - st[1]) - (st[4] - st[0]) * (st[3] - st[1])) * width *
+         height;
+}
+
+// Per corner of each face f with group[f] >= 0, `width` floats: the average of what sample(f, w, out)
+// gives at barycentrics w over the part of each face around the corner's position nearer to it than
+// to the face's other corners, weighted by area, over the faces of the same group (the texels the
+// vertex stands for, not the one under it). texels(f) is how many texels face f covers, which sets its
+// samples. The corners of other faces are left 0.
+template <class Sample, class Texels>
+std::vector<float> AverageNearCorners(const RawMesh& mesh, std::span<const int32_t> group, size_t width,
+                                      const Sample& sample, const Texels& texels) {
+  constexpr size_t kMaxWidth = 8;
   const size_t faces = mesh.corner_position.size() / 3;
   struct Sum {
-    double rgb[3] = {0, 0, 0};
+    double value[kMaxWidth] = {};
     double weight = 0;
   };
-  std::unordered_map<uint64_t, Sum> sums;  // (position, texture)
-  const auto key = [](uint32_t position, int32_t texture) {
-    return uint64_t(position) << 20 | uint64_t(texture);
-  };
+  std::unordered_map<uint64_t, Sum> sums;  // (position, group)
+  const auto key = [](uint32_t position, int32_t g) { return uint64_t(position) << 20 | uint64_t(g); };
+  float at[kMaxWidth];
   for (size_t f = 0; f < faces; ++f) {
-    const int32_t tex = face_texture[f];
-    if (tex < 0) continue;
-    const Texture& texture = textures[size_t(tex)];
-    const float* st = &uv[6 * f];
+    if (group[f] < 0) continue;
     const uint32_t* corner = &mesh.corner_position[3 * f];
     const double area =
         Cross(&mesh.positions[3 * corner[0]], &mesh.positions[3 * corner[1]], &mesh.positions[3 * corner[2]]);
     // Enough samples to see every texel the face covers, at least two per corner.
-    const double texels = 0.5 *
-                          std::abs((st[2] - st[0]) * (st[5] - st[1]) - (st[4] - st[0]) * (st[3] - st[1])) *
-                          texture.width * texture.height;
-    const int n = int(std::clamp(std::isfinite(texels) ? 2 * texels : 6.0, 6.0, 256.0));
+    const double covered = texels(f);
+    const int n = int(std::clamp(std::isfinite(covered) ? 2 * covered : 6.0, 6.0, 256.0));
     Sum part[3];
     for (int i = 0; i < n; ++i) {
       // The R2 sequence folded into the triangle: evenly spread, the same every run.
@@ -179,34 +188,132 @@ void BakeTextureAlbedo(RawMesh& mesh, std::span<const float> uv, std::span<const
       if (a + b > 1) a = 1 - a, b = 1 - b;
       const double w[3] = {1 - a - b, a, b};
       const int nearest = int(std::max_element(w, w + 3) - w);
-      const std::array<float, 3> c = SampleTexture(texture, w[0] * st[0] + w[1] * st[2] + w[2] * st[4],
-                                                   w[0] * st[1] + w[1] * st[3] + w[2] * st[5]);
-      for (int k = 0; k < 3; ++k) part[nearest].rgb[k] += c[k];
+      sample(f, w, at);
+      for (size_t k = 0; k < width; ++k) part[nearest].value[k] += at[k];
       part[nearest].weight += 1;
     }
     for (int k = 0; k < 3; ++k) {
-      Sum& s = sums[key(corner[k], tex)];
+      Sum& s = sums[key(corner[k], group[f])];
       if (part[k].weight == 0) {  // a sliver: the texel under the corner
-        const std::array<float, 3> c = SampleTexture(texture, st[2 * k], st[2 * k + 1]);
-        for (int j = 0; j < 3; ++j) part[k].rgb[j] = c[j];
+        const double w[3] = {k == 0 ? 1.0 : 0.0, k == 1 ? 1.0 : 0.0, k == 2 ? 1.0 : 0.0};
+        sample(f, w, at);
+        for (size_t j = 0; j < width; ++j) part[k].value[j] = at[j];
         part[k].weight = 1;
       }
       const double scale = (area > 0 ? area : 1e-30) / part[k].weight;
-      for (int j = 0; j < 3; ++j) s.rgb[j] += part[k].rgb[j] * scale;
+      for (size_t j = 0; j < width; ++j) s.value[j] += part[k].value[j] * scale;
       s.weight += area > 0 ? area : 1e-30;
     }
   }
+  std::vector<float> out(mesh.corner_position.size() * width, 0.0f);
+  for (size_t f = 0; f < faces; ++f) {
+    if (group[f] < 0) continue;
+    for (size_t k = 0; k < 3; ++k) {
+      const Sum& s = sums[key(mesh.corner_position[3 * f + k], group[f])];
+      for (size_t j = 0; j < width; ++j) out[(3 * f + k) * width + j] = float(s.value[j] / s.weight);
+    }
+  }
+  return out;
+}
+
+// The image coordinates at barycentrics w of a face whose corners have st[6].
+std::array<double, 2> At(const float* st, const double w[3]) {
+  return {w[0] * st[0] + w[1] * st[2] + w[2] * st[4], w[0] * st[1] + w[1] * st[3] + w[2] * st[5]};
+}
+
+}  // namespace
+
+void BakeTextureAlbedo(RawMesh& mesh, std::span<const float> uv, std::span<const int32_t> face_texture,
+                       const std::vector<Texture>& textures) {
+  const std::vector<float> average = AverageNearCorners(
+      mesh, face_texture, 3,
+      [&](size_t f, const double w[3], float* out) {
+        const auto [s, t] = At(&uv[6 * f], w);
+        const std::array<float, 3> c = SampleTexture(textures[size_t(face_texture[f])], s, t);
+        std::copy(c.begin(), c.end(), out);
+      },
+      [&](size_t f) {
+        const Texture& texture = textures[size_t(face_texture[f])];
+        return CoveredTexels(&uv[6 * f], texture.width, texture.height);
+      });
+  const size_t faces = mesh.corner_position.size() / 3;
   mesh.corner_albedo.resize(mesh.corner_position.size() * 3);
   for (size_t f = 0; f < faces; ++f)
-    for (int k = 0; k < 3; ++k) {
-      float* out = &mesh.corner_albedo[3 * (3 * f + size_t(k))];
+    for (size_t k = 0; k < 3; ++k) {
+      float* out = &mesh.corner_albedo[3 * (3 * f + k)];
       const float* factor = &mesh.face_albedo[3 * f];
-      if (face_texture[f] < 0) {
-        std::copy_n(factor, 3, out);
-        continue;
-      }
-      const Sum& s = sums[key(mesh.corner_position[3 * f + size_t(k)], face_texture[f])];
-      for (int j = 0; j < 3; ++j) out[j] = float(s.rgb[j] / s.weight) * factor[j];
+      for (size_t j = 0; j < 3; ++j)
+        out[j] = face_texture[f] < 0 ? factor[j] : average[3 * (3 * f + k) + j] * factor[j];
+    }
+}
+
+std::array<float, 3> SampleTextureLinear(const Texture& texture, double s, double t) {
+  std::array<float, 3> srgb_weights{};
+  // The same bilinear footprint as SampleTexture, each byte taken as a linear value in [0, 1].
+  if (!std::isfinite(s) || !std::isfinite(t)) s = t = 0;
+  const double x = s * texture.width - 0.5, y = t * texture.height - 0.5;
+  const double fx = std::floor(x), fy = std::floor(y);
+  const float ax = float(x - fx), ay = float(y - fy);
+  const int64_t x0 = int64_t(std::clamp(fx, -1e15, 1e15)), y0 = int64_t(std::clamp(fy, -1e15, 1e15));
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dx = 0; dx < 2; ++dx) {
+      const int px = WrapIndex(x0 + dx, texture.width, texture.wrap_s);
+      const int py = WrapIndex(y0 + dy, texture.height, texture.wrap_t);
+      const float w = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
+      const uint8_t* p = &(*texture.srgb)[(size_t(py) * size_t(texture.width) + size_t(px)) * 3];
+      for (int c = 0; c < 3; ++c) srgb_weights[size_t(c)] += w * float(p[c]) / 255.0f;
+    }
+  return srgb_weights;
+}
+
+void BakeTextureSpecular(RawMesh& mesh, const MetalRoughnessFaces& faces,
+                         const std::vector<Texture>& textures) {
+  const size_t count = mesh.corner_position.size() / 3;
+  std::vector<int32_t> group(count);
+  for (size_t f = 0; f < count; ++f)
+    group[f] = faces.base_texture[f] >= 0 || faces.mr_texture[f] >= 0 ? int32_t(faces.material[f]) : -1;
+  const std::vector<float> average = AverageNearCorners(
+      mesh, group, 7,
+      [&](size_t f, const double w[3], float* out) {
+        const MetalRoughness& m = faces.materials[faces.material[f]];
+        std::array<float, 3> base = m.base;
+        if (const int32_t t = faces.base_texture[f]; t >= 0) {
+          const auto [s, v] = At(&faces.base_uv[6 * f], w);
+          const std::array<float, 3> c = SampleTexture(textures[size_t(t)], s, v);
+          for (size_t a = 0; a < 3; ++a) base[a] *= c[a];
+        }
+        float metallic = m.metallic, roughness = m.roughness;
+        if (const int32_t t = faces.mr_texture[f]; t >= 0) {
+          const auto [s, v] = At(&faces.mr_uv[6 * f], w);
+          const std::array<float, 3> c = SampleTextureLinear(textures[size_t(t)], s, v);
+          roughness *= c[1], metallic *= c[2];  // glTF: green is roughness, blue metalness
+        }
+        for (size_t a = 0; a < 3; ++a) {
+          out[a] = base[a] * (1 - metallic);
+          out[3 + a] = 0.04f * (1 - metallic) + base[a] * metallic;
+        }
+        out[6] = roughness;
+      },
+      [&](size_t f) {
+        double texels = 0;
+        if (const int32_t t = faces.base_texture[f]; t >= 0)
+          texels =
+              CoveredTexels(&faces.base_uv[6 * f], textures[size_t(t)].width, textures[size_t(t)].height);
+        if (const int32_t t = faces.mr_texture[f]; t >= 0)
+          texels = std::max(texels, CoveredTexels(&faces.mr_uv[6 * f], textures[size_t(t)].width,
+                                                  textures[size_t(t)].height));
+        return texels;
+      });
+  mesh.corner_albedo.resize(mesh.corner_position.size() * 3);
+  mesh.corner_specular.resize(mesh.corner_position.size() * 4);
+  for (size_t f = 0; f < count; ++f)
+    for (size_t k = 0; k < 3; ++k) {
+      const size_t c = 3 * f + k;
+      for (size_t j = 0; j < 3; ++j)
+        mesh.corner_albedo[3 * c + j] = group[f] < 0 ? mesh.face_albedo[3 * f + j] : average[7 * c + j];
+      for (size_t j = 0; j < 4; ++j)
+        mesh.corner_specular[4 * c + j] =
+            group[f] < 0 ? mesh.face_specular[4 * f + j] : average[7 * c + 3 + j];
     }
 }
 

@@ -69,6 +69,10 @@ class TextureCache {
 // across, t = 0 at the top, wrapped.
 std::array<float, 3> SampleTexture(const Texture& texture, double s, double t);
 
+// SampleTexture with each byte read as a linear value in [0, 1] (data textures: glTF's
+// metallic-roughness).
+std::array<float, 3> SampleTextureLinear(const Texture& texture, double s, double t);
+
 // Sets mesh.corner_albedo from `textures` for the faces that have one. Face f's corners have image
 // coordinates uv[6 f .. 6 f + 5] (s, t per corner, t = 0 at the top) and texture face_texture[f]
 // (-1: none; its corners take face_albedo[f]), whose colour is multiplied by face_albedo[f] (the
@@ -78,5 +82,29 @@ std::array<float, 3> SampleTexture(const Texture& texture, double s, double t);
 // texture apart. face_albedo must hold 3 per face.
 void BakeTextureAlbedo(RawMesh& mesh, std::span<const float> uv, std::span<const int32_t> face_texture,
                        const std::vector<Texture>& textures);
+
+// glTF's metallic-roughness material, its factors (baseColorFactor's RGB, metallicFactor,
+// roughnessFactor), as --brdf material bakes it.
+struct MetalRoughness {
+  std::array<float, 3> base = {1, 1, 1};
+  float metallic = 1, roughness = 1;
+};
+// Per face (f): its material, and for each of its two textures the texture (-1: none) and the image
+// coordinates of its corners at [6 f, 6 f + 6).
+struct MetalRoughnessFaces {
+  std::span<const MetalRoughness> materials;
+  std::span<const uint32_t> material;
+  std::span<const int32_t> base_texture, mr_texture;
+  std::span<const float> base_uv, mr_uv;
+};
+
+// Sets mesh.corner_albedo and mesh.corner_specular (F0 RGB and GGX's roughness) for --brdf material:
+// texel by texel, the base colour (its texture, sRGB-decoded, times its factor) and the
+// metallic-roughness texture (linear: green the roughness, blue the metalness, times their factors)
+// give albedo = base (1 - metallic), F0 = mix(0.04, base, metallic) and the roughness, averaged per
+// position as BakeTextureAlbedo averages, apart for each material. Faces with neither texture keep
+// mesh.face_albedo and mesh.face_specular (3 and 4 per face, which must be set).
+void BakeTextureSpecular(RawMesh& mesh, const MetalRoughnessFaces& faces,
+                         const std::vector<Texture>& textures);
 
 }  // namespace prt

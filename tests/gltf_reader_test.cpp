@@ -301,5 +301,72 @@ TEST(GltfReader, Gltf1IsNamedAsSuch) {
       << s.status().message();
 }
 
+// A PNG of width x 1 texels from `rgb` (3 bytes each), as bytes.
+std::string RowPng(const std::vector<uint8_t>& rgb, const std::string& name) {
+  const std::string path = Dir() + "/" + name;
+  EXPECT_TRUE(WritePng(path, int(rgb.size() / 3), 1, rgb).ok());
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The specular (F0 RGB, roughness) of the vertex at (x, 0, z).
+std::array<float, 4> SpecularAt(const Scene& s, float x, float z) {
+  for (size_t v = 0; v < s.vertex_count(); ++v)
+    if (std::abs(s.positions[3 * v] - x) < 1e-6f && std::abs(s.positions[3 * v + 2] - z) < 1e-6f)
+      return {s.specular[4 * v], s.specular[4 * v + 1], s.specular[4 * v + 2], s.specular[4 * v + 3]};
+  ADD_FAILURE() << "no vertex at " << x << ", " << z;
+  return {};
+}
+
+TEST(GltfReader, TheMetallicRoughnessTextureIsSampledTexelByTexel) {
+  // A base colour texture of one colour and a metallic-roughness texture (linear: green roughness, blue
+  // metalness) of one value, under factors: albedo = base (1 - m), F0 = mix(0.04, base, m).
+  Doc d;
+  const std::string base = SolidPng(200, 100, 50, "mr_base.png");
+  const std::string mr = RowPng({0, 128, 255, 0, 128, 255}, "mr_solid.png");
+  d.gltf["materials"] = {{{"pbrMetallicRoughness",
+                           {{"baseColorTexture", {{"index", 0}}},
+                            {"metallicRoughnessTexture", {{"index", 1}}},
+                            {"metallicFactor", 0.5},
+                            {"roughnessFactor", 0.8}}}}};
+  d.gltf["textures"] = {{{"source", 0}}, {{"source", 1}}};
+  d.gltf["images"] = {{{"uri", "data:image/png;base64," + Base64(base)}},
+                      {{"uri", "data:image/png;base64," + Base64(mr)}}};
+  d.Quad(0, 0);
+  LoadOptions o;
+  o.material_specular = true;
+  LoadReport report;
+  Result<Scene> s = LoadScene(d.Write("mr.gltf"), o, &report);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(report.warnings.empty()) << report.warnings[0];
+  const float colour[3] = {SrgbToLinear(200 / 255.0), SrgbToLinear(100 / 255.0), SrgbToLinear(50 / 255.0)};
+  const float metal = 0.5f, roughness = 0.8f * 128 / 255;
+  const std::array<float, 3> albedo = AlbedoAt(s.value(), 0);
+  const std::array<float, 4> specular = SpecularAt(s.value(), 0, 0);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(albedo[a], colour[a] * (1 - metal), 1e-5f) << a;
+    EXPECT_NEAR(specular[a], 0.04f * (1 - metal) + colour[a] * metal, 1e-5f) << a;
+  }
+  EXPECT_NEAR(specular[3], roughness, 1e-5f);
+
+  // Metal on the left half of the texture, a dielectric on the right, clamped at the edges: the
+  // corners at u = 0 average mostly metal texels (F0 near the white base), those at u = 1 mostly
+  // dielectric ones (F0 near 0.04), and so do their albedos the other way round.
+  Doc split;
+  const std::string halves = RowPng({0, 255, 255, 0, 255, 0}, "mr_halves.png");
+  split.gltf["materials"] = {{{"pbrMetallicRoughness", {{"metallicRoughnessTexture", {{"index", 0}}}}}}};
+  split.gltf["samplers"] = {{{"wrapS", 33071}, {"wrapT", 33071}}};
+  split.gltf["textures"] = {{{"source", 0}, {"sampler", 0}}};
+  split.gltf["images"] = {{{"uri", "data:image/png;base64," + Base64(halves)}}};
+  split.Quad(0, 0);
+  Result<Scene> t = LoadScene(split.Write("mr_halves.gltf"), o);
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  const std::array<float, 4> left = SpecularAt(t.value(), 0, 0), right = SpecularAt(t.value(), 1, 0);
+  EXPECT_GT(left[0], 0.6f);
+  EXPECT_LT(right[0], 0.45f);
+  EXPECT_LT(left[0] + right[0], 1.1f);  // averaged texels, each side nearer its own
+  EXPECT_NEAR(left[3], 1.0f, 1e-5f);
+}
+
 }  // namespace
 }  // namespace prt
