@@ -77,6 +77,28 @@ TEST(Cpca, SeparatedClustersAreFoundAndReconstructed) {
 
 // Forty far-apart clusters, more than the assignment tries with their bases: each point still finds
 // its own, since its nearest mean is its cluster's.
+// Above 262,144 points the clusters are found on a sample and every point is assigned to them: the
+// structure is still recovered, the one discarded direction is all that is left, and the bits do not
+// depend on the thread count.
+TEST(Cpca, ManyPointsAreFittedOnASampleAndAssignedEvery) {
+  std::vector<float> points;
+  for (int c = 0; c < 3; ++c) {
+    const std::vector<float> part =
+        Subspace(100000, 6, 40.0f * float(c), {2, 1, 0.1}, size_t(2 * c), uint32_t(7 + c));
+    points.insert(points.end(), part.begin(), part.end());
+  }
+  const Cpca large = CompressCpca(points, 6, {.clusters = 3, .basis = 2});
+  ASSERT_EQ(large.size(), 300000u);
+  // Only the 0.1 direction is left over: mean squared residual 0.01.
+  EXPECT_NEAR(std::pow(MeasureCpca(large, points).rms, 2), 0.01, 0.002);
+  for (size_t p = 0; p < large.size(); ++p)
+    ASSERT_EQ(large.cluster[p], large.cluster[p / 100000 * 100000]) << "point " << p;
+  Cpca one;
+  tbb::task_arena(1).execute([&] { one = CompressCpca(points, 6, {.clusters = 3, .basis = 2}); });
+  EXPECT_EQ(one.weights, large.weights);
+  EXPECT_EQ(one.bases, large.bases);
+}
+
 TEST(Cpca, ManyClustersAreFoundAlthoughOnlyTheNearestMeansAreTried) {
   std::vector<float> points;
   for (uint32_t c = 0; c < 40; ++c) {

@@ -18,6 +18,9 @@ namespace {
 // depend on how threads took the chunks.
 constexpr size_t kChunk = 1024;
 
+// Above twice this many points, the clusters are found on this many of them (CompressLarge).
+constexpr size_t kFitPoints = size_t(1) << 17;
+
 using Matrix = Eigen::MatrixXd;
 using Vector = Eigen::VectorXd;
 
@@ -181,8 +184,10 @@ std::vector<uint32_t> NeighbourMeans(const Cpca& cpca) {
   return out;
 }
 
-// Assigns every point to its best cluster, writing its weights; returns how many changed.
-size_t Assign(Cpca& cpca, std::span<const float> points) {
+// Assigns every point to its best cluster, writing its weights; returns how many changed. With
+// `every_mean`, each point is measured against every mean, not only those near its own cluster's
+// (for points whose clusters mean nothing yet).
+size_t Assign(Cpca& cpca, std::span<const float> points, bool every_mean = false) {
   const size_t d = cpca.dimension, n = cpca.size(), clusters = size_t(cpca.clusters);
   std::vector<uint8_t> changed(n, 0);
   const std::vector<float> basis_dot_mean = BasisDotMean(cpca);
@@ -195,7 +200,7 @@ size_t Assign(Cpca& cpca, std::span<const float> points) {
     changed[p] = best != own;
     cpca.cluster[p] = best;
   };
-  if (clusters > 2 * kNeighbours) {
+  if (clusters > 2 * kNeighbours && !every_mean) {
     const std::vector<uint32_t> neighbours = NeighbourMeans(cpca);
     tbb::parallel_for(size_t(0), n, [&](size_t p) {
       thread_local std::vector<float> distances;  // per-thread scratch: +inf but at the neighbours
@@ -254,14 +259,37 @@ void Cpca::Reconstruct(size_t p, float* out) const {
   }
 }
 
+namespace {
+
+// Many points: the clusters found on every (n / kFitPoints)-th point, then every point assigned to
+// them (measured against every mean), one refit on all of them and a last assignment. The seeding
+// and the iterations, which cost a pass over the points each, run on the sample.
+Cpca CompressLarge(std::span<const float> points, size_t dimension, const CpcaOptions& options) {
+  const size_t n = points.size() / dimension, stride = n / kFitPoints;
+  std::vector<float> sample;
+  sample.reserve(kFitPoints * dimension);
+  for (size_t i = 0; i < kFitPoints; ++i)
+    sample.insert(sample.end(), &points[i * stride * dimension], &points[(i * stride + 1) * dimension]);
+  Cpca cpca = CompressCpca(sample, dimension, options);
+  cpca.weights.assign(n * size_t(cpca.basis), 0.0f);
+  cpca.cluster.assign(n, 0);
+  Assign(cpca, points, true);
+  Refit(cpca, points);
+  Assign(cpca, points);
+  return cpca;
+}
+
+}  // namespace
+
 // The initial clusters: farthest-point seeds (the first point, then repeatedly the point farthest
 // from every seed so far), each point joining its nearest seed; a basis of zeros, so the first
 // assignment is plain vector quantisation. Then alternate refitting and reassignment.
 Cpca CompressCpca(std::span<const float> points, size_t dimension, const CpcaOptions& options) {
   assert(dimension > 0 && points.size() >= dimension && points.size() % dimension == 0);
+  const size_t n = points.size() / dimension;
+  if (n > 2 * kFitPoints) return CompressLarge(points, dimension, options);
   Cpca cpca;
   cpca.dimension = dimension;
-  const size_t n = points.size() / dimension;
   cpca.clusters = int(std::clamp<size_t>(size_t(std::max(1, options.clusters)), 1, n));
   cpca.basis = int(std::clamp<size_t>(size_t(std::max(0, options.basis)), 0, dimension));
   const size_t clusters = size_t(cpca.clusters);

@@ -33,7 +33,9 @@ struct Cpca {
 // Compresses `points` (point-major, `dimension` floats each, at least one point) with `options`
 // (clusters and basis clamped to what the data allows). Deterministic: the same bits for any thread
 // count. Each iteration assigns every point to the cluster whose mean and basis reconstruct it best,
-// then refits each cluster's mean and its K leading principal directions.
+// then refits each cluster's mean and its K leading principal directions. Above 262,144 points the
+// iterations run on 131,072 of them, and every point is then assigned, refitted once and assigned
+// again.
 Cpca CompressCpca(std::span<const float> points, size_t dimension, const CpcaOptions& options);
 
 // The RMS over points of |x_p - reconstruction_p|, and the RMS of |x_p| for scale.
