@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <utility>
 
+#include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "io/prts_scene.h"
 #include "tests/fixtures.h"
@@ -372,6 +374,55 @@ TEST(View, AGlossyFileShowsWhatItsBakeShowsAndTheTruth) {
   // Not trivially: the specular part is a visible share of the truth.
   const Image diffuse = RenderInterpolated(back->scene, back->transfer, rays, light, ro);
   EXPECT_GT(CompareToReference(diffuse, truth).rmse, 2 * against_truth.rmse);
+}
+
+// A glossy floor under a box, and the room, every surface glossy: at equal triangles, adaptive
+// refinement's picture is nearer the matrix traced per pixel (the interpolation's error alone) than
+// uniform subdivision's, at two views and under two maps.
+TEST(View, GlossyAdaptiveBeatsUniformAgainstTheMatrixPerPixel) {
+  const GlossySurface surface{{BrdfModel::kGgx, 1, 0.4f}, {0.5f, 0.5f, 0.5f}, {}};
+  Result<Environment> studio = LoadEnvironment(std::string(PRT_TEST_DATA) + "/studio.exr");
+  ASSERT_TRUE(studio.ok()) << studio.status().message();
+  for (const char* scene : {"builtin:box-on-plane", "builtin:room"}) {
+    double error[2][4];  // [uniform][map x view]
+    for (int uniform = 0; uniform < 2; ++uniform) {
+      BakeOptions o = DefaultBakeOptions(128, 3000);
+      o.refine->uniform = uniform;
+      o.glossy = GlossyOptions{.brdf = surface.brdf, .f0 = surface.f0};
+      auto bake = testing::LoadAndBake(scene, o);
+      ASSERT_TRUE(bake.ok()) << bake.status().message();
+      RenderOptions ro = Small();
+      const Camera first = bake->scene.camera ? *bake->scene.camera : AutoCamera(bake->scene);
+      Camera second = first;  // the eye turned 35 degrees about the vertical through the target
+      const float c = std::cos(0.61f), sn = std::sin(0.61f);
+      const float dx = first.eye[0] - first.target[0], dz = first.eye[2] - first.target[2];
+      second.eye[0] = first.target[0] + c * dx + sn * dz;
+      second.eye[2] = first.target[2] - sn * dx + c * dz;
+      int at = 0;
+      for (const Environment* env :
+           {static_cast<const Environment*>(nullptr), &std::as_const(studio.value())})
+        for (const Camera& camera : {first, second}) {
+          ro.camera = camera;
+          const ViewLight light = MakeViewLight(env ? *env : ProceduralSky(), 3, 30, 10);
+          const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices,
+                                                       *bake->rays, light, surface, ro);
+          const Image per_pixel =
+              RenderGlossyReference(bake->scene, bake->context, *bake->rays, light, surface, ro);
+          const ErrorSummary e = CompareToReference(shown, per_pixel);
+          EXPECT_GT(e.pixels, shown.hit.size() / 8) << scene;
+          error[uniform][at++] = e.rmse;
+        }
+    }
+    // Everywhere better, and on average by a margin: the box's shadow is most of its picture, the room's
+    // walls are mostly open (0.69 and 0.91 when written).
+    double ratio = 0;
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_LT(error[0][i], error[1][i]) << scene << " map " << i / 2 << " view " << i % 2 << ": adaptive "
+                                          << error[0][i] << ", uniform " << error[1][i];
+      ratio += error[0][i] / error[1][i] / 4;
+    }
+    EXPECT_LT(ratio, std::string(scene) == "builtin:room" ? 0.95 : 0.8) << scene;
+  }
 }
 
 }  // namespace
