@@ -127,14 +127,17 @@ Result<Texture> TextureCache::Bytes(std::span<const uint8_t> bytes, const std::s
   return t;
 }
 
-std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
+namespace {
+
+// Bilinear lookup of `texture` at image coordinates (s, t), each byte read through `value`.
+std::array<float, 3> Bilinear(const Texture& texture, double s, double t,
+                              const std::array<float, 256>& value) {
   if (!std::isfinite(s) || !std::isfinite(t)) s = t = 0;
   const double x = s * texture.width - 0.5, y = t * texture.height - 0.5;
   const double fx = std::floor(x), fy = std::floor(y);
   const float ax = float(x - fx), ay = float(y - fy);
   // Far-out coordinates stay exact enough as 64-bit texel indices before wrapping.
   const int64_t x0 = int64_t(std::clamp(fx, -1e15, 1e15)), y0 = int64_t(std::clamp(fy, -1e15, 1e15));
-  const std::array<float, 256>& linear = SrgbTable();
   std::array<float, 3> out{};
   for (int dy = 0; dy < 2; ++dy)
     for (int dx = 0; dx < 2; ++dx) {
@@ -142,9 +145,24 @@ std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
       const int py = WrapIndex(y0 + dy, texture.height, texture.wrap_t);
       const float w = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
       const uint8_t* p = &(*texture.srgb)[(size_t(py) * size_t(texture.width) + size_t(px)) * 3];
-      for (int c = 0; c < 3; ++c) out[c] += w * linear[p[c]];
+      for (int c = 0; c < 3; ++c) out[c] += w * value[p[c]];
     }
   return out;
+}
+
+}  // namespace
+
+std::array<float, 3> SampleTexture(const Texture& texture, double s, double t) {
+  return Bilinear(texture, s, t, SrgbTable());
+}
+
+std::array<float, 3> SampleTextureLinear(const Texture& texture, double s, double t) {
+  static const std::array<float, 256> kLinear = [] {
+    std::array<float, 256> table{};
+    for (int i = 0; i < 256; ++i) table[size_t(i)] = float(i) / 255.0f;
+    return table;
+  }();
+  return Bilinear(texture, s, t, kLinear);
 }
 
 namespace {
@@ -245,25 +263,6 @@ void BakeTextureAlbedo(RawMesh& mesh, std::span<const float> uv, std::span<const
       for (size_t j = 0; j < 3; ++j)
         out[j] = face_texture[f] < 0 ? factor[j] : average[3 * (3 * f + k) + j] * factor[j];
     }
-}
-
-std::array<float, 3> SampleTextureLinear(const Texture& texture, double s, double t) {
-  std::array<float, 3> srgb_weights{};
-  // The same bilinear footprint as SampleTexture, each byte taken as a linear value in [0, 1].
-  if (!std::isfinite(s) || !std::isfinite(t)) s = t = 0;
-  const double x = s * texture.width - 0.5, y = t * texture.height - 0.5;
-  const double fx = std::floor(x), fy = std::floor(y);
-  const float ax = float(x - fx), ay = float(y - fy);
-  const int64_t x0 = int64_t(std::clamp(fx, -1e15, 1e15)), y0 = int64_t(std::clamp(fy, -1e15, 1e15));
-  for (int dy = 0; dy < 2; ++dy)
-    for (int dx = 0; dx < 2; ++dx) {
-      const int px = WrapIndex(x0 + dx, texture.width, texture.wrap_s);
-      const int py = WrapIndex(y0 + dy, texture.height, texture.wrap_t);
-      const float w = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
-      const uint8_t* p = &(*texture.srgb)[(size_t(py) * size_t(texture.width) + size_t(px)) * 3];
-      for (int c = 0; c < 3; ++c) srgb_weights[size_t(c)] += w * float(p[c]) / 255.0f;
-    }
-  return srgb_weights;
 }
 
 void BakeTextureSpecular(RawMesh& mesh, const MetalRoughnessFaces& faces,
