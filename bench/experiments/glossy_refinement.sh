@@ -73,7 +73,7 @@ lines = ["<!-- glossy-experiment: bash bench/experiments/glossy_refinement.sh --
          "there they are within about 10 % of each other. The diffuse score is blind where a surface has no diffuse "
          "part: on the all-metal Suzanne it splits nothing and stays above uniform's error, while the exit score "
          "reaches 0.69-0.82 of it; that is why the exit score is the default. It costs more per triangle (every "
-         "midpoint sample traces a matrix and keeps it), 1.2-1.9x the diffuse score's bake seconds here, so at equal "
+         "midpoint sample traces a matrix and keeps it), 1.1-1.8x the diffuse score's bake seconds here (Suzanne alone aside, where the diffuse score refines nothing), so at equal "
          "time the diffuse score, given a larger budget, wins on the scenes whose every surface is diffuse too, and "
          "on Suzanne on a diffuse ground at 30,000 triangles, where the ground's shadow is most of the error.", ""]
 scenes = sorted({k[0] for k in rows}, key=["box", "room", "sphere", "suzanne", "suzanneground"].index)
