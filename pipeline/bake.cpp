@@ -179,13 +179,9 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   // The matrices are traced last, but counted on top: they outlive everything else in the result.
   // Twice: their clustered PCA holds a candidate's weights and its refits' scratch beside them.
-  // Refining on the specular, the midpoint samples (about three per added vertex, and kept to the
-  // end) hold one each too, with their scratch: 255 MB on the bunny at 200,000 triangles.
-  const double packed = double(PackedMatrixSize(options.transfer.lmax));
-  const double matrices =
-      options.glossy ? 8.0 * packed * (double(scene.vertex_count()) + added) +
-                           (refine && options.glossy->refine_on_specular ? 20.0 * packed * added : 0.0)
-                     : 0.0;
+  const double matrices = options.glossy ? 8.0 * double(PackedMatrixSize(options.transfer.lmax)) *
+                                               (double(scene.vertex_count()) + added)
+                                         : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
          matrices;

@@ -86,6 +86,8 @@ class Refiner {
                std::string_view label, bool report);
   // The edge (a, b)'s error by the estimator, `mid` its midpoint sample's index (kSampled only).
   double EdgeScore(uint32_t a, uint32_t b, uint32_t mid) const;
+  // A glossy edge's error with the midpoint's transfer and matrix `mid` (read by kSampled only).
+  double GlossyEdgeScore(uint32_t a, uint32_t b, GlossyValue mid) const;
   // A glossy vertex's value and specular weights (SpecularWeights::Of of its specular).
   GlossyValue Glossy(uint32_t v) const {
     return {transfer_->vertex(v), &(*matrices_)[size_t(v) * matrix_stride_]};
@@ -122,13 +124,14 @@ class Refiner {
   const GatherSource* gather_ = nullptr;
   Transfer* transfer_ = nullptr;
   size_t stride_ = 0;
-  // A glossy bake's: its options, every vertex's matrix, and the midpoint samples' matrices (at the
-  // index of their transfer in samples_).
+  // A glossy bake's: its options and every vertex's matrix; with the sampled estimator, each
+  // midpoint sample's edge score (at the index of its transfer in samples_), computed as it is
+  // traced so that its matrix need not be kept.
   const GlossyRefinement* glossy_ = nullptr;
   std::optional<SpecularWeights> weights_;
   std::vector<float>* matrices_ = nullptr;
   size_t matrix_stride_ = 0;
-  std::vector<float> matrix_samples_;
+  std::vector<double> sample_scores_;
   double t_scale_ = 0;
   double reference_area_ = 1;  // mean area of the initial triangles
 
@@ -170,11 +173,10 @@ void Refiner::OnNewVertex(uint32_t v, uint32_t va, uint32_t vb, std::span<const 
   if (matrices_) matrices_->resize(matrices_->size() + matrix_stride_);
   opposite_begin_.resize(v, uint32_t(opposite_.size()));  // earlier vertices: no corners
   opposite_begin_.push_back(uint32_t(opposite_.size()));
-  if (const uint32_t* sample = sample_of_.Find(PairKey(va, vb))) {
+  // A glossy bake keeps no sample's matrix: its new vertices are traced, transfer and matrix alike.
+  const uint32_t* sample = matrices_ ? nullptr : sample_of_.Find(PairKey(va, vb));
+  if (sample) {
     std::memcpy(transfer_->vertex(v), &samples_[size_t(*sample) * stride_], stride_ * sizeof(float));
-    if (matrices_)
-      std::memcpy(&(*matrices_)[size_t(v) * matrix_stride_],
-                  &matrix_samples_[size_t(*sample) * matrix_stride_], matrix_stride_ * sizeof(float));
     traced_.push_back(1);
   } else {
     traced_.push_back(0);
@@ -245,7 +247,7 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool repor
   }
   const size_t base = samples_.size() / stride_;
   samples_.resize(samples_.size() + missing.size() * stride_);
-  if (matrices_) matrix_samples_.resize(matrix_samples_.size() + missing.size() * matrix_stride_);
+  std::vector<float> matrices(matrices_ ? missing.size() * matrix_stride_ : 0);
   std::vector<float> positions(3 * missing.size()), normals(3 * missing.size()), albedo(3 * missing.size());
   PointSectors sectors;
   boost::container::small_vector<uint32_t, 4> opposite;
@@ -256,10 +258,16 @@ void Refiner::SampleMidpoints(const std::vector<uint32_t>& triangles, bool repor
     AddEdgePoint(&positions[3 * i], missing[i].first, missing[i].second,
                  std::span<const uint32_t>(opposite.data(), opposite.size()), sectors);
   }
-  stats_.rays_cast +=
-      Trace({positions, normals, &sectors}, albedo, &samples_[base * stride_],
-            matrices_ ? &matrix_samples_[base * matrix_stride_] : nullptr, "midpoint samples", report);
+  stats_.rays_cast += Trace({positions, normals, &sectors}, albedo, &samples_[base * stride_],
+                            matrices.data(), "midpoint samples", report);
   stats_.midpoint_samples += missing.size();
+  if (!matrices_) return;
+  sample_scores_.resize(base + missing.size());
+  tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
+    sample_scores_[base + i] =
+        GlossyEdgeScore(missing[i].first, missing[i].second,
+                        {&samples_[(base + i) * stride_], &matrices[i * matrix_stride_]});
+  });
 }
 
 void Refiner::Score(const std::vector<uint32_t>& triangles) {
@@ -309,20 +317,22 @@ void Refiner::WeightsOf(uint32_t v, float* out) const {
 }
 
 double Refiner::EdgeScore(uint32_t a, uint32_t b, uint32_t mid) const {
-  const float *na = &scene_.normals[3 * size_t(a)], *nb = &scene_.normals[3 * size_t(b)];
   if (!glossy_)
     return EdgeError(options_.estimator, transfer_->vertex(a), transfer_->vertex(b),
-                     samples_.data() + size_t(mid) * stride_, stride_, na, nb, t_scale_);
+                     samples_.data() + size_t(mid) * stride_, stride_, &scene_.normals[3 * size_t(a)],
+                     &scene_.normals[3 * size_t(b)], t_scale_);
+  return options_.estimator == Estimator::kSampled ? sample_scores_[mid] : GlossyEdgeScore(a, b, {});
+}
+
+double Refiner::GlossyEdgeScore(uint32_t a, uint32_t b, GlossyValue mid) const {
   // The midpoint's specular is halfway between the ends' (Bisection's), and so are its weights,
   // which are linear in F0 and nearly so in the parameter.
   float wa[3 * (kMaxLmax + 1)], wb[3 * (kMaxLmax + 1)];
   WeightsOf(a, wa);
   WeightsOf(b, wb);
   for (size_t i = 0; i < weights_->size(); ++i) wa[i] = 0.5f * (wa[i] + wb[i]);
-  const GlossyValue sample{samples_.data() + size_t(mid) * stride_,
-                           matrix_samples_.data() + size_t(mid) * matrix_stride_};
-  return GlossyEdgeError(options_.estimator, Glossy(a), Glossy(b), sample, transfer_->channels,
-                         transfer_->lmax, wa, na, nb, t_scale_);
+  return GlossyEdgeError(options_.estimator, Glossy(a), Glossy(b), mid, transfer_->channels, transfer_->lmax,
+                         wa, &scene_.normals[3 * size_t(a)], &scene_.normals[3 * size_t(b)], t_scale_);
 }
 
 void Refiner::Account(const std::vector<uint32_t>& triangles, const std::vector<double>& scores,

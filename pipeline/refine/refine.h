@@ -3,7 +3,8 @@
 // traces the transfer of all new vertices in parallel, and rescores the touched triangles.
 //
 // The transfer of a new vertex is always ray traced (for the sampled estimator, the midpoint
-// sample traced for scoring becomes the new vertex's transfer, bit for bit), never interpolated.
+// sample traced for scoring becomes the new vertex's transfer, bit for bit, but in a glossy bake),
+// never interpolated.
 #pragma once
 
 #include <array>
@@ -100,8 +101,11 @@ struct RefineStats {
 
 // A glossy bake's refinement scores each edge by the exit radiance of transfer and matrix together
 // (scoring.h's GlossyEdgeError, with the edge's specular) and extends the matrices to the new
-// vertices as it extends the transfer: each new vertex's matrix is traced, never interpolated, on
-// the rays of its transfer (matrix.h's TraceTransferAndMatrices), so it costs no rays of its own.
+// vertices as it extends the transfer. Every matrix is traced on the rays of its point's transfer
+// (matrix.h's TraceTransferAndMatrices), so it costs no rays of its own. A midpoint sample's matrix is
+// scored as it is traced and not kept, so a new vertex is traced again, transfer and matrix, instead
+// of taking its sample's values: one more trace per new vertex, against 136 floats (lmax 3) per sample
+// held to the end.
 struct GlossyRefinement {
   BrdfModel model = BrdfModel::kGgx;  // Phong or GGX
   // The specular of every vertex when the scene has none of its own (Scene::specular, which
