@@ -68,12 +68,12 @@ lines = ["<!-- glossy-experiment: bash bench/experiments/glossy_refinement.sh --
          "16 views a point, relative to the largest |L| (docs/STATS.md). `diffuse` refines on the diffuse transfer "
          "(`--glossy-score diffuse`), `exit` on the exit radiance with the specular (the default); `ratio` is exit "
          "RMS over uniform's. `rays` counts the transfer's and the matrices' rays; `bake s` is the bake's wall time "
-         "on 2 threads without the measurement." % (rays, samples, rays, samples) "",
+         "on 2 threads without the measurement." % (rays, samples, rays, samples), "",
          "Both scores beat uniform at equal triangles wherever the diffuse transfer sees the edges that matter, and "
          "there they are within about 10 % of each other. The diffuse score is blind where a surface has no diffuse "
          "part: on the all-metal Suzanne it splits nothing and stays above uniform's error, while the exit score "
-         "reaches 0.69-0.82 of it; that is why the exit score is the default. It costs more per triangle (every "
-         "midpoint sample traces a matrix and keeps it), 1.1-1.8x the diffuse score's bake seconds here (Suzanne alone aside, where the diffuse score refines nothing), so at equal "
+         "reaches 0.71-0.80 of it; that is why the exit score is the default. It costs more per triangle (every "
+         "midpoint sample traces a matrix, and every new vertex is traced again), 1.1-1.4x the diffuse score's bake seconds here (Suzanne alone aside, where the diffuse score refines nothing), so at equal "
          "time the diffuse score, given a larger budget, wins on the scenes whose every surface is diffuse too, and "
          "on Suzanne on a diffuse ground at 30,000 triangles, where the ground's shadow is most of the error.", ""]
 scenes = sorted({k[0] for k in rows}, key=["box", "room", "sphere", "suzanne", "suzanneground"].index)
