@@ -711,6 +711,16 @@ glossy)  # --brdf bakes a 1.4 file prts verifies, renders view-dependent and exp
   says "--brdf"
   expect_exit 2 "$prtbake" --specular 0.5,0.5,0.5 --quiet -o x.prts
   says "need a glossy --brdf"
+  expect_exit 2 "$prtbake" --glossy-score diffuse --quiet -o x.prts
+  says "need a glossy --brdf"
+  expect_exit 2 "$prtbake" --brdf ggx:0.5 --glossy-score bogus --quiet -o x.prts
+  says "glossy-score"
+  # Refined on the diffuse transfer alone, the same bake places its vertices elsewhere; both verify.
+  expect_exit 0 "$prtbake" builtin:sphere-on-plane --rays 32 --budget 2000 --brdf ggx:0.6 --specular 0.5,0.5,0.5 \
+    --cluster-vertices 400 --glossy-score diffuse --quiet --stats e.json -o e.prts
+  expect_exit 0 "$prts" verify e.prts
+  ! cmp -s a.prts e.prts
+  /usr/bin/python3 -c "import json; assert json.load(open('a.json'))['glossy']['refined_on'] == 'exit'; assert json.load(open('e.json'))['glossy']['refined_on'] == 'diffuse'"
   expect_exit 2 "$prtbake" --brdf phong:8 --specular 2,0,0 --quiet -o x.prts
   says "--specular"
   expect_exit 2 "$prtbake" --brdf phong:8 --bounces 1 --quiet -o x.prts
