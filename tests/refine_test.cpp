@@ -384,6 +384,32 @@ TEST(Refine, TargetRmsStopsAtItsEstimateAndTheEstimateIsMeasured) {
 
 // Triangles that can never be split still count in the target's estimate: an input that --min-edge
 // keeps whole estimates its own error (near the measured one) and stops as out of reach, not as met.
+// A glossy bake's target is met on its exit score (the samples scored as they are traced, the stuck
+// triangles' included), and a tighter one costs more triangles and measures less exit error.
+TEST(Refine, AGlossyTargetRmsStopsAtItsEstimate) {
+  double measured[2];
+  size_t triangles[2];
+  int i = 0;
+  for (const double target : {0.03, 0.015}) {
+    BakeOptions o = DefaultBakeOptions(256);
+    o.vertex_values = VertexValues::kPoint;
+    o.refine = RefineOptions{};
+    o.refine->target_rms = target;
+    o.glossy = GlossyOptions{.brdf = {BrdfModel::kPhong, 16, 1}, .f0 = {0.5f, 0.5f, 0.5f}};
+    o.measure_samples = 4000;
+    o.environment = ProceduralSky();
+    auto bake = testing::LoadAndBake("builtin:box-on-plane", o);
+    ASSERT_TRUE(bake.ok()) << bake.status().message();
+    EXPECT_EQ(bake->refine.stop, RefineStop::kTarget) << target;
+    EXPECT_LE(bake->refine.estimated_rms, target);
+    EXPECT_GT(bake->refine.estimated_rms, 0.5 * target);
+    measured[i] = bake->glossy_error.exit_rms;
+    triangles[i++] = bake->scene.triangle_count();
+  }
+  EXPECT_GT(triangles[1], triangles[0]);
+  EXPECT_LT(measured[1], measured[0]);
+}
+
 TEST(Refine, TargetRmsCountsTheTrianglesThatCannotBeSplit) {
   RefineOptions r;
   r.target_rms = 0.001;
