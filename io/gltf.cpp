@@ -121,13 +121,16 @@ struct TextureUse {
 struct BaseColour {
   std::string name;
   std::array<float, 3> factor = {1, 1, 1};
-  int32_t texture = -1;  // into the reader's textures
-  uint64_t tex_coord = 0;
-  std::array<double, 6> transform = {1, 0, 0, 0, 1, 0};  // TextureUse's
+  TextureUse texture;  // its baseColorTexture
   // pbrMetallicRoughness's factors (glTF's defaults); a primitive without a material is a dielectric.
   float metallic = 1, roughness = 1;
   bool states_metallic = false;  // metallicFactor given (and above 0), not glTF's default
   TextureUse metal_rough;        // with LoadOptions::material_specular: its metallicRoughnessTexture
+  // The texture coordinates its primitives are read with (one set per primitive): the base colour's,
+  // or the metallic-roughness texture's when only it is sampled.
+  uint64_t coordinates() const {
+    return texture.texture < 0 && metal_rough.texture >= 0 ? metal_rough.tex_coord : texture.tex_coord;
+  }
 };
 
 class GltfReader {
@@ -758,7 +761,7 @@ class GltfReader {
     const size_t material =
         prim.contains("material") ? prim["material"].get<size_t>() : base_colour_.size() - 1;
     const BaseColour& colour = base_colour_[material];
-    PRT_ASSIGN_OR_RETURN(Primitive p, ReadPrimitive(prim, colour.tex_coord, where));
+    PRT_ASSIGN_OR_RETURN(Primitive p, ReadPrimitive(prim, colour.coordinates(), where));
     const size_t base = mesh_.positions.size() / 3, count = p.positions.size() / 3;
     // Points by M; normals by the inverse transpose of its 3x3 part A: the cofactor matrix, which
     // is det(A) A^-T, the determinant's scale and sign removed by normalising (a mirroring M turns the
@@ -786,9 +789,9 @@ class GltfReader {
         for (double x : n) mesh_.normals.push_back(len != 0 ? float(x / len) : 0.0f);
       }
     }
-    const bool textured = colour.texture >= 0 && !p.uv.empty();
+    const bool textured = colour.texture.texture >= 0 && !p.uv.empty();
     const bool mr_textured = material_specular_ && colour.metal_rough.texture >= 0 && !p.uv.empty();
-    untextured_ += colour.texture >= 0 && p.uv.empty() ? p.corners.size() / 3 : 0;
+    untextured_ += colour.texture.texture >= 0 && p.uv.empty() ? p.corners.size() / 3 : 0;
     metallic_faces_ += !material_specular_ && colour.states_metallic ? p.corners.size() / 3 : 0;
     for (size_t f = 0; f + 2 < p.corners.size(); f += 3) {
       uint32_t k[3] = {p.corners[f], p.corners[f + 1], p.corners[f + 2]};
@@ -810,12 +813,13 @@ class GltfReader {
       } else {
         mesh_.face_albedo.insert(mesh_.face_albedo.end(), colour.factor.begin(), colour.factor.end());
       }
-      face_texture_.push_back(textured ? colour.texture : -1);
+      face_texture_.push_back(textured ? colour.texture.texture : -1);
       // A face of a textured material without coordinates keeps the material's colour alone.
-      face_material_.push_back(uint32_t(2 * material + (colour.texture >= 0 && !textured)));
+      face_material_.push_back(uint32_t(2 * material + (colour.texture.texture >= 0 && !textured)));
       if (material_specular_) face_mr_texture_.push_back(mr_textured ? colour.metal_rough.texture : -1);
       for (uint32_t corner : k) {
-        PRT_RETURN_IF_ERROR(AddImageCoordinates(p, corner, textured, colour.transform, face_uv_, where));
+        PRT_RETURN_IF_ERROR(
+            AddImageCoordinates(p, corner, textured, colour.texture.transform, face_uv_, where));
         if (material_specular_)
           PRT_RETURN_IF_ERROR(
               AddImageCoordinates(p, corner, mr_textured, colour.metal_rough.transform, face_mr_uv_, where));
@@ -851,8 +855,8 @@ class GltfReader {
       m.name = i + 1 < base_colour_.size() ? c.name : "default";
       m.base_colour = c.factor;
       SurfaceMaterial plain = m;
-      if (c.texture >= 0) {
-        const Texture& t = textures_[size_t(c.texture)];
+      if (c.texture.texture >= 0) {
+        const Texture& t = textures_[size_t(c.texture.texture)];
         const auto [it, fresh] = image_of.emplace(t.encoded.get(), int32_t(mesh_.images.size()));
         if (fresh) mesh_.images.push_back({"image " + std::to_string(it->second), *t.encoded});
         m.image = it->second;
@@ -901,10 +905,8 @@ class GltfReader {
       }
       if (pbr && pbr->contains("baseColorTexture") && (*pbr)["baseColorTexture"].is_object()) {
         PRT_ASSIGN_OR_RETURN(
-            const TextureUse use,
-            ReadTextureUse((*pbr)["baseColorTexture"], where, "baseColorTexture", *textures, *images,
-                           *samplers, decoded, "its baseColorFactor is the albedo"));
-        colour.texture = use.texture, colour.tex_coord = use.tex_coord, colour.transform = use.transform;
+            colour.texture, ReadTextureUse((*pbr)["baseColorTexture"], where, "baseColorTexture", *textures,
+                                           *images, *samplers, decoded, "its baseColorFactor is the albedo"));
       }
       if (material_specular_ && pbr && pbr->contains("metallicRoughnessTexture") &&
           (*pbr)["metallicRoughnessTexture"].is_object()) {
@@ -914,15 +916,13 @@ class GltfReader {
                            *images, *samplers, decoded,
                            "its metallicFactor and roughnessFactor are the specular"));
         // One set of coordinates per primitive is read: the base colour's, when both are textured.
-        if (colour.metal_rough.texture >= 0 && colour.texture >= 0 &&
-            colour.metal_rough.tex_coord != colour.tex_coord) {
+        if (colour.metal_rough.texture >= 0 && colour.texture.texture >= 0 &&
+            colour.metal_rough.tex_coord != colour.texture.tex_coord) {
           mesh_.warnings.push_back(path_ + ": " + where +
                                    "'s metallicRoughnessTexture uses other texture coordinates than its "
                                    "baseColorTexture and is not sampled; its factors are the specular");
           colour.metal_rough.texture = -1;
         }
-        if (colour.texture < 0 && colour.metal_rough.texture >= 0)
-          colour.tex_coord = colour.metal_rough.tex_coord;
       }
       base_colour_.push_back(colour);
     }
@@ -933,8 +933,6 @@ class GltfReader {
     return Status::Ok();
   }
 
-  // An image's texture, from its bufferView, data uri or file (IoError when the file cannot be
-  // read: the caller warns).
   // A material's texture `info` (its `key`, in `where`): the texture, decoded once per image and wrap
   // modes into `decoded`, its coordinates and KHR_texture_transform. An image that cannot be read is
   // warned about with `fallback` (the texture is then -1); a malformed one fails.
@@ -993,6 +991,8 @@ class GltfReader {
     return use;
   }
 
+  // An image's texture, from its bufferView, data uri or file (IoError when the file cannot be
+  // read: the caller warns).
   Result<Texture> Image(const json& image, const std::string& where, const std::string& name) {
     if (image.contains("bufferView")) {
       PRT_ASSIGN_OR_RETURN(const uint64_t view, Index(image, "bufferView", views_.size(), where));
