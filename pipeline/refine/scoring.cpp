@@ -106,10 +106,10 @@ SpecularWeights::SpecularWeights(BrdfModel model, int lmax, float lowest, float 
   const size_t bands = size_t(lmax) + 1, last = GgxTable::kRoughnessSteps - 1;
   ggx_scale_.assign(size_t(GgxTable::kRoughnessSteps) * bands, 0.0f);
   ggx_bias_.assign(ggx_scale_.size(), 0.0f);
+  ggx_cross_.assign(ggx_scale_.size(), 0.0f);
   const auto step = [&](float roughness) { return std::clamp(double(roughness), 0.0, 1.0) * double(last); };
   // Means over views uniform on the hemisphere (weight sin t over the table's elevations) of the
   // band's |scale|^2, scale.bias and |bias|^2.
-  ggx_cross_.assign(ggx_scale_.size(), 0.0f);
   float scale[ShCoeffCount(kMaxLmax)], bias[ShCoeffCount(kMaxLmax)];
   for (size_t r = std::min(size_t(step(lowest_)), last - 1);
        r <= std::min(size_t(std::ceil(step(highest_))), last); ++r) {
@@ -140,16 +140,11 @@ void SpecularWeights::Of(const float f0[3], float parameter, float* out) const {
   // Per band: the view-mean |scale_l|^2, scale_l.bias_l and |bias_l|^2.
   double ss[kMaxLmax + 1] = {}, sb[kMaxLmax + 1] = {}, bb[kMaxLmax + 1] = {};
   if (model_ == BrdfModel::kPhong) {
-    // Lambda_l (PhongZonal's recursion) times Y_l at the mirror direction, whose band norm is
-    // sqrt((2l + 1) / 4 pi) for every view.
-    const double n = std::max(0.0, double(parameter));
-    double lambda[kMaxLmax + 1];
-    for (size_t l = 0; l < bands; ++l) {
-      lambda[l] = l == 0   ? 1.0
-                  : l == 1 ? (n + 1) / (n + 2)
-                           : (n - double(l) + 2) / (n + double(l) + 1) * lambda[l - 2];
+    // Lambda_l times Y_l at the mirror direction, whose band norm is sqrt((2l + 1) / 4 pi) for every
+    // view.
+    const std::vector<double> lambda = PhongZonal(std::max(0.0, double(parameter)), lmax_);
+    for (size_t l = 0; l < bands; ++l)
       ss[l] = lambda[l] * lambda[l] * (2.0 * double(l) + 1) / (4 * std::numbers::pi);
-    }
   } else {
     // Linear in roughness between the table's steps, as its Lookup is.
     const double f = std::clamp(double(parameter), 0.0, 1.0) * (GgxTable::kRoughnessSteps - 1);
