@@ -274,13 +274,11 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     std::optional<GlossyRefinement> glossy;
     if (refine_glossy) {
       const Brdf& brdf = options.glossy->brdf;
-      glossy = GlossyRefinement{
-          .model = options.glossy->from_material
-                       ? (mesh.specular_brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx)
-                       : brdf.model,
-          .f0 = options.glossy->f0,
-          .parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness,
-          .matrices = &result.matrices};
+      glossy =
+          GlossyRefinement{.model = options.glossy->from_material ? ModelOf(*mesh.specular_brdf) : brdf.model,
+                           .f0 = options.glossy->f0,
+                           .parameter = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness,
+                           .matrices = &result.matrices};
     }
     result.refine =
         refinement->Run(result.context, result.transfer, call,
@@ -399,8 +397,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     if (options.measure_samples) {
       const Stopwatch measure_clock;
       result.glossy_error = MeasureGlossyError(
-          result.context, mesh, result.transfer, result.matrices, specular,
-          file_brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx, result.light,
+          result.context, mesh, result.transfer, result.matrices, specular, ModelOf(file_brdf), result.light,
           options.measure_samples, {.distribution = options.distribution, .progress = progress});
       state.AddSeconds("measure_glossy", measure_clock.Seconds());
     }

@@ -182,10 +182,8 @@ size_t ComputeMatrices(const TransferContext& ctx, const Scene& scene, size_t fi
   const size_t count = scene.vertex_count(), stride = MatrixStride(ctx);
   matrices.resize(count * stride);
   if (first >= count) return 0;
-  const auto tail = [&](const std::vector<float>& a) { return std::span<const float>(a).subspan(3 * first); };
   const PointSectors sectors = VertexSectors(scene, first, ctx.ray_offset);
-  return TraceMatrices(ctx, {tail(scene.positions), tail(scene.normals), &sectors}, &matrices[first * stride],
-                       call);
+  return TraceMatrices(ctx, VertexPoints(scene, first, sectors), &matrices[first * stride], call);
 }
 
 size_t ComputeTransferAndMatrices(const TransferContext& ctx, const Scene& scene, size_t first,
@@ -196,11 +194,10 @@ size_t ComputeTransferAndMatrices(const TransferContext& ctx, const Scene& scene
   transfer.coeffs.resize(count * transfer.stride());
   matrices.resize(count * MatrixStride(ctx));
   if (first >= count) return 0;
-  const auto tail = [&](const std::vector<float>& a) { return std::span<const float>(a).subspan(3 * first); };
   const PointSectors sectors = VertexSectors(scene, first, ctx.ray_offset);
-  return TraceTransferAndMatrices(ctx, {tail(scene.positions), tail(scene.normals), &sectors},
-                                  tail(scene.albedo), transfer.vertex(first),
-                                  &matrices[first * MatrixStride(ctx)], call);
+  return TraceTransferAndMatrices(ctx, VertexPoints(scene, first, sectors),
+                                  std::span<const float>(scene.albedo).subspan(3 * first),
+                                  transfer.vertex(first), &matrices[first * MatrixStride(ctx)], call);
 }
 
 }  // namespace prt

@@ -165,10 +165,9 @@ size_t ComputeTransfer(const TransferContext& ctx, const Scene& scene, size_t fi
   transfer.channels = ctx.channels;
   transfer.coeffs.resize(count * transfer.stride());
   if (first >= count) return 0;
-  const auto tail = [&](const std::vector<float>& a) { return std::span<const float>(a).subspan(3 * first); };
   const PointSectors sectors = VertexSectors(scene, first, ctx.ray_offset);
-  return TracePoints(ctx, {tail(scene.positions), tail(scene.normals), &sectors}, tail(scene.albedo),
-                     transfer.vertex(first), call);
+  return TracePoints(ctx, VertexPoints(scene, first, sectors),
+                     std::span<const float>(scene.albedo).subspan(3 * first), transfer.vertex(first), call);
 }
 
 }  // namespace prt

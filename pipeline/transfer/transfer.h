@@ -44,6 +44,13 @@ size_t TracePointsWithHalves(const TransferContext& ctx, const PointSet& points,
                              std::span<const float> albedo, float* out, const StageCall& call = {},
                              const GatherSource* gather = nullptr);
 
+// Vertices [first, scene.vertex_count()) of `scene` as points, with `sectors` (VertexSectors of the
+// same first vertex), which must outlive the result.
+inline PointSet VertexPoints(const Scene& scene, size_t first, const PointSectors& sectors) {
+  return {std::span<const float>(scene.positions).subspan(3 * first),
+          std::span<const float>(scene.normals).subspan(3 * first), &sectors};
+}
+
 // Computes the transfer of vertices [first, scene.vertex_count()) into transfer.coeffs (resized to
 // fit), from their contact-robust origins; the result is the same for any thread count. Returns
 // the rays cast.

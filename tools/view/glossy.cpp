@@ -61,7 +61,7 @@ const GgxTable* TableFor(const GlossySurface& surface, int lmax) {
 
 GlossySurface FileGlossySurface(const GlossyTable& table, std::span<const float> specular) {
   GlossySurface s;
-  s.brdf.model = table.brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx;
+  s.brdf.model = ModelOf(table.brdf);
   s.specular = specular;
   return s;
 }

@@ -43,6 +43,11 @@ struct Brdf {
   float roughness = 1;  // GGX's perceptual roughness in [0, 1]
 };
 
+// The model a file's GLOS names.
+constexpr BrdfModel ModelOf(FileBrdf brdf) {
+  return brdf == FileBrdf::kPhong ? BrdfModel::kPhong : BrdfModel::kGgx;
+}
+
 // Where M_ij (i <= j) lives in a packed matrix of `k` rows.
 constexpr size_t PackedIndex(size_t i, size_t j, size_t k) { return i * k - i * (i + 1) / 2 + j; }
 
