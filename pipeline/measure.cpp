@@ -14,6 +14,17 @@ namespace {
 // Samples are traced this many at a time: bounded memory, enough points to keep every core busy.
 constexpr size_t kChunk = 1 << 15;
 
+// How the chunk of samples from `first` is traced: as `call` says, its progress counted over all
+// `samples`, as "measure".
+StageCall ChunkCall(const StageCall& call, size_t first, size_t samples) {
+  StageCall chunk{.distribution = call.distribution, .label = "measure"};
+  if (call.progress)
+    chunk.progress = [progress = call.progress, first, samples](std::string_view label, size_t done, size_t) {
+      progress(label, first + done, samples);
+    };
+  return chunk;
+}
+
 }  // namespace
 
 std::vector<double> CumulativeArea(const Scene& scene) {
@@ -65,11 +76,7 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     const size_t count = std::min(kChunk, samples - first);
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
     traced.resize(2 * count * stride);
-    StageCall chunk{.distribution = call.distribution, .label = "measure"};
-    if (call.progress)
-      chunk.progress = [&, first](std::string_view label, size_t done, size_t) {
-        call.progress(label, first + done, samples);
-      };
+    const StageCall chunk = ChunkCall(call, first, samples);
     out.rays_cast +=
         TracePointsWithHalves(ctx, {at.positions, at.normals}, at.albedo, traced.data(), chunk, gather);
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
@@ -144,14 +151,9 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
     traced.resize(count * stride);
     traced_matrices.resize(count * packed);
-    StageCall chunk{.distribution = call.distribution, .label = "measure"};
-    if (call.progress)
-      chunk.progress = [&, first](std::string_view label, size_t done, size_t) {
-        call.progress(label, first + done, samples);
-      };
-    const PointSet points{at.positions, at.normals};
-    out.rays_cast += TracePoints(ctx, points, at.albedo, traced.data(), chunk);
-    out.rays_cast += TraceMatrices(ctx, points, traced_matrices.data(), chunk);
+    const StageCall chunk = ChunkCall(call, first, samples);
+    out.rays_cast += TraceTransferAndMatrices(ctx, {at.positions, at.normals}, at.albedo, traced.data(),
+                                              traced_matrices.data(), chunk);
     tbb::parallel_for(size_t(0), count, [&](size_t q) {
       float t[kMaxChannels * ShCoeffCount(kMaxLmax)] = {}, m[PackedMatrixSize(kMaxLmax)] = {}, s[4] = {};
       const size_t tri = at.triangle[q];

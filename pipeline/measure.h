@@ -79,7 +79,7 @@ struct GlossyErrorStats {
   // the RMS over the samples and their views, and the largest sample's RMS over its views, divided
   // by the largest |L_true|.
   double exit_rms = 0, exit_max = 0;
-  size_t rays_cast = 0;  // the truth's transfer and matrices
+  size_t rays_cast = 0;  // the truth's transfer and matrices, on one set of rays
 };
 
 // A glossy bake's interpolation error as a runtime shows it: at MeasureError's points, the exit
