@@ -168,7 +168,7 @@ void BM_GlossyKernel(benchmark::State& state) {
   for (auto _ : state) {
     v[0] = -v[0];
     BrdfKernel(brdf, &table, 3, n, v, scale.data(), bias.data());
-    sum += GlossyExit(matrix.data(), light.data(), 3, scale.data(), bias.data(), 0.5f);
+    sum += GlossyExit({.lmax = 3}, matrix.data(), 0, light.data(), scale.data(), bias.data(), 0.5f);
   }
   benchmark::DoNotOptimize(sum);
 }

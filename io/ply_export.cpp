@@ -8,17 +8,19 @@ namespace prt {
 
 Status WriteBakedPly(const std::string& path, const Scene& scene, const Transfer& transfer,
                      const std::vector<uint8_t>& colours, const std::vector<float>& matrices,
-                     const std::vector<float>& specular) {
+                     const MatrixForm& form, const std::vector<float>& specular) {
   const size_t vertices = scene.vertex_count(), k = size_t(transfer.coeff_count());
-  const size_t packed = matrices.empty() ? 0 : PackedMatrixSize(transfer.lmax);
+  const size_t packed = matrices.empty() ? 0 : form.floats();
   if (matrices.size() != packed * vertices || specular.size() != (packed ? 4 * vertices : 0))
     return Internal("WriteBakedPly: the glossy arrays do not match the mesh");
-  std::string header = "ply\nformat binary_little_endian 1.0\ncomment prtbake exit transfer, " +
-                       std::to_string(transfer.channels) + " channel(s), lmax " +
-                       std::to_string(transfer.lmax) + "\nelement vertex " + std::to_string(vertices) +
-                       "\nproperty float x\nproperty float y\nproperty float z\n"
-                       "property float nx\nproperty float ny\nproperty float nz\n"
-                       "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  std::string header =
+      "ply\nformat binary_little_endian 1.0\ncomment prtbake exit transfer, " +
+      std::to_string(transfer.channels) + " channel(s), lmax " + std::to_string(transfer.lmax) +
+      (packed && form.per_channel ? "\ncomment m: a full matrix per channel, row-major" : "") +
+      "\nelement vertex " + std::to_string(vertices) +
+      "\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float nx\nproperty float ny\nproperty float nz\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   const char* prefix[3] = {"t_r", "t_g", "t_b"};
   for (int c = 0; c < transfer.channels; ++c)
     for (size_t i = 0; i < k; ++i)

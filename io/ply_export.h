@@ -9,14 +9,15 @@
 #include <vector>
 
 #include "pipeline/core/scene.h"
+#include "prts/format.h"
 #include "prts/status.h"
 
 namespace prt {
 
-// `colours` holds 3 bytes per vertex; `matrices` (PackedMatrixSize(lmax) per vertex) and `specular`
-// (4 per vertex) are empty for a diffuse bake. Written atomically.
+// `colours` holds 3 bytes per vertex; `matrices` (form.floats() per vertex) and `specular` (4 per
+// vertex) are empty for a diffuse bake. Written atomically.
 Status WriteBakedPly(const std::string& path, const Scene& scene, const Transfer& transfer,
                      const std::vector<uint8_t>& colours, const std::vector<float>& matrices = {},
-                     const std::vector<float>& specular = {});
+                     const MatrixForm& form = {}, const std::vector<float>& specular = {});
 
 }  // namespace prt

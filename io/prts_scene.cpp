@@ -52,7 +52,9 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
   std::unordered_map<std::string, uint32_t> seen;
   std::string key;
   const GlossyTable& glossy = out.info.glossy;
-  const size_t basis = glossy.basis, packed = PackedMatrixSize(int(meta.lmax));
+  const size_t basis = glossy.basis;
+  out.matrix_form = glossy.form(int(meta.lmax), int(meta.channels));
+  const size_t floats = out.matrix_form.floats();
   for (const DecodedCluster& c : clusters) {
     std::vector<uint32_t> remap(c.vertex_count());
     for (size_t v = 0; v < c.vertex_count(); ++v) {
@@ -80,9 +82,9 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
         out.scene.material.push_back(c.material[v]);
       }
       if (!glossy.empty()) {
-        out.matrices.resize(out.matrices.size() + packed);
-        CpcaMatrix(CpcaOf(glossy, int(meta.lmax), c.glossy_cluster, c.glossy_weights), v,
-                   &out.matrices[out.matrices.size() - packed]);
+        out.matrices.resize(out.matrices.size() + floats);
+        CpcaMatrix(CpcaOf(glossy, meta, c.glossy_cluster, c.glossy_weights), v,
+                   &out.matrices[out.matrices.size() - floats]);
         out.specular.insert(out.specular.end(), &c.specular[4 * v], &c.specular[4 * v + 4]);
       }
     }

@@ -14,8 +14,9 @@ struct PrtsBake {
   Scene scene;  // one object; albedo as stored; a textured bake's uv, materials and images
   Transfer transfer;
   // A glossy bake's (else empty): per vertex its transfer matrix rebuilt from the CPCA
-  // (PackedMatrixSize(lmax) floats) and its specular (F0 RGB and the BRDF parameter).
+  // (matrix_form.floats()) and its specular (F0 RGB and the BRDF parameter).
   std::vector<float> matrices, specular;
+  MatrixForm matrix_form;
   size_t welded = 0;  // seam copies merged
 };
 

@@ -116,6 +116,11 @@ Status CheckBakeOptions(const BakeOptions& options) {
       if (!(f >= 0 && f <= 1)) return InvalidInput("specular colour: each channel must be in [0, 1]");
     if (!(g->cpca_error > 0 && g->cpca_error < 1))
       return InvalidInput("CPCA error: must be a fraction in (0, 1)");
+    // The exit score traces the matrices on the transfer's rays, which gather no bounced light.
+    if (options.refine_on_total && g->refine_on_specular)
+      return InvalidInput(
+          "refining a glossy bake on the total transfer needs the diffuse score (--glossy-score "
+          "diffuse): the exit score's matrices hold no bounced light");
   }
   if (!(options.max_memory_bytes >= 0) || !std::isfinite(options.max_memory_bytes))
     return InvalidInput("memory limit: must be a finite number of bytes >= 0");
@@ -179,9 +184,11 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   // The matrices are traced last, but counted on top: they outlive everything else in the result.
   // Twice: their clustered PCA holds a candidate's weights and its refits' scratch beside them.
-  const double matrices = options.glossy ? 8.0 * double(PackedMatrixSize(options.transfer.lmax)) *
-                                               (double(scene.vertex_count()) + added)
-                                         : 0.0;
+  // With bounces they are full and per channel (matrix.h's R).
+  const double floats = options.bounces
+                            ? double(ChannelCount(scene)) * std::pow(ShCoeffCount(options.transfer.lmax), 2)
+                            : double(PackedMatrixSize(options.transfer.lmax));
+  const double matrices = options.glossy ? 8.0 * floats * (double(scene.vertex_count()) + added) : 0.0;
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
          matrices;
@@ -335,7 +342,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
       result.error = MeasureError(result.context, mesh, result.transfer, result.light,
                                   options.measure_samples, call, options.bounces ? &source : nullptr);
     }
-    final_through = Transfer{};
+    if (!options.glossy) final_through = Transfer{};  // else the glossy measurement's too
     return {};
   });
   const auto bounce = node("bounce", [&]() -> Status {
@@ -355,8 +362,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     std::vector<uint32_t> kept;
     mesh = WithoutOccluders(mesh, result.transfer, visible, &kept);
     result.transfer = std::move(visible);
-    if (!result.matrices.empty()) {  // refined on the specular: the kept vertices' rows
-      const size_t stride = MatrixStride(result.context);
+    if (!result.matrices.empty()) {  // traced before the strip: the kept vertices' rows
+      const size_t stride = result.matrix_form.floats();
       std::vector<float> matrices(kept.size() * stride);
       for (size_t v = 0; v < kept.size(); ++v)
         std::copy_n(&result.matrices[kept[v] * stride], stride, &matrices[v * stride]);
@@ -366,46 +373,70 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   };
   // Once the mesh is final and stripped: its matrices, traced against the surface that holds them
   // (context.rays), and their compression, which the file stores.
+  // With bounces, the light bounced onto each vertex is gathered from the whole final mesh and its
+  // total transfer before the occluders go (they reflect light too), and measured there.
   const auto glossy = node("glossy", [&]() -> Status {
-    strip();
-    if (!refine_glossy) {
+    const GlossyOptions& g = *options.glossy;
+    result.matrix_form = {options.transfer.lmax, false, result.context.channels};
+    const auto trace_matrices = [&] {
       const Stopwatch clock;
       const StageCall matrix_call{
           .distribution = options.distribution, .progress = progress, .label = "matrices"};
       result.matrix_rays = ComputeMatrices(result.context, mesh, 0, result.matrices, matrix_call);
       state.AddSeconds("matrices", clock.Seconds());
-    }
-    const Brdf& brdf = options.glossy->brdf;
-    FileBrdf file_brdf = brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx;
-    float parameter_scale = brdf.model == BrdfModel::kPhong ? brdf.exponent : brdf.roughness;
-    std::vector<float> specular;
-    if (options.glossy->from_material) {
+    };
+    FileBrdf file_brdf = g.brdf.model == BrdfModel::kPhong ? FileBrdf::kPhong : FileBrdf::kGgx;
+    float parameter_scale = g.brdf.model == BrdfModel::kPhong ? g.brdf.exponent : g.brdf.roughness;
+    if (g.from_material) {
       // The input's own: GGX's roughness at most 1, Phong's exponents scaled by the largest.
       file_brdf = *mesh.specular_brdf;
       parameter_scale = 1;
       if (file_brdf == FileBrdf::kPhong)
         for (size_t v = 0; v < mesh.vertex_count(); ++v)
           parameter_scale = std::max(parameter_scale, mesh.specular[4 * v + 3]);
-      specular = mesh.specular;
-    } else {
-      specular.resize(4 * mesh.vertex_count());
+    }
+    const auto specular_of = [&] {
+      if (g.from_material) return mesh.specular;
+      std::vector<float> specular(4 * mesh.vertex_count());
       for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-        std::copy(options.glossy->f0.begin(), options.glossy->f0.end(), &specular[4 * v]);
+        std::copy(g.f0.begin(), g.f0.end(), &specular[4 * v]);
         specular[4 * v + 3] = parameter_scale;
       }
-    }
-    if (options.measure_samples) {
-      const Stopwatch measure_clock;
-      result.glossy_error = MeasureGlossyError(
-          result.context, mesh, result.transfer, result.matrices, specular, ModelOf(file_brdf), result.light,
-          options.measure_samples, {.distribution = options.distribution, .progress = progress});
-      state.AddSeconds("measure_glossy", measure_clock.Seconds());
+      return specular;
+    };
+    const auto measure_glossy = [&](const BouncedTruth* bounced) {
+      if (!options.measure_samples) return;
+      const Stopwatch clock;
+      result.glossy_error =
+          MeasureGlossyError(result.context, mesh, result.transfer, result.matrix_form, result.matrices,
+                             specular_of(), ModelOf(file_brdf), result.light, options.measure_samples,
+                             {.distribution = options.distribution, .progress = progress}, bounced);
+      state.AddSeconds("measure_glossy", clock.Seconds());
+    };
+    if (options.bounces) {
+      if (!refine_glossy) trace_matrices();
+      const Stopwatch clock;
+      const RayScene& surface = options.refine ? *result.final_rays_ : *result.surface_rays;
+      const GatherSource total{&mesh, &surface, &result.transfer};
+      const StageCall bounced_call{
+          .distribution = options.distribution, .progress = progress, .label = "bounced light"};
+      result.bounced_light_rays = AddBouncedLight(result.context, total, result.matrices, bounced_call);
+      result.matrix_form = BouncedForm(result.context);
+      state.AddSeconds("bounced_light", clock.Seconds());
+      const BouncedTruth truth{{&mesh, &surface, &final_through}, total};
+      measure_glossy(&truth);
+      final_through = Transfer{};
+      strip();
+    } else {
+      strip();
+      if (!refine_glossy) trace_matrices();
+      measure_glossy(nullptr);
     }
     const Stopwatch cpca_clock;
-    const size_t stride = MatrixStride(result.context);
-    Cpca cpca = ChooseCpca(result.matrices, stride, options.glossy->cpca_error);
+    Cpca cpca = ChooseCpca(result.matrices, result.matrix_form.floats(), g.cpca_error);
     result.cpca_error = MeasureCpca(cpca, result.matrices).relative();
-    result.glossy = GlossyFileDataFor(cpca, file_brdf, parameter_scale, std::move(specular));
+    result.glossy = GlossyFileDataFor(cpca, file_brdf, parameter_scale, specular_of());
+    result.glossy->table.per_channel = result.matrix_form.per_channel;
     state.AddSeconds("cpca", cpca_clock.Seconds());
     return {};
   });

@@ -132,10 +132,12 @@ struct BakeResult {
   TransferContext context;  // what traced the transfer (direction set, offset; surface_rays)
   size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
   size_t initial_vertices = 0, initial_triangles = 0;
-  // With BakeOptions::glossy: MatrixStride floats per vertex of `scene`, and their rays; what the file
-  // holds of them (the CPCA and every vertex's specular), and the CPCA's relative error.
+  // With BakeOptions::glossy: matrix_form.floats() per vertex of `scene` (packed symmetric, or per
+  // channel with bounces), and their rays (the bounced light's apart); what the file holds of them
+  // (the CPCA and every vertex's specular), and the CPCA's relative error.
   std::vector<float> matrices;
-  size_t matrix_rays = 0;
+  MatrixForm matrix_form;
+  size_t matrix_rays = 0, bounced_light_rays = 0;
   std::optional<GlossyFileData> glossy;
   double cpca_error = 0;
   RefineStats refine;

@@ -134,6 +134,8 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
         {"cpca_basis", t.basis},
         {"cpca_target_error", options.glossy->cpca_error},
         {"cpca_error", result.cpca_error}};
+    // Light bounced onto glossy receivers (matrix.h): per-channel matrices, gathered on rays of their own.
+    if (options.bounces) j["glossy"]["bounced_light_rays"] = result.bounced_light_rays;
   }
   j["bounces"] = options.bounces;
   if (options.bounces)

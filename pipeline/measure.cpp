@@ -117,14 +117,14 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
 }
 
 GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                                    std::span<const float> matrices, std::span<const float> specular,
-                                    BrdfModel model, const ShLight& light, size_t samples,
-                                    const StageCall& call) {
+                                    const MatrixForm& form, std::span<const float> matrices,
+                                    std::span<const float> specular, BrdfModel model, const ShLight& light,
+                                    size_t samples, const StageCall& call, const BouncedTruth* bounced) {
   GlossyErrorStats out;
   out.samples = samples;
   if (samples == 0 || scene.triangle_count() == 0) return out;
   const int lmax = transfer.lmax, k = ShCoeffCount(lmax);
-  const size_t stride = transfer.stride(), packed = PackedMatrixSize(lmax);
+  const size_t stride = transfer.stride(), floats = form.floats(), packed = PackedMatrixSize(lmax);
   const std::optional<GgxTable> ggx = model == BrdfModel::kGgx ? std::optional<GgxTable>(lmax) : std::nullopt;
   // The views: a spherical Fibonacci set, the same at every sample.
   std::array<std::array<float, 3>, kMeasureViews> views;
@@ -140,28 +140,43 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
     BrdfKernel(brdf, ggx ? &*ggx : nullptr, lmax, n, v, scale, bias);
     std::array<float, 3> l = ExitRadiance(light, t, transfer.channels);
     for (size_t c = 0; c < 3; ++c)
-      l[c] += GlossyExit(m, &light.coeffs[c * size_t(k)], lmax, scale, bias, s[c]);
+      l[c] += GlossyExit(form, m, int(c), &light.coeffs[c * size_t(k)], scale, bias, s[c]);
     return l;
   };
   const std::vector<double> cumulative = CumulativeArea(scene);
   std::vector<std::pair<double, double>> sample(samples);  // per sample: the squared error, the largest |L|
-  std::vector<float> traced, traced_matrices;
+  std::vector<float> traced, traced_matrices, symmetric;
   for (size_t first = 0; first < samples; first += kChunk) {
     const size_t count = std::min(kChunk, samples - first);
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
+    const PointSet points{at.positions, at.normals};
     traced.resize(count * stride);
-    traced_matrices.resize(count * packed);
+    traced_matrices.resize(count * floats);
     const StageCall chunk = ChunkCall(call, first, samples);
-    out.rays_cast += TraceTransferAndMatrices(ctx, {at.positions, at.normals}, at.albedo, traced.data(),
-                                              traced_matrices.data(), chunk);
+    if (!bounced) {
+      out.rays_cast +=
+          TraceTransferAndMatrices(ctx, points, at.albedo, traced.data(), traced_matrices.data(), chunk);
+    } else {
+      symmetric.resize(count * packed);
+      out.rays_cast += TracePoints(ctx, points, at.albedo, traced.data(), chunk, &bounced->through) +
+                       TraceMatrices(ctx, points, symmetric.data(), chunk) +
+                       TraceBouncedLight(ctx, bounced->total, points, traced_matrices.data(), chunk);
+      std::vector<float> expanded(floats);
+      for (size_t q = 0; q < count; ++q) {
+        ExpandPacked(lmax, form.channels, &symmetric[q * packed], expanded.data());
+        for (size_t i = 0; i < floats; ++i) traced_matrices[q * floats + i] += expanded[i];
+      }
+    }
     tbb::parallel_for(size_t(0), count, [&](size_t q) {
-      float t[kMaxChannels * ShCoeffCount(kMaxLmax)] = {}, m[PackedMatrixSize(kMaxLmax)] = {}, s[4] = {};
+      thread_local std::vector<float> m;
+      m.assign(floats, 0.0f);
+      float t[kMaxChannels * ShCoeffCount(kMaxLmax)] = {}, s[4] = {};
       const size_t tri = at.triangle[q];
       for (int c = 0; c < 3; ++c) {
         const size_t v = scene.triangles[3 * tri + size_t(c)];
         const float b = at.barycentrics[q][size_t(c)];
         for (size_t i = 0; i < stride; ++i) t[i] += b * transfer.vertex(v)[i];
-        for (size_t i = 0; i < packed; ++i) m[i] += b * matrices[v * packed + i];
+        for (size_t i = 0; i < floats; ++i) m[i] += b * matrices[v * floats + i];
         for (size_t i = 0; i < 4; ++i) s[i] += b * specular[4 * v + i];
       }
       const float* n = &at.normals[3 * q];
@@ -170,8 +185,8 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
         const float d = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
         const float v[3] = {w[0] - 2 * std::min(d, 0.0f) * n[0], w[1] - 2 * std::min(d, 0.0f) * n[1],
                             w[2] - 2 * std::min(d, 0.0f) * n[2]};
-        const std::array<float, 3> shown = exit(t, m, s, n, v),
-                                   truth = exit(&traced[q * stride], &traced_matrices[q * packed], s, n, v);
+        const std::array<float, 3> shown = exit(t, m.data(), s, n, v),
+                                   truth = exit(&traced[q * stride], &traced_matrices[q * floats], s, n, v);
         double e2 = 0, l2 = 0;
         for (size_t c = 0; c < 3; ++c)
           e2 += double(shown[c] - truth[c]) * (shown[c] - truth[c]), l2 += double(truth[c]) * truth[c];

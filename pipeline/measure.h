@@ -79,17 +79,27 @@ struct GlossyErrorStats {
   // the RMS over the samples and their views, and the largest sample's RMS over its views, divided
   // by the largest |L_true|.
   double exit_rms = 0, exit_max = 0;
-  size_t rays_cast = 0;  // the truth's transfer and matrices, on one set of rays
+  size_t rays_cast = 0;  // the truth's transfer and matrices (on one set of rays without bounces)
+};
+
+// Where the truth of a glossy bake with bounces gathers from: its transfer's last reflection from
+// `through` (MeasureError's `gather`), its matrix's bounced light from `total` (matrix.h's R, the
+// blockers' total transfer).
+struct BouncedTruth {
+  GatherSource through, total;
 };
 
 // A glossy bake's interpolation error as a runtime shows it: at MeasureError's points, the exit
 // radiance of the barycentric interpolation of the vertices' transfer, matrices and specular (4
 // floats per vertex: F0 RGB and `model`'s parameter) against the transfer and matrix traced there,
 // each towards kMeasureViews directions of a fixed spherical set, those below the sample's
-// horizon mirrored above it. Deterministic; the same for any thread or process count.
+// horizon mirrored above it. `matrices` are of `form`: packed symmetric, or per channel with
+// `bounced`, whose sources the truth then gathers from. Deterministic; the same for any thread or
+// process count.
 GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                                    std::span<const float> matrices, std::span<const float> specular,
-                                    BrdfModel model, const ShLight& light, size_t samples,
-                                    const StageCall& call = {});
+                                    const MatrixForm& form, std::span<const float> matrices,
+                                    std::span<const float> specular, BrdfModel model, const ShLight& light,
+                                    size_t samples, const StageCall& call = {},
+                                    const BouncedTruth* bounced = nullptr);
 
 }  // namespace prt

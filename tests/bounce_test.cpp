@@ -10,6 +10,8 @@
 #include <numbers>
 
 #include "pipeline/bake.h"
+#include "pipeline/transfer/matrix.h"
+#include "prts/sh.h"
 #include "tests/fixtures.h"
 
 namespace prt {
@@ -266,6 +268,80 @@ TEST(Bounce, ATexturedScenesTransferTimesTheAlbedoIsThePlainScenes) {
     EXPECT_LT(worst, 1e-5 * scale) << bounces << " bounces";
     EXPECT_GT(scale, 0.1);
   }
+}
+
+// ---- light bounced onto glossy receivers (matrix.h's R) ----------------------------------------
+
+// From the bottom pole of the integrating sphere, looking up, the walls block the hemisphere save a
+// cone of half-angle a about the normal (the opening's rim at y = 0.8, radius 0.6, seen from 1.8
+// below it). Walls whose transfer is a_c e_0 in channel c send the radiance a_c l_0 from every
+// blocked direction, so by Funk-Hecke R_c,i0 = a_c lambda_l Y_i(n) with
+//   lambda_l = 2 pi integral from 0 to cos a of P_l(x) dx,
+// and R_c,ik = 0 for k > 0. The direction set integrates an indicator, so within its lattice's error.
+TEST(GlossyBounce, UnderTheIntegratingSpheresOpeningTheBouncedLightIsTheWallsIntegral) {
+  Result<Scene> scene = LoadScene("builtin:integrating-sphere");
+  ASSERT_TRUE(scene.ok()) << scene.status().message();
+  for (size_t v = 0; v < scene->vertex_count(); ++v)
+    std::copy_n(std::array<float, 3>{0.5f, 0.6f, 0.7f}.data(), 3, &scene->albedo[3 * v]);
+  TransferOptions options;
+  options.rays = 4096;
+  options.lmax = 3;
+  Result<std::unique_ptr<testing::TracedScene>> traced = testing::Traced(std::move(scene).value(), options);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  const TransferContext& ctx = traced.value()->ctx;
+  ASSERT_EQ(ctx.channels, 3);
+  const Scene& sphere = traced.value()->scene;
+  const float a[3] = {0.1f, 0.2f, 0.3f};
+  Transfer walls;
+  walls.lmax = 3;
+  walls.channels = 3;
+  walls.coeffs.assign(sphere.vertex_count() * 48, 0.0f);
+  for (size_t v = 0; v < sphere.vertex_count(); ++v)
+    for (size_t c = 0; c < 3; ++c) walls.coeffs[v * 48 + c * 16] = a[c];
+  const GatherSource source{&sphere, traced.value()->rays.get(), &walls};
+  const float pole[3] = {0, -0.999f, 0}, up[3] = {0, 1, 0};
+  std::vector<float> r(BouncedForm(ctx).floats());
+  ASSERT_EQ(r.size(), 3u * 256u);
+  EXPECT_GT(PointBouncedLight(ctx, source, pole, up, r.data()), 4000u);
+  const double c = 1.8 / std::sqrt(1.8 * 1.8 + 0.6 * 0.6), pi = std::numbers::pi;
+  const double lambda[4] = {2 * pi * c, 2 * pi * c * c / 2, 2 * pi * (c * c * c - c) / 2,
+                            2 * pi * (5 * std::pow(c, 4) / 4 - 3 * c * c / 2) / 2};
+  double y[16];
+  EvalSh(3, 0, 1, 0, y);
+  for (size_t ch = 0; ch < 3; ++ch)
+    for (int l = 0; l <= 3; ++l)
+      for (int m = -l; m <= l; ++m) {
+        const size_t i = size_t(l * (l + 1) + m);
+        EXPECT_NEAR(r[(ch * 16 + i) * 16], a[ch] * lambda[l] * y[i], 0.01 * a[ch])
+            << "channel " << ch << ", band " << l << ", m " << m;
+        for (size_t k = 1; k < 16; ++k) ASSERT_EQ(r[(ch * 16 + i) * 16 + k], 0.0f) << "column " << k;
+      }
+}
+
+// The packets against one ray at a time: the same bits and rays, at the room's vertices with their
+// sectors; most of them see another wall.
+TEST(GlossyBounce, PacketsEqualOneRayAtATimeBitForBit) {
+  Result<BakeResult> bake = Bake("builtin:room", 64);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  const BakeResult& b = bake.value();
+  const GatherSource source{&b.scene, b.rays, &b.transfer};
+  const size_t n = b.scene.vertex_count(), floats = BouncedForm(b.context).floats();
+  const PointSectors sectors = VertexSectors(b.scene, 0, b.context.ray_offset);
+  std::vector<float> packed(n * floats), one(floats);
+  const size_t cast = TraceBouncedLight(b.context, source, VertexPoints(b.scene, 0, sectors), packed.data());
+  size_t single_cast = 0, lit = 0;
+  for (size_t v = 0; v < n; ++v) {
+    single_cast += PointBouncedLight(b.context, source, &b.scene.positions[3 * v], &b.scene.normals[3 * v],
+                                     one.data(), ViewOf(sectors, v));
+    ASSERT_EQ(0, std::memcmp(one.data(), &packed[v * floats], floats * sizeof(float))) << "vertex " << v;
+    lit += one[0] > 0;
+  }
+  EXPECT_EQ(cast, single_cast);
+  EXPECT_GT(lit, n / 2);
+  std::vector<float> two(n * floats);
+  tbb::task_arena(1).execute(
+      [&] { TraceBouncedLight(b.context, source, VertexPoints(b.scene, 0, sectors), two.data()); });
+  EXPECT_EQ(two, packed) << "one thread and all";
 }
 
 }  // namespace

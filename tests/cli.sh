@@ -723,8 +723,23 @@ glossy)  # --brdf bakes a 1.4 file prts verifies, renders view-dependent and exp
   /usr/bin/python3 -c "import json; assert json.load(open('a.json'))['glossy']['refined_on'] == 'exit'; assert json.load(open('e.json'))['glossy']['refined_on'] == 'diffuse'"
   expect_exit 2 "$prtbake" --brdf phong:8 --specular 2,0,0 --quiet -o x.prts
   says "--specular"
-  expect_exit 2 "$prtbake" --brdf phong:8 --bounces 1 --quiet -o x.prts
-  says "not supported yet"
+  # With bounces the matrices are per channel (GLOS version 2, a 1.5 file): same bytes on 1 and 2
+  # threads, the per-channel matrices exported, and --glossy-score exit refused on the total transfer.
+  for t in 1 2; do
+    expect_exit 0 "$prtbake" builtin:room --rays 32 --budget 1200 --brdf phong:8 --bounces 1 --cpca-error 0.05 \
+      --threads $t --quiet --stats b$t.json -o b$t.prts
+  done
+  cmp b1.prts b2.prts
+  "$prts" info b1.prts | contains ".prts 1.5"
+  "$prts" info --json b1.prts | contains '"matrix_form": "per-channel"'
+  /usr/bin/python3 -c "import json; g = json.load(open('b1.json'))['glossy']; assert g['bounced_light_rays'] > 0, g"
+  expect_exit 0 "$prts" verify b1.prts
+  expect_exit 0 "$prts" export b1.prts -o b1.ply
+  head -c 20000 b1.ply | contains "property float m767"
+  head -c 400 b1.ply | contains "comment m: a full matrix per channel"
+  expect_exit 0 "$prts" render b1.prts -o b.png --size 80x60 --view error --lobe-samples 16 --json --quiet
+  expect_exit 2 "$prtbake" builtin:room --brdf phong:8 --bounces 1 --budget 800 --refine-on total --quiet -o x.prts
+  says "needs the diffuse score"
   test ! -e x.prts
   ;;
 glossy_material)  # --brdf material: glTF's metallic-roughness factors as GGX, OBJ's Ks and Ns as Phong, each vertex its own

@@ -146,12 +146,12 @@ TEST(Cpca, TheRuntimesPerClusterLightEqualsTheReconstructedMatrices) {
   const int lmax = box.lmax;
   const size_t k = size_t(ShCoeffCount(lmax));
   const Cpca cpca = CompressCpca(matrices, d, {.clusters = 5, .basis = 3});
-  const CpcaMatrices view{lmax, cpca.basis, cpca.means, cpca.bases, cpca.weights, cpca.cluster};
+  const CpcaMatrices view{{.lmax = lmax}, cpca.basis, cpca.means, cpca.bases, cpca.weights, cpca.cluster};
   std::mt19937 rng(4);
   std::normal_distribution<float> g;
   std::vector<float> light(k), cluster_light, reconstructed(d), direct(k), fast(k);
   for (float& l : light) l = g(rng);
-  CpcaClusterLight(view, light.data(), cluster_light);
+  CpcaClusterLight(view, light.data(), 0, cluster_light);
   for (size_t v = 0; v < cpca.size(); ++v) {
     cpca.Reconstruct(v, reconstructed.data());
     ApplyPackedMatrix(reconstructed.data(), light.data(), lmax, direct.data());

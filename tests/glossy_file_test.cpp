@@ -35,7 +35,8 @@ struct GlossyFile {
 
 // A refined box on a plane with a GGX surface, written in several clusters so that seams carry
 // glossy vertices.
-Result<GlossyFile> BakeGlossy(Brdf brdf, uint32_t cluster_vertices = 256) {
+Result<GlossyFile> BakeGlossy(Brdf brdf, uint32_t cluster_vertices = 256,
+                              const std::string& source = "builtin:box-on-plane", int bounces = 0) {
   GlossyFile out;
   out.options = DefaultBakeOptions(64, 1200);
   out.options.environment = ProceduralSky();
@@ -45,7 +46,8 @@ Result<GlossyFile> BakeGlossy(Brdf brdf, uint32_t cluster_vertices = 256) {
   g.f0 = {0.9f, 0.5f, 0.1f};
   out.options.glossy = g;
   out.options.compress.cluster_vertices = cluster_vertices;
-  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene("builtin:box-on-plane"));
+  out.options.bounces = bounces;
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene(source));
   PRT_ASSIGN_OR_RETURN(out.bake, RunBake(std::move(scene), out.options));
   PRT_ASSIGN_OR_RETURN(out.bytes, WriteBakeToMemory(out.options, out.bake, out.options.compress));
   return out;
@@ -56,17 +58,33 @@ const Result<GlossyFile>& GgxFile() {
   return file;
 }
 
+// The room with one bounce: per-channel matrices.
+const Result<GlossyFile>& BouncedFile() {
+  static const Result<GlossyFile> file = BakeGlossy({BrdfModel::kGgx, 1, 0.4f}, 256, "builtin:room", 1);
+  return file;
+}
+
 #define ASSERT_GLOSSY(name)                                            \
   const Result<GlossyFile>& name##_result = GgxFile();                 \
   ASSERT_TRUE(name##_result.ok()) << name##_result.status().message(); \
   const GlossyFile& name = name##_result.value()
 
-TEST(GlossyFile, TheTableAndEveryVertexComeBackAsWritten) {
-  ASSERT_GLOSSY(g);
+size_t GlossyChunk(const std::vector<uint8_t>& b) {
+  const uint32_t chunks = Load32(b, 32);
+  for (size_t i = 0; i < chunks; ++i)
+    if (Load32(b, kHeaderSize + kChunkHeaderSize + i * kDirectoryEntrySize) == kChunkGlossy) return i;
+  return SIZE_MAX;
+}
+
+// The file's table is the written one, in the layout its version names, and every decoded vertex's
+// matrix is within the weights' quantization of the written one.
+void ExpectComesBackAsWritten(const GlossyFile& g, uint16_t minor, uint16_t version, float parameter) {
   Result<PrtsFile> file = PrtsFile::FromMemory(g.bytes);
   ASSERT_TRUE(file.ok()) << file.status().message();
   const PrtsInfo& info = file->info();
-  EXPECT_EQ(info.minor, 4);
+  EXPECT_EQ(info.minor, minor);
+  EXPECT_EQ(info.chunks[GlossyChunk(g.bytes)].version, version);
+  EXPECT_EQ(info.glossy.per_channel, version == 2);
   const GlossyFileData& written = *g.bake.glossy;
   EXPECT_EQ(info.glossy.brdf, FileBrdf::kGgx);
   EXPECT_EQ(info.glossy.clusters, written.table.clusters);
@@ -80,8 +98,10 @@ TEST(GlossyFile, TheTableAndEveryVertexComeBackAsWritten) {
   ASSERT_TRUE(back.ok()) << back.status().message();
   const Scene& s = g.bake.scene;
   ASSERT_EQ(back->scene.vertex_count(), s.vertex_count());
-  const size_t packed = PackedMatrixSize(g.options.transfer.lmax);
-  const CpcaMatrices cpca = CpcaOf(written.table, g.options.transfer.lmax, written.cluster, written.weights);
+  const CpcaMatrices cpca = CpcaOf(written.table, info.meta, written.cluster, written.weights);
+  const size_t packed = cpca.form.floats();
+  EXPECT_EQ(back->matrix_form.floats(), packed);
+  EXPECT_EQ(packed, version == 2 ? size_t(info.meta.channels) * 256 : PackedMatrixSize(3));
   std::vector<float> exact(packed);
   double step = 0;
   for (float w : info.glossy.weight_step) step = std::max(step, double(w));
@@ -111,9 +131,22 @@ TEST(GlossyFile, TheTableAndEveryVertexComeBackAsWritten) {
     }
     EXPECT_LE(std::sqrt(error), bound) << "vertex " << v;
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(back->specular[4 * v + k], g.options.glossy->f0[k], 0.6 / 65535);
-    EXPECT_NEAR(back->specular[4 * v + 3], 0.4f, 1e-6);
+    EXPECT_NEAR(back->specular[4 * v + 3], parameter, 1e-6 * parameter);
   }
   EXPECT_EQ(matched, s.vertex_count());
+}
+
+TEST(GlossyFile, TheTableAndEveryVertexComeBackAsWritten) {
+  ASSERT_GLOSSY(g);
+  ExpectComesBackAsWritten(g, 4, 1, 0.4f);
+}
+
+// With bounces each vertex's matrix is full and per channel (GLOS version 2, file version 1.5).
+TEST(GlossyFile, ABouncedBakesPerChannelMatricesComeBackAsWritten) {
+  const Result<GlossyFile>& g = BouncedFile();
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  ASSERT_EQ(g->bake.transfer.channels, 3) << "the room's coloured walls";
+  ExpectComesBackAsWritten(g.value(), 5, 2, 0.4f);
 }
 
 // The stream reader sees the glossy table in the prefix and decodes the same clusters.
@@ -173,13 +206,6 @@ TEST(GlossyFile, PhongKeepsItsExponent) {
 }
 
 // ---- hostile files -------------------------------------------------------------------------------
-
-size_t GlossyChunk(const std::vector<uint8_t>& b) {
-  const uint32_t chunks = Load32(b, 32);
-  for (size_t i = 0; i < chunks; ++i)
-    if (Load32(b, kHeaderSize + kChunkHeaderSize + i * kDirectoryEntrySize) == kChunkGlossy) return i;
-  return SIZE_MAX;
-}
 
 Status ReadAll(const std::vector<uint8_t>& bytes) {
   Result<PrtsFile> file = PrtsFile::FromMemory(bytes);
@@ -291,6 +317,26 @@ TEST(GlossyFile, TheGlossyTableIsCritical) {
   const Status s = ReadAll(renamed);
   EXPECT_EQ(s.code(), StatusCode::kUnsupported) << s.message();
   EXPECT_NE(s.message().find("unknown critical chunk"), std::string::npos) << s.message();
+}
+
+// The chunk's version names its matrices' layout: a reader refuses a version it does not know (as a
+// 1.4 reader refuses a bounced file's version 2), and a version that lies about the layout is
+// refused by the payload's length.
+TEST(GlossyFile, TheGlossyTablesVersionNamesItsLayout) {
+  const Result<GlossyFile>& g = BouncedFile();
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  const size_t entry = kHeaderSize + kChunkHeaderSize + GlossyChunk(g->bytes) * kDirectoryEntrySize;
+  const auto with_version = [&](uint16_t version) {
+    std::vector<uint8_t> b = g->bytes;
+    for (size_t where : {entry, size_t(Load64(b, entry + 16))}) std::memcpy(&b[where + 4], &version, 2);
+    RepairCrcs(b);
+    return b;
+  };
+  const Status three = ReadAll(with_version(3));
+  EXPECT_EQ(three.code(), StatusCode::kUnsupported) << three.message();
+  EXPECT_NE(three.message().find("version 3 of a critical chunk"), std::string::npos) << three.message();
+  ExpectRefused(with_version(1), "take");
+  ExpectRefused(with_version(0), "version 0 (1 or 2)");
 }
 
 }  // namespace

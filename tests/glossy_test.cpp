@@ -61,7 +61,7 @@ double RuntimeExit(const Brdf& brdf, const GgxTable* table, const Vec& n, const 
   float scale[kCount], bias[kCount], l[kCount];
   for (int k = 0; k < kCount; ++k) l[k] = float(light[k]);
   BrdfKernel(brdf, table, kLmax, nf, vf, scale, bias);
-  return GlossyExit(PackedIdentity().data(), l, kLmax, scale, bias, f0);
+  return GlossyExit({.lmax = kLmax}, PackedIdentity().data(), 0, l, scale, bias, f0);
 }
 
 // A band-limited random light, positive enough to look like one.

@@ -10,6 +10,8 @@
 #include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "io/prts_scene.h"
+#include "pipeline/transfer/bounce.h"
+#include "pipeline/transfer/matrix.h"
 #include "tests/fixtures.h"
 #include "tests/prts_repair.h"
 #include "tools/view/glossy.h"
@@ -316,8 +318,8 @@ TEST(View, GlossyPicturesOfAnOpenSphereAgreeWithTheTruth) {
   RenderOptions ro = Small();
   for (const Brdf& brdf : {Brdf{BrdfModel::kGgx, 1, 0.5f}, Brdf{BrdfModel::kPhong, 12, 1}}) {
     const GlossySurface surface{brdf, {0.6f, 0.6f, 0.6f}, {}};
-    const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices, *bake->rays,
-                                                 light, surface, ro);
+    const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices,
+                                                 bake->matrix_form, *bake->rays, light, surface, ro);
     const Image reference =
         RenderGlossyReference(bake->scene, bake->context, *bake->rays, light, surface, ro);
     const Image truth = RenderGlossyTruth(bake->scene, bake->context, *bake->rays, light, surface, 2048, ro);
@@ -360,10 +362,10 @@ TEST(View, AGlossyFileShowsWhatItsBakeShowsAndTheTruth) {
   const ViewLight light = MakeViewLight(ProceduralSky(), 3, 30, 10);
   const RenderOptions ro = Small();
   const GlossySurface from_file = FileGlossySurface(back->info.glossy, back->specular);
-  const Image shown =
-      RenderGlossyInterpolated(back->scene, back->transfer, back->matrices, rays, light, from_file, ro);
-  const Image baked = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices, *bake->rays,
-                                               light, GlossySurface{g.brdf, g.f0, {}}, ro);
+  const Image shown = RenderGlossyInterpolated(back->scene, back->transfer, back->matrices, back->matrix_form,
+                                               rays, light, from_file, ro);
+  const Image baked = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices, bake->matrix_form,
+                                               *bake->rays, light, GlossySurface{g.brdf, g.f0, {}}, ro);
   const std::unique_ptr<FileTracing> tracing = TracingOf(back->scene, back->info, rays);
   const Image truth = RenderGlossyTruth(back->scene, tracing->ctx, rays, light, from_file, 1024, ro);
   const ErrorSummary compressed = CompareToReference(shown, baked),
@@ -405,7 +407,7 @@ TEST(View, GlossyAdaptiveBeatsUniformAgainstTheMatrixPerPixel) {
           ro.camera = camera;
           const ViewLight light = MakeViewLight(env ? *env : ProceduralSky(), 3, 30, 10);
           const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices,
-                                                       *bake->rays, light, surface, ro);
+                                                       bake->matrix_form, *bake->rays, light, surface, ro);
           const Image per_pixel =
               RenderGlossyReference(bake->scene, bake->context, *bake->rays, light, surface, ro);
           const ErrorSummary e = CompareToReference(shown, per_pixel);
@@ -422,6 +424,51 @@ TEST(View, GlossyAdaptiveBeatsUniformAgainstTheMatrixPerPixel) {
       ratio += error[0][i] / error[1][i] / 4;
     }
     EXPECT_LT(ratio, std::string(scene) == "builtin:room" ? 0.95 : 0.8) << scene;
+  }
+}
+
+// With bounces, a glossy surface mirrors its neighbours' diffuse light as well as the sky's: the
+// room's floor and boxes reflect its coloured walls. Against the truth, which integrates the lobe
+// per pixel and takes each blocked sample's light from the wall it meets (no SH projection of it),
+// the file's matrices with the light bounced onto them (M + R_c) are nearer than the same bake's
+// matrices without it (M), from two views; and so is the per-pixel matrix (the representation).
+TEST(View, GlossyBouncedLightBringsThePictureToTheTruth) {
+  const GlossySurface surface{{BrdfModel::kGgx, 1, 0.6f}, {0.9f, 0.9f, 0.9f}, {}};
+  BakeOptions o = DefaultBakeOptions(128, 3000);
+  o.bounces = 1;
+  o.glossy = GlossyOptions{.brdf = surface.brdf, .f0 = surface.f0};
+  auto bake = testing::LoadAndBake("builtin:room", o);
+  ASSERT_TRUE(bake.ok()) << bake.status().message();
+  ASSERT_TRUE(bake->matrix_form.per_channel);
+  // The truth's own interreflected transfer, traced again: through no bounce and through one.
+  Transfer through, total;
+  ComputeTransfer(bake->context, bake->scene, 0, total);
+  ASSERT_TRUE(AddBounces(bake->context, *bake->rays, bake->scene, 1, total, {}, &through).ok());
+  const BouncedTruth bounced{{&bake->scene, bake->rays, &through}, {&bake->scene, bake->rays, &total}};
+  std::vector<float> direct;
+  ComputeMatrices(bake->context, bake->scene, 0, direct);
+  const MatrixForm symmetric{.lmax = 3, .per_channel = false, .channels = 3};
+  RenderOptions ro = Small();
+  const Camera first = *bake->scene.camera;
+  Camera second = first;
+  second.eye[0] += 0.3f * (first.target[2] - first.eye[2]);
+  const ViewLight light = MakeViewLight(ProceduralSky(), 3, 30, 10);
+  for (const Camera& camera : {first, second}) {
+    ro.camera = camera;
+    const Image with = RenderGlossyInterpolated(bake->scene, bake->transfer, bake->matrices,
+                                                bake->matrix_form, *bake->rays, light, surface, ro);
+    const Image without = RenderGlossyInterpolated(bake->scene, bake->transfer, direct, symmetric,
+                                                   *bake->rays, light, surface, ro);
+    const Image per_pixel =
+        RenderGlossyReference(bake->scene, bake->context, *bake->rays, light, surface, ro, {}, &bounced);
+    const Image truth =
+        RenderGlossyTruth(bake->scene, bake->context, *bake->rays, light, surface, 1024, ro, {}, &bounced);
+    const double e_with = CompareToReference(with, truth).rmse,
+                 e_without = CompareToReference(without, truth).rmse,
+                 e_per_pixel = CompareToReference(per_pixel, truth).rmse;
+    // 0.027 against 0.050 and 0.058 when written.
+    EXPECT_LT(e_with, 0.7 * e_without) << "with the bounced light " << e_with << ", without " << e_without;
+    EXPECT_LT(e_per_pixel, e_without) << "the matrix per pixel " << e_per_pixel;
   }
 }
 

@@ -208,8 +208,7 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     std::copy_n(f0, 3, g.f0.begin());
     g.cpca_error = args.cpca_error;
     g.refine_on_specular = args.glossy_score == "exit";
-    // Not yet: bounced light onto glossy receivers, and glossy surfaces under kept textures.
-    if (args.bounces) return prt::Unsupported("--brdf " + args.brdf + " with --bounces: not supported yet");
+    // Not yet: glossy surfaces under kept textures.
     if (args.keep_textures)
       return prt::Unsupported("--brdf " + args.brdf + " with --keep-textures: not supported yet");
     o.glossy = g;
@@ -297,13 +296,18 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
       if (!bake.glossy)
         return prt::RenderRadiance(bake.scene, *bake.rays, radiance, &*options.environment, ro);
       const prt::GlossyFileData& g = *bake.glossy;
-      const prt::CpcaMatrices cpca = prt::CpcaOf(g.table, bake.transfer.lmax, g.cluster, g.weights);
-      const size_t packed = prt::PackedMatrixSize(bake.transfer.lmax);
-      std::vector<float> matrices(packed * bake.scene.vertex_count());
-      for (size_t v = 0; v < bake.scene.vertex_count(); ++v) prt::CpcaMatrix(cpca, v, &matrices[packed * v]);
+      const prt::CpcaMatrices cpca{.form = bake.matrix_form,
+                                   .basis = int(g.table.basis),
+                                   .means = g.table.means,
+                                   .bases = g.table.bases,
+                                   .weights = g.weights,
+                                   .cluster = g.cluster};
+      const size_t floats = bake.matrix_form.floats();
+      std::vector<float> matrices(floats * bake.scene.vertex_count());
+      for (size_t v = 0; v < bake.scene.vertex_count(); ++v) prt::CpcaMatrix(cpca, v, &matrices[floats * v]);
       const prt::ViewLight light = prt::MakeViewLight(*options.environment, bake.light, 0, 0);
-      return prt::RenderGlossyInterpolated(bake.scene, bake.transfer, matrices, *bake.rays, light,
-                                           prt::FileGlossySurface(g.table, g.specular), ro);
+      return prt::RenderGlossyInterpolated(bake.scene, bake.transfer, matrices, bake.matrix_form, *bake.rays,
+                                           light, prt::FileGlossySurface(g.table, g.specular), ro);
     }();
     const float exposure = prt::SurfaceExposure(bake.scene, radiance);
     PRT_RETURN_IF_ERROR(
@@ -336,6 +340,8 @@ prt::ProgressPlan BakePlan(const prt::Scene& scene, const prt::BakeOptions& o) {
   if (o.vertex_values == prt::VertexValues::kLeastSquares)
     plan["least squares"] = (sampled ? 0.3 : 1.5) * t1 + std::max(t1 * o.least_squares.density, 16384.0);
   for (int k = 1; k <= o.bounces; ++k) plan["bounce " + std::to_string(k)] = v1;
+  if (o.glossy && !(o.refine && o.glossy->refine_on_specular)) plan["matrices"] = v1;
+  if (o.glossy && o.bounces) plan["bounced light"] = v1;
   if (o.measure_samples) plan["measure"] = double(o.measure_samples);
   plan["compress"] = v1 / 50;
   return plan;
@@ -465,8 +471,11 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   }
   if (bake.glossy) {
     const prt::GlossyTable& t = bake.glossy->table;
-    const std::string rays =
+    std::string rays =
         bake.matrix_rays ? prt::Format("%zu rays", bake.matrix_rays) : std::string("on the transfer's rays");
+    if (bake.matrix_form.per_channel)
+      rays +=
+          prt::Format(", per channel with the light bounced onto them, %zu rays", bake.bounced_light_rays);
     const std::string line = prt::Format(
         "glossy: %zu transfer matrices (%s) as %u CPCA clusters of %u basis matrices, %.3g%% of their RMS",
         bake.scene.vertex_count(), rays.c_str(), t.clusters, t.basis, 100 * bake.cpca_error);

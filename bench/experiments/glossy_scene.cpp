@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
   Stopwatch clock;
   std::vector<float> matrices;
   const size_t matrix_rays = ComputeMatrices(bake->context, bake->scene, 0, matrices);
+  const MatrixForm form{.lmax = lmax};
   const double matrix_seconds = clock.Seconds();
   const GlossySurface surface{brdf.value(), {f0, f0, f0}, {}};
   const ViewLight light = MakeViewLight(env.value(), options.transfer.lmax, 0, 0);
@@ -110,7 +111,7 @@ int main(int argc, char** argv) {
     r.height = height;
     r.camera = Orbit(base, turn);
     const Image shown =
-        RenderGlossyInterpolated(bake->scene, bake->transfer, matrices, *bake->rays, light, surface, r);
+        RenderGlossyInterpolated(bake->scene, bake->transfer, matrices, form, *bake->rays, light, surface, r);
     const Image reference = RenderGlossyReference(bake->scene, bake->context, *bake->rays, light, surface, r);
     const Image truth =
         RenderGlossyTruth(bake->scene, bake->context, *bake->rays, light, surface, lobe_samples, r);
@@ -147,8 +148,8 @@ int main(int argc, char** argv) {
         const double seconds = timer.Seconds();
         std::vector<float> decoded(matrices.size());
         for (size_t v = 0; v < n; ++v) cpca.Reconstruct(v, &decoded[v * d]);
-        const Image shown =
-            RenderGlossyInterpolated(bake->scene, bake->transfer, decoded, *bake->rays, light, surface, r);
+        const Image shown = RenderGlossyInterpolated(bake->scene, bake->transfer, decoded, form, *bake->rays,
+                                                     light, surface, r);
         report["cpca"].push_back({{"clusters", cpca.clusters},
                                   {"basis", cpca.basis},
                                   {"matrix_relative_rms", MeasureCpca(cpca, matrices).relative()},

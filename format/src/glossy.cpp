@@ -187,22 +187,33 @@ void ApplyPackedMatrix(const float* matrix, const float* light, int lmax, float*
   }
 }
 
+void ApplyMatrix(const MatrixForm& form, const float* matrix, int channel, const float* light, float* out) {
+  if (!form.per_channel) return ApplyPackedMatrix(matrix, light, form.lmax, out);
+  const size_t k = size_t(ShCoeffCount(form.lmax));
+  const float* rows = matrix + size_t(channel % form.channels) * k * k;
+  for (size_t i = 0; i < k; ++i) {
+    double sum = 0;
+    for (size_t j = 0; j < k; ++j) sum += double(rows[i * k + j]) * light[j];
+    out[i] = float(sum);
+  }
+}
+
 float TransferredExit(const float* transferred, int lmax, const float* scale, const float* bias, float f0) {
   double sum = 0;
   for (int i = 0; i < ShCoeffCount(lmax); ++i) sum += double(transferred[i]) * (f0 * scale[i] + bias[i]);
   return float(sum);
 }
 
-float GlossyExit(const float* matrix, const float* light, int lmax, const float* scale, const float* bias,
-                 float f0) {
+float GlossyExit(const MatrixForm& form, const float* matrix, int channel, const float* light,
+                 const float* scale, const float* bias, float f0) {
   float transferred[ShCoeffCount(kMaxLmax)];
-  ApplyPackedMatrix(matrix, light, lmax, transferred);
-  return TransferredExit(transferred, lmax, scale, bias, f0);
+  ApplyMatrix(form, matrix, channel, light, transferred);
+  return TransferredExit(transferred, form.lmax, scale, bias, f0);
 }
 
-CpcaMatrices CpcaOf(const GlossyTable& table, int lmax, std::span<const uint32_t> cluster,
+CpcaMatrices CpcaOf(const GlossyTable& table, const Metadata& meta, std::span<const uint32_t> cluster,
                     std::span<const float> weights) {
-  return {.lmax = lmax,
+  return {.form = table.form(int(meta.lmax), int(meta.channels)),
           .basis = int(table.basis),
           .means = table.means,
           .bases = table.bases,
@@ -211,30 +222,30 @@ CpcaMatrices CpcaOf(const GlossyTable& table, int lmax, std::span<const uint32_t
 }
 
 void CpcaMatrix(const CpcaMatrices& cpca, size_t vertex, float* out) {
-  const size_t packed = PackedMatrixSize(cpca.lmax), basis = size_t(cpca.basis), c = cpca.cluster[vertex];
-  std::copy_n(&cpca.means[c * packed], packed, out);
+  const size_t floats = cpca.form.floats(), basis = size_t(cpca.basis), c = cpca.cluster[vertex];
+  std::copy_n(&cpca.means[c * floats], floats, out);
   for (size_t k = 0; k < basis; ++k) {
     const float w = cpca.weights[vertex * basis + k];
-    const float* b = &cpca.bases[(c * basis + k) * packed];
-    for (size_t i = 0; i < packed; ++i) out[i] += w * b[i];
+    const float* b = &cpca.bases[(c * basis + k) * floats];
+    for (size_t i = 0; i < floats; ++i) out[i] += w * b[i];
   }
 }
 
-void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, std::vector<float>& out) {
-  const size_t k = size_t(ShCoeffCount(cpca.lmax)), packed = PackedMatrixSize(cpca.lmax),
-               terms = size_t(cpca.basis) + 1, clusters = cpca.means.size() / packed;
+void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, int channel, std::vector<float>& out) {
+  const size_t k = size_t(ShCoeffCount(cpca.form.lmax)), floats = cpca.form.floats(),
+               terms = size_t(cpca.basis) + 1, clusters = cpca.means.size() / floats;
   out.resize(clusters * terms * k);
   for (size_t c = 0; c < clusters; ++c)
     for (size_t term = 0; term < terms; ++term) {
       const float* matrix =
-          term == 0 ? &cpca.means[c * packed] : &cpca.bases[(c * size_t(cpca.basis) + term - 1) * packed];
-      ApplyPackedMatrix(matrix, light, cpca.lmax, &out[(c * terms + term) * k]);
+          term == 0 ? &cpca.means[c * floats] : &cpca.bases[(c * size_t(cpca.basis) + term - 1) * floats];
+      ApplyMatrix(cpca.form, matrix, channel, light, &out[(c * terms + term) * k]);
     }
 }
 
 void CpcaTransferred(const CpcaMatrices& cpca, const std::vector<float>& cluster_light, size_t vertex,
                      float* out) {
-  const size_t k = size_t(ShCoeffCount(cpca.lmax)), terms = size_t(cpca.basis) + 1;
+  const size_t k = size_t(ShCoeffCount(cpca.form.lmax)), terms = size_t(cpca.basis) + 1;
   const float* at = &cluster_light[size_t(cpca.cluster[vertex]) * terms * k];
   for (size_t i = 0; i < k; ++i) out[i] = at[i];
   for (size_t term = 1; term < terms; ++term) {

@@ -39,8 +39,9 @@ bool Finite(float v) { return std::isfinite(v); }
 uint16_t KnownVersion(uint32_t type) {
   if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
       type == kChunkGeometry || type == kChunkStats || type == kChunkBounces || type == kChunkLight ||
-      type == kChunkMaterials || type == kChunkGlossy)
+      type == kChunkMaterials)
     return 1;
+  if (type == kChunkGlossy) return 2;
   return 0;
 }
 
@@ -488,10 +489,13 @@ std::vector<uint8_t> EncodeGlossy(const GlossyTable& t) {
   return std::move(w.bytes);
 }
 
-Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, const Metadata& meta) {
+Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, uint16_t version,
+                                const Metadata& meta) {
   const std::string where = "chunk 'GLOS' at byte " + std::to_string(offset) + ": ";
   ByteReader r(payload);
   GlossyTable t;
+  if (version != 1 && version != 2) return Bad(where, "version " + std::to_string(version) + " (1 or 2)");
+  t.per_channel = version == 2;
   const uint32_t brdf = r.Get<uint32_t>();
   t.parameter_scale = r.Get<float>();
   t.clusters = r.Get<uint32_t>();
@@ -509,12 +513,12 @@ Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offse
                           " basis matrices (1 to 65535, 1 to 16)");
   // The payload's exact length follows from the counts, so nothing is allocated before it is known
   // to be there.
-  const uint64_t packed = PackedMatrixSize(int(meta.lmax));
-  const uint64_t floats = 2 * uint64_t(t.basis) + uint64_t(t.clusters) * (1 + t.basis) * packed;
+  const uint64_t matrix = t.form(int(meta.lmax), int(meta.channels)).floats();
+  const uint64_t floats = 2 * uint64_t(t.basis) + uint64_t(t.clusters) * (1 + t.basis) * matrix;
   if (r.remaining() != 4 * floats)
     return Bad(where, std::to_string(r.remaining()) + " bytes after the head; " + std::to_string(t.clusters) +
-                          " clusters of " + std::to_string(t.basis) + " basis matrices at lmax " +
-                          std::to_string(meta.lmax) + " take " + std::to_string(4 * floats));
+                          " clusters of " + std::to_string(t.basis) + " basis matrices of " +
+                          std::to_string(matrix) + " floats take " + std::to_string(4 * floats));
   t.weight_min.resize(t.basis);
   t.weight_step.resize(t.basis);
   for (uint32_t k = 0; k < t.basis; ++k) {
@@ -523,8 +527,8 @@ Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offse
     if (!Finite(t.weight_min[k]) || !Finite(t.weight_step[k]) || t.weight_step[k] < 0)
       return Bad(where, "weight range " + std::to_string(k) + " is not finite with a step >= 0");
   }
-  t.means.resize(size_t(t.clusters) * packed);
-  t.bases.resize(size_t(t.clusters) * t.basis * packed);
+  t.means.resize(size_t(t.clusters) * matrix);
+  t.bases.resize(size_t(t.clusters) * t.basis * matrix);
   for (std::vector<float>* values : {&t.means, &t.bases})
     for (float& v : *values)
       if (v = r.Get<float>(); !Finite(v)) return Bad(where, "a matrix entry is not finite");

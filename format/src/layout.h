@@ -103,8 +103,10 @@ Result<BakedLight> ParseLight(std::span<const uint8_t> payload, uint64_t offset)
 std::vector<uint8_t> EncodeMaterials(const MaterialTable& table);
 Result<MaterialTable> ParseMaterials(std::span<const uint8_t> payload, uint64_t offset);
 std::vector<uint8_t> EncodeGlossy(const GlossyTable& table);
-// GLOS of a file whose META is `meta` (its lmax sizes the matrices).
-Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, const Metadata& meta);
+// GLOS of chunk version `version` (1 or 2) in a file whose META is `meta` (its lmax and channels size
+// the matrices).
+Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, uint16_t version,
+                                const Metadata& meta);
 
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters);
 Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,

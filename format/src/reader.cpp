@@ -80,7 +80,7 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
   } else if (entry.type == kChunkMaterials) {
     PRT_ASSIGN_OR_RETURN(info.materials, layout::ParseMaterials(payload, entry.offset));
   } else if (entry.type == kChunkGlossy) {
-    PRT_ASSIGN_OR_RETURN(info.glossy, layout::ParseGlossy(payload, entry.offset, info.meta));
+    PRT_ASSIGN_OR_RETURN(info.glossy, layout::ParseGlossy(payload, entry.offset, entry.version, info.meta));
   } else if (entry.type == kChunkBounces && entry.version == 1) {
     if (payload.size() != 4)
       return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");

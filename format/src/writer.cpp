@@ -41,7 +41,10 @@ Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const
   w.cluster_count_ = cluster_count;
   w.ancillary_ = std::move(ancillary);
   if (extensions.materials) w.materials_ = layout::EncodeMaterials(*extensions.materials);
-  if (extensions.glossy) w.glossy_ = layout::EncodeGlossy(*extensions.glossy);
+  if (extensions.glossy) {
+    w.glossy_ = layout::EncodeGlossy(*extensions.glossy);
+    w.glossy_version_ = extensions.glossy->per_channel ? 2 : 1;
+  }
   const size_t prefix_chunks = 3 + (w.materials_.empty() ? 0 : 1) + (w.glossy_.empty() ? 0 : 1);
   const size_t chunks = prefix_chunks + size_t(cluster_count) + w.ancillary_.size();
   w.offset_ = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize) +
@@ -98,8 +101,11 @@ Status PrtsWriter::Finish() {
                                                 layout::EncodeQuantization(quant_),
                                                 layout::EncodeClusterTable(clusters_)};
   std::vector<uint32_t> types = {kChunkMetadata, kChunkQuantization, kChunkClusterTable};
-  if (!materials_.empty()) payloads.push_back(materials_), types.push_back(kChunkMaterials);
-  if (!glossy_.empty()) payloads.push_back(glossy_), types.push_back(kChunkGlossy);
+  std::vector<uint16_t> versions = {1, 1, 1};
+  if (!materials_.empty())
+    payloads.push_back(materials_), types.push_back(kChunkMaterials), versions.push_back(1);
+  if (!glossy_.empty())
+    payloads.push_back(glossy_), types.push_back(kChunkGlossy), versions.push_back(glossy_version_);
   const size_t prefix_chunks = payloads.size();
   const size_t chunks = prefix_chunks + entries_.size();
   uint64_t at = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize);
@@ -108,6 +114,7 @@ Status PrtsWriter::Finish() {
   for (size_t i = 0; i < prefix_chunks; ++i) {
     ChunkEntry e;
     e.type = types[i];
+    e.version = versions[i];
     e.flags = kChunkCritical;
     e.crc = Crc32c(payloads[i]);
     e.offset = at;
@@ -129,7 +136,8 @@ Status PrtsWriter::Finish() {
   dir.offset = kHeaderSize;
   dir.size = dir_payload.size();
   layout::Header header;
-  header.minor = !glossy_.empty()      ? kPrtsMinor
+  header.minor = glossy_version_ == 2  ? kPrtsMinor
+                 : !glossy_.empty()    ? kPrtsMinorWithGlossy
                  : !materials_.empty() ? kPrtsMinorWithMaterials
                                        : kPrtsMinorWithoutMaterials;
   header.file_size = offset_;

@@ -271,7 +271,8 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   if (glossy && (glossy->cluster.size() != scene.vertex_count() ||
                  glossy->weights.size() != scene.vertex_count() * glossy->table.basis ||
                  glossy->specular.size() != 4 * scene.vertex_count() ||
-                 glossy->table.means.size() != glossy->table.clusters * PackedMatrixSize(transfer.lmax)))
+                 glossy->table.means.size() !=
+                     glossy->table.clusters * glossy->table.form(transfer.lmax, transfer.channels).floats()))
     return Internal("WritePrts: the glossy data does not match the scene");
   const Stopwatch clock;
   meta.lmax = uint32_t(transfer.lmax);

@@ -8,16 +8,16 @@
 
 namespace prt {
 
-void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum,
+bool GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum,
                bool reflectance) {
-  if (!hit.hit()) return;
+  if (!hit.hit()) return false;
   const Scene& scene = *source.scene;
   const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
   const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
   float facing = 0;
   for (int c = 0; c < 3; ++c)
     for (int a = 0; a < 3; ++a) facing += b[c] * scene.normals[3 * tri[c] + a] * dir[a];
-  if (facing >= 0) return;  // the back of a surface
+  if (facing >= 0) return false;  // the back of a surface
   const size_t stride = source.through->stride(), coeffs = size_t(source.through->coeff_count());
   for (int c = 0; c < 3; ++c) {
     const float w = cosine * b[c];
@@ -29,6 +29,7 @@ void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], f
     const float* rho = &scene.albedo[3 * size_t(tri[c])];
     for (size_t r = 0; r < stride; ++r) sum[r] += double(w * rho[r / coeffs]) * t[r];
   }
+  return true;
 }
 
 void ScaleGathered(const TransferContext& ctx, const float given_albedo[3], const double* sum, float* out) {

@@ -41,7 +41,8 @@ struct BounceStats {
 // by `cosine` (n_p . w at the gathering point), unless the ray missed or reached the back of a
 // surface. With `reflectance`, each corner's channels are also scaled by its albedo: `through`
 // then leaves the albedo out (a textured scene's), and the light it reflects is the albedo's share.
-void GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum,
+// Returns whether it added anything (the ray met a front face).
+bool GatherHit(const GatherSource& source, const Hit& hit, const float dir[3], float cosine, double* sum,
                bool reflectance);
 
 // The gather's end: out = (rho / pi) (4 pi / N) sum, channel c scaled by albedo[c] (1 where the

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/transfer/bounce.h"
 #include "pipeline/transfer/transfer.h"
 
 namespace prt {
@@ -116,6 +117,84 @@ class TransferAndMatrixKernel {
   float* out_;
 };
 
+// out = R of matrix.h: per channel c, w Y^T T_c over the directions whose ray met a front face
+// (`met`), Y their SH rows and T their blockers' transfer (`rows`, ctx.stride() floats a
+// direction), one float product as Project's.
+void ProjectBounced(const TransferContext& ctx, const uint8_t* met, const float* rows, float* out) {
+  const DirectionSet& d = ctx.directions;
+  const size_t k = size_t(d.coeff_count()), stride = size_t(ctx.stride());
+  size_t count = 0;
+  for (size_t j = 0; j < d.size(); ++j) count += met[j];
+  using Rows = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  thread_local Rows y, t;
+  y.resize(Eigen::Index(count), Eigen::Index(k));
+  t.resize(Eigen::Index(count), Eigen::Index(stride));
+  Eigen::Index row = 0;
+  for (size_t j = 0; j < d.size(); ++j) {
+    if (!met[j]) continue;
+    y.row(row) = Eigen::Map<const Eigen::RowVectorXf>(&d.sh[j * k], Eigen::Index(k));
+    t.row(row++) = Eigen::Map<const Eigen::RowVectorXf>(&rows[j * stride], Eigen::Index(stride));
+  }
+  const Rows sum = y.transpose() * t;  // k x stride: column c k + kk is channel c's coefficient kk
+  const float w = float(d.weight);
+  for (size_t c = 0; c < size_t(ctx.channels); ++c)
+    for (size_t i = 0; i < k; ++i)
+      for (size_t kk = 0; kk < k; ++kk)
+        out[(c * k + i) * k + kk] = w * sum(Eigen::Index(i), Eigen::Index(c * k + kk));
+}
+
+// Channel-wise, the blocker's transfer at one ray's hit into row[stride]; whether it met a front face.
+bool BlockerTransfer(const TransferContext& ctx, const GatherSource& source, const Hit& hit,
+                     const float dir[3], double* scratch, float* row) {
+  const size_t stride = size_t(ctx.stride());
+  std::fill_n(scratch, stride, 0.0);
+  if (!GatherHit(source, hit, dir, 1.0f, scratch, !ctx.receiver_albedo)) return false;
+  for (size_t r = 0; r < stride; ++r) row[r] = float(scratch[r]);
+  return true;
+}
+
+// R as a packet kernel: each lane's blockers' transfer per direction, then the projection.
+class BouncedLightKernel {
+ public:
+  struct Scratch {
+    std::vector<uint8_t> met;  // kLanes x directions
+    std::vector<float> rows;   // kLanes x directions x stride
+    std::vector<double> sum;   // stride
+  };
+  BouncedLightKernel(const TransferContext& ctx, const GatherSource& source, float* out)
+      : ctx_(ctx), source_(source), out_(out) {}
+  Scratch MakeScratch() const {
+    const size_t size = PacketDirection::kLanes * ctx_.directions.size();
+    return {std::vector<uint8_t>(size), std::vector<float>(size * ctx_.stride()),
+            std::vector<double>(ctx_.stride())};
+  }
+  bool CastsRays() const { return ctx_.options.mode == TransferMode::kShadowed; }
+  void Begin(Scratch&, std::span<const uint32_t>) const {}
+  void Direction(Scratch& s, PacketDirection& p) const {
+    const size_t n = ctx_.directions.size(), stride = ctx_.stride();
+    for (size_t i = 0; i < PacketDirection::kLanes; ++i) s.met[i * n + p.j] = 0;
+    if (!p.any) return;
+    Hit hits[PacketDirection::kLanes];
+    p.Intersect(*source_.rays, hits);
+    for (size_t i = 0; i < p.lanes; ++i) {
+      if (!p.active[i]) continue;
+      const float ray[3] = {p.dir[0][i], p.dir[1][i], p.dir[2][i]};
+      s.met[i * n + p.j] =
+          BlockerTransfer(ctx_, source_, hits[i], ray, s.sum.data(), &s.rows[(i * n + p.j) * stride]);
+    }
+  }
+  void Finish(Scratch& s, size_t lane, uint32_t point) const {
+    const size_t n = ctx_.directions.size();
+    ProjectBounced(ctx_, &s.met[lane * n], &s.rows[lane * n * ctx_.stride()],
+                   out_ + size_t(point) * BouncedForm(ctx_).floats());
+  }
+
+ private:
+  const TransferContext& ctx_;
+  const GatherSource& source_;
+  float* out_;
+};
+
 }  // namespace
 
 Result<Brdf> ParseBrdf(std::string_view spec) {
@@ -198,6 +277,57 @@ size_t ComputeTransferAndMatrices(const TransferContext& ctx, const Scene& scene
   return TraceTransferAndMatrices(ctx, VertexPoints(scene, first, sectors),
                                   std::span<const float>(scene.albedo).subspan(3 * first),
                                   transfer.vertex(first), &matrices[first * MatrixStride(ctx)], call);
+}
+
+size_t PointBouncedLight(const TransferContext& ctx, const GatherSource& source, const float position[3],
+                         const float normal[3], float* out, SectorView sectors) {
+  const DirectionSet& d = ctx.directions;
+  const size_t stride = ctx.stride();
+  std::vector<uint8_t> met(d.size(), 0);
+  std::vector<float> rows(d.size() * stride);
+  std::vector<double> sum(stride);
+  size_t cast = 0;
+  for (size_t j = 0; j < d.size() && ctx.options.mode == TransferMode::kShadowed; ++j) {
+    if (!(normal[0] * d.x[j] + normal[1] * d.y[j] + normal[2] * d.z[j] > 0)) continue;
+    const float dir[3] = {d.x[j], d.y[j], d.z[j]};
+    float origin[3];
+    RayOrigin(ctx, position, normal, sectors, j, origin);
+    ++cast;
+    met[j] = BlockerTransfer(ctx, source, source.rays->Intersect(origin, dir, 0.0f), dir, sum.data(),
+                             &rows[j * stride]);
+  }
+  ProjectBounced(ctx, met.data(), rows.data(), out);
+  return cast;
+}
+
+size_t TraceBouncedLight(const TransferContext& ctx, const GatherSource& source, const PointSet& points,
+                         float* out, const StageCall& call) {
+  return ForEachPacket(ctx, points, call, BouncedLightKernel(ctx, source, out), out,
+                       BouncedForm(ctx).floats() * sizeof(float));
+}
+
+void ExpandPacked(int lmax, int channels, const float* packed, float* out) {
+  const size_t k = size_t(ShCoeffCount(lmax));
+  for (size_t c = 0; c < size_t(channels); ++c)
+    for (size_t i = 0; i < k; ++i)
+      for (size_t j = 0; j < k; ++j)
+        out[(c * k + i) * k + j] = packed[PackedIndex(std::min(i, j), std::max(i, j), k)];
+}
+
+size_t AddBouncedLight(const TransferContext& ctx, const GatherSource& source, std::vector<float>& matrices,
+                       const StageCall& call) {
+  const Scene& scene = *source.scene;
+  const size_t count = scene.vertex_count(), packed = MatrixStride(ctx), full = BouncedForm(ctx).floats();
+  std::vector<float> bounced(count * full);
+  const PointSectors sectors = VertexSectors(scene, 0, ctx.ray_offset);
+  const size_t rays = TraceBouncedLight(ctx, source, VertexPoints(scene, 0, sectors), bounced.data(), call);
+  std::vector<float> expanded(full);
+  for (size_t v = 0; v < count; ++v) {
+    ExpandPacked(ctx.options.lmax, ctx.channels, &matrices[v * packed], expanded.data());
+    for (size_t i = 0; i < full; ++i) bounced[v * full + i] += expanded[i];
+  }
+  matrices = std::move(bounced);
+  return rays;
 }
 
 }  // namespace prt

@@ -65,4 +65,42 @@ size_t ComputeTransferAndMatrices(const TransferContext& ctx, const Scene& scene
                                   Transfer& transfer, std::vector<float>& matrices,
                                   const StageCall& call = {});
 
+// Light bounced onto glossy receivers (a glossy bake with --bounces). A blocked direction s brings p
+// the diffuse exit radiance of the surface q(s) it meets, l_c . t_q,c in channel c, with t_q the
+// blocker's total transfer (its bounces included), interpolated across its triangle; a back face
+// brings none (bounce.h). Projected onto SH that radiance is R_c l_c, with
+//   R_c,ik = integral over the blocked s above the horizon of Y_i(s) t_q(s),c,k ds
+//          ~= w sum_j Y_i(s_j) t_q(s_j),c,k   (w = 4 pi / N, the blocked directions j in order),
+// which is neither symmetric (i indexes directions, k the light's coefficients) nor grey (the
+// blockers' albedo colours it), so the matrix a runtime applies becomes M + R_c per channel
+// (MatrixForm::per_channel, FORMAT.md's GLOS version 2).
+//  - Included: every diffuse reflection the bake's passes hold, off every surface; a glossy
+//    surface reflects its diffuse part (its t).
+//  - Not included: light a glossy surface reflects specularly onto another (its exit radiance
+//    depends on the view, which a transfer vector cannot hold), and bounced light below p's
+//    horizon, which the kernel weighs zero (save Phong's unclipped lobe within ~1/sqrt(N) of
+//    grazing).
+// The form of a bounced bake's matrices.
+inline MatrixForm BouncedForm(const TransferContext& ctx) { return {ctx.options.lmax, true, ctx.channels}; }
+
+// R at one point into out[BouncedForm(ctx).floats()], one ray at a time, gathering from `source`
+// (its rays and scene, `through` its total transfer): the slow path the packets are checked
+// against. Returns the rays cast; `sectors` as for RayOrigin.
+size_t PointBouncedLight(const TransferContext& ctx, const GatherSource& source, const float position[3],
+                         const float normal[3], float* out, SectorView sectors = {});
+
+// R of `points` into out[BouncedForm(ctx).floats() per point], through the packet driver:
+// bit-identical to PointBouncedLight of each point. Returns the rays cast.
+size_t TraceBouncedLight(const TransferContext& ctx, const GatherSource& source, const PointSet& points,
+                         float* out, const StageCall& call = {});
+
+// `packed` (a symmetric matrix of lmax, packed) as a full matrix for each of `channels`, into
+// out[channels * (lmax+1)^4].
+void ExpandPacked(int lmax, int channels, const float* packed, float* out);
+
+// Turns `matrices`, one packed symmetric matrix per vertex of `source.scene`, into the per-channel
+// M + R_c of each, R gathered from `source`. Returns the rays cast.
+size_t AddBouncedLight(const TransferContext& ctx, const GatherSource& source, std::vector<float>& matrices,
+                       const StageCall& call = {});
+
 }  // namespace prt

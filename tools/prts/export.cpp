@@ -48,7 +48,7 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
       std::filesystem::path(output).extension() == ".glb"
           ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours, a.quantize, &glb_light)
           : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours), bake->matrices,
-                               bake->specular);
+                               bake->matrix_form, bake->specular);
   if (!s.ok()) return prt::ReportError(prog, s);
   return 0;
 }

@@ -110,7 +110,8 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
                    {"parameter_scale", g.parameter_scale},
                    {"cpca_clusters", g.clusters},
                    {"cpca_basis", g.basis},
-                   {"matrix_floats", prt::PackedMatrixSize(int(info.meta.lmax))},
+                   {"matrix_form", g.per_channel ? "per-channel" : "symmetric"},
+                   {"matrix_floats", g.form(int(info.meta.lmax), int(info.meta.channels)).floats()},
                    {"table_bytes", chunk_bytes}};
   }
   const prt::Quantization& q = info.quant;
@@ -201,10 +202,11 @@ void PrintInfo(const ordered_json& j) {
   if (j.contains("glossy")) {
     const auto& g = j["glossy"];
     std::printf(
-        "  glossy: %s; transfer matrices (%u floats) as %u CPCA clusters of %u basis matrices (%llu bytes)\n",
-        g["brdf"].get<std::string>().c_str(), g["matrix_floats"].get<uint32_t>(),
-        g["cpca_clusters"].get<uint32_t>(), g["cpca_basis"].get<uint32_t>(),
-        (unsigned long long)g["table_bytes"].get<uint64_t>());
+        "  glossy: %s; %s transfer matrices (%u floats) as %u CPCA clusters of %u basis matrices (%llu "
+        "bytes)\n",
+        g["brdf"].get<std::string>().c_str(), g["matrix_form"].get<std::string>().c_str(),
+        g["matrix_floats"].get<uint32_t>(), g["cpca_clusters"].get<uint32_t>(),
+        g["cpca_basis"].get<uint32_t>(), (unsigned long long)g["table_bytes"].get<uint64_t>());
   }
   std::printf(
       "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",

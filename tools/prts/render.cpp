@@ -28,15 +28,22 @@ struct Pictures {
   bool glossy() const { return !bake.info.glossy.empty(); }
   Image Shown() const {
     if (!glossy()) return RenderInterpolated(bake.scene, bake.transfer, rays, view.light, view.render);
-    return RenderGlossyInterpolated(bake.scene, bake.transfer, bake.matrices, rays, view.light,
-                                    FileGlossySurface(bake.info.glossy, bake.specular), view.render);
+    return RenderGlossyInterpolated(bake.scene, bake.transfer, bake.matrices, bake.matrix_form, rays,
+                                    view.light, FileGlossySurface(bake.info.glossy, bake.specular),
+                                    view.render);
   }
   Image Reference(const ProgressFn& progress) const {
     if (!glossy()) return RenderReference(bake.scene, bake.info, rays, view.light, view.render, progress);
     const std::unique_ptr<FileTracing> tracing = TracingOf(bake.scene, bake.info, rays);
+    // With bounces, blocked directions bring the blockers' diffuse light (pipeline/transfer/matrix.h).
+    ReferenceBounces bounces;
+    if (bake.info.bounces > 0)
+      bounces = TraceReferenceBounces(*tracing, int(bake.info.bounces), true, progress);
+    const BouncedTruth bounced{{&tracing->traced, tracing->rays, &bounces.through},
+                               {&tracing->traced, tracing->rays, &bounces.total}};
     return RenderGlossyTruth(bake.scene, tracing->ctx, rays, view.light,
                              FileGlossySurface(bake.info.glossy, bake.specular), lobe_samples, view.render,
-                             progress);
+                             progress, bake.info.bounces > 0 ? &bounced : nullptr);
   }
 };
 

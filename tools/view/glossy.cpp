@@ -5,6 +5,7 @@
 #include <memory>
 #include <mutex>
 
+#include "pipeline/transfer/bounce.h"
 #include "pipeline/transfer/matrix.h"
 #include "prts/sh.h"
 
@@ -35,15 +36,17 @@ std::array<float, 3> Specular(const GlossySurface& surface, const GgxTable* ggx,
   return out;
 }
 
-// At a hit point: its interpolated normal, and its diffuse exit radiance traced with `ctx`.
+// At a hit point: its interpolated normal, and its diffuse exit radiance traced with `ctx`, its last
+// reflection gathered from `gather` when given.
 std::array<float, 3> TracedDiffuse(const Scene& scene, const TransferContext& ctx, const ShLight& light,
-                                   const Hit& hit, const std::array<float, 3>& point, float normal[3]) {
+                                   const Hit& hit, const std::array<float, 3>& point, float normal[3],
+                                   const GatherSource* gather) {
   thread_local std::vector<float> weights, diffuse;  // per-thread scratch
   weights.resize(ctx.directions.size());
   diffuse.resize(ctx.stride());
   float albedo[3];
   InterpolatedSurface(scene, hit, normal, albedo);
-  PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights);
+  PointTransfer(ctx, point.data(), normal, albedo, diffuse.data(), weights, {}, gather);
   return ExitRadiance(light, diffuse.data(), ctx.channels);
 }
 
@@ -81,19 +84,19 @@ GlossySurface GlossySurface::At(const Scene& scene, const Hit& hit) const {
 }
 
 Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
-                               const std::vector<float>& matrices, const RayScene& rays,
-                               const ViewLight& light, const GlossySurface& surface,
+                               const std::vector<float>& matrices, const MatrixForm& form,
+                               const RayScene& rays, const ViewLight& light, const GlossySurface& surface,
                                const RenderOptions& options) {
   const int lmax = transfer.lmax, k = ShCoeffCount(lmax);
-  const size_t stride = PackedMatrixSize(lmax), vertices = scene.vertex_count();
+  const size_t stride = form.floats(), vertices = scene.vertex_count();
   const GgxTable* ggx = TableFor(surface, lmax);
   // The per-light work: each vertex's transferred radiance and diffuse exit radiance.
   std::vector<float> transferred(vertices * 3 * size_t(k));
   const std::vector<float> diffuse = VertexRadiance(transfer, light.light);
   for (size_t v = 0; v < vertices; ++v)
     for (int c = 0; c < 3; ++c)
-      ApplyPackedMatrix(&matrices[v * stride], &light.light.coeffs[size_t(c * k)], lmax,
-                        &transferred[(v * 3 + size_t(c)) * size_t(k)]);
+      ApplyMatrix(form, &matrices[v * stride], c, &light.light.coeffs[size_t(c * k)],
+                  &transferred[(v * 3 + size_t(c)) * size_t(k)]);
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
@@ -118,20 +121,32 @@ Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
 
 Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
                             const ViewLight& light, const GlossySurface& surface,
-                            const RenderOptions& options, const ProgressFn& progress) {
+                            const RenderOptions& options, const ProgressFn& progress,
+                            const BouncedTruth* bounced) {
   const int lmax = ctx.options.lmax, k = ShCoeffCount(lmax);
   const GgxTable* ggx = TableFor(surface, lmax);
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
+  const MatrixForm form = bounced ? BouncedForm(ctx) : MatrixForm{lmax, false, ctx.channels};
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
-    thread_local std::vector<float> matrix;
-    matrix.resize(MatrixStride(ctx));
+    thread_local std::vector<float> matrix, packed;
+    matrix.resize(form.floats());
+    packed.resize(MatrixStride(ctx));
     float normal[3];
-    std::array<float, 3> rgb = TracedDiffuse(scene, ctx, light.light, hit, point, normal);
-    PointMatrix(ctx, point.data(), normal, matrix.data());
+    std::array<float, 3> rgb =
+        TracedDiffuse(scene, ctx, light.light, hit, point, normal, bounced ? &bounced->through : nullptr);
+    PointMatrix(ctx, point.data(), normal, packed.data());
+    if (bounced) {
+      PointBouncedLight(ctx, bounced->total, point.data(), normal, matrix.data());
+      std::vector<float> expanded(form.floats());
+      ExpandPacked(lmax, ctx.channels, packed.data(), expanded.data());
+      for (size_t i = 0; i < matrix.size(); ++i) matrix[i] += expanded[i];
+    } else {
+      matrix = packed;
+    }
     float t[3 * ShCoeffCount(kMaxLmax)];
     for (int c = 0; c < 3; ++c)
-      ApplyPackedMatrix(matrix.data(), &light.light.coeffs[size_t(c * k)], lmax, &t[c * k]);
+      ApplyMatrix(form, matrix.data(), c, &light.light.coeffs[size_t(c * k)], &t[c * k]);
     const std::array<float, 3> specular = Specular(surface.At(scene, hit), ggx, lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
@@ -141,7 +156,8 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
 
 Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
                         const ViewLight& light, const GlossySurface& surface, int lobe_samples,
-                        const RenderOptions& options, const ProgressFn& progress) {
+                        const RenderOptions& options, const ProgressFn& progress,
+                        const BouncedTruth* bounced) {
   const int lmax = ctx.options.lmax, k = ShCoeffCount(lmax);
   const int strata = std::max(1, int(std::lround(std::sqrt(lobe_samples / 2.0))));
   const RenderOptions o = WithCamera(scene, options, light);
@@ -152,7 +168,8 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
     thread_local std::vector<double> basis;
     basis.resize(size_t(k));
     float normal[3];
-    std::array<float, 3> rgb = TracedDiffuse(scene, ctx, light.light, hit, point, normal);
+    std::array<float, 3> rgb =
+        TracedDiffuse(scene, ctx, light.light, hit, point, normal, bounced ? &bounced->through : nullptr);
     double v[3] = {eye[0] - point[0], eye[1] - point[1], eye[2] - point[2]};
     const double vl = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     for (double& c : v) c /= vl;
@@ -201,13 +218,30 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
         }
         if (n[0] * s[0] + n[1] * s[1] + n[2] * s[2] <= 0) continue;
         const float dir[3] = {float(s[0]), float(s[1]), float(s[2])};
-        if (ctx.rays->Occluded(origin, dir, 0.0f)) continue;
-        EvalSh(lmax, s[0], s[1], s[2], basis.data());
-        for (int ch = 0; ch < 3; ++ch) {
-          double radiance = 0;
-          for (int i = 0; i < k; ++i) radiance += light.light.coeffs[size_t(ch * k + i)] * basis[size_t(i)];
-          specular[ch] += weight * (here.f0[size_t(ch)] * fresnel_scale + fresnel_bias) * radiance / count;
+        // What arrives along s: the light, or with bounces the blocker's diffuse exit radiance
+        // towards the point (its total transfer interpolated there; none from a back face).
+        double radiance[3] = {0, 0, 0};
+        Hit blocker;
+        const bool blocked = bounced ? (blocker = bounced->total.rays->Intersect(origin, dir, 0.0f)).hit()
+                                     : ctx.rays->Occluded(origin, dir, 0.0f);
+        if (!blocked) {
+          EvalSh(lmax, s[0], s[1], s[2], basis.data());
+          for (int ch = 0; ch < 3; ++ch)
+            for (int i = 0; i < k; ++i)
+              radiance[ch] += light.light.coeffs[size_t(ch * k + i)] * basis[size_t(i)];
+        } else if (bounced) {
+          thread_local std::vector<double> t;
+          t.assign(size_t(ctx.stride()), 0.0);
+          if (!GatherHit(bounced->total, blocker, dir, 1.0f, t.data(), !ctx.receiver_albedo)) continue;
+          for (int ch = 0; ch < 3; ++ch)
+            for (int i = 0; i < k; ++i)
+              radiance[ch] += light.light.coeffs[size_t(ch * k + i)] * t[size_t((ch % ctx.channels) * k + i)];
+        } else {
+          continue;
         }
+        for (int ch = 0; ch < 3; ++ch)
+          specular[ch] +=
+              weight * (here.f0[size_t(ch)] * fresnel_scale + fresnel_bias) * radiance[ch] / count;
       }
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + float(specular[a]));
     return rgb;

@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "pipeline/measure.h"
 #include "pipeline/transfer/context.h"
 #include "prts/glossy.h"
 #include "tools/view/views.h"
@@ -29,27 +30,34 @@ struct GlossySurface {
 // (`specular`, 4 per vertex, as io/prts_scene.h assembles it; it must outlive the surface).
 GlossySurface FileGlossySurface(const GlossyTable& table, std::span<const float> specular);
 
-// What a runtime shows: per vertex, once per light, T_c = M l_c; per pixel, T, the normal and the
-// diffuse radiance interpolated from the corners, and the kernel at the pixel's view direction.
+// What a runtime shows: per vertex, once per light, T_c = M l_c (`matrices` of `form`); per pixel, T,
+// the normal and the diffuse radiance interpolated from the corners, and the kernel at the pixel's
+// view direction.
 Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
-                               const std::vector<float>& matrices, const RayScene& rays,
-                               const ViewLight& light, const GlossySurface& surface,
+                               const std::vector<float>& matrices, const MatrixForm& form,
+                               const RayScene& rays, const ViewLight& light, const GlossySurface& surface,
                                const RenderOptions& options);
 
 // The reference: at every sample's hit point, the diffuse transfer and the matrix traced with
-// `ctx` (the bake's directions and offset), the kernel at that point's view.
+// `ctx` (the bake's directions and offset), the kernel at that point's view. With `bounced`, the
+// transfer gathers its last reflection and the matrix its bounced light as the bake's do
+// (pipeline/measure.h).
 Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
                             const ViewLight& light, const GlossySurface& surface,
-                            const RenderOptions& options, const ProgressFn& progress = {});
+                            const RenderOptions& options, const ProgressFn& progress = {},
+                            const BouncedTruth* bounced = nullptr);
 
 // The truth the two above approximate: at every sample's hit point, the diffuse transfer traced as
 // RenderReference does, plus the specular integral of L(s) V(s) f(v, s) max(0, n.s) over s itself,
 // with no SH band limit on V or the BRDF: `lobe_samples` directions drawn from the lobe (GGX: its
 // half vectors; Phong: the lobe about the mirror direction, clipped at the horizon) on a stratified
 // grid, each tested for occlusion. The light is the SH light, so this measures the transfer's
-// representation and interpolation, not the light's projection.
+// representation and interpolation, not the light's projection. With `bounced`, the diffuse
+// transfer gathers its last reflection from bounced->through, and a lobe direction that meets a
+// front face brings that surface's diffuse exit radiance, bounced->total interpolated there.
 Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const RayScene& rays,
                         const ViewLight& light, const GlossySurface& surface, int lobe_samples,
-                        const RenderOptions& options, const ProgressFn& progress = {});
+                        const RenderOptions& options, const ProgressFn& progress = {},
+                        const BouncedTruth* bounced = nullptr);
 
 }  // namespace prt

@@ -131,6 +131,20 @@ std::unique_ptr<FileTracing> TracingOf(const Scene& scene, const PrtsInfo& info,
   return out;
 }
 
+ReferenceBounces TraceReferenceBounces(const FileTracing& tracing, int bounces, bool total,
+                                       const ProgressFn& progress) {
+  ReferenceBounces out;
+  const StageCall call{.progress = progress};
+  Transfer& traced = total ? out.total : out.through;
+  ComputeTransfer(tracing.ctx, tracing.traced, 0, traced, call);
+  if (Result<BounceStats> s =
+          AddBounces(tracing.ctx, *tracing.rays, tracing.traced, total ? bounces : bounces - 1, traced, call,
+                     total ? &out.through : nullptr);
+      !s.ok())
+    std::abort();  // unreachable: the transfer was just traced without bounces
+  return out;
+}
+
 Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& rays, const ViewLight& light,
                       const RenderOptions& options, const ProgressFn& progress) {
   const std::unique_ptr<FileTracing> tracing = TracingOf(scene, info, rays);
@@ -142,15 +156,9 @@ Image RenderReference(const Scene& scene, const PrtsInfo& info, const RayScene& 
   // With N bounces a point's transfer is its direct transfer plus one gather from T^(N-1), the
   // total through N - 1 bounces (the passes are linear), which is traced here on the file's own
   // vertices (and the ground's) so the reference does not lean on the transfer it is checking.
-  Transfer through;
-  const GatherSource source{&traced, &transfer_rays, &through};
-  if (info.bounces > 0) {
-    const StageCall call{.progress = progress};
-    ComputeTransfer(ctx, traced, 0, through, call);
-    if (Result<BounceStats> s = AddBounces(ctx, transfer_rays, traced, int(info.bounces) - 1, through, call);
-        !s.ok())
-      std::abort();  // unreachable: `through` was just traced without bounces
-  }
+  ReferenceBounces bounces;
+  if (info.bounces > 0) bounces = TraceReferenceBounces(*tracing, int(info.bounces), false, progress);
+  const GatherSource source{&traced, &transfer_rays, &bounces.through};
   const GatherSource* gather = info.bounces > 0 ? &source : nullptr;
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     // Per-thread scratch, sized for this context on first use by each thread.

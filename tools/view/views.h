@@ -76,6 +76,15 @@ struct FileTracing {
 };
 std::unique_ptr<FileTracing> TracingOf(const Scene& scene, const PrtsInfo& info, const RayScene& rays);
 
+// A reference's own interreflected transfer of `tracing.traced`'s vertices (the file's and the
+// ground's), so that it does not lean on the transfer it checks: `through`, the total through
+// bounces - 1 passes, and with `total` also `total`, through all of them. Requires bounces >= 1.
+struct ReferenceBounces {
+  Transfer through, total;
+};
+ReferenceBounces TraceReferenceBounces(const FileTracing& tracing, int bounces, bool total,
+                                       const ProgressFn& progress = {});
+
 struct ErrorSummary {
   double rmse = 0, max = 0;  // over pixels both images hit, relative to the reference's peak
   size_t pixels = 0;

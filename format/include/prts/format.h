@@ -18,9 +18,11 @@ namespace prt {
 // DOS `type`), LF (damaged by LF -> CR LF conversion).
 inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
 inline constexpr uint16_t kPrtsMajor = 1;
-inline constexpr uint16_t kPrtsMinor = 4;  // what this reader knows
-// A file is written as the oldest minor version that can hold it, so older readers read it: 4 with
-// glossy transfer (GLOS), 3 with materials (MATL) alone, 2 without either.
+inline constexpr uint16_t kPrtsMinor = 5;  // what this reader knows
+// A file is written as the oldest minor version that can hold it, so older readers read it: 5 with
+// per-channel glossy matrices (GLOS version 2, a glossy bake with bounces), 4 with glossy transfer
+// (GLOS version 1), 3 with materials (MATL) alone, 2 without either.
+inline constexpr uint16_t kPrtsMinorWithGlossy = 4;
 inline constexpr uint16_t kPrtsMinorWithMaterials = 3;
 inline constexpr uint16_t kPrtsMinorWithoutMaterials = 2;
 inline constexpr size_t kHeaderSize = 48;
@@ -37,6 +39,18 @@ constexpr int ShCoeffCount(int lmax) { return (lmax + 1) * (lmax + 1); }
 constexpr size_t PackedMatrixSize(int lmax) {
   return size_t(ShCoeffCount(lmax)) * (size_t(ShCoeffCount(lmax)) + 1) / 2;
 }
+// How a vertex's transfer matrix is laid out (FORMAT.md, GLOS): one symmetric matrix for every
+// colour channel, packed (GLOS version 1), or, where bounced light makes it neither symmetric nor
+// grey, a full n x n matrix per channel, row-major, one channel after the other (version 2).
+struct MatrixForm {
+  int lmax = 0;
+  bool per_channel = false;
+  int channels = 1;  // the file's (META's); used when per_channel
+  constexpr size_t floats() const {
+    const size_t n = size_t(ShCoeffCount(lmax));
+    return per_channel ? size_t(channels) * n * n : PackedMatrixSize(lmax);
+  }
+};
 
 // Chunk types are four ASCII bytes read as a little-endian uint32.
 constexpr uint32_t ChunkType(const char (&name)[5]) {
@@ -107,11 +121,11 @@ struct MaterialTable {
   double uv_step() const { return double(uv_range) / double((1u << uv_bits) - 1); }
 };
 
-// The GLOS chunk (1.4): a glossy bake. Every vertex has a transfer matrix M_p (prts/glossy.h says how a
-// runtime lights it), stored by clustered PCA: M_p = mean_c + sum_k w_pk basis_ck for the vertex's
-// cluster c, and a specular colour F0 and BRDF parameter of its own. With GLOS, every GEOM payload
-// also carries each vertex's cluster, its `basis` weights (16-bit codes on the ranges below) and its
-// specular (F0 RGB and the parameter, 16-bit each).
+// The GLOS chunk (1.4; version 2, with per-channel matrices, 1.5): a glossy bake. Every vertex has a
+// transfer matrix M_p (prts/glossy.h says how a runtime lights it), stored by clustered PCA: M_p = mean_c +
+// sum_k w_pk basis_ck for the vertex's cluster c, and a specular colour F0 and BRDF parameter of its own.
+// With GLOS, every GEOM payload also carries each vertex's cluster, its `basis` weights (16-bit codes on the
+// ranges below) and its specular (F0 RGB and the parameter, 16-bit each).
 inline constexpr uint32_t kMaxCpcaClusters = 65535, kMaxCpcaBasis = 16;
 enum class FileBrdf : uint32_t { kPhong = 1, kGgx = 2 };
 inline constexpr const char* kFileBrdfNames[] = {"lambert", "phong", "ggx"};
@@ -120,11 +134,14 @@ struct GlossyTable {
   // A vertex's parameter is code / 65535 * parameter_scale: GGX's roughness (scale 1) or Phong's
   // exponent (scale the largest exponent).
   float parameter_scale = 1;
+  // The chunk's version: false (1) packed symmetric matrices, true (2) full ones per channel.
+  bool per_channel = false;
   uint32_t clusters = 0, basis = 0;
   std::vector<float> weight_min, weight_step;  // per basis vector: w = min + code * step
-  std::vector<float> means;                    // clusters x PackedMatrixSize(lmax)
-  std::vector<float> bases;                    // clusters x basis x PackedMatrixSize(lmax)
+  std::vector<float> means;                    // clusters x form(...).floats()
+  std::vector<float> bases;                    // clusters x basis x form(...).floats()
   bool empty() const { return clusters == 0; }
+  MatrixForm form(int lmax, int channels) const { return {lmax, per_channel, channels}; }
 };
 const char* BrdfName(FileBrdf brdf);
 

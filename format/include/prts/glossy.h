@@ -6,8 +6,10 @@
 // "transferred incident radiance" of Sloan, Kautz & Snyder 2002):
 //   M_ij = integral over the sphere of Y_i(s) V'_p(s) Y_j(s) ds,
 // with V' the visibility above p's horizon and, below it, the open share of the hemisphere (the
-// bake's pipeline/transfer/matrix.h derives that choice). The exit radiance towards the unit view
-// direction v (from the surface to the eye) is
+// bake's pipeline/transfer/matrix.h derives that choice). A bake with bounces adds the light its
+// diffuse neighbours reflect onto p, which makes a full matrix per colour channel (MatrixForm;
+// pipeline/transfer/bounce.h derives it); the formulas below take either form. The exit radiance towards the
+// unit view direction v (from the surface to the eye) is
 //   L_p(v) = integral T_p(s) K_v(s) ds = sum_i T_p,i k_i(n, v),
 // where K_v(s) = f(v, s) max(0, n.s) is the BRDF's kernel and k its SH coefficients in the world
 // frame. For a band-limited light this is exact at an open vertex (M = I) and at a closed one,
@@ -89,39 +91,44 @@ void BrdfKernel(const Brdf& brdf, const GgxTable* ggx, int lmax, const float nor
 // T = M l for a packed symmetric matrix of lmax and one channel of light.
 void ApplyPackedMatrix(const float* matrix, const float* light, int lmax, float* out);
 
+// T = M l for the matrix of `form` and channel `channel` of the light (0, 1 or 2; a per-channel
+// matrix of one channel, a grey bake's, serves all three).
+void ApplyMatrix(const MatrixForm& form, const float* matrix, int channel, const float* light, float* out);
+
 // The exit radiance of one channel from its transferred radiance T: sum_i T_i (f0 * scale_i + bias_i).
 float TransferredExit(const float* transferred, int lmax, const float* scale, const float* bias, float f0);
 
-// TransferredExit of T = M l. This is the loader's glossy formula: BrdfKernel once per vertex and
-// view, then this per channel.
-float GlossyExit(const float* matrix, const float* light, int lmax, const float* scale, const float* bias,
-                 float f0);
+// TransferredExit of T = M l for channel `channel`. This is the loader's glossy formula: BrdfKernel
+// once per vertex and view, then this per channel.
+float GlossyExit(const MatrixForm& form, const float* matrix, int channel, const float* light,
+                 const float* scale, const float* bias, float f0);
 
 // Matrices compressed by clustered PCA (the bake's pipeline/compress/cpca.h) as a runtime holds
-// them: per cluster a packed mean and `basis` packed basis matrices, per vertex its cluster and
-// `basis` weights, M_p = mean_c + sum_k w_pk basis_ck.
+// them: per cluster a mean and `basis` basis matrices of `form`, per vertex its cluster and `basis`
+// weights, M_p = mean_c + sum_k w_pk basis_ck.
 struct CpcaMatrices {
-  int lmax = 0, basis = 0;
+  MatrixForm form;
+  int basis = 0;
   std::span<const float> means, bases,
-      weights;                        // clusters x packed, clusters x basis x packed, vertices x basis
+      weights;                        // clusters x floats, clusters x basis x floats, vertices x basis
   std::span<const uint32_t> cluster;  // per vertex, below the cluster count
 };
 
-// The table of a file's GLOS chunk at `lmax` (META's) with per-vertex clusters and weights, as
-// CpcaMatrices.
-CpcaMatrices CpcaOf(const GlossyTable& table, int lmax, std::span<const uint32_t> cluster,
+// The table of a file's GLOS chunk with META's lmax and channels and per-vertex clusters and weights,
+// as CpcaMatrices.
+CpcaMatrices CpcaOf(const GlossyTable& table, const Metadata& meta, std::span<const uint32_t> cluster,
                     std::span<const float> weights);
 
-// Vertex `vertex`'s matrix M_p = mean_c + sum_k w_pk basis_ck into out[PackedMatrixSize(lmax)].
+// Vertex `vertex`'s matrix M_p = mean_c + sum_k w_pk basis_ck into out[cpca.form.floats()].
 void CpcaMatrix(const CpcaMatrices& cpca, size_t vertex, float* out);
 
 // The per-light work (Sloan et al. 2003): for every cluster, the transferred radiance of the mean
-// and of each basis matrix under one channel of light, into out ((basis + 1) x (lmax+1)^2 floats
-// per cluster; resized).
-void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, std::vector<float>& out);
+// and of each basis matrix under channel `channel` of the light, into out ((basis + 1) x (lmax+1)^2
+// floats per cluster; resized).
+void CpcaClusterLight(const CpcaMatrices& cpca, const float* light, int channel, std::vector<float>& out);
 
 // The per-vertex work: T_p = (mean_c l) + sum_k w_pk (basis_ck l) from CpcaClusterLight's result,
-// into out[(lmax+1)^2]; equal to ApplyPackedMatrix of the reconstructed M_p, by linearity.
+// into out[(lmax+1)^2]; equal to ApplyMatrix of the reconstructed M_p, by linearity.
 void CpcaTransferred(const CpcaMatrices& cpca, const std::vector<float>& cluster_light, size_t vertex,
                      float* out);
 

@@ -47,6 +47,7 @@ class PrtsWriter {
   std::vector<uint32_t> ancillary_;
   std::vector<uint8_t> materials_;  // the MATL payload; empty: none
   std::vector<uint8_t> glossy_;     // the GLOS payload; empty: none
+  uint16_t glossy_version_ = 1;     // 2: per-channel matrices
   std::vector<ClusterInfo> clusters_;
   std::vector<ChunkEntry> entries_;
   uint64_t offset_ = 0;

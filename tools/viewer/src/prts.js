@@ -38,7 +38,7 @@ export const CHUNK = {
   GLOS: chunkType("GLOS") >>> 0,
 };
 // The highest version of each chunk type this reader understands.
-const KNOWN_VERSION = new Map([CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL, CHUNK.GLOS].map((t) => [t, 1]));
+const KNOWN_VERSION = new Map([...[CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL].map((t) => [t, 1]), [CHUNK.GLOS, 2]]);
 
 export const ESTIMATORS = ["none", "relative", "absolute", "curvature", "sampled", "uniform"];
 export const TRANSFER_MODES = ["unshadowed", "shadowed"];
@@ -48,6 +48,15 @@ const MAX_CPCA_CLUSTERS = 65535;
 const MAX_CPCA_BASIS = 16;
 /** Floats in a packed symmetric matrix of lmax (FORMAT.md, GLOS): the upper triangle, row by row. */
 export const packedMatrixSize = (lmax) => ((lmax + 1) ** 2 * ((lmax + 1) ** 2 + 1)) / 2;
+/** Floats in one of a file's matrices: packed symmetric (GLOS version 1), or a full n x n matrix per
+ * channel, row-major, one channel after the other (version 2, a bake with bounces). */
+export const matrixFloats = (glossy, meta) => (glossy.perChannel ? meta.channels * (meta.lmax + 1) ** 4 : packedMatrixSize(meta.lmax));
+/** Entry (i, j) of channel `channel`'s matrix in a file's matrix layout (matrixFloats). */
+export function matrixIndex(glossy, meta, channel, i, j) {
+  const k = (meta.lmax + 1) ** 2;
+  if (glossy.perChannel) return ((channel % meta.channels) * k + i) * k + j;
+  return i <= j ? i * k - (i * (i + 1)) / 2 + j : j * k - (j * (j + 1)) / 2 + i;
+}
 
 /** A file the reader refuses. `where` is the part of the message before the first ": " (the
  * chunk and its offset, or "header"); `unsupported` marks a valid file of a version or kind this
@@ -465,15 +474,16 @@ function readFixedChunk(entry, payload, info) {
       throw bad(`${where(entry)}JSON nested deeper than ${MAX_JSON_NESTING} levels`);
   }
   else if (entry.type === CHUNK.MATL) info.materials = parseMaterials(payload, entry.offset);
-  else if (entry.type === CHUNK.GLOS) info.glossy = parseGlossy(payload, entry.offset, info.meta);
+  else if (entry.type === CHUNK.GLOS) info.glossy = parseGlossy(payload, entry.offset, entry.version, info.meta);
 }
 
 /** GLOS (FORMAT.md): the BRDF, the weights' ranges, the clusters' mean and basis matrices. */
-function parseGlossy(payload, offset, meta) {
+function parseGlossy(payload, offset, version, meta) {
   const where = `chunk 'GLOS' at byte ${offset}: `;
+  if (version !== 1 && version !== 2) throw bad(`${where}version ${version} (1 or 2)`);
   const r = new ByteReader(payload);
   const brdf = r.u32();
-  const t = { brdf: BRDFS[brdf] ?? "unknown", parameterScale: r.f32(), clusters: r.u32(), basis: r.u32() };
+  const t = { brdf: BRDFS[brdf] ?? "unknown", parameterScale: r.f32(), clusters: r.u32(), basis: r.u32(), perChannel: version === 2 };
   if (r.overrun) throw bad(`${where}shorter than its 16-byte head`);
   if (brdf !== 1 && brdf !== 2) throw bad(`${where}BRDF ${brdf} (1 Phong, 2 GGX)`);
   const most = t.brdf === "ggx" ? 1 : 1e6;
@@ -482,12 +492,10 @@ function parseGlossy(payload, offset, meta) {
   if (t.clusters < 1 || t.clusters > MAX_CPCA_CLUSTERS || t.basis < 1 || t.basis > MAX_CPCA_BASIS)
     throw bad(`${where}${t.clusters} clusters of ${t.basis} basis matrices (1 to 65535, 1 to 16)`);
   // The exact length follows from the counts: nothing is allocated before it is known to be there.
-  const packed = packedMatrixSize(meta.lmax);
+  const packed = matrixFloats(t, meta);
   const floats = 2 * t.basis + t.clusters * (1 + t.basis) * packed;
   if (r.remaining !== 4 * floats)
-    throw bad(
-      `${where}${r.remaining} bytes after the head; ${t.clusters} clusters of ${t.basis} basis matrices at lmax ${meta.lmax} take ${4 * floats}`,
-    );
+    throw bad(`${where}${r.remaining} bytes after the head; ${t.clusters} clusters of ${t.basis} basis matrices of ${packed} floats take ${4 * floats}`);
   t.weightMin = new Float32Array(t.basis);
   t.weightStep = new Float32Array(t.basis);
   for (let k = 0; k < t.basis; ++k) {

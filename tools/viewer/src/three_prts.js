@@ -22,7 +22,7 @@
 // view (glossy.js derives the sampling that stands in for rotating the kernel's SH).
 import * as THREE from "three";
 import { GgxWeights, bandDirections } from "./glossy.js";
-import { dequantizeGlossy, packedMatrixSize } from "./prts.js";
+import { dequantizeGlossy, matrixFloats, matrixIndex } from "./prts.js";
 
 const MAX_VERTEX_ATTRIBUTES = 16;
 // WebGL 2 guarantees 15 vec4 varyings; the glossy shader's transferred radiance takes most of them.
@@ -427,12 +427,11 @@ export class PrtsObject extends THREE.Group {
     const g = this.glossy;
     const { lmax } = this.info.meta;
     const k = (lmax + 1) ** 2;
-    const packed = packedMatrixSize(lmax);
+    const packed = matrixFloats(g, this.info.meta);
     const lightCount = (light.lmax + 1) ** 2;
     const texture = this.uniforms.uClusterLight.value;
     const data = texture.image.data;
     const width = texture.image.width;
-    const index = (i, j) => (i <= j ? i * k - (i * (i + 1)) / 2 + j : j * k - (j * (j + 1)) / 2 + i);
     for (let c = 0; c < g.clusters; ++c)
       for (let term = 0; term <= g.basis; ++term) {
         const matrix = term === 0 ? g.means.subarray(c * packed, (c + 1) * packed) : g.bases.subarray((c * g.basis + term - 1) * packed, (c * g.basis + term) * packed);
@@ -440,7 +439,7 @@ export class PrtsObject extends THREE.Group {
           const at = 4 * (c * width + (term * 3 + ch) * this.perChannel);
           for (let i = 0; i < this.glossyCount; ++i) {
             let sum = 0;
-            for (let j = 0; j < Math.min(k, lightCount); ++j) sum += matrix[index(i, j)] * light.coeffs[ch * lightCount + j];
+            for (let j = 0; j < Math.min(k, lightCount); ++j) sum += matrix[matrixIndex(g, this.info.meta, ch, i, j)] * light.coeffs[ch * lightCount + j];
             data[at + i] = sum;
           }
         }

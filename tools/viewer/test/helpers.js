@@ -47,6 +47,8 @@ export const BAKES = {
   rgbClusters: ["builtin:sphere-on-plane", "--rays", "16", "--albedo", "0.2,0.5,0.9", "--budget", "4000", "--cluster-vertices", "500", "--sh-bits", "8"],
   bunny: [path.join(DATA, "bunny.obj"), "--ground", "--rays", "64", "--budget", "12000"],
   glossy: ["builtin:box-on-plane", "--rays", "32", "--budget", "3000", "--cluster-vertices", "300", "--brdf", "ggx:0.5", "--specular", "0.9,0.5,0.1"],
+  // Per-channel matrices (GLOS version 2): the room's coloured walls bounce light onto glossy surfaces.
+  glossyBounced: ["builtin:room", "--rays", "32", "--budget", "1500", "--cluster-vertices", "300", "--brdf", "phong:12", "--bounces", "1", "--cpca-error", "0.05"],
 };
 
 /** A seeded generator of numbers in [0, 1) (a linear congruential one: the same cases every run). */

@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import path from "node:path";
-import { readPrtsFile, dequantizeSh, dequantizeGlossy, packedMatrixSize, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
+import { readPrtsFile, dequantizeSh, dequantizeGlossy, matrixFloats, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
 import { BAKES, DATA, PRTS, bake, scratch, seededRandom } from "./helpers.js";
 
@@ -44,7 +44,7 @@ function readPly(file) {
 // M = mean_c + sum_k w_k basis_ck in single precision, as the C++ loader's CpcaMatrix adds it up.
 function cpcaMatrix(info, cluster, weights, v) {
   const g = info.glossy;
-  const packed = packedMatrixSize(info.meta.lmax);
+  const packed = matrixFloats(g, info.meta);
   const c = cluster[v];
   const out = g.means.slice(c * packed, (c + 1) * packed);
   for (let k = 0; k < g.basis; ++k) {
@@ -107,7 +107,7 @@ for (const [name, args] of Object.entries(BAKES)) {
     // Both readers compute min + q * step in single precision: the same bits.
     assert.equal(worstSh, 0);
     // A glossy file's: every vertex's matrix rebuilt from the CPCA and its specular, to the bit.
-    assert.equal(expected.vertices[0].matrix.length, info.glossy ? packedMatrixSize(info.meta.lmax) : 0);
+    assert.equal(expected.vertices[0].matrix.length, info.glossy ? matrixFloats(info.glossy, info.meta) : 0);
     for (const e of expected.vertices) {
       if (!e.matrix.length) break;
       const match = ours.get(grid(e.position)).filter((c) => c.normal.every((x, k) => Math.abs(x - e.normal[k]) <= 1e-6) && c.sh.every((x, k) => x === e.sh[k]));
