@@ -37,6 +37,8 @@ target_error)  # the pilot, the plan and the independent measurement agree on ev
   ;;
 glossy)  # the transfer matrices traced in blocks, compressed and encoded on every rank: the same file
   same_bytes builtin:sphere-on-plane --rays 32 --budget 3000 --cluster-vertices 500 --brdf ggx:0.5
+  # With bounces: the light bounced onto them gathered in blocks too, and measured.
+  same_bytes builtin:room --rays 32 --budget 1500 --cluster-vertices 500 --brdf phong:8 --bounces 1 --measure 500
   ;;
 clusters_bounces_measure)  # many clusters, both bounce paths, the measurement (in the file's STAT)
   same_bytes builtin:sphere-on-plane --rays 32 --budget 6000 --cluster-vertices 500 --bounces 1 --measure 3000

@@ -24,6 +24,9 @@ trap 'rm -rf "$seeds"' EXIT
   -o "$seeds/textured.prts"
 # A glossy bake: GLOS, and CPCA clusters, weights and specular in every GEOM.
 "$prtbake" builtin:box-on-plane --brdf ggx:0.5 --rays 16 --budget 300 --cluster-vertices 64 --quiet -o "$seeds/glossy.prts"
+# A bounced glossy bake: GLOS version 2, full per-channel matrices.
+"$prtbake" builtin:room --brdf phong:8 --bounces 1 --rays 16 --budget 300 --cluster-vertices 64 --cpca-error 0.2 --quiet \
+  -o "$seeds/glossy-bounced.prts"
 # The last chunk (STAT) as deeply nested JSON, just inside the bound, and retyped as a second LGHT:
 # seeds at the edge of the reader's rules, their CRCs left for the repairing mode to fix.
 /usr/bin/python3 - "$seeds/box.prts" "$seeds" <<'PY'

@@ -28,10 +28,10 @@ const MAX_VERTEX_ATTRIBUTES = 16;
 // WebGL 2 guarantees 15 vec4 varyings; the glossy shader's transferred radiance takes most of them.
 const MIN_VARYING_VECTORS = 15;
 
-/** The band count the shader can hold for `channels` transfer channels (lmax at most `lmax`),
- * beside the position and, when `textured`, the texture coordinate, and `extra` more attributes. */
-export function shownLmax(lmax, channels, textured = false, extra = 0) {
-  const room = MAX_VERTEX_ATTRIBUTES - 1 - (textured ? 1 : 0) - extra;
+/** The band count the diffuse shader can hold for `channels` transfer channels (lmax at most
+ * `lmax`), beside the position and, when `textured`, the texture coordinate. */
+export function shownLmax(lmax, channels, textured = false) {
+  const room = MAX_VERTEX_ATTRIBUTES - 1 - (textured ? 1 : 0);
   let l = lmax;
   while (l > 0 && channels * Math.ceil((l + 1) ** 2 / 4) > room) --l;
   return l;
@@ -129,17 +129,25 @@ void evalSh(vec3 d, out float y[${count}]) {
 }`;
 }
 
-// Per vertex: the diffuse exit radiance (as vertexShader), and T = sum over the cluster's K + 1
-// terms of w_term (M_term l) read from uClusterLight (row: the cluster; per term and channel
-// ceil(KG / 4) texels), packed channel-major into vT.
+// A glossy cluster's transfer codes live in a texture of its own (uTransfer, TRANSFER_TEXTURE_WIDTH
+// texels a row), channels x groups texels per vertex in vertex order, fetched by gl_VertexID: with
+// the glossy attributes, an RGB file's codes would not fit WebGL's 16 vertex attributes.
+const TRANSFER_TEXTURE_WIDTH = 4096;
+
+// Per vertex: the diffuse exit radiance (as vertexShader, from uTransfer), and T = sum over the
+// cluster's K + 1 terms of w_term (M_term l) read from uClusterLight (row: the cluster; per term and
+// channel ceil(KG / 4) texels), packed channel-major into vT.
 function glossyVertexShader(groups, channels, textured, basis, lmax) {
   const count = (lmax + 1) ** 2;
   const perChannel = Math.ceil(count / 4);
   const packed = Math.ceil((3 * count) / 4);
   const weightGroups = Math.ceil(basis / 4);
+  const perVertex = channels * groups;
   let decl = "";
-  for (let j = 0; j < channels * groups; ++j) decl += `in vec4 t${j};\n`;
   for (let j = 0; j < weightGroups; ++j) decl += `in vec4 w${j};\n`;
+  let fetch = "";
+  for (let j = 0; j < perVertex; ++j)
+    fetch += `  vec4 t${j} = texelFetch(uTransfer, ivec2((gl_VertexID * ${perVertex} + ${j}) % ${TRANSFER_TEXTURE_WIDTH}, (gl_VertexID * ${perVertex} + ${j}) / ${TRANSFER_TEXTURE_WIDTH}), 0);\n`;
   let diffuse = "";
   for (let c = 0; c < 3; ++c) {
     const terms = [];
@@ -158,13 +166,14 @@ in vec4 specular;
 uniform vec4 uWeights[${3 * groups}];
 uniform vec3 uBias;
 uniform sampler2D uClusterLight;
+uniform sampler2D uTransfer;
 out vec4 vT[${packed}];
 out vec4 vA; // diffuse radiance, the BRDF parameter
 out vec4 vB; // normal, F0 red
 out vec2 vC; // F0 green and blue
 out vec2 vUv;
 void main() {
-  vec3 r;
+${fetch}  vec3 r;
 ${diffuse}  vA = vec4(r, specular.w);
   vB = vec4(normal, specular.x);
   vC = specular.yz;
@@ -352,9 +361,8 @@ export class PrtsObject extends THREE.Group {
     const textured = info.materials !== null && info.materials !== undefined;
     const glossy = info.glossy ?? null;
     this.glossy = glossy;
-    // Glossy attributes: the normal, the CPCA cluster, the weights (4 a vec4) and the specular.
-    const extra = glossy ? 3 + Math.ceil(glossy.basis / 4) : 0;
-    this.lmax = shownLmax(lmax, channels, textured, extra);
+    // A glossy file's transfer is in a texture (glossyVertexShader), so all its bands are shown.
+    this.lmax = glossy ? lmax : shownLmax(lmax, channels, textured);
     if (glossy) {
       // Varyings: the packed T, then diffuse + parameter, normal + F0 red, F0 green and blue, (uv).
       let l = lmax;
@@ -382,6 +390,7 @@ export class PrtsObject extends THREE.Group {
         fragmentShader: glossy ? glossyFragmentShader(this.glossyLmax, glossy.brdf) : FRAGMENT,
       });
     this.textures = [];
+    this.clusterMaterials = []; // a glossy file's, one set per cluster (addCluster)
     this.materials = textured
       ? info.materials.materials.map((m) => shading(m.baseColour, this.white))
       : [shading([1, 1, 1], this.white)];
@@ -493,23 +502,49 @@ export class PrtsObject extends THREE.Group {
     } else {
       geometry.setIndex(new THREE.BufferAttribute(cluster.triangles, 1));
     }
-    for (let c = 0; c < channels; ++c)
-      for (let g = 0; g < this.groups; ++g) {
-        const codes = new Uint16Array(4 * n);
-        for (let p = 0; p < n; ++p)
-          for (let i = 0; i < 4; ++i) {
-            const k = 4 * g + i;
-            if (k < this.coeffs) codes[4 * p + i] = cluster.codes[p * stride + c * coeffs + k];
-          }
-        geometry.setAttribute(`t${c * this.groups + g}`, new THREE.BufferAttribute(codes, 4, false));
-      }
-    if (this.glossy) this.addGlossyAttributes(geometry, cluster);
+    let materials = cluster.uv ? this.materials : this.materials[0];
+    if (this.glossy) {
+      // The transfer codes as a texture of the cluster's own, on materials that share every other uniform.
+      const perVertex = channels * this.groups;
+      const rows = Math.max(1, Math.ceil((n * perVertex) / TRANSFER_TEXTURE_WIDTH));
+      const texels = new Float32Array(4 * TRANSFER_TEXTURE_WIDTH * rows);
+      for (let p = 0; p < n; ++p)
+        for (let c = 0; c < channels; ++c)
+          for (let k = 0; k < this.coeffs; ++k) texels[4 * (p * perVertex + c * this.groups) + k] = cluster.codes[p * stride + c * coeffs + k];
+      const transfer = new THREE.DataTexture(texels, TRANSFER_TEXTURE_WIDTH, rows, THREE.RGBAFormat, THREE.FloatType);
+      transfer.minFilter = transfer.magFilter = THREE.NearestFilter;
+      transfer.needsUpdate = true;
+      this.textures.push(transfer);
+      const own = (m) => {
+        const material = new THREE.ShaderMaterial({
+          glslVersion: THREE.GLSL3,
+          uniforms: { ...m.uniforms, uTransfer: { value: transfer } },
+          vertexShader: m.vertexShader,
+          fragmentShader: m.fragmentShader,
+        });
+        this.clusterMaterials.push(material);
+        return material;
+      };
+      materials = Array.isArray(materials) ? materials.map(own) : own(materials);
+      this.addGlossyAttributes(geometry, cluster);
+    } else {
+      for (let c = 0; c < channels; ++c)
+        for (let g = 0; g < this.groups; ++g) {
+          const codes = new Uint16Array(4 * n);
+          for (let p = 0; p < n; ++p)
+            for (let i = 0; i < 4; ++i) {
+              const k = 4 * g + i;
+              if (k < this.coeffs) codes[4 * p + i] = cluster.codes[p * stride + c * coeffs + k];
+            }
+          geometry.setAttribute(`t${c * this.groups + g}`, new THREE.BufferAttribute(codes, 4, false));
+        }
+    }
     geometry.boundingBox = new THREE.Box3(
       new THREE.Vector3(...this.info.clusters[cluster.index].boundsLo),
       new THREE.Vector3(...this.info.clusters[cluster.index].boundsHi),
     );
     geometry.boundingSphere = geometry.boundingBox.getBoundingSphere(new THREE.Sphere());
-    const mesh = new THREE.Mesh(geometry, cluster.uv ? this.materials : this.materials[0]);
+    const mesh = new THREE.Mesh(geometry, materials);
     mesh.name = `cluster ${cluster.index}`;
     if (this.glossy)
       mesh.onBeforeRender = (renderer, _scene, camera) => {
@@ -580,7 +615,7 @@ export class PrtsObject extends THREE.Group {
 
   dispose() {
     for (const child of this.children) child.geometry.dispose();
-    for (const m of this.materials) m.dispose();
+    for (const m of [...this.materials, ...this.clusterMaterials]) m.dispose();
     for (const t of this.textures) t.dispose();
     if (this.glossy) for (const u of ["uClusterLight", "uGgx"]) this.uniforms[u].value.dispose();
     this.white.dispose();

@@ -286,6 +286,23 @@ test("damaged and truncated files end in a message naming the damage", async () 
   }
 });
 
+// A bounced glossy bake (per-channel matrices, GLOS version 2): the room's glossy floor and boxes
+// mirror its coloured walls; the page against prts render at the room's camera, channel by channel.
+test("a bounced glossy bake's per-channel matrices draw as prts render draws them", async () => {
+  const room = bake(dir, "glossy-bounced", ["builtin:room", "--rays", "64", "--budget", "4000", "--cluster-vertices", "2000", "--brdf", "ggx:0.5", "--specular", "0.8,0.8,0.8", "--bounces", "1"]);
+  const exposure = 0.8;
+  const { page, errors } = await open(await serve(room.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
+  assert.deepEqual(errors, []);
+  const [eye, target] = [[0, 1, 0.98], [0, 0.8, -1]];
+  await page.evaluate((e, t) => window.prtsViewer.setCamera(e, t, [0, 1, 0], 78), eye, target);
+  const ours = await pixels(page);
+  const png = path.join(dir, "glossy-bounced.png");
+  execFileSync(PRTS, ["render", room.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", [...eye, ...target, 0, 1, 0, 78].join(","), "--quiet"]);
+  assertChannelsAgree(ours, readPng(png), 5, "bounced glossy room");
+  await page.close();
+});
+
 // A glossy bake (GGX): the page's view-dependent picture against prts render's at two cameras, channel
 // by channel, and the highlight moves between them the same way in both.
 test("a glossy bake's highlights follow the camera as prts render draws them", async () => {

@@ -271,3 +271,26 @@ test("a glossy file's prefixes, flips and repaired edits get the same verdict fr
   assert.ok(verdicts.filter((v) => v.startsWith("chunk 'GLOS'")).length > 100, "edits inside the table are caught there");
   for (const v of verdicts.slice(-4)) assert.ok(v.startsWith("chunk 'GLOS'"), v);
 });
+
+// A bounced glossy bake (GLOS version 2, per-channel matrices): a smaller corpus inside its table,
+// and the chunk's version made to lie: 1 (the layout's length no longer fits), 3 (unknown, and
+// critical) and 0.
+test("a bounced glossy file's damage and version lies get the same verdict from both", async () => {
+  const bounced = bake(dir, "glossy-bounced", ["builtin:room", "--rays", "16", "--budget", "400", "--cluster-vertices", "64", "--brdf", "phong:8", "--bounces", "1", "--cpca-error", "0.1"]);
+  const b0 = bounced.bytes;
+  assert.equal(load32(b0, entry(3)), 0x534f4c47, "GLOS is directory entry 3");
+  const glos = load64(b0, entry(3) + 16);
+  const cases = corpus(b0, glos + 32, load64(b0, entry(3) + 24), { step: 29, flips: 300, edits: 300, head: 80 });
+  for (const version of [1, 3, 0]) {
+    const b = b0.slice();
+    for (const at of [entry(3) + 4, glos + 4]) new DataView(b.buffer, b.byteOffset).setUint16(at, version, true);
+    cases.push(repairCrcs(b));
+  }
+  const verdicts = await compare("glossy-bounced", cases);
+  assert.equal(verdicts[0], "valid");
+  assert.ok(verdicts.filter((v) => v.startsWith("chunk 'GLOS'")).length > 30, "edits inside the table are caught there");
+  // Each refused at the same place by both (the messages are glossy_file_test's): version 1 by the
+  // table's length, 3 by the directory that names it, 0 by the table.
+  assert.deepEqual(verdicts.slice(-3).map((v) => v.split(" at ")[0]), ["chunk 'GLOS'", "chunk 'PDIR'", "chunk 'GLOS'"]);
+});
+
