@@ -16,7 +16,7 @@ target_link_libraries(prt_predicates PUBLIC prt_core PRIVATE CGAL::CGAL prtbake_
 add_library(prt_pipeline STATIC light.cpp transfer/raycast.cpp transfer/context.cpp transfer/sectors.cpp
                                 transfer/spatial_order.cpp transfer/transfer.cpp transfer/matrix.cpp transfer/bounce.cpp refine/scoring.cpp
                                 refine/bisection.cpp refine/refine.cpp fit/least_squares.cpp measure.cpp target.cpp
-                                compress/cluster.cpp compress/cpca.cpp compress/compress.cpp bake.cpp describe.cpp)
+                                compress/cluster.cpp compress/cpca.cpp compress/compress.cpp glossy.cpp bake.cpp describe.cpp)
 target_include_directories(prt_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prt_pipeline PUBLIC prt_core prts TBB::tbb nlohmann_json::nlohmann_json
                                    PRIVATE prt_predicates embree Eigen3::Eigen prtbake_warnings)

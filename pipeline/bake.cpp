@@ -184,11 +184,18 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
       options.bounces ? (8.0 * stride + 100.0) * (double(scene.vertex_count()) + added) : 0.0;
   // The matrices are traced last, but counted on top: they outlive everything else in the result.
   // Twice: their clustered PCA holds a candidate's weights and its refits' scratch beside them.
-  // With bounces they are full and per channel (matrix.h's R).
+  // With bounces they are full and per channel (matrix.h's R). Streamed (pipeline/glossy.h), a
+  // sample's twice and a chunk's are held, and every vertex's cluster and weights (68 bytes).
   const double floats = options.bounces
                             ? double(ChannelCount(scene)) * std::pow(ShCoeffCount(options.transfer.lmax), 2)
                             : double(PackedMatrixSize(options.transfer.lmax));
-  const double matrices = options.glossy ? 8.0 * floats * (double(scene.vertex_count()) + added) : 0.0;
+  const double vertices_out = double(scene.vertex_count()) + added;
+  double matrices = 0;
+  if (const std::optional<GlossyOptions>& g = options.glossy) {
+    const bool held = (refine && g->refine_on_specular) || vertices_out <= double(g->stream_above);
+    matrices = held ? 8.0 * floats * vertices_out
+                    : 4.0 * floats * double(2 * kStreamSample + kStreamChunk) + 68.0 * vertices_out;
+  }
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
          matrices;
@@ -356,6 +363,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   // Occluders are traced against to the end (bounces, the measurement) and then left out of what
   // the bake gives: the file, its description and BakeResult hold the rest alone.
   bool stripped = false;
+  std::optional<StreamedMatrices> streamed;  // a large glossy bake's matrices, as their CPCA
   const auto strip = [&] {
     if (stripped || !mesh.has_occluders()) return;
     Transfer visible;
@@ -368,6 +376,17 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
       for (size_t v = 0; v < kept.size(); ++v)
         std::copy_n(&result.matrices[kept[v] * stride], stride, &matrices[v * stride]);
       result.matrices = std::move(matrices);
+    }
+    if (streamed) {  // streamed before the strip: the kept vertices' clusters and weights
+      Cpca& c = streamed->cpca;
+      const size_t k = size_t(c.basis);
+      std::vector<uint32_t> cluster(kept.size());
+      std::vector<float> weights(kept.size() * k);
+      for (size_t v = 0; v < kept.size(); ++v) {
+        cluster[v] = c.cluster[kept[v]];
+        std::copy_n(&c.weights[kept[v] * k], k, &weights[v * k]);
+      }
+      c.cluster = std::move(cluster), c.weights = std::move(weights);
     }
     stripped = true;
   };
@@ -404,37 +423,69 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
       }
       return specular;
     };
+    // Large and not refined on the specular: the matrices streamed into their CPCA, which the
+    // measurement then reads them from.
+    const bool stream = !refine_glossy && mesh.vertex_count() > g.stream_above;
+    const auto stream_matrices = [&](const GatherSource* bounced) {
+      const Stopwatch clock;
+      streamed =
+          StreamMatrices(result.context, mesh, bounced, g.cpca_error,
+                         {.distribution = options.distribution, .progress = progress, .label = "matrices"});
+      result.matrix_rays = streamed->rays;
+      result.bounced_light_rays = streamed->bounced_rays;
+      if (bounced) result.matrix_form = BouncedForm(result.context);
+      state.AddSeconds("matrices", clock.Seconds());
+    };
+    const auto matrix_of = [&](uint32_t v, float* out) {
+      if (streamed) return streamed->cpca.Reconstruct(v, out);
+      const size_t floats = result.matrix_form.floats();
+      std::copy_n(&result.matrices[v * floats], floats, out);
+    };
     const auto measure_glossy = [&](const BouncedTruth* bounced) {
       if (!options.measure_samples) return;
       const Stopwatch clock;
       result.glossy_error =
-          MeasureGlossyError(result.context, mesh, result.transfer, result.matrix_form, result.matrices,
+          MeasureGlossyError(result.context, mesh, result.transfer, result.matrix_form, matrix_of,
                              specular_of(), ModelOf(file_brdf), result.light, options.measure_samples,
                              {.distribution = options.distribution, .progress = progress}, bounced);
       state.AddSeconds("measure_glossy", clock.Seconds());
     };
     if (options.bounces) {
-      if (!refine_glossy) trace_matrices();
-      const Stopwatch clock;
       const RayScene& surface = options.refine ? *result.final_rays_ : *result.surface_rays;
       const GatherSource total{&mesh, &surface, &result.transfer};
-      const StageCall bounced_call{
-          .distribution = options.distribution, .progress = progress, .label = "bounced light"};
-      result.bounced_light_rays = AddBouncedLight(result.context, total, result.matrices, bounced_call);
-      result.matrix_form = BouncedForm(result.context);
-      state.AddSeconds("bounced_light", clock.Seconds());
+      if (stream) {
+        stream_matrices(&total);
+      } else {
+        if (!refine_glossy) trace_matrices();
+        const Stopwatch clock;
+        const StageCall bounced_call{
+            .distribution = options.distribution, .progress = progress, .label = "bounced light"};
+        result.bounced_light_rays = AddBouncedLight(result.context, total, result.matrices, bounced_call);
+        result.matrix_form = BouncedForm(result.context);
+        state.AddSeconds("bounced_light", clock.Seconds());
+      }
       const BouncedTruth truth{{&mesh, &surface, &final_through}, total};
       measure_glossy(&truth);
       final_through = Transfer{};
       strip();
     } else {
       strip();
-      if (!refine_glossy) trace_matrices();
+      if (stream)
+        stream_matrices(nullptr);
+      else if (!refine_glossy)
+        trace_matrices();
       measure_glossy(nullptr);
     }
     const Stopwatch cpca_clock;
-    Cpca cpca = ChooseCpca(result.matrices, result.matrix_form.floats(), g.cpca_error);
-    result.cpca_error = MeasureCpca(cpca, result.matrices).relative();
+    Cpca cpca;
+    if (streamed) {
+      cpca = std::move(streamed->cpca);
+      result.cpca_error = streamed->relative_error;
+      streamed.reset();
+    } else {
+      cpca = ChooseCpca(result.matrices, result.matrix_form.floats(), g.cpca_error);
+      result.cpca_error = MeasureCpca(cpca, result.matrices).relative();
+    }
     result.glossy = GlossyFileDataFor(cpca, file_brdf, parameter_scale, specular_of());
     result.glossy->table.per_channel = result.matrix_form.per_channel;
     state.AddSeconds("cpca", cpca_clock.Seconds());

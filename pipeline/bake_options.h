@@ -15,6 +15,7 @@
 #include "pipeline/core/environment.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/fit/least_squares.h"
+#include "pipeline/glossy.h"
 #include "pipeline/measure.h"
 #include "pipeline/refine/refine.h"
 #include "pipeline/transfer/bounce.h"
@@ -36,6 +37,9 @@ struct GlossyOptions {
   // Refinement scores the exit radiance, diffuse and specular (refine.h's GlossyRefinement); false:
   // the diffuse transfer alone, as a diffuse bake refines, and the matrices are traced afterwards.
   bool refine_on_specular = true;
+  // Above this many final vertices the matrices are streamed into their CPCA (pipeline/glossy.h)
+  // rather than held whole; not when refinement scored the specular, which holds them anyway.
+  size_t stream_above = kStreamMatricesAbove;
 };
 
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
@@ -133,8 +137,9 @@ struct BakeResult {
   size_t rays_cast = 0;     // initial transfer plus refinement (new vertices, midpoint samples)
   size_t initial_vertices = 0, initial_triangles = 0;
   // With BakeOptions::glossy: matrix_form.floats() per vertex of `scene` (packed symmetric, or per
-  // channel with bounces), and their rays (the bounced light's apart); what the file holds of them
-  // (the CPCA and every vertex's specular), and the CPCA's relative error.
+  // channel with bounces; empty when they were streamed, GlossyOptions::stream_above), and their rays
+  // (the bounced light's apart); what the file holds of them (the CPCA and every vertex's specular),
+  // and the CPCA's relative error.
   std::vector<float> matrices;
   MatrixForm matrix_form;
   size_t matrix_rays = 0, bounced_light_rays = 0;

@@ -117,7 +117,7 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
 }
 
 GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                                    const MatrixForm& form, std::span<const float> matrices,
+                                    const MatrixForm& form, const VertexMatrix& matrix_of,
                                     std::span<const float> specular, BrdfModel model, const ShLight& light,
                                     size_t samples, const StageCall& call, const BouncedTruth* bounced) {
   GlossyErrorStats out;
@@ -168,15 +168,17 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
       }
     }
     tbb::parallel_for(size_t(0), count, [&](size_t q) {
-      thread_local std::vector<float> m;
+      thread_local std::vector<float> m, corner;
       m.assign(floats, 0.0f);
+      corner.resize(floats);
       float t[kMaxChannels * ShCoeffCount(kMaxLmax)] = {}, s[4] = {};
       const size_t tri = at.triangle[q];
       for (int c = 0; c < 3; ++c) {
         const size_t v = scene.triangles[3 * tri + size_t(c)];
         const float b = at.barycentrics[q][size_t(c)];
         for (size_t i = 0; i < stride; ++i) t[i] += b * transfer.vertex(v)[i];
-        for (size_t i = 0; i < floats; ++i) m[i] += b * matrices[v * floats + i];
+        matrix_of(uint32_t(v), corner.data());
+        for (size_t i = 0; i < floats; ++i) m[i] += b * corner[i];
         for (size_t i = 0; i < 4; ++i) s[i] += b * specular[4 * v + i];
       }
       const float* n = &at.normals[3 * q];

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -93,11 +94,12 @@ struct BouncedTruth {
 // radiance of the barycentric interpolation of the vertices' transfer, matrices and specular (4
 // floats per vertex: F0 RGB and `model`'s parameter) against the transfer and matrix traced there,
 // each towards kMeasureViews directions of a fixed spherical set, those below the sample's
-// horizon mirrored above it. `matrices` are of `form`: packed symmetric, or per channel with
-// `bounced`, whose sources the truth then gathers from. Deterministic; the same for any thread or
-// process count.
+// horizon mirrored above it. `matrix_of` gives a vertex's matrix, of `form`: packed symmetric, or
+// per channel with `bounced`, whose sources the truth then gathers from. Deterministic; the same for
+// any thread or process count.
+using VertexMatrix = std::function<void(uint32_t vertex, float* out)>;
 GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
-                                    const MatrixForm& form, std::span<const float> matrices,
+                                    const MatrixForm& form, const VertexMatrix& matrix_of,
                                     std::span<const float> specular, BrdfModel model, const ShLight& light,
                                     size_t samples, const StageCall& call = {},
                                     const BouncedTruth* bounced = nullptr);

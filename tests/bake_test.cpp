@@ -494,5 +494,85 @@ TEST(Bake, GlossyMatricesCoverTheFinalMeshAndDoNotDependOnThreads) {
             EstimatedPeakBytes(scene.value(), diffuse) + 4.0 * double(stride) * 600);
 }
 
+// On the field's 1.5M vertices in RGB with a bounce, 768 floats a matrix: held whole they would take
+// 9 GB with the CPCA's copy, streamed a sample's and a chunk's.
+TEST(Bake, TheMemoryEstimateCountsStreamedMatricesAsASample) {
+  Scene field;
+  field.positions.assign(3 * 1500000, 0.0f);
+  field.triangles.assign(3 * 3000000, 0);
+  field.albedo.assign(3 * 1500000, 0.5f);
+  field.albedo[0] = 0.9f;  // coloured: three channels
+  BakeOptions o = DefaultBakeOptions(64);
+  o.bounces = 1;
+  o.glossy = GlossyOptions{};
+  BakeOptions held = o;
+  held.glossy->stream_above = 2000000;
+  const double matrices = 8.0 * 768 * 1.5e6;
+  EXPECT_GT(EstimatedPeakBytes(field, held), matrices);
+  // 4.1 GB against 12.3 GB when written: the sample, twice, is 0.8 GB of it.
+  EXPECT_LT(EstimatedPeakBytes(field, o), 0.4 * EstimatedPeakBytes(field, held));
+}
+
+// Above GlossyOptions::stream_above vertices the matrices are streamed into their CPCA and never
+// held: on a sphere over an occluding ground, with and without bounces, the result holds no matrices,
+// the file's clusters and weights cover the written vertices (the ground's are stripped), the
+// reported error is the one the streamed CPCA has against the matrices held whole, the estimate
+// counts a sample instead of every matrix, and the bytes do not depend on the thread count.
+TEST(Bake, LargeGlossyBakesStreamTheirMatricesIntoTheirCpca) {
+  for (int bounces : {0, 1}) {
+    const auto bake = [&](size_t stream_above) {
+      Result<Scene> scene = LoadScene("builtin:sphere");
+      if (!scene.ok()) return Result<BakeResult>(scene.status());
+      GroundPlane g;
+      g.occluder = true;
+      g.albedo = {0.9f, 0.5f, 0.2f};
+      AddGroundPlane(scene.value(), g);
+      BakeOptions o = DefaultBakeOptions(64);
+      o.bounces = bounces;
+      o.glossy = GlossyOptions{.stream_above = stream_above};
+      return RunBake(std::move(scene).value(), o);
+    };
+    Result<BakeResult> held = bake(kStreamMatricesAbove), streamed = bake(100);
+    ASSERT_TRUE(held.ok() && streamed.ok()) << streamed.status().message();
+    ASSERT_FALSE(held->matrices.empty());
+    EXPECT_TRUE(streamed->matrices.empty());
+    EXPECT_EQ(streamed->matrix_form.per_channel, bounces > 0);
+    EXPECT_EQ(streamed->matrix_rays, held->matrix_rays * 2) << "a sample of every vertex, then every vertex";
+    const GlossyFileData& g = *streamed->glossy;
+    ASSERT_EQ(g.cluster.size(), streamed->scene.vertex_count());
+    ASSERT_EQ(g.weights.size(), streamed->scene.vertex_count() * g.table.basis);
+    // The streamed clusters against the matrices held whole: what the stream reports.
+    const size_t floats = held->matrix_form.floats();
+    double residual = 0, norm = 0;
+    std::vector<float> back(floats);
+    const CpcaMatrices cpca{.form = held->matrix_form,
+                            .basis = int(g.table.basis),
+                            .means = g.table.means,
+                            .bases = g.table.bases,
+                            .weights = g.weights,
+                            .cluster = g.cluster};
+    for (size_t v = 0; v < streamed->scene.vertex_count(); ++v) {
+      CpcaMatrix(cpca, v, back.data());
+      for (size_t i = 0; i < floats; ++i) {
+        const double x = held->matrices[v * floats + i];
+        residual += (back[i] - x) * (back[i] - x), norm += x * x;
+      }
+    }
+    EXPECT_LT(std::sqrt(residual / norm), 0.02 + 1e-3) << "bounces " << bounces;
+    EXPECT_GT(streamed->cpca_error, 0.0);
+    BakeOptions small = DefaultBakeOptions(64);
+    small.bounces = bounces;
+    small.glossy = GlossyOptions{.stream_above = 100};
+    Result<std::vector<uint8_t>> file = WriteBakeToMemory(small, streamed.value(), small.compress);
+    ASSERT_TRUE(file.ok()) << file.status().message();
+    Result<BakeResult> one = InvalidInput("not run");
+    tbb::task_arena(1).execute([&] { one = bake(100); });
+    ASSERT_TRUE(one.ok());
+    Result<std::vector<uint8_t>> one_file = WriteBakeToMemory(small, one.value(), small.compress);
+    ASSERT_TRUE(one_file.ok());
+    EXPECT_EQ(one_file.value(), file.value()) << "bounces " << bounces;
+  }
+}
+
 }  // namespace
 }  // namespace prt

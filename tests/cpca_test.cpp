@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "io/mesh_io.h"
+#include "pipeline/glossy.h"
 #include "pipeline/transfer/matrix.h"
 #include "prts/glossy.h"
 #include "tests/fixtures.h"
@@ -179,6 +180,48 @@ TEST(Cpca, TheChoiceForATargetIsTheCheapestThatMeetsIt) {
       EXPECT_LE(tried[i].bytes_per_vertex, tried.back().bytes_per_vertex) << i;
     }
   }
+}
+
+// Points appended after a fit are projected as a held-out set: appended in chunks they get the bits
+// they get appended at once, and their sums are MeasureCpca's of the result.
+TEST(Cpca, PointsAppendedAfterAFitGetTheSameClustersInChunksAsAtOnce) {
+  const std::vector<float> points = Subspace(3000, 10, 2.0f, {2, 1, 0.5}, 3, 7);
+  const std::vector<float> sample(points.begin(), points.begin() + 500 * 10);
+  Cpca fitted = CompressCpca(sample, 10, {.clusters = 4, .basis = 2});
+  fitted.cluster.clear(), fitted.weights.clear();
+  Cpca whole = fitted, chunked = fitted;
+  const CpcaSums all = AppendProjected(whole, points);
+  CpcaSums sums;
+  for (size_t first = 0; first < 3000; first += 700) {
+    const size_t count = std::min<size_t>(700, 3000 - first);
+    const CpcaSums part = AppendProjected(chunked, std::span(points).subspan(first * 10, count * 10));
+    sums.residual += part.residual, sums.norm += part.norm, sums.points += part.points;
+  }
+  EXPECT_EQ(chunked.cluster, whole.cluster);
+  EXPECT_EQ(chunked.weights, whole.weights);
+  EXPECT_EQ(sums.points, 3000u);
+  EXPECT_NEAR(sums.error().relative(), all.error().relative(), 1e-12);
+  EXPECT_NEAR(all.error().relative(), MeasureCpca(whole, points).relative(), 1e-6);
+}
+
+// The glossy stage's stream (pipeline/glossy.h), with a sample smaller than the mesh and chunks
+// that do not divide it: every vertex's matrix is traced with the bits ComputeMatrices gives it (the
+// reported error is MeasureCpca's against them), and one thread gives the bits of all.
+TEST(Cpca, StreamedMatricesAreTheHeldOnesCompressedWithoutHoldingThem) {
+  auto traced = testing::LoadTraced("builtin:box-on-plane", 64);
+  ASSERT_TRUE(traced.ok()) << traced.status().message();
+  const TransferContext& ctx = traced.value()->ctx;
+  const Scene& scene = traced.value()->scene;
+  std::vector<float> held;
+  ComputeMatrices(ctx, scene, 0, held);
+  const StreamedMatrices streamed = StreamMatrices(ctx, scene, nullptr, 0.02, {}, 200, 333);
+  ASSERT_EQ(streamed.cpca.size(), scene.vertex_count());
+  EXPECT_NEAR(streamed.relative_error, MeasureCpca(streamed.cpca, held).relative(), 1e-6);
+  EXPECT_LT(streamed.relative_error, 0.05);
+  StreamedMatrices one;
+  tbb::task_arena(1).execute([&] { one = StreamMatrices(ctx, scene, nullptr, 0.02, {}, 200, 333); });
+  EXPECT_EQ(one.cpca.cluster, streamed.cpca.cluster);
+  EXPECT_EQ(one.cpca.weights, streamed.cpca.weights);
 }
 
 }  // namespace

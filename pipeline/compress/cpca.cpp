@@ -226,28 +226,49 @@ size_t Assign(Cpca& cpca, std::span<const float> points, bool every_mean = false
   return count;
 }
 
-// MeasureCpca's error of points `cpca` was not fitted to, each in its best cluster.
-CpcaError MeasureProjected(const Cpca& cpca, std::span<const float> points) {
-  const size_t d = cpca.dimension, n = points.size() / d;
+// Points `cpca` was not fitted to, each in its best cluster: the sums of their squared residuals and
+// norms, and (when given) each one's cluster and weights.
+CpcaSums Project(const Cpca& cpca, std::span<const float> points, uint32_t* cluster, float* weights) {
+  const size_t d = cpca.dimension, n = points.size() / d, k = size_t(cpca.basis);
   std::vector<double> square(n), scale(n);
   const std::vector<float> basis_dot_mean = BasisDotMean(cpca);
   tbb::parallel_for(size_t(0), (n + kBlock - 1) / kBlock, [&](size_t block) {
     const size_t first = block * kBlock, count = std::min(kBlock, n - first);
     const RowMatrix distances = MeanDistances(cpca, points, first, count);
     for (size_t i = 0; i < count; ++i) {
-      const auto x = PointAt(points, d, first + i);
-      square[first + i] =
-          BestCluster(cpca, basis_dot_mean, x, distances.row(Eigen::Index(i)).data(), std::nullopt, nullptr)
-              .first;
-      scale[first + i] = double(x.squaredNorm());
+      const size_t p = first + i;
+      const auto x = PointAt(points, d, p);
+      const auto [residual, best] =
+          BestCluster(cpca, basis_dot_mean, x, distances.row(Eigen::Index(i)).data(), std::nullopt,
+                      weights ? &weights[p * k] : nullptr);
+      square[p] = residual;
+      scale[p] = double(x.squaredNorm());
+      if (cluster) cluster[p] = best;
     }
   });
-  double s = 0, t = 0;
-  for (size_t p = 0; p < n; ++p) s += square[p], t += scale[p];
-  return {std::sqrt(s / double(std::max<size_t>(1, n))), std::sqrt(t / double(std::max<size_t>(1, n)))};
+  CpcaSums out;
+  for (size_t p = 0; p < n; ++p) out.residual += square[p], out.norm += scale[p];  // in point order
+  out.points = n;
+  return out;
+}
+
+CpcaError MeasureProjected(const Cpca& cpca, std::span<const float> points) {
+  return Project(cpca, points, nullptr, nullptr).error();
 }
 
 }  // namespace
+
+CpcaError CpcaSums::error() const {
+  const double n = double(std::max<size_t>(1, points));
+  return {std::sqrt(residual / n), std::sqrt(norm / n)};
+}
+
+CpcaSums AppendProjected(Cpca& cpca, std::span<const float> points) {
+  const size_t held = cpca.size(), n = points.size() / cpca.dimension, k = size_t(cpca.basis);
+  cpca.cluster.resize(held + n);
+  cpca.weights.resize((held + n) * k);
+  return Project(cpca, points, &cpca.cluster[held], cpca.weights.data() + held * k);
+}
 
 void Cpca::Reconstruct(size_t p, float* out) const {
   const size_t c = cluster[p];

@@ -45,6 +45,19 @@ struct CpcaError {
 };
 CpcaError MeasureCpca(const Cpca& cpca, std::span<const float> points);
 
+// The sums behind a CpcaError, which chunks of points add up.
+struct CpcaSums {
+  double residual = 0, norm = 0;  // over the points: |x_p - reconstruction_p|^2 and |x_p|^2
+  size_t points = 0;
+  CpcaError error() const;
+};
+
+// Appends `points` to `cpca` after the points it holds, as points it was not fitted to: each in the
+// cluster whose mean and basis reconstruct it best (every mean tried), with its weights. Returns
+// their sums. So a caller can compress points it cannot hold at once: fit on a sample, clear the
+// sample's clusters and weights, then append chunk after chunk. Deterministic.
+CpcaSums AppendProjected(Cpca& cpca, std::span<const float> points);
+
 // Bytes a vertex costs stored with 16-bit weights and cluster id, the clusters' float means and
 // bases shared out over `points` vertices.
 double CpcaBytesPerVertex(const Cpca& cpca);

@@ -21,6 +21,18 @@ void PointSectors::EndPoint() {
   begin.push_back(end);
 }
 
+PointSectors PickSectors(const PointSectors& all, std::span<const uint32_t> points) {
+  PointSectors out;
+  for (const uint32_t p : points) {
+    const uint32_t first = all.begin[p], end = all.begin[p + 1];
+    out.step.insert(out.step.end(), all.step.begin() + 3 * ptrdiff_t(first),
+                    all.step.begin() + 3 * ptrdiff_t(end));
+    out.cumulative.insert(out.cumulative.end(), all.cumulative.begin() + first, all.cumulative.begin() + end);
+    out.begin.push_back(uint32_t(out.cumulative.size()));
+  }
+  return out;
+}
+
 void SectorStep(const float p[3], const float target[3], float offset, float step[3]) {
   const float d[3] = {target[0] - p[0], target[1] - p[1], target[2] - p[2]};
   const float length = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);

@@ -32,6 +32,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "pipeline/core/scene.h"
@@ -69,6 +70,9 @@ inline SectorView ViewOf(const PointSectors& s, size_t point) {
 // The sectors of vertices [first, scene.vertex_count()): one per incident face, towards its
 // centroid, weighted by the corner angle.
 PointSectors VertexSectors(const Scene& scene, size_t first, float offset);
+
+// The sectors of `points` of `all`, in that order, as copied: point i of the result is points[i].
+PointSectors PickSectors(const PointSectors& all, std::span<const uint32_t> points);
 
 // Appends to the current point of `sectors` the sector of the triangle (p, q, r) at its corner p:
 // towards the centroid, weighted by the angle at p; nothing if that angle is 0.
