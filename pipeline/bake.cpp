@@ -192,9 +192,16 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
   const double vertices_out = double(scene.vertex_count()) + added;
   double matrices = 0;
   if (const std::optional<GlossyOptions>& g = options.glossy) {
-    const bool held = (refine && g->refine_on_specular) || vertices_out <= double(g->stream_above);
-    matrices = held ? 8.0 * floats * vertices_out
-                    : 4.0 * floats * double(2 * kStreamSample + kStreamChunk) + 68.0 * vertices_out;
+    const bool large = vertices_out > double(g->stream_above), scored = refine && g->refine_on_specular;
+    const double packed = double(PackedMatrixSize(options.transfer.lmax));
+    const double streamed = 4.0 * floats * double(2 * kStreamSample + kStreamChunk) + 68.0 * vertices_out;
+    if (!large)
+      matrices = 8.0 * floats * vertices_out;
+    else if (!scored)
+      matrices = streamed;
+    else  // refinement's matrices, held; with bounces dropped for the stream
+      matrices =
+          options.bounces ? std::max(4.0 * packed * vertices_out, streamed) : 8.0 * packed * vertices_out;
   }
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
@@ -423,10 +430,12 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
       }
       return specular;
     };
-    // Large and not refined on the specular: the matrices streamed into their CPCA, which the
-    // measurement then reads them from.
-    const bool stream = !refine_glossy && mesh.vertex_count() > g.stream_above;
+    // Large: the matrices streamed into their CPCA, which the measurement then reads them from. Not
+    // when refinement scored the specular and holds them already, unless bounces would make them
+    // per channel (5.6 times the floats in RGB): then they are traced again as they stream.
+    const bool stream = mesh.vertex_count() > g.stream_above && (!refine_glossy || options.bounces);
     const auto stream_matrices = [&](const GatherSource* bounced) {
+      result.matrices = {};
       const Stopwatch clock;
       streamed =
           StreamMatrices(result.context, mesh, bounced, g.cpca_error,

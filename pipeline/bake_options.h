@@ -38,7 +38,8 @@ struct GlossyOptions {
   // the diffuse transfer alone, as a diffuse bake refines, and the matrices are traced afterwards.
   bool refine_on_specular = true;
   // Above this many final vertices the matrices are streamed into their CPCA (pipeline/glossy.h)
-  // rather than held whole; not when refinement scored the specular, which holds them anyway.
+  // rather than held whole; not when refinement scored the specular, which holds them anyway,
+  // unless bounces make them per channel.
   size_t stream_above = kStreamMatricesAbove;
 };
 

@@ -519,7 +519,8 @@ TEST(Bake, TheMemoryEstimateCountsStreamedMatricesAsASample) {
 // reported error is the one the streamed CPCA has against the matrices held whole, the estimate
 // counts a sample instead of every matrix, and the bytes do not depend on the thread count.
 TEST(Bake, LargeGlossyBakesStreamTheirMatricesIntoTheirCpca) {
-  for (int bounces : {0, 1}) {
+  // Refined on the exit score with bounces, refinement's matrices give way to the stream.
+  for (const auto& [bounces, budget] : {std::pair{0, 0}, {1, 0}, {1, 1500}}) {
     const auto bake = [&](size_t stream_above) {
       Result<Scene> scene = LoadScene("builtin:sphere");
       if (!scene.ok()) return Result<BakeResult>(scene.status());
@@ -527,7 +528,7 @@ TEST(Bake, LargeGlossyBakesStreamTheirMatricesIntoTheirCpca) {
       g.occluder = true;
       g.albedo = {0.9f, 0.5f, 0.2f};
       AddGroundPlane(scene.value(), g);
-      BakeOptions o = DefaultBakeOptions(64);
+      BakeOptions o = DefaultBakeOptions(64, size_t(budget));
       o.bounces = bounces;
       o.glossy = GlossyOptions{.stream_above = stream_above};
       return RunBake(std::move(scene).value(), o);
@@ -537,7 +538,10 @@ TEST(Bake, LargeGlossyBakesStreamTheirMatricesIntoTheirCpca) {
     ASSERT_FALSE(held->matrices.empty());
     EXPECT_TRUE(streamed->matrices.empty());
     EXPECT_EQ(streamed->matrix_form.per_channel, bounces > 0);
-    EXPECT_EQ(streamed->matrix_rays, held->matrix_rays * 2) << "a sample of every vertex, then every vertex";
+    if (!budget) {
+      EXPECT_EQ(streamed->matrix_rays, held->matrix_rays * 2)
+          << "a sample of every vertex, then every vertex";
+    }
     const GlossyFileData& g = *streamed->glossy;
     ASSERT_EQ(g.cluster.size(), streamed->scene.vertex_count());
     ASSERT_EQ(g.weights.size(), streamed->scene.vertex_count() * g.table.basis);
@@ -560,7 +564,7 @@ TEST(Bake, LargeGlossyBakesStreamTheirMatricesIntoTheirCpca) {
     }
     EXPECT_LT(std::sqrt(residual / norm), 0.02 + 1e-3) << "bounces " << bounces;
     EXPECT_GT(streamed->cpca_error, 0.0);
-    BakeOptions small = DefaultBakeOptions(64);
+    BakeOptions small = DefaultBakeOptions(64, size_t(budget));
     small.bounces = bounces;
     small.glossy = GlossyOptions{.stream_above = 100};
     Result<std::vector<uint8_t>> file = WriteBakeToMemory(small, streamed.value(), small.compress);
