@@ -377,23 +377,16 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     std::vector<uint32_t> kept;
     mesh = WithoutOccluders(mesh, result.transfer, visible, &kept);
     result.transfer = std::move(visible);
-    if (!result.matrices.empty()) {  // traced before the strip: the kept vertices' rows
-      const size_t stride = result.matrix_form.floats();
-      std::vector<float> matrices(kept.size() * stride);
-      for (size_t v = 0; v < kept.size(); ++v)
-        std::copy_n(&result.matrices[kept[v] * stride], stride, &matrices[v * stride]);
-      result.matrices = std::move(matrices);
-    }
-    if (streamed) {  // streamed before the strip: the kept vertices' clusters and weights
-      Cpca& c = streamed->cpca;
-      const size_t k = size_t(c.basis);
-      std::vector<uint32_t> cluster(kept.size());
-      std::vector<float> weights(kept.size() * k);
-      for (size_t v = 0; v < kept.size(); ++v) {
-        cluster[v] = c.cluster[kept[v]];
-        std::copy_n(&c.weights[kept[v] * k], k, &weights[v * k]);
-      }
-      c.cluster = std::move(cluster), c.weights = std::move(weights);
+    // What was traced before the strip: the kept vertices' rows of `width` values.
+    const auto keep_rows = [&](auto& values, size_t width) {
+      std::remove_reference_t<decltype(values)> rows(kept.size() * width);
+      for (size_t v = 0; v < kept.size(); ++v) std::copy_n(&values[kept[v] * width], width, &rows[v * width]);
+      values = std::move(rows);
+    };
+    if (!result.matrices.empty()) keep_rows(result.matrices, result.matrix_form.floats());
+    if (streamed) {
+      keep_rows(streamed->cpca.cluster, 1);
+      keep_rows(streamed->cpca.weights, size_t(streamed->cpca.basis));
     }
     stripped = true;
   };
