@@ -209,7 +209,7 @@ class GltfReader {
     } else if (any(face_texture_)) {
       BakeTextureAlbedo(mesh_, face_uv_, face_texture_, textures_);
     }
-    if (keep_textures_) KeepTextures();
+    if (keep_textures_) PRT_RETURN_IF_ERROR(KeepTextures());
     return std::move(mesh_);
   }
 
@@ -846,7 +846,7 @@ class GltfReader {
   // The materials and images as they are, for a bake that keeps its textures: material i of the
   // document is scene materials 2i (as given) and 2i + 1 (its faces without texture coordinates,
   // its colour alone); the images are the decoded textures' own bytes, each once.
-  void KeepTextures() {
+  Status KeepTextures() {
     std::map<const std::vector<uint8_t>*, int32_t> image_of;
     std::vector<SurfaceMaterial> materials;
     for (size_t i = 0; i < base_colour_.size(); ++i) {
@@ -854,13 +854,34 @@ class GltfReader {
       SurfaceMaterial m;
       m.name = i + 1 < base_colour_.size() ? c.name : "default";
       m.base_colour = c.factor;
+      // Taking the specular, the base colour a runtime multiplies in is the diffuse part alone:
+      // base (1 - metallic). Faces without texture coordinates take the factors.
+      const bool metal = material_specular_ && (c.metallic > 0 || c.metal_rough.texture >= 0);
       SurfaceMaterial plain = m;
+      if (metal)
+        for (float& f : plain.base_colour) f *= 1 - c.metallic;
       if (c.texture.texture >= 0) {
         const Texture& t = textures_[size_t(c.texture.texture)];
-        const auto [it, fresh] = image_of.emplace(t.encoded.get(), int32_t(mesh_.images.size()));
-        if (fresh) mesh_.images.push_back({"image " + std::to_string(it->second), *t.encoded});
-        m.image = it->second;
         m.wrap_s = uint8_t(t.wrap_s), m.wrap_t = uint8_t(t.wrap_t);
+        if (metal) {
+          const Texture* metal_rough =
+              c.metal_rough.texture >= 0 ? &textures_[size_t(c.metal_rough.texture)] : nullptr;
+          Result<std::vector<uint8_t>> diffuse =
+              DiffuseImage(t, metal_rough, c.texture.transform, c.metal_rough.transform, c.metallic);
+          if (!diffuse.ok()) return Bad("materials[" + std::to_string(i) + "]: " + diffuse.status().message());
+          m.image = int32_t(mesh_.images.size());
+          mesh_.images.push_back({c.name + " (diffuse: base colour x (1 - metallic))", std::move(diffuse).value()});
+        } else {
+          const auto [it, fresh] = image_of.emplace(t.encoded.get(), int32_t(mesh_.images.size()));
+          if (fresh) mesh_.images.push_back({"image " + std::to_string(it->second), *t.encoded});
+          m.image = it->second;
+        }
+      } else if (metal) {
+        m.base_colour = plain.base_colour;
+        if (c.metal_rough.texture >= 0)
+          mesh_.warnings.push_back(path_ + ": " + c.name +
+                                   " has a metallicRoughnessTexture but no baseColorTexture; with kept textures "
+                                   "its diffuse part takes its metallicFactor");
       }
       materials.push_back(m);
       materials.push_back(plain);
@@ -868,6 +889,7 @@ class GltfReader {
     mesh_.materials = std::move(materials);
     mesh_.face_material = std::move(face_material_);
     mesh_.corner_uv = face_uv_;
+    return Status::Ok();
   }
 
   // Each material's base colour, and the load's default albedo last for primitives without one; its

@@ -30,8 +30,10 @@ inline constexpr float kMaxRadiance = 1e30f;
 
 Result<Environment> ReadExrEnvironment(const std::string& path);
 
-// Writes 8-bit RGB rows (3 bytes per pixel, top row first).
+// Writes 8-bit RGB rows (3 bytes per pixel, top row first), sRGB.
 Status WritePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb);
+// The PNG WritePng writes, in memory.
+Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<uint8_t>& rgb);
 // Writes linear float RGB as a 32-bit float OpenEXR image.
 Status WriteExr(const std::string& path, int width, int height, const std::vector<float>& rgb);
 

@@ -23,6 +23,12 @@ bool AllFinite(const std::vector<float>& values) {
 
 float SrgbToLinear(double c) { return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)); }
 
+uint8_t EncodeSrgb8(float linear) {
+  const float c = std::clamp(linear, 0.0f, 1.0f);
+  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
+  return uint8_t(std::lround(s * 255));
+}
+
 Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes) {
   // Only regular files: a device (/dev/zero) would grow memory without end and a FIFO would block
   // for ever. The size is known before anything is allocated.

@@ -103,6 +103,8 @@ Result<std::string> ReadFile(const std::string& path, uint64_t max_bytes = kMaxM
 
 // An sRGB-encoded value in [0, 1] (a colour byte / 255) as linear.
 float SrgbToLinear(double encoded);
+// A linear value (clamped to [0, 1]) sRGB-encoded to a byte.
+uint8_t EncodeSrgb8(float linear);
 
 // A square ground plane under the scene (at its lowest y), `scale` times its horizontal extent,
 // tessellated `cells` x `cells`, of `albedo`; an `occluder` ground shadows and reflects but is not

@@ -1,12 +1,15 @@
 #include "io/texture.h"
 
 #include <stb_image.h>
+#include <tbb/parallel_for.h>
 #include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <unordered_map>
+
+#include "io/image_io.h"
 
 namespace prt {
 namespace {
@@ -314,6 +317,30 @@ void BakeTextureSpecular(RawMesh& mesh, const MetalRoughnessFaces& faces,
         mesh.corner_specular[4 * c + j] =
             group[f] < 0 ? mesh.face_specular[4 * f + j] : average[7 * c + 3 + j];
     }
+}
+
+Result<std::vector<uint8_t>> DiffuseImage(const Texture& base, const Texture* metal_rough,
+                                          const std::array<double, 6>& b, const std::array<double, 6>& m,
+                                          float metallic) {
+  const double det = b[0] * b[4] - b[1] * b[3];
+  if (!(std::abs(det) > 1e-12)) return InvalidInput("the base colour's texture transform cannot be inverted");
+  const std::array<float, 256>& linear = SrgbTable();
+  std::vector<uint8_t> rgb(size_t(base.width) * size_t(base.height) * 3);
+  tbb::parallel_for(0, base.height, [&](int y) {
+    for (int x = 0; x < base.width; ++x) {
+      // The texel's centre in the base image, back to texture coordinates, on to the other image.
+      const double u = (x + 0.5) / base.width - b[2], v = (y + 0.5) / base.height - b[5];
+      const double s = (b[4] * u - b[1] * v) / det, t = (b[0] * v - b[3] * u) / det;
+      const float metal =
+          metallic * (metal_rough ? SampleTextureLinear(*metal_rough, m[0] * s + m[1] * t + m[2],
+                                                        m[3] * s + m[4] * t + m[5])[2]
+                                  : 1.0f);
+      const size_t at = (size_t(y) * size_t(base.width) + size_t(x)) * 3;
+      for (size_t c = 0; c < 3; ++c)
+        rgb[at + c] = EncodeSrgb8(linear[(*base.srgb)[at + c]] * std::clamp(1 - metal, 0.0f, 1.0f));
+    }
+  });
+  return EncodePng(base.width, base.height, rgb);
 }
 
 }  // namespace prt

@@ -98,6 +98,16 @@ struct MetalRoughnessFaces {
   std::span<const float> base_uv, mr_uv;
 };
 
+// The diffuse part of a metallic-roughness material as a base colour image of its own, for a bake
+// that keeps its textures and takes the material's specular: texel by texel of `base`, its colour
+// (sRGB-decoded) times 1 - metallic, with metallic = `metallic` times the blue of `metal_rough`
+// (linear; null: none) sampled where the texel's surface point falls in it, then sRGB-encoded as a
+// PNG. `base_transform` and `metal_rough_transform` map a point's texture coordinates to each image's
+// (KHR_texture_transform, as 2x3 matrices on (u, v, 1)); fails when the base's cannot be inverted.
+Result<std::vector<uint8_t>> DiffuseImage(const Texture& base, const Texture* metal_rough,
+                                          const std::array<double, 6>& base_transform,
+                                          const std::array<double, 6>& metal_rough_transform, float metallic);
+
 // Sets mesh.corner_albedo and mesh.corner_specular (F0 RGB and GGX's roughness) for --brdf material:
 // texel by texel, the base colour (its texture, sRGB-decoded, times its factor) and the
 // metallic-roughness texture (linear: green the roughness, blue the metalness, times their factors)

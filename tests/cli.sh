@@ -780,6 +780,14 @@ PY
   printf 'mtllib box.mtl\nusemtl shiny\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n' >box.obj
   expect_exit 0 "$prtbake" box.obj --brdf material --rays 16 --quiet --stats o.json -o o.prts
   /usr/bin/python3 -c "import json; g = json.load(open('o.json'))['glossy']; assert g['brdf'] == 'phong', g"
+  # Keeping the textures: the file holds materials and the glossy table, and the metal box's kept
+  # base colour is its diffuse part (none: metallic 1).
+  expect_exit 0 "$prtbake" metal.glb --brdf material --keep-textures --rays 32 --budget 2000 --quiet -o k.prts
+  expect_exit 0 "$prts" verify k.prts
+  "$prts" info k.prts | contains "materials:"
+  "$prts" info k.prts | contains "glossy: ggx"
+  expect_exit 0 "$prts" render k.prts -o k.png --size 80x60 --view error --lobe-samples 16 --json --quiet
+  expect_exit 0 "$prts" export k.prts -o k.glb
   # Inputs without materials, or --specular with them, are refused by name.
   expect_exit 2 "$prtbake" builtin:sphere --brdf material --quiet -o x.prts
   says "no materials with a specular"

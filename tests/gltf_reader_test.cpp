@@ -13,6 +13,7 @@
 
 #include "io/image_io.h"
 #include "io/mesh_io.h"
+#include "io/texture.h"
 
 namespace prt {
 namespace {
@@ -366,6 +367,67 @@ TEST(GltfReader, TheMetallicRoughnessTextureIsSampledTexelByTexel) {
   EXPECT_LT(right[0], 0.45f);
   EXPECT_LT(left[0] + right[0], 1.1f);  // averaged texels, each side nearer its own
   EXPECT_NEAR(left[3], 1.0f, 1e-5f);
+}
+
+// Keeping its textures and taking its specular, a material's kept base colour is its diffuse part:
+// a base colour image of its own, texel by texel base (1 - metallic) with the metalness from the
+// metallic-roughness texture (here a row of metal, half metal and a dielectric), under the base
+// factor; a material without an image takes factor (1 - metallicFactor). A dielectric keeps its
+// image as it was.
+TEST(GltfReader, KeptTexturesOfAMetalHoldItsDiffusePartTexelByTexel) {
+  Doc d;
+  const std::string base = RowPng({200, 100, 50, 200, 100, 50, 200, 100, 50}, "kept_base.png");
+  const std::string mr = RowPng({0, 128, 255, 0, 128, 128, 0, 128, 0}, "kept_mr.png");
+  d.gltf["materials"] = {{{"pbrMetallicRoughness",
+                           {{"baseColorTexture", {{"index", 0}}},
+                            {"metallicRoughnessTexture", {{"index", 1}}},
+                            {"metallicFactor", 0.8}}}}};
+  d.gltf["samplers"] = {{{"magFilter", 9728}, {"wrapS", 33071}, {"wrapT", 33071}}};
+  d.gltf["textures"] = {{{"source", 0}, {"sampler", 0}}, {{"source", 1}, {"sampler", 0}}};
+  d.gltf["images"] = {{{"uri", "data:image/png;base64," + Base64(base)}},
+                      {{"uri", "data:image/png;base64," + Base64(mr)}}};
+  d.Quad(0, 0);
+  LoadOptions o;
+  o.material_specular = true;
+  o.keep_textures = true;
+  Result<Scene> s = LoadScene(d.Write("kept_metal.gltf"), o);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_FALSE(s->materials.empty());
+  const SurfaceMaterial& m = s->materials[0];
+  ASSERT_GE(m.image, 0);
+  Result<Texture> image = DecodeTexture(s->images[size_t(m.image)].bytes, "kept");
+  ASSERT_TRUE(image.ok()) << image.status().message();
+  ASSERT_EQ(image->width, 3);
+  const float metal[3] = {0.8f, 0.8f * 128 / 255, 0.0f};
+  const float colour[3] = {SrgbToLinear(200 / 255.0), SrgbToLinear(100 / 255.0), SrgbToLinear(50 / 255.0)};
+  for (int x = 0; x < 3; ++x)
+    for (int a = 0; a < 3; ++a) {
+      const uint8_t expected = EncodeSrgb8(colour[a] * (1 - metal[x]));
+      EXPECT_NEAR((*image->srgb)[size_t(3 * x + a)], expected, 1) << "texel " << x << ", channel " << a;
+    }
+  for (int a = 0; a < 3; ++a) EXPECT_FLOAT_EQ(m.base_colour[size_t(a)], 1.0f);
+
+  // A metal without an image: its factor times 1 - metallicFactor.
+  Doc untextured;
+  untextured.gltf["materials"] = {
+      {{"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 0.5, 0.5, 1}}, {"metallicFactor", 0.8}}}}};
+  untextured.Quad(0, 0);
+  Result<Scene> u = LoadScene(untextured.Write("kept_untextured.gltf"), o);
+  ASSERT_TRUE(u.ok()) << u.status().message();
+  ASSERT_FALSE(u->materials.empty());
+  EXPECT_NEAR(u->materials[0].base_colour[0], 0.5f * 0.2f, 1e-6f);
+  EXPECT_EQ(u->materials[0].image, -1);
+
+  // A dielectric keeps its image's own bytes.
+  Doc plain;
+  plain.gltf["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0}}}}};
+  plain.gltf["textures"] = {{{"source", 0}}};
+  plain.gltf["images"] = {{{"uri", "data:image/png;base64," + Base64(base)}}};
+  plain.Quad(0, 0);
+  Result<Scene> p = LoadScene(plain.Write("kept_plain.gltf"), o);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  ASSERT_GE(p->materials[0].image, 0);
+  EXPECT_EQ(std::string(p->images[0].bytes.begin(), p->images[0].bytes.end()), base);
 }
 
 }  // namespace

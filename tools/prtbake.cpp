@@ -208,9 +208,6 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     std::copy_n(f0, 3, g.f0.begin());
     g.cpca_error = args.cpca_error;
     g.refine_on_specular = args.glossy_score == "exit";
-    // Not yet: glossy surfaces under kept textures.
-    if (args.keep_textures)
-      return prt::Unsupported("--brdf " + args.brdf + " with --keep-textures: not supported yet");
     o.glossy = g;
   } else if (args.specular != Args{}.specular || args.cpca_error != Args{}.cpca_error ||
              args.glossy_score != Args{}.glossy_score) {

@@ -60,6 +60,14 @@ const GgxTable* TableFor(const GlossySurface& surface, int lmax) {
   return tables[size_t(lmax)].get();
 }
 
+// The diffuse radiance `rgb` at a hit times the surface's colour where the bake kept its textures
+// (the specular is not coloured by them: F0 holds its colour).
+void ColourDiffuse(const Result<SurfaceColour>& colour, const Hit& hit, std::array<float, 3>& rgb) {
+  if (!colour.ok()) return;
+  const std::array<float, 3> c = colour->At(hit);
+  for (size_t a = 0; a < 3; ++a) rgb[a] *= c[a];
+}
+
 }  // namespace
 
 GlossySurface FileGlossySurface(const GlossyTable& table, std::span<const float> specular) {
@@ -99,6 +107,7 @@ Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
                   &transferred[(v * 3 + size_t(c)) * size_t(k)]);
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
+  const Result<SurfaceColour> colour = SurfaceColour::Make(scene);
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
     const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
@@ -112,6 +121,7 @@ Image RenderGlossyInterpolated(const Scene& scene, const Transfer& transfer,
       }
       for (int i = 0; i < 3 * k; ++i) t[i] += b[corner] * transferred[v * 3 * size_t(k) + size_t(i)];
     }
+    ColourDiffuse(colour, hit, rgb);
     const std::array<float, 3> specular = Specular(surface.At(scene, hit), ggx, lmax, t, normal, point, eye);
     for (int a = 0; a < 3; ++a) rgb[size_t(a)] = std::max(0.0f, rgb[size_t(a)] + specular[size_t(a)]);
     return rgb;
@@ -128,6 +138,7 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
   const MatrixForm form = bounced ? BouncedForm(ctx) : MatrixForm{lmax, false, ctx.channels};
+  const Result<SurfaceColour> colour = SurfaceColour::Make(scene);
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     thread_local std::vector<float> matrix, packed;
     matrix.resize(form.floats());
@@ -135,6 +146,7 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
     float normal[3];
     std::array<float, 3> rgb =
         TracedDiffuse(scene, ctx, light.light, hit, point, normal, bounced ? &bounced->through : nullptr);
+    ColourDiffuse(colour, hit, rgb);
     PointMatrix(ctx, point.data(), normal, packed.data());
     if (bounced) {
       PointBouncedLight(ctx, bounced->total, point.data(), normal, matrix.data());
@@ -162,6 +174,7 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
   const int strata = std::max(1, int(std::lround(std::sqrt(lobe_samples / 2.0))));
   const RenderOptions o = WithCamera(scene, options, light);
   const std::array<float, 3> eye = o.camera->eye;
+  const Result<SurfaceColour> colour = SurfaceColour::Make(scene);
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     const GlossySurface here = surface.At(scene, hit);
     const Brdf& brdf = here.brdf;
@@ -170,6 +183,7 @@ Image RenderGlossyTruth(const Scene& scene, const TransferContext& ctx, const Ra
     float normal[3];
     std::array<float, 3> rgb =
         TracedDiffuse(scene, ctx, light.light, hit, point, normal, bounced ? &bounced->through : nullptr);
+    ColourDiffuse(colour, hit, rgb);
     double v[3] = {eye[0] - point[0], eye[1] - point[1], eye[2] - point[2]};
     const double vl = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     for (double& c : v) c /= vl;

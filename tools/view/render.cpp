@@ -7,6 +7,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "io/mesh_io.h"
+
 namespace prt {
 namespace {
 
@@ -161,12 +163,6 @@ float SurfaceExposure(const Scene& scene, const std::vector<float>& vertex_radia
 float FilmicCurve(float x) {
   x = std::max(0.0f, x);
   return std::clamp((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
-}
-
-uint8_t EncodeSrgb8(float linear) {
-  const float c = std::clamp(linear, 0.0f, 1.0f);
-  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
-  return uint8_t(std::lround(s * 255));
 }
 
 std::vector<uint8_t> ToneMap(const Image& image, float exposure) {

@@ -66,7 +66,6 @@ Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector
 float SurfaceExposure(const Scene& scene, const std::vector<float>& vertex_radiance);
 // Exposure, a filmic curve (Narkowicz's ACES fit) and sRGB encoding to 8 bits.
 std::vector<uint8_t> ToneMap(const Image& image, float exposure);
-uint8_t EncodeSrgb8(float linear);
 float FilmicCurve(float x);
 
 // Exit radiance of every vertex under `light` (3 floats per vertex).

@@ -6,7 +6,7 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
-import { writeFileSync } from "node:fs";
+import { readFileSync, writeFileSync } from "node:fs";
 import path from "node:path";
 import { startServer } from "../server/serve.js";
 import { DATA, PRTS, bake, launchChromium, readPng, scratch } from "./helpers.js";
@@ -284,6 +284,36 @@ test("damaged and truncated files end in a message naming the damage", async () 
     assert.equal(r.shown, r.error);
     await page.close();
   }
+});
+
+// A glossy bake that keeps its textures (MATL and GLOS): the checker at metallic 0.5 keeps a base
+// colour image of its diffuse part, the orange box is a metal; the page against prts render.
+test("a glossy bake with kept textures draws as prts render draws it", async () => {
+  const glb = readFileSync(path.join(DATA, "textured-boxes.glb"));
+  const jsonBytes = glb.readUInt32LE(12);
+  const doc = JSON.parse(glb.subarray(20, 20 + jsonBytes).toString());
+  Object.assign(doc.materials[0].pbrMetallicRoughness, { metallicFactor: 0.5, roughnessFactor: 0.4 });
+  Object.assign(doc.materials[1].pbrMetallicRoughness, { metallicFactor: 1, roughnessFactor: 0.6 });
+  let text = Buffer.from(JSON.stringify(doc));
+  text = Buffer.concat([text, Buffer.alloc((4 - (text.length % 4)) % 4, 0x20)]);
+  const rest = glb.subarray(20 + jsonBytes);
+  const head = Buffer.alloc(20);
+  head.writeUInt32LE(0x46546c67, 0), head.writeUInt32LE(2, 4), head.writeUInt32LE(20 + text.length + rest.length, 8);
+  head.writeUInt32LE(text.length, 12), head.writeUInt32LE(0x4e4f534a, 16);
+  const metal = path.join(dir, "metal.glb");
+  writeFileSync(metal, Buffer.concat([head, text, rest]));
+  const kept = bake(dir, "glossy-kept", [metal, "--keep-textures", "--brdf", "material", "--ground", "--rays", "64", "--budget", "6000", "--cluster-vertices", "2000"]);
+  const exposure = 0.8;
+  const { page, errors } = await open(await serve(kept.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
+  assert.deepEqual(errors, []);
+  const [eye, target] = [[2, 1.5, 2.5], [0, 0.3, 0]];
+  await page.evaluate((e, t) => window.prtsViewer.setCamera(e, t, [0, 1, 0], 40), eye, target);
+  const ours = await pixels(page);
+  const png = path.join(dir, "glossy-kept.png");
+  execFileSync(PRTS, ["render", kept.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", [...eye, ...target, 0, 1, 0, 40].join(","), "--quiet"]);
+  assertChannelsAgree(ours, readPng(png), 6, "glossy with kept textures");
+  await page.close();
 });
 
 // A bounced glossy bake (per-channel matrices, GLOS version 2): the room's glossy floor and boxes
