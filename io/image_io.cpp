@@ -6,7 +6,6 @@
 #include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
-#include <png.h>
 
 #include <cmath>
 #include <cstdio>
@@ -253,35 +252,6 @@ Result<Environment> LoadEnvironment(const std::string& spec, LatLongCentre centr
   PRT_ASSIGN_OR_RETURN(Environment env, ReadExrEnvironment(spec));
   env.centre = centre;
   return env;
-}
-
-Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<uint8_t>& rgb) {
-  std::vector<uint8_t> bytes;
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (!png || !info) {
-    png_destroy_write_struct(&png, &info);
-    return Internal("libpng initialisation failed");
-  }
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
-    return Internal("encoding the PNG failed");
-  }
-  png_set_write_fn(
-      png, &bytes,
-      [](png_structp p, png_bytep data, png_size_t size) {
-        auto* out = static_cast<std::vector<uint8_t>*>(png_get_io_ptr(p));
-        out->insert(out->end(), data, data + size);
-      },
-      [](png_structp) {});
-  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
-  png_write_info(png, info);
-  for (int y = 0; y < height; ++y) png_write_row(png, const_cast<png_bytep>(&rgb[size_t(y) * width * 3]));
-  png_write_end(png, info);
-  png_destroy_write_struct(&png, &info);
-  return bytes;
 }
 
 Status WritePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {

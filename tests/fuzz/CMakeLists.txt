@@ -29,13 +29,13 @@ function(fuzz_target name)
 endfunction()
 
 set(reader_sources format/src/bounds.cpp format/src/crc32c.cpp format/src/layout.cpp format/src/codec.cpp format/src/reader.cpp)
-set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/stl.cpp io/texture.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp
+set(mesh_sources io/obj.cpp io/ply.cpp io/off.cpp io/stl.cpp io/texture.cpp io/png.cpp io/mesh_build.cpp io/builtin.cpp io/gltf.cpp
                  pipeline/core/scene.cpp)
-set(mesh_libraries TBB::tbb draco::draco nlohmann_json::nlohmann_json PkgConfig::STB)
+set(mesh_libraries TBB::tbb draco::draco nlohmann_json::nlohmann_json PkgConfig::STB PNG::PNG)
 fuzz_target(prts_reader_fuzz SOURCES ${reader_sources} LIBRARIES draco::draco)
 fuzz_target(geom_payload_fuzz SOURCES ${reader_sources} LIBRARIES draco::draco)
 fuzz_target(mesh_loader_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
 fuzz_target(gltf_loader_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
 fuzz_target(texture_fuzz SOURCES ${mesh_sources} LIBRARIES ${mesh_libraries})
-fuzz_target(exr_loader_fuzz SOURCES io/image_io.cpp io/atomic_file.cpp pipeline/core/environment.cpp format/src/sh.cpp
+fuzz_target(exr_loader_fuzz SOURCES io/image_io.cpp io/png.cpp io/atomic_file.cpp pipeline/core/environment.cpp format/src/sh.cpp
             LIBRARIES OpenEXR::OpenEXR PNG::PNG)
