@@ -286,6 +286,24 @@ test("damaged and truncated files end in a message naming the damage", async () 
   }
 });
 
+// Opens `file` drawn at `exposure` on no background, and checks that it loaded without errors.
+async function openLit(file, exposure) {
+  const { page, errors } = await open(await serve(file), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
+  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
+  assert.deepEqual(errors, []);
+  return page;
+}
+
+// The page's picture of `file` and prts render's (written to NAME.png) from `eye` towards `target`
+// (+y up, vertical field of view `fov` degrees), at `exposure`.
+async function bothAt(page, file, name, eye, target, fov, exposure) {
+  await page.evaluate((e, t, f) => window.prtsViewer.setCamera(e, t, [0, 1, 0], f), eye, target, fov);
+  const ours = await pixels(page);
+  const png = path.join(dir, `${name}.png`);
+  execFileSync(PRTS, ["render", file, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", [...eye, ...target, 0, 1, 0, fov].join(","), "--quiet"]);
+  return { ours, theirs: readPng(png) };
+}
+
 // A glossy bake that keeps its textures (MATL and GLOS): the checker at metallic 0.5 keeps a base
 // colour image of its diffuse part, the orange box is a metal; the page against prts render.
 test("a glossy bake with kept textures draws as prts render draws it", async () => {
@@ -303,16 +321,9 @@ test("a glossy bake with kept textures draws as prts render draws it", async () 
   const metal = path.join(dir, "metal.glb");
   writeFileSync(metal, Buffer.concat([head, text, rest]));
   const kept = bake(dir, "glossy-kept", [metal, "--keep-textures", "--brdf", "material", "--ground", "--rays", "64", "--budget", "6000", "--cluster-vertices", "2000"]);
-  const exposure = 0.8;
-  const { page, errors } = await open(await serve(kept.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
-  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
-  assert.deepEqual(errors, []);
-  const [eye, target] = [[2, 1.5, 2.5], [0, 0.3, 0]];
-  await page.evaluate((e, t) => window.prtsViewer.setCamera(e, t, [0, 1, 0], 40), eye, target);
-  const ours = await pixels(page);
-  const png = path.join(dir, "glossy-kept.png");
-  execFileSync(PRTS, ["render", kept.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", [...eye, ...target, 0, 1, 0, 40].join(","), "--quiet"]);
-  assertChannelsAgree(ours, readPng(png), 6, "glossy with kept textures");
+  const page = await openLit(kept.path, 0.8);
+  const { ours, theirs } = await bothAt(page, kept.path, "glossy-kept", [2, 1.5, 2.5], [0, 0.3, 0], 40, 0.8);
+  assertChannelsAgree(ours, theirs, 6, "glossy with kept textures");
   await page.close();
 });
 
@@ -320,16 +331,9 @@ test("a glossy bake with kept textures draws as prts render draws it", async () 
 // mirror its coloured walls; the page against prts render at the room's camera, channel by channel.
 test("a bounced glossy bake's per-channel matrices draw as prts render draws them", async () => {
   const room = bake(dir, "glossy-bounced", ["builtin:room", "--rays", "64", "--budget", "4000", "--cluster-vertices", "2000", "--brdf", "ggx:0.5", "--specular", "0.8,0.8,0.8", "--bounces", "1"]);
-  const exposure = 0.8;
-  const { page, errors } = await open(await serve(room.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
-  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
-  assert.deepEqual(errors, []);
-  const [eye, target] = [[0, 1, 0.98], [0, 0.8, -1]];
-  await page.evaluate((e, t) => window.prtsViewer.setCamera(e, t, [0, 1, 0], 78), eye, target);
-  const ours = await pixels(page);
-  const png = path.join(dir, "glossy-bounced.png");
-  execFileSync(PRTS, ["render", room.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", [...eye, ...target, 0, 1, 0, 78].join(","), "--quiet"]);
-  assertChannelsAgree(ours, readPng(png), 5, "bounced glossy room");
+  const page = await openLit(room.path, 0.8);
+  const { ours, theirs } = await bothAt(page, room.path, "glossy-bounced", [0, 1, 0.98], [0, 0.8, -1], 78, 0.8);
+  assertChannelsAgree(ours, theirs, 5, "bounced glossy room");
   await page.close();
 });
 
@@ -337,10 +341,7 @@ test("a bounced glossy bake's per-channel matrices draw as prts render draws the
 // by channel, and the highlight moves between them the same way in both.
 test("a glossy bake's highlights follow the camera as prts render draws them", async () => {
   const glossy = bake(dir, "glossy", ["builtin:sphere-on-plane", "--rays", "64", "--budget", "8000", "--cluster-vertices", "2000", "--brdf", "ggx:0.5", "--specular", "0.7,0.6,0.3"]);
-  const exposure = 0.4;
-  const { page, errors } = await open(await serve(glossy.path), `size=${W}x${H}&panel=0&background=0&exposure=${Math.log2(exposure)}`);
-  assert.equal(await page.evaluate(() => window.prtsViewer.state), "ready", await page.evaluate(() => window.prtsViewer.error));
-  assert.deepEqual(errors, []);
+  const page = await openLit(glossy.path, 0.4);
   const cameras = [
     [[2.2, 1.6, 2.6], [0, 0.4, 0]],
     [[-2.8, 1.2, 1.4], [0, 0.4, 0]],
@@ -348,12 +349,9 @@ test("a glossy bake's highlights follow the camera as prts render draws them", a
   const ours = [];
   const theirs = [];
   for (const [i, [eye, target]] of cameras.entries()) {
-    await page.evaluate((e, t) => window.prtsViewer.setCamera(e, t, [0, 1, 0], 40), eye, target);
-    ours.push(await pixels(page));
-    const png = path.join(dir, `glossy-${i}.png`);
-    const camera = [...eye, ...target, 0, 1, 0, 40].join(",");
-    execFileSync(PRTS, ["render", glossy.path, "-o", png, "--size", `${W}x${H}`, "--exposure", String(exposure), "--camera", camera, "--quiet"]);
-    theirs.push(readPng(png));
+    const pictures = await bothAt(page, glossy.path, `glossy-${i}`, eye, target, 40, 0.4);
+    ours.push(pictures.ours);
+    theirs.push(pictures.theirs);
     assertChannelsAgree(ours[i], theirs[i], 5, `glossy, camera ${i}`);
   }
   // The specular part moves: the same surface cells change between the cameras, the same way in both.
