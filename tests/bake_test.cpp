@@ -32,6 +32,16 @@ BakeOptions RefinedOptions(size_t budget) {
 
 Result<BakeResult> BakeBox(const BakeOptions& o) { return testing::LoadAndBake("builtin:box-on-plane", o); }
 
+// The lone sphere over an orange ground plane, an occluding one or one baked with it, under `o`.
+Result<BakeResult> BakeSphereOnGround(bool occluder, const BakeOptions& o) {
+  PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene("builtin:sphere"));
+  GroundPlane g;
+  g.occluder = occluder;
+  g.albedo = {0.9f, 0.5f, 0.2f};
+  AddGroundPlane(scene, g);
+  return RunBake(std::move(scene), o);
+}
+
 // An unnamed temporary file that closes itself.
 using TempFile = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 TempFile Temporary() { return TempFile(std::tmpfile(), &std::fclose); }
@@ -182,16 +192,10 @@ TEST(Bake, MeasurementEqualsASampleBySampleSlowPath) {
 // budget nor written: the result and the file hold the sphere alone, refined to the budget.
 TEST(Bake, AnOccludingGroundShadowsButIsNotRefinedCountedOrWritten) {
   const auto bake = [](bool occluder, size_t budget, int bounces) {
-    Result<Scene> scene = LoadScene("builtin:sphere");
-    if (!scene.ok()) return Result<BakeResult>(scene.status());
-    GroundPlane g;
-    g.occluder = occluder;
-    g.albedo = {0.9f, 0.5f, 0.2f};
-    AddGroundPlane(scene.value(), g);
     BakeOptions o = DefaultBakeOptions(64, budget);
     o.vertex_values = VertexValues::kPoint;
     o.bounces = bounces;
-    return RunBake(std::move(scene).value(), o);
+    return BakeSphereOnGround(occluder, o);
   };
   Result<Scene> sphere = LoadScene("builtin:sphere");
   ASSERT_TRUE(sphere.ok());
@@ -522,16 +526,10 @@ TEST(Bake, LargeGlossyBakesStreamTheirMatricesIntoTheirCpca) {
   // Refined on the exit score with bounces, refinement's matrices give way to the stream.
   for (const auto& [bounces, budget] : {std::pair{0, 0}, {1, 0}, {1, 1500}}) {
     const auto bake = [&](size_t stream_above) {
-      Result<Scene> scene = LoadScene("builtin:sphere");
-      if (!scene.ok()) return Result<BakeResult>(scene.status());
-      GroundPlane g;
-      g.occluder = true;
-      g.albedo = {0.9f, 0.5f, 0.2f};
-      AddGroundPlane(scene.value(), g);
       BakeOptions o = DefaultBakeOptions(64, size_t(budget));
       o.bounces = bounces;
       o.glossy = GlossyOptions{.stream_above = stream_above};
-      return RunBake(std::move(scene).value(), o);
+      return BakeSphereOnGround(true, o);
     };
     Result<BakeResult> held = bake(kStreamMatricesAbove), streamed = bake(100);
     ASSERT_TRUE(held.ok() && streamed.ok()) << streamed.status().message();
