@@ -22,21 +22,15 @@ void TracePicked(const TransferContext& ctx, const Scene& scene, const PointSect
   }
   const PointSectors sectors = PickSectors(all, points);
   const PointSet set{positions, normals, &sectors};
-  const size_t packed = MatrixStride(ctx);
   if (!bounced) {
-    out.resize(points.size() * packed);
+    out.resize(points.size() * MatrixStride(ctx));
     totals.rays += TraceMatrices(ctx, set, out.data(), call);
     return;
   }
-  std::vector<float> symmetric(points.size() * packed), expanded(BouncedForm(ctx).floats());
-  totals.rays += TraceMatrices(ctx, set, symmetric.data(), call);
-  const size_t full = expanded.size();
-  out.resize(points.size() * full);
-  totals.bounced_rays += TraceBouncedLight(ctx, *bounced, set, out.data(), call);
-  for (size_t i = 0; i < points.size(); ++i) {
-    ExpandPacked(ctx.options.lmax, ctx.channels, &symmetric[i * packed], expanded.data());
-    for (size_t f = 0; f < full; ++f) out[i * full + f] += expanded[f];
-  }
+  out.resize(points.size() * BouncedForm(ctx).floats());
+  const BouncedMatrixRays rays = TraceBouncedMatrices(ctx, *bounced, set, out.data(), call);
+  totals.rays += rays.matrices;
+  totals.bounced_rays += rays.bounced;
 }
 
 // `call` for a part of the stream: its progress counted from `done` of `total` points.

@@ -124,7 +124,7 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
   out.samples = samples;
   if (samples == 0 || scene.triangle_count() == 0) return out;
   const int lmax = transfer.lmax, k = ShCoeffCount(lmax);
-  const size_t stride = transfer.stride(), floats = form.floats(), packed = PackedMatrixSize(lmax);
+  const size_t stride = transfer.stride(), floats = form.floats();
   const std::optional<GgxTable> ggx = model == BrdfModel::kGgx ? std::optional<GgxTable>(lmax) : std::nullopt;
   // The views: a spherical Fibonacci set, the same at every sample.
   std::array<std::array<float, 3>, kMeasureViews> views;
@@ -145,7 +145,7 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
   };
   const std::vector<double> cumulative = CumulativeArea(scene);
   std::vector<std::pair<double, double>> sample(samples);  // per sample: the squared error, the largest |L|
-  std::vector<float> traced, traced_matrices, symmetric;
+  std::vector<float> traced, traced_matrices;
   for (size_t first = 0; first < samples; first += kChunk) {
     const size_t count = std::min(kChunk, samples - first);
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
@@ -157,15 +157,10 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
       out.rays_cast +=
           TraceTransferAndMatrices(ctx, points, at.albedo, traced.data(), traced_matrices.data(), chunk);
     } else {
-      symmetric.resize(count * packed);
+      const BouncedMatrixRays rays =
+          TraceBouncedMatrices(ctx, bounced->total, points, traced_matrices.data(), chunk);
       out.rays_cast += TracePoints(ctx, points, at.albedo, traced.data(), chunk, &bounced->through) +
-                       TraceMatrices(ctx, points, symmetric.data(), chunk) +
-                       TraceBouncedLight(ctx, bounced->total, points, traced_matrices.data(), chunk);
-      std::vector<float> expanded(floats);
-      for (size_t q = 0; q < count; ++q) {
-        ExpandPacked(lmax, form.channels, &symmetric[q * packed], expanded.data());
-        for (size_t i = 0; i < floats; ++i) traced_matrices[q * floats + i] += expanded[i];
-      }
+                       rays.matrices + rays.bounced;
     }
     tbb::parallel_for(size_t(0), count, [&](size_t q) {
       thread_local std::vector<float> m, corner;

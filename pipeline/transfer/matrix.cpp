@@ -306,12 +306,24 @@ size_t TraceBouncedLight(const TransferContext& ctx, const GatherSource& source,
                        BouncedForm(ctx).floats() * sizeof(float));
 }
 
-void ExpandPacked(int lmax, int channels, const float* packed, float* out) {
+void AddSymmetric(int lmax, int channels, const float* packed, float* full) {
   const size_t k = size_t(ShCoeffCount(lmax));
   for (size_t c = 0; c < size_t(channels); ++c)
     for (size_t i = 0; i < k; ++i)
       for (size_t j = 0; j < k; ++j)
-        out[(c * k + i) * k + j] = packed[PackedIndex(std::min(i, j), std::max(i, j), k)];
+        full[(c * k + i) * k + j] += packed[PackedIndex(std::min(i, j), std::max(i, j), k)];
+}
+
+BouncedMatrixRays TraceBouncedMatrices(const TransferContext& ctx, const GatherSource& source,
+                                       const PointSet& points, float* out, const StageCall& call) {
+  const size_t packed = MatrixStride(ctx), full = BouncedForm(ctx).floats();
+  std::vector<float> symmetric(points.size() * packed);
+  BouncedMatrixRays rays;
+  rays.matrices = TraceMatrices(ctx, points, symmetric.data(), call);
+  rays.bounced = TraceBouncedLight(ctx, source, points, out, call);
+  for (size_t i = 0; i < points.size(); ++i)
+    AddSymmetric(ctx.options.lmax, ctx.channels, &symmetric[i * packed], out + i * full);
+  return rays;
 }
 
 size_t AddBouncedLight(const TransferContext& ctx, const GatherSource& source, std::vector<float>& matrices,
@@ -321,11 +333,8 @@ size_t AddBouncedLight(const TransferContext& ctx, const GatherSource& source, s
   std::vector<float> bounced(count * full);
   const PointSectors sectors = VertexSectors(scene, 0, ctx.ray_offset);
   const size_t rays = TraceBouncedLight(ctx, source, VertexPoints(scene, 0, sectors), bounced.data(), call);
-  std::vector<float> expanded(full);
-  for (size_t v = 0; v < count; ++v) {
-    ExpandPacked(ctx.options.lmax, ctx.channels, &matrices[v * packed], expanded.data());
-    for (size_t i = 0; i < full; ++i) bounced[v * full + i] += expanded[i];
-  }
+  for (size_t v = 0; v < count; ++v)
+    AddSymmetric(ctx.options.lmax, ctx.channels, &matrices[v * packed], &bounced[v * full]);
   matrices = std::move(bounced);
   return rays;
 }

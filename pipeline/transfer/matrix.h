@@ -94,9 +94,17 @@ size_t PointBouncedLight(const TransferContext& ctx, const GatherSource& source,
 size_t TraceBouncedLight(const TransferContext& ctx, const GatherSource& source, const PointSet& points,
                          float* out, const StageCall& call = {});
 
-// `packed` (a symmetric matrix of lmax, packed) as a full matrix for each of `channels`, into
-// out[channels * (lmax+1)^4].
-void ExpandPacked(int lmax, int channels, const float* packed, float* out);
+// Adds `packed` (a symmetric matrix of lmax, packed) to each of `channels` full matrices at
+// full[channels * (lmax+1)^4]: R_c becomes M + R_c.
+void AddSymmetric(int lmax, int channels, const float* packed, float* full);
+
+// TraceMatrices and TraceBouncedLight of `points`: M + R_c per point into
+// out[BouncedForm(ctx).floats() per point], and the rays of each.
+struct BouncedMatrixRays {
+  size_t matrices = 0, bounced = 0;
+};
+BouncedMatrixRays TraceBouncedMatrices(const TransferContext& ctx, const GatherSource& source,
+                                       const PointSet& points, float* out, const StageCall& call = {});
 
 // Turns `matrices`, one packed symmetric matrix per vertex of `source.scene`, into the per-channel
 // M + R_c of each, R gathered from `source`. Returns the rays cast.

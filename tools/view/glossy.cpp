@@ -150,9 +150,7 @@ Image RenderGlossyReference(const Scene& scene, const TransferContext& ctx, cons
     PointMatrix(ctx, point.data(), normal, packed.data());
     if (bounced) {
       PointBouncedLight(ctx, bounced->total, point.data(), normal, matrix.data());
-      std::vector<float> expanded(form.floats());
-      ExpandPacked(lmax, ctx.channels, packed.data(), expanded.data());
-      for (size_t i = 0; i < matrix.size(); ++i) matrix[i] += expanded[i];
+      AddSymmetric(lmax, ctx.channels, packed.data(), matrix.data());
     } else {
       matrix = packed;
     }
