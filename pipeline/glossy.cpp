@@ -33,16 +33,6 @@ void TracePicked(const TransferContext& ctx, const Scene& scene, const PointSect
   totals.bounced_rays += rays.bounced;
 }
 
-// `call` for a part of the stream: its progress counted from `done` of `total` points.
-StageCall PartCall(const StageCall& call, size_t done, size_t total) {
-  StageCall part{.distribution = call.distribution, .label = call.label};
-  if (call.progress)
-    part.progress = [progress = call.progress, done, total](std::string_view label, size_t now, size_t) {
-      progress(label, done + now, total);
-    };
-  return part;
-}
-
 }  // namespace
 
 StreamedMatrices StreamMatrices(const TransferContext& ctx, const Scene& scene, const GatherSource* bounced,
@@ -56,7 +46,7 @@ StreamedMatrices StreamMatrices(const TransferContext& ctx, const Scene& scene, 
   std::vector<uint32_t> points(picked);
   for (size_t i = 0; i < picked; ++i) points[i] = uint32_t(i * (n / picked));
   std::vector<float> matrices;
-  TracePicked(ctx, scene, sectors, points, bounced, PartCall(call, 0, total), matrices, out);
+  TracePicked(ctx, scene, sectors, points, bounced, PartCall(call, 0, total, call.label), matrices, out);
   out.cpca = ChooseCpca(matrices, floats, target);
   out.cpca.cluster.clear();
   out.cpca.weights.clear();
@@ -64,7 +54,8 @@ StreamedMatrices StreamMatrices(const TransferContext& ctx, const Scene& scene, 
   for (size_t first = 0; first < n; first += chunk) {
     points.resize(std::min(chunk, n - first));
     std::iota(points.begin(), points.end(), uint32_t(first));
-    TracePicked(ctx, scene, sectors, points, bounced, PartCall(call, picked + first, total), matrices, out);
+    TracePicked(ctx, scene, sectors, points, bounced, PartCall(call, picked + first, total, call.label),
+                matrices, out);
     const CpcaSums part = AppendProjected(out.cpca, matrices);
     sums.residual += part.residual, sums.norm += part.norm, sums.points += part.points;
   }

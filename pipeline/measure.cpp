@@ -14,17 +14,6 @@ namespace {
 // Samples are traced this many at a time: bounded memory, enough points to keep every core busy.
 constexpr size_t kChunk = 1 << 15;
 
-// How the chunk of samples from `first` is traced: as `call` says, its progress counted over all
-// `samples`, as "measure".
-StageCall ChunkCall(const StageCall& call, size_t first, size_t samples) {
-  StageCall chunk{.distribution = call.distribution, .label = "measure"};
-  if (call.progress)
-    chunk.progress = [progress = call.progress, first, samples](std::string_view label, size_t done, size_t) {
-      progress(label, first + done, samples);
-    };
-  return chunk;
-}
-
 }  // namespace
 
 std::vector<double> CumulativeArea(const Scene& scene) {
@@ -76,7 +65,7 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     const size_t count = std::min(kChunk, samples - first);
     const SurfaceSamples at = PlaceSamples(scene, cumulative, samples, first, count);
     traced.resize(2 * count * stride);
-    const StageCall chunk = ChunkCall(call, first, samples);
+    const StageCall chunk = PartCall(call, first, samples, "measure");
     out.rays_cast +=
         TracePointsWithHalves(ctx, {at.positions, at.normals}, at.albedo, traced.data(), chunk, gather);
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
@@ -152,7 +141,7 @@ GlossyErrorStats MeasureGlossyError(const TransferContext& ctx, const Scene& sce
     const PointSet points{at.positions, at.normals};
     traced.resize(count * stride);
     traced_matrices.resize(count * floats);
-    const StageCall chunk = ChunkCall(call, first, samples);
+    const StageCall chunk = PartCall(call, first, samples, "measure");
     if (!bounced) {
       out.rays_cast +=
           TraceTransferAndMatrices(ctx, points, at.albedo, traced.data(), traced_matrices.data(), chunk);

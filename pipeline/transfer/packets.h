@@ -54,6 +54,17 @@ struct StageCall {
   std::string_view label = "transfer";  // the stage's name in progress reports
 };
 
+// `call` for one part of a stage that runs in parts (chunks of samples, of vertices): its progress
+// counted from `done` of the stage's `total` points, under `label`.
+inline StageCall PartCall(const StageCall& call, size_t done, size_t total, std::string_view label) {
+  StageCall part{.distribution = call.distribution, .label = label};
+  if (call.progress)
+    part.progress = [progress = call.progress, done, total](std::string_view name, size_t now, size_t) {
+      progress(name, done + now, total);
+    };
+  return part;
+}
+
 // One direction j of one packet, as the driver hands it to a kernel. Lanes [0, lanes) hold the
 // packet's points; the rest are empty (cosine 0, never active).
 struct PacketDirection {
