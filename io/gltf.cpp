@@ -153,7 +153,8 @@ class GltfReader {
         glb_(glb),
         textures_cache_(options.max_texture_texels),
         keep_textures_(options.keep_textures),
-        material_specular_(options.material_specular) {
+        material_specular_(options.material_specular),
+        lightmap_uv_(options.lightmap_uv) {
     std::copy_n(options.default_albedo, 3, default_albedo_.begin());
     if (material_specular_) mesh_.specular_brdf = FileBrdf::kGgx;
   }
@@ -690,6 +691,7 @@ class GltfReader {
   // its triangles as corner indices; from the Draco payload when the primitive has one.
   struct Primitive {
     std::vector<float> positions, normals, uv;
+    std::vector<float> lightmap;  // with LoadOptions::lightmap_uv: TEXCOORD_1, else TEXCOORD_0
     std::vector<uint32_t> corners;
   };
   Result<Primitive> ReadPrimitive(const json& prim, uint64_t tex_coord, const std::string& where) {
@@ -711,6 +713,8 @@ class GltfReader {
       read("POSITION", 3, out.positions);
       read("NORMAL", 3, out.normals);
       read(uv_name.c_str(), 2, out.uv);
+      if (lightmap_uv_)
+        read((*draco)["attributes"].contains("TEXCOORD_1") ? "TEXCOORD_1" : "TEXCOORD_0", 2, out.lightmap);
       if (out.positions.empty()) return Bad(where + ": its Draco payload has no 3D POSITION");
       for (uint32_t f = 0; f < mesh.num_faces(); ++f)
         for (int k = 0; k < 3; ++k) out.corners.push_back(mesh.face(draco::FaceIndex(f))[k].value());
@@ -728,6 +732,9 @@ class GltfReader {
     PRT_RETURN_IF_ERROR(read("POSITION", 3, out.positions));
     PRT_RETURN_IF_ERROR(read("NORMAL", 3, out.normals));
     PRT_RETURN_IF_ERROR(read(uv_name, 2, out.uv));
+    if (lightmap_uv_)
+      PRT_RETURN_IF_ERROR(
+          read(attributes.contains("TEXCOORD_1") ? "TEXCOORD_1" : "TEXCOORD_0", 2, out.lightmap));
     const uint32_t vertices = uint32_t(out.positions.size() / 3);
     std::vector<uint32_t> order;
     if (prim.contains("indices")) {
@@ -801,6 +808,11 @@ class GltfReader {
           return Bad(where + ": a triangle names vertex " + std::to_string(corner) + " of " +
                      std::to_string(count));
         mesh_.corner_position.push_back(uint32_t(base + corner));
+        if (lightmap_uv_) {
+          const bool has = p.lightmap.size() == 2 * count;
+          for (int a = 0; a < 2; ++a)
+            mesh_.corner_lightmap.push_back(has ? p.lightmap[2 * corner + size_t(a)] : -1.0f);
+        }
       }
       if (material_specular_) {
         // glTF's metallic-roughness split: the diffuse albedo is what the metal share leaves, and
@@ -868,9 +880,11 @@ class GltfReader {
               c.metal_rough.texture >= 0 ? &textures_[size_t(c.metal_rough.texture)] : nullptr;
           Result<std::vector<uint8_t>> diffuse =
               DiffuseImage(t, metal_rough, c.texture.transform, c.metal_rough.transform, c.metallic);
-          if (!diffuse.ok()) return Bad("materials[" + std::to_string(i) + "]: " + diffuse.status().message());
+          if (!diffuse.ok())
+            return Bad("materials[" + std::to_string(i) + "]: " + diffuse.status().message());
           m.image = int32_t(mesh_.images.size());
-          mesh_.images.push_back({c.name + " (diffuse: base colour x (1 - metallic))", std::move(diffuse).value()});
+          mesh_.images.push_back(
+              {c.name + " (diffuse: base colour x (1 - metallic))", std::move(diffuse).value()});
         } else {
           const auto [it, fresh] = image_of.emplace(t.encoded.get(), int32_t(mesh_.images.size()));
           if (fresh) mesh_.images.push_back({"image " + std::to_string(it->second), *t.encoded});
@@ -879,9 +893,10 @@ class GltfReader {
       } else if (metal) {
         m.base_colour = plain.base_colour;
         if (c.metal_rough.texture >= 0)
-          mesh_.warnings.push_back(path_ + ": " + c.name +
-                                   " has a metallicRoughnessTexture but no baseColorTexture; with kept textures "
-                                   "its diffuse part takes its metallicFactor");
+          mesh_.warnings.push_back(
+              path_ + ": " + c.name +
+              " has a metallicRoughnessTexture but no baseColorTexture; with kept textures "
+              "its diffuse part takes its metallicFactor");
       }
       materials.push_back(m);
       materials.push_back(plain);
@@ -1047,6 +1062,7 @@ class GltfReader {
   TextureCache textures_cache_;
   const bool keep_textures_;
   const bool material_specular_;
+  const bool lightmap_uv_;
   std::array<float, 3> default_albedo_;
   std::vector<uint64_t> buffer_length_;
   std::vector<std::string> buffer_bytes_;

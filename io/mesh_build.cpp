@@ -62,6 +62,10 @@ Status CheckRawMesh(const RawMesh& mesh, const std::string& source) {
     return Internal(source + ": the specular does not match the triangles");
   if (!AllFinite(mesh.face_specular) || !AllFinite(mesh.corner_specular))
     return InvalidInput(source + ": a specular value is NaN or infinite");
+  if (!mesh.corner_lightmap.empty() && mesh.corner_lightmap.size() != 2 * mesh.corner_position.size())
+    return Internal(source + ": the lightmap coordinates do not match the triangles");
+  if (!AllFinite(mesh.corner_lightmap))
+    return InvalidInput(source + ": a lightmap coordinate is NaN or infinite");
   if (!mesh.materials.empty()) {
     if (mesh.corner_uv.size() != 2 * mesh.corner_position.size() ||
         mesh.face_material.size() != mesh.corner_position.size() / 3)
@@ -197,7 +201,7 @@ VertexWelder::VertexWelder(const RawMesh& mesh, Scene& scene)
     : mesh_(mesh), scene_(scene), first_vertex_(mesh.positions.size() / 3, UINT32_MAX) {}
 
 void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t object, const float* uv,
-                             uint32_t material, const float* specular) {
+                             uint32_t material, const float* specular, const float* lightmap) {
   uint32_t v = first_vertex_[p];
   for (; v != UINT32_MAX; v = next_vertex_[v]) {
     const float *n = &scene_.normals[3 * size_t(v)], *c = &scene_.albedo[3 * size_t(v)];
@@ -205,7 +209,8 @@ void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t obj
         c[1] == attributes[4] && c[2] == attributes[5] && scene_.object_id[v] == object &&
         (!uv || (scene_.uv[2 * size_t(v)] == uv[0] && scene_.uv[2 * size_t(v) + 1] == uv[1] &&
                  scene_.material[v] == material)) &&
-        (!specular || std::equal(specular, specular + 4, &scene_.specular[4 * size_t(v)])))
+        (!specular || std::equal(specular, specular + 4, &scene_.specular[4 * size_t(v)])) &&
+        (!lightmap || std::equal(lightmap, lightmap + 2, &scene_.lightmap_uv[2 * size_t(v)])))
       break;
   }
   if (v == UINT32_MAX) {
@@ -221,6 +226,7 @@ void VertexWelder::AddCorner(uint32_t p, const float attributes[6], uint32_t obj
       scene_.material.push_back(material);
     }
     if (specular) scene_.specular.insert(scene_.specular.end(), specular, specular + 4);
+    if (lightmap) scene_.lightmap_uv.insert(scene_.lightmap_uv.end(), lightmap, lightmap + 2);
   }
   scene_.triangles.push_back(v);
 }
@@ -282,12 +288,13 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
     const uint32_t f = kept.face[i];
     const uint32_t object = mesh.face_object.empty() ? 0 : mesh.face_object[f];
     for (int k = 0; k < 3; ++k)
-      welder.AddCorner(mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)],
-                       object, textured ? &mesh.corner_uv[2 * (3 * size_t(f) + k)] : nullptr,
-                       textured ? mesh.face_material[f] : 0,
-                       !mesh.corner_specular.empty() ? &mesh.corner_specular[4 * (3 * size_t(f) + k)]
-                       : specular                    ? &mesh.face_specular[4 * size_t(f)]
-                                                     : nullptr);
+      welder.AddCorner(
+          mesh.corner_position[3 * f + k], &corner_attributes[6 * (3 * size_t(i % kBlock) + k)], object,
+          textured ? &mesh.corner_uv[2 * (3 * size_t(f) + k)] : nullptr, textured ? mesh.face_material[f] : 0,
+          !mesh.corner_specular.empty() ? &mesh.corner_specular[4 * (3 * size_t(f) + k)]
+          : specular                    ? &mesh.face_specular[4 * size_t(f)]
+                                        : nullptr,
+          mesh.corner_lightmap.empty() ? nullptr : &mesh.corner_lightmap[2 * (3 * size_t(f) + k)]);
   }
   if (textured) DropUnusedMaterials(scene);
   return scene;
@@ -382,6 +389,8 @@ void AddGroundPlane(Scene& scene, const GroundPlane& ground) {
       }
       // A scene with the input's specular: the ground has none.
       if (!scene.specular.empty()) scene.specular.insert(scene.specular.end(), {0.0f, 0.0f, 0.0f, 1.0f});
+      // Nor lightmap coordinates: a texel bake maps a visible ground with its own atlas.
+      if (!scene.lightmap_uv.empty()) scene.lightmap_uv.insert(scene.lightmap_uv.end(), {-1.0f, -1.0f});
       scene.object_id.push_back(object);
     }
   }

@@ -55,9 +55,10 @@ class VertexWelder {
   VertexWelder(const RawMesh& mesh, Scene& scene);
   // Appends to scene.triangles the vertex of a corner at raw position `position` with
   // `attributes` (nx ny nz r g b) of object `object`, made if it is new.
-  // `specular` (4 floats, or null) joins the vertex's identity when the scene has one.
+  // `specular` (4 floats, or null) joins the vertex's identity when the scene has one, and so do
+  // `lightmap` coordinates (2 floats, or null).
   void AddCorner(uint32_t position, const float attributes[6], uint32_t object, const float* uv = nullptr,
-                 uint32_t material = 0, const float* specular = nullptr);
+                 uint32_t material = 0, const float* specular = nullptr, const float* lightmap = nullptr);
 
  private:
   const RawMesh& mesh_;

@@ -32,6 +32,10 @@ struct LoadOptions {
   // diffuse albedo then baseColor x (1 - metallic), F0 = mix(0.04, baseColor, metallic)), OBJ's Ks
   // and Ns as normalised Phong. Faces without a material have no specular.
   bool material_specular = false;
+  // Keep the input's lightmap coordinates (Scene::lightmap_uv) for a texel bake: glTF's TEXCOORD_1,
+  // else its TEXCOORD_0; OBJ's vt (t flipped: images run down). A corner without them gets (-1, -1),
+  // which the atlas check (texel/atlas.h) refuses, so the bake makes its own atlas.
+  bool lightmap_uv = false;
 };
 
 struct LoadReport {
@@ -70,6 +74,8 @@ struct RawMesh {
   // format's model; empty otherwise.
   std::vector<float> face_specular;
   std::vector<float> corner_specular;  // 4 per corner (textures); may be empty; wins
+  // With LoadOptions::lightmap_uv: 2 per corner, lightmap coordinates ((0, 0) top left); else empty.
+  std::vector<float> corner_lightmap;
   std::optional<FileBrdf> specular_brdf;
   std::vector<SurfaceMaterial> materials;
   std::vector<SceneImage> images;

@@ -92,7 +92,8 @@ class ObjParser {
         cache_(options.max_texture_texels),
         albedo_{options.default_albedo[0], options.default_albedo[1], options.default_albedo[2]},
         keep_textures_(options.keep_textures),
-        material_specular_(options.material_specular) {
+        material_specular_(options.material_specular),
+        lightmap_uv_(options.lightmap_uv) {
     m_.object_names.push_back("default");
     if (material_specular_) m_.specular_brdf = FileBrdf::kPhong;
   }
@@ -227,9 +228,13 @@ class ObjParser {
       m_.face_object.push_back(object_);
       face_texture_.push_back(textured ? texture_ : -1);
       if (keep_textures_) face_material_.push_back(KeptMaterial(textured));
+      const bool has_coordinates = poly_t_.size() == poly_p_.size();
       for (const size_t c : {size_t(0), i, i + 1})
-        for (int a = 0; a < 2; ++a)
+        for (int a = 0; a < 2; ++a) {
           face_uv_.push_back(textured ? texcoords_[2 * poly_t_[c] + size_t(a)] : 0.0f);
+          if (lightmap_uv_)
+            m_.corner_lightmap.push_back(has_coordinates ? texcoords_[2 * poly_t_[c] + size_t(a)] : -1.0f);
+        }
       untextured_faces_ += texture_ >= 0 && !textured;
     }
     object_used_ = true;
@@ -325,6 +330,7 @@ class ObjParser {
   // With keep_textures: the materials as faces use them, each face's, and the images kept.
   const bool keep_textures_;
   const bool material_specular_;
+  const bool lightmap_uv_;
   std::array<float, 4> specular_ = {0, 0, 0, 1};  // the current material's Ks and Ns
   std::string material_name_ = "default";
   std::vector<SurfaceMaterial> kept_;

@@ -122,6 +122,16 @@ Status CheckBakeOptions(const BakeOptions& options) {
           "refining a glossy bake on the total transfer needs the diffuse score (--glossy-score "
           "diffuse): the exit score's matrices hold no bounced light");
   }
+  if (const std::optional<TexelOptions>& x = options.texels) {
+    if (x->size < kMinLightmapSize || x->size > kMaxLightmapSize)
+      return InvalidInput("a lightmap of " + std::to_string(x->size) + " texels: must be " +
+                          std::to_string(kMinLightmapSize) + " to " + std::to_string(kMaxLightmapSize));
+    if (options.refine)
+      return InvalidInput(
+          "texels keep the input's triangles: a texel bake takes no refinement (--budget, --tolerance)");
+    if (options.glossy)
+      return InvalidInput("texels hold diffuse transfer: a texel bake cannot be glossy (--brdf)");
+  }
   if (!(options.max_memory_bytes >= 0) || !std::isfinite(options.max_memory_bytes))
     return InvalidInput("memory limit: must be a finite number of bytes >= 0");
   return CheckCompressOptions(options.compress);
@@ -203,9 +213,13 @@ double EstimatedPeakBytes(const Scene& scene, const BakeOptions& options) {
       matrices =
           options.bounces ? std::max(4.0 * packed * vertices_out, streamed) : 8.0 * packed * vertices_out;
   }
+  // A lightmap holds every texel's transfer and state, and its covered texels' samples (their
+  // points and traced values: as much again at most) and the coverage's 24 bytes per texel.
+  double texels = 0;
+  if (options.texels) texels = double(options.texels->size) * options.texels->size * (8.0 * stride + 60.0);
   return 64.0 * (1 << 20) + (refine ? 420.0 : 200.0) * double(scene.triangle_count()) +
          (100.0 + 4.0 * stride) * (double(scene.vertex_count()) + added) + 600.0 * added + fit + bounce +
-         matrices;
+         matrices + texels;
 }
 
 double PhysicalMemoryBytes() { return double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE)); }
@@ -341,6 +355,8 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
   const auto measure = node("measure", [&]() -> Status {
     const GatherSource source{&mesh, options.refine ? result.final_rays_.get() : result.surface_rays.get(),
                               &final_through};
+    // A texel bake shows its lightmap, which is measured instead of the vertices.
+    const Lightmap* lightmap = result.lightmap ? &*result.lightmap : nullptr;
     if (options.measure_rays) {
       // Another rotation of the lattice: its errors are independent of the vertices'.
       TransferOptions truth = options.transfer;
@@ -349,12 +365,13 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
       const TransferContext independent =
           MakeTransferContext(truth, mesh, result.surface_rays.get(), options.bounces);
       result.error = MeasureError(independent, mesh, result.transfer, result.light, options.measure_samples,
-                                  call, options.bounces ? &source : nullptr);
+                                  call, options.bounces ? &source : nullptr, lightmap);
       result.error.error_rms = std::sqrt(std::max(0.0, result.error.transfer_rms * result.error.transfer_rms -
                                                            result.error.noise_rms * result.error.noise_rms));
     } else {
-      result.error = MeasureError(result.context, mesh, result.transfer, result.light,
-                                  options.measure_samples, call, options.bounces ? &source : nullptr);
+      result.error =
+          MeasureError(result.context, mesh, result.transfer, result.light, options.measure_samples, call,
+                       options.bounces ? &source : nullptr, lightmap);
     }
     if (!options.glossy) final_through = Transfer{};  // else the glossy measurement's too
     return {};
@@ -363,7 +380,38 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     const RayScene& rays = options.refine ? *result.final_rays_ : *result.surface_rays;
     PRT_ASSIGN_OR_RETURN(result.bounce,
                          AddBounces(result.context, rays, mesh, options.bounces, result.transfer, call,
-                                    options.measure_samples ? &final_through : nullptr));
+                                    options.measure_samples || options.texels ? &final_through : nullptr));
+    return {};
+  });
+  // The lightmap, traced with the vertices' context (with bounces, each texel gathering its last
+  // reflection from final_through as a vertex does); then the mesh is split along the atlas's chart
+  // seams, and with it the transfer and final_through, for the measurement and the file.
+  const auto texels = node("texels", [&]() -> Status {
+    const TexelOptions& x = *options.texels;
+    const std::vector<float> input = x.input_coordinates ? CornerCoordinates(mesh) : std::vector<float>{};
+    Result<LightmapAtlas> atlas = Internal("no atlas");
+    if (!input.empty()) {
+      atlas = CheckInputLightmap(mesh, input, x.size);
+      if (!atlas.ok())
+        result.warnings.push_back("the input's lightmap coordinates are not used (" +
+                                  atlas.status().message() + "); the bake makes its own atlas");
+    }
+    if (!atlas.ok()) {
+      const Stopwatch clock;
+      atlas = MakeAtlas(mesh, x.size);
+      state.AddSeconds("atlas", clock.Seconds());
+    }
+    if (!atlas.ok()) return atlas.status();
+    const GatherSource source{&mesh, result.surface_rays.get(), &final_through};
+    result.lightmap = BakeTexels(result.context, mesh, atlas.value(), call,
+                                 options.bounces ? &source : nullptr, result.texels);
+    std::vector<uint32_t> split_from;
+    mesh = SplitAlongCharts(mesh, atlas.value(), split_from);
+    result.transfer = PickRows(result.transfer, split_from);
+    if (options.measure_samples && options.bounces)
+      final_through = PickRows(final_through, split_from);
+    else
+      final_through = Transfer{};
     return {};
   });
   // The file's STAT records the measurement, so compression follows it.
@@ -529,6 +577,10 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     tbb::flow::make_edge(*last, *bounce);
     if (options.refine) tbb::flow::make_edge(*final_bvh, *bounce);
     last = bounce.get();
+  }
+  if (options.texels) {
+    tbb::flow::make_edge(*last, *texels);
+    last = texels.get();
   }
   if (options.measure_samples) {
     tbb::flow::make_edge(*last, *measure);

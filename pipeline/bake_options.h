@@ -18,6 +18,7 @@
 #include "pipeline/glossy.h"
 #include "pipeline/measure.h"
 #include "pipeline/refine/refine.h"
+#include "pipeline/texel/texels.h"
 #include "pipeline/transfer/bounce.h"
 #include "pipeline/transfer/raycast.h"
 #include "pipeline/transfer/transfer.h"
@@ -41,6 +42,15 @@ struct GlossyOptions {
   // rather than held whole; not when refinement scored the specular, which holds them anyway,
   // unless bounces make them per channel.
   size_t stream_above = kStreamMatricesAbove;
+};
+
+// A texel bake's lightmap: the transfer in an N x N map's texels (texel/texels.h) beside the
+// vertices' own.
+struct TexelOptions {
+  uint32_t size = 1024;  // N, kMinLightmapSize to kMaxLightmapSize
+  // Take the scene's own lightmap_uv when CheckInputLightmap accepts them; else (or when they are
+  // refused, which BakeResult::warnings says) make an atlas.
+  bool input_coordinates = true;
 };
 
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and
@@ -98,6 +108,10 @@ struct BakeOptions {
   // BakeResult::matrices once the mesh and its transfer are final (grey, packed, over the same
   // directions and origins), compress them by clustered PCA and write them with the BRDF (GLOS).
   std::optional<GlossyOptions> glossy;
+  // A texel bake: once the vertices' transfer (and bounces) are final, the lightmap's texels are
+  // traced with the same rays, and the mesh's vertices split along the atlas's chart seams. Not
+  // with refinement (a lightmap keeps the input's triangles) or a glossy bake.
+  std::optional<TexelOptions> texels;
   CompressOptions compress;
   // The compress node writes the .prts file here (seekable, e.g. an AtomicFile's); null: no
   // compress node (distributed: this process encodes its share and another one writes).
@@ -146,6 +160,11 @@ struct BakeResult {
   size_t matrix_rays = 0, bounced_light_rays = 0;
   std::optional<GlossyFileData> glossy;
   double cpca_error = 0;
+  // With BakeOptions::texels: the lightmap, what made it, and why the input's coordinates were not
+  // taken when they were not.
+  std::optional<Lightmap> lightmap;
+  TexelStats texels;
+  std::vector<std::string> warnings;
   RefineStats refine;
   LeastSquaresStats least_squares;        // with VertexValues::kLeastSquares
   BounceStats bounce;                     // with BakeOptions::bounces

@@ -49,7 +49,7 @@ SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumul
 
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                         const ShLight& light, size_t samples, const StageCall& call,
-                        const GatherSource* gather) {
+                        const GatherSource* gather, const Lightmap* lightmap) {
   ErrorStats out;
   out.samples = samples;
   const size_t stride = transfer.stride();
@@ -71,9 +71,17 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
       float interp[kMaxChannels * ShCoeffCount(kMaxLmax)] = {};
       const size_t t = at.triangle[k];
-      for (int c = 0; c < 3; ++c) {
-        const float* tv = transfer.vertex(scene.triangles[3 * t + c]);
-        for (size_t q = 0; q < stride; ++q) interp[q] += at.barycentrics[k][c] * tv[q];
+      if (lightmap) {
+        double st[2] = {0, 0};
+        for (int c = 0; c < 3; ++c)
+          for (int a = 0; a < 2; ++a)
+            st[a] += at.barycentrics[k][c] * scene.lightmap_uv[2 * scene.triangles[3 * t + c] + a];
+        SampleLightmap(*lightmap, st[0], st[1], interp);
+      } else {
+        for (int c = 0; c < 3; ++c) {
+          const float* tv = transfer.vertex(scene.triangles[3 * t + c]);
+          for (size_t q = 0; q < stride; ++q) interp[q] += at.barycentrics[k][c] * tv[q];
+        }
       }
       const float* true_t = &traced[2 * k * stride];
       double d2 = 0;

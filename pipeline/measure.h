@@ -12,6 +12,7 @@
 
 #include "pipeline/core/distribution.h"
 #include "pipeline/core/environment.h"
+#include "pipeline/texel/texels.h"
 #include "pipeline/transfer/transfer.h"
 #include "prts/glossy.h"
 
@@ -67,9 +68,12 @@ SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumul
 // sequence inside each triangle; deterministic and the same for any thread or process count.
 // With `gather`, the truth is the total transfer through its bounces (bounce.h); distributed as `call`
 // says, every process traces its share of each chunk of samples. Progress is reported as "measure".
+// With `lightmap`, what is measured is the lightmap filtered bilinearly at the sample's lightmap
+// coordinates (the scene's lightmap_uv interpolated), as a runtime shows a texel bake, instead of
+// the vertices' values.
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                         const ShLight& light, size_t samples, const StageCall& call = {},
-                        const GatherSource* gather = nullptr);
+                        const GatherSource* gather = nullptr, const Lightmap* lightmap = nullptr);
 
 // How many views a glossy measurement looks from at each sample.
 inline constexpr size_t kMeasureViews = 16;

@@ -27,6 +27,7 @@ prt_test(least_squares_test)
 prt_test(glossy_test)
 prt_test(cpca_test)
 prt_test(glossy_file_test)
+prt_test(texel_test)
 
 # The CLI's contract, one case each (tests/cli.sh): help works, bad input exits exactly 2 with a
 # message naming it, outputs appear, output does not depend on the thread count.

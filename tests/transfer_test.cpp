@@ -335,27 +335,6 @@ TEST(Transfer, OpenFlatRegionHasIdenticalTransferEverywhere) {
 // Contact: a vertex's value is the limit from its own faces, never the black of an origin on the
 // surface it stands on (transfer.h).
 
-// Quads from `corner` spanning u and v (n x n cells each), facing `normal`, added to `m`.
-void AddQuad(RawMesh& m, const float corner[3], const float u[3], const float v[3], int n,
-             const float normal[3]) {
-  const uint32_t base = uint32_t(m.positions.size() / 3), nid = uint32_t(m.normals.size() / 3);
-  m.normals.insert(m.normals.end(), normal, normal + 3);
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i)
-      for (int a = 0; a < 3; ++a)
-        m.positions.push_back(corner[a] + u[a] * float(i) / float(n) + v[a] * float(j) / float(n));
-  const float uxv[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-  const bool flip = uxv[0] * normal[0] + uxv[1] * normal[1] + uxv[2] * normal[2] < 0;
-  const auto at = [&](int i, int j) { return base + uint32_t(j * (n + 1) + i); };
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i)
-      for (const auto& t : {std::array<uint32_t, 3>{at(i, j), at(i + 1, j), at(i + 1, j + 1)},
-                            std::array<uint32_t, 3>{at(i, j), at(i + 1, j + 1), at(i, j + 1)}}) {
-        m.corner_position.insert(m.corner_position.end(), {t[0], flip ? t[2] : t[1], flip ? t[1] : t[2]});
-        m.corner_normal.insert(m.corner_normal.end(), {nid, nid, nid});
-      }
-}
-
 // The t0 of every vertex at `where` (within 1e-6) whose normal is `normal`.
 std::vector<float> T0At(const BakeResult& b, const float where[3], const float normal[3]) {
   std::vector<float> out;
@@ -397,9 +376,9 @@ TEST(Contact, AWallVertexInACornerKeepsAQuarterOfItsHemisphere) {
   RawMesh m;
   const float o[3] = {0, 0, 0}, x[3] = {20, 0, 0}, y[3] = {0, 20, 0}, z[3] = {0, 0, 20};
   const float up[3] = {0, 1, 0}, px[3] = {1, 0, 0}, pz[3] = {0, 0, 1};
-  AddQuad(m, o, x, z, 8, up);
-  AddQuad(m, o, y, z, 8, px);
-  AddQuad(m, o, x, y, 8, pz);
+  testing::AddQuad(m, o, x, z, 8, up);
+  testing::AddQuad(m, o, y, z, 8, px);
+  testing::AddQuad(m, o, x, y, 8, pz);
   Result<Scene> scene = BuildScene(m, "corner", {}, nullptr);
   ASSERT_TRUE(scene.ok()) << scene.status().message();
   for (float& a : scene->albedo) a = 1.0f;

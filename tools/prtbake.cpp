@@ -85,6 +85,8 @@ struct Args {
   std::string specular = "0.04,0.04,0.04";
   double cpca_error = prt::GlossyOptions{}.cpca_error;
   std::string glossy_score = "exit";
+  uint32_t texels = 0;  // 0: no lightmap
+  std::string texel_uv = "auto";
 };
 
 Status ParseAlbedo(const std::string& flag, const std::string& text, float out[3]) {
@@ -214,6 +216,14 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
     return prt::InvalidInput(
         "--specular, --cpca-error and --glossy-score need a glossy --brdf (phong:N or ggx:R)");
   }
+  if (args.texels) {
+    o.texels = prt::TexelOptions{.size = args.texels, .input_coordinates = args.texel_uv == "auto"};
+    if (!args.target_error.empty())
+      return prt::InvalidInput(
+          "--target-error refines the mesh; a texel bake (--texels) keeps its triangles");
+  } else if (args.texel_uv != Args{}.texel_uv) {
+    return prt::InvalidInput("--texel-uv needs --texels");
+  }
   o.source.input = args.input;
   o.source.env = args.env;
   if (args.env != "sky" && !args.env.starts_with("constant:")) o.source.env_centre = args.env_centre;
@@ -233,6 +243,7 @@ Result<prt::Scene> Load(const Args& args, prt::BakeOptions& options,
   prt::LoadOptions load;
   load.keep_textures = args.keep_textures;
   load.material_specular = options.glossy && options.glossy->from_material;
+  load.lightmap_uv = options.texels && options.texels->input_coordinates;
   PRT_ASSIGN_OR_RETURN(prt::Scene scene, prt::LoadScene(args.input, load, &report));
   options.source.degenerate_dropped = report.degenerate_dropped;
   options.source.warnings = report.warnings;
@@ -290,6 +301,10 @@ Status WriteOutputs(const Args& args, const prt::BakeOptions& options, const prt
     // A glossy bake shows what its file holds: the matrices rebuilt from their CPCA, each vertex's
     // specular, the highlight seen from the camera.
     const prt::Image image = [&] {
+      if (bake.lightmap)
+        return prt::RenderSurface(bake.scene, *bake.rays,
+                                  prt::LightmapShader(bake.scene, *bake.lightmap, bake.light),
+                                  &*options.environment, ro);
       if (!bake.glossy)
         return prt::RenderRadiance(bake.scene, *bake.rays, radiance, &*options.environment, ro);
       const prt::GlossyFileData& g = *bake.glossy;
@@ -339,6 +354,8 @@ prt::ProgressPlan BakePlan(const prt::Scene& scene, const prt::BakeOptions& o) {
   for (int k = 1; k <= o.bounces; ++k) plan["bounce " + std::to_string(k)] = v1;
   if (o.glossy && !(o.refine && o.glossy->refine_on_specular)) plan["matrices"] = v1;
   if (o.glossy && o.bounces) plan["bounced light"] = v1;
+  // About half of a map's texels are covered (the atlas's utilisation).
+  if (o.texels) plan["texels"] = 0.5 * double(o.texels->size) * double(o.texels->size);
   if (o.measure_samples) plan["measure"] = double(o.measure_samples);
   plan["compress"] = v1 / 50;
   return plan;
@@ -446,6 +463,16 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
     options.measure_rays = report.truth_rays;
     options.refine->budget = report.budget;
     options.refine->target_rms = report.target_rms;
+  }
+  for (const std::string& w : bake.warnings)
+    if (!quiet) std::fprintf(stderr, "prtbake: warning: %s\n", w.c_str());
+  if (bake.lightmap) {
+    const prt::TexelStats& x = bake.texels;
+    say(prt::Format(
+        "texels: %u x %u, %u charts (%s), %.1f%% covered, stretch %.3f (largest %.3f), %zu texels "
+        "traced with %zu rays, seams %.3g%% apart",
+        bake.lightmap->size, bake.lightmap->size, x.charts, x.from_input ? "the input's" : "atlas",
+        100 * x.utilisation, x.stretch_mean, x.stretch_max, x.samples, x.rays, 100 * x.seams.relative_rms));
   }
   if (options.measure_samples)
     say("error over " + std::to_string(bake.error.samples) + " samples: transfer rms " +
@@ -765,6 +792,18 @@ int main(int argc, char** argv) {
       "keep the input's materials as they are: the transfer leaves the surface's own albedo out, and the "
       ".prts carries texture coordinates, materials and images (format 1.3), which prts render, the viewer "
       "and the exported glb multiply back in, texel by texel");
+  app.add_option(
+         "--texels", args.texels,
+         "also bake an N x N lightmap: the transfer in texels, over the input's own lightmap coordinates "
+         "(glTF TEXCOORD_1, else TEXCOORD_0, OBJ vt) when they fit, else an atlas of its own; the mesh keeps "
+         "its triangles (format 1.6)")
+      ->check(CLI::Range(prt::kMinLightmapSize, prt::kMaxLightmapSize));
+  app.add_option(
+         "--texel-uv", args.texel_uv,
+         "with --texels: auto (the input's lightmap coordinates when they lie in [0,1] without overlap) or "
+         "atlas (always make one)")
+      ->check(prt::OneOf({"auto", "atlas"}))
+      ->capture_default_str();
   app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)")
       ->check(prt::ImageFile());
   app.add_option("--camera", args.camera, "--render's camera: auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")

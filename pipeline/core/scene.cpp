@@ -135,6 +135,9 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
         if (!scene.uv.empty())
           out.uv.insert(out.uv.end(), scene.uv.begin() + 2 * v, scene.uv.begin() + 2 * v + 2);
         if (!scene.material.empty()) out.material.push_back(scene.material[v]);
+        if (!scene.lightmap_uv.empty())
+          out.lightmap_uv.insert(out.lightmap_uv.end(), scene.lightmap_uv.begin() + 2 * v,
+                                 scene.lightmap_uv.begin() + 2 * v + 2);
         if (!scene.specular.empty())
           out.specular.insert(out.specular.end(), scene.specular.begin() + 4 * v,
                               scene.specular.begin() + 4 * v + 4);

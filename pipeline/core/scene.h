@@ -66,6 +66,10 @@ struct Scene {
   // F0 RGB and the parameter of `specular_brdf` (GGX's roughness, Phong's exponent).
   std::vector<float> specular;
   std::optional<FileBrdf> specular_brdf;
+  // Lightmap coordinates (empty: none): per vertex 2 floats in [0, 1]^2, (0, 0) the map's top left
+  // (texel/atlas.h). The input's own (LoadOptions::lightmap_uv) until a texel bake replaces them
+  // with its atlas's, splitting vertices along the chart seams.
+  std::vector<float> lightmap_uv;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }

@@ -68,6 +68,21 @@ SurfaceShader InterpolatingShader(const Scene& scene, const std::vector<float>& 
   };
 }
 
+SurfaceShader LightmapShader(const Scene& scene, const Lightmap& map, const ShLight& light) {
+  return [&scene, &map, &light](const Hit& hit, const V3&) {
+    const uint32_t* tri = &scene.triangles[3 * size_t(hit.triangle)];
+    const float b[3] = {1 - hit.u - hit.v, hit.u, hit.v};
+    double st[2] = {0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 2; ++a) st[a] += b[k] * scene.lightmap_uv[2 * size_t(tri[k]) + size_t(a)];
+    float t[kMaxChannels * ShCoeffCount(kMaxLmax)];
+    SampleLightmap(map, st[0], st[1], t);
+    V3 rgb = ExitRadiance(light, t, map.channels);
+    for (float& c : rgb) c = std::max(0.0f, c);
+    return rgb;
+  };
+}
+
 Image RenderSurface(const Scene& scene, const RayScene& rays, const SurfaceShader& shade,
                     const Environment* background, const RenderOptions& options, const ProgressFn& progress) {
   const int w = options.width, h = options.height, s = std::max(1, options.samples_per_axis);

@@ -12,6 +12,7 @@
 #include "pipeline/core/environment.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
+#include "pipeline/texel/texels.h"
 #include "pipeline/transfer/raycast.h"
 
 namespace prt {
@@ -49,6 +50,10 @@ Image RenderSurface(const Scene& scene, const RayScene& rays, const SurfaceShade
 
 // Gouraud shading of per-vertex values (3 floats per vertex) interpolated across the hit triangle.
 SurfaceShader InterpolatingShader(const Scene& scene, const std::vector<float>& vertex_values);
+
+// A texel bake as a runtime shows it: the lightmap filtered bilinearly at the hit's lightmap
+// coordinates (the scene's lightmap_uv interpolated), lit by `light`.
+SurfaceShader LightmapShader(const Scene& scene, const Lightmap& map, const ShLight& light);
 
 // `vertex_radiance` holds 3 floats per vertex: RenderSurface with InterpolatingShader.
 Image RenderRadiance(const Scene& scene, const RayScene& rays, const std::vector<float>& vertex_radiance,

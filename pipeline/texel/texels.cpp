@@ -1,0 +1,267 @@
+#include "pipeline/texel/texels.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pipeline/transfer/transfer.h"
+
+namespace prt {
+namespace {
+
+// The point of triangle p (map coordinates, counter-clockwise or not) nearest q, as barycentrics,
+// and its squared distance.
+double ClosestPoint(const double p[3][2], const double q[2], double bary[3]) {
+  const double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+  double w[3];
+  bool inside = area != 0;
+  for (int k = 0; k < 3 && inside; ++k) {
+    const double* a = p[(k + 1) % 3];
+    const double* b = p[(k + 2) % 3];
+    w[k] = ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])) / area;
+    inside = w[k] >= 0;
+  }
+  if (inside) {
+    for (int k = 0; k < 3; ++k) bary[k] = w[k];
+    return 0;
+  }
+  double best = INFINITY;
+  for (int e = 0; e < 3; ++e) {
+    const double* a = p[e];
+    const double* b = p[(e + 1) % 3];
+    const double dx = b[0] - a[0], dy = b[1] - a[1], len2 = dx * dx + dy * dy;
+    const double u = len2 > 0 ? std::clamp(((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+    const double x = a[0] + u * dx - q[0], y = a[1] + u * dy - q[1], d2 = x * x + y * y;
+    if (d2 < best) {
+      best = d2;
+      bary[e] = 1 - u, bary[(e + 1) % 3] = u, bary[(e + 2) % 3] = 0;
+    }
+  }
+  return best;
+}
+
+// Whether the texel square [i, i + 1] x [j, j + 1] and triangle p share some area: separating axes
+// are the square's two (the bounding boxes) and the triangle's three edge normals.
+bool Overlaps(const double p[3][2], double i, double j) {
+  const double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+  if (area == 0) return false;
+  const double sign = area > 0 ? 1 : -1;
+  for (int e = 0; e < 3; ++e) {
+    const double* a = p[e];
+    const double* b = p[(e + 1) % 3];
+    const double dx = b[0] - a[0], dy = b[1] - a[1];
+    // The largest edge function over the square's corners; <= 0: the square is outside this edge.
+    double most = -INFINITY;
+    for (int c = 0; c < 4; ++c) {
+      const double x = i + (c & 1), y = j + (c >> 1);
+      most = std::max(most, sign * (dx * (y - a[1]) - dy * (x - a[0])));
+    }
+    if (most <= 0) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TexelSamples CoverTexels(const Scene& scene, const LightmapAtlas& atlas, float offset) {
+  const size_t n = atlas.size;
+  // Per texel the nearest triangle so far: squared distance and id, compared as a pair.
+  std::vector<double> distance(n * n, INFINITY);
+  std::vector<uint32_t> owner(n * n, kNoChart);
+  std::vector<float> bary(3 * n * n);
+  for (size_t t = 0; t < scene.triangle_count(); ++t) {
+    if (atlas.chart[t] == kNoChart) continue;
+    double p[3][2], lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 2; ++a) {
+        p[k][a] = double(atlas.corner_st[6 * t + 2 * size_t(k) + size_t(a)]) * double(n);
+        lo[a] = std::min(lo[a], p[k][a]), hi[a] = std::max(hi[a], p[k][a]);
+      }
+    const auto first = [&](double x) { return size_t(std::clamp(std::floor(x), 0.0, double(n - 1))); };
+    for (size_t j = first(lo[1]); j <= first(hi[1]); ++j)
+      for (size_t i = first(lo[0]); i <= first(hi[0]); ++i) {
+        if (!Overlaps(p, double(i), double(j))) continue;
+        const double centre[2] = {double(i) + 0.5, double(j) + 0.5};
+        double b[3] = {1, 0, 0};
+        const double d = ClosestPoint(p, centre, b);
+        const size_t x = j * n + i;
+        if (d < distance[x] || (d == distance[x] && t < owner[x])) {
+          distance[x] = d, owner[x] = uint32_t(t);
+          for (int k = 0; k < 3; ++k) bary[3 * x + size_t(k)] = float(b[k]);
+        }
+      }
+  }
+  TexelSamples samples;
+  samples.size = atlas.size;
+  for (size_t x = 0; x < n * n; ++x) {
+    if (owner[x] == kNoChart) continue;
+    const uint32_t t = owner[x];
+    samples.texel.push_back(uint32_t(x));
+    samples.triangle.push_back(t);
+    const float* b = &bary[3 * x];
+    samples.barycentric.insert(samples.barycentric.end(), b, b + 3);
+    float position[3], normal[3], albedo[3];
+    SurfaceAttributes(scene, t, b, position, normal, albedo);
+    samples.positions.insert(samples.positions.end(), position, position + 3);
+    samples.normals.insert(samples.normals.end(), normal, normal + 3);
+    samples.albedo.insert(samples.albedo.end(), albedo, albedo + 3);
+    if (distance[x] > 0) {
+      // On the triangle's border: into the triangle, towards its centroid.
+      float centroid[3] = {0, 0, 0}, step[3];
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 3; ++a)
+          centroid[a] += scene.positions[3 * scene.triangles[3 * t + size_t(k)] + size_t(a)] / 3;
+      SectorStep(position, centroid, offset, step);
+      samples.sectors.Add(step, 1.0f);
+    }
+    samples.sectors.EndPoint();
+  }
+  return samples;
+}
+
+Lightmap LightmapOf(const TransferContext& ctx, const TexelSamples& samples, std::span<const float> values) {
+  Lightmap map;
+  map.size = samples.size;
+  map.lmax = ctx.options.lmax;
+  map.channels = ctx.channels;
+  const size_t n = map.size, stride = map.stride();
+  map.coeffs.assign(n * n * stride, 0.f);
+  map.state.assign(n * n, TexelState::kEmpty);
+  for (size_t k = 0; k < samples.size_samples(); ++k) {
+    std::copy_n(&values[k * stride], stride, map.texel(samples.texel[k]));
+    map.state[samples.texel[k]] = TexelState::kTraced;
+  }
+  return map;
+}
+
+void DilateGutters(Lightmap& map, int rings) {
+  const int64_t n = map.size;
+  const size_t stride = map.stride();
+  std::vector<double> sum(stride);
+  for (int ring = 0; ring < rings; ++ring) {
+    const std::vector<TexelState> before = map.state;
+    for (int64_t j = 0; j < n; ++j)
+      for (int64_t i = 0; i < n; ++i) {
+        const size_t x = size_t(j * n + i);
+        if (before[x] != TexelState::kEmpty) continue;
+        std::fill(sum.begin(), sum.end(), 0.0);
+        int held = 0;
+        for (int64_t dj = -1; dj <= 1; ++dj)
+          for (int64_t di = -1; di <= 1; ++di) {
+            const int64_t a = i + di, b = j + dj;
+            if (a < 0 || b < 0 || a >= n || b >= n || before[size_t(b * n + a)] == TexelState::kEmpty)
+              continue;
+            const float* v = map.texel(size_t(b * n + a));
+            for (size_t c = 0; c < stride; ++c) sum[c] += v[c];
+            ++held;
+          }
+        if (!held) continue;
+        float* out = map.texel(x);
+        for (size_t c = 0; c < stride; ++c) out[c] = float(sum[c] / held);
+        map.state[x] = TexelState::kDilated;
+      }
+  }
+}
+
+void SampleLightmap(const Lightmap& map, double s, double t, float* out) {
+  const int64_t n = map.size;
+  const size_t stride = map.stride();
+  const double x = std::clamp(s, 0.0, 1.0) * double(n) - 0.5, y = std::clamp(t, 0.0, 1.0) * double(n) - 0.5;
+  const double fx = std::floor(x), fy = std::floor(y), wx = x - fx, wy = y - fy;
+  std::fill_n(out, stride, 0.f);
+  for (int c = 0; c < 4; ++c) {
+    const int64_t i = std::clamp(int64_t(fx) + (c & 1), int64_t(0), n - 1);
+    const int64_t j = std::clamp(int64_t(fy) + (c >> 1), int64_t(0), n - 1);
+    const double w = ((c & 1) ? wx : 1 - wx) * ((c >> 1) ? wy : 1 - wy);
+    const float* v = map.texel(size_t(j * n + i));
+    for (size_t k = 0; k < stride; ++k) out[k] += float(w * v[k]);
+  }
+}
+
+SeamStats MeasureSeams(const Scene& scene, const LightmapAtlas& atlas, const Lightmap& map,
+                       std::vector<SeamPoint>* where) {
+  // Corners by exact position, so that the two sides of a seam (different vertices) pair up.
+  struct Side {
+    std::array<float, 6> ends;     // the edge's two positions, the smaller first
+    std::array<float, 6> normals;  // the vertex normals there, in the same order
+    uint32_t triangle;
+    uint8_t edge;
+    bool flipped;  // the triangle runs the edge from the larger position to the smaller
+  };
+  std::vector<Side> sides;
+  for (size_t t = 0; t < scene.triangle_count(); ++t) {
+    if (atlas.chart[t] == kNoChart) continue;
+    for (uint8_t e = 0; e < 3; ++e) {
+      const float* a = &scene.positions[3 * scene.triangles[3 * t + e]];
+      const float* b = &scene.positions[3 * scene.triangles[3 * t + (e + 1) % 3]];
+      const float* na = &scene.normals[3 * scene.triangles[3 * t + e]];
+      const float* nb = &scene.normals[3 * scene.triangles[3 * t + (e + 1) % 3]];
+      const bool flip = std::lexicographical_compare(b, b + 3, a, a + 3);
+      Side s{{}, {}, uint32_t(t), e, flip};
+      std::copy_n(flip ? b : a, 3, s.ends.begin());
+      std::copy_n(flip ? a : b, 3, s.ends.begin() + 3);
+      std::copy_n(flip ? nb : na, 3, s.normals.begin());
+      std::copy_n(flip ? na : nb, 3, s.normals.begin() + 3);
+      sides.push_back(s);
+    }
+  }
+  std::sort(sides.begin(), sides.end(), [](const Side& x, const Side& y) {
+    return x.ends != y.ends ? x.ends < y.ends : x.triangle < y.triangle;
+  });
+  const size_t stride = map.stride();
+  std::vector<float> one(stride), other(stride);
+  double difference = 0, values = 0;
+  SeamStats stats;
+  const auto st_at = [&](const Side& s, double u, double out[2], float bary[3]) {
+    // u runs from the smaller position to the larger.
+    const double along = s.flipped ? 1 - u : u;
+    const float* c = &atlas.corner_st[6 * size_t(s.triangle)];
+    const int a = s.edge, b = (s.edge + 1) % 3;
+    for (int k = 0; k < 2; ++k) out[k] = (1 - along) * c[2 * a + k] + along * c[2 * b + k];
+    bary[a] = float(1 - along), bary[b] = float(along), bary[(b + 1) % 3] = 0;
+  };
+  for (size_t i = 0; i + 1 < sides.size(); ++i) {
+    const Side &x = sides[i], &y = sides[i + 1];
+    if (x.ends != y.ends || (i + 2 < sides.size() && sides[i + 2].ends == x.ends) ||
+        (i > 0 && sides[i - 1].ends == x.ends) || atlas.chart[x.triangle] == atlas.chart[y.triangle] ||
+        x.normals != y.normals)
+      continue;
+    for (int k = 0; k < 8; ++k) {
+      const double u = (k + 0.5) / 8;
+      double p[2], q[2];
+      SeamPoint point{{x.triangle, y.triangle}, {}};
+      st_at(x, u, p, point.barycentric[0]);
+      st_at(y, u, q, point.barycentric[1]);
+      if (where) where->push_back(point);
+      SampleLightmap(map, p[0], p[1], one.data());
+      SampleLightmap(map, q[0], q[1], other.data());
+      for (size_t c = 0; c < stride; ++c) {
+        difference += double(one[c] - other[c]) * double(one[c] - other[c]);
+        values += 0.5 * (double(one[c]) * one[c] + double(other[c]) * other[c]);
+      }
+      ++stats.points;
+    }
+  }
+  stats.relative_rms = values > 0 ? std::sqrt(difference / values) : 0;
+  return stats;
+}
+
+Lightmap BakeTexels(const TransferContext& ctx, const Scene& scene, const LightmapAtlas& atlas,
+                    const StageCall& call, const GatherSource* gather, TexelStats& stats) {
+  const TexelSamples samples = CoverTexels(scene, atlas, ctx.ray_offset);
+  std::vector<float> values(samples.size_samples() * ctx.stride());
+  StageCall texel_call = call;
+  texel_call.label = "texels";
+  stats.rays = TracePoints(ctx, samples.points(), samples.albedo, values.data(), texel_call, gather);
+  stats.samples = samples.size_samples();
+  stats.charts = atlas.charts;
+  stats.from_input = atlas.from_input;
+  stats.utilisation = atlas.utilisation;
+  stats.stretch_mean = atlas.stretch_mean;
+  stats.stretch_max = atlas.stretch_max;
+  Lightmap map = LightmapOf(ctx, samples, values);
+  DilateGutters(map, int(kChartGutter / 2));
+  stats.seams = MeasureSeams(scene, atlas, map);
+  return map;
+}
+
+}  // namespace prt

@@ -1,0 +1,98 @@
+// Transfer in lightmap texels: which texels a mesh covers, the surface point each one stands for,
+// their transfer, and the gutters filled so that bilinear filtering never reads an empty texel.
+//
+// Coverage is conservative: a texel belongs to the map when its square overlaps some triangle's map
+// triangle by any area, so texels that straddle triangle and chart borders hold a value too. Its
+// surface point is the point of the nearest such triangle (distance in the map; the lower triangle id
+// on a tie) closest to the texel's centre: the centre itself when a triangle covers it, else the
+// nearest point of the triangle's border. Rays leave the point as a vertex's do (sectors.h): from p
+// plus the ray offset along the normal, and a point that was clamped onto a border also steps into
+// its triangle, so that a texel on the foot of a wall does not start its rays inside the floor.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "pipeline/texel/atlas.h"
+#include "pipeline/transfer/packets.h"
+#include "pipeline/transfer/sectors.h"
+
+namespace prt {
+
+// The covered texels of an atlas and their surface points, flat: sample k is texel texel[k]
+// (row-major, j * N + i).
+struct TexelSamples {
+  uint32_t size = 0;
+  std::vector<uint32_t> texel, triangle;
+  std::vector<float> barycentric;                 // 3 per sample
+  std::vector<float> positions, normals, albedo;  // 3 per sample
+  PointSectors sectors;                           // one per clamped sample, none for the others
+  size_t size_samples() const { return texel.size(); }
+  PointSet points() const { return {positions, normals, &sectors}; }
+};
+
+// The samples of `atlas` over `scene` (whose triangles it maps), for ray offset `offset`.
+TexelSamples CoverTexels(const Scene& scene, const LightmapAtlas& atlas, float offset);
+
+// Which texels of a lightmap hold a value.
+enum class TexelState : uint8_t { kEmpty = 0, kTraced = 1, kDilated = 2 };
+
+// An N x N lightmap of transfer vectors, row-major, `stride` floats per texel (Transfer's layout:
+// channel, then coefficient).
+struct Lightmap {
+  uint32_t size = 0;
+  int lmax = 0, channels = 0;
+  std::vector<float> coeffs;
+  std::vector<TexelState> state;
+  size_t stride() const { return size_t(channels) * size_t(ShCoeffCount(lmax)); }
+  const float* texel(size_t i) const { return coeffs.data() + i * stride(); }
+  float* texel(size_t i) { return coeffs.data() + i * stride(); }
+};
+
+// A lightmap of `samples`' transfer (ctx.stride() floats per sample in `values`), every texel
+// without a sample empty (zero).
+Lightmap LightmapOf(const TransferContext& ctx, const TexelSamples& samples, std::span<const float> values);
+
+// Fills `rings` rings of empty texels around the held ones, each with the mean of the texels it
+// touches (8-neighbourhood) that held a value before its ring. With rings >= 1, bilinear filtering
+// at any point of the map's triangles reads held texels only.
+void DilateGutters(Lightmap& map, int rings);
+
+// The bilinear filter a runtime applies at (s, t) (clamped to the map's edges) into out[map.stride()].
+void SampleLightmap(const Lightmap& map, double s, double t, float* out);
+
+// How far the two sides of the atlas's chart seams disagree: at 8 points along every edge where two
+// charts meet on a smooth surface (the same normals at both ends on both sides: one surface point,
+// two places in the map), the lightmap sampled through either triangle's coordinates. RMS of the difference
+// over RMS of the values (0 without seams), and the count of points.
+struct SeamStats {
+  double relative_rms = 0;
+  size_t points = 0;
+};
+// A point of a seam as either side sees it: triangle and barycentrics of each side.
+struct SeamPoint {
+  uint32_t triangle[2];
+  float barycentric[2][3];
+};
+// With `where`, also every point compared.
+SeamStats MeasureSeams(const Scene& scene, const LightmapAtlas& atlas, const Lightmap& map,
+                       std::vector<SeamPoint>* where = nullptr);
+
+// What a texel bake made besides the map.
+struct TexelStats {
+  size_t samples = 0;  // covered texels
+  size_t rays = 0;
+  uint32_t charts = 0;
+  bool from_input = false;
+  double utilisation = 0, stretch_mean = 1, stretch_max = 1;
+  SeamStats seams;
+};
+
+// The texel stage: covers `atlas`, traces each sample's transfer (with `gather`, the total: its
+// last reflection gathered as a vertex's is), dilates the gutters by kChartGutter / 2 rings and
+// measures the seams. The same lightmap for any thread count.
+Lightmap BakeTexels(const TransferContext& ctx, const Scene& scene, const LightmapAtlas& atlas,
+                    const StageCall& call, const GatherSource* gather, TexelStats& stats);
+
+}  // namespace prt
