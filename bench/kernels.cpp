@@ -108,6 +108,7 @@ struct WholeCluster {
                  {},
                  {},
                  {},
+                 {},
                  {}} {
     meta.lmax = uint32_t(b.transfer.lmax);
     meta.channels = uint32_t(b.transfer.channels);

@@ -1,16 +1,19 @@
 # The .prts format: the shared error type, the container layout, the Draco cluster codec, the
-# writer and the readers. Depends on Draco only (no Embree, CGAL or TBB), so that runtime loaders
+# writer and the readers. Depends on Draco and zstd only (no Embree, CGAL or TBB), so that runtime loaders
 # can take it alone: `find_package(prts)` after `cmake --install`.
 
 add_library(prts STATIC src/crc32c.cpp src/layout.cpp src/codec.cpp src/reader.cpp src/writer.cpp
-                        src/sh_convention.cpp src/bounds.cpp src/sh.cpp src/glossy.cpp)
+                        src/sh_convention.cpp src/bounds.cpp src/sh.cpp src/glossy.cpp src/lightmap.cpp)
 add_library(prts::prts ALIAS prts)
 set_target_properties(prts PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(prts PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                        $<INSTALL_INTERFACE:include>)
 target_compile_features(prts PUBLIC cxx_std_20)
 find_package(Threads REQUIRED)
-target_link_libraries(prts PUBLIC draco::draco Threads::Threads PRIVATE $<BUILD_INTERFACE:prtbake_warnings>)
+# Lightmap tiles are zstd frames (Debian's libzstd-dev).
+find_package(zstd CONFIG REQUIRED)
+target_link_libraries(prts PUBLIC draco::draco Threads::Threads PRIVATE zstd::libzstd_shared
+                                  $<BUILD_INTERFACE:prtbake_warnings>)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

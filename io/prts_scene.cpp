@@ -81,6 +81,9 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
         out.scene.uv.insert(out.scene.uv.end(), &c.uv[2 * v], &c.uv[2 * v + 2]);
         out.scene.material.push_back(c.material[v]);
       }
+      if (!c.lightmap_uv.empty())
+        out.scene.lightmap_uv.insert(out.scene.lightmap_uv.end(), &c.lightmap_uv[2 * v],
+                                     &c.lightmap_uv[2 * v + 2]);
       if (!glossy.empty()) {
         out.matrices.resize(out.matrices.size() + floats);
         CpcaMatrix(CpcaOf(glossy, meta, c.glossy_cluster, c.glossy_weights), v,
@@ -89,6 +92,9 @@ Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads) {
       }
     }
     for (uint32_t v : c.triangles) out.scene.triangles.push_back(remap[v]);
+  }
+  if (!out.info.lightmap.empty()) {
+    PRT_ASSIGN_OR_RETURN(out.lightmap, file.DecodeLightmap());
   }
   out.scene.camera = CameraOf(meta.provenance);
   for (const FileMaterial& m : out.info.materials.materials) {

@@ -17,12 +17,16 @@ struct PrtsBake {
   // (matrix_form.floats()) and its specular (F0 RGB and the BRDF parameter).
   std::vector<float> matrices, specular;
   MatrixForm matrix_form;
+  // A texel bake's (else empty): the lightmap, info.lightmap.size^2 texels of the transfer's stride,
+  // row-major; the scene then has its lightmap_uv.
+  std::vector<float> lightmap;
   size_t welded = 0;  // seam copies merged
 };
 
 // Decodes every cluster of `file` and concatenates them, merging vertices that are bit-identical
 // in position, normal, albedo, SH, (textured) texture coordinate and material and (glossy) CPCA
-// cluster, weights and specular: the copies of a vertex on a cluster seam.
+// cluster, weights and specular: the copies of a vertex on a cluster seam (VertexIdentity: with a
+// lightmap, its coordinates too). A texel bake's tiles are decoded into its lightmap.
 Result<PrtsBake> AssembleBake(const PrtsFile& file, unsigned threads = 0);
 
 }  // namespace prt

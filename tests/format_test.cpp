@@ -268,7 +268,9 @@ struct BowTies {
       triangles.insert(triangles.end(), {a, a + 2, a + 1, a, a + 4, a + 3});
     }
   }
-  ClusterGeometry Geometry() const { return {positions, normals, albedo, triangles, sh, {}, {}, {}, {}, {}}; }
+  ClusterGeometry Geometry() const {
+    return {positions, normals, albedo, triangles, sh, {}, {}, {}, {}, {}, {}};
+  }
 };
 
 // META and QUAN for bow ties: one grey coefficient, a grid over the strip, SH ranges fitted to `ties`.
@@ -659,10 +661,10 @@ TEST(PrtsDamage, AnAncillaryChunkTheReaderKnowsAppearsOnce) {
   ExpectRejected(b, StatusCode::kInvalidInput, "a second 'LGHT' chunk");
 }
 
-TEST(PrtsDamage, OnlyGeometryChunksCarryAnIndex) {
+TEST(PrtsDamage, OnlyGeometryAndTileChunksCarryAnIndex) {
   ASSERT_BAKED(small, SmallFile());
   ExpectRejected(Edited(small, [&](auto& b) { Store32(b, Entry(StatEntry(small)) + 8, 7); }),
-                 StatusCode::kInvalidInput, "index 7 (only geometry chunks carry one");
+                 StatusCode::kInvalidInput, "index 7 (only geometry and tile chunks carry one");
 }
 
 TEST(PrtsDamage, ABounceCountPastTheLimitIsRefused) {

@@ -29,9 +29,10 @@ size_t JsonNestingDepth(std::string_view json) {
   return deepest;
 }
 
-uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured, bool glossy) {
+uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured, bool glossy,
+                            bool lightmap) {
   const uint64_t per_vertex = 12 + 12 + 6 + 2 * uint64_t(meta.sh_stride()) + (textured ? 8 + 2 : 0) +
-                              (glossy ? 2 + 2 * uint64_t(kMaxCpcaBasis) + 8 : 0);
+                              (glossy ? 2 + 2 * uint64_t(kMaxCpcaBasis) + 8 : 0) + (lightmap ? 4 : 0);
   return 4096 + 2 * (uint64_t(row.vertex_count) * per_vertex + uint64_t(row.triangle_count) * 12);
 }
 

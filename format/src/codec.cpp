@@ -57,8 +57,9 @@ void FitRanges(std::span<const float> values, size_t stride, uint32_t max_code, 
   }
 }
 
-// Glossy weights and specular are 16-bit codes.
+// Glossy weights and specular are 16-bit codes, and so are lightmap coordinates.
 constexpr uint32_t kGlossyCodeMax = 65535;
+constexpr double kLightmapCodeMax = 65535.0;
 
 }  // namespace
 
@@ -159,6 +160,17 @@ std::unique_ptr<draco::Mesh> BuildMesh(const ClusterGeometry& cluster, const Met
       mesh->attribute(specular)->SetAttributeValue(vi, spec);
     }
   }
+  if (extensions.lightmap) {
+    // A texel bake's: the lightmap coordinates of every vertex, 16-bit codes.
+    const int st = AddAttribute(*mesh, draco::GeometryAttribute::GENERIC, 2, draco::DT_UINT16, n);
+    for (size_t v = 0; v < n; ++v) {
+      uint16_t codes[2];
+      for (int k = 0; k < 2; ++k)
+        codes[k] = uint16_t(std::lround(std::clamp(double(cluster.lightmap_uv[2 * v + size_t(k)]), 0.0, 1.0) *
+                                        kLightmapCodeMax));
+      mesh->attribute(st)->SetAttributeValue(draco::AttributeValueIndex(uint32_t(v)), codes);
+    }
+  }
   return mesh;
 }
 
@@ -175,7 +187,8 @@ std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, 
            (data_type == draco::DT_INVALID || a->data_type() == data_type);
   };
   const int32_t textured = materials ? 1 : 0, glossy = extensions.glossy ? 3 : 0;
-  const int32_t generic = int32_t(meta.channels) + textured + glossy;
+  const int32_t lightmap = extensions.lightmap ? 1 : 0;
+  const int32_t generic = int32_t(meta.channels) + textured + glossy + lightmap;
   if (materials && (!one(draco::GeometryAttribute::TEX_COORD, draco::DT_INVALID, 2) ||
                     pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != generic))
     return "Draco mesh of a textured bake lacks a 2-component texture coordinate or its material";
@@ -192,13 +205,20 @@ std::string AttributeProblem(const draco::PointCloud& pc, const Metadata& meta, 
                " 16-bit components";
     }
   }
+  if (lightmap) {
+    if (pc.NumNamedAttributes(draco::GeometryAttribute::GENERIC) != generic)
+      return "Draco mesh of a texel bake lacks its lightmap coordinates";
+    const draco::PointAttribute* a = pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, generic - 1);
+    if (a->num_components() != 2 || a->data_type() != draco::DT_UINT16)
+      return "the lightmap coordinate attribute is not 2 16-bit components";
+  }
   if (materials) {
     const draco::PointAttribute* m =
         pc.GetNamedAttribute(draco::GeometryAttribute::GENERIC, int(meta.channels));
     if (m->num_components() != 1 || m->data_type() != draco::DT_UINT16)
       return "the material attribute is not one 16-bit component";
   }
-  if (pc.num_attributes() != int32_t(3 + meta.channels) + 2 * textured + glossy ||
+  if (pc.num_attributes() != int32_t(3 + meta.channels) + 2 * textured + glossy + lightmap ||
       !one(draco::GeometryAttribute::POSITION, draco::DT_INVALID, 3) ||
       !one(draco::GeometryAttribute::NORMAL, draco::DT_INVALID, 3) ||
       !one(draco::GeometryAttribute::COLOR, draco::DT_UINT16, 3))
@@ -225,7 +245,8 @@ Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metad
       cluster.sh.size() != n * meta.sh_stride() ||
       (materials && (cluster.uv.size() != 2 * n || cluster.material.size() != n)) ||
       (glossy && (cluster.glossy_cluster.size() != n || cluster.glossy_weights.size() != n * glossy->basis ||
-                  cluster.specular.size() != 4 * n)))
+                  cluster.specular.size() != 4 * n)) ||
+      (extensions.lightmap && cluster.lightmap_uv.size() != 2 * n))
     return Internal("EncodeCluster: inconsistent cluster arrays");
   const std::unique_ptr<draco::Mesh> geometry =
       measure_sh_bytes ? BuildMesh(cluster, meta, quant, false, extensions) : nullptr;
@@ -295,8 +316,8 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   limits.faces = info.triangle_count;
   limits.points = info.vertex_count;
   limits.promised_by = "the cluster table";
-  limits.attribute_connectivities =
-      2 + meta.channels + (materials ? 2 : 0) + (glossy ? 3 : 0);  // one per attribute but positions
+  limits.attribute_connectivities = 2 + meta.channels + (materials ? 2 : 0) + (glossy ? 3 : 0) +
+                                    (extensions.lightmap ? 1 : 0);  // one per attribute but positions
   limits.attributes = [&](const draco::PointCloud& pc) {
     return AttributeProblem(pc, meta, quant, extensions);
   };
@@ -323,6 +344,10 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   const draco::PointAttribute* glossy_attributes[3] = {};
   for (int i = 0; i < 3 && glossy; ++i)
     glossy_attributes[i] = mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, first_glossy + i);
+  const draco::PointAttribute* lightmap =
+      extensions.lightmap
+          ? mesh.GetNamedAttribute(draco::GeometryAttribute::GENERIC, first_glossy + (glossy ? 3 : 0))
+          : nullptr;
   // ConvertValue does not bound-check its index; the point-to-value maps come from the payload.
   const auto mapped = [&](const draco::PointAttribute* a, uint32_t p, draco::AttributeValueIndex& out) {
     out = a->mapped_index(draco::PointIndex(p));
@@ -336,6 +361,7 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
   out.albedo.resize(3 * size_t(n));
   out.sh.resize(size_t(n) * stride);
   if (materials) out.uv.resize(2 * size_t(n)), out.material.resize(n);
+  if (lightmap) out.lightmap_uv.resize(2 * size_t(n));
   const uint32_t basis = glossy ? glossy->basis : 0;
   if (glossy)
     out.glossy_cluster.resize(n), out.glossy_weights.resize(size_t(n) * basis),
@@ -392,6 +418,13 @@ Result<DecodedCluster> DecodeCluster(std::span<const uint8_t> payload, const Met
       for (int k = 0; k < 3; ++k)
         out.specular[4 * size_t(p) + size_t(k)] = float(spec[k] / double(kGlossyCodeMax));
       out.specular[4 * size_t(p) + 3] = float(spec[3] / double(kGlossyCodeMax) * glossy->parameter_scale);
+    }
+    if (lightmap) {
+      uint16_t st[2];
+      if (!mapped(lightmap, p, vi) || !lightmap->ConvertValue<uint16_t>(vi, 2, st))
+        return bad("vertex " + std::to_string(p) + ": bad lightmap coordinates");
+      for (int k = 0; k < 2; ++k)
+        out.lightmap_uv[2 * size_t(p) + size_t(k)] = float(st[k] / kLightmapCodeMax);
     }
     if (!materials) continue;
     // Texture coordinates lie on the table's grid, materials below its count.

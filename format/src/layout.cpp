@@ -39,7 +39,7 @@ bool Finite(float v) { return std::isfinite(v); }
 uint16_t KnownVersion(uint32_t type) {
   if (type == kChunkMetadata || type == kChunkQuantization || type == kChunkClusterTable ||
       type == kChunkGeometry || type == kChunkStats || type == kChunkBounces || type == kChunkLight ||
-      type == kChunkMaterials)
+      type == kChunkMaterials || type == kChunkLightmap || type == kChunkTile)
     return 1;
   if (type == kChunkGlossy) return 2;
   return 0;
@@ -167,7 +167,7 @@ Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload,
   ByteReader r(payload);
   std::vector<ChunkEntry> entries(header.chunk_count);
   uint64_t expected_offset = directory_end;
-  uint32_t next_cluster = 0;
+  uint32_t next_cluster = 0, next_tile = 0;
   for (size_t i = 0; i < entries.size(); ++i) {
     ChunkEntry& e = entries[i];
     GetEntryHead(r, e);
@@ -193,13 +193,30 @@ Result<std::vector<ChunkEntry>> ParseDirectory(std::span<const uint8_t> payload,
       return Bad(at, "the material table must follow CTAB, once, before every cluster");
     } else if (e.type == kChunkGlossy && (i != 3 + (entries[3].type == kChunkMaterials ? 1u : 0u))) {
       return Bad(at, "the glossy table must follow CTAB (and MATL), once, before every cluster");
+    } else if (e.type == kChunkLightmap &&
+               (i < 3 || std::any_of(entries.begin() + 3, entries.begin() + long(i), [](const ChunkEntry& x) {
+                  return x.type != kChunkMaterials && x.type != kChunkGlossy;
+                }))) {
+      return Bad(at, "the lightmap table must follow CTAB (and MATL and GLOS), once, before every cluster");
+    } else if (e.type == kChunkGeometry && next_tile > 0) {
+      return Bad(at, "a geometry chunk after a tile (tiles follow every cluster)");
     } else if ((e.type == kChunkBounces || e.type == kChunkLight || e.type == kChunkStats) &&
                std::any_of(entries.begin(), entries.begin() + long(i),
                            [&](const ChunkEntry& earlier) { return earlier.type == e.type; })) {
       return Bad(at, "a second '" + ChunkTypeName(e.type) + "' chunk");
     }
-    if (e.type != kChunkGeometry && e.index != 0)
-      return Bad(at, "index " + std::to_string(e.index) + " (only geometry chunks carry one; 0 here)");
+    if (e.type != kChunkGeometry && e.type != kChunkTile && e.index != 0)
+      return Bad(at,
+                 "index " + std::to_string(e.index) + " (only geometry and tile chunks carry one; 0 here)");
+    if (e.type == kChunkTile) {
+      if (!(e.flags & kChunkCritical)) return Bad(at, "tile chunks must be critical");
+      if (e.index != next_tile)
+        return Bad(at, "tile index " + std::to_string(e.index) + ", expected " + std::to_string(next_tile));
+      if (!std::any_of(entries.begin(), entries.begin() + long(i),
+                       [](const ChunkEntry& x) { return x.type == kChunkLightmap; }))
+        return Bad(at, "a tile without a lightmap table");
+      ++next_tile;
+    }
     const uint16_t known = KnownVersion(e.type);
     if ((known == 0 || e.version > known) && (e.flags & kChunkCritical))
       return Unsupported(at + (known ? "version " + std::to_string(e.version) + " of a critical chunk"
@@ -487,6 +504,75 @@ std::vector<uint8_t> EncodeGlossy(const GlossyTable& t) {
   for (float v : t.means) w.Put<float>(v);
   for (float v : t.bases) w.Put<float>(v);
   return std::move(w.bytes);
+}
+
+std::vector<uint8_t> EncodeLightmap(const LightmapTable& t) {
+  ByteWriter w;
+  w.Put<uint32_t>(t.size);
+  w.Put<uint32_t>(t.tile);
+  w.Put<uint32_t>(t.bits);
+  w.Put<uint32_t>(uint32_t(t.codec));
+  w.Put<uint32_t>(t.charts);
+  w.Put<float>(t.utilisation);
+  w.Put<float>(t.stretch);
+  w.Put<uint32_t>(uint32_t(t.min.size()));
+  for (size_t r = 0; r < t.min.size(); ++r) {
+    w.Put<float>(t.min[r]);
+    w.Put<float>(t.step[r]);
+  }
+  w.Put<uint32_t>(uint32_t(t.tiles.size()));
+  for (uint32_t k : t.tiles) w.Put<uint32_t>(k);
+  return std::move(w.bytes);
+}
+
+Result<LightmapTable> ParseLightmap(std::span<const uint8_t> payload, uint64_t offset, const Metadata& meta) {
+  const std::string where = "chunk 'LMAP' at byte " + std::to_string(offset) + ": ";
+  ByteReader r(payload);
+  LightmapTable t;
+  t.size = r.Get<uint32_t>();
+  t.tile = r.Get<uint32_t>();
+  t.bits = r.Get<uint32_t>();
+  const uint32_t codec = r.Get<uint32_t>();
+  t.charts = r.Get<uint32_t>();
+  t.utilisation = r.Get<float>();
+  t.stretch = r.Get<float>();
+  const uint32_t stride = r.Get<uint32_t>();
+  if (r.overrun()) return Bad(where, "shorter than its 32-byte head");
+  if (t.size < 1 || t.size > kMaxFileLightmapSize)
+    return Bad(where, "a map of " + std::to_string(t.size) + " texels (1 to " +
+                          std::to_string(kMaxFileLightmapSize) + ")");
+  if (t.tile < kMinTileSize || t.tile > kMaxTileSize || (t.tile & (t.tile - 1)))
+    return Bad(where, "tiles of " + std::to_string(t.tile) + " texels (a power of two from 16 to 256)");
+  if (t.bits < 1 || t.bits > 16) return Bad(where, std::to_string(t.bits) + "-bit codes (1 to 16)");
+  if (codec != uint32_t(TileCodec::kZstdPlanes))
+    return Bad(where, "tile codec " + std::to_string(codec) + " (1: zstd-compressed code planes)");
+  t.codec = TileCodec(codec);
+  if (!Finite(t.utilisation) || !Finite(t.stretch)) return Bad(where, "utilisation or stretch is not finite");
+  if (stride != meta.sh_stride())
+    return Bad(where, std::to_string(stride) + " ranges; META's lmax and channels make " +
+                          std::to_string(meta.sh_stride()));
+  t.min.resize(stride);
+  t.step.resize(stride);
+  for (uint32_t k = 0; k < stride; ++k) {
+    t.min[k] = r.Get<float>();
+    t.step[k] = r.Get<float>();
+    if (!Finite(t.min[k]) || !Finite(t.step[k]) || t.step[k] < 0)
+      return Bad(where, "range " + std::to_string(k) + " is not finite with a step >= 0");
+  }
+  const uint32_t count = r.Get<uint32_t>();
+  const uint64_t most = uint64_t(t.tiles_per_row()) * t.tiles_per_row();
+  if (r.overrun() || count > most || r.remaining() != 4 * uint64_t(count))
+    return Bad(where, "a list of " + std::to_string(count) + " tiles that the " +
+                          std::to_string(r.remaining()) + " bytes left do not hold exactly (at most " +
+                          std::to_string(most) + " tiles)");
+  t.tiles.resize(count);
+  for (uint32_t k = 0; k < count; ++k) {
+    t.tiles[k] = r.Get<uint32_t>();
+    if (t.tiles[k] >= most || (k && t.tiles[k] <= t.tiles[k - 1]))
+      return Bad(where, "tile " + std::to_string(k) + " is number " + std::to_string(t.tiles[k]) +
+                            " (numbers increase, below " + std::to_string(most) + ")");
+  }
+  return t;
 }
 
 Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, uint16_t version,

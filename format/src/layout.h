@@ -108,6 +108,10 @@ std::vector<uint8_t> EncodeGlossy(const GlossyTable& table);
 Result<GlossyTable> ParseGlossy(std::span<const uint8_t> payload, uint64_t offset, uint16_t version,
                                 const Metadata& meta);
 
+std::vector<uint8_t> EncodeLightmap(const LightmapTable& table);
+// LMAP in a file whose META is `meta` (its sh_stride sizes the ranges).
+Result<LightmapTable> ParseLightmap(std::span<const uint8_t> payload, uint64_t offset, const Metadata& meta);
+
 std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters);
 Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,
                                                    const Metadata& meta);

@@ -23,6 +23,7 @@
 
 #include "layout.h"
 #include "prts/codec.h"
+#include "prts/lightmap.h"
 
 namespace prt {
 namespace {
@@ -67,9 +68,12 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
       return false;
     };
     const bool textured = in_prefix(kChunkMaterials), glossy = in_prefix(kChunkGlossy);
+    bool lightmap = false;
+    for (size_t i = 3; i < info.chunks.size() && i < 6; ++i)
+      lightmap |= info.chunks[i].type == kChunkLightmap;
     for (size_t i = 0; i < info.clusters.size(); ++i) {
       const ChunkEntry& geom = info.chunks[info.cluster_chunk[i]];
-      const uint64_t most = MaxGeometryPayload(info.clusters[i], info.meta, textured, glossy);
+      const uint64_t most = MaxGeometryPayload(info.clusters[i], info.meta, textured, glossy, lightmap);
       if (geom.size > most)
         return InvalidInput(layout::Where(geom) + "payload of " + std::to_string(geom.size) +
                             " bytes, more than its cluster's " +
@@ -81,6 +85,22 @@ Status ReadFixedChunk(const ChunkEntry& entry, std::span<const uint8_t> payload,
     PRT_ASSIGN_OR_RETURN(info.materials, layout::ParseMaterials(payload, entry.offset));
   } else if (entry.type == kChunkGlossy) {
     PRT_ASSIGN_OR_RETURN(info.glossy, layout::ParseGlossy(payload, entry.offset, entry.version, info.meta));
+  } else if (entry.type == kChunkLightmap) {
+    PRT_ASSIGN_OR_RETURN(info.lightmap, layout::ParseLightmap(payload, entry.offset, info.meta));
+    for (size_t i = 0; i < info.chunks.size(); ++i)
+      if (info.chunks[i].type == kChunkTile) info.tile_chunk.push_back(i);
+    if (info.tile_chunk.size() != info.lightmap.tiles.size())
+      return InvalidInput(layout::Where(entry) + "the directory lists " +
+                          std::to_string(info.tile_chunk.size()) + " tile chunks for " +
+                          std::to_string(info.lightmap.tiles.size()) + " tiles");
+    // A tile's payload can be no longer than its planes stored raw (zstd's bound) and a frame header.
+    for (size_t k = 0; k < info.tile_chunk.size(); ++k) {
+      const ChunkEntry& tile = info.chunks[info.tile_chunk[k]];
+      const uint64_t planes = uint64_t(info.lightmap.tile) * info.lightmap.tile * info.meta.sh_stride() * 2;
+      if (tile.size > planes + planes / 128 + 1024)
+        return InvalidInput(layout::Where(tile) + "payload of " + std::to_string(tile.size) +
+                            " bytes, more than a tile's codes can take compressed");
+    }
   } else if (entry.type == kChunkBounces && entry.version == 1) {
     if (payload.size() != 4)
       return InvalidInput(layout::Where(entry) + "must hold one u32, the bounce count");
@@ -173,6 +193,7 @@ Result<size_t> CheckSeams(const PrtsInfo& info, std::span<const DecodedCluster> 
 Result<std::vector<DecodedCluster>> PrtsFile::DecodeVerified(unsigned threads,
                                                              size_t* shared_positions) const {
   for (size_t i = 0; i < info_.chunks.size(); ++i) PRT_RETURN_IF_ERROR(CheckChunk(i));
+  for (uint32_t k = 0; k < info_.tile_chunk.size(); ++k) PRT_RETURN_IF_ERROR(DecodeTile(k).status());
   PRT_ASSIGN_OR_RETURN(std::vector<DecodedCluster> clusters, DecodeAll(threads));
   PRT_ASSIGN_OR_RETURN(const size_t shared, CheckSeams(info_, clusters));
   if (shared_positions) *shared_positions = shared;
@@ -289,6 +310,27 @@ Result<DecodedCluster> PrtsFile::DecodeCluster(uint32_t index) const {
   return DecodeFromInfo(info_, index, Payload(info_.cluster_chunk[index]));
 }
 
+Result<DecodedTile> PrtsFile::DecodeTile(uint32_t index) const {
+  if (index >= info_.tile_chunk.size())
+    return InvalidInput("tile " + std::to_string(index) + " does not exist (the file has " +
+                        std::to_string(info_.tile_chunk.size()) + ")");
+  const size_t chunk = info_.tile_chunk[index];
+  PRT_RETURN_IF_ERROR(CheckChunk(chunk));
+  return prt::DecodeTile(Payload(chunk), info_.lightmap, info_.meta.sh_stride(), index,
+                         layout::Where(info_.chunks[chunk]));
+}
+
+Result<std::vector<float>> PrtsFile::DecodeLightmap() const {
+  const LightmapTable& t = info_.lightmap;
+  const uint32_t stride = info_.meta.sh_stride();
+  std::vector<float> map(size_t(t.size) * t.size * stride, 0.f);
+  for (uint32_t k = 0; k < info_.tile_chunk.size(); ++k) {
+    PRT_ASSIGN_OR_RETURN(const DecodedTile tile, DecodeTile(k));
+    PlaceTile(tile, t.size, stride, map);
+  }
+  return map;
+}
+
 Result<std::vector<DecodedCluster>> PrtsFile::DecodeAll(unsigned threads) const {
   const size_t n = info_.clusters.size();
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -335,6 +377,7 @@ struct PrtsStreamReader::State {
   std::deque<std::pair<uint32_t, std::vector<uint8_t>>> jobs;
   std::map<uint32_t, Result<DecodedCluster>> results;
   uint32_t submitted = 0, returned = 0;
+  std::deque<DecodedTile> tiles;  // decoded, not yet taken
   bool stopping = false;
   std::vector<std::thread> workers;
   PrtsInfo info;
@@ -405,11 +448,16 @@ struct PrtsStreamReader::State {
         if (e.type == kChunkGeometry) {
           if (!have_prefix) return InvalidInput(layout::Where(e) + "geometry before the cluster table");
           Submit(e.index, std::vector<uint8_t>(payload.begin(), payload.end()));
+        } else if (e.type == kChunkTile) {
+          PRT_ASSIGN_OR_RETURN(DecodedTile tile, DecodeTile(payload, info.lightmap, info.meta.sh_stride(),
+                                                            e.index, layout::Where(e)));
+          std::lock_guard lock(mutex);
+          tiles.push_back(std::move(tile));
         } else {
           PRT_RETURN_IF_ERROR(ReadFixedChunk(e, payload, info));
-          // The prefix ends with CTAB, or with the material or glossy table when they follow it.
+          // The prefix ends with CTAB, or with the material, glossy or lightmap table when they follow it.
           const auto extension = [](uint32_t type) {
-            return type == kChunkMaterials || type == kChunkGlossy;
+            return type == kChunkMaterials || type == kChunkGlossy || type == kChunkLightmap;
           };
           const bool in_prefix = e.type == kChunkClusterTable || extension(e.type);
           const bool extension_follows =
@@ -526,6 +574,14 @@ Result<std::optional<DecodedCluster>> PrtsStreamReader::Poll() {
   std::lock_guard lock(state_->mutex);
   if (auto r = state_->Take()) return std::move(*r);
   return std::optional<DecodedCluster>();
+}
+
+std::optional<DecodedTile> PrtsStreamReader::PollTile() {
+  std::lock_guard lock(state_->mutex);
+  if (state_->tiles.empty()) return std::nullopt;
+  DecodedTile tile = std::move(state_->tiles.front());
+  state_->tiles.pop_front();
+  return tile;
 }
 
 Result<std::optional<DecodedCluster>> PrtsStreamReader::Next() {

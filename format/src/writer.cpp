@@ -45,14 +45,22 @@ Result<PrtsWriter> PrtsWriter::Begin(std::FILE* out, const Metadata& meta, const
     w.glossy_ = layout::EncodeGlossy(*extensions.glossy);
     w.glossy_version_ = extensions.glossy->per_channel ? 2 : 1;
   }
-  const size_t prefix_chunks = 3 + (w.materials_.empty() ? 0 : 1) + (w.glossy_.empty() ? 0 : 1);
-  const size_t chunks = prefix_chunks + size_t(cluster_count) + w.ancillary_.size();
+  if (extensions.lightmap) {
+    if (extensions.lightmap->min.size() != meta.sh_stride())
+      return Internal("PrtsWriter: lightmap ranges do not match lmax and channels");
+    w.lightmap_ = layout::EncodeLightmap(*extensions.lightmap);
+    w.tile_count_ = uint32_t(extensions.lightmap->tiles.size());
+  }
+  const size_t prefix_chunks =
+      3 + (w.materials_.empty() ? 0 : 1) + (w.glossy_.empty() ? 0 : 1) + (w.lightmap_.empty() ? 0 : 1);
+  const size_t chunks = prefix_chunks + size_t(cluster_count) + w.tile_count_ + w.ancillary_.size();
   w.offset_ = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize) +
               layout::ChunkSpan(layout::EncodeMetadata(w.meta_).size()) +
               layout::ChunkSpan(layout::EncodeQuantization(quant).size()) +
               layout::ChunkSpan(layout::EncodeClusterTable(std::vector<ClusterInfo>(cluster_count)).size()) +
               (w.materials_.empty() ? 0 : layout::ChunkSpan(w.materials_.size())) +
-              (w.glossy_.empty() ? 0 : layout::ChunkSpan(w.glossy_.size()));
+              (w.glossy_.empty() ? 0 : layout::ChunkSpan(w.glossy_.size())) +
+              (w.lightmap_.empty() ? 0 : layout::ChunkSpan(w.lightmap_.size()));
   // The prefix is written last; until then its bytes are zeros, which no reader accepts.
   PRT_RETURN_IF_ERROR(WriteAt(out, 0, std::vector<uint8_t>(w.offset_, 0)));
   return w;
@@ -82,15 +90,25 @@ Status PrtsWriter::AppendCluster(const ClusterInfo& info, std::span<const uint8_
   return Status::Ok();
 }
 
+Status PrtsWriter::AppendTile(std::span<const uint8_t> payload) {
+  if (clusters_.size() != cluster_count_ || tiles_ >= tile_count_)
+    return Internal("PrtsWriter: a tile before the last cluster, or more tiles than the lightmap lists");
+  PRT_RETURN_IF_ERROR(AppendChunk(kChunkTile, kChunkCritical, tiles_, payload));
+  ++tiles_;
+  return Status::Ok();
+}
+
 Status PrtsWriter::AppendAncillary(uint32_t type, std::span<const uint8_t> payload) {
-  const size_t next = entries_.size() - clusters_.size();
-  if (clusters_.size() != cluster_count_ || next >= ancillary_.size() || ancillary_[next] != type)
+  const size_t next = entries_.size() - clusters_.size() - tiles_;
+  if (clusters_.size() != cluster_count_ || tiles_ != tile_count_ || next >= ancillary_.size() ||
+      ancillary_[next] != type)
     return Internal("PrtsWriter: ancillary chunk out of the declared order");
   return AppendChunk(type, 0, 0, payload);
 }
 
 Status PrtsWriter::Finish() {
-  if (clusters_.size() != cluster_count_ || entries_.size() != clusters_.size() + ancillary_.size())
+  if (clusters_.size() != cluster_count_ || tiles_ != tile_count_ ||
+      entries_.size() != clusters_.size() + tiles_ + ancillary_.size())
     return Internal("PrtsWriter: Finish before every declared chunk was appended");
   meta_.vertex_count = meta_.triangle_count = 0;
   for (const ClusterInfo& c : clusters_) {
@@ -106,6 +124,8 @@ Status PrtsWriter::Finish() {
     payloads.push_back(materials_), types.push_back(kChunkMaterials), versions.push_back(1);
   if (!glossy_.empty())
     payloads.push_back(glossy_), types.push_back(kChunkGlossy), versions.push_back(glossy_version_);
+  if (!lightmap_.empty())
+    payloads.push_back(lightmap_), types.push_back(kChunkLightmap), versions.push_back(1);
   const size_t prefix_chunks = payloads.size();
   const size_t chunks = prefix_chunks + entries_.size();
   uint64_t at = kHeaderSize + layout::ChunkSpan(chunks * kDirectoryEntrySize);
@@ -136,10 +156,11 @@ Status PrtsWriter::Finish() {
   dir.offset = kHeaderSize;
   dir.size = dir_payload.size();
   layout::Header header;
-  header.minor = glossy_version_ == 2  ? kPrtsMinor
-                 : !glossy_.empty()    ? kPrtsMinorWithGlossy
-                 : !materials_.empty() ? kPrtsMinorWithMaterials
-                                       : kPrtsMinorWithoutMaterials;
+  header.minor = !lightmap_.empty()     ? kPrtsMinorWithTexels
+                 : glossy_version_ == 2 ? kPrtsMinorWithPerChannelGlossy
+                 : !glossy_.empty()     ? kPrtsMinorWithGlossy
+                 : !materials_.empty()  ? kPrtsMinorWithMaterials
+                                        : kPrtsMinorWithoutMaterials;
   header.file_size = offset_;
   header.chunk_count = uint32_t(directory.size());
   std::vector<uint8_t> prefix = layout::EncodeHeader(header);

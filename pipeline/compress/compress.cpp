@@ -15,6 +15,7 @@
 #include "pipeline/compress/cluster.h"
 #include "pipeline/core/stopwatch.h"
 #include "prts/codec.h"
+#include "prts/lightmap.h"
 #include "prts/writer.h"
 
 namespace prt {
@@ -23,7 +24,7 @@ namespace {
 // One cluster on its way through the pipeline.
 struct Work {
   uint32_t index = 0;
-  std::vector<float> positions, normals, albedo, sh, uv, weights, specular;
+  std::vector<float> positions, normals, albedo, sh, uv, weights, specular, lightmap_uv;
   std::vector<uint32_t> triangles, material, glossy_cluster;
   Result<EncodedCluster> encoded = Internal("not encoded");
   double seconds = 0;  // extracting and encoding it
@@ -65,6 +66,11 @@ void Extract(const Scene& scene, const Transfer& transfer, const GlossyFileData*
       std::copy_n(&glossy->specular[4 * size_t(ids[i])], 4, &w.specular[4 * i]);
     }
   }
+  if (!scene.lightmap_uv.empty()) {
+    w.lightmap_uv.resize(2 * ids.size());
+    for (size_t i = 0; i < ids.size(); ++i)
+      std::copy_n(&scene.lightmap_uv[2 * size_t(ids[i])], 2, &w.lightmap_uv[2 * i]);
+  }
   if (!scene.textured()) return;
   w.uv.resize(2 * ids.size());
   w.material.resize(ids.size());
@@ -89,7 +95,7 @@ void EncodeWork(const Scene& scene, const Transfer& transfer, const Clustering& 
   const Stopwatch worker;
   Extract(scene, transfer, parts.glossy, clustering, w.index, w);
   w.encoded = EncodeCluster({w.positions, w.normals, w.albedo, w.triangles, w.sh, w.uv, w.material,
-                             w.glossy_cluster, w.weights, w.specular},
+                             w.glossy_cluster, w.weights, w.specular, w.lightmap_uv},
                             parts.meta, parts.quant, parts.measure_sh_bytes, parts.extensions);
   w.seconds = worker.Seconds();
 }
@@ -101,10 +107,17 @@ Status AppendEncoded(PrtsWriter& writer, const EncodedCluster& e, CompressStats&
   return writer.AppendCluster(e.info, e.bytes);
 }
 
-// The chunks after the clusters, the directory's completion, and the file's figures.
-Status FinishFile(PrtsWriter& writer, const Transfer& transfer, const BakedLight* light,
-                  const std::string& stats_json, const Quantization& quant, CompressStats& stats) {
+// The chunks after the clusters (the lightmap's tiles, `tiles`, first), the directory's completion,
+// and the file's figures.
+Status FinishFile(PrtsWriter& writer, const std::vector<std::vector<uint8_t>>& tiles,
+                  const Transfer& transfer, const BakedLight* light, const std::string& stats_json,
+                  const Quantization& quant, CompressStats& stats) {
   const Stopwatch finish;
+  for (const std::vector<uint8_t>& tile : tiles) {
+    PRT_RETURN_IF_ERROR(writer.AppendTile(tile));
+    stats.tile_bytes += tile.size();
+  }
+  stats.tiles = tiles.size();
   if (transfer.bounces) {
     const uint32_t bounces = uint32_t(transfer.bounces);
     PRT_RETURN_IF_ERROR(
@@ -195,6 +208,33 @@ MaterialTable MaterialTableFor(const Scene& scene) {
 
 }  // namespace
 
+namespace {
+
+// The lightmap's table: ranges fitted to its held texels, and the tiles holding any.
+LightmapTable LightmapTableFor(const TexelFileData& texels, uint32_t stride, const CompressOptions& options) {
+  LightmapTable t;
+  t.size = texels.size;
+  t.tile = options.tile;
+  t.bits = options.texel_bits;
+  t.charts = texels.charts;
+  t.utilisation = texels.utilisation;
+  t.stretch = texels.stretch;
+  std::vector<float> held;
+  const size_t n = texels.size;
+  std::vector<uint8_t> tile_held(size_t(t.tiles_per_row()) * t.tiles_per_row(), 0);
+  for (size_t x = 0; x < n * n; ++x) {
+    if (!texels.held[x]) continue;
+    held.insert(held.end(), &texels.map[x * stride], &texels.map[x * stride] + stride);
+    tile_held[(x / n / t.tile) * t.tiles_per_row() + (x % n) / t.tile] = 1;
+  }
+  FitLightmapRanges(held, stride, t);
+  for (uint32_t k = 0; k < tile_held.size(); ++k)
+    if (tile_held[k]) t.tiles.push_back(k);
+  return t;
+}
+
+}  // namespace
+
 GlossyFileData GlossyFileDataFor(const Cpca& cpca, FileBrdf brdf, float parameter_scale,
                                  std::vector<float> specular) {
   GlossyFileData g;
@@ -245,11 +285,12 @@ Status CheckCompressOptions(const CompressOptions& options) {
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
                                                const Metadata& meta, const CompressOptions& options,
                                                const std::string& stats_json, const BakedLight* light,
-                                               const GlossyFileData* glossy) {
+                                               const GlossyFileData* glossy, const TexelFileData* texels) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::tmpfile(), &std::fclose);
   if (!file) return IoError("cannot create a temporary file for the .prts bytes");
   PRT_RETURN_IF_ERROR(
-      WritePrts(scene, transfer, meta, options, stats_json, file.get(), {}, light, nullptr, glossy).status());
+      WritePrts(scene, transfer, meta, options, stats_json, file.get(), {}, light, nullptr, glossy, texels)
+          .status());
   std::vector<uint8_t> bytes;
   if (std::fseek(file.get(), 0, SEEK_END) != 0) return IoError("cannot seek the temporary .prts file");
   bytes.resize(size_t(std::ftell(file.get())));
@@ -266,8 +307,13 @@ Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, cons
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
                                 const ProgressFn& progress, const BakedLight* light,
-                                Distribution* distribution, const GlossyFileData* glossy) {
+                                Distribution* distribution, const GlossyFileData* glossy,
+                                const TexelFileData* texels) {
   PRT_RETURN_IF_ERROR(CheckCompressOptions(options));
+  if (texels && (scene.lightmap_uv.size() != 2 * scene.vertex_count() ||
+                 texels->map.size() != size_t(texels->size) * texels->size * transfer.stride() ||
+                 texels->held.size() != size_t(texels->size) * texels->size))
+    return Internal("WritePrts: the lightmap does not match the scene");
   if (glossy && (glossy->cluster.size() != scene.vertex_count() ||
                  glossy->weights.size() != scene.vertex_count() * glossy->table.basis ||
                  glossy->specular.size() != 4 * scene.vertex_count() ||
@@ -287,22 +333,36 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
                        [&] { clustering = BuildClusters(scene, options.cluster_vertices); });
   const uint32_t clusters = uint32_t(clustering.cluster_count());
   const MaterialTable table = MaterialTableFor(scene);
-  const FileParts parts{meta,
-                        quant,
-                        {table.empty() ? nullptr : &table, glossy ? &glossy->table : nullptr},
-                        glossy,
-                        options.measure_sh_bytes};
+  const LightmapTable lightmap =
+      texels ? LightmapTableFor(*texels, uint32_t(transfer.stride()), options) : LightmapTable{};
+  const FileParts parts{
+      meta,
+      quant,
+      {table.empty() ? nullptr : &table, glossy ? &glossy->table : nullptr, texels ? &lightmap : nullptr},
+      glossy,
+      options.measure_sh_bytes};
+  CompressStats stats;
+  stats.clusters = clusters;
+  // The tiles, each compressed on its own worker, are written after the clusters (by the process
+  // that writes the file).
+  std::vector<std::vector<uint8_t>> tiles(lightmap.tiles.size());
+  const auto encode_tiles = [&] {
+    const Stopwatch tiling;
+    tbb::parallel_for(size_t(0), tiles.size(), [&](size_t k) {
+      tiles[k] = EncodeTile(lightmap, uint32_t(transfer.stride()), texels->map, lightmap.tiles[k]);
+    });
+    stats.seconds_tiles = tiling.Seconds();
+  };
   std::vector<uint32_t> ancillary;
   if (transfer.bounces) ancillary.push_back(kChunkBounces);
   if (light) ancillary.push_back(kChunkLight);
   if (!stats_json.empty()) ancillary.push_back(kChunkStats);
-  CompressStats stats;
-  stats.clusters = clusters;
   if (distribution && distribution->size() > 1) {
     stats.seconds_prepare = clock.Seconds();
     PRT_ASSIGN_OR_RETURN(std::vector<EncodedCluster> encoded,
                          EncodeSpread(scene, transfer, clustering, parts, *distribution, stats));
     if (!out) return stats;  // another process writes the file
+    encode_tiles();
     PRT_ASSIGN_OR_RETURN(PrtsWriter writer,
                          PrtsWriter::Begin(out, meta, quant, clusters, ancillary, parts.extensions));
     const Stopwatch writing;
@@ -311,9 +371,10 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
       if (progress) progress("compress", c + 1, clusters);
     }
     stats.seconds_writing += writing.Seconds();
-    PRT_RETURN_IF_ERROR(FinishFile(writer, transfer, light, stats_json, quant, stats));
+    PRT_RETURN_IF_ERROR(FinishFile(writer, tiles, transfer, light, stats_json, quant, stats));
     return stats;
   }
+  encode_tiles();
   PRT_ASSIGN_OR_RETURN(PrtsWriter writer,
                        PrtsWriter::Begin(out, meta, quant, clusters, ancillary, parts.extensions));
   stats.seconds_prepare = clock.Seconds();
@@ -352,7 +413,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
           tbb::make_filter<std::shared_ptr<Work>, std::shared_ptr<Work>>(tbb::filter_mode::parallel, encode) &
           tbb::make_filter<std::shared_ptr<Work>, void>(tbb::filter_mode::serial_in_order, write));
   PRT_RETURN_IF_ERROR(failure);
-  PRT_RETURN_IF_ERROR(FinishFile(writer, transfer, light, stats_json, quant, stats));
+  PRT_RETURN_IF_ERROR(FinishFile(writer, tiles, transfer, light, stats_json, quant, stats));
   return stats;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdio>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,9 @@ struct CompressOptions {
   uint32_t normal_bits = 10;
   uint32_t sh_bits = 10;  // bits per quantized SH coefficient, range fitted per coefficient
   uint32_t cluster_vertices = kMaxClusterVertices;  // most vertices per cluster
+  // A texel bake's lightmap: bits per texel code (range fitted per coefficient) and tile edge.
+  uint32_t texel_bits = 12;
+  uint32_t tile = 64;
   // Record each cluster's SH bytes in CTAB (an informative field; measuring it encodes every
   // cluster twice, so it is off unless asked for).
   bool measure_sh_bytes = false;
@@ -38,12 +42,14 @@ struct CompressStats {
   size_t clusters = 0;
   uint64_t file_bytes = 0;
   uint64_t geometry_bytes = 0;  // GEOM payloads (Draco: positions, normals, connectivity and SH)
-  uint64_t vertices = 0;        // written, seam vertices once per cluster
+  uint64_t tile_bytes = 0;      // TILE payloads (a texel bake's lightmap)
+  size_t tiles = 0;
+  uint64_t vertices = 0;  // written, seam vertices once per cluster
   double position_error_bound = 0;
   double sh_error_bound = 0;  // max over coefficients of step / 2
   // Where the time went: bounds, quantization fit and clustering (wall); extraction and encoding
   // summed over the workers that ran them in parallel; the in-order writing (serial).
-  double seconds_prepare = 0, seconds_encoding = 0, seconds_writing = 0;
+  double seconds_prepare = 0, seconds_encoding = 0, seconds_writing = 0, seconds_tiles = 0;
 };
 
 // A glossy bake's part of the file (FORMAT.md, GLOS): the table and, per vertex of the scene written,
@@ -53,6 +59,17 @@ struct GlossyFileData {
   std::vector<uint32_t> cluster;  // per vertex
   std::vector<float> weights;     // table.basis per vertex
   std::vector<float> specular;    // 4 per vertex: F0 RGB, the BRDF parameter
+};
+
+// A texel bake's part of the file (FORMAT.md, LMAP and TILE): the map, size^2 texels of the
+// transfer's stride, row-major; which texels hold a value (tiles holding none are left out); and
+// what the atlas reports.
+struct TexelFileData {
+  uint32_t size = 0;
+  std::span<const float> map;
+  std::span<const uint8_t> held;  // per texel, non-zero: holds a value
+  uint32_t charts = 0;
+  float utilisation = 0, stretch = 1;
 };
 
 // The file's glossy data from the matrices' compression `cpca` (one point per vertex), the BRDF and
@@ -66,18 +83,21 @@ GlossyFileData GlossyFileDataFor(const Cpca& cpca, FileBrdf brdf, float paramete
 // With a `distribution` of several processes it is collective: each process encodes its block of
 // the clusters, and the first one, whose `out` must be set, receives and writes them all (the
 // others pass a null `out`). Same bytes for any process count. With `glossy` (its arrays per vertex of
-// `scene`), the file holds glossy transfer (version 1.4).
+// `scene`), the file holds glossy transfer (version 1.4); with `texels` (and the scene's
+// lightmap_uv), a lightmap (version 1.6).
 Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Metadata meta,
                                 const CompressOptions& options, const std::string& stats_json, std::FILE* out,
                                 const ProgressFn& progress = {}, const BakedLight* light = nullptr,
-                                Distribution* distribution = nullptr, const GlossyFileData* glossy = nullptr);
+                                Distribution* distribution = nullptr, const GlossyFileData* glossy = nullptr,
+                                const TexelFileData* texels = nullptr);
 
 // WritePrts into memory (through an unnamed temporary file): the file's bytes.
 Result<std::vector<uint8_t>> WritePrtsToMemory(const Scene& scene, const Transfer& transfer,
                                                const Metadata& meta, const CompressOptions& options,
                                                const std::string& stats_json = "",
                                                const BakedLight* light = nullptr,
-                                               const GlossyFileData* glossy = nullptr);
+                                               const GlossyFileData* glossy = nullptr,
+                                               const TexelFileData* texels = nullptr);
 
 // The quantization WritePrts uses for `scene` and `transfer`.
 Quantization MakeQuantization(const Scene& scene, const Transfer& transfer, const CompressOptions& options);

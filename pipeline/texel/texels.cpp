@@ -1,9 +1,15 @@
 #include "pipeline/texel/texels.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
 
 #include "pipeline/transfer/transfer.h"
+#include "prts/lightmap.h"
 
 namespace prt {
 namespace {
@@ -133,6 +139,41 @@ Lightmap LightmapOf(const TransferContext& ctx, const TexelSamples& samples, std
   return map;
 }
 
+std::vector<uint8_t> InsideGeometry(const TransferContext& ctx, const Scene& scene,
+                                    const TexelSamples& samples, size_t& rays) {
+  std::vector<uint8_t> inside(samples.size_samples(), 0);
+  if (!ctx.rays) return inside;
+  std::atomic<size_t> cast{0};
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, samples.size_samples(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        size_t local = 0;
+        for (size_t k = r.begin(); k != r.end(); ++k) {
+          const float* p = &samples.positions[3 * k];
+          const float* n = &samples.normals[3 * k];
+          const SectorView sectors = ViewOf(samples.sectors, k);
+          size_t tried = 0, back = 0;
+          for (size_t j = 0; j < ctx.directions.size() && tried < kInsideRays; ++j) {
+            const float dir[3] = {ctx.directions.x[j], ctx.directions.y[j], ctx.directions.z[j]};
+            if (n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2] <= 0) continue;
+            float origin[3];
+            RayOrigin(ctx, p, n, sectors, j, origin);
+            const Hit hit = ctx.rays->Intersect(origin, dir, 0.0f);
+            ++tried;
+            if (!hit.hit()) continue;
+            const uint32_t* c = &scene.triangles[3 * size_t(hit.triangle)];
+            const std::array<double, 3> g = TriangleNormal(
+                &scene.positions[3 * c[0]], &scene.positions[3 * c[1]], &scene.positions[3 * c[2]]);
+            back += g[0] * dir[0] + g[1] * dir[1] + g[2] * dir[2] > 0;
+          }
+          local += tried;
+          inside[k] = tried > 0 && double(back) > kInsideShare * double(tried);
+        }
+        cast += local;
+      });
+  rays += cast;
+  return inside;
+}
+
 void DilateGutters(Lightmap& map, int rings) {
   const int64_t n = map.size;
   const size_t stride = map.stride();
@@ -142,14 +183,15 @@ void DilateGutters(Lightmap& map, int rings) {
     for (int64_t j = 0; j < n; ++j)
       for (int64_t i = 0; i < n; ++i) {
         const size_t x = size_t(j * n + i);
-        if (before[x] != TexelState::kEmpty) continue;
+        if (before[x] != TexelState::kEmpty && before[x] != TexelState::kInside) continue;
         std::fill(sum.begin(), sum.end(), 0.0);
         int held = 0;
         for (int64_t dj = -1; dj <= 1; ++dj)
           for (int64_t di = -1; di <= 1; ++di) {
             const int64_t a = i + di, b = j + dj;
-            if (a < 0 || b < 0 || a >= n || b >= n || before[size_t(b * n + a)] == TexelState::kEmpty)
-              continue;
+            if (a < 0 || b < 0 || a >= n || b >= n) continue;
+            const TexelState s = before[size_t(b * n + a)];
+            if (s != TexelState::kTraced && s != TexelState::kDilated) continue;
             const float* v = map.texel(size_t(b * n + a));
             for (size_t c = 0; c < stride; ++c) sum[c] += v[c];
             ++held;
@@ -163,18 +205,7 @@ void DilateGutters(Lightmap& map, int rings) {
 }
 
 void SampleLightmap(const Lightmap& map, double s, double t, float* out) {
-  const int64_t n = map.size;
-  const size_t stride = map.stride();
-  const double x = std::clamp(s, 0.0, 1.0) * double(n) - 0.5, y = std::clamp(t, 0.0, 1.0) * double(n) - 0.5;
-  const double fx = std::floor(x), fy = std::floor(y), wx = x - fx, wy = y - fy;
-  std::fill_n(out, stride, 0.f);
-  for (int c = 0; c < 4; ++c) {
-    const int64_t i = std::clamp(int64_t(fx) + (c & 1), int64_t(0), n - 1);
-    const int64_t j = std::clamp(int64_t(fy) + (c >> 1), int64_t(0), n - 1);
-    const double w = ((c & 1) ? wx : 1 - wx) * ((c >> 1) ? wy : 1 - wy);
-    const float* v = map.texel(size_t(j * n + i));
-    for (size_t k = 0; k < stride; ++k) out[k] += float(w * v[k]);
-  }
+  SampleTexels(map.coeffs, map.size, uint32_t(map.stride()), s, t, out);
 }
 
 SeamStats MeasureSeams(const Scene& scene, const LightmapAtlas& atlas, const Lightmap& map,
@@ -252,6 +283,7 @@ Lightmap BakeTexels(const TransferContext& ctx, const Scene& scene, const Lightm
   StageCall texel_call = call;
   texel_call.label = "texels";
   stats.rays = TracePoints(ctx, samples.points(), samples.albedo, values.data(), texel_call, gather);
+  const std::vector<uint8_t> inside = InsideGeometry(ctx, scene, samples, stats.rays);
   stats.samples = samples.size_samples();
   stats.charts = atlas.charts;
   stats.from_input = atlas.from_input;
@@ -259,6 +291,8 @@ Lightmap BakeTexels(const TransferContext& ctx, const Scene& scene, const Lightm
   stats.stretch_mean = atlas.stretch_mean;
   stats.stretch_max = atlas.stretch_max;
   Lightmap map = LightmapOf(ctx, samples, values);
+  for (size_t k = 0; k < inside.size(); ++k)
+    if (inside[k]) map.state[samples.texel[k]] = TexelState::kInside, ++stats.inside;
   DilateGutters(map, int(kChartGutter / 2));
   stats.seams = MeasureSeams(scene, atlas, map);
   return map;

@@ -35,8 +35,23 @@ struct TexelSamples {
 // The samples of `atlas` over `scene` (whose triangles it maps), for ray offset `offset`.
 TexelSamples CoverTexels(const Scene& scene, const LightmapAtlas& atlas, float offset);
 
-// Which texels of a lightmap hold a value.
-enum class TexelState : uint8_t { kEmpty = 0, kTraced = 1, kDilated = 2 };
+// Which texels of a lightmap hold a value. kInside: traced, but its point lies inside closed
+// geometry (InsideGeometry), where no view reaches it: a surface running under a box standing on
+// it. Its traced value (black) would bleed into the lit texels beside it through bilinear filtering,
+// so dilation replaces it with its held neighbours' mean where it has any, as it fills a gutter.
+enum class TexelState : uint8_t { kEmpty = 0, kTraced = 1, kDilated = 2, kInside = 3 };
+
+// The rays a texel's inside test casts, and the share of them that must meet a back face.
+inline constexpr size_t kInsideRays = 32;
+inline constexpr double kInsideShare = 0.5;
+
+// Per sample of `samples`, 1 when more than kInsideShare of kInsideRays rays (the first directions of
+// the context's set above the sample's horizon, from the transfer's origins) meet the back of a
+// triangle: the point is enclosed by geometry. Adds the rays cast to `rays`. A single-sided surface
+// above a point (a table top of one quad, seen from below) counts as a back face too, so such a
+// point is taken for inside as well: model such surfaces closed, or they lose their shadow.
+std::vector<uint8_t> InsideGeometry(const TransferContext& ctx, const Scene& scene,
+                                    const TexelSamples& samples, size_t& rays);
 
 // An N x N lightmap of transfer vectors, row-major, `stride` floats per texel (Transfer's layout:
 // channel, then coefficient).
@@ -54,9 +69,10 @@ struct Lightmap {
 // without a sample empty (zero).
 Lightmap LightmapOf(const TransferContext& ctx, const TexelSamples& samples, std::span<const float> values);
 
-// Fills `rings` rings of empty texels around the held ones, each with the mean of the texels it
-// touches (8-neighbourhood) that held a value before its ring. With rings >= 1, bilinear filtering
-// at any point of the map's triangles reads held texels only.
+// Fills `rings` rings of empty and inside texels around the held ones (traced or dilated), each with
+// the mean of the texels it touches (8-neighbourhood) that held a value before its ring. With rings
+// >= 1, bilinear filtering at any point of the map's triangles reads held texels only, or inside
+// ones where no held texel is near.
 void DilateGutters(Lightmap& map, int rings);
 
 // The bilinear filter a runtime applies at (s, t) (clamped to the map's edges) into out[map.stride()].
@@ -82,7 +98,8 @@ SeamStats MeasureSeams(const Scene& scene, const LightmapAtlas& atlas, const Lig
 // What a texel bake made besides the map.
 struct TexelStats {
   size_t samples = 0;  // covered texels
-  size_t rays = 0;
+  size_t inside = 0;   // of them inside closed geometry (TexelState::kInside)
+  size_t rays = 0;     // the transfer's and the inside test's
   uint32_t charts = 0;
   bool from_input = false;
   double utilisation = 0, stretch_mean = 1, stretch_max = 1;

@@ -27,6 +27,15 @@ struct Pictures {
   int lobe_samples;
   bool glossy() const { return !bake.info.glossy.empty(); }
   Image Shown() const {
+    if (!bake.lightmap.empty()) {
+      // A texel bake shows its lightmap, filtered bilinearly as a runtime samples it.
+      const Lightmap map{.size = bake.info.lightmap.size,
+                         .lmax = bake.transfer.lmax,
+                         .channels = bake.transfer.channels,
+                         .coeffs = bake.lightmap,
+                         .state = {}};
+      return RenderInterpolated(bake.scene, bake.transfer, rays, view.light, view.render, &map);
+    }
     if (!glossy()) return RenderInterpolated(bake.scene, bake.transfer, rays, view.light, view.render);
     return RenderGlossyInterpolated(bake.scene, bake.transfer, bake.matrices, bake.matrix_form, rays,
                                     view.light, FileGlossySurface(bake.info.glossy, bake.specular),

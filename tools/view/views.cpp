@@ -68,13 +68,14 @@ std::array<float, 3> SurfaceColour::At(const Hit& hit) const {
 }
 
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
-                         const ViewLight& light, const RenderOptions& options) {
+                         const ViewLight& light, const RenderOptions& options, const Lightmap* lightmap) {
   RenderOptions o = options;
   o.background_rotation = light.rotation;
-  const std::vector<float> radiance = VertexRadiance(transfer, light.light);
-  if (!scene.textured()) return RenderRadiance(scene, rays, radiance, &light.env, o);
+  const std::vector<float> radiance = lightmap ? std::vector<float>{} : VertexRadiance(transfer, light.light);
+  const SurfaceShader lit =
+      lightmap ? LightmapShader(scene, *lightmap, light.light) : InterpolatingShader(scene, radiance);
+  if (!scene.textured()) return RenderSurface(scene, rays, lit, &light.env, o);
   Result<SurfaceColour> colour = SurfaceColour::Make(scene);
-  const SurfaceShader lit = InterpolatingShader(scene, radiance);
   const SurfaceShader shade = [&](const Hit& hit, const std::array<float, 3>& point) {
     std::array<float, 3> rgb = lit(hit, point);
     if (colour.ok())

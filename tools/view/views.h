@@ -47,9 +47,11 @@ class SurfaceColour {
 void InterpolatedSurface(const Scene& scene, const Hit& hit, float normal[3], float albedo[3]);
 
 // Exit radiance l.t per vertex interpolated across triangles (what a runtime shows), times the
-// surface's colour where the bake kept its textures.
+// surface's colour where the bake kept its textures. With `lightmap` (a texel bake's, over the
+// scene's lightmap_uv), l.t of the lightmap filtered bilinearly instead of the vertices'.
 Image RenderInterpolated(const Scene& scene, const Transfer& transfer, const RayScene& rays,
-                         const ViewLight& light, const RenderOptions& options);
+                         const ViewLight& light, const RenderOptions& options,
+                         const Lightmap* lightmap = nullptr);
 
 // The ground truth: at every sample's hit point (normal and albedo interpolated from the
 // corners), the exit transfer traced with the bake's own direction set and ray offset (from

@@ -23,6 +23,8 @@ struct ClusterGeometry {
   std::span<const uint32_t> glossy_cluster;
   std::span<const float> glossy_weights;
   std::span<const float> specular;
+  // A texel bake's (else empty): 2 per vertex in [0, 1], stored as 16-bit codes (LightmapTable).
+  std::span<const float> lightmap_uv;
 };
 
 struct EncodedCluster {
@@ -40,7 +42,8 @@ struct EncodedCluster {
 // difference; about 40 % more encoding time); without, info.sh_bytes is 0: not measured.
 // With `extensions.materials` (a textured bake's MATL), also the texture coordinates on the table's
 // grid and the material index of every vertex, as two more attributes; with `extensions.glossy` then
-// the CPCA cluster, the weights on the table's ranges and the specular of every vertex, three more.
+// the CPCA cluster, the weights on the table's ranges and the specular of every vertex, three more;
+// with `extensions.lightmap`, last, the lightmap coordinates as one attribute of two 16-bit codes.
 Result<EncodedCluster> EncodeCluster(const ClusterGeometry& cluster, const Metadata& meta,
                                      const Quantization& quant, bool measure_sh_bytes = false,
                                      ClusterExtensions extensions = {});

@@ -18,10 +18,12 @@ namespace prt {
 // DOS `type`), LF (damaged by LF -> CR LF conversion).
 inline constexpr std::array<uint8_t, 8> kPrtsMagic = {0x89, 'P', 'R', 'T', 0x0D, 0x0A, 0x1A, 0x0A};
 inline constexpr uint16_t kPrtsMajor = 1;
-inline constexpr uint16_t kPrtsMinor = 5;  // what this reader knows
-// A file is written as the oldest minor version that can hold it, so older readers read it: 5 with
-// per-channel glossy matrices (GLOS version 2, a glossy bake with bounces), 4 with glossy transfer
-// (GLOS version 1), 3 with materials (MATL) alone, 2 without either.
+inline constexpr uint16_t kPrtsMinor = 6;  // what this reader knows
+// A file is written as the oldest minor version that can hold it, so older readers read it: 6 with
+// a lightmap (LMAP and TILE), 5 with per-channel glossy matrices (GLOS version 2, a glossy bake with
+// bounces), 4 with glossy transfer (GLOS version 1), 3 with materials (MATL) alone, 2 without either.
+inline constexpr uint16_t kPrtsMinorWithTexels = 6;
+inline constexpr uint16_t kPrtsMinorWithPerChannelGlossy = 5;
 inline constexpr uint16_t kPrtsMinorWithGlossy = 4;
 inline constexpr uint16_t kPrtsMinorWithMaterials = 3;
 inline constexpr uint16_t kPrtsMinorWithoutMaterials = 2;
@@ -71,6 +73,10 @@ inline constexpr uint32_t kChunkLight = ChunkType("LGHT");
 inline constexpr uint32_t kChunkMaterials = ChunkType("MATL");
 // Since 1.4, critical: a glossy bake's BRDF and clustered-PCA transfer matrices (absent: diffuse).
 inline constexpr uint32_t kChunkGlossy = ChunkType("GLOS");
+// Since 1.6, critical: a texel bake's lightmap, its quantization and the tiles present (absent: none);
+// and its tiles, one chunk each, after the clusters.
+inline constexpr uint32_t kChunkLightmap = ChunkType("LMAP");
+inline constexpr uint32_t kChunkTile = ChunkType("TILE");
 // BNCE: at most this many interreflection passes (prtbake's own limit).
 inline constexpr uint32_t kMaxBounceCount = 16;
 // The provenance (META) and STAT are JSON nested at most this deep: a parser's recursion and a
@@ -145,10 +151,43 @@ struct GlossyTable {
 };
 const char* BrdfName(FileBrdf brdf);
 
+// The LMAP chunk (1.6): a texel bake's lightmap. The map is size x size texels of transfer vectors
+// (META's lmax and channels, the same layout as a vertex's), cut into tiles of tile x tile texels
+// (the last row and column of tiles cut short by the map's edge). Only tiles holding some texel are
+// stored, each in a TILE chunk: `tiles` lists their numbers (ty * tiles_per_row + tx), increasing,
+// and TILE chunk k holds tile tiles[k]. A texel's value is min[r] + code * step[r] for range r =
+// channel * coeff_count + k; an absent tile's texels are 0. With LMAP, every GEOM payload also carries
+// each vertex's lightmap coordinates, (s, t) = codes / 65535, (0, 0) the map's top-left corner: texel
+// (i, j) spans [i, i + 1] / size x [j, j + 1] / size.
+inline constexpr uint32_t kMaxFileLightmapSize = 16384;
+inline constexpr uint32_t kMinTileSize = 16, kMaxTileSize = 256;
+enum class TileCodec : uint32_t { kZstdPlanes = 1 };
+struct LightmapTable {
+  uint32_t size = 0, tile = 64, bits = 12;
+  TileCodec codec = TileCodec::kZstdPlanes;
+  // Informative: the atlas's charts, the share of texels a triangle covers, its mean stretch.
+  uint32_t charts = 0;
+  float utilisation = 0, stretch = 1;
+  std::vector<float> min, step;  // per channel and coefficient (META's sh_stride)
+  std::vector<uint32_t> tiles;
+  bool empty() const { return size == 0; }
+  uint32_t tiles_per_row() const { return (size + tile - 1) / tile; }
+  uint32_t max_code() const { return uint32_t((uint64_t(1) << bits) - 1); }
+};
+
+// One decoded tile: texels [x0, x0 + width) x [y0, y0 + height) of the map, row-major, each
+// META's sh_stride floats.
+struct DecodedTile {
+  uint32_t index = 0;  // its TILE chunk's
+  uint32_t x0 = 0, y0 = 0, width = 0, height = 0;
+  std::vector<float> texels;
+};
+
 // What a file's critical extension chunks add to each of its GEOM payloads (null: the file has none).
 struct ClusterExtensions {
   const MaterialTable* materials = nullptr;
   const GlossyTable* glossy = nullptr;
+  const LightmapTable* lightmap = nullptr;
 };
 
 // CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), continuing from `crc` (0 to start).
@@ -242,6 +281,8 @@ struct DecodedCluster {
   std::vector<uint32_t> glossy_cluster;
   std::vector<float> glossy_weights;
   std::vector<float> specular;
+  // With LMAP (else empty): 2 per vertex, the lightmap coordinates.
+  std::vector<float> lightmap_uv;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
@@ -256,14 +297,17 @@ struct DecodedCluster {
       key.append(reinterpret_cast<const char*>(&uv[2 * v]), 8);
       key.append(reinterpret_cast<const char*>(&material[v]), 4);
     }
+    if (!lightmap_uv.empty()) key.append(reinterpret_cast<const char*>(&lightmap_uv[2 * v]), 8);
   }
 };
 
 // The longest GEOM payload a cluster of `row`'s counts may have (FORMAT.md, GEOM): twice its
 // attributes and indices stored raw (float positions and normals, 16-bit albedo and SH codes, with
 // materials a float texture coordinate and a 16-bit material, glossy a 16-bit cluster, at most
-// kMaxCpcaBasis 16-bit weights and 4 16-bit specular values; 32-bit indices), plus 4 KiB of headers.
-uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured, bool glossy);
+// kMaxCpcaBasis 16-bit weights and 4 16-bit specular values, with a lightmap two 16-bit lightmap
+// coordinates; 32-bit indices), plus 4 KiB of headers.
+uint64_t MaxGeometryPayload(const ClusterInfo& row, const Metadata& meta, bool textured, bool glossy,
+                            bool lightmap = false);
 
 // The deepest nesting of [ and { in `json` (brackets inside strings not counted), in one pass; the
 // text need not be valid JSON.

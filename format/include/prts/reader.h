@@ -29,8 +29,11 @@ struct PrtsInfo {
   std::optional<BakedLight> light;  // the LGHT chunk (1.2): the light of the bake
   MaterialTable materials;          // the MATL chunk (1.3): a textured bake's; empty without one
   GlossyTable glossy;               // the GLOS chunk (1.4): a glossy bake's; empty without one
+  LightmapTable lightmap;           // the LMAP chunk (1.6): a texel bake's; empty without one
+  std::vector<size_t> tile_chunk;   // chunks[tile_chunk[k]] is TILE chunk k
   ClusterExtensions extensions() const {
-    return {materials.empty() ? nullptr : &materials, glossy.empty() ? nullptr : &glossy};
+    return {materials.empty() ? nullptr : &materials, glossy.empty() ? nullptr : &glossy,
+            lightmap.empty() ? nullptr : &lightmap};
   }
 };
 
@@ -53,11 +56,16 @@ class PrtsFile {
   Status CheckChunk(size_t chunk) const;
   // Checks cluster `index`'s chunk and decodes it.
   Result<DecodedCluster> DecodeCluster(uint32_t index) const;
+  // Checks TILE chunk `index`'s chunk and decodes it (FORMAT.md, TILE; prts/lightmap.h).
+  Result<DecodedTile> DecodeTile(uint32_t index) const;
+  // The whole lightmap, lightmap.size^2 texels of META's sh_stride floats, row-major, every tile
+  // decoded into it (absent tiles zero); empty for a file without one.
+  Result<std::vector<float>> DecodeLightmap() const;
   // Decodes every cluster on `threads` worker threads (0: one per core), returned in index order;
   // the first error (by cluster index) wins.
   Result<std::vector<DecodedCluster>> DecodeAll(unsigned threads = 0) const;
   // Everything `prts verify` checks, then the clusters: every chunk's header and CRC, every cluster
-  // decoded, and the seams (CheckSeams). Every tool that reads a whole file reads it this way, so
+  // and tile decoded, and the seams (CheckSeams). Every tool that reads a whole file reads it this way, so
   // none accepts a file the verifier rejects. `shared_positions`, when given, receives
   // SeamReport::shared_positions.
   Result<std::vector<DecodedCluster>> DecodeVerified(unsigned threads = 0,
@@ -103,6 +111,10 @@ class PrtsStreamReader {
   // Blocks until the next cluster is decoded; nullopt once every cluster has been returned, or when
   // input ended (Finish) before the next cluster's bytes arrived.
   Result<std::optional<DecodedCluster>> Next();
+  // A texel bake's lightmap tiles, which follow the clusters: the next one in index order once its
+  // chunk has arrived (checked and decoded in Feed), else nullopt. A tile that does not decode fails
+  // Feed, as a cluster's damage does.
+  std::optional<DecodedTile> PollTile();
 
  private:
   struct State;

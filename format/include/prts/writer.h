@@ -21,15 +21,18 @@ class PrtsWriter {
   // after the clusters, in this order). `meta` counts and `quant` are final except the per-cluster
   // totals, which Finish() fills in from the appended clusters.
   // With `extensions.materials` (a textured bake's), the prefix also holds the MATL chunk after CTAB,
-  // and with `extensions.glossy` the GLOS chunk after those. The file is version 1.4 with GLOS, else
-  // 1.3 with MATL, else 1.2.
+  // with `extensions.glossy` the GLOS chunk after those, and with `extensions.lightmap` the LMAP chunk
+  // last, whose tiles (one TILE chunk per entry of its list) are appended after the clusters. The
+  // file is version 1.6 with LMAP, else 1.5 with GLOS version 2, 1.4 with GLOS, 1.3 with MATL, else 1.2.
   static Result<PrtsWriter> Begin(std::FILE* out, const Metadata& meta, const Quantization& quant,
                                   uint32_t cluster_count, std::vector<uint32_t> ancillary = {},
                                   ClusterExtensions extensions = {});
 
   // Appends cluster `index`'s GEOM chunk; clusters arrive in index order.
   Status AppendCluster(const ClusterInfo& info, std::span<const uint8_t> draco_bytes);
-  // Appends the next declared ancillary chunk, after every cluster.
+  // Appends the next of the lightmap's tiles (TILE chunk index k, in order), after every cluster.
+  Status AppendTile(std::span<const uint8_t> payload);
+  // Appends the next declared ancillary chunk, after every cluster and tile.
   Status AppendAncillary(uint32_t type, std::span<const uint8_t> payload);
   // Writes the prefix and flushes. The file is complete only after this returns Ok.
   Status Finish();
@@ -48,6 +51,8 @@ class PrtsWriter {
   std::vector<uint8_t> materials_;  // the MATL payload; empty: none
   std::vector<uint8_t> glossy_;     // the GLOS payload; empty: none
   uint16_t glossy_version_ = 1;     // 2: per-channel matrices
+  std::vector<uint8_t> lightmap_;   // the LMAP payload; empty: none
+  uint32_t tile_count_ = 0, tiles_ = 0;
   std::vector<ClusterInfo> clusters_;
   std::vector<ChunkEntry> entries_;
   uint64_t offset_ = 0;
