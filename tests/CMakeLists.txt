@@ -28,6 +28,9 @@ prt_test(glossy_test)
 prt_test(cpca_test)
 prt_test(glossy_file_test)
 prt_test(texel_test)
+prt_test(texel_file_test)
+find_package(zstd CONFIG REQUIRED)
+target_link_libraries(texel_file_test PRIVATE zstd::libzstd_shared)
 
 # The CLI's contract, one case each (tests/cli.sh): help works, bad input exits exactly 2 with a
 # message naming it, outputs appear, output does not depend on the thread count.

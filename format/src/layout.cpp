@@ -68,7 +68,7 @@ void GetEntryHead(ByteReader& r, ChunkEntry& e) {
 
 std::string Where(const ChunkEntry& entry) {
   std::string s = "chunk '" + ChunkTypeName(entry.type) + "'";
-  if (entry.type == kChunkGeometry) s += " #" + std::to_string(entry.index);
+  if (entry.type == kChunkGeometry || entry.type == kChunkTile) s += " #" + std::to_string(entry.index);
   return s + " at byte " + std::to_string(entry.offset) + ": ";
 }
 

@@ -116,7 +116,8 @@ std::vector<uint8_t> EncodeClusterTable(std::span<const ClusterInfo> clusters);
 Result<std::vector<ClusterInfo>> ParseClusterTable(std::span<const uint8_t> payload, uint64_t offset,
                                                    const Metadata& meta);
 
-// "CHUNK 'GEOM' #3 at byte 1234: " — the prefix every chunk-level error starts with.
+// "chunk 'GEOM' #3 at byte 1234: " (a tile's too carries its index) — the prefix every chunk-level error
+// starts with.
 std::string Where(const ChunkEntry& entry);
 
 }  // namespace prt::layout

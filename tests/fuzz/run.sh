@@ -27,6 +27,8 @@ trap 'rm -rf "$seeds"' EXIT
 # A bounced glossy bake: GLOS version 2, full per-channel matrices.
 "$prtbake" builtin:room --brdf phong:8 --bounces 1 --rays 16 --budget 300 --cluster-vertices 64 --cpca-error 0.2 --quiet \
   -o "$seeds/glossy-bounced.prts"
+# A texel bake: LMAP, lightmap coordinates in every GEOM, and TILE chunks (2 x 2 tiles, two cut short).
+"$prtbake" builtin:box-on-plane --texels 80 --lmax 1 --rays 16 --cluster-vertices 64 --quiet -o "$seeds/texels.prts"
 # The last chunk (STAT) as deeply nested JSON, just inside the bound, and retyped as a second LGHT:
 # seeds at the edge of the reader's rules, their CRCs left for the repairing mode to fix.
 /usr/bin/python3 - "$seeds/box.prts" "$seeds" <<'PY'
@@ -70,6 +72,9 @@ run_seeded() {  # NAME SEEDS MALLOC_LIMIT_MB: a fuzzer from its committed seeds
 mkdir -p "$build/fuzz/corpus-geom_payload_fuzz"
 cp "$seeds"/*.prts "$build/fuzz/corpus-geom_payload_fuzz/"
 run_seeded geom_payload_fuzz geom_seeds 5
+# A tile holds at most 256^2 texels of 192 16-bit codes (24 MiB); these tiles are 16^2 texels of at
+# most 48 codes, 48 KiB, so 1 MB in one allocation means the decoder was sized by the payload.
+run_seeded tile_payload_fuzz tile_seeds 1
 run_seeded mesh_loader_fuzz mesh_seeds 256
 run_seeded exr_loader_fuzz exr_seeds 256
 run_seeded gltf_loader_fuzz gltf_seeds 256
