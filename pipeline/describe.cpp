@@ -137,6 +137,23 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
     // Light bounced onto glossy receivers (matrix.h): per-channel matrices, gathered on rays of their own.
     if (options.bounces) j["glossy"]["bounced_light_rays"] = result.bounced_light_rays;
   }
+  if (result.lightmap) {
+    const TexelStats& x = result.texels;
+    j["texels"] = {{"size", result.lightmap->size},
+                   {"coordinates", x.from_input ? "input" : "atlas"},
+                   {"charts", x.charts},
+                   {"utilisation", x.utilisation},
+                   {"stretch_mean", x.stretch_mean},
+                   {"stretch_max", x.stretch_max},
+                   {"samples", x.samples},
+                   {"inside", x.inside},
+                   {"rays_cast", x.rays},
+                   {"seam_difference", x.seams.relative_rms},
+                   {"seam_points", x.seams.points},
+                   {"tiles", result.written.tiles},
+                   {"tile_bytes", result.written.tile_bytes}};
+    if (!result.warnings.empty()) j["texels"]["warnings"] = result.warnings;
+  }
   j["bounces"] = options.bounces;
   if (options.bounces)
     j["bounce"] = {{"rays_cast", result.bounce.rays},

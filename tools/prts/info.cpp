@@ -114,6 +114,26 @@ ordered_json Describe(const std::string& path, const prt::PrtsFile& file) {
                    {"matrix_floats", g.form(int(info.meta.lmax), int(info.meta.channels)).floats()},
                    {"table_bytes", chunk_bytes}};
   }
+  if (!info.lightmap.empty()) {
+    const prt::LightmapTable& t = info.lightmap;
+    uint64_t tile_bytes = 0;
+    for (size_t k : info.tile_chunk) tile_bytes += info.chunks[k].size;
+    double bound = 0;
+    for (float s : t.step) bound = std::max(bound, double(s) / 2);
+    j["lightmap"] = {{"meaning",
+                      "the transfer in the texels of a size x size map, sampled bilinearly at each vertex's "
+                      "interpolated lightmap coordinates (FORMAT.md, LMAP and TILE)"},
+                     {"size", t.size},
+                     {"tile", t.tile},
+                     {"tiles", t.tiles.size()},
+                     {"tiles_possible", uint64_t(t.tiles_per_row()) * t.tiles_per_row()},
+                     {"bits", t.bits},
+                     {"error_bound", bound},
+                     {"charts", t.charts},
+                     {"utilisation", t.utilisation},
+                     {"stretch", t.stretch},
+                     {"tile_bytes", tile_bytes}};
+  }
   const prt::Quantization& q = info.quant;
   double sh_bound = 0;
   for (float s : q.sh_step) sh_bound = std::max(sh_bound, double(s) / 2);
@@ -207,6 +227,18 @@ void PrintInfo(const ordered_json& j) {
         g["brdf"].get<std::string>().c_str(), g["matrix_form"].get<std::string>().c_str(),
         g["matrix_floats"].get<uint32_t>(), g["cpca_clusters"].get<uint32_t>(),
         g["cpca_basis"].get<uint32_t>(), (unsigned long long)g["table_bytes"].get<uint64_t>());
+  }
+  if (j.contains("lightmap")) {
+    const auto& t = j["lightmap"];
+    std::printf(
+        "  lightmap: %u x %u texels, %zu of %llu tiles of %u (%llu bytes), %u-bit codes (error <= %.3g); "
+        "atlas of %u "
+        "charts, %.1f%% covered, stretch %.3f\n",
+        t["size"].get<uint32_t>(), t["size"].get<uint32_t>(), t["tiles"].get<size_t>(),
+        (unsigned long long)t["tiles_possible"].get<uint64_t>(), t["tile"].get<uint32_t>(),
+        (unsigned long long)t["tile_bytes"].get<uint64_t>(), t["bits"].get<uint32_t>(),
+        t["error_bound"].get<double>(), t["charts"].get<uint32_t>(), 100 * t["utilisation"].get<double>(),
+        t["stretch"].get<double>());
   }
   std::printf(
       "  quantization: positions %u bits (error <= %.3g), normals %u bits, SH %u bits (error <= %.3g)\n",
