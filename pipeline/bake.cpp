@@ -131,6 +131,13 @@ Status CheckBakeOptions(const BakeOptions& options) {
           "texels keep the input's triangles: a texel bake takes no refinement (--budget, --tolerance)");
     if (options.glossy)
       return InvalidInput("texels hold diffuse transfer: a texel bake cannot be glossy (--brdf)");
+    const TexelSampling& s = x->sampling;
+    if (!(s.tolerance >= 0 && s.tolerance < 1))
+      return InvalidInput("texel tolerance " + std::to_string(s.tolerance) +
+                          ": must be a fraction in [0, 1)");
+    if (s.coarse < 2 || s.coarse > 64 || (s.coarse & (s.coarse - 1)))
+      return InvalidInput("texel lattice " + std::to_string(s.coarse) +
+                          ": must be a power of two from 2 to 64");
   }
   if (!(options.max_memory_bytes >= 0) || !std::isfinite(options.max_memory_bytes))
     return InvalidInput("memory limit: must be a finite number of bytes >= 0");
@@ -404,7 +411,7 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     if (!atlas.ok()) return atlas.status();
     const GatherSource source{&mesh, result.surface_rays.get(), &final_through};
     result.lightmap = BakeTexels(result.context, mesh, atlas.value(), call,
-                                 options.bounces ? &source : nullptr, result.texels);
+                                 options.bounces ? &source : nullptr, result.texels, x.sampling);
     std::vector<uint32_t> split_from;
     mesh = SplitAlongCharts(mesh, atlas.value(), split_from);
     result.transfer = PickRows(result.transfer, split_from);

@@ -51,6 +51,7 @@ struct TexelOptions {
   // Take the scene's own lightmap_uv when CheckInputLightmap accepts them; else (or when they are
   // refused, which BakeResult::warnings says) make an atlas.
   bool input_coordinates = true;
+  TexelSampling sampling;  // every covered texel traced, or adaptively
 };
 
 // Where a bake comes from and goes to, as the user named them: recorded in META's provenance and

@@ -146,6 +146,9 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
                    {"stretch_mean", x.stretch_mean},
                    {"stretch_max", x.stretch_max},
                    {"samples", x.samples},
+                   {"traced", x.traced},
+                   {"tolerance", options.texels->sampling.tolerance},
+                   {"budget", options.texels->sampling.budget},
                    {"inside", x.inside},
                    {"rays_cast", x.rays},
                    {"seam_difference", x.seams.relative_rms},
@@ -165,6 +168,7 @@ nlohmann::ordered_json DescribeBake(const BakeOptions& options, const BakeResult
                   {"transfer_max", e.transfer_max}, {"radiance_rms", e.radiance_rms},
                   {"radiance_max", e.radiance_max}, {"ray_noise_rms", e.noise_rms},
                   {"rays_cast", e.rays_cast}};
+    if (result.lightmap) j["error"]["inside_skipped"] = e.inside;
     if (options.measure_rays) {
       j["error"]["truth_rays"] = options.measure_rays;
       j["error"]["error_rms"] = e.error_rms;

@@ -58,6 +58,7 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
   // Per sample: the errors and the truth's norms, kept so that the sums below run in index order.
   struct Sample {
     double terr, rerr, tnorm, rnorm, halves;
+    bool skipped;
   };
   std::vector<Sample> sample(samples);
   std::vector<float> traced;  // per sample: the truth, then its halves' difference
@@ -68,6 +69,11 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
     const StageCall chunk = PartCall(call, first, samples, "measure");
     out.rays_cast +=
         TracePointsWithHalves(ctx, {at.positions, at.normals}, at.albedo, traced.data(), chunk, gather);
+    // A lightmap's texels inside closed geometry hold their neighbours' light (texels.h), which no
+    // view sees: samples there are left out.
+    const std::vector<uint8_t> inside =
+        lightmap ? InsideGeometry(ctx, scene, {at.positions, at.normals}, out.rays_cast)
+                 : std::vector<uint8_t>{};
     tbb::parallel_for(size_t(0), count, [&](size_t k) {
       float interp[kMaxChannels * ShCoeffCount(kMaxLmax)] = {};
       const size_t t = at.triangle[k];
@@ -90,26 +96,36 @@ ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Tr
       const auto lt = ExitRadiance(light, true_t, transfer.channels);
       double r2 = 0, l2 = 0;
       for (int c = 0; c < 3; ++c) r2 += double(li[c] - lt[c]) * (li[c] - lt[c]), l2 += double(lt[c]) * lt[c];
-      sample[first + k] = {std::sqrt(d2), std::sqrt(r2), Norm(true_t, stride), std::sqrt(l2),
-                           Norm(true_t + stride, stride)};
+      sample[first + k] = {std::sqrt(d2),
+                           std::sqrt(r2),
+                           Norm(true_t, stride),
+                           std::sqrt(l2),
+                           Norm(true_t + stride, stride),
+                           !inside.empty() && inside[k]};
     });
   }
   // The scale is the truth's: fitted vertex values can overshoot it (least squares does near
   // contacts, by up to half on the bunny), which would shrink every relative error.
   double tscale = 0, rscale = 1e-30;
-  for (const Sample& x : sample) tscale = std::max(tscale, x.tnorm), rscale = std::max(rscale, x.rnorm);
+  for (const Sample& x : sample)
+    if (!x.skipped) tscale = std::max(tscale, x.tnorm), rscale = std::max(rscale, x.rnorm);
   tscale = std::max(tscale, 1e-30);
   double tsum = 0, rsum = 0, hsum = 0;
   for (const Sample& x : sample) {  // index order: the same sums for any thread or process count
+    if (x.skipped) {
+      ++out.inside;
+      continue;
+    }
     tsum += x.terr * x.terr;
     hsum += x.halves * x.halves;
     rsum += x.rerr * x.rerr;
     out.transfer_max = std::max(out.transfer_max, x.terr / tscale);
     out.radiance_max = std::max(out.radiance_max, x.rerr / rscale);
   }
-  out.transfer_rms = std::sqrt(tsum / double(samples)) / tscale;
-  out.radiance_rms = std::sqrt(rsum / double(samples)) / rscale;
-  out.noise_rms = kHalvesToNoise * std::sqrt(hsum / double(samples)) / tscale;
+  const double counted = double(std::max<size_t>(1, samples - out.inside));
+  out.transfer_rms = std::sqrt(tsum / counted) / tscale;
+  out.radiance_rms = std::sqrt(rsum / counted) / rscale;
+  out.noise_rms = kHalvesToNoise * std::sqrt(hsum / counted) / tscale;
   return out;
 }
 

@@ -38,6 +38,9 @@ struct ErrorStats {
   // independent), so error_rms = sqrt(max(0, transfer_rms^2 - noise_rms^2)). 0 otherwise.
   double error_rms = 0;
   size_t rays_cast = 0;
+  // Measuring a lightmap: the samples left out, inside closed geometry (none of the figures above
+  // counts them).
+  size_t inside = 0;
 };
 
 // The RMS error of a full set's estimate per unit RMS of its halves' difference |A - B|. Were the
@@ -70,7 +73,8 @@ SurfaceSamples PlaceSamples(const Scene& scene, const std::vector<double>& cumul
 // says, every process traces its share of each chunk of samples. Progress is reported as "measure".
 // With `lightmap`, what is measured is the lightmap filtered bilinearly at the sample's lightmap
 // coordinates (the scene's lightmap_uv interpolated), as a runtime shows a texel bake, instead of
-// the vertices' values.
+// the vertices' values; samples inside closed geometry (InsideGeometry), which no view sees and
+// whose texels hold their neighbours' light, are then left out.
 ErrorStats MeasureError(const TransferContext& ctx, const Scene& scene, const Transfer& transfer,
                         const ShLight& light, size_t samples, const StageCall& call = {},
                         const GatherSource* gather = nullptr, const Lightmap* lightmap = nullptr);

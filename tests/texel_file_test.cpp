@@ -33,7 +33,7 @@ const Result<TexelFile>& Baked() {
   static const Result<TexelFile> baked = []() -> Result<TexelFile> {
     BakeOptions o = DefaultBakeOptions(64);
     o.transfer.lmax = 1;
-    o.texels = TexelOptions{.size = 100, .input_coordinates = false};
+    o.texels = TexelOptions{.size = 100, .input_coordinates = false, .sampling = {}};
     PRT_ASSIGN_OR_RETURN(Scene scene, LoadScene("builtin:box-on-plane"));
     for (size_t v = 0; v < scene.vertex_count(); ++v) scene.albedo[3 * v] = 0.4f;  // RGB
     TexelFile out;

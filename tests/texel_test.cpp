@@ -438,5 +438,47 @@ TEST(Texels, SmoothSeamsAgreeOnBothSidesAndTheMapIsTheSameOnAnyThreadCount) {
   EXPECT_LT(one.seams.relative_rms, 1.6 * side_error + 0.002);
 }
 
+TEST(Texels, AdaptiveSamplingTracesFewerTexelsForTheSameErrorAgainstTheConvergedTransfer) {
+  // The plane under the hovering box at 256 x 256 and 256 rays: every texel traced, against blocks of
+  // 8 traced at their corners and split where their midpoints disagree with the corners'
+  // interpolation. The error that matters is against the converged transfer (8192 rays of another
+  // rotation): there the 256-ray estimate's own noise is part of every texel's error, and
+  // interpolating between traced corners costs nothing measurable.
+  std::vector<float> st;
+  Result<std::unique_ptr<testing::TracedScene>> traced = PlaneUnderBox(4, st, 256);
+  ASSERT_TRUE(traced.ok());
+  const testing::TracedScene& s = *traced.value();
+  Result<LightmapAtlas> atlas = CheckInputLightmap(s.scene, st, 256);
+  ASSERT_TRUE(atlas.ok());
+  TransferOptions converged = s.ctx.options;
+  converged.rays = 8192;
+  converged.seed = 77;
+  const TransferContext truth = MakeTransferContext(converged, s.scene, s.rays.get());
+  TexelStats every, adaptive, budgeted;
+  const Lightmap all = BakeTexels(s.ctx, s.scene, atlas.value(), {}, nullptr, every);
+  const Lightmap some = BakeTexels(s.ctx, s.scene, atlas.value(), {}, nullptr, adaptive, {.tolerance = 0.02});
+  const double all_error = LightmapError(truth, s.scene, atlas.value(), all, 2000);
+  EXPECT_EQ(every.traced, every.samples);
+  EXPECT_LT(adaptive.traced, every.traced / 2);
+  EXPECT_LT(adaptive.rays, every.rays / 2);
+  EXPECT_LT(LightmapError(truth, s.scene, atlas.value(), some, 2000), 1.05 * all_error);
+  // Against the bake's own directions the interpolation shows: the adaptive map is further off.
+  EXPECT_GT(LightmapError(s.ctx, s.scene, atlas.value(), some, 2000),
+            LightmapError(s.ctx, s.scene, atlas.value(), all, 2000));
+  // Traced texels hold exactly what tracing every texel gives them.
+  size_t same = 0;
+  for (size_t x = 0; x < all.state.size(); ++x)
+    same += std::memcmp(all.texel(x), some.texel(x), all.stride() * sizeof(float)) == 0;
+  EXPECT_GE(same, adaptive.traced);
+  // A budget of an eighth of the texels is kept (to the planning's granularity; the blocks along the
+  // map's far edges, whose corners lie past it, take half of it).
+  const size_t budget = every.samples / 8;
+  const Lightmap eighth =
+      BakeTexels(s.ctx, s.scene, atlas.value(), {}, nullptr, budgeted, {.budget = budget});
+  EXPECT_LE(budgeted.traced, budget + budget / 10);
+  EXPECT_GT(budgeted.traced, budget / 2);
+  EXPECT_LT(LightmapError(truth, s.scene, atlas.value(), eighth, 2000), 1.5 * all_error);
+}
+
 }  // namespace
 }  // namespace prt

@@ -87,6 +87,8 @@ struct Args {
   std::string glossy_score = "exit";
   uint32_t texels = 0;  // 0: no lightmap
   std::string texel_uv = "auto";
+  double texel_tolerance = 0;
+  size_t texel_budget = 0;
 };
 
 Status ParseAlbedo(const std::string& flag, const std::string& text, float out[3]) {
@@ -217,12 +219,15 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
         "--specular, --cpca-error and --glossy-score need a glossy --brdf (phong:N or ggx:R)");
   }
   if (args.texels) {
-    o.texels = prt::TexelOptions{.size = args.texels, .input_coordinates = args.texel_uv == "auto"};
+    o.texels =
+        prt::TexelOptions{.size = args.texels,
+                          .input_coordinates = args.texel_uv == "auto",
+                          .sampling = {.tolerance = args.texel_tolerance, .budget = args.texel_budget}};
     if (!args.target_error.empty())
       return prt::InvalidInput(
           "--target-error refines the mesh; a texel bake (--texels) keeps its triangles");
-  } else if (args.texel_uv != Args{}.texel_uv) {
-    return prt::InvalidInput("--texel-uv needs --texels");
+  } else if (args.texel_uv != Args{}.texel_uv || args.texel_tolerance || args.texel_budget) {
+    return prt::InvalidInput("--texel-uv, --texel-tolerance and --texel-budget need --texels");
   }
   o.source.input = args.input;
   o.source.env = args.env;
@@ -469,10 +474,11 @@ Status BakeOne(const Args& args, const std::optional<prt::ShLight>& light, prt::
   if (bake.lightmap) {
     const prt::TexelStats& x = bake.texels;
     say(prt::Format(
-        "texels: %u x %u, %u charts (%s), %.1f%% covered, stretch %.3f (largest %.3f), %zu texels "
-        "traced with %zu rays, seams %.3g%% apart",
+        "texels: %u x %u, %u charts (%s), %.1f%% covered, stretch %.3f (largest %.3f), %zu of %zu covered "
+        "texels traced with %zu rays (%zu inside geometry), seams %.3g%% apart",
         bake.lightmap->size, bake.lightmap->size, x.charts, x.from_input ? "the input's" : "atlas",
-        100 * x.utilisation, x.stretch_mean, x.stretch_max, x.samples, x.rays, 100 * x.seams.relative_rms));
+        100 * x.utilisation, x.stretch_mean, x.stretch_max, x.traced, x.samples, x.rays, x.inside,
+        100 * x.seams.relative_rms));
   }
   if (options.measure_samples)
     say("error over " + std::to_string(bake.error.samples) + " samples: transfer rms " +
@@ -804,6 +810,18 @@ int main(int argc, char** argv) {
          "atlas (always make one)")
       ->check(prt::OneOf({"auto", "atlas"}))
       ->capture_default_str();
+  app.add_option(
+         "--texel-tolerance", args.texel_tolerance,
+         "with --texels: sample adaptively, tracing 8 x 8 blocks at their corners and splitting a block "
+         "while "
+         "its corners' interpolation misses the transfer traced at its midpoints by more than this (relative "
+         "to the largest |t|); the other texels are interpolated")
+      ->check(CLI::Range(0.0, 0.999));
+  app.add_option(
+         "--texel-budget", args.texel_budget,
+         "with --texels: sample adaptively, tracing at most this many texels (each --rays rays), the worst "
+         "blocks split first; chart borders are always traced")
+      ->transform(prt::Count());
   app.add_option("--render", args.render, "write a picture (.png tone-mapped sRGB, .exr linear)")
       ->check(prt::ImageFile());
   app.add_option("--camera", args.camera, "--render's camera: auto | EYE,TARGET,UP[,FOV] (9 or 10 numbers)")

@@ -7,6 +7,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <numeric>
 
 #include "pipeline/transfer/transfer.h"
 #include "prts/lightmap.h"
@@ -139,18 +140,18 @@ Lightmap LightmapOf(const TransferContext& ctx, const TexelSamples& samples, std
   return map;
 }
 
-std::vector<uint8_t> InsideGeometry(const TransferContext& ctx, const Scene& scene,
-                                    const TexelSamples& samples, size_t& rays) {
-  std::vector<uint8_t> inside(samples.size_samples(), 0);
+std::vector<uint8_t> InsideGeometry(const TransferContext& ctx, const Scene& scene, const PointSet& points,
+                                    size_t& rays) {
+  std::vector<uint8_t> inside(points.size(), 0);
   if (!ctx.rays) return inside;
   std::atomic<size_t> cast{0};
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, samples.size_samples(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      tbb::blocked_range<size_t>(0, points.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
         size_t local = 0;
         for (size_t k = r.begin(); k != r.end(); ++k) {
-          const float* p = &samples.positions[3 * k];
-          const float* n = &samples.normals[3 * k];
-          const SectorView sectors = ViewOf(samples.sectors, k);
+          const float* p = &points.positions[3 * k];
+          const float* n = &points.normals[3 * k];
+          const SectorView sectors = points.sectors ? ViewOf(*points.sectors, k) : SectorView{};
           size_t tried = 0, back = 0;
           for (size_t j = 0; j < ctx.directions.size() && tried < kInsideRays; ++j) {
             const float dir[3] = {ctx.directions.x[j], ctx.directions.y[j], ctx.directions.z[j]};
@@ -276,23 +277,234 @@ SeamStats MeasureSeams(const Scene& scene, const LightmapAtlas& atlas, const Lig
   return stats;
 }
 
+namespace {
+
+// The texel samples traced so far, and tracing more of them: their transfer and inside flags.
+class TexelTracer {
+ public:
+  TexelTracer(const TransferContext& ctx, const Scene& scene, const TexelSamples& samples,
+              const StageCall& call, const GatherSource* gather)
+      : ctx_(ctx),
+        scene_(scene),
+        samples_(samples),
+        call_(call),
+        gather_(gather),
+        values_(samples.size_samples() * ctx.stride()),
+        traced_(samples.size_samples(), 0),
+        inside_(samples.size_samples(), 0) {}
+
+  // Traces the samples of `which` not traced yet (in increasing order: the same rays for any order).
+  void Trace(std::vector<uint32_t> which) {
+    std::sort(which.begin(), which.end());
+    which.erase(std::unique(which.begin(), which.end()), which.end());
+    std::erase_if(which, [&](uint32_t k) { return traced_[k] != 0; });
+    if (which.empty()) return;
+    std::vector<float> positions, normals, albedo;
+    for (uint32_t k : which)
+      for (const auto& [from, to] :
+           {std::pair{&samples_.positions, &positions}, std::pair{&samples_.normals, &normals},
+            std::pair{&samples_.albedo, &albedo}})
+        to->insert(to->end(), from->begin() + 3 * long(k), from->begin() + 3 * long(k) + 3);
+    const PointSectors sectors = PickSectors(samples_.sectors, which);
+    const PointSet points{positions, normals, &sectors};
+    std::vector<float> out(which.size() * ctx_.stride());
+    rays_ += TracePoints(ctx_, points, albedo, out.data(),
+                         PartCall(call_, count_, samples_.size_samples(), "texels"), gather_);
+    const std::vector<uint8_t> inside = InsideGeometry(ctx_, scene_, points, rays_);
+    for (size_t i = 0; i < which.size(); ++i) {
+      std::copy_n(&out[i * ctx_.stride()], ctx_.stride(), &values_[which[i] * ctx_.stride()]);
+      traced_[which[i]] = 1;
+      inside_[which[i]] = inside[i];
+      largest_ = std::max(largest_, Norm(&out[i * ctx_.stride()], ctx_.stride()));
+    }
+    count_ += which.size();
+  }
+  const float* value(uint32_t k) const { return &values_[k * ctx_.stride()]; }
+  float* value(uint32_t k) { return &values_[k * ctx_.stride()]; }
+  bool traced(uint32_t k) const { return traced_[k]; }
+  bool inside(uint32_t k) const { return inside_[k]; }
+  size_t count() const { return count_; }
+  size_t rays() const { return rays_; }
+  double largest() const { return largest_; }
+  std::vector<float>& values() { return values_; }
+
+ private:
+  const TransferContext& ctx_;
+  const Scene& scene_;
+  const TexelSamples& samples_;
+  const StageCall& call_;
+  const GatherSource* gather_;
+  std::vector<float> values_;
+  std::vector<uint8_t> traced_, inside_;
+  size_t count_ = 0, rays_ = 0;
+  double largest_ = 0;
+};
+
+constexpr uint32_t kNoSample = 0xffffffffu;
+
+// TexelSampling's adaptive pass: every covered texel's value in `tracer`, traced or interpolated.
+void SampleAdaptively(const TexelSamples& samples, const LightmapAtlas& atlas, const TexelSampling& sampling,
+                      size_t stride, TexelTracer& tracer) {
+  const int64_t n = samples.size;
+  std::vector<uint32_t> sample_of(size_t(n * n), kNoSample);
+  for (uint32_t k = 0; k < samples.size_samples(); ++k) sample_of[samples.texel[k]] = k;
+  const auto at = [&](int64_t i, int64_t j) {
+    return i < 0 || j < 0 || i >= n || j >= n ? kNoSample : sample_of[size_t(j * n + i)];
+  };
+  const auto chart = [&](uint32_t k) { return atlas.chart[samples.triangle[k]]; };
+  struct Block {
+    int64_t i0, j0;
+  };
+  int64_t size = std::max<int64_t>(1, sampling.coarse);
+  std::vector<Block> active;
+  {
+    std::vector<uint8_t> seen(size_t(((n + size - 1) / size) * ((n + size - 1) / size)), 0);
+    const int64_t per_row = (n + size - 1) / size;
+    for (uint32_t x : samples.texel) {
+      const int64_t b = (int64_t(x) / n / size) * per_row + (int64_t(x) % n) / size;
+      if (!seen[size_t(b)]) seen[size_t(b)] = 1;
+    }
+    for (int64_t b = 0; b < int64_t(seen.size()); ++b)
+      if (seen[size_t(b)]) active.push_back({(b % per_row) * size, (b / per_row) * size});
+  }
+  std::vector<float> interpolated(stride);
+  for (; !active.empty(); size /= 2) {
+    const auto corners = [&](const Block& b, uint32_t out[4]) {
+      out[0] = at(b.i0, b.j0), out[1] = at(b.i0 + size, b.j0), out[2] = at(b.i0, b.j0 + size),
+      out[3] = at(b.i0 + size, b.j0 + size);
+    };
+    const int64_t h = size / 2;
+    const auto tests = [&](const Block& b, uint32_t out[5]) {
+      out[0] = at(b.i0 + h, b.j0), out[1] = at(b.i0, b.j0 + h), out[2] = at(b.i0 + h, b.j0 + h),
+      out[3] = at(b.i0 + size, b.j0 + h), out[4] = at(b.i0 + h, b.j0 + size);
+    };
+    if (size == 1) {  // single texels: each traced
+      std::vector<uint32_t> which;
+      for (const Block& b : active)
+        if (at(b.i0, b.j0) != kNoSample) which.push_back(at(b.i0, b.j0));
+      tracer.Trace(std::move(which));
+      break;
+    }
+    std::vector<uint32_t> which;
+    for (const Block& b : active) {
+      uint32_t c[4], t[5];
+      corners(b, c);
+      tests(b, t);
+      for (uint32_t k : c)
+        if (k != kNoSample) which.push_back(k);
+      for (uint32_t k : t)
+        if (k != kNoSample) which.push_back(k);
+    }
+    tracer.Trace(std::move(which));
+    // Each block's score: infinite where it cannot be interpolated.
+    std::vector<double> score(active.size(), INFINITY);
+    const double scale = std::max(tracer.largest(), 1e-30);
+    tbb::parallel_for(size_t(0), active.size(), [&](size_t a) {
+      const Block& b = active[a];
+      uint32_t c[4], t[5];
+      corners(b, c);
+      tests(b, t);
+      for (uint32_t k : c)
+        if (k == kNoSample || tracer.inside(k) || chart(k) != chart(c[0])) return;
+      for (uint32_t k : t)
+        if (k == kNoSample || tracer.inside(k) || chart(k) != chart(c[0])) return;
+      for (int64_t j = b.j0; j < b.j0 + size; ++j)
+        for (int64_t i = b.i0; i < b.i0 + size; ++i)
+          if (const uint32_t k = at(i, j); k != kNoSample && chart(k) != chart(c[0])) return;
+      static constexpr double kTestAt[5][2] = {{0.5, 0}, {0, 0.5}, {0.5, 0.5}, {1, 0.5}, {0.5, 1}};
+      double worst = 0;
+      for (int p = 0; p < 5; ++p) {
+        const double u = kTestAt[p][0], v = kTestAt[p][1];
+        const double w[4] = {(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v};
+        double d2 = 0;
+        for (size_t r = 0; r < stride; ++r) {
+          double y = 0;
+          for (int q = 0; q < 4; ++q) y += w[q] * tracer.value(c[q])[r];
+          d2 += (y - tracer.value(t[p])[r]) * (y - tracer.value(t[p])[r]);
+        }
+        worst = std::max(worst, std::sqrt(d2) / scale);
+      }
+      score[a] = worst;
+    });
+    // Which blocks split: those over the tolerance and those that cannot be interpolated, unless
+    // the budget stops the former (largest first, the block order breaking ties).
+    std::vector<uint8_t> split(active.size(), 0);
+    std::vector<size_t> candidates;
+    for (size_t a = 0; a < active.size(); ++a) {
+      if (std::isinf(score[a]))
+        split[a] = 1;
+      else if (score[a] > sampling.tolerance || (sampling.tolerance == 0 && sampling.budget))
+        candidates.push_back(a);
+    }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [&](size_t x, size_t y) { return score[x] > score[y]; });
+    // A split block's children trace at most 5 new corners each at the next level, 20 in all.
+    size_t planned = tracer.count();
+    for (size_t a = 0; a < active.size(); ++a) planned += split[a] ? 20 : 0;
+    for (size_t a : candidates) {
+      if (sampling.budget && planned + 20 > sampling.budget) break;
+      split[a] = 1;
+      planned += 20;
+    }
+    std::vector<Block> next;
+    for (size_t a = 0; a < active.size(); ++a) {
+      const Block& b = active[a];
+      if (split[a]) {
+        for (int q = 0; q < 4; ++q) {
+          const Block child{b.i0 + (q & 1) * h, b.j0 + (q >> 1) * h};
+          bool any = false;
+          for (int64_t j = child.j0; j < child.j0 + h && !any; ++j)
+            for (int64_t i = child.i0; i < child.i0 + h && !any; ++i) any = at(i, j) != kNoSample;
+          if (any) next.push_back(child);
+        }
+        continue;
+      }
+      // Interpolated: every covered texel of the block that was not traced.
+      uint32_t c[4];
+      corners(b, c);
+      for (int64_t j = b.j0; j < b.j0 + size; ++j)
+        for (int64_t i = b.i0; i < b.i0 + size; ++i) {
+          const uint32_t k = at(i, j);
+          if (k == kNoSample || tracer.traced(k)) continue;
+          const double u = double(i - b.i0) / double(size), v = double(j - b.j0) / double(size);
+          const double w[4] = {(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v};
+          float* out = tracer.value(k);
+          for (size_t r = 0; r < stride; ++r) {
+            double y = 0;
+            for (int q = 0; q < 4; ++q) y += w[q] * tracer.value(c[q])[r];
+            out[r] = float(y);
+          }
+        }
+    }
+    active = std::move(next);
+  }
+}
+
+}  // namespace
+
 Lightmap BakeTexels(const TransferContext& ctx, const Scene& scene, const LightmapAtlas& atlas,
-                    const StageCall& call, const GatherSource* gather, TexelStats& stats) {
+                    const StageCall& call, const GatherSource* gather, TexelStats& stats,
+                    const TexelSampling& sampling) {
   const TexelSamples samples = CoverTexels(scene, atlas, ctx.ray_offset);
-  std::vector<float> values(samples.size_samples() * ctx.stride());
-  StageCall texel_call = call;
-  texel_call.label = "texels";
-  stats.rays = TracePoints(ctx, samples.points(), samples.albedo, values.data(), texel_call, gather);
-  const std::vector<uint8_t> inside = InsideGeometry(ctx, scene, samples, stats.rays);
+  TexelTracer tracer(ctx, scene, samples, call, gather);
+  if (sampling.adaptive()) {
+    SampleAdaptively(samples, atlas, sampling, ctx.stride(), tracer);
+  } else {
+    std::vector<uint32_t> every(samples.size_samples());
+    std::iota(every.begin(), every.end(), 0u);
+    tracer.Trace(std::move(every));
+  }
+  stats.rays = tracer.rays();
+  stats.traced = tracer.count();
   stats.samples = samples.size_samples();
   stats.charts = atlas.charts;
   stats.from_input = atlas.from_input;
   stats.utilisation = atlas.utilisation;
   stats.stretch_mean = atlas.stretch_mean;
   stats.stretch_max = atlas.stretch_max;
-  Lightmap map = LightmapOf(ctx, samples, values);
-  for (size_t k = 0; k < inside.size(); ++k)
-    if (inside[k]) map.state[samples.texel[k]] = TexelState::kInside, ++stats.inside;
+  Lightmap map = LightmapOf(ctx, samples, tracer.values());
+  for (uint32_t k = 0; k < samples.size_samples(); ++k)
+    if (tracer.inside(k)) map.state[samples.texel[k]] = TexelState::kInside, ++stats.inside;
   DilateGutters(map, int(kChartGutter / 2));
   stats.seams = MeasureSeams(scene, atlas, map);
   return map;

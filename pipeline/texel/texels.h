@@ -45,13 +45,14 @@ enum class TexelState : uint8_t { kEmpty = 0, kTraced = 1, kDilated = 2, kInside
 inline constexpr size_t kInsideRays = 32;
 inline constexpr double kInsideShare = 0.5;
 
-// Per sample of `samples`, 1 when more than kInsideShare of kInsideRays rays (the first directions of
-// the context's set above the sample's horizon, from the transfer's origins) meet the back of a
-// triangle: the point is enclosed by geometry. Adds the rays cast to `rays`. A single-sided surface
-// above a point (a table top of one quad, seen from below) counts as a back face too, so such a
-// point is taken for inside as well: model such surfaces closed, or they lose their shadow.
-std::vector<uint8_t> InsideGeometry(const TransferContext& ctx, const Scene& scene,
-                                    const TexelSamples& samples, size_t& rays);
+// Per point of `points`, 1 when more than kInsideShare of kInsideRays rays (the first directions of
+// the context's set above the point's horizon, from the transfer's origins) meet the back of a
+// triangle of `scene` (the context's ray scene's triangles): the point is enclosed by geometry. Adds
+// the rays cast to `rays`. A single-sided surface above a point (a table top of one quad, seen from
+// below) counts as a back face too, so such a point is taken for inside as well: model such
+// surfaces closed, or they lose their shadow.
+std::vector<uint8_t> InsideGeometry(const TransferContext& ctx, const Scene& scene, const PointSet& points,
+                                    size_t& rays);
 
 // An N x N lightmap of transfer vectors, row-major, `stride` floats per texel (Transfer's layout:
 // channel, then coefficient).
@@ -95,9 +96,29 @@ struct SeamPoint {
 SeamStats MeasureSeams(const Scene& scene, const LightmapAtlas& atlas, const Lightmap& map,
                        std::vector<SeamPoint>* where = nullptr);
 
+// How the texels are sampled: every covered texel traced (tolerance 0, the default), or adaptively,
+// the seed paper's refinement moved into texture space. Adaptively, blocks of `coarse` x `coarse`
+// texels on a lattice are traced at their corners first. A block whose corners and five test points
+// (its edges' midpoints and its centre, the corners of its four children) are covered texels of one
+// chart, none inside geometry, with no texel of another chart in it, is scored: the largest
+// difference, over the test points, between the traced transfer and the corners' bilinear
+// interpolation, relative to the largest transfer norm traced. A block scoring at most `tolerance`
+// keeps that interpolation for its texels; the others split into their four children, whose
+// corners are already traced, down to single texels. `budget` (0: none) is the most texels traced:
+// once a level would pass it, the blocks that can be interpolated stop splitting, largest scores
+// splitting first until it is spent; blocks that cannot (across chart borders, at the map's edge,
+// beside an inside texel) are always traced to single texels.
+struct TexelSampling {
+  double tolerance = 0;
+  size_t budget = 0;
+  uint32_t coarse = 8;  // a power of two
+  bool adaptive() const { return tolerance > 0 || budget > 0; }
+};
+
 // What a texel bake made besides the map.
 struct TexelStats {
   size_t samples = 0;  // covered texels
+  size_t traced = 0;   // of them traced (the others interpolated, with adaptive sampling)
   size_t inside = 0;   // of them inside closed geometry (TexelState::kInside)
   size_t rays = 0;     // the transfer's and the inside test's
   uint32_t charts = 0;
@@ -106,10 +127,11 @@ struct TexelStats {
   SeamStats seams;
 };
 
-// The texel stage: covers `atlas`, traces each sample's transfer (with `gather`, the total: its
-// last reflection gathered as a vertex's is), dilates the gutters by kChartGutter / 2 rings and
-// measures the seams. The same lightmap for any thread count.
+// The texel stage: covers `atlas`, traces the samples' transfer as `sampling` says (with `gather`, the
+// total: its last reflection gathered as a vertex's is), dilates the gutters by kChartGutter / 2
+// rings and measures the seams. The same lightmap for any thread count.
 Lightmap BakeTexels(const TransferContext& ctx, const Scene& scene, const LightmapAtlas& atlas,
-                    const StageCall& call, const GatherSource* gather, TexelStats& stats);
+                    const StageCall& call, const GatherSource* gather, TexelStats& stats,
+                    const TexelSampling& sampling = {});
 
 }  // namespace prt
