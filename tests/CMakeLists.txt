@@ -38,7 +38,7 @@ foreach(case help bad_input demo_bake refined_bake threads_identical_output rend
              out_of_memory_is_reported max_memory_refuses prtbench_smoke make_field_bakes shipped_data_bakes
              vertex_values outputs_are_not_inputs odd_arguments temporaries special_files extreme_coordinates hostile_exr hostile_gltf
              small_things light exported_colours batch real_assets names_not_utf8
-             overflowing_lights target_error glossy glossy_material)
+             overflowing_lights target_error glossy glossy_material texels)
   add_test(NAME cli.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh ${case} $<TARGET_FILE:prtbake>
                                     $<TARGET_FILE:prts_tool> $<TARGET_FILE:prtbench> $<TARGET_FILE:make_field>
                                     ${CMAKE_CURRENT_SOURCE_DIR}/data)

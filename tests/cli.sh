@@ -678,6 +678,45 @@ PY
   "$prts" verify short.prts
   /usr/bin/python3 -c "import json; t = json.load(open('short.json'))['target_error']; assert not t['met'] and t['limit'], t"
   ;;
+texels)  # --texels bakes a 1.6 file whose lightmap prts renders; the same bytes on 1 and 2 threads; the input's own
+  # lightmap coordinates are taken when they fit and refused (with a warning) when they overlap; bad combinations exit 2
+  expect_exit 0 "$prtbake" builtin:box-on-plane --rays 64 --texels 128 --threads 1 --quiet --stats a.json --render a.png \
+    -o a.prts
+  expect_exit 0 "$prtbake" builtin:box-on-plane --rays 64 --texels 128 --threads 2 --quiet -o b.prts
+  cmp a.prts b.prts
+  test -s a.png
+  expect_exit 0 "$prts" verify a.prts
+  "$prts" info a.prts | contains "lightmap: 128 x 128 texels"
+  /usr/bin/python3 -c "import json; t = json.load(open('a.json'))['texels']; assert t['coordinates'] == 'atlas' and t['traced'] == t['samples'] > 1000 and t['inside'] > 0, t"
+  # Adaptive sampling traces fewer texels.
+  expect_exit 0 "$prtbake" builtin:box-on-plane --rays 64 --texels 512 --texel-tolerance 0.05 --quiet --stats c.json -o c.prts
+  /usr/bin/python3 -c "import json; t = json.load(open('c.json'))['texels']; assert t['traced'] < t['samples'] / 2, t"
+  # Against the per-pixel reference the lightmap is what it is at the texel size: at 256 texels the box's
+  # contact shadows hold, within half a percent of the reference's peak (the vertex bake: 3 %).
+  expect_exit 0 "$prtbake" builtin:box-on-plane --rays 256 --texels 256 --quiet -o d.prts
+  "$prts" render d.prts -o e.png --size 320x240 --view error --json --quiet >e.json
+  /usr/bin/python3 -c "import json; e = json.load(open('e.json'))['error']; assert e['rmse'] < 0.005, e"
+  # The input's own coordinates: a quad whose vt fill [0, 1]^2 without overlap.
+  printf 'v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n' >q.obj
+  expect_exit 0 "$prtbake" q.obj --rays 16 --texels 32 --quiet --stats q.json -o q.prts
+  /usr/bin/python3 -c "import json; t = json.load(open('q.json'))['texels']; assert t['coordinates'] == 'input' and t['charts'] == 1, t"
+  expect_exit 0 "$prtbake" q.obj --rays 16 --texels 32 --texel-uv atlas --quiet --stats r.json -o r.prts
+  /usr/bin/python3 -c "import json; t = json.load(open('r.json'))['texels']; assert t['coordinates'] == 'atlas', t"
+  printf 'v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/2\n' >o.obj
+  expect_exit 0 "$prtbake" o.obj --rays 16 --texels 32 -o o.prts
+  says "the input's lightmap coordinates are not used"
+  expect_exit 2 "$prtbake" --texels 4 --quiet -o x.prts
+  says "--texels"
+  expect_exit 2 "$prtbake" --texels 64 --budget 500 --quiet -o x.prts
+  says "texels keep the input's triangles"
+  expect_exit 2 "$prtbake" --texels 64 --brdf ggx:0.5 --quiet -o x.prts
+  says "cannot be glossy"
+  expect_exit 2 "$prtbake" --texel-uv atlas --quiet -o x.prts
+  says "need --texels"
+  expect_exit 2 "$prtbake" --texels 64 --target-error 1% --quiet -o x.prts
+  says "--target-error"
+  test ! -e x.prts
+  ;;
 glossy)  # --brdf bakes a 1.4 file prts verifies, renders view-dependent and exports; bad spellings and combinations exit 2
   expect_exit 0 "$prtbake" builtin:sphere-on-plane --rays 32 --budget 2000 --brdf ggx:0.6 --specular 0.5,0.5,0.5 \
     --cluster-vertices 400 --threads 1 --quiet --stats a.json --render a.png -o a.prts
