@@ -235,6 +235,10 @@ Result<Scene> BuildScene(RawMesh mesh, const std::string& source, const LoadOpti
                          LoadReport* report) {
   if (report) report->warnings.insert(report->warnings.end(), mesh.warnings.begin(), mesh.warnings.end());
   PRT_RETURN_IF_ERROR(CheckRawMesh(mesh, source));
+  // Lightmap coordinates asked for but given by no corner: the scene has none (not a refusal).
+  if (std::all_of(mesh.corner_lightmap.begin(), mesh.corner_lightmap.end(),
+                  [](float s) { return s == -1.0f; }))
+    mesh.corner_lightmap.clear();
 
   const size_t triangle_count = mesh.corner_position.size() / 3;
   const KeptFaces kept = KeepNondegenerateFaces(mesh);

@@ -34,7 +34,8 @@ struct LoadOptions {
   bool material_specular = false;
   // Keep the input's lightmap coordinates (Scene::lightmap_uv) for a texel bake: glTF's TEXCOORD_1,
   // else its TEXCOORD_0; OBJ's vt (t flipped: images run down). A corner without them gets (-1, -1),
-  // which the atlas check (texel/atlas.h) refuses, so the bake makes its own atlas.
+  // which the atlas check (texel/atlas.h) refuses, so the bake makes its own atlas; an input with none
+  // at all has no lightmap_uv.
   bool lightmap_uv = false;
 };
 

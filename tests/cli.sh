@@ -687,6 +687,13 @@ texels)  # --texels bakes a 1.6 file whose lightmap prts renders; the same bytes
   test -s a.png
   expect_exit 0 "$prts" verify a.prts
   "$prts" info a.prts | contains "lightmap: 128 x 128 texels"
+  # The lightmap as raw floats: 128 x 128 texels of 16 grey coefficients; a file without one is refused.
+  expect_exit 0 "$prts" extract a.prts --lightmap -o m.raw
+  test "$(stat -c %s m.raw)" -eq $((128 * 128 * 16 * 4))
+  expect_exit 0 "$prtbake" builtin:sphere --rays 16 --quiet -o plain.prts
+  expect_exit 2 "$prts" extract plain.prts --lightmap -o n.raw
+  says "no lightmap"
+  test ! -e n.raw
   /usr/bin/python3 -c "import json; t = json.load(open('a.json'))['texels']; assert t['coordinates'] == 'atlas' and t['traced'] == t['samples'] > 1000 and t['inside'] > 0, t"
   # Adaptive sampling traces fewer texels.
   expect_exit 0 "$prtbake" builtin:box-on-plane --rays 64 --texels 512 --texel-tolerance 0.05 --quiet --stats c.json -o c.prts

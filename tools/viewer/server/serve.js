@@ -1,7 +1,7 @@
 #!/usr/bin/env node
 // Serves the viewer page and one .prts file on the loopback address (what `prts view` runs).
 //
-// Only these are served: the page (page/), the reader (src/), the parts of three and draco3d the
+// Only these are served: the page (page/), the reader (src/), the parts of three, draco3d and fzstd the
 // page imports, the named .prts as /file.prts, and the lights made at start-up by `prts light`
 // (SH as JSON, the map as an EXR) under /lights/. Everything else is 404: `..`, absolute and
 // percent-encoded paths are refused before any file is looked at, and a file whose real path
@@ -133,6 +133,7 @@ function servedFolders(root) {
     ["/three/build/", path.join(three, "build")],
     ["/three/jsm/", path.join(three, "examples/jsm")],
     ["/draco3d/", path.join(root, "node_modules/draco3d")],
+    ["/fzstd/", path.join(root, "node_modules/fzstd/esm")],
   ];
 }
 

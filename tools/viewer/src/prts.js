@@ -9,6 +9,7 @@
 //    cluster's payload as soon as its chunk is complete and checked; it holds only the incomplete
 //    chunk. streamPrts() wraps it around a ReadableStream and decodes as the clusters arrive.
 //  - readPrtsFile() takes a whole file and checks it in the order `prts verify` does.
+import { parseLightmap, decodeTile } from "./lightmap.js";
 import { crc32c } from "./crc32c.js";
 import { checkDracoHead } from "./draco_head.js";
 
@@ -36,9 +37,11 @@ export const CHUNK = {
   LGHT: chunkType("LGHT") >>> 0,
   MATL: chunkType("MATL") >>> 0,
   GLOS: chunkType("GLOS") >>> 0,
+  LMAP: chunkType("LMAP") >>> 0,
+  TILE: chunkType("TILE") >>> 0,
 };
 // The highest version of each chunk type this reader understands.
-const KNOWN_VERSION = new Map([...[CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL].map((t) => [t, 1]), [CHUNK.GLOS, 2]]);
+const KNOWN_VERSION = new Map([...[CHUNK.META, CHUNK.QUAN, CHUNK.CTAB, CHUNK.GEOM, CHUNK.STAT, CHUNK.BNCE, CHUNK.LGHT, CHUNK.MATL, CHUNK.LMAP, CHUNK.TILE].map((t) => [t, 1]), [CHUNK.GLOS, 2]]);
 
 export const ESTIMATORS = ["none", "relative", "absolute", "curvature", "sampled", "uniform"];
 export const TRANSFER_MODES = ["unshadowed", "shadowed"];
@@ -91,7 +94,7 @@ export const coeffCount = (lmax) => (lmax + 1) * (lmax + 1);
 /** "chunk 'TYPE' #i at byte N: ", the prefix of every message about a chunk. */
 export function where(entry) {
   let s = `chunk '${chunkTypeName(entry.type)}'`;
-  if (entry.type === CHUNK.GEOM) s += ` #${entry.index}`;
+  if (entry.type === CHUNK.GEOM || entry.type === CHUNK.TILE) s += ` #${entry.index}`;
   return `${s} at byte ${entry.offset}: `;
 }
 
@@ -216,6 +219,7 @@ function parseDirectory(payload, header, directoryEnd) {
   const entries = [];
   let expected = directoryEnd;
   let nextCluster = 0;
+  let nextTile = 0;
   const required = [CHUNK.META, CHUNK.QUAN, CHUNK.CTAB];
   for (let i = 0; i < header.chunkCount; ++i) {
     const e = readEntryHead(r);
@@ -238,11 +242,21 @@ function parseDirectory(payload, header, directoryEnd) {
       throw bad(`${at}the material table must follow CTAB, once, before every cluster`);
     } else if (e.type === CHUNK.GLOS && i !== 3 + (entries[3].type === CHUNK.MATL ? 1 : 0)) {
       throw bad(`${at}the glossy table must follow CTAB (and MATL), once, before every cluster`);
+    } else if (e.type === CHUNK.LMAP && entries.slice(3, i).some((x) => x.type !== CHUNK.MATL && x.type !== CHUNK.GLOS)) {
+      throw bad(`${at}the lightmap table must follow CTAB (and MATL and GLOS), once, before every cluster`);
+    } else if (e.type === CHUNK.GEOM && nextTile > 0) {
+      throw bad(`${at}a geometry chunk after a tile (tiles follow every cluster)`);
     } else if (ONCE_AT_MOST.includes(e.type) && entries.slice(0, i).some((earlier) => earlier.type === e.type)) {
       throw bad(`${at}a second '${chunkTypeName(e.type)}' chunk`);
     }
-    if (e.type !== CHUNK.GEOM && e.index !== 0)
-      throw bad(`${at}index ${e.index} (only geometry chunks carry one; 0 here)`);
+    if (e.type !== CHUNK.GEOM && e.type !== CHUNK.TILE && e.index !== 0)
+      throw bad(`${at}index ${e.index} (only geometry and tile chunks carry one; 0 here)`);
+    if (e.type === CHUNK.TILE) {
+      if (!(e.flags & CRITICAL)) throw bad(`${at}tile chunks must be critical`);
+      if (e.index !== nextTile) throw bad(`${at}tile index ${e.index}, expected ${nextTile}`);
+      if (!entries.slice(0, i).some((x) => x.type === CHUNK.LMAP)) throw bad(`${at}a tile without a lightmap table`);
+      ++nextTile;
+    }
     const known = KNOWN_VERSION.get(e.type) ?? 0;
     if ((known === 0 || e.version > known) && e.flags & CRITICAL)
       throw new PrtsError(at + (known ? `version ${e.version} of a critical chunk` : "unknown critical chunk type"), {
@@ -434,8 +448,9 @@ export function jsonNestingDepth(text) {
 }
 
 /** The longest GEOM payload a cluster's attributes and indices could need (FORMAT.md, CTAB). */
-function maxGeometryPayload(row, meta, textured, glossy) {
-  const perVertex = 12 + 12 + 6 + 2 * meta.stride + (textured ? 10 : 0) + (glossy ? 2 + 2 * MAX_CPCA_BASIS + 8 : 0);
+function maxGeometryPayload(row, meta, textured, glossy, lightmap) {
+  const perVertex =
+    12 + 12 + 6 + 2 * meta.stride + (textured ? 10 : 0) + (glossy ? 2 + 2 * MAX_CPCA_BASIS + 8 : 0) + (lightmap ? 4 : 0);
   return 4096 + 2 * (row.vertexCount * perVertex + row.triangleCount * 12);
 }
 
@@ -455,9 +470,10 @@ function readFixedChunk(entry, payload, info) {
     const inPrefix = (type) => info.chunks.slice(3, 5).some((e) => e.type === type);
     const textured = inPrefix(CHUNK.MATL);
     const glossy = inPrefix(CHUNK.GLOS);
+    const lightmap = info.chunks.slice(3, 6).some((e) => e.type === CHUNK.LMAP);
     info.clusters.forEach((row, i) => {
       const geom = info.chunks[info.clusterChunk[i]];
-      const most = maxGeometryPayload(row, info.meta, textured, glossy);
+      const most = maxGeometryPayload(row, info.meta, textured, glossy, lightmap);
       if (geom.size > most)
         throw bad(
           `${where(geom)}payload of ${geom.size} bytes, more than its cluster's ${row.vertexCount} vertices and ${row.triangleCount} triangles can need (${most})`,
@@ -475,6 +491,25 @@ function readFixedChunk(entry, payload, info) {
   }
   else if (entry.type === CHUNK.MATL) info.materials = parseMaterials(payload, entry.offset);
   else if (entry.type === CHUNK.GLOS) info.glossy = parseGlossy(payload, entry.offset, entry.version, info.meta);
+  else if (entry.type === CHUNK.LMAP) {
+    info.lightmap = parseLightmap(new ByteReader(payload), `chunk 'LMAP' at byte ${entry.offset}: `, info.meta.stride, bad);
+    info.tileChunk = [];
+    info.chunks.forEach((e, i) => e.type === CHUNK.TILE && info.tileChunk.push(i));
+    if (info.tileChunk.length !== info.lightmap.tiles.length)
+      throw bad(`${where(entry)}the directory lists ${info.tileChunk.length} tile chunks for ${info.lightmap.tiles.length} tiles`);
+    // A tile's payload is no longer than its planes stored raw (zstd's bound) and a frame header.
+    const planes = info.lightmap.tile ** 2 * info.meta.stride * 2;
+    for (const k of info.tileChunk) {
+      const tile = info.chunks[k];
+      if (tile.size > planes + Math.floor(planes / 128) + 1024)
+        throw bad(`${where(tile)}payload of ${tile.size} bytes, more than a tile's codes can take compressed`);
+    }
+  }
+}
+
+/** Decodes TILE chunk `entry`'s checked payload into info.tiles (in index order). */
+function readTile(entry, payload, info) {
+  info.tiles.push(decodeTile(payload, info.lightmap, info.meta.stride, entry.index, where(entry), bad));
 }
 
 /** GLOS (FORMAT.md): the BRDF, the weights' ranges, the clusters' mean and basis matrices. */
@@ -589,6 +624,9 @@ function newInfo(header, chunks) {
     stats: "",
     materials: null, // MATL: a textured bake's (prtbake --keep-textures)
     glossy: null, // GLOS: a glossy bake's (prtbake --brdf phong:N | ggx:R)
+    lightmap: null, // LMAP: a texel bake's (prtbake --texels N)
+    tileChunk: [],
+    tiles: [], // decoded TILE chunks, in index order (lightmap.js: assembleLightmap)
   };
 }
 
@@ -612,7 +650,7 @@ export function decodeCluster(draco, info, index, payload) {
   const refusal = checkDracoHead(payload, {
     faces: row.triangleCount,
     points: row.vertexCount,
-    attributeConnectivities: 2 + meta.channels + (info.materials ? 2 : 0) + (info.glossy ? 3 : 0),
+    attributeConnectivities: 2 + meta.channels + (info.materials ? 2 : 0) + (info.glossy ? 3 : 0) + (info.lightmap ? 1 : 0),
   });
   if (refusal) throw bad(at + refusal);
   if (draco.aborted) throw bad(`${at}Draco: the decoder aborted on an earlier stream; load a fresh one`);
@@ -634,7 +672,7 @@ export function decodeCluster(draco, info, index, payload) {
       throw bad(
         `${at}Draco mesh has ${n} vertices and ${faces} triangles; the cluster table says ${row.vertexCount} and ${row.triangleCount}`,
       );
-    const attrs = attributesOf(draco, decoder, mesh, meta, quant, info.materials, info.glossy);
+    const attrs = attributesOf(draco, decoder, mesh, meta, quant, info.materials, info.glossy, info.lightmap);
     if (typeof attrs === "string") throw bad(at + attrs);
     const out = { index, vertexCount: n };
     out.positions = floats(draco, decoder, mesh, attrs.position, 3, n);
@@ -687,6 +725,11 @@ export function decodeCluster(draco, info, index, payload) {
       out.weightCodes = uint16s(draco, decoder, mesh, attrs.glossy[1], g.basis, n);
       out.specularCodes = uint16s(draco, decoder, mesh, attrs.glossy[2], 4, n);
     }
+    if (info.lightmap) {
+      const codes = uint16s(draco, decoder, mesh, attrs.lightmap, 2, n);
+      out.lightmapUv = new Float32Array(2 * n);
+      for (let i = 0; i < 2 * n; ++i) out.lightmapUv[i] = codes[i] / 65535;
+    }
     out.triangles = triangles(draco, decoder, mesh, faces);
     for (let f = 0; f < 3 * faces; ++f)
       if (out.triangles[f] >= n) throw bad(`${at}triangle ${Math.floor(f / 3)}: vertex index out of range`);
@@ -701,7 +744,7 @@ export function decodeCluster(draco, info, index, payload) {
 
 // The kinds of attribute FORMAT.md lists, with their component counts and types, or why not: with
 // a material table also a texture coordinate and, after the SH, the material.
-function attributesOf(draco, decoder, mesh, meta, quant, materials, glossy) {
+function attributesOf(draco, decoder, mesh, meta, quant, materials, glossy, lightmap) {
   const shType = quant.shBits <= 8 ? draco.DT_UINT8 : draco.DT_UINT16;
   const found = { position: [], normal: [], colour: [], sh: [], uv: [], other: 0 };
   for (let i = 0; i < mesh.num_attributes(); ++i) {
@@ -719,7 +762,7 @@ function attributesOf(draco, decoder, mesh, meta, quant, materials, glossy) {
     list[0].num_components() === components &&
     (dataType === undefined || list[0].data_type() === dataType);
   const textured = materials ? 1 : 0;
-  const extra = glossy ? 3 : 0;
+  const extra = (glossy ? 3 : 0) + (lightmap ? 1 : 0);
   const generic = meta.channels + textured + extra;
   if (materials && (!one(found.uv, 2) || found.sh.length !== generic))
     return "Draco mesh of a textured bake lacks a 2-component texture coordinate or its material";
@@ -732,6 +775,12 @@ function attributesOf(draco, decoder, mesh, meta, quant, materials, glossy) {
       if (a.num_components() !== components[i] || a.data_type() !== draco.DT_UINT16)
         return `the ${names[i]} attribute is not ${components[i]} 16-bit components`;
     }
+  }
+  if (lightmap) {
+    if (found.sh.length !== generic) return "Draco mesh of a texel bake lacks its lightmap coordinates";
+    const a = found.sh[generic - 1];
+    if (a.num_components() !== 2 || a.data_type() !== draco.DT_UINT16)
+      return "the lightmap coordinate attribute is not 2 16-bit components";
   }
   if (materials && (found.sh[meta.channels].num_components() !== 1 || found.sh[meta.channels].data_type() !== draco.DT_UINT16))
     return "the material attribute is not one 16-bit component";
@@ -754,7 +803,8 @@ function attributesOf(draco, decoder, mesh, meta, quant, materials, glossy) {
     sh: found.sh.slice(0, meta.channels),
     uv: found.uv[0],
     material: found.sh[meta.channels],
-    glossy: found.sh.slice(meta.channels + textured),
+    glossy: found.sh.slice(meta.channels + textured, meta.channels + textured + (glossy ? 3 : 0)),
+    lightmap: found.sh[generic - 1],
   };
 }
 
@@ -814,8 +864,9 @@ export function dequantizeGlossy(info, cluster) {
 
 /**
  * Checks and decodes a whole file in `prts verify`'s order: header and size, directory, every
- * non-geometry chunk, every chunk's CRC, every cluster (the first damaged one by index is
- * reported), then the seams (SeamCheck). Returns { info, clusters }; throws a PrtsError.
+ * chunk but the clusters and tiles, every chunk's CRC, every tile (into info.tiles), every cluster
+ * (the first damaged one by index is reported), then the seams (SeamCheck). Returns { info,
+ * clusters }; throws a PrtsError.
  */
 export function readPrtsFile(bytes, draco) {
   if (bytes.length === 0) throw bad("empty file");
@@ -827,8 +878,10 @@ export function readPrtsFile(bytes, draco) {
     );
   const info = newInfo(header, parseDirectoryChunk(header, bytes.subarray(HEADER_SIZE)));
   const framed = (e) => bytes.subarray(e.offset, e.offset + chunkSpan(e.size));
-  for (const e of info.chunks) if (e.type !== CHUNK.GEOM) readFixedChunk(e, checkFramedChunk(e, framed(e)), info);
+  for (const e of info.chunks)
+    if (e.type !== CHUNK.GEOM && e.type !== CHUNK.TILE) readFixedChunk(e, checkFramedChunk(e, framed(e)), info);
   const payloads = info.chunks.map((e) => checkFramedChunk(e, framed(e)));
+  for (const chunk of info.tileChunk) readTile(info.chunks[chunk], payloads[chunk], info);
   const clusters = info.clusterChunk.map((chunk, index) => decodeCluster(draco, info, index, payloads[chunk]));
   checkSeams(info, clusters);
   return { info, clusters };
@@ -880,6 +933,7 @@ export class SeamCheck {
         // The identity of a vertex includes what it shows (FORMAT.md, MATL).
         key += `,${c.uv[2 * v]},${c.uv[2 * v + 1]},${c.material[v]}`;
       }
+      if (c.lightmapUv) key += `,${c.lightmapUv[2 * v]},${c.lightmapUv[2 * v + 1]}`;
       const seen = this.firstCopy.get(key);
       if (!seen) {
         this.firstCopy.set(key, [c.index, v, sh.subarray(v * stride, (v + 1) * stride), c.albedo.subarray(3 * v, 3 * v + 3), glossy]);
@@ -1014,10 +1068,12 @@ export class PrtsStreamReader {
         if (e.type === CHUNK.GEOM) {
           if (!this.info) throw bad(where(e) + "geometry before the cluster table");
           out.push({ index: e.index, payload: payload.slice() });
+        } else if (e.type === CHUNK.TILE) {
+          readTile(e, payload, this.partial);
         } else {
           readFixedChunk(e, payload, this.partial);
-          // The prefix ends with CTAB, or with the material or glossy table when they follow it.
-          const extension = (type) => type === CHUNK.MATL || type === CHUNK.GLOS;
+          // The prefix ends with CTAB, or with the material, glossy or lightmap table when they follow it.
+          const extension = (type) => type === CHUNK.MATL || type === CHUNK.GLOS || type === CHUNK.LMAP;
           const inPrefix = e.type === CHUNK.CTAB || extension(e.type);
           if (inPrefix && !extension(this.chunks[this.nextChunk + 1]?.type)) this.info = this.partial;
         }

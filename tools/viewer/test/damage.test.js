@@ -51,7 +51,8 @@ function cppVerdicts(files) {
   return out;
 }
 
-async function compare(name, images) {
+// `excused(js, cpp)`: a disagreement the caller expects (none by default).
+async function compare(name, images, excused = () => false) {
   const folder = path.join(dir, name);
   mkdirSync(folder, { recursive: true });
   const files = images.map((bytes, i) => {
@@ -65,7 +66,7 @@ async function compare(name, images) {
     if (draco.aborted) draco = await loadDracoDecoderNode({ maxHeapBytes: 64 << 20 });
     js.push(jsVerdict(bytes));
   }
-  const disagree = js.map((v, i) => [i, v, cpp[i]]).filter(([, a, b]) => a !== b);
+  const disagree = js.map((v, i) => [i, v, cpp[i]]).filter(([, a, b]) => a !== b && !excused(a, b));
   assert.deepEqual(disagree.slice(0, 5), [], `${disagree.length} of ${images.length} verdicts differ ([index, JS, C++])`);
   return js;
 }
@@ -294,3 +295,36 @@ test("a bounced glossy file's damage and version lies get the same verdict from 
   assert.deepEqual(verdicts.slice(-3).map((v) => v.split(" at ")[0]), ["chunk 'GLOS'", "chunk 'PDIR'", "chunk 'GLOS'"]);
 });
 
+// A texel bake (LMAP, lightmap coordinates in every GEOM, TILE chunks after the clusters): the same
+// corpus, with half the repaired edits inside the lightmap table, and as many more inside a tile's
+// zstd frame.
+test("a texel file's prefixes, flips and repaired edits get the same verdict from both", async () => {
+  const texels = bake(dir, "texels", ["builtin:box-on-plane", "--rays", "16", "--lmax", "1", "--texels", "80", "--cluster-vertices", "64"]);
+  const b0 = texels.bytes;
+  assert.equal(load32(b0, entry(3)), 0x50414d4c, "LMAP is directory entry 3");
+  const lmap = load64(b0, entry(3) + 16) + 32;
+  const cases = corpus(b0, lmap, load64(b0, entry(3) + 24), { step: 23, flips: 500, edits: 500, head: 32 });
+  const chunks = load32(b0, 32);
+  let tile = 0;
+  for (let i = 0; i < chunks; ++i) if (load32(b0, entry(i)) === 0x454c4954) tile = i;
+  cases.push(...corpus(b0, load64(b0, entry(tile) + 16) + 32, load64(b0, entry(tile) + 24), { step: 1e9, flips: 0, edits: 500 }).slice(2));
+  // A tile's zstd frame damaged inside its entropy-coded blocks, behind a repaired CRC, is judged by
+  // two decoders: libzstd (C++) and fzstd (JS). Each refuses some such frames the other decodes to
+  // other codes (libzstd checks more of the entropy tables, fzstd is stricter on a few header
+  // fields); both stay bounded by the tile's size, and a code past the table's bits is refused by
+  // both. So where one reader refuses a tile, the other may go on: accept the file, or refuse what it
+  // reads after that tile (a later tile, then the clusters and their seams).
+  const stage = (v) => {
+    const tile = v.match(/^chunk 'TILE' #(\d+)/);
+    if (tile) return Number(tile[1]);
+    return v === "valid" || v.startsWith("chunk 'GEOM'") || v.startsWith("cluster ") ? Infinity : -1;
+  };
+  const excused = (js, cpp) => {
+    const [a, b] = [stage(js), stage(cpp)];
+    return a !== b && Math.min(a, b) >= 0 && (js.startsWith("chunk 'TILE'") || cpp.startsWith("chunk 'TILE'"));
+  };
+  const verdicts = await compare("texels", cases, excused);
+  assert.equal(verdicts[0], "valid");
+  assert.ok(verdicts.filter((v) => v.startsWith("chunk 'LMAP'")).length > 50, "edits inside the table are caught there");
+  assert.ok(verdicts.filter((v) => v.startsWith("chunk 'TILE'")).length > 50, "edits inside a tile are caught there");
+});

@@ -49,6 +49,8 @@ export const BAKES = {
   glossy: ["builtin:box-on-plane", "--rays", "32", "--budget", "3000", "--cluster-vertices", "300", "--brdf", "ggx:0.5", "--specular", "0.9,0.5,0.1"],
   // Per-channel matrices (GLOS version 2): the room's coloured walls bounce light onto glossy surfaces.
   glossyBounced: ["builtin:room", "--rays", "32", "--budget", "1500", "--cluster-vertices", "300", "--brdf", "phong:12", "--bounces", "1", "--cpca-error", "0.05"],
+  // A lightmap (LMAP, TILE): RGB at lmax 2, 100 x 100 texels in tiles of 64, three of them cut short.
+  texels: ["builtin:box-on-plane", "--rays", "32", "--texels", "100", "--lmax", "2", "--albedo", "0.9,0.5,0.2"],
 };
 
 /** A seeded generator of numbers in [0, 1) (a linear congruential one: the same cases every run). */

@@ -8,6 +8,7 @@ import { readFileSync } from "node:fs";
 import path from "node:path";
 import { readPrtsFile, dequantizeSh, dequantizeGlossy, matrixFloats, PrtsStreamReader, decodeCluster, coeffCount, PrtsError, streamPrts } from "../src/prts.js";
 import { loadDracoDecoderNode } from "../src/draco.js";
+import { assembleLightmap } from "../src/lightmap.js";
 import { BAKES, DATA, PRTS, bake, scratch, seededRandom } from "./helpers.js";
 
 const draco = await loadDracoDecoderNode();
@@ -115,6 +116,31 @@ for (const [name, args] of Object.entries(BAKES)) {
     }
   });
 }
+
+test("a texel bake's lightmap decodes to the bits prts extract --lightmap writes, and streams tile by tile", () => {
+  const file = bake(dir, "texels", BAKES.texels);
+  const raw = path.join(dir, "texels.raw");
+  execFileSync(PRTS, ["extract", file.path, "--lightmap", "-o", raw]);
+  const bytes = readFileSync(raw);
+  const expected = new Float32Array(bytes.buffer, bytes.byteOffset, bytes.length / 4);
+  const { info, clusters } = readPrtsFile(file.bytes, draco);
+  assert.equal(info.lightmap.size, 100);
+  assert.ok(info.tiles.length >= 1 && info.tiles.length <= 4);
+  const map = assembleLightmap(info.lightmap, info.meta.stride, info.tiles);
+  assert.equal(map.length, expected.length);
+  let differing = 0;
+  for (let i = 0; i < map.length; ++i) differing += !Object.is(map[i], expected[i]);
+  assert.equal(differing, 0);
+  // Every vertex carries its lightmap coordinates, on the 16-bit grid, inside the map.
+  for (const c of clusters)
+    for (const s of c.lightmapUv) assert.ok(s >= 0 && s <= 1 && Number.isInteger(Math.round(s * 65535)));
+  // The stream reader decodes the same tiles as they arrive.
+  const reader = new PrtsStreamReader();
+  for (let at = 0; at < file.bytes.length; at += 1000) reader.push(file.bytes.subarray(at, at + 1000));
+  reader.finish();
+  assert.equal(reader.info.tiles.length, info.tiles.length);
+  for (let k = 0; k < info.tiles.length; ++k) assert.deepEqual(reader.info.tiles[k].texels, info.tiles[k].texels);
+});
 
 const TEXTURED = [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--ground", "--rays", "16", "--budget", "3000", "--cluster-vertices", "300"];
 
