@@ -77,6 +77,7 @@ struct Args {
   double lsq_density = kBake.least_squares.density;
   double lsq_rays = kBake.least_squares.ray_share;
   std::string output;  // empty: input stem + .prts
+  uint32_t texel_bits = kCompress.texel_bits;
   uint32_t sh_bits = kCompress.sh_bits, position_bits = kCompress.position_bits,
            cluster_vertices = kCompress.cluster_vertices;
   bool measure_sh_bytes = false;
@@ -187,6 +188,8 @@ Result<prt::BakeOptions> MakeOptions(const Args& args) {
   o.bounces = args.bounces;
   o.refine_on_total = args.refine_on == "total";
   o.compress.sh_bits = args.sh_bits;
+  o.compress.texel_bits = args.texel_bits;
+  if (args.texel_bits != kCompress.texel_bits && !args.texels) return prt::InvalidInput("--texel-bits needs --texels");
   o.compress.position_bits = args.position_bits;
   o.compress.cluster_vertices = args.cluster_vertices;
   o.compress.measure_sh_bytes = args.measure_sh_bytes;
@@ -913,6 +916,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"exit", "diffuse"}))
       ->capture_default_str();
   app.add_option("-o,--output", args.output, "the .prts file to write (default: the input's stem + .prts)");
+  app.add_option("--texel-bits", args.texel_bits,
+                 "with --texels: bits per quantized lightmap coefficient (range fitted per coefficient)")
+      ->check(CLI::Range(prt::kMinTexelBits, prt::kMaxTexelBits))
+      ->capture_default_str();
   app.add_option("--sh-bits", args.sh_bits,
                  "bits per quantized SH coefficient (range fitted per coefficient)")
       ->check(CLI::Range(prt::kMinShBits, prt::kMaxShBits))

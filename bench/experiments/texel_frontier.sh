@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Vertices or texels, at equal bytes and equal CPU: for the box on its plane, the room and the bunny on
 # its ground, (a) adaptive vertices with least squares (--budget), (b) uniform texels (--texels N) on
-# the input's triangles, (c) adaptive texels (--texels N --texel-tolerance 0.02). Each file's picture
+# the input's triangles (10-bit codes, and 8-bit ones), (c) adaptive texels (--texels N --texel-tolerance 0.02). Each file's picture
 # is compared with the per-pixel ray-traced reference at 320x240 (`prts render --view error`: RMSE
 # relative to the reference's peak) under two lights, the sky and studio.exr; the transfer does not
 # depend on the light, so one bake serves both. CPU is the bake's user + sys; bytes the file's.
@@ -24,7 +24,8 @@ for spec in "${scenes[@]}"; do
   flags=(--rays "$rays" --quiet)
   [ "$extra" != - ] && flags+=("$extra")
   configs=("vertices --budget $b1" "vertices --budget $b2" "vertices --budget $b3"
-    "texels --texels 128" "texels --texels 256" "texels --texels 512"
+    "texels --texels 128" "texels --texels 256" "texels --texels 512" "texels --texels 256 --texel-bits 8"
+    "texels --texels 512 --texel-bits 8"
     "adaptive --texels 256 --texel-tolerance 0.02" "adaptive --texels 512 --texel-tolerance 0.02"
     "adaptive --texels 1024 --texel-tolerance 0.02")
   for c in "${configs[@]}"; do

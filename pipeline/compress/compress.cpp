@@ -276,6 +276,9 @@ Status CheckCompressOptions(const CompressOptions& options) {
   if (options.position_bits < kMinPositionBits || options.position_bits > kMaxPositionBits)
     return InvalidInput("position bits " + std::to_string(options.position_bits) + ": must be " +
                         std::to_string(kMinPositionBits) + " to " + std::to_string(kMaxPositionBits));
+  if (options.texel_bits < kMinTexelBits || options.texel_bits > kMaxTexelBits)
+    return InvalidInput("texel bits " + std::to_string(options.texel_bits) + ": must be " +
+                        std::to_string(kMinTexelBits) + " to " + std::to_string(kMaxTexelBits));
   if (options.cluster_vertices < kMinClusterVertices || options.cluster_vertices > kMaxClusterVertices)
     return InvalidInput("cluster vertices " + std::to_string(options.cluster_vertices) + ": must be " +
                         std::to_string(kMinClusterVertices) + " to " + std::to_string(kMaxClusterVertices));

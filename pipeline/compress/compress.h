@@ -21,6 +21,7 @@ namespace prt {
 inline constexpr uint32_t kMinShBits = 8, kMaxShBits = 16;
 inline constexpr uint32_t kMinPositionBits = 8, kMaxPositionBits = 24;
 inline constexpr uint32_t kMinClusterVertices = 64;
+inline constexpr uint32_t kMinTexelBits = 6, kMaxTexelBits = 16;
 
 struct CompressOptions {
   uint32_t position_bits = 14;  // grid over the scene's bounding cube
@@ -28,7 +29,7 @@ struct CompressOptions {
   uint32_t sh_bits = 10;  // bits per quantized SH coefficient, range fitted per coefficient
   uint32_t cluster_vertices = kMaxClusterVertices;  // most vertices per cluster
   // A texel bake's lightmap: bits per texel code (range fitted per coefficient) and tile edge.
-  uint32_t texel_bits = 12;
+  uint32_t texel_bits = 10;
   uint32_t tile = 64;
   // Record each cluster's SH bytes in CTAB (an informative field; measuring it encodes every
   // cluster twice, so it is off unless asked for).
