@@ -107,15 +107,34 @@ bool Scene::has_occluders() const {
   return std::any_of(object_occluder.begin(), object_occluder.end(), [](uint8_t o) { return o != 0; });
 }
 
-Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer,
-                       std::vector<uint32_t>* kept) {
-  if (kept) kept->clear();
+Scene WithSceneFields(const Scene& scene) {
   Scene out;
   out.object_names = scene.object_names;
   out.camera = scene.camera;
   out.materials = scene.materials;
   out.images = scene.images;
   out.specular_brdf = scene.specular_brdf;
+  return out;
+}
+
+void AppendVertex(const Scene& from, uint32_t v, Scene& to) {
+  const auto row = [v](const std::vector<float>& a, std::vector<float>& b, size_t width) {
+    if (!a.empty()) b.insert(b.end(), a.begin() + long(width * v), a.begin() + long(width * (v + 1)));
+  };
+  row(from.positions, to.positions, 3);
+  row(from.normals, to.normals, 3);
+  row(from.albedo, to.albedo, 3);
+  to.object_id.push_back(from.object_id[v]);
+  row(from.uv, to.uv, 2);
+  if (!from.material.empty()) to.material.push_back(from.material[v]);
+  row(from.specular, to.specular, 4);
+  row(from.lightmap_uv, to.lightmap_uv, 2);
+}
+
+Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer,
+                       std::vector<uint32_t>* kept) {
+  if (kept) kept->clear();
+  Scene out = WithSceneFields(scene);
   visible_transfer = transfer;
   visible_transfer.coeffs.clear();
   const size_t stride = transfer.stride();
@@ -127,20 +146,7 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
       if (renumbered[v] == UINT32_MAX) {
         renumbered[v] = uint32_t(out.vertex_count());
         if (kept) kept->push_back(v);
-        for (const auto& [from, to] :
-             {std::pair{&scene.positions, &out.positions}, std::pair{&scene.normals, &out.normals},
-              std::pair{&scene.albedo, &out.albedo}})
-          to->insert(to->end(), from->begin() + 3 * v, from->begin() + 3 * v + 3);
-        out.object_id.push_back(scene.object_id[v]);
-        if (!scene.uv.empty())
-          out.uv.insert(out.uv.end(), scene.uv.begin() + 2 * v, scene.uv.begin() + 2 * v + 2);
-        if (!scene.material.empty()) out.material.push_back(scene.material[v]);
-        if (!scene.lightmap_uv.empty())
-          out.lightmap_uv.insert(out.lightmap_uv.end(), scene.lightmap_uv.begin() + 2 * v,
-                                 scene.lightmap_uv.begin() + 2 * v + 2);
-        if (!scene.specular.empty())
-          out.specular.insert(out.specular.end(), scene.specular.begin() + 4 * v,
-                              scene.specular.begin() + 4 * v + 4);
+        AppendVertex(scene, v, out);
         visible_transfer.coeffs.insert(visible_transfer.coeffs.end(), transfer.vertex(v),
                                        transfer.vertex(v) + stride);
       }

@@ -112,6 +112,12 @@ inline uint64_t PairKey(uint32_t a, uint32_t b) {
   return a < b ? uint64_t(a) << 32 | b : uint64_t(b) << 32 | a;
 }
 
+// A scene with `scene`'s objects' names, camera, materials, images and BRDF, and no vertex or triangle
+// yet: where a pass that renumbers vertices builds its output.
+Scene WithSceneFields(const Scene& scene);
+// Appends vertex v of `from`, every per-vertex array it has, to `to` (made by WithSceneFields).
+void AppendVertex(const Scene& from, uint32_t v, Scene& to);
+
 // The part of `scene` that is written (every object but the occluders) and its vertices' rows of
 // `transfer`, renumbered in order. Returns the scene and fills `visible_transfer` and, when given,
 // `kept` with the input id of each vertex kept, in their new order.

@@ -406,20 +406,11 @@ std::vector<float> CornerCoordinates(const Scene& scene) {
 }
 
 Scene SplitAlongCharts(const Scene& scene, const LightmapAtlas& atlas, std::vector<uint32_t>& source) {
-  Scene out;
-  out.object_names = scene.object_names;
+  Scene out = WithSceneFields(scene);
   out.object_occluder = scene.object_occluder;
-  out.camera = scene.camera;
-  out.materials = scene.materials;
-  out.images = scene.images;
-  out.specular_brdf = scene.specular_brdf;
   source.clear();
   // Per input vertex, its copies so far: (coordinates, new id), a short list.
   std::vector<std::vector<std::pair<std::array<float, 2>, uint32_t>>> copies(scene.vertex_count());
-  const auto copy_row = [](const std::vector<float>& from, std::vector<float>& to, size_t v, size_t width) {
-    if (!from.empty())
-      to.insert(to.end(), from.begin() + long(width * v), from.begin() + long(width * (v + 1)));
-  };
   out.triangles.reserve(scene.triangles.size());
   for (size_t t = 0; t < scene.triangle_count(); ++t)
     for (int k = 0; k < 3; ++k) {
@@ -433,14 +424,9 @@ Scene SplitAlongCharts(const Scene& scene, const LightmapAtlas& atlas, std::vect
         id = uint32_t(out.vertex_count());
         copies[v].emplace_back(st, id);
         source.push_back(v);
-        copy_row(scene.positions, out.positions, v, 3);
-        copy_row(scene.normals, out.normals, v, 3);
-        copy_row(scene.albedo, out.albedo, v, 3);
-        out.object_id.push_back(scene.object_id[v]);
-        copy_row(scene.uv, out.uv, v, 2);
-        if (!scene.material.empty()) out.material.push_back(scene.material[v]);
-        copy_row(scene.specular, out.specular, v, 4);
-        out.lightmap_uv.insert(out.lightmap_uv.end(), st.begin(), st.end());
+        AppendVertex(scene, v, out);
+        out.lightmap_uv.resize(2 * out.vertex_count());  // the atlas's, over the input's own
+        std::copy(st.begin(), st.end(), out.lightmap_uv.end() - 2);
       }
       out.triangles.push_back(id);
     }
