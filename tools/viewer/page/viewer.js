@@ -422,6 +422,8 @@ async function load() {
     },
   });
   report.loadedMs = performance.now();
+  // A texel bake's tiles follow its clusters: now the lightmap takes over from the vertices.
+  if (info.lightmap && state.object) state.object.useLightmap(info);
   await state.lightChosen; // "ready" means lit, with its map behind
   await state.object?.ready; // and textured, when the file keeps its textures
   state.autoExposure = undefined; // over the whole file now

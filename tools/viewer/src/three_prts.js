@@ -23,6 +23,7 @@
 import * as THREE from "three";
 import { GgxWeights, bandDirections } from "./glossy.js";
 import { dequantizeGlossy, matrixFloats, matrixIndex } from "./prts.js";
+import { assembleLightmap } from "./lightmap.js";
 
 const MAX_VERTEX_ATTRIBUTES = 16;
 // WebGL 2 guarantees 15 vec4 varyings; the glossy shader's transferred radiance takes most of them.
@@ -84,6 +85,45 @@ ${sum}  vRadiance = r;
   vUv = ${textured ? "uv" : "vec2(0.0)"};
   gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
 }`;
+}
+
+// A texel bake's shaders (FORMAT.md, LMAP): the vertex passes its lightmap coordinates; the fragment
+// filters the transfer bilinearly from the texel layers (four coefficients of one channel each, read
+// with texelFetch: the float texels need no filtering extension, and the filter is prts render's,
+// clamped at the map's edges) and dots it with the light, so a light change costs no texel work.
+const LIGHTMAP_VERTEX = /* glsl */ `
+precision highp float;
+in vec2 lightmapUv;
+out vec2 vLightmapUv;
+out vec2 vUv;
+void main() {
+  vLightmapUv = lightmapUv;
+  vUv = TEXTURED;
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+
+function lightmapFragment(groups, channels) {
+  let sum = "";
+  for (let c = 0; c < 3; ++c)
+    for (let g = 0; g < groups; ++g)
+      sum += `      r[${c}] += w * dot(uTexelWeights[${c * groups + g}], texelFetch(uTexels, ivec3(p, ${(channels === 1 ? 0 : c) * groups + g}), 0));\n`;
+  return FRAGMENT.replace("in vec3 vRadiance;", "in vec2 vLightmapUv;\nuniform highp sampler2DArray uTexels;\nuniform int uSize;\nuniform vec4 uTexelWeights[" + 3 * groups + "];")
+    .replace(
+      "void main() {",
+      `vec3 lightmapRadiance() {
+  vec2 x = clamp(vLightmapUv, 0.0, 1.0) * float(uSize) - 0.5;
+  vec2 f = floor(x), a = x - f;
+  vec3 r = vec3(0.0);
+  for (int cy = 0; cy < 2; ++cy)
+    for (int cx = 0; cx < 2; ++cx) {
+      ivec2 p = clamp(ivec2(f) + ivec2(cx, cy), ivec2(0), ivec2(uSize - 1));
+      float w = (cx == 1 ? a.x : 1.0 - a.x) * (cy == 1 ? a.y : 1.0 - a.y);
+${sum}    }
+  return max(r, vec3(0.0));
+}
+void main() {
+  vec3 vRadiance = lightmapRadiance();`,
+    );
 }
 
 // The real SH of FORMAT.md up to LMAX in GLSL, by the recurrence sh.js derives (K: the constants
@@ -404,8 +444,48 @@ export class PrtsObject extends THREE.Group {
       depthFunc: THREE.LessEqualDepth,
     });
     this.wires = [];
+    this.meshes = [];
     this.vertexCount = 0;
     this.triangleCount = 0;
+  }
+
+  /** A texel bake, once its tiles are in (info.tiles): every cluster drawn from the lightmap instead
+   * of its vertices, relit per pixel (lightmapFragment). */
+  useLightmap(info) {
+    const t = info.lightmap;
+    const { channels, coeffs, stride } = info.meta;
+    const groups = Math.ceil(coeffs / 4);
+    const layers = channels * groups;
+    const map = assembleLightmap(t, stride, info.tiles);
+    const data = new Float32Array(4 * t.size * t.size * layers);
+    for (let x = 0; x < t.size * t.size; ++x)
+      for (let c = 0; c < channels; ++c)
+        for (let k = 0; k < coeffs; ++k) data[4 * ((c * groups + (k >> 2)) * t.size * t.size + x) + (k & 3)] = map[x * stride + c * coeffs + k];
+    const texels = new THREE.DataArrayTexture(data, t.size, t.size, layers);
+    texels.format = THREE.RGBAFormat;
+    texels.type = THREE.FloatType;
+    texels.minFilter = texels.magFilter = THREE.NearestFilter;
+    texels.generateMipmaps = false;
+    texels.needsUpdate = true;
+    this.textures.push(texels);
+    this.texelGroups = groups;
+    Object.assign(this.uniforms, {
+      uTexels: { value: texels },
+      uSize: { value: t.size },
+      uTexelWeights: { value: Array.from({ length: 3 * groups }, () => new THREE.Vector4()) },
+    });
+    const textured = this.info.materials !== null && this.info.materials !== undefined;
+    const lit = this.materials.map(
+      (m) =>
+        new THREE.ShaderMaterial({
+          glslVersion: THREE.GLSL3,
+          uniforms: { ...this.uniforms, uBase: m.uniforms.uBase, uMap: m.uniforms.uMap },
+          vertexShader: LIGHTMAP_VERTEX.replace("TEXTURED", textured ? "uv" : "vec2(0.0)"),
+          fragmentShader: lightmapFragment(groups, channels),
+        }),
+    );
+    this.clusterMaterials.push(...lit);
+    for (const mesh of this.meshes) mesh.material = Array.isArray(mesh.material) ? lit : lit[0];
   }
 
   // The glossy uniforms: the per-cluster light texture (filled by setLight), the GGX weights
@@ -544,8 +624,10 @@ export class PrtsObject extends THREE.Group {
       new THREE.Vector3(...this.info.clusters[cluster.index].boundsHi),
     );
     geometry.boundingSphere = geometry.boundingBox.getBoundingSphere(new THREE.Sphere());
+    if (cluster.lightmapUv) geometry.setAttribute("lightmapUv", new THREE.BufferAttribute(cluster.lightmapUv, 2));
     const mesh = new THREE.Mesh(geometry, materials);
     mesh.name = `cluster ${cluster.index}`;
+    this.meshes.push(mesh);
     if (this.glossy)
       mesh.onBeforeRender = (renderer, _scene, camera) => {
         this.uniforms.uInverseViewProjection.value.multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse).invert();
@@ -606,6 +688,15 @@ export class PrtsObject extends THREE.Group {
       for (let g = 0; g < this.groups; ++g) weights[c * this.groups + g].fromArray(w, 4 * g);
     }
     this.uniforms.uBias.value.fromArray(bias);
+    if (this.uniforms.uTexelWeights) {
+      // The lightmap's texels are values, not codes: the light's coefficients are the weights.
+      const texelWeights = this.uniforms.uTexelWeights.value;
+      for (let c = 0; c < 3; ++c) {
+        const w = new Float32Array(4 * this.texelGroups);
+        for (let k = 0; k < Math.min(count, fileCoeffs); ++k) w[k] = light.coeffs[c * count + k];
+        for (let g = 0; g < this.texelGroups; ++g) texelWeights[c * this.texelGroups + g].fromArray(w, 4 * g);
+      }
+    }
     if (this.glossy) this.glossyLight(light);
   }
 

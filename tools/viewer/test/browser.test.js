@@ -369,3 +369,18 @@ test("a glossy bake's highlights follow the camera as prts render draws them", a
   assert.ok(moved >= 3, `${moved} cells changed visibly between the cameras`);
   await page.close();
 });
+
+// A texel bake (LMAP, TILE): the page relights the lightmap per pixel once its tiles are in; against
+// prts render, which samples the same lightmap, at the scene's own camera and a closer one.
+test("a texel bake's lightmap draws as prts render draws it", async () => {
+  const texels = bake(dir, "texels", ["builtin:box-on-plane", "--rays", "64", "--texels", "256", "--albedo", "0.9,0.6,0.3"]);
+  const page = await openLit(texels.path, 0.8);
+  for (const [i, [eye, target, fov]] of [
+    [[2.4, 1.8, 2.6], [0, 0.2, 0], 40],
+    [[0.9, 0.45, 0.9], [0.3, 0.15, 0.3], 35],
+  ].entries()) {
+    const { ours, theirs } = await bothAt(page, texels.path, `texels-${i}`, eye, target, fov, 0.8);
+    assertChannelsAgree(ours, theirs, 6, `texels, view ${i}`);
+  }
+  await page.close();
+});
