@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
+#include "io/image_io.h"
 #include "pipeline/core/json_text.h"
 
 namespace prt {
@@ -37,9 +38,13 @@ struct GlbBuilder {
 }  // namespace
 
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
-                     const std::vector<float>& colours, bool quantize, const GlbLight* light) {
+                     const std::vector<float>& colours, bool quantize, const GlbLight* light,
+                     const GlbLightmap* lightmap) {
   const size_t n = scene.vertex_count();
   if (n == 0 || scene.triangle_count() == 0) return InvalidInput(path + ": nothing to export (empty mesh)");
+  if (lightmap && (scene.lightmap_uv.size() != 2 * n ||
+                   lightmap->texels.size() != size_t(lightmap->size) * lightmap->size * transfer.stride()))
+    return Internal(path + ": the lightmap does not match the mesh");
   GlbBuilder b;
   nlohmann::json attributes;
   const Bounds bounds = ComputeBounds(scene.positions);
@@ -167,6 +172,63 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
                           {"material", 0},
                           {"mode", 4}});
   }
+  nlohmann::json lightmap_extras;
+  if (lightmap) {
+    // The lightmap coordinates on every primitive (TEXCOORD_1 beside a textured bake's TEXCOORD_0,
+    // else TEXCOORD_0: glTF numbers the sets without gaps), and one PNG per channel and coefficient
+    // group, its bytes on a range fitted per coefficient.
+    const uint32_t size = lightmap->size;
+    const size_t stride = transfer.stride(), texels = size_t(size) * size;
+    const uint32_t coordinates =
+        b.Add(scene.lightmap_uv.data(), 4 * scene.lightmap_uv.size(), kArrayBuffer, kFloat, n, "VEC2");
+    const int set = scene.textured() ? 1 : 0;
+    for (nlohmann::json& p : primitives) p["attributes"]["TEXCOORD_" + std::to_string(set)] = coordinates;
+    std::vector<float> lo(stride, INFINITY), hi(stride, -INFINITY);
+    for (size_t x = 0; x < texels; ++x)
+      for (size_t r = 0; r < stride; ++r)
+        lo[r] = std::min(lo[r], lightmap->texels[x * stride + r]),
+        hi[r] = std::max(hi[r], lightmap->texels[x * stride + r]);
+    nlohmann::json offsets = nlohmann::json::array(), scales = nlohmann::json::array(),
+                   list = nlohmann::json::array();
+    samplers.push_back({{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
+    const size_t sampler = samplers.size() - 1;
+    for (int c = 0; c < transfer.channels; ++c)
+      for (size_t g = 0; g < groups; ++g) {
+        std::vector<uint8_t> rgba(4 * texels, 0);
+        for (size_t x = 0; x < texels; ++x)
+          for (size_t j = 0; j < 4; ++j) {
+            const size_t coeff = 4 * g + j, r = size_t(c) * k + coeff;
+            if (coeff >= k || !(hi[r] > lo[r])) continue;
+            rgba[4 * x + j] =
+                uint8_t(std::lround((lightmap->texels[x * stride + r] - lo[r]) / (hi[r] - lo[r]) * 255.0));
+          }
+        PRT_ASSIGN_OR_RETURN(const std::vector<uint8_t> png, EncodePng(int(size), int(size), rgba, 4));
+        b.bin.resize((b.bin.size() + 3) / 4 * 4, '\0');
+        b.views.push_back({{"buffer", 0}, {"byteOffset", b.bin.size()}, {"byteLength", png.size()}});
+        b.bin.append(reinterpret_cast<const char*>(png.data()), png.size());
+        images.push_back({{"name", "lightmap " + std::string(transfer.channels == 1 ? "" : channel_names[c]) +
+                                       std::to_string(g)},
+                          {"bufferView", b.views.size() - 1},
+                          {"mimeType", "image/png"}});
+        textures.push_back({{"source", images.size() - 1}, {"sampler", sampler}});
+        list.push_back(textures.size() - 1);
+        for (size_t j = 0; j < 4; ++j) {
+          const size_t coeff = 4 * g + j, r = size_t(c) * k + coeff;
+          const bool used = coeff < k && hi[r] >= lo[r];
+          offsets.push_back(used ? lo[r] : 0.0f);
+          scales.push_back(used && hi[r] > lo[r] ? hi[r] - lo[r] : 0.0f);
+        }
+      }
+    lightmap_extras = {
+        {"size", size},
+        {"texcoord", scene.textured() ? 1 : 0},
+        {"textures", list},
+        {"offset", offsets},
+        {"scale", scales},
+        {"meaning",
+         "texture i holds the coefficients 4g..4g+3 of channel c (i = c * groups + g, as _T*) at "
+         "TEXCOORD_<texcoord>: value = offset[4i+j] + scale[4i+j] * byte/255, filtered bilinearly"}};
+  }
   b.bin.resize((b.bin.size() + 3) / 4 * 4, '\0');
 
   nlohmann::json gltf = {
@@ -197,6 +259,7 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
     gltf["textures"] = textures;
     gltf["samplers"] = samplers;
   }
+  if (lightmap) gltf["asset"]["extras"]["prt_lightmap"] = lightmap_extras;
   if (light) {
     const int count = light->light.coeff_count();
     const auto channel = [&](int c) {

@@ -10,10 +10,17 @@
 //   lighting of the material-free surface), the images embedded as they came;
 // - triangles as 32-bit indices. The asset's `extras` record lmax, channels, the SH convention and
 //   the light that goes with the transfer (prt_light).
+// - a texel bake (`lightmap`): the lightmap coordinates (TEXCOORD_1 in a textured bake, else
+//   TEXCOORD_0: extras' prt_lightmap.texcoord says which), and the lightmap as 8-bit
+//   RGBA PNG textures, one per channel and group of four coefficients (as _T*), sampled bilinearly
+//   (LINEAR, clamp to edge, no mipmaps); the asset's extras' prt_lightmap lists them with each
+//   coefficient's value = offset + scale * (byte / 255). A runtime sums the light with those values
+//   per pixel instead of with _T* per vertex.
 // three.js's GLTFLoader lower-cases application-specific attribute names: _T0 arrives as _t0.
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -32,6 +39,13 @@ struct GlbLight {
   float exposure = 1;
 };
 
+// A texel bake's lightmap for WriteBakedGlb: size^2 texels of the transfer's stride, row-major (row 0
+// at the top), over the scene's lightmap_uv.
+struct GlbLightmap {
+  uint32_t size = 0;
+  std::span<const float> texels;
+};
+
 // `colours` holds 3 linear floats in [0, 1] per vertex (COLOR_0). Written atomically.
 // `quantize`: KHR_mesh_quantization (required by the file): positions as normalized 16-bit integers
 // on the mesh's bounding cube (read as q / 32767 in [-1, 1]), which the node's translation and
@@ -40,6 +54,6 @@ struct GlbLight {
 // float. About half the bytes of the geometry; three.js's GLTFLoader reads it as is.
 Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer& transfer,
                      const std::vector<float>& colours, bool quantize = false,
-                     const GlbLight* light = nullptr);
+                     const GlbLight* light = nullptr, const GlbLightmap* lightmap = nullptr);
 
 }  // namespace prt

@@ -32,8 +32,10 @@ Result<Environment> ReadExrEnvironment(const std::string& path);
 
 // Writes 8-bit RGB rows (3 bytes per pixel, top row first), sRGB.
 Status WritePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb);
-// The PNG WritePng writes, in memory.
-Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<uint8_t>& rgb);
+// The PNG WritePng writes, in memory. With `channels` 4, RGBA rows and no sRGB chunk: data, such as a
+// glb's lightmap coefficients, rather than colour.
+Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<uint8_t>& rgb,
+                                       int channels = 3);
 // Writes linear float RGB as a 32-bit float OpenEXR image.
 Status WriteExr(const std::string& path, int width, int height, const std::vector<float>& rgb);
 

@@ -7,7 +7,7 @@
 
 namespace prt {
 
-Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<uint8_t>& rgb) {
+Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<uint8_t>& rgb, int channels) {
   std::vector<uint8_t> bytes;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
@@ -26,11 +26,13 @@ Result<std::vector<uint8_t>> EncodePng(int width, int height, const std::vector<
         out->insert(out->end(), data, data + size);
       },
       [](png_structp) {});
-  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8,
+               channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  if (channels != 4) png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
   png_write_info(png, info);
-  for (int y = 0; y < height; ++y) png_write_row(png, const_cast<png_bytep>(&rgb[size_t(y) * width * 3]));
+  for (int y = 0; y < height; ++y)
+    png_write_row(png, const_cast<png_bytep>(&rgb[size_t(y) * width * size_t(channels)]));
   png_write_end(png, info);
   png_destroy_write_struct(&png, &info);
   return bytes;

@@ -18,7 +18,11 @@ trap 'rm -rf "$d"' EXIT
 "$prts" export "$d/rgb.prts" -o "$d/rgb.glb" --env constant:1
 "$prts" export "$d/grey.prts" -o "$d/grey-q.glb" --quantize
 "$prts" export "$d/rgb.prts" -o "$d/rgb-q.glb" --env constant:1 --quantize
-GLTF_VALIDATOR_PREFIX="$prefix" node "$here/gltf_validate.mjs" "$d/grey.glb" "$d/rgb.glb" "$d/grey-q.glb" "$d/rgb-q.glb"
+# A texel bake: TEXCOORD_1 and the lightmap's PNG textures.
+"$prtbake" builtin:box-on-plane --rays 16 --texels 64 --albedo 0.9,0.5,0.2 --quiet -o "$d/texels.prts"
+"$prts" export "$d/texels.prts" -o "$d/texels.glb"
+GLTF_VALIDATOR_PREFIX="$prefix" node "$here/gltf_validate.mjs" "$d/grey.glb" "$d/rgb.glb" "$d/grey-q.glb" "$d/rgb-q.glb" \
+  "$d/texels.glb"
 # Quantized: the extension is required, and the file is smaller.
 grep -aq '"extensionsRequired":\["KHR_mesh_quantization"\]' "$d/rgb-q.glb"
 test "$(stat -c %s "$d/rgb-q.glb")" -lt "$(stat -c %s "$d/rgb.glb")"

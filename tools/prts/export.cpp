@@ -44,11 +44,12 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
                              : bake->info.light ? bake->info.light->source
                                                 : std::string("sky");
   const prt::GlbLight glb_light{source, light->light, float(a.exposure)};
-  const Status s =
-      std::filesystem::path(output).extension() == ".glb"
-          ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours, a.quantize, &glb_light)
-          : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours), bake->matrices,
-                               bake->matrix_form, bake->specular);
+  const prt::GlbLightmap lightmap{bake->info.lightmap.size, bake->lightmap};
+  const Status s = std::filesystem::path(output).extension() == ".glb"
+                       ? prt::WriteBakedGlb(output, bake->scene, bake->transfer, colours, a.quantize,
+                                            &glb_light, bake->lightmap.empty() ? nullptr : &lightmap)
+                       : prt::WriteBakedPly(output, bake->scene, bake->transfer, prt::SrgbBytes(colours),
+                                            bake->matrices, bake->matrix_form, bake->specular);
   if (!s.ok()) return prt::ReportError(prog, s);
   return 0;
 }
@@ -57,8 +58,9 @@ int Export(const std::string& path, const std::string& output, const ExportArgs&
 
 Command AddExport(CLI::App& prts, Shared& shared) {
   auto a = std::make_shared<ExportArgs>();
-  CLI::App* cmd = prts.add_subcommand(
-      "export", "write the whole bake as binary glTF (.glb) or PLY (as prtbake --export-ply)");
+  CLI::App* cmd = prts.add_subcommand("export",
+                                      "write the whole bake as binary glTF (.glb; a texel bake's lightmap as "
+                                      "textures) or PLY (as prtbake --export-ply)");
   cmd->add_option("file", a->path, ".prts file")->required();
   cmd->add_option("-o,--output", a->output, "the .glb or .ply file to write")->required();
   cmd->add_option(

@@ -124,3 +124,11 @@ test("a textured bake's glb draws its materials as prts render does", async () =
   const boxes = bake(dir, "boxes", [path.join(DATA, "textured-boxes.glb"), "--keep-textures", "--ground", "--rays", "64", "--budget", "6000", "--env", path.join(DATA, "studio.exr")]);
   await exportsDrawAsRendered("boxes", boxes.path, BOXES_CAMERA, 6);
 });
+
+// A texel bake: the glb's lightmap textures (TEXCOORD_1, 8-bit per coefficient on fitted ranges)
+// relit per pixel by the example's shader, against prts render's bilinear lightmap, at the box's
+// foot where its contact shadows are.
+test("a texel bake's glb draws its lightmap as prts render does", async () => {
+  const box = bake(dir, "texels", ["builtin:box-on-plane", "--rays", "64", "--texels", "256", "--env", path.join(DATA, "studio.exr")]);
+  await exportsDrawAsRendered("texels", box.path, "1.2,0.8,1.4,0.2,0.1,0.2,0,1,0,40", 3);
+});
