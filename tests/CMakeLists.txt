@@ -74,7 +74,7 @@ set_tests_properties(viewer.browser viewer.gltf PROPERTIES TIMEOUT 400)
 # Distributed baking: prtbake under mpirun, byte-identical to one process (tests/mpi_test.sh).
 find_program(MPIRUN mpirun)
 if(MPI_CXX_FOUND AND MPIRUN)
-  foreach(case box_refined bunny target_error glossy clusters_bounces_measure stats_agree bad_input batch_refused one_rank_fails
+  foreach(case box_refined bunny texels target_error glossy clusters_bounces_measure stats_agree bad_input batch_refused one_rank_fails
                killed_rank)
     add_test(NAME mpi.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh ${case} $<TARGET_FILE:prtbake>
                                       ${CMAKE_CURRENT_SOURCE_DIR}/data)

@@ -703,6 +703,12 @@ texels)  # --texels bakes a 1.6 file whose lightmap prts renders; the same bytes
   expect_exit 0 "$prtbake" builtin:box-on-plane --rays 256 --texels 256 --quiet -o d.prts
   "$prts" render d.prts -o e.png --size 320x240 --view error --json --quiet >e.json
   /usr/bin/python3 -c "import json; e = json.load(open('e.json'))['error']; assert e['rmse'] < 0.005, e"
+  # With a bounce, and with kept textures (the lightmap then leaves the albedo out, as the vertices do).
+  expect_exit 0 "$prtbake" builtin:room --rays 32 --texels 64 --bounces 1 --quiet -o f.prts
+  expect_exit 0 "$prts" verify f.prts
+  expect_exit 0 "$prtbake" "$data/textured-boxes.glb" --keep-textures --rays 32 --texels 64 --quiet -o g.prts
+  expect_exit 0 "$prts" verify g.prts
+  expect_exit 0 "$prts" render g.prts -o g.png --size 160x120 --quiet
   # The input's own coordinates: a quad whose vt fill [0, 1]^2 without overlap.
   printf 'v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n' >q.obj
   expect_exit 0 "$prtbake" q.obj --rays 16 --texels 32 --quiet --stats q.json -o q.prts

@@ -32,6 +32,9 @@ box_refined)
 bunny)
   same_bytes "$data/bunny.obj" --ground --rays 32 --budget 8000
   ;;
+texels)  # the lightmap's texels traced across ranks, with a bounce and the measurement
+  same_bytes builtin:room --rays 32 --texels 96 --bounces 1 --measure 2000
+  ;;
 target_error)  # the pilot, the plan and the independent measurement agree on every rank
   same_bytes builtin:box-on-plane --target-error 3%
   ;;
