@@ -709,6 +709,15 @@ texels)  # --texels bakes a 1.6 file whose lightmap prts renders; the same bytes
   expect_exit 0 "$prtbake" "$data/textured-boxes.glb" --keep-textures --rays 32 --texels 64 --quiet -o g.prts
   expect_exit 0 "$prts" verify g.prts
   expect_exit 0 "$prts" render g.prts -o g.png --size 160x120 --quiet
+  # A glb's own lightmap coordinates: the exports of those bakes carry theirs (TEXCOORD_1 beside the
+  # textured bake's TEXCOORD_0, whose checker repeats past [0, 1]; TEXCOORD_0 alone for the room), and a
+  # bake of each takes them, with the atlas's charts.
+  expect_exit 0 "$prts" export g.prts -o g.glb
+  expect_exit 0 "$prtbake" g.glb --rays 16 --texels 64 --quiet --stats gg.json -o gg.prts
+  /usr/bin/python3 -c "import json; t = json.load(open('gg.json'))['texels']; assert t['coordinates'] == 'input' and 'warnings' not in t, t"
+  expect_exit 0 "$prts" export f.prts -o f.glb
+  expect_exit 0 "$prtbake" f.glb --rays 16 --texels 64 --quiet --stats ff.json -o ff.prts
+  /usr/bin/python3 -c "import json; t = json.load(open('ff.json'))['texels']; assert t['coordinates'] == 'input', t"
   # The input's own coordinates: a quad whose vt fill [0, 1]^2 without overlap.
   printf 'v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n' >q.obj
   expect_exit 0 "$prtbake" q.obj --rays 16 --texels 32 --quiet --stats q.json -o q.prts
