@@ -105,7 +105,6 @@ TexelSamples CoverTexels(const Scene& scene, const LightmapAtlas& atlas, float o
     samples.texel.push_back(uint32_t(x));
     samples.triangle.push_back(t);
     const float* b = &bary[3 * x];
-    samples.barycentric.insert(samples.barycentric.end(), b, b + 3);
     float position[3], normal[3], albedo[3];
     SurfaceAttributes(scene, t, b, position, normal, albedo);
     samples.positions.insert(samples.positions.end(), position, position + 3);
@@ -367,7 +366,13 @@ void SampleAdaptively(const TexelSamples& samples, const LightmapAtlas& atlas, c
     for (int64_t b = 0; b < int64_t(seen.size()); ++b)
       if (seen[size_t(b)]) active.push_back({(b % per_row) * size, (b / per_row) * size});
   }
-  std::vector<float> interpolated(stride);
+  // Coefficient r of the bilinear interpolation of the corners c (samples, in corners' order) at (u, v).
+  const auto blend = [&](const uint32_t c[4], double u, double v, size_t r) {
+    const double w[4] = {(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v};
+    double y = 0;
+    for (int q = 0; q < 4; ++q) y += w[q] * tracer.value(c[q])[r];
+    return y;
+  };
   for (; !active.empty(); size /= 2) {
     const auto corners = [&](const Block& b, uint32_t out[4]) {
       out[0] = at(b.i0, b.j0), out[1] = at(b.i0 + size, b.j0), out[2] = at(b.i0, b.j0 + size),
@@ -414,12 +419,9 @@ void SampleAdaptively(const TexelSamples& samples, const LightmapAtlas& atlas, c
       static constexpr double kTestAt[5][2] = {{0.5, 0}, {0, 0.5}, {0.5, 0.5}, {1, 0.5}, {0.5, 1}};
       double worst = 0;
       for (int p = 0; p < 5; ++p) {
-        const double u = kTestAt[p][0], v = kTestAt[p][1];
-        const double w[4] = {(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v};
         double d2 = 0;
         for (size_t r = 0; r < stride; ++r) {
-          double y = 0;
-          for (int q = 0; q < 4; ++q) y += w[q] * tracer.value(c[q])[r];
+          const double y = blend(c, kTestAt[p][0], kTestAt[p][1], r);
           d2 += (y - tracer.value(t[p])[r]) * (y - tracer.value(t[p])[r]);
         }
         worst = std::max(worst, std::sqrt(d2) / scale);
@@ -467,13 +469,8 @@ void SampleAdaptively(const TexelSamples& samples, const LightmapAtlas& atlas, c
           const uint32_t k = at(i, j);
           if (k == kNoSample || tracer.traced(k)) continue;
           const double u = double(i - b.i0) / double(size), v = double(j - b.j0) / double(size);
-          const double w[4] = {(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v};
           float* out = tracer.value(k);
-          for (size_t r = 0; r < stride; ++r) {
-            double y = 0;
-            for (int q = 0; q < 4; ++q) y += w[q] * tracer.value(c[q])[r];
-            out[r] = float(y);
-          }
+          for (size_t r = 0; r < stride; ++r) out[r] = float(blend(c, u, v, r));
         }
     }
     active = std::move(next);

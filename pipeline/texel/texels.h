@@ -25,11 +25,9 @@ namespace prt {
 struct TexelSamples {
   uint32_t size = 0;
   std::vector<uint32_t> texel, triangle;
-  std::vector<float> barycentric;                 // 3 per sample
   std::vector<float> positions, normals, albedo;  // 3 per sample
   PointSectors sectors;                           // one per clamped sample, none for the others
   size_t size_samples() const { return texel.size(); }
-  PointSet points() const { return {positions, normals, &sectors}; }
 };
 
 // The samples of `atlas` over `scene` (whose triangles it maps), for ray offset `offset`.
