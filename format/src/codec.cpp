@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "bounded_draco.h"
+#include "ranges.h"
 
 namespace prt {
 namespace {
@@ -31,35 +32,11 @@ int AddAttribute(draco::Mesh& mesh, draco::GeometryAttribute::Type type, int com
 
 namespace {
 
-// The code q in [0, max_code] whose value min + q * step is nearest `value` (0 when step is 0).
-uint32_t QuantizeOnRange(float min, float step, uint32_t max_code, float value) {
-  if (!(step > 0)) return 0;
-  const double q = std::round((double(value) - double(min)) / double(step));
-  return uint32_t(std::clamp(q, 0.0, double(max_code)));
-}
+using ranges::FitRanges;
+using ranges::QuantizeOnRange;
 
-// Per column of `stride`-wide rows of `values`: the smallest value and the step that spans the
-// column's range in max_code steps (both 0 without rows). One pass in memory order.
-void FitRanges(std::span<const float> values, size_t stride, uint32_t max_code, std::vector<float>& min,
-               std::vector<float>& step) {
-  const size_t rows = stride ? values.size() / stride : 0;
-  std::vector<float> lo(stride, rows ? INFINITY : 0.f), hi(stride, rows ? -INFINITY : 0.f);
-  for (size_t r = 0; r < rows; ++r)
-    for (size_t i = 0; i < stride; ++i) {
-      lo[i] = std::min(lo[i], values[r * stride + i]);
-      hi[i] = std::max(hi[i], values[r * stride + i]);
-    }
-  min.assign(stride, 0.f);
-  step.assign(stride, 0.f);
-  for (size_t i = 0; i < stride; ++i) {
-    min[i] = lo[i];
-    step[i] = float((double(hi[i]) - double(lo[i])) / double(max_code));
-  }
-}
-
-// Glossy weights and specular are 16-bit codes, and so are lightmap coordinates.
+// Glossy weights and specular are 16-bit codes.
 constexpr uint32_t kGlossyCodeMax = 65535;
-constexpr double kLightmapCodeMax = 65535.0;
 
 }  // namespace
 

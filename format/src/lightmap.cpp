@@ -6,6 +6,8 @@
 #include <cmath>
 #include <memory>
 
+#include "ranges.h"
+
 namespace prt {
 
 void TileRect(const LightmapTable& table, uint32_t number, uint32_t& x0, uint32_t& y0, uint32_t& width,
@@ -18,24 +20,11 @@ void TileRect(const LightmapTable& table, uint32_t number, uint32_t& x0, uint32_
 }
 
 void FitLightmapRanges(std::span<const float> texels, uint32_t stride, LightmapTable& table) {
-  std::vector<float> lo(stride, INFINITY), hi(stride, -INFINITY);
-  for (size_t i = 0; i < texels.size(); ++i) {
-    lo[i % stride] = std::min(lo[i % stride], texels[i]);
-    hi[i % stride] = std::max(hi[i % stride], texels[i]);
-  }
-  table.min.assign(stride, 0.f);
-  table.step.assign(stride, 0.f);
-  for (uint32_t r = 0; r < stride; ++r) {
-    if (!(lo[r] <= hi[r])) continue;
-    table.min[r] = lo[r];
-    table.step[r] = float((double(hi[r]) - double(lo[r])) / double(table.max_code()));
-  }
+  ranges::FitRanges(texels, stride, table.max_code(), table.min, table.step);
 }
 
 uint32_t QuantizeTexel(const LightmapTable& table, size_t r, float value) {
-  if (!(table.step[r] > 0)) return 0;
-  const double q = std::round((double(value) - double(table.min[r])) / double(table.step[r]));
-  return uint32_t(std::clamp(q, 0.0, double(table.max_code())));
+  return ranges::QuantizeOnRange(table.min[r], table.step[r], table.max_code(), value);
 }
 
 namespace {

@@ -28,9 +28,9 @@ namespace prt {
 
 // The lightmap sizes a bake accepts (texels along an edge).
 inline constexpr uint32_t kMinLightmapSize = 8, kMaxLightmapSize = 8192;
-// Lightmap coordinates are stored as 16-bit codes, s = code / 65535 (FORMAT.md, LMAP): the atlas puts
-// every corner on that grid, so that what is traced is what a runtime samples.
-inline constexpr double kLightmapCodeMax = 65535.0;
+// Lightmap coordinates are stored as 16-bit codes, s = code / kLightmapCodeMax (prts/format.h,
+// FORMAT.md's LMAP): the atlas puts every corner on that grid, so that what is traced is what a
+// runtime samples.
 // Charts are this many texels apart at least: one ring of dilated texels around each chart
 // (bilinear filtering reads a 2 x 2 neighbourhood) and one ring of slack for conservative coverage.
 inline constexpr uint32_t kChartGutter = 2;

@@ -160,6 +160,8 @@ const char* BrdfName(FileBrdf brdf);
 // each vertex's lightmap coordinates, (s, t) = codes / 65535, (0, 0) the map's top-left corner: texel
 // (i, j) spans [i, i + 1] / size x [j, j + 1] / size.
 inline constexpr uint32_t kMaxFileLightmapSize = 16384;
+// A lightmap coordinate's code: s = code / kLightmapCodeMax.
+inline constexpr double kLightmapCodeMax = 65535.0;
 inline constexpr uint32_t kMinTileSize = 16, kMaxTileSize = 256;
 enum class TileCodec : uint32_t { kZstdPlanes = 1 };
 struct LightmapTable {
