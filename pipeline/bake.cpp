@@ -123,9 +123,7 @@ Status CheckBakeOptions(const BakeOptions& options) {
           "diffuse): the exit score's matrices hold no bounced light");
   }
   if (const std::optional<TexelOptions>& x = options.texels) {
-    if (x->size < kMinLightmapSize || x->size > kMaxLightmapSize)
-      return InvalidInput("a lightmap of " + std::to_string(x->size) + " texels: must be " +
-                          std::to_string(kMinLightmapSize) + " to " + std::to_string(kMaxLightmapSize));
+    PRT_RETURN_IF_ERROR(CheckLightmapSize(x->size));
     if (options.refine)
       return InvalidInput(
           "texels keep the input's triangles: a texel bake takes no refinement (--budget, --tolerance)");

@@ -13,6 +13,14 @@ double Snap(double s) { return std::round(std::clamp(s, 0.0, 1.0) * kLightmapCod
 
 bool Mapped(const Scene& scene, size_t t) { return !scene.occluder_triangle(t); }
 
+// The triangles an atlas maps (every one but the occluders'), in order.
+std::vector<uint32_t> MappedTriangles(const Scene& scene) {
+  std::vector<uint32_t> mapped;
+  for (size_t t = 0; t < scene.triangle_count(); ++t)
+    if (Mapped(scene, t)) mapped.push_back(uint32_t(t));
+  return mapped;
+}
+
 // One id per distinct position (compared bitwise), so that triangles split apart by their normals
 // or texture coordinates still meet along their edges. Numbered in order of first vertex.
 std::vector<uint32_t> PositionIds(const Scene& scene) {
@@ -245,18 +253,12 @@ Result<LightmapAtlas> PackCharts(const Scene& scene, std::vector<Chart>& charts,
   return atlas;
 }
 
-// The map triangle of t in texels.
-void MapTriangle(const LightmapAtlas& atlas, size_t t, double p[3][2]) {
-  for (int k = 0; k < 3; ++k)
-    for (int a = 0; a < 2; ++a)
-      p[k][a] = double(atlas.corner_st[6 * t + 2 * size_t(k) + size_t(a)]) * atlas.size;
-}
-
 // Fills utilisation and stretch; returns, per triangle, the first other triangle one of whose texel
 // centres it shares (kNoChart: none).
 std::vector<uint32_t> Survey(const Scene& scene, LightmapAtlas& atlas) {
   const size_t n = size_t(atlas.size);
   std::vector<uint32_t> owner(n * n, kNoChart), clash(scene.triangle_count(), kNoChart);
+  std::vector<double> map_area(scene.triangle_count(), 0.0);
   size_t covered = 0;
   double surface = 0, map = 0;
   for (size_t t = 0; t < scene.triangle_count(); ++t) {
@@ -271,22 +273,18 @@ std::vector<uint32_t> Survey(const Scene& scene, LightmapAtlas& atlas) {
         clash[t] = o;
     });
     surface += TriangleArea(scene, t);
-    map +=
-        0.5 * std::abs((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]));
+    map_area[t] = 0.5 * std::abs(TwiceSignedArea(p[0], p[1], p[2]));
+    map += map_area[t];
   }
   atlas.utilisation = double(covered) / double(n * n);
   // The density that maps the whole surface onto the charts' area; stretch against it.
   const double density2 = surface > 0 ? map / surface : 1;
   double weighted = 0, largest = 0;
   for (size_t t = 0; t < scene.triangle_count(); ++t) {
-    if (atlas.chart[t] == kNoChart) continue;
-    double p[3][2];
-    MapTriangle(atlas, t, p);
-    const double a =
-        0.5 * std::abs((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]));
-    if (!(a > 0)) continue;  // snapped to nothing: no texel of its own
+    // Unmapped, or snapped to nothing: no texel of its own.
+    if (atlas.chart[t] == kNoChart || !(map_area[t] > 0)) continue;
     const double area = TriangleArea(scene, t);
-    const double stretch = std::sqrt(area * density2 / a);
+    const double stretch = std::sqrt(area * density2 / map_area[t]);
     const double s = std::max(stretch, 1 / stretch);
     weighted += area * s;
     largest = std::max(largest, s);
@@ -298,16 +296,25 @@ std::vector<uint32_t> Survey(const Scene& scene, LightmapAtlas& atlas) {
 
 }  // namespace
 
-Result<LightmapAtlas> MakeAtlas(const Scene& scene, uint32_t size) {
+Status CheckLightmapSize(uint32_t size) {
   if (size < kMinLightmapSize || size > kMaxLightmapSize)
-    return InvalidInput("a lightmap of " + std::to_string(size) + " texels; it takes " +
+    return InvalidInput("a lightmap of " + std::to_string(size) + " texels: must be " +
                         std::to_string(kMinLightmapSize) + " to " + std::to_string(kMaxLightmapSize));
+  return Status::Ok();
+}
+
+void MapTriangle(const LightmapAtlas& atlas, size_t t, double p[3][2]) {
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 2; ++a)
+      p[k][a] = double(atlas.corner_st[6 * t + 2 * size_t(k) + size_t(a)]) * atlas.size;
+}
+
+Result<LightmapAtlas> MakeAtlas(const Scene& scene, uint32_t size) {
+  PRT_RETURN_IF_ERROR(CheckLightmapSize(size));
   const std::vector<uint32_t> position = PositionIds(scene);
   const std::vector<uint32_t> across =
       Neighbours(scene, position, [](uint32_t, uint8_t, uint32_t, uint8_t) { return true; });
-  std::vector<uint32_t> mapped;
-  for (size_t t = 0; t < scene.triangle_count(); ++t)
-    if (Mapped(scene, t)) mapped.push_back(uint32_t(t));
+  const std::vector<uint32_t> mapped = MappedTriangles(scene);
   if (mapped.empty()) return InvalidInput("the scene has no triangles to map (all belong to occluders)");
   // Cones narrowing until no chart folds: 45, 25, 12 degrees, then every triangle alone.
   constexpr double kConeDegrees[] = {45, 25, 12, -1};
@@ -344,9 +351,7 @@ Result<LightmapAtlas> MakeAtlas(const Scene& scene, uint32_t size) {
 
 Result<LightmapAtlas> CheckInputLightmap(const Scene& scene, std::span<const float> corner_st,
                                          uint32_t size) {
-  if (size < kMinLightmapSize || size > kMaxLightmapSize)
-    return InvalidInput("a lightmap of " + std::to_string(size) + " texels; it takes " +
-                        std::to_string(kMinLightmapSize) + " to " + std::to_string(kMaxLightmapSize));
+  PRT_RETURN_IF_ERROR(CheckLightmapSize(size));
   if (corner_st.size() != 6 * scene.triangle_count())
     return Internal("CheckInputLightmap: coordinates per corner");
   LightmapAtlas atlas;
@@ -364,7 +369,8 @@ Result<LightmapAtlas> CheckInputLightmap(const Scene& scene, std::span<const flo
       atlas.corner_st[6 * t + size_t(i)] = float(Snap(s));
     }
     const float* c = &atlas.corner_st[6 * t];
-    if ((double(c[2]) - c[0]) * (double(c[5]) - c[1]) - (double(c[3]) - c[1]) * (double(c[4]) - c[0]) == 0)
+    const double a[2] = {c[0], c[1]}, b[2] = {c[2], c[3]}, d[2] = {c[4], c[5]};
+    if (TwiceSignedArea(a, b, d) == 0)
       return InvalidInput("triangle " + std::to_string(t) + " has no area in the lightmap coordinates");
   }
   // Charts: triangles that share an edge with the same coordinates at both ends.
@@ -380,9 +386,7 @@ Result<LightmapAtlas> CheckInputLightmap(const Scene& scene, std::span<const flo
         const auto a = st(t, e), b = st(t, (e + 1) % 3), c = st(u, f), d = st(u, (f + 1) % 3);
         return (a == d && b == c) || (a == c && b == d);
       });
-  std::vector<uint32_t> mapped;
-  for (size_t t = 0; t < scene.triangle_count(); ++t)
-    if (Mapped(scene, t)) mapped.push_back(uint32_t(t));
+  const std::vector<uint32_t> mapped = MappedTriangles(scene);
   std::vector<uint32_t> stamp(scene.triangle_count(), 0);
   const std::vector<std::vector<uint32_t>> charts = GrowCharts(scene, mapped, across, -2.0, stamp, 0);
   for (size_t c = 0; c < charts.size(); ++c)

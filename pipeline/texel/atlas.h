@@ -51,6 +51,18 @@ struct LightmapAtlas {
   double stretch_mean = 1, stretch_max = 1;
 };
 
+// Fails, naming the size and the range, unless `size` is a lightmap size a bake accepts.
+Status CheckLightmapSize(uint32_t size);
+
+// The map image of triangle t of `atlas`, in texels: its corners' (s, t) times the map's size.
+void MapTriangle(const LightmapAtlas& atlas, size_t t, double p[3][2]);
+
+// Twice the signed area of the map triangle (a, b, c): positive when it turns counter-clockwise in
+// (s, t), 0 when degenerate.
+inline double TwiceSignedArea(const double a[2], const double b[2], const double c[2]) {
+  return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+}
+
 // Whether `corner_st` (6 floats per triangle of `scene`, lightmap coordinates as above) can serve as
 // the atlas at `size`: every coordinate in [0, 1], every non-occluder triangle of non-zero map area,
 // no texel centre covered by two triangles. Fails saying which triangle breaks which rule. On
@@ -90,7 +102,7 @@ template <class Visit>
 void ForEachCentre(const double a[2], const double b[2], const double c[2], uint32_t size, Visit&& visit) {
   // Orient counter-clockwise in (s, t) so that the edge functions are positive inside.
   const double* p[3] = {a, b, c};
-  double area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+  double area = TwiceSignedArea(a, b, c);
   if (area == 0 || !(std::abs(area) < 1e30)) return;
   if (area < 0) std::swap(p[1], p[2]), area = -area;
   double lo[2], hi[2];

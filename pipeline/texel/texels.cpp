@@ -18,7 +18,7 @@ namespace {
 // The point of triangle p (map coordinates, counter-clockwise or not) nearest q, as barycentrics,
 // and its squared distance.
 double ClosestPoint(const double p[3][2], const double q[2], double bary[3]) {
-  const double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+  const double area = TwiceSignedArea(p[0], p[1], p[2]);
   double w[3];
   bool inside = area != 0;
   for (int k = 0; k < 3 && inside; ++k) {
@@ -49,7 +49,7 @@ double ClosestPoint(const double p[3][2], const double q[2], double bary[3]) {
 // Whether the texel square [i, i + 1] x [j, j + 1] and triangle p share some area: separating axes
 // are the square's two (the bounding boxes) and the triangle's three edge normals.
 bool Overlaps(const double p[3][2], double i, double j) {
-  const double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+  const double area = TwiceSignedArea(p[0], p[1], p[2]);
   if (area == 0) return false;
   const double sign = area > 0 ? 1 : -1;
   for (int e = 0; e < 3; ++e) {
@@ -78,11 +78,9 @@ TexelSamples CoverTexels(const Scene& scene, const LightmapAtlas& atlas, float o
   for (size_t t = 0; t < scene.triangle_count(); ++t) {
     if (atlas.chart[t] == kNoChart) continue;
     double p[3][2], lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    MapTriangle(atlas, t, p);
     for (int k = 0; k < 3; ++k)
-      for (int a = 0; a < 2; ++a) {
-        p[k][a] = double(atlas.corner_st[6 * t + 2 * size_t(k) + size_t(a)]) * double(n);
-        lo[a] = std::min(lo[a], p[k][a]), hi[a] = std::max(hi[a], p[k][a]);
-      }
+      for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], p[k][a]), hi[a] = std::max(hi[a], p[k][a]);
     const auto first = [&](double x) { return size_t(std::clamp(std::floor(x), 0.0, double(n - 1))); };
     for (size_t j = first(lo[1]); j <= first(hi[1]); ++j)
       for (size_t i = first(lo[0]); i <= first(hi[0]); ++i) {
