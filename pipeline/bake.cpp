@@ -430,16 +430,12 @@ Result<BakeResult> RunBake(Scene scene, const BakeOptions& options, const Progre
     std::vector<uint32_t> kept;
     mesh = WithoutOccluders(mesh, result.transfer, visible, &kept);
     result.transfer = std::move(visible);
-    // What was traced before the strip: the kept vertices' rows of `width` values.
-    const auto keep_rows = [&](auto& values, size_t width) {
-      std::remove_reference_t<decltype(values)> rows(kept.size() * width);
-      for (size_t v = 0; v < kept.size(); ++v) std::copy_n(&values[kept[v] * width], width, &rows[v * width]);
-      values = std::move(rows);
-    };
-    if (!result.matrices.empty()) keep_rows(result.matrices, result.matrix_form.floats());
+    // What was traced before the strip: the kept vertices' rows.
+    if (!result.matrices.empty())
+      result.matrices = PickRows(result.matrices, result.matrix_form.floats(), kept);
     if (streamed) {
-      keep_rows(streamed->cpca.cluster, 1);
-      keep_rows(streamed->cpca.weights, size_t(streamed->cpca.basis));
+      streamed->cpca.cluster = PickRows(streamed->cpca.cluster, 1, kept);
+      streamed->cpca.weights = PickRows(streamed->cpca.weights, size_t(streamed->cpca.basis), kept);
     }
     stripped = true;
   };

@@ -131,13 +131,17 @@ void AppendVertex(const Scene& from, uint32_t v, Scene& to) {
   row(from.lightmap_uv, to.lightmap_uv, 2);
 }
 
+Transfer PickRows(const Transfer& transfer, std::span<const uint32_t> rows) {
+  Transfer out = {
+      .lmax = transfer.lmax, .channels = transfer.channels, .bounces = transfer.bounces, .coeffs = {}};
+  out.coeffs = PickRows(transfer.coeffs, transfer.stride(), rows);
+  return out;
+}
+
 Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& visible_transfer,
                        std::vector<uint32_t>* kept) {
-  if (kept) kept->clear();
+  std::vector<uint32_t> rows;
   Scene out = WithSceneFields(scene);
-  visible_transfer = transfer;
-  visible_transfer.coeffs.clear();
-  const size_t stride = transfer.stride();
   std::vector<uint32_t> renumbered(scene.vertex_count(), UINT32_MAX);
   for (size_t t = 0; t < scene.triangle_count(); ++t) {
     if (scene.occluder_triangle(t)) continue;
@@ -145,14 +149,14 @@ Scene WithoutOccluders(const Scene& scene, const Transfer& transfer, Transfer& v
       const uint32_t v = scene.triangles[3 * t + size_t(k)];
       if (renumbered[v] == UINT32_MAX) {
         renumbered[v] = uint32_t(out.vertex_count());
-        if (kept) kept->push_back(v);
+        rows.push_back(v);
         AppendVertex(scene, v, out);
-        visible_transfer.coeffs.insert(visible_transfer.coeffs.end(), transfer.vertex(v),
-                                       transfer.vertex(v) + stride);
       }
       out.triangles.push_back(renumbered[v]);
     }
   }
+  visible_transfer = PickRows(transfer, rows);
+  if (kept) *kept = std::move(rows);
   return out;
 }
 

@@ -2,6 +2,7 @@
 // triangles as index triples. Stages take spans of these arrays; nothing holds pointers into them.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -111,6 +112,18 @@ double LargestNorm(const Transfer& transfer);
 inline uint64_t PairKey(uint32_t a, uint32_t b) {
   return a < b ? uint64_t(a) << 32 | b : uint64_t(b) << 32 | a;
 }
+
+// Rows `rows` of `values` (`width` values a row), in that order: the per-vertex arrays of a pass
+// that renumbers vertices, its vertex v being old vertex rows[v].
+template <class T>
+std::vector<T> PickRows(const std::vector<T>& values, size_t width, std::span<const uint32_t> rows) {
+  std::vector<T> out(rows.size() * width);
+  for (size_t v = 0; v < rows.size(); ++v)
+    std::copy_n(values.begin() + long(rows[v] * width), width, out.begin() + long(v * width));
+  return out;
+}
+// The same for a transfer's rows.
+Transfer PickRows(const Transfer& transfer, std::span<const uint32_t> rows);
 
 // A scene with `scene`'s objects' names, camera, materials, images and BRDF, and no vertex or triangle
 // yet: where a pass that renumbers vertices builds its output.

@@ -437,15 +437,6 @@ Scene SplitAlongCharts(const Scene& scene, const LightmapAtlas& atlas, std::vect
   return out;
 }
 
-Transfer PickRows(const Transfer& transfer, std::span<const uint32_t> source) {
-  Transfer out{
-      .lmax = transfer.lmax, .channels = transfer.channels, .bounces = transfer.bounces, .coeffs = {}};
-  out.coeffs.resize(source.size() * transfer.stride());
-  for (size_t v = 0; v < source.size(); ++v)
-    std::copy_n(transfer.vertex(source[v]), transfer.stride(), out.vertex(v));
-  return out;
-}
-
 size_t CountOverlaps(const Scene& scene, const LightmapAtlas& atlas) {
   const size_t n = size_t(atlas.size);
   std::vector<uint8_t> count(n * n, 0);

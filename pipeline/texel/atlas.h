@@ -82,9 +82,6 @@ std::vector<float> CornerCoordinates(const Scene& scene);
 // lightmap coordinates (0, 0). Triangles keep their order, so a RayScene over either answers for both.
 Scene SplitAlongCharts(const Scene& scene, const LightmapAtlas& atlas, std::vector<uint32_t>& source);
 
-// The rows of `transfer` for new vertices whose input vertices are `source`.
-Transfer PickRows(const Transfer& transfer, std::span<const uint32_t> source);
-
 // Calls visit(i, j, b0, b1, b2) for each texel centre (i, j) that lies inside the map triangle
 // (a, b, c) (coordinates in texels, not in [0, 1]), with the centre's barycentrics; a centre on an
 // edge counts for exactly one of two triangles that share the edge (a top-left rule), so a map
