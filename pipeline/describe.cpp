@@ -205,25 +205,16 @@ nlohmann::ordered_json DescribeRun(const BakeOptions& options, const BakeResult&
 
 namespace {
 
-// A texel bake's lightmap as the file stores it; with no lightmap the holder stays empty.
-struct TexelHolder {
-  std::vector<uint8_t> held;
-  std::optional<TexelFileData> data;
-  const TexelFileData* get() const { return data ? &*data : nullptr; }
-};
-TexelHolder TexelsOf(const BakeResult& result) {
-  TexelHolder h;
-  if (!result.lightmap) return h;
+// A texel bake's lightmap as the file stores it; none without one.
+std::optional<TexelFileData> TexelsOf(const BakeResult& result) {
+  if (!result.lightmap) return std::nullopt;
   const Lightmap& map = *result.lightmap;
-  h.held.resize(map.state.size());
-  for (size_t i = 0; i < map.state.size(); ++i) h.held[i] = map.state[i] != TexelState::kEmpty;
-  h.data = TexelFileData{.size = map.size,
-                         .map = map.coeffs,
-                         .held = h.held,
-                         .charts = result.texels.charts,
-                         .utilisation = float(result.texels.utilisation),
-                         .stretch = float(result.texels.stretch_mean)};
-  return h;
+  return TexelFileData{.size = map.size,
+                       .map = map.coeffs,
+                       .state = map.state,
+                       .charts = result.texels.charts,
+                       .utilisation = float(result.texels.utilisation),
+                       .stretch = float(result.texels.stretch_mean)};
 }
 
 }  // namespace
@@ -232,19 +223,21 @@ Result<CompressStats> WriteBake(const BakeOptions& options, const BakeResult& re
                                 const CompressOptions& compress, std::FILE* out, const ProgressFn& progress,
                                 Distribution* distribution) {
   const std::optional<BakedLight> light = DescribeLight(options, result);
-  const TexelHolder texels = TexelsOf(result);
+  const std::optional<TexelFileData> texels = TexelsOf(result);
   return WritePrts(result.scene, result.transfer, DescribeMetadata(options, result), compress,
                    DumpJson(DescribeBake(options, result)), out, progress, light ? &*light : nullptr,
-                   distribution, options.glossy && result.glossy ? &*result.glossy : nullptr, texels.get());
+                   distribution, options.glossy && result.glossy ? &*result.glossy : nullptr,
+                   texels ? &*texels : nullptr);
 }
 
 Result<std::vector<uint8_t>> WriteBakeToMemory(const BakeOptions& options, const BakeResult& result,
                                                const CompressOptions& compress) {
   const std::optional<BakedLight> light = DescribeLight(options, result);
-  const TexelHolder texels = TexelsOf(result);
+  const std::optional<TexelFileData> texels = TexelsOf(result);
   return WritePrtsToMemory(result.scene, result.transfer, DescribeMetadata(options, result), compress,
                            DumpJson(DescribeBake(options, result)), light ? &*light : nullptr,
-                           options.glossy && result.glossy ? &*result.glossy : nullptr, texels.get());
+                           options.glossy && result.glossy ? &*result.glossy : nullptr,
+                           texels ? &*texels : nullptr);
 }
 
 }  // namespace prt

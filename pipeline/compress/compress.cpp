@@ -223,7 +223,7 @@ LightmapTable LightmapTableFor(const TexelFileData& texels, uint32_t stride, con
   const size_t n = texels.size;
   std::vector<uint8_t> tile_held(size_t(t.tiles_per_row()) * t.tiles_per_row(), 0);
   for (size_t x = 0; x < n * n; ++x) {
-    if (!texels.held[x]) continue;
+    if (texels.state[x] == TexelState::kEmpty) continue;
     held.insert(held.end(), &texels.map[x * stride], &texels.map[x * stride] + stride);
     tile_held[(x / n / t.tile) * t.tiles_per_row() + (x % n) / t.tile] = 1;
   }
@@ -315,7 +315,7 @@ Result<CompressStats> WritePrts(const Scene& scene, const Transfer& transfer, Me
   PRT_RETURN_IF_ERROR(CheckCompressOptions(options));
   if (texels && (scene.lightmap_uv.size() != 2 * scene.vertex_count() ||
                  texels->map.size() != size_t(texels->size) * texels->size * transfer.stride() ||
-                 texels->held.size() != size_t(texels->size) * texels->size))
+                 texels->state.size() != size_t(texels->size) * texels->size))
     return Internal("WritePrts: the lightmap does not match the scene");
   if (glossy && (glossy->cluster.size() != scene.vertex_count() ||
                  glossy->weights.size() != scene.vertex_count() * glossy->table.basis ||

@@ -12,6 +12,7 @@
 #include "pipeline/core/distribution.h"
 #include "pipeline/core/progress.h"
 #include "pipeline/core/scene.h"
+#include "pipeline/texel/texels.h"
 #include "pipeline/transfer/transfer.h"
 #include "prts/format.h"
 
@@ -63,12 +64,12 @@ struct GlossyFileData {
 };
 
 // A texel bake's part of the file (FORMAT.md, LMAP and TILE): the map, size^2 texels of the
-// transfer's stride, row-major; which texels hold a value (tiles holding none are left out); and
-// what the atlas reports.
+// transfer's stride, row-major; each texel's state (every one but an empty one holds a value; tiles
+// holding none are left out); and what the atlas reports.
 struct TexelFileData {
   uint32_t size = 0;
   std::span<const float> map;
-  std::span<const uint8_t> held;  // per texel, non-zero: holds a value
+  std::span<const TexelState> state;
   uint32_t charts = 0;
   float utilisation = 0, stretch = 1;
 };
