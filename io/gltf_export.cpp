@@ -8,6 +8,7 @@
 #include "io/atomic_file.h"
 #include "io/image_io.h"
 #include "pipeline/core/json_text.h"
+#include "prts/lightmap.h"
 
 namespace prt {
 namespace {
@@ -183,11 +184,10 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
         b.Add(scene.lightmap_uv.data(), 4 * scene.lightmap_uv.size(), kArrayBuffer, kFloat, n, "VEC2");
     const int set = scene.textured() ? 1 : 0;
     for (nlohmann::json& p : primitives) p["attributes"]["TEXCOORD_" + std::to_string(set)] = coordinates;
-    std::vector<float> lo(stride, INFINITY), hi(stride, -INFINITY);
-    for (size_t x = 0; x < texels; ++x)
-      for (size_t r = 0; r < stride; ++r)
-        lo[r] = std::min(lo[r], lightmap->texels[x * stride + r]),
-        hi[r] = std::max(hi[r], lightmap->texels[x * stride + r]);
+    // The bytes are 8-bit codes on the file's own kind of fitted ranges (prts/lightmap.h).
+    LightmapTable bytes;
+    bytes.bits = 8;
+    FitLightmapRanges(lightmap->texels, uint32_t(stride), bytes);
     nlohmann::json offsets = nlohmann::json::array(), scales = nlohmann::json::array(),
                    list = nlohmann::json::array();
     samplers.push_back({{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}});
@@ -197,10 +197,10 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
         std::vector<uint8_t> rgba(4 * texels, 0);
         for (size_t x = 0; x < texels; ++x)
           for (size_t j = 0; j < 4; ++j) {
-            const size_t coeff = 4 * g + j, r = size_t(c) * k + coeff;
-            if (coeff >= k || !(hi[r] > lo[r])) continue;
-            rgba[4 * x + j] =
-                uint8_t(std::lround((lightmap->texels[x * stride + r] - lo[r]) / (hi[r] - lo[r]) * 255.0));
+            const size_t coeff = 4 * g + j;
+            if (coeff < k)
+              rgba[4 * x + j] = uint8_t(QuantizeTexel(bytes, size_t(c) * k + coeff,
+                                                      lightmap->texels[x * stride + size_t(c) * k + coeff]));
           }
         PRT_ASSIGN_OR_RETURN(const std::vector<uint8_t> png, EncodePng(int(size), int(size), rgba, 4));
         b.bin.resize((b.bin.size() + 3) / 4 * 4, '\0');
@@ -214,9 +214,8 @@ Status WriteBakedGlb(const std::string& path, const Scene& scene, const Transfer
         list.push_back(textures.size() - 1);
         for (size_t j = 0; j < 4; ++j) {
           const size_t coeff = 4 * g + j, r = size_t(c) * k + coeff;
-          const bool used = coeff < k && hi[r] >= lo[r];
-          offsets.push_back(used ? lo[r] : 0.0f);
-          scales.push_back(used && hi[r] > lo[r] ? hi[r] - lo[r] : 0.0f);
+          offsets.push_back(coeff < k ? bytes.min[r] : 0.0f);
+          scales.push_back(coeff < k ? bytes.step[r] * 255.0f : 0.0f);
         }
       }
     lightmap_extras = {
