@@ -1,5 +1,6 @@
 // A texel bake's lightmap (FORMAT.md, LMAP and TILE), written from the format document: the table,
-// the tile codec's bounded decoding, and the bilinear filter a runtime applies.
+// the tile codec's bounded decoding, and the whole map put together (the page's shader filters it:
+// three_prts.js).
 import { decompress } from "fzstd";
 
 export const MAX_LIGHTMAP_SIZE = 16384;
@@ -132,17 +133,4 @@ export function assembleLightmap(t, stride, tiles) {
     for (let j = 0; j < tile.height; ++j)
       map.set(tile.texels.subarray(j * tile.width * stride, (j + 1) * tile.width * stride), ((tile.y0 + j) * t.size + tile.x0) * stride);
   return map;
-}
-
-/** The bilinear filter a runtime applies at lightmap coordinates (s, t), clamped to the map's edges. */
-export function sampleTexels(map, size, stride, s, t, out = new Float32Array(stride)) {
-  const x = Math.min(Math.max(s, 0), 1) * size - 0.5, y = Math.min(Math.max(t, 0), 1) * size - 0.5;
-  const fx = Math.floor(x), fy = Math.floor(y), wx = x - fx, wy = y - fy;
-  out.fill(0);
-  for (let c = 0; c < 4; ++c) {
-    const i = Math.min(Math.max(fx + (c & 1), 0), size - 1), j = Math.min(Math.max(fy + (c >> 1), 0), size - 1);
-    const w = (c & 1 ? wx : 1 - wx) * (c >> 1 ? wy : 1 - wy);
-    for (let k = 0; k < stride; ++k) out[k] += w * map[(j * size + i) * stride + k];
-  }
-  return out;
 }
