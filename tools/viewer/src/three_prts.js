@@ -399,6 +399,7 @@ export class PrtsObject extends THREE.Group {
     this.info = info;
     const { lmax, channels } = info.meta;
     const textured = info.materials !== null && info.materials !== undefined;
+    this.textured = textured;
     const glossy = info.glossy ?? null;
     this.glossy = glossy;
     // A glossy file's transfer is in a texture (glossyVertexShader), so all its bands are shown.
@@ -474,13 +475,12 @@ export class PrtsObject extends THREE.Group {
       uSize: { value: t.size },
       uTexelWeights: { value: Array.from({ length: 3 * groups }, () => new THREE.Vector4()) },
     });
-    const textured = this.info.materials !== null && this.info.materials !== undefined;
     const lit = this.materials.map(
       (m) =>
         new THREE.ShaderMaterial({
           glslVersion: THREE.GLSL3,
           uniforms: { ...this.uniforms, uBase: m.uniforms.uBase, uMap: m.uniforms.uMap },
-          vertexShader: LIGHTMAP_VERTEX.replace("TEXTURED", textured ? "uv" : "vec2(0.0)"),
+          vertexShader: LIGHTMAP_VERTEX.replace("TEXTURED", this.textured ? "uv" : "vec2(0.0)"),
           fragmentShader: lightmapFragment(groups, channels),
         }),
     );
